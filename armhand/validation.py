@@ -1,0 +1,125 @@
+"""Input checks with one-line errors that name the field (the single home for such checks).
+
+Each function converts its input to a float ``numpy`` array and raises :class:`InputError` naming
+``name`` when the shape is wrong, when a value is NaN or infinite, or when a stated property
+(unit norm, rotation, positivity) does not hold.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armhand.errors import InputError
+
+__all__ = [
+    "as_array",
+    "as_vector",
+    "as_points",
+    "as_unit_vectors",
+    "as_rotation",
+    "as_transform",
+    "as_positive",
+    "as_nonnegative",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+def _shape_str(shape: Sequence[int | None]) -> str:
+    return (
+        "("
+        + ", ".join("N" if s is None else str(s) for s in shape)
+        + (",)" if len(shape) == 1 else ")")
+    )
+
+
+def as_array(name: str, value: Any, shape: Sequence[int | None] | None = None) -> FloatArray:
+    """Return ``value`` as a finite float array, checking its shape (``None`` = any length)."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise InputError(name, f"expected numbers, got {type(value).__name__} ({exc})") from None
+    if shape is not None:
+        if arr.ndim != len(shape) or any(
+            s is not None and s != d for s, d in zip(shape, arr.shape)
+        ):
+            raise InputError(name, f"expected shape {_shape_str(shape)}, got {tuple(arr.shape)}")
+    if not np.all(np.isfinite(arr)):
+        raise InputError(name, "contains NaN or infinite values")
+    return arr
+
+
+def as_vector(name: str, value: Any, size: int | None = None) -> FloatArray:
+    """Return a finite 1-D float array of length ``size`` (any length when ``None``)."""
+    return as_array(name, value, (size,))
+
+
+def as_points(name: str, value: Any, min_count: int = 1) -> FloatArray:
+    """Return an ``(N, 3)`` finite array of points with ``N >= min_count``."""
+    arr = as_array(name, value, (None, 3))
+    if arr.shape[0] < min_count:
+        raise InputError(name, f"expected at least {min_count} points, got {arr.shape[0]}")
+    return arr
+
+
+def as_unit_vectors(
+    name: str, value: Any, tol: float = 1e-6, normalize: bool = False
+) -> FloatArray:
+    """Return an ``(N, 3)`` array of unit vectors.
+
+    Args:
+        name: field name for errors.
+        value: the vectors.
+        tol: allowed deviation of each norm from 1 when ``normalize`` is false.
+        normalize: rescale non-zero vectors to unit length instead of rejecting them.
+    """
+    arr = as_array(name, value, (None, 3))
+    norms = np.linalg.norm(arr, axis=1)
+    bad = np.flatnonzero(norms < 1e-12)
+    if bad.size:
+        raise InputError(f"{name}[{bad[0]}]", "is a zero vector; expected a unit vector")
+    if normalize:
+        return arr / norms[:, None]
+    off = np.flatnonzero(np.abs(norms - 1.0) > tol)
+    if off.size:
+        raise InputError(
+            f"{name}[{off[0]}]", f"has norm {norms[off[0]]:.6g}; expected a unit vector"
+        )
+    return arr
+
+
+def as_rotation(name: str, value: Any, tol: float = 1e-6) -> FloatArray:
+    """Return a 3x3 rotation matrix, checking orthonormality and ``det = +1``."""
+    R = as_array(name, value, (3, 3))
+    if np.linalg.norm(R.T @ R - np.eye(3)) > tol or np.linalg.det(R) < 0:
+        raise InputError(name, "is not a rotation matrix (expected R^T R = I and det R = +1)")
+    return R
+
+
+def as_transform(name: str, value: Any, tol: float = 1e-6) -> FloatArray:
+    """Return a 4x4 homogeneous rigid transform, checking its rotation block and last row."""
+    T = as_array(name, value, (4, 4))
+    as_rotation(f"{name} rotation block", T[:3, :3], tol)
+    if np.linalg.norm(T[3] - np.array([0.0, 0.0, 0.0, 1.0])) > tol:
+        raise InputError(name, "last row must be [0, 0, 0, 1]")
+    return T
+
+
+def as_positive(name: str, value: Any) -> float:
+    """Return ``value`` as a finite float > 0."""
+    x = as_array(name, value, ())
+    if not x > 0:
+        raise InputError(name, f"must be > 0, got {float(x)}")
+    return float(x)
+
+
+def as_nonnegative(name: str, value: Any) -> float:
+    """Return ``value`` as a finite float >= 0."""
+    x = as_array(name, value, ())
+    if not x >= 0:
+        raise InputError(name, f"must be >= 0, got {float(x)}")
+    return float(x)
