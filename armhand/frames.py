@@ -121,10 +121,10 @@ def orthonormal_frame(n: ArrayLike) -> FloatArray:
     The first column is chosen deterministically (the axis least aligned with ``n``, projected), so
     the same normal always gives the same frame.
     """
-    n = np.asarray(n, dtype=float)
-    n = n / np.linalg.norm(n)
-    helper = np.eye(3)[int(np.argmin(np.abs(n)))]
-    t1 = helper - np.dot(helper, n) * n
+    nu = np.asarray(n, dtype=float)
+    nu = nu / np.linalg.norm(nu)
+    helper = np.eye(3)[int(np.argmin(np.abs(nu)))]
+    t1 = helper - np.dot(helper, nu) * nu
     t1 /= np.linalg.norm(t1)
-    t2 = np.cross(n, t1)
-    return np.column_stack([t1, t2, n])
+    t2 = np.cross(nu, t1)
+    return np.column_stack([t1, t2, nu])

@@ -26,7 +26,7 @@ def _cpu_model() -> str:
 
 def machine_info() -> dict[str, Any]:
     """CPU model, usable cores, OS, Python and key package versions, and the UTC date."""
-    versions = {}
+    versions: dict[str, str | None] = {}
     for name in _PACKAGES:
         try:
             versions[name] = metadata.version(name)
