@@ -128,3 +128,130 @@ def orthonormal_frame(n: ArrayLike) -> FloatArray:
     t1 /= np.linalg.norm(t1)
     t2 = np.cross(nu, t1)
     return np.column_stack([t1, t2, nu])
+
+
+# ------------------------------------------------------------------------------------------------
+# Quaternions, SE(3) exp/log and rotation projection (added for calib; general frame maths).
+# Quaternions are unit 4-vectors in scalar-first order ``(w, x, y, z)``.
+# ------------------------------------------------------------------------------------------------
+
+__all__ += [
+    "quat_from_matrix",
+    "matrix_from_quat",
+    "quat_multiply",
+    "quat_conjugate",
+    "quat_angle",
+    "se3_exp",
+    "se3_log",
+    "project_to_rotation",
+]
+
+
+def quat_from_matrix(R: ArrayLike) -> FloatArray:
+    """Unit quaternion ``(w, x, y, z)`` of a rotation matrix, with ``w >= 0`` (Shepperd's method).
+
+    The largest of ``(1 + tr R, 1 + 2 R_kk - tr R)`` picks the numerically safe branch.
+    """
+    R = np.asarray(R, dtype=float)
+    tr = R[0, 0] + R[1, 1] + R[2, 2]
+    cands = np.array([tr, R[0, 0], R[1, 1], R[2, 2]])
+    k = int(np.argmax(cands))
+    if k == 0:
+        s = 2.0 * np.sqrt(1.0 + tr)
+        q = np.array(
+            [0.25 * s, (R[2, 1] - R[1, 2]) / s, (R[0, 2] - R[2, 0]) / s, (R[1, 0] - R[0, 1]) / s]
+        )
+    elif k == 1:
+        s = 2.0 * np.sqrt(max(1.0 + R[0, 0] - R[1, 1] - R[2, 2], 0.0))
+        q = np.array(
+            [(R[2, 1] - R[1, 2]) / s, 0.25 * s, (R[0, 1] + R[1, 0]) / s, (R[0, 2] + R[2, 0]) / s]
+        )
+    elif k == 2:
+        s = 2.0 * np.sqrt(max(1.0 + R[1, 1] - R[0, 0] - R[2, 2], 0.0))
+        q = np.array(
+            [(R[0, 2] - R[2, 0]) / s, (R[0, 1] + R[1, 0]) / s, 0.25 * s, (R[1, 2] + R[2, 1]) / s]
+        )
+    else:
+        s = 2.0 * np.sqrt(max(1.0 + R[2, 2] - R[0, 0] - R[1, 1], 0.0))
+        q = np.array(
+            [(R[1, 0] - R[0, 1]) / s, (R[0, 2] + R[2, 0]) / s, (R[1, 2] + R[2, 1]) / s, 0.25 * s]
+        )
+    q /= np.linalg.norm(q)
+    return -q if q[0] < 0 else q
+
+
+def matrix_from_quat(q: ArrayLike) -> FloatArray:
+    """Rotation matrix of the quaternion ``(w, x, y, z)`` (normalised first; must be non-zero)."""
+    q = np.asarray(q, dtype=float)
+    w, x, y, z = q / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def quat_multiply(a: ArrayLike, b: ArrayLike) -> FloatArray:
+    """Hamilton product ``a b`` of quaternions ``(w, x, y, z)``: ``R(a b) = R(a) R(b)``."""
+    aw, av = float(np.asarray(a)[0]), np.asarray(a, dtype=float)[1:]
+    bw, bv = float(np.asarray(b)[0]), np.asarray(b, dtype=float)[1:]
+    return np.concatenate([[aw * bw - av @ bv], aw * bv + bw * av + np.cross(av, bv)])
+
+
+def quat_conjugate(q: ArrayLike) -> FloatArray:
+    """Conjugate ``(w, -x, -y, -z)`` (the inverse of a unit quaternion)."""
+    q = np.asarray(q, dtype=float)
+    return np.concatenate([q[:1], -q[1:]])
+
+
+def quat_angle(q_a: ArrayLike, q_b: ArrayLike) -> float:
+    """``acos(|q_a . q_b| / (|q_a| |q_b|))``: half the rotation angle between two orientations.
+
+    Computed as ``2 atan2(|a - b|, |a + b|)`` for the normalised, sign-aligned quaternions, which
+    equals the arccosine but keeps full precision for tiny angles (where ``acos`` loses half the
+    digits). This is the per-step quantity of the thesis' convergence test (Alg. 2.1/2.2 lines 5-7).
+    """
+    a = np.asarray(q_a, dtype=float)
+    b = np.asarray(q_b, dtype=float)
+    a = a / np.linalg.norm(a)
+    b = b / np.linalg.norm(b)
+    if a @ b < 0:
+        b = -b
+    return float(2.0 * np.arctan2(np.linalg.norm(a - b), np.linalg.norm(a + b)))
+
+
+def _so3_left_jacobian(w: FloatArray) -> FloatArray:
+    theta = float(np.linalg.norm(w))
+    K = skew(w)
+    if theta < 1e-6:
+        return np.eye(3) + 0.5 * K + K @ K / 6.0
+    return (
+        np.eye(3) + (1 - np.cos(theta)) / theta**2 * K + (theta - np.sin(theta)) / theta**3 * K @ K
+    )
+
+
+def se3_exp(xi: ArrayLike) -> FloatArray:
+    """Matrix exponential of the twist ``xi = (omega, v)``: ``exp([[omega]x, v; 0, 0])`` (4x4).
+
+    ``R = exp([omega]x)`` (Rodrigues) and ``t = J(omega) v`` with the left Jacobian
+    ``J = I + (1 - cos t)/t^2 K + (t - sin t)/t^3 K^2``.
+    """
+    xi = np.asarray(xi, dtype=float).reshape(6)
+    w, v = xi[:3], xi[3:]
+    return make_transform(so3_exp(w), _so3_left_jacobian(w) @ v)
+
+
+def se3_log(T: ArrayLike) -> FloatArray:
+    """Inverse of :func:`se3_exp`: the twist ``(omega, v)`` with ``|omega| <= pi``."""
+    T = np.asarray(T, dtype=float)
+    w = so3_log(T[:3, :3])
+    return np.concatenate([w, np.linalg.solve(_so3_left_jacobian(w), T[:3, 3])])
+
+
+def project_to_rotation(M: ArrayLike) -> FloatArray:
+    """Nearest rotation to a 3x3 matrix in the Frobenius norm: ``U diag(1, 1, det(U V^T)) V^T``."""
+    U, _, Vt = np.linalg.svd(np.asarray(M, dtype=float))
+    D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt)) or 1.0])
+    return U @ D @ Vt

@@ -1,0 +1,144 @@
+"""GD-SE(3) (Alg. 2.1): Riemannian gradient descent on SE(3) with the AdaDelta step size.
+
+For the cost (2.6) and homogeneous points :math:`C_i = [c_i; 1]`, :math:`B_i = [b_i; 1]`, the
+right-invariant gradient (2.17) is :math:`\\operatorname{grad} f = \\hat T\\, \\mathbb P(U)` with
+
+.. math:: U = \\frac{2}{n}\\sum_i (C_i - \\hat T^{-1} B_i) C_i^\\top
+
+and :math:`\\mathbb P` the projection (2.14) onto se(3) (skew part of the 3x3 block, the top-right
+column, zero last row). The update (2.18) is
+:math:`\\hat T_{k+1} = \\hat T_k \\exp(-\\alpha\\, \\hat T_k^{-1} \\operatorname{grad} f) = \\hat T_k \\exp(-\\alpha \\mathbb P(U))`
+with AdaDelta's scalar rate (2.19): :math:`E[g^2] \\leftarrow \\rho E[g^2] + (1-\\rho) g^2`,
+:math:`\\alpha = \\sqrt{(E[\\Delta x^2] + \\tau)/(E[g^2] + \\tau)}`,
+:math:`E[\\Delta x^2] \\leftarrow \\rho E[\\Delta x^2] + (1-\\rho)(\\alpha g)^2` where
+:math:`g = \\|\\operatorname{grad} f\\|_F` (Alg. 2.1 lines 20-21). The thesis gives no values for
+:math:`\\rho, \\tau`; the defaults are AdaDelta's (Zeiler 2012: 0.95, 1e-6).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armhand.frames import se3_exp
+from armhand.validation import as_positive
+from calib.convergence import ThreeIterationTest
+from calib.initial_guess import initial_guess
+from calib.point_pairs import PointPairs
+from calib.result import Registration
+
+__all__ = ["gd_se3", "gd_step_cap"]
+
+FloatArray = NDArray[np.float64]
+
+
+def gd_step_cap(camera: FloatArray) -> float:
+    """``1/L``: the largest safe GD-SE(3) rate for these camera points (see the module docstring)."""
+    n = len(camera)
+    sq = float(np.einsum("ij,ij->", camera, camera))
+    H = np.zeros((6, 6))
+    H[:3, :3] = sq * np.eye(3) - camera.T @ camera  # sum [c]x^T [c]x
+    s = camera.sum(axis=0)
+    Ks = np.array([[0.0, -s[2], s[1]], [s[2], 0.0, -s[0]], [-s[1], s[0], 0.0]])
+    H[:3, 3:] = Ks  # sum -[c]x^T = sum [c]x
+    H[3:, :3] = Ks.T
+    H[3:, 3:] = n * np.eye(3)
+    H *= 2.0 / n
+    d = np.sqrt(np.array([0.5, 0.5, 0.5, 1.0, 1.0, 1.0]))
+    L = float(np.linalg.eigvalsh(d[:, None] * H * d[None, :])[-1])
+    return 1.0 / L
+
+
+def gd_se3(
+    camera: Any,
+    base: Any,
+    *,
+    init: str = "random",
+    R0: Any = None,
+    p0: Any = None,
+    tol: float = 1e-7,
+    max_iter: int = 1_000_000,
+    max_time_s: float = 60.0,
+    rho: float = 0.95,
+    tau: float = 1e-6,
+    alpha_max: float | None = None,
+    rng: np.random.Generator | int | None = None,
+    record_history: bool = True,
+) -> Registration:
+    """Estimate ``base ~ R camera + p`` with GD-SE(3) (Alg. 2.1, gradient (2.17), update (2.18)).
+
+    Args:
+        camera: ``(n, 3)`` camera-frame points.
+        base: ``(n, 3)`` corresponding base-frame points.
+        init: ``"random"`` (Table 2.1), ``"svd"`` or ``"identity"``; ``R0``/``p0`` override it.
+        R0: explicit initial rotation.
+        p0: explicit initial translation.
+        tol: tolerance sigma of the three-iteration test (Table 2.1: 1e-7).
+        max_iter: iteration cap N (Table 2.1: 1e6).
+        max_time_s: wall-time cap.
+        rho: AdaDelta decay constant.
+        tau: AdaDelta smoothing term.
+        alpha_max: cap on the AdaDelta rate (default ``1/L``, see the module docstring;
+            ``float("inf")`` for the printed Alg. 2.1).
+        rng: generator or seed for the random start.
+        record_history: keep per-iteration cost, dR, dp.
+
+    Returns:
+        A :class:`Registration`; ``converged`` is ``False`` when a cap stopped the loop.
+    """
+    t0 = time.perf_counter()
+    pairs = PointPairs.make(camera, base)
+    C, B, n = pairs.camera, pairs.base, pairs.n
+    R, p = initial_guess(pairs, init, R0, p0, rng)
+    tol = as_positive("tol", tol)
+    rho = as_positive("rho", rho)
+    tau = as_positive("tau", tau)
+    a_max = gd_step_cap(C) if alpha_max is None else as_positive("alpha_max", alpha_max)
+    test = ThreeIterationTest(tol)
+    hist: dict[str, list[float]] = {"cost": [], "dR": [], "dp": [], "alpha": []}
+    Eg2 = 0.0
+    Edx2 = 0.0
+    status = "max_iterations"
+    k = 0
+    while True:
+        Bl = (B - p) @ R  # rows R^T (b_i - p): the base points in the current camera estimate
+        r = C - Bl  # top 3 entries of C_i - T^-1 B_i (the 4th is 0)
+        if record_history:
+            hist["cost"].append(float(np.einsum("ij,ij->", r, r)) / n)
+        if k >= max_iter:
+            break
+        if time.perf_counter() - t0 > max_time_s:
+            status = "max_time"
+            break
+        A = (2.0 / n) * (r.T @ C)  # 3x3 block of U (line 17)
+        v = (2.0 / n) * r.sum(axis=0)  # top-right column of U
+        # P(U) (2.14): omega = vee(skew(A)), v as is
+        om = 0.5 * np.array([A[2, 1] - A[1, 2], A[0, 2] - A[2, 0], A[1, 0] - A[0, 1]])
+        g2 = 2.0 * float(om @ om) + float(v @ v)  # |P(U)|_F^2 = |grad f|_F^2 (T is rigid)
+        Eg2 = rho * Eg2 + (1.0 - rho) * g2  # line 20
+        alpha = min(math.sqrt((Edx2 + tau) / (Eg2 + tau)), a_max)
+        Edx2 = rho * Edx2 + (1.0 - rho) * alpha * alpha * g2  # line 21
+        step = se3_exp(np.concatenate([-alpha * om, -alpha * v]))  # line 22
+        R_new = R @ step[:3, :3]
+        p_new = R @ step[:3, 3] + p
+        th = float(np.linalg.norm(alpha * om))
+        dp = float(np.linalg.norm(p_new - p))
+        R, p = R_new, p_new
+        k += 1
+        done = test.push(min(th, 2 * math.pi - th) / 2.0, dp)
+        if record_history:
+            hist["dR"].append(test.dR)
+            hist["dp"].append(test.dp)
+            hist["alpha"].append(alpha)
+        if done:
+            status = "converged"
+            break
+    rms = math.sqrt(pairs.cost(R, p))
+    return Registration(
+        R, p, rms, k, time.perf_counter() - t0, status == "converged", "gd_se3", status,
+        hist if record_history else {},
+    )

@@ -1,0 +1,164 @@
+"""HI-SO(3)R3 (Alg. 2.2): the decoupled discrete nonlinear estimator on SO(3) x R^3.
+
+With :math:`e_i = b_i - (\\hat R_k c_i + \\hat p_k)` (2.20), the centre :math:`\\bar b` of the base
+points and the innovations :math:`\\Delta_R = \\sum_i e_i (b_i - \\bar b)^\\top` (2.21),
+:math:`\\Delta_p = \\sum_i e_i` (2.22), one step is (2.23)-(2.24)
+
+.. math::
+    \\mathcal R = \\exp\\big(-\\tfrac{\\alpha_R}{2}(\\Delta_R - \\Delta_R^\\top)\\big), \\quad
+    \\hat R_{k+1} = \\mathcal R \\hat R_k, \\quad
+    \\hat p_{k+1} = \\mathcal R(\\hat p_k + \\alpha_p \\Delta_p - \\bar b) + \\bar b.
+
+Gains: (2.30) asks :math:`0 < \\alpha_R(\\operatorname{tr}\\mathcal M - \\lambda_i) < 1` with
+:math:`\\mathcal M = \\sum_i (b_i - \\bar b)(b_i - \\bar b)^\\top` (2.27, 2.31), and (2.35)
+:math:`0 < n\\alpha_p < 1`; the defaults are Table 2.1's
+:math:`\\alpha_R = 1.5 / (\\operatorname{tr}\\mathcal M - \\lambda_{min})`, :math:`\\alpha_p = 0.9/n`.
+The stop is the three-iteration test (:mod:`calib.convergence`).
+
+**Erratum (sign of (2.23)).** With (2.20)-(2.21) as printed, a small error :math:`E = I + [\theta]_\times`
+(2.25) gives :math:`\Delta_R - \Delta_R^\top = [(\operatorname{tr}\mathcal M\, I - \mathcal M)\theta]_\times`
+and (2.28) becomes :math:`E_{k+1} \approx I + [\theta + \tfrac{\alpha_R}{2}(\operatorname{tr}
+\mathcal M I - \mathcal M)\theta]_\times`: the truth *repels*, and from a random start the printed
+update converges to the 180-degree flip about the eigenvector of :math:`\lambda_{min}(\mathcal M)`
+(checked numerically: noise-free data end 180 degrees off; ReCoDE ends at 36.7 mm RMS instead of
+0.802 mm). The implemented step is therefore
+:math:`\hat R_{k+1} = \exp(+\tfrac{\alpha_R}{2}(\Delta_R - \Delta_R^\top))\hat R_k`, for which
+:math:`E_{k+1} \approx I + [(I - \tfrac{\alpha_R}{2}(\operatorname{tr}\mathcal M I - \mathcal M))\theta]_\times`
+contracts whenever :math:`0 < \alpha_R(\operatorname{tr}\mathcal M - \lambda_i) < 4`, which (2.30)
+implies (the same :math:`\mathcal R` is used in (2.24); the translation analysis (2.34) is unchanged). ``printed_sign=True`` reproduces the printed update.
+
+Its fixed point
+(:math:`\\Delta_p = 0`, :math:`\\Delta_R` symmetric) is the stationary point of (2.6), i.e. the
+closed-form optimum of :mod:`calib.kabsch` (erratum 2).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armhand.validation import as_positive
+from calib.convergence import ThreeIterationTest
+from calib.initial_guess import initial_guess
+from calib.point_pairs import PointPairs
+from calib.result import Registration
+
+__all__ = ["hi_so3r3", "hi_gains"]
+
+FloatArray = NDArray[np.float64]
+
+
+def hi_gains(base: FloatArray, scale_R: float = 1.5, scale_p: float = 0.9) -> tuple[float, float]:
+    """Table 2.1 gains ``alpha_R = scale_R / (tr M - lambda_min(M))``, ``alpha_p = scale_p / n``.
+
+    ``scale_R < 1`` and ``scale_p < 1`` satisfy the sufficient bounds (2.30) and (2.35); Table 2.1
+    uses 1.5 and 0.9 (the thesis' remarks: slightly above the bound still converges in practice).
+    """
+    d = base - base.mean(axis=0)
+    M = d.T @ d  # (2.27)
+    lam = np.linalg.eigvalsh(M)
+    return scale_R / (float(np.trace(M)) - float(lam[0])), scale_p / len(base)
+
+
+def hi_so3r3(
+    camera: Any,
+    base: Any,
+    *,
+    init: str = "random",
+    R0: Any = None,
+    p0: Any = None,
+    alpha_R: float | None = None,
+    alpha_p: float | None = None,
+    tol: float = 1e-5,
+    max_iter: int = 10_000,
+    max_time_s: float = 10.0,
+    rng: np.random.Generator | int | None = None,
+    record_history: bool = True,
+    printed_sign: bool = False,
+) -> Registration:
+    """Estimate ``base ~ R camera + p`` with HI-SO(3)R3 (Alg. 2.2, update (2.23)-(2.24)).
+
+    Args:
+        camera: ``(n, 3)`` camera-frame points :math:`{}^C X_i`.
+        base: ``(n, 3)`` corresponding base-frame points :math:`{}^B X_i`.
+        init: ``"random"`` (Table 2.1: random R_0, p_0 = 0), ``"svd"`` (Table 2.4) or
+            ``"identity"``; ``R0``/``p0`` override it.
+        R0: explicit initial rotation.
+        p0: explicit initial translation.
+        alpha_R: rotation gain (default Table 2.1, :func:`hi_gains`).
+        alpha_p: translation gain (default ``0.9 / n``).
+        tol: the tolerance sigma of the three-iteration test (Table 2.1 has 1e-4; the thesis
+            recommends 1e-5, the default).
+        max_iter: iteration cap N (Table 2.1: 1e4).
+        max_time_s: wall-time cap.
+        rng: generator or seed for the random start.
+        record_history: keep per-iteration cost, dR, dp (Figs. 2.7-2.8).
+        printed_sign: use (2.23) exactly as printed (diverges from the optimum; see the erratum).
+
+    Returns:
+        A :class:`Registration`; ``converged`` is ``False`` when a cap stopped the loop.
+
+    Raises:
+        InputError: bad points (see :class:`calib.point_pairs.PointPairs`) or gains.
+    """
+    t0 = time.perf_counter()
+    pairs = PointPairs.make(camera, base)
+    C, B, n = pairs.camera, pairs.base, pairs.n
+    R, p = initial_guess(pairs, init, R0, p0, rng)
+    aR_def, ap_def = hi_gains(B)
+    aR = aR_def if alpha_R is None else as_positive("alpha_R", alpha_R)
+    ap = ap_def if alpha_p is None else as_positive("alpha_p", alpha_p)
+    tol = as_positive("tol", tol)
+    Bc = B.mean(axis=0)
+    Bd = B - Bc
+    sign = -1.0 if printed_sign else 1.0
+    test = ThreeIterationTest(tol)
+    hist: dict[str, list[float]] = {"cost": [], "dR": [], "dp": []}
+    status = "max_iterations"
+    k = 0
+    eye = np.eye(3)
+    while True:
+        e = B - C @ R.T - p  # (2.20)
+        if record_history:
+            hist["cost"].append(float(np.einsum("ij,ij->", e, e)) / n)
+        if k >= max_iter:
+            break
+        if time.perf_counter() - t0 > max_time_s:
+            status = "max_time"
+            break
+        dP = e.sum(axis=0)  # (2.22)
+        DR = e.T @ Bd  # (2.21)
+        # w = vee(+alpha_R/2 (DR - DR^T)): exp([w]x) is the (sign-corrected) factor of (2.23)
+        w = sign * aR * np.array([DR[2, 1] - DR[1, 2], DR[0, 2] - DR[2, 0], DR[1, 0] - DR[0, 1]]) / 2.0
+        th = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+        K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+        if th < 1e-8:
+            Rd = eye + K + 0.5 * K @ K
+        else:
+            Rd = eye + (math.sin(th) / th) * K + ((1.0 - math.cos(th)) / (th * th)) * K @ K
+        R_new = Rd @ R  # (2.23)
+        p_new = Rd @ (p + ap * dP - Bc) + Bc  # (2.24)
+        step_p = p_new - p
+        R, p = R_new, p_new
+        k += 1
+        # Quaternion angle of the step exp([w]x) is |w|/2 (= acos(q_k . q_{k+1})), |w| <= pi.
+        half = min(th, 2 * math.pi - th) / 2.0 if th > math.pi else th / 2.0
+        done = test.push(half, float(np.linalg.norm(step_p)))
+        if record_history:
+            hist["dR"].append(test.dR)
+            hist["dp"].append(test.dp)
+        if done:
+            status = "converged"
+            if record_history:
+                e = B - C @ R.T - p
+                hist["cost"].append(float(np.einsum("ij,ij->", e, e)) / n)
+            break
+    rms = math.sqrt(pairs.cost(R, p))
+    return Registration(
+        R, p, rms, k, time.perf_counter() - t0, status == "converged", "hi_so3r3", status,
+        hist if record_history else {},
+    )
