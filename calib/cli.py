@@ -1,11 +1,128 @@
-"""Command-line sub-commands of ``calib`` (registered by :mod:`armhand.cli`)."""
+"""Command-line sub-commands of ``calib`` (registered by :mod:`armhand.cli`).
+
+* ``armhand calib points --camera FILE --base FILE --method kabsch|hi|gd|icp|cpd [--json]``:
+  the transform mapping camera points to base points (2.5)-(2.6) (eye-to-hand ``camera_in_base``).
+* ``armhand calib axxb --poses FILE.json --method tsai|park|horaud|andreff|daniilidis|shah|li
+  [--json]``: eye-in-hand ``camera_in_gripper`` (plus ``target_in_base`` for shah/li).
+
+Bundled examples: ``calib/examples/camera_points.txt``, ``base_points.txt`` and ``poses.json``.
+"""
 
 from __future__ import annotations
 
 import argparse
+from typing import Any
 
 __all__ = ["register"]
 
+_POINT_METHODS = ["kabsch", "hi", "gd", "icp", "cpd"]
+_AXXB_METHODS = ["tsai", "park", "horaud", "andreff", "daniilidis", "shah", "li"]
+
+
+def _points(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from armhand.cli import emit
+    from calib.io import load_points
+    from calib.methods import register_points
+
+    C = load_points(args.camera, "--camera")
+    B = load_points(args.base, "--base")
+    opts: dict[str, Any] = {}
+    if args.method != "kabsch":
+        opts.update(init=args.init, rng=np.random.default_rng(args.seed))
+        if args.tol is not None:
+            opts["tol"] = args.tol
+        if args.max_iter is not None:
+            opts["max_iter"] = args.max_iter
+        if args.method == "icp":
+            opts["correspondence"] = args.correspondence
+    reg = register_points(args.method, C, B, **opts)
+    out = reg.to_json()
+    text = "\n".join(
+        [
+            f"method {args.method}: rms {reg.rms * 1e3:.4f} mm, {reg.iterations} iterations, "
+            f"{reg.time_s * 1e3:.3f} ms, converged {reg.converged}",
+            "rotation (camera -> base):",
+            *("  " + " ".join(f"{v: .9f}" for v in row) for row in reg.rotation),
+            "translation (m): " + " ".join(f"{v:.9f}" for v in reg.translation),
+        ]
+    )
+    emit(out, args.json, text)
+    return 0
+
+
+def _axxb(args: argparse.Namespace) -> int:
+    from armhand.cli import emit
+    from calib.axxb import AXXB_METHODS, calibrate_axxb
+    from calib.axyb import calibrate_axyb
+    from calib.io import load_poses
+
+    poses = load_poses(args.poses)
+    if args.method in AXXB_METHODS:
+        res = calibrate_axxb(poses, method=args.method, pairing=args.pairing)
+    else:
+        res = calibrate_axyb(poses, method=args.method)
+    out = res.to_json()
+    lines = [f"method {args.method}: camera_in_gripper ="]
+    lines += ["  " + " ".join(f"{v: .9f}" for v in row) for row in res.X]
+    if res.Y is not None:
+        lines.append("target_in_base =")
+        lines += ["  " + " ".join(f"{v: .9f}" for v in row) for row in res.Y]
+    emit(out, args.json, "\n".join(lines))
+    return 0
+
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add this package's sub-commands (none yet)."""
+    """Add ``armhand calib points`` and ``armhand calib axxb``."""
+    p = sub.add_parser(
+        "calib",
+        help="hand-eye calibration: point-set matching and AX=XB / AX=YB (Chapter 2)",
+        description=__doc__,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    cs = p.add_subparsers(dest="calib_command", metavar="SUBCOMMAND")
+    pp = cs.add_parser(
+        "points",
+        help="rigid transform mapping camera points to base points",
+        description="Registration of corresponding points (files: N x 3, metres; text, CSV or "
+        ".npy; row i of both files is the same physical point). Prints the transform that maps "
+        "camera points to base points.",
+    )
+    pp.add_argument("--camera", required=True, help="camera-frame points file")
+    pp.add_argument("--base", required=True, help="base-frame points file")
+    pp.add_argument("--method", choices=_POINT_METHODS, default="kabsch")
+    pp.add_argument(
+        "--init",
+        choices=["svd", "random", "identity"],
+        default="svd",
+        help="initial guess of the iterative methods (default: svd, Table 2.4)",
+    )
+    pp.add_argument("--seed", type=int, default=0, help="seed of the random initial guess")
+    pp.add_argument("--tol", type=float, default=None, help="convergence tolerance sigma")
+    pp.add_argument("--max-iter", type=int, default=None, help="iteration cap N")
+    pp.add_argument(
+        "--correspondence",
+        choices=["known", "nearest"],
+        default="known",
+        help="icp only: row correspondences or nearest neighbours",
+    )
+    pp.add_argument("--json", action="store_true", help="print JSON")
+    pp.set_defaults(func=_points)
+    pa = cs.add_parser(
+        "axxb",
+        help="eye-in-hand camera_in_gripper from poses (AX=XB, AX=YB)",
+        description="AX=XB (tsai, park, horaud, andreff, daniilidis) or AX=YB (shah, li) from a "
+        "poses.json with gripper_in_base and target_in_camera {R, t} per pose.",
+    )
+    pa.add_argument("--poses", required=True, help="poses.json")
+    pa.add_argument("--method", choices=_AXXB_METHODS, default="park")
+    pa.add_argument(
+        "--pairing",
+        choices=["all", "consecutive"],
+        default="all",
+        help="AX=XB motion pairs (default: all i < j, as OpenCV)",
+    )
+    pa.add_argument("--json", action="store_true", help="print JSON")
+    pa.set_defaults(func=_axxb)
+    p.set_defaults(func=lambda args: (p.print_help(), 0)[1])

@@ -1,18 +1,19 @@
-"""GD-SE(3) (Alg. 2.1): Riemannian gradient descent on SE(3) with the AdaDelta step size.
+r"""GD-SE(3) (Alg. 2.1): Riemannian gradient descent on SE(3) with the AdaDelta step size.
 
 For the cost (2.6) and homogeneous points :math:`C_i = [c_i; 1]`, :math:`B_i = [b_i; 1]`, the
-right-invariant gradient (2.17) is :math:`\\operatorname{grad} f = \\hat T\\, \\mathbb P(U)` with
+right-invariant gradient (2.17) is :math:`\operatorname{grad} f = \hat T\, \mathbb P(U)` with
 
-.. math:: U = \\frac{2}{n}\\sum_i (C_i - \\hat T^{-1} B_i) C_i^\\top
+.. math:: U = \frac{2}{n}\sum_i (C_i - \hat T^{-1} B_i) C_i^\top
 
-and :math:`\\mathbb P` the projection (2.14) onto se(3) (skew part of the 3x3 block, the top-right
+and :math:`\mathbb P` the projection (2.14) onto se(3) (skew part of the 3x3 block, the top-right
 column, zero last row). The update (2.18) is
-:math:`\\hat T_{k+1} = \\hat T_k \\exp(-\\alpha\\, \\hat T_k^{-1} \\operatorname{grad} f) = \\hat T_k \\exp(-\\alpha \\mathbb P(U))`
-with AdaDelta's scalar rate (2.19): :math:`E[g^2] \\leftarrow \\rho E[g^2] + (1-\\rho) g^2`,
-:math:`\\alpha = \\sqrt{(E[\\Delta x^2] + \\tau)/(E[g^2] + \\tau)}`,
-:math:`E[\\Delta x^2] \\leftarrow \\rho E[\\Delta x^2] + (1-\\rho)(\\alpha g)^2` where
-:math:`g = \\|\\operatorname{grad} f\\|_F` (Alg. 2.1 lines 20-21). The thesis gives no values for
-:math:`\\rho, \\tau`; the defaults are AdaDelta's (Zeiler 2012: 0.95, 1e-6).
+:math:`\hat T_{k+1} = \hat T_k \exp(-\alpha\, \hat T_k^{-1} \operatorname{grad} f) = \hat T_k
+\exp(-\alpha \mathbb P(U))`
+with AdaDelta's scalar rate (2.19): :math:`E[g^2] \leftarrow \rho E[g^2] + (1-\rho) g^2`,
+:math:`\alpha = \sqrt{(E[\Delta x^2] + \tau)/(E[g^2] + \tau)}`,
+:math:`E[\Delta x^2] \leftarrow \rho E[\Delta x^2] + (1-\rho)(\alpha g)^2` where
+:math:`g = \|\operatorname{grad} f\|_F` (Alg. 2.1 lines 20-21). The thesis gives no values for
+:math:`\rho, \tau`; the defaults are AdaDelta's (Zeiler 2012: 0.95, 1e-6).
 """
 
 from __future__ import annotations
@@ -37,7 +38,8 @@ FloatArray = NDArray[np.float64]
 
 
 def gd_step_cap(camera: FloatArray) -> float:
-    """``1/L``: the largest safe GD-SE(3) rate for these camera points (see the module docstring)."""
+    """``1/L``: the largest safe GD-SE(3) rate for these camera points (see the module
+    docstring)."""
     n = len(camera)
     sq = float(np.einsum("ij,ij->", camera, camera))
     H = np.zeros((6, 6))
@@ -139,6 +141,13 @@ def gd_se3(
             break
     rms = math.sqrt(pairs.cost(R, p))
     return Registration(
-        R, p, rms, k, time.perf_counter() - t0, status == "converged", "gd_se3", status,
+        R,
+        p,
+        rms,
+        k,
+        time.perf_counter() - t0,
+        status == "converged",
+        "gd_se3",
+        status,
         hist if record_history else {},
     )

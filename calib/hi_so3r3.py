@@ -1,34 +1,38 @@
-"""HI-SO(3)R3 (Alg. 2.2): the decoupled discrete nonlinear estimator on SO(3) x R^3.
+r"""HI-SO(3)R3 (Alg. 2.2): the decoupled discrete nonlinear estimator on SO(3) x R^3.
 
-With :math:`e_i = b_i - (\\hat R_k c_i + \\hat p_k)` (2.20), the centre :math:`\\bar b` of the base
-points and the innovations :math:`\\Delta_R = \\sum_i e_i (b_i - \\bar b)^\\top` (2.21),
-:math:`\\Delta_p = \\sum_i e_i` (2.22), one step is (2.23)-(2.24)
+With :math:`e_i = b_i - (\hat R_k c_i + \hat p_k)` (2.20), the centre :math:`\bar b` of the base
+points and the innovations :math:`\Delta_R = \sum_i e_i (b_i - \bar b)^\top` (2.21),
+:math:`\Delta_p = \sum_i e_i` (2.22), one step is (2.23)-(2.24)
 
 .. math::
-    \\mathcal R = \\exp\\big(-\\tfrac{\\alpha_R}{2}(\\Delta_R - \\Delta_R^\\top)\\big), \\quad
-    \\hat R_{k+1} = \\mathcal R \\hat R_k, \\quad
-    \\hat p_{k+1} = \\mathcal R(\\hat p_k + \\alpha_p \\Delta_p - \\bar b) + \\bar b.
+    \mathcal R = \exp\big(-\tfrac{\alpha_R}{2}(\Delta_R - \Delta_R^\top)\big), \quad
+    \hat R_{k+1} = \mathcal R \hat R_k, \quad
+    \hat p_{k+1} = \mathcal R(\hat p_k + \alpha_p \Delta_p - \bar b) + \bar b.
 
-Gains: (2.30) asks :math:`0 < \\alpha_R(\\operatorname{tr}\\mathcal M - \\lambda_i) < 1` with
-:math:`\\mathcal M = \\sum_i (b_i - \\bar b)(b_i - \\bar b)^\\top` (2.27, 2.31), and (2.35)
-:math:`0 < n\\alpha_p < 1`; the defaults are Table 2.1's
-:math:`\\alpha_R = 1.5 / (\\operatorname{tr}\\mathcal M - \\lambda_{min})`, :math:`\\alpha_p = 0.9/n`.
+Gains: (2.30) asks :math:`0 < \alpha_R(\operatorname{tr}\mathcal M - \lambda_i) < 1` with
+:math:`\mathcal M = \sum_i (b_i - \bar b)(b_i - \bar b)^\top` (2.27, 2.31), and (2.35)
+:math:`0 < n\alpha_p < 1`; the defaults are Table 2.1's
+:math:`\alpha_R = 1.5 / (\operatorname{tr}\mathcal M - \lambda_{min})`, :math:`\alpha_p = 0.9/n`.
 The stop is the three-iteration test (:mod:`calib.convergence`).
 
-**Erratum (sign of (2.23)).** With (2.20)-(2.21) as printed, a small error :math:`E = I + [\theta]_\times`
-(2.25) gives :math:`\Delta_R - \Delta_R^\top = [(\operatorname{tr}\mathcal M\, I - \mathcal M)\theta]_\times`
+**Erratum (sign of (2.23)).** With (2.20)-(2.21) as printed, a small error :math:`E = I +
+[\theta]_\times`
+(2.25) gives :math:`\Delta_R - \Delta_R^\top = [(\operatorname{tr}\mathcal M\, I - \mathcal
+M)\theta]_\times`
 and (2.28) becomes :math:`E_{k+1} \approx I + [\theta + \tfrac{\alpha_R}{2}(\operatorname{tr}
 \mathcal M I - \mathcal M)\theta]_\times`: the truth *repels*, and from a random start the printed
 update converges to the 180-degree flip about the eigenvector of :math:`\lambda_{min}(\mathcal M)`
 (checked numerically: noise-free data end 180 degrees off; ReCoDE ends at 36.7 mm RMS instead of
 0.802 mm). The implemented step is therefore
 :math:`\hat R_{k+1} = \exp(+\tfrac{\alpha_R}{2}(\Delta_R - \Delta_R^\top))\hat R_k`, for which
-:math:`E_{k+1} \approx I + [(I - \tfrac{\alpha_R}{2}(\operatorname{tr}\mathcal M I - \mathcal M))\theta]_\times`
+:math:`E_{k+1} \approx I + [(I - \tfrac{\alpha_R}{2}(\operatorname{tr}\mathcal M I - \mathcal
+M))\theta]_\times`
 contracts whenever :math:`0 < \alpha_R(\operatorname{tr}\mathcal M - \lambda_i) < 4`, which (2.30)
-implies (the same :math:`\mathcal R` is used in (2.24); the translation analysis (2.34) is unchanged). ``printed_sign=True`` reproduces the printed update.
+implies (the same :math:`\mathcal R` is used in (2.24); the translation analysis (2.34) is
+unchanged). ``printed_sign=True`` reproduces the printed update.
 
 Its fixed point
-(:math:`\\Delta_p = 0`, :math:`\\Delta_R` symmetric) is the stationary point of (2.6), i.e. the
+(:math:`\Delta_p = 0`, :math:`\Delta_R` symmetric) is the stationary point of (2.6), i.e. the
 closed-form optimum of :mod:`calib.kabsch` (erratum 2).
 """
 
@@ -133,7 +137,12 @@ def hi_so3r3(
         dP = e.sum(axis=0)  # (2.22)
         DR = e.T @ Bd  # (2.21)
         # w = vee(+alpha_R/2 (DR - DR^T)): exp([w]x) is the (sign-corrected) factor of (2.23)
-        w = sign * aR * np.array([DR[2, 1] - DR[1, 2], DR[0, 2] - DR[2, 0], DR[1, 0] - DR[0, 1]]) / 2.0
+        w = (
+            sign
+            * aR
+            * np.array([DR[2, 1] - DR[1, 2], DR[0, 2] - DR[2, 0], DR[1, 0] - DR[0, 1]])
+            / 2.0
+        )
         th = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
         K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
         if th < 1e-8:
@@ -159,6 +168,13 @@ def hi_so3r3(
             break
     rms = math.sqrt(pairs.cost(R, p))
     return Registration(
-        R, p, rms, k, time.perf_counter() - t0, status == "converged", "hi_so3r3", status,
+        R,
+        p,
+        rms,
+        k,
+        time.perf_counter() - t0,
+        status == "converged",
+        "hi_so3r3",
+        status,
         hist if record_history else {},
     )

@@ -1,11 +1,12 @@
-"""Closed-form optimum of (2.6): Kabsch / Horn / Umeyama (thesis erratum 2; the SVD start of Table 2.4).
+r"""Closed-form optimum of (2.6): Kabsch / Horn / Umeyama (thesis erratum 2; the SVD start of Table
+2.4).
 
-With weights :math:`w_i \\ge 0`, centroids :math:`\\bar c = \\sum w_i c_i / \\sum w_i`,
-:math:`\\bar b = \\sum w_i b_i / \\sum w_i` and the cross-covariance
-:math:`H = \\sum_i w_i (c_i - \\bar c)(b_i - \\bar b)^\\top = U S V^\\top`, the minimiser of
-:math:`\\sum_i w_i \\|R c_i + t - b_i\\|^2` over :math:`SO(3) \\times \\mathbb{R}^3` is
+With weights :math:`w_i \ge 0`, centroids :math:`\bar c = \sum w_i c_i / \sum w_i`,
+:math:`\bar b = \sum w_i b_i / \sum w_i` and the cross-covariance
+:math:`H = \sum_i w_i (c_i - \bar c)(b_i - \bar b)^\top = U S V^\top`, the minimiser of
+:math:`\sum_i w_i \|R c_i + t - b_i\|^2` over :math:`SO(3) \times \mathbb{R}^3` is
 
-.. math:: R = V \\operatorname{diag}(1, 1, \\det(V U^\\top)) U^\\top, \\qquad t = \\bar b - R \\bar c,
+.. math:: R = V \operatorname{diag}(1, 1, \det(V U^\top)) U^\top, \qquad t = \bar b - R \bar c,
 
 the determinant factor being the reflection fix (Umeyama 1991).
 """
@@ -53,7 +54,8 @@ def kabsch_rt(
 
 
 def kabsch(camera: Any, base: Any, weights: Any = None) -> Registration:
-    """Closed-form rigid registration ``base ~ R camera + t`` (Kabsch/Umeyama, the optimum of (2.6)).
+    """Closed-form rigid registration ``base ~ R camera + t`` (Kabsch/Umeyama, the optimum of
+    (2.6)).
 
     Args:
         camera: ``(n, 3)`` points in the camera frame, n >= 3, not collinear.
@@ -70,6 +72,4 @@ def kabsch(camera: Any, base: Any, weights: Any = None) -> Registration:
     pairs = PointPairs.make(camera, base, weights)
     R, t = kabsch_rt(pairs.camera, pairs.base, pairs.weights)
     rms = float(np.sqrt(pairs.cost(R, t)))
-    return Registration(
-        R, t, rms, 0, time.perf_counter() - t0, True, "kabsch", "closed_form", {}
-    )
+    return Registration(R, t, rms, 0, time.perf_counter() - t0, True, "kabsch", "closed_form", {})

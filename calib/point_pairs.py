@@ -24,7 +24,8 @@ def check_spread(name: str, points: FloatArray, weights: FloatArray | None = Non
     """Raise :class:`InputError` naming ``name`` when the points are coincident or collinear.
 
     A rigid transform is determined by the points only when their centred scatter matrix has rank
-    >= 2 (at least three non-collinear points, the condition of [22, Theorem 1] quoted after (2.31)).
+    >= 2 (at least three non-collinear points, the condition of [22, Theorem 1] quoted after
+    (2.31)).
     """
     w = np.ones(len(points)) if weights is None else weights
     c = points - (w @ points) / w.sum()
@@ -39,11 +40,11 @@ def check_spread(name: str, points: FloatArray, weights: FloatArray | None = Non
 
 @dataclass(frozen=True)
 class PointPairs:
-    """Corresponding points ``camera[i] <-> base[i]`` (2.5), checked once on construction.
+    r"""Corresponding points ``camera[i] <-> base[i]`` (2.5), checked once on construction.
 
     Attributes:
-        camera: ``(n, 3)`` points in the camera frame, :math:`\\{{}^C X_i\\}`, metres.
-        base: ``(n, 3)`` the same physical points in the base frame, :math:`\\{{}^B X_i\\}`.
+        camera: ``(n, 3)`` points in the camera frame, :math:`\{{}^C X_i\}`, metres.
+        base: ``(n, 3)`` the same physical points in the base frame, :math:`\{{}^B X_i\}`.
         weights: ``(n,)`` non-negative per-point weights (``None``: all equal).
     """
 

@@ -17,17 +17,18 @@ FloatArray = NDArray[np.float64]
 
 @dataclass
 class Registration:
-    """A rigid registration ``base = R camera + t`` (the estimate of (2.5)) and how it was found.
+    r"""A rigid registration ``base = R camera + t`` (the estimate of (2.5)) and how it was found.
 
     Attributes:
-        rotation: 3x3 rotation ``R`` (the thesis' :math:`{}^B_C\\hat R`).
-        translation: translation ``t`` (:math:`{}^B_C\\hat p`), metres.
+        rotation: 3x3 rotation ``R`` (the thesis' :math:`{}^B_C\hat R`).
+        translation: translation ``t`` (:math:`{}^B_C\hat p`), metres.
         rms: residual RMS ``sqrt(f)`` of (2.6) at the result, metres (equals the RAE (2.36) on the
             training points).
         iterations: iterations run (0 for the closed form).
         time_s: wall time of the solve, seconds.
         converged: whether the stopping test passed (``False`` when a cap stopped the solver).
-        method: the solver's name (``"kabsch"``, ``"hi_so3r3"``, ``"gd_se3"``, ``"icp"``, ``"cpd"``).
+        method: the solver's name (``"kabsch"``, ``"hi_so3r3"``, ``"gd_se3"``, ``"icp"``,
+        ``"cpd"``).
         status: ``"converged"``, ``"max_iterations"``, ``"max_time"`` or ``"closed_form"``.
         history: per-iteration records for convergence plots (Figs. 2.7-2.8): ``"cost"`` (2.6),
             ``"dR"`` and ``"dp"`` (the three-iteration test quantities); empty for the closed form.
@@ -87,7 +88,8 @@ class HandEyeResult:
     per_pose: list[Registration] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
-        """The CLI's JSON form: ``camera_in_gripper`` (or ``camera_in_base``) and ``target_in_base``."""
+        """The CLI's JSON form: ``camera_in_gripper`` (or ``camera_in_base``) and
+        ``target_in_base``."""
         out: dict[str, Any] = {f"camera_in_{self.frame}": self.X.tolist()}
         if self.Y is not None:
             out["target_in_base"] = self.Y.tolist()

@@ -1,0 +1,144 @@
+r"""Rigid Coherent Point Drift (Myronenko & Song 2010): registration without correspondences.
+
+The camera points :math:`y_m` are the centroids of a Gaussian mixture moved by :math:`T(y) = R y +
+t`
+and the base points :math:`x_n` are its data. EM: the E-step posteriors
+
+.. math:: P_{mn} = \frac{\exp(-\|x_n - T(y_m)\|^2 / 2\sigma^2)}
+          {\sum_k \exp(-\|x_n - T(y_k)\|^2 / 2\sigma^2) +
+          (2\pi\sigma^2)^{3/2}\frac{w}{1-w}\frac{M}{N}},
+
+then with :math:`N_P = \mathbf 1^\top P \mathbf 1`, :math:`\mu_x = X^\top P^\top \mathbf 1 / N_P`,
+:math:`\mu_y = Y^\top P \mathbf 1 / N_P`, :math:`\hat X = X - \mathbf 1\mu_x^\top`,
+:math:`\hat Y = Y - \mathbf 1\mu_y^\top`, :math:`A = \hat X^\top P^\top \hat Y = U S V^\top`:
+:math:`R = U \operatorname{diag}(1, 1, \det(U V^\top)) V^\top`, :math:`t = \mu_x - R\mu_y` and
+:math:`\sigma^2 = \sum_{mn} P_{mn}\|x_n - T(y_m)\|^2 / (3 N_P)`. No scale (rigid hand-eye).
+The stop is the thesis' three-iteration test on :math:`(R, t)`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armhand.errors import InputError
+from armhand.validation import as_positive
+from calib.convergence import ThreeIterationTest
+from calib.icp import _paired_cost, unpaired_sets
+from calib.initial_guess import initial_guess
+from calib.point_pairs import PointPairs
+from calib.result import Registration
+
+__all__ = ["cpd"]
+
+FloatArray = NDArray[np.float64]
+
+
+def cpd(
+    camera: Any,
+    base: Any,
+    *,
+    w: float = 0.0,
+    init: str = "identity",
+    R0: Any = None,
+    p0: Any = None,
+    tol: float = 1e-6,
+    max_iter: int = 1000,
+    max_time_s: float = 10.0,
+    rng: np.random.Generator | int | None = None,
+    record_history: bool = True,
+) -> Registration:
+    """Estimate ``base ~ R camera + t`` by rigid CPD (correspondences not used).
+
+    Args:
+        camera: ``(M, 3)`` camera-frame points (the GMM centroids).
+        base: ``(N, 3)`` base-frame points (the data).
+        w: outlier weight in [0, 1).
+        init: ``"identity"`` (the default, CPD's usual start), ``"random"`` or ``"svd"``.
+        R0: explicit initial rotation.
+        p0: explicit initial translation.
+        tol: three-iteration tolerance on (R, t).
+        max_iter: EM iteration cap.
+        max_time_s: wall-time cap.
+        rng: generator or seed for the random start.
+        record_history: keep per-iteration cost, sigma2, dR, dp.
+
+    Returns:
+        A :class:`Registration`; ``rms`` is over row pairs when the counts agree, else to the
+        nearest base points.
+    """
+    t0 = time.perf_counter()
+    if not 0.0 <= float(w) < 1.0:
+        raise InputError("w", f"must be in [0, 1), got {w}")
+    pairs = PointPairs.make(camera, base) if init == "svd" else unpaired_sets(camera, base)
+    Y, X = pairs.camera, pairs.base
+    M, N = len(Y), len(X)
+    R, t = initial_guess(pairs, init, R0, p0, rng)
+    tol = as_positive("tol", tol)
+    TY = Y @ R.T + t
+    d2 = ((X[None, :, :] - TY[:, None, :]) ** 2).sum(-1)  # (M, N)
+    sigma2 = float(d2.sum()) / (3 * M * N)
+    test = ThreeIterationTest(tol)
+    test.update(R, t)
+    hist: dict[str, list[float]] = {"cost": [], "dR": [], "dp": [], "sigma2": []}
+    status = "max_iterations"
+    k = 0
+    while True:
+        if record_history:
+            hist["cost"].append(_paired_cost(Y, X, R, t))
+            hist["sigma2"].append(sigma2)
+        if k >= max_iter:
+            break
+        if time.perf_counter() - t0 > max_time_s:
+            status = "max_time"
+            break
+        # E-step, stabilised in the log domain
+        a = -d2 / (2.0 * sigma2)
+        log_c = (
+            1.5 * math.log(2 * math.pi * sigma2) + math.log(w / (1 - w)) + math.log(M / N)
+            if w > 0
+            else -math.inf
+        )
+        amax = np.maximum(a.max(axis=0), log_c)
+        E = np.exp(a - amax)
+        P = E / (E.sum(axis=0) + np.exp(log_c - amax))
+        # M-step
+        p1 = P.sum(axis=1)
+        pt1 = P.sum(axis=0)
+        Np = float(p1.sum())
+        mu_x = pt1 @ X / Np
+        mu_y = p1 @ Y / Np
+        Xh = X - mu_x
+        Yh = Y - mu_y
+        A = Xh.T @ P.T @ Yh
+        U, _, Vt = np.linalg.svd(A)
+        D = np.diag([1.0, 1.0, np.sign(np.linalg.det(U @ Vt)) or 1.0])
+        R = U @ D @ Vt
+        t = mu_x - R @ mu_y
+        TY = Y @ R.T + t
+        d2 = ((X[None, :, :] - TY[:, None, :]) ** 2).sum(-1)
+        sigma2 = max(float((P * d2).sum()) / (3.0 * Np), 1e-16)
+        k += 1
+        done = test.update(R, t)
+        if record_history:
+            hist["dR"].append(test.dR)
+            hist["dp"].append(test.dp)
+        if done:
+            status = "converged"
+            break
+    rms = math.sqrt(_paired_cost(Y, X, R, t))
+    return Registration(
+        R,
+        t,
+        rms,
+        k,
+        time.perf_counter() - t0,
+        status == "converged",
+        "cpd",
+        status,
+        hist if record_history else {},
+    )
