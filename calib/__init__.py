@@ -45,7 +45,13 @@ from calib.metrics import (
 from calib.point_pairs import PointPairs
 from calib.poses import HandEyePoses
 from calib.result import HandEyeResult, Registration
-from calib.synthetic import SyntheticData, SyntheticSetup, board_corners, make_synthetic
+from calib.synthetic import (
+    SyntheticData,
+    SyntheticSetup,
+    board_corners,
+    make_synthetic,
+    point_scene,
+)
 
 __all__ = [
     "AXXB_METHODS",
@@ -81,6 +87,7 @@ __all__ = [
     "load_poses",
     "make_synthetic",
     "park",
+    "point_scene",
     "rae",
     "register_points",
     "rmce",

@@ -129,6 +129,9 @@ def cpd(
             hist["dp"].append(test.dp)
         if done:
             status = "converged"
+            if record_history:
+                hist["cost"].append(_paired_cost(Y, X, R, t))
+                hist["sigma2"].append(sigma2)
             break
     rms = math.sqrt(_paired_cost(Y, X, R, t))
     return Registration(

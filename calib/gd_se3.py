@@ -121,6 +121,9 @@ def gd_se3(
         # P(U) (2.14): omega = vee(skew(A)), v as is
         om = 0.5 * np.array([A[2, 1] - A[1, 2], A[0, 2] - A[2, 0], A[1, 0] - A[0, 1]])
         g2 = 2.0 * float(om @ om) + float(v @ v)  # |P(U)|_F^2 = |grad f|_F^2 (T is rigid)
+        if not math.isfinite(g2):
+            status = "diverged"
+            break
         Eg2 = rho * Eg2 + (1.0 - rho) * g2  # line 20
         alpha = min(math.sqrt((Edx2 + tau) / (Eg2 + tau)), a_max)
         Edx2 = rho * Edx2 + (1.0 - rho) * alpha * alpha * g2  # line 21
@@ -138,6 +141,8 @@ def gd_se3(
             hist["alpha"].append(alpha)
         if done:
             status = "converged"
+            if record_history:
+                hist["cost"].append(pairs.cost(R, p))
             break
     rms = math.sqrt(pairs.cost(R, p))
     return Registration(

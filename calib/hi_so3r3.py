@@ -144,6 +144,9 @@ def hi_so3r3(
             / 2.0
         )
         th = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+        if not (math.isfinite(th) and np.all(np.isfinite(dP))):
+            status = "diverged"  # gains far above (2.30)/(2.35): keep the last finite iterate
+            break
         K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
         if th < 1e-8:
             Rd = eye + K + 0.5 * K @ K

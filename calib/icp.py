@@ -136,6 +136,8 @@ def icp(
             hist["dp"].append(test.dp)
         if done:
             status = "converged"
+            if record_history:
+                hist["cost"].append(_paired_cost(C, B, R, p))
             break
     rms = math.sqrt(_paired_cost(C, B, R, p))
     return Registration(

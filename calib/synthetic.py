@@ -24,13 +24,14 @@ from numpy.typing import NDArray
 from armhand.frames import (
     invert_transform,
     make_transform,
+    random_rotation,
     rotation_about,
     so3_exp,
     transform_points,
 )
 from calib.kabsch import kabsch_rt
 
-__all__ = ["SyntheticSetup", "SyntheticData", "make_synthetic", "board_corners"]
+__all__ = ["SyntheticSetup", "SyntheticData", "make_synthetic", "board_corners", "point_scene"]
 
 FloatArray = NDArray[np.float64]
 
@@ -135,3 +136,25 @@ def make_synthetic(
     data.train = sorted(int(i) for i in order[:n_train])
     data.val = sorted(int(i) for i in order[n_train:])
     return data
+
+
+def point_scene(
+    seed: int | np.random.Generator = 0, noise_m: float = 0.0, depth_m: float = 0.5
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """One registration problem: a slightly warped 9 x 6 grid seen at ``depth_m``.
+
+    Returns:
+        ``(camera_points, base_points, camera_in_base)``: 54 points in the camera frame, the same
+        points in the base frame (``camera_in_base`` applied), both with isotropic Gaussian noise
+        ``noise_m`` added when non-zero.
+    """
+    rng = np.random.default_rng(seed)
+    g = board_corners()[:, :2]
+    grid = np.column_stack([g - g.mean(axis=0), 0.01 * rng.normal(size=len(g))])
+    C = grid @ random_rotation(rng).T + np.array([0.02, -0.03, depth_m])
+    T = make_transform(random_rotation(rng), rng.uniform(-0.5, 0.5, size=3))
+    B = transform_points(T, C)
+    if noise_m:
+        C = C + rng.normal(scale=noise_m, size=C.shape)
+        B = B + rng.normal(scale=noise_m, size=B.shape)
+    return C, B, T
