@@ -160,6 +160,7 @@ def test_hi_gains_table_2_1() -> None:
     assert abs(ap * len(B) - 0.9) < 1e-15
 
 
+@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # the divergent run overflows on purpose
 def test_hi_caps_return_unconverged() -> None:
     C, B, _ = point_scene(0, noise_m=1e-3)
     r = hi_so3r3(C, B, init="random", rng=0, max_iter=3, tol=1e-15)
@@ -167,8 +168,9 @@ def test_hi_caps_return_unconverged() -> None:
     r = hi_so3r3(C, B, init="random", rng=0, max_time_s=1e-9, tol=1e-15)
     assert not r.converged and r.status == "max_time"
     # gains far above the bound (2.30)/(2.35): no hang, reported as not converged
-    r = hi_so3r3(C, B, init="random", rng=0, alpha_R=1e3, alpha_p=1.0, max_iter=200)
-    assert not r.converged
+    r = hi_so3r3(C, B, init="random", rng=0, alpha_R=1e3, alpha_p=1.0, max_iter=5000)
+    assert not r.converged and r.status in ("diverged", "max_iterations")
+    assert np.all(np.isfinite(r.rotation)) and np.all(np.isfinite(r.translation))
 
 
 # ---------------------------------------------------------------- GD-SE(3) (Alg. 2.1)
@@ -274,8 +276,11 @@ BAD = [
     (np.zeros((2, 3)), np.zeros((2, 3)), "camera: expected at least 3 points"),
     (np.eye(3), np.eye(4)[:, :3], "base: has 4 points but camera has 3"),
     (np.zeros((4, 3)), np.eye(4)[:, :3], "camera: points are coincident"),
-    (np.outer(np.arange(5.0), [1, 2, 3]), np.random.default_rng(0).normal(size=(5, 3)),
-     "camera: points are collinear"),
+    (
+        np.outer(np.arange(5.0), [1, 2, 3]),
+        np.random.default_rng(0).normal(size=(5, 3)),
+        "camera: points are collinear",
+    ),
     (np.array([[0, 0, 0], [1, 0, 0], [0, 1, np.nan]]), np.eye(3), "camera: contains NaN"),
     (np.ones((3, 2)), np.ones((3, 2)), "camera: expected shape"),
 ]
@@ -283,7 +288,9 @@ BAD = [
 
 @pytest.mark.parametrize("camera,base,msg", BAD)
 @pytest.mark.parametrize("method", ["kabsch", "hi", "gd", "icp"])
-def test_bad_input_one_line_error(camera: np.ndarray, base: np.ndarray, msg: str, method: str) -> None:
+def test_bad_input_one_line_error(
+    camera: np.ndarray, base: np.ndarray, msg: str, method: str
+) -> None:
     opts = {"correspondence": "known"} if method == "icp" else {}
     with pytest.raises(InputError) as exc:
         register_points(method, camera, base, **opts)
