@@ -11,6 +11,7 @@ Bundled examples: ``calib/examples/camera_points.txt``, ``base_points.txt`` and 
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 from typing import Any
 
 __all__ = ["register"]
@@ -23,11 +24,18 @@ def _points(args: argparse.Namespace) -> int:
     import numpy as np
 
     from armhand.cli import emit
+    from calib.icp import unpaired_sets
     from calib.io import load_points
     from calib.methods import register_points
+    from calib.point_pairs import PointPairs
 
     C = load_points(args.camera, "--camera")
     B = load_points(args.base, "--base")
+    names = (f"--camera ({Path(args.camera).name})", f"--base ({Path(args.base).name})")
+    if args.method == "cpd" or (args.method == "icp" and args.correspondence == "nearest"):
+        unpaired_sets(C, B, names)
+    else:
+        PointPairs.make(C, B, names=names)
     opts: dict[str, Any] = {}
     if args.method != "kabsch":
         opts.update(init=args.init, rng=np.random.default_rng(args.seed))

@@ -35,16 +35,18 @@ FloatArray = NDArray[np.float64]
 CORRESPONDENCES = ("known", "nearest")
 
 
-def unpaired_sets(camera: Any, base: Any) -> PointPairs:
+def unpaired_sets(
+    camera: Any, base: Any, names: tuple[str, str] = ("camera", "base")
+) -> PointPairs:
     """Validate two point sets whose sizes may differ (ICP with nearest neighbours, CPD).
 
-    Each must hold >= 3 finite, non-collinear points. The result's ``camera`` and ``base`` are the
-    sets as given (not paired).
+    Each must hold >= 3 finite, non-collinear points (``names`` label the errors). The result's
+    ``camera`` and ``base`` are the sets as given (not paired).
     """
-    C = as_points("camera", camera, min_count=3)
-    B = as_points("base", base, min_count=3)
-    check_spread("camera", C)
-    check_spread("base", B)
+    C = as_points(names[0], camera, min_count=3)
+    B = as_points(names[1], base, min_count=3)
+    check_spread(names[0], C)
+    check_spread(names[1], B)
     return PointPairs(C, B)
 
 
