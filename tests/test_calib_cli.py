@@ -187,3 +187,16 @@ def test_readers_roundtrip(tmp_path: Path) -> None:
     poses = load_poses(EXAMPLES / "poses.json")
     assert poses.m == 10 and len(poses.corners_in_camera) == 10
     assert poses.corners_in_target is not None and poses.corners_in_target.shape == (54, 3)
+
+
+def test_bench_quick_runs_and_renders() -> None:
+    import calib.bench as bench
+
+    result = bench.run(quick=True)
+    text = bench.render(json.loads(json.dumps(result)))  # survives the JSON round trip
+    assert text.startswith("## Hand-eye calibration (Chapter 2)")
+    assert "Table 2.2" in text and "Fig. 2.9" in text and "Fig. 2.10" in text
+    rows = result["table_2_2"]
+    # the point-set methods with correspondences all reach the same per-view optimum
+    assert rows["hi"]["train_rae_mm"] == pytest.approx(rows["kabsch"]["train_rae_mm"], rel=1e-3)
+    assert rows["icp"]["train_rae_mm"] == pytest.approx(rows["kabsch"]["train_rae_mm"], rel=1e-6)
