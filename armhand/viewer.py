@@ -1,0 +1,497 @@
+"""Meshcat scenes: robots, objects, point clouds, contacts with friction cones, frames, animations.
+
+:class:`Scene` records every meshcat command it sends, so a scene can always be exported as a
+self-contained HTML page (:meth:`Scene.to_html`, :meth:`Scene.html`) or shown inline in Jupyter
+(:meth:`Scene.show`) **without** starting a meshcat server. With ``Scene(live=True)`` the same
+commands also go to a live meshcat server, whose URL is printed.
+
+Conventions: world frame z-up, metres. Contact normals are inward (the direction the finger
+pushes); a friction cone is drawn with its apex at the contact and its axis along ``-n`` (on the
+finger's side), half-angle ``atan(mu)``.
+"""
+
+from __future__ import annotations
+
+import base64
+import html as _html
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from armhand.frames import make_transform
+from armhand.validation import as_array, as_points, as_unit_vectors
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pinocchio as pin
+
+__all__ = ["Scene", "color_hex"]
+
+FloatArray = NDArray[np.float64]
+
+# meshcat's own viewer bundle (three.js and the MeshCat.Viewer class), inlined into exported pages.
+_DEFAULT_CAMERA = "/Cameras/default"
+
+
+def color_hex(color: int | str | Sequence[float]) -> int:
+    """Convert ``0xRRGGBB``, ``"#rrggbb"`` or RGB in [0, 1] to an integer colour."""
+    if isinstance(color, int):
+        return color
+    if isinstance(color, str):
+        return int(color.lstrip("#"), 16)
+    r, g, b = (int(round(255 * float(np.clip(c, 0, 1)))) for c in color)
+    return (r << 16) | (g << 8) | b
+
+
+class _RecordingWindow:
+    """A meshcat "window" that keeps the scene tree's last commands and optionally forwards them.
+
+    It stores, per path, the last object, transform, properties and animation, like meshcat's
+    server does, so that :meth:`commands` replays the current scene in order.
+    """
+
+    def __init__(self, forward: Any | None = None) -> None:
+        self.forward = forward
+        self.entries: dict[tuple[str, ...], bytes] = {}
+
+    def send(self, command: Any) -> None:
+        import umsgpack
+
+        data = command.lower()
+        kind = data["type"]
+        path = data.get("path", "")
+        if kind == "delete":
+            for old in [k for k in self.entries if k[1] == path or k[1].startswith(path + "/")]:
+                del self.entries[old]
+        else:
+            key: tuple[str, ...] = (kind, path)
+            if kind == "set_property":
+                key = (kind, path, str(data["property"]))
+            self.entries.pop(key, None)  # re-insert at the end: replay order = last write order
+            self.entries[key] = umsgpack.packb(data)
+        if self.forward is not None:
+            self.forward.send(command)
+
+    def commands(self) -> list[bytes]:
+        """The recorded commands, objects first, then properties, transforms and animations."""
+        order = {"set_object": 0, "set_property": 1, "set_transform": 2, "set_animation": 3}
+        items = sorted(self.entries.items(), key=lambda kv: order.get(kv[0][0], 4))
+        return [v for _, v in items]
+
+
+def _coal_to_meshcat(geometry: Any) -> tuple[Any, FloatArray]:
+    """Meshcat geometry and local offset of a coal shape (box, sphere, cylinder, capsule, mesh)."""
+    import coal
+    import meshcat.geometry as mg
+
+    # meshcat cylinders are along +Y, coal's along +Z.
+    y_to_z = make_transform(np.array([[1.0, 0, 0], [0, 0, -1], [0, 1, 0]]))
+    if isinstance(geometry, coal.Box):
+        return mg.Box(list(2.0 * np.asarray(geometry.halfSide))), np.eye(4)
+    if isinstance(geometry, coal.Sphere):
+        return mg.Sphere(geometry.radius), np.eye(4)
+    if isinstance(geometry, coal.Cylinder):
+        return mg.Cylinder(2.0 * geometry.halfLength, geometry.radius), y_to_z
+    if isinstance(geometry, coal.Capsule):
+        return _capsule_mesh(geometry.radius, 2.0 * geometry.halfLength), np.eye(4)
+    if isinstance(geometry, (coal.BVHModelBase, coal.Convex)) or hasattr(geometry, "num_vertices"):
+        verts, faces = _coal_mesh_arrays(geometry)
+        return mg.TriangularMeshGeometry(verts, faces), np.eye(4)
+    raise TypeError(f"cannot draw coal geometry of type {type(geometry).__name__}")
+
+
+def _coal_mesh_arrays(geometry: Any) -> tuple[FloatArray, NDArray[np.int64]]:
+    if hasattr(geometry, "vertices") and callable(geometry.vertices):
+        verts = np.asarray(geometry.vertices(), dtype=float)
+    else:
+        verts = np.array([geometry.vertices(i) for i in range(geometry.num_vertices)], dtype=float)
+    if hasattr(geometry, "num_tris"):
+        tris = [geometry.tri_indices(i) for i in range(geometry.num_tris)]
+        faces = np.array([[t[0], t[1], t[2]] for t in tris], dtype=np.int64)
+    else:
+        polys = [geometry.polygons(i) for i in range(geometry.num_polygons)]
+        faces = np.array([[p[0], p[1], p[2]] for p in polys], dtype=np.int64)
+    return verts, faces
+
+
+def _capsule_mesh(radius: float, length: float, n_around: int = 20, n_cap: int = 6) -> Any:
+    """A triangulated capsule along +Z (cylinder of ``length`` with hemispherical caps)."""
+    import meshcat.geometry as mg
+
+    rings = []
+    for k in range(n_cap + 1):  # bottom cap, from the pole up to the equator
+        phi = -np.pi / 2 + (np.pi / 2) * k / n_cap
+        rings.append((radius * np.cos(phi), -length / 2 + radius * np.sin(phi)))
+    for k in range(n_cap + 1):  # top cap, from the equator to the pole
+        phi = (np.pi / 2) * k / n_cap
+        rings.append((radius * np.cos(phi), length / 2 + radius * np.sin(phi)))
+    ang = np.linspace(0, 2 * np.pi, n_around, endpoint=False)
+    verts = np.array([[r * np.cos(a), r * np.sin(a), z] for r, z in rings for a in ang])
+    faces = []
+    for i in range(len(rings) - 1):
+        for j in range(n_around):
+            a, b = i * n_around + j, i * n_around + (j + 1) % n_around
+            c, d = a + n_around, b + n_around
+            faces += [[a, b, d], [a, d, c]]
+    return mg.TriangularMeshGeometry(verts, np.array(faces))
+
+
+class Scene:
+    """A meshcat scene that can be exported to static HTML without a server.
+
+    Args:
+        live: also start a meshcat server (prints its URL) and stream every command to it.
+        zmq_url: connect to an existing meshcat server instead of starting one (implies live).
+
+    Example:
+        >>> scene = Scene()
+        >>> scene.add_points("cloud", np.random.rand(100, 3))
+        >>> scene.to_html("cloud.html")  # doctest: +SKIP
+    """
+
+    def __init__(self, live: bool = False, zmq_url: str | None = None) -> None:
+        import meshcat
+
+        forward = None
+        self._server_proc = None
+        if live or zmq_url is not None:
+            window = meshcat.visualizer.ViewerWindow(
+                zmq_url=zmq_url, start_server=zmq_url is None, server_args=[]
+            )
+            forward = window
+            self._server_proc = getattr(window, "server_proc", None)
+            self.url: str | None = window.web_url
+        else:
+            self.url = None
+        self._window = _RecordingWindow(forward)
+        self.vis = meshcat.Visualizer(window=self._window)
+        self._lo = np.full(3, np.inf)
+        self._hi = np.full(3, -np.inf)
+        self._robots: dict[str, tuple[Any, Any, Any]] = {}
+        self._camera_set = False
+        self.show_grid(False)
+
+    def show_grid(self, visible: bool = True) -> None:
+        """Show or hide meshcat's default ground grid and world axes (hidden by default)."""
+        self.vis["/Grid"].set_property("visible", bool(visible))
+        self.vis["/Axes"].set_property("visible", bool(visible))
+
+    # ----------------------------------------------------------------------------------- helpers
+    def _grow(self, points: ArrayLike) -> None:
+        p = np.asarray(points, dtype=float).reshape(-1, 3)
+        if p.size:
+            self._lo = np.minimum(self._lo, p.min(axis=0))
+            self._hi = np.maximum(self._hi, p.max(axis=0))
+
+    @staticmethod
+    def _material(color: Any, opacity: float = 1.0) -> Any:
+        import meshcat.geometry as mg
+
+        return mg.MeshLambertMaterial(
+            color=color_hex(color), opacity=float(opacity), transparent=opacity < 1.0
+        )
+
+    def bounds(self) -> tuple[FloatArray, FloatArray]:
+        """Axis-aligned bounds of everything drawn so far (world frame)."""
+        if not np.all(np.isfinite(self._lo)):
+            return np.zeros(3), np.zeros(3)
+        return self._lo.copy(), self._hi.copy()
+
+    # ---------------------------------------------------------------------------- primitives
+    def add_mesh(
+        self,
+        name: str,
+        vertices: ArrayLike,
+        faces: ArrayLike,
+        color: Any = 0xB0B0B0,
+        opacity: float = 1.0,
+        T: ArrayLike | None = None,
+    ) -> None:
+        """A triangle mesh (``vertices`` (N, 3), ``faces`` (M, 3) indices), placed at ``T``."""
+        import meshcat.geometry as mg
+
+        v = as_points("vertices", vertices, min_count=3)
+        f = np.asarray(faces, dtype=np.int64)
+        if f.ndim != 2 or f.shape[1] != 3 or f.min() < 0 or f.max() >= len(v):
+            raise ValueError("faces: expected (M, 3) vertex indices")
+        Tm = np.eye(4) if T is None else np.asarray(T, dtype=float)
+        self.vis[name].set_object(mg.TriangularMeshGeometry(v, f), self._material(color, opacity))
+        self.vis[name].set_transform(Tm)
+        self._grow(v @ Tm[:3, :3].T + Tm[:3, 3])
+
+    def add_points(
+        self, name: str, points: ArrayLike, color: Any = (0.1, 0.4, 0.9), size: float = 0.004
+    ) -> None:
+        """A point cloud; ``color`` is one colour or an (N, 3) array of RGB in [0, 1]."""
+        import meshcat.geometry as mg
+
+        p = as_points("points", points)
+        c = np.asarray(color, dtype=float) if not isinstance(color, (int, str)) else None
+        if c is None or c.shape == (3,):
+            rgb = np.array([(color_hex(color) >> s) & 255 for s in (16, 8, 0)]) / 255.0
+            cols = np.tile(rgb, (len(p), 1))
+        else:
+            cols = as_array("color", c, (len(p), 3))
+        self.vis[name].set_object(
+            mg.PointCloud(position=p.T, color=cols.T.astype(np.float32), size=size)
+        )
+        self._grow(p)
+
+    def add_sphere(
+        self, name: str, center: ArrayLike, radius: float, color: Any = 0xE04040, opacity: float = 1
+    ) -> None:
+        """A sphere of ``radius`` at ``center``."""
+        import meshcat.geometry as mg
+
+        c = as_array("center", center, (3,))
+        self.vis[name].set_object(mg.Sphere(radius), self._material(color, opacity))
+        self.vis[name].set_transform(make_transform(t=c))
+        self._grow([c - radius, c + radius])
+
+    def add_arrow(
+        self,
+        name: str,
+        origin: ArrayLike,
+        vector: ArrayLike,
+        color: Any = 0xE04040,
+        radius: float | None = None,
+    ) -> None:
+        """An arrow from ``origin`` to ``origin + vector`` (a cylinder shaft and a cone head)."""
+        import meshcat.geometry as mg
+
+        o = as_array("origin", origin, (3,))
+        v = as_array("vector", vector, (3,))
+        length = float(np.linalg.norm(v))
+        if length < 1e-12:
+            return
+        r = radius if radius is not None else 0.04 * length
+        head = min(0.3 * length, 6 * r)
+        R = _rotation_y_to(v / length)
+        shaft = length - head
+        mat = self._material(color)
+        self.vis[name]["shaft"].set_object(mg.Cylinder(shaft, r), mat)
+        self.vis[name]["shaft"].set_transform(make_transform(R, o + R[:, 1] * shaft / 2))
+        self.vis[name]["head"].set_object(
+            mg.Cylinder(head, radiusTop=0.0, radiusBottom=2.2 * r), mat
+        )
+        self.vis[name]["head"].set_transform(make_transform(R, o + R[:, 1] * (shaft + head / 2)))
+        self._grow([o, o + v])
+
+    def add_cone(
+        self,
+        name: str,
+        apex: ArrayLike,
+        axis: ArrayLike,
+        half_angle: float,
+        height: float,
+        color: Any = 0x40A040,
+        opacity: float = 0.35,
+    ) -> None:
+        """A circular cone with its apex at ``apex``, opening along ``axis`` (friction cones)."""
+        import meshcat.geometry as mg
+
+        a = as_array("apex", apex, (3,))
+        d = as_unit_vectors("axis", [axis], normalize=True)[0]
+        R = _rotation_y_to(-d)  # meshcat's cone: radiusTop at +Y; we want the tip at the apex
+        base_r = height * np.tan(half_angle)
+        self.vis[name].set_object(
+            mg.Cylinder(height, radiusTop=0.0, radiusBottom=base_r), self._material(color, opacity)
+        )
+        self.vis[name].set_transform(make_transform(R, a + d * height / 2))
+        self._grow([a, a + d * height])
+
+    def add_contacts(
+        self,
+        name: str,
+        points: ArrayLike,
+        normals: ArrayLike,
+        mu: float | None = None,
+        length: float = 0.03,
+        color: Any = 0xE04040,
+    ) -> None:
+        """Contacts: inward normal arrows ending at each point and, with ``mu``, friction cones.
+
+        The arrow for contact i runs from ``p_i - length n_i`` to ``p_i`` (the push direction);
+        its friction cone has apex ``p_i``, axis ``-n_i`` and half-angle ``atan(mu)``.
+        """
+        p = as_points("points", points)
+        n = as_unit_vectors("normals", normals, normalize=True)
+        if len(p) != len(n):
+            raise ValueError(
+                f"normals: expected {len(p)} normals for {len(p)} points, got {len(n)}"
+            )
+        for i, (pi, ni) in enumerate(zip(p, n)):
+            self.add_arrow(f"{name}/normal_{i}", pi - length * ni, length * ni, color=color)
+            self.add_sphere(f"{name}/point_{i}", pi, 0.08 * length, color=color)
+            if mu is not None:
+                self.add_cone(f"{name}/cone_{i}", pi, -ni, float(np.arctan(mu)), length)
+
+    def add_frame(self, name: str, T: ArrayLike, scale: float = 0.05) -> None:
+        """A coordinate triad (x red, y green, z blue) at the pose ``T``."""
+        import meshcat.geometry as mg
+
+        Tm = as_array("T", T, (4, 4))
+        self.vis[name].set_object(mg.triad(scale))
+        self.vis[name].set_transform(Tm)
+        self._grow([Tm[:3, 3] - scale, Tm[:3, 3] + scale])
+
+    def delete(self, name: str) -> None:
+        """Remove ``name`` and everything below it."""
+        self.vis[name].delete()
+
+    # ---------------------------------------------------------------------------------- robots
+    def add_robot(
+        self,
+        name: str,
+        model: pin.Model,
+        geometry_model: pin.GeometryModel,
+        q: ArrayLike | None = None,
+        color: Any = 0x8899AA,
+        opacity: float = 1.0,
+    ) -> None:
+        """A Pinocchio model drawn from ``geometry_model`` (primitives or meshes) at ``q``."""
+        import pinocchio as pin
+
+        for k, obj in enumerate(geometry_model.geometryObjects):
+            geom, offset = self._geometry_of(obj)
+            rgba = np.asarray(obj.meshColor, dtype=float)
+            has_color = rgba.size == 4 and not np.allclose(rgba, [0.9, 0.9, 0.9, 1.0])
+            col = rgba[:3] if has_color else color
+            node = self.vis[name][f"{k:03d}_{obj.name}"]
+            node["shape"].set_object(geom, self._material(col, opacity))
+            node["shape"].set_transform(offset)
+        data = model.createData()
+        self._robots[name] = (model, geometry_model, data)
+        self.set_robot_configuration(name, pin.neutral(model) if q is None else q)
+
+    @staticmethod
+    def _geometry_of(obj: Any) -> tuple[Any, FloatArray]:
+        import meshcat.geometry as mg
+
+        path = getattr(obj, "meshPath", "")
+        ext = os.path.splitext(path)[1].lower()
+        scale = np.asarray(getattr(obj, "meshScale", np.ones(3)), dtype=float)
+        loaders = {
+            ".stl": mg.StlMeshGeometry,
+            ".obj": mg.ObjMeshGeometry,
+            ".dae": mg.DaeMeshGeometry,
+        }
+        if path and ext in loaders and os.path.isfile(path):
+            geom = loaders[ext].from_file(path)
+            return geom, make_transform(np.diag(scale))
+        return _coal_to_meshcat(obj.geometry)
+
+    def set_robot_configuration(self, name: str, q: ArrayLike) -> None:
+        """Move robot ``name`` (added with :meth:`add_robot`) to configuration ``q``."""
+        import pinocchio as pin
+
+        model, gmodel, data = self._robots[name]
+        qv = as_array("q", q, (model.nq,))
+        gdata = pin.GeometryData(gmodel)
+        pin.forwardKinematics(model, data, qv)
+        pin.updateGeometryPlacements(model, data, gmodel, gdata)
+        for k, obj in enumerate(gmodel.geometryObjects):
+            M = gdata.oMg[k]
+            self.vis[name][f"{k:03d}_{obj.name}"].set_transform(M.homogeneous)
+            self._grow(M.translation)
+
+    def animate_robot(
+        self, name: str, configurations: Sequence[ArrayLike], fps: float = 10.0, loop: bool = True
+    ) -> None:
+        """Play a sequence of configurations of robot ``name`` as a meshcat animation."""
+        import meshcat.animation as ma
+        import pinocchio as pin
+
+        model, gmodel, data = self._robots[name]
+        anim = ma.Animation(default_framerate=fps)
+        gdata = pin.GeometryData(gmodel)
+        for i, q in enumerate(configurations):
+            qv = as_array(f"configurations[{i}]", q, (model.nq,))
+            pin.forwardKinematics(model, data, qv)
+            pin.updateGeometryPlacements(model, data, gmodel, gdata)
+            with anim.at_frame(self.vis, i) as frame:
+                for k, obj in enumerate(gmodel.geometryObjects):
+                    frame[name][f"{k:03d}_{obj.name}"].set_transform(gdata.oMg[k].homogeneous)
+        self.vis.set_animation(anim, play=True, repetitions=0 if loop else 1)
+
+    # ---------------------------------------------------------------------------------- camera
+    def set_camera(
+        self,
+        target: ArrayLike | None = None,
+        distance: float | None = None,
+        azimuth_deg: float = 35.0,
+        elevation_deg: float = 25.0,
+    ) -> None:
+        """Aim the camera at ``target`` from ``distance`` (defaults frame everything drawn)."""
+        lo, hi = self.bounds()
+        c = (lo + hi) / 2 if target is None else as_array("target", target, (3,))
+        d = distance if distance is not None else max(1.8 * float(np.linalg.norm(hi - lo)), 0.2)
+        az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
+        offset = d * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+        # meshcat's camera sits at /Cameras/default/rotated/<object>, whose frame is y-up.
+        self.vis[_DEFAULT_CAMERA].set_transform(make_transform(t=c))
+        self.vis[_DEFAULT_CAMERA]["rotated"]["<object>"].set_property(
+            "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
+        )
+        self._camera_set = True
+
+    # ---------------------------------------------------------------------------------- export
+    def html(self) -> str:
+        """A self-contained HTML page of the scene (no network needed to view it)."""
+        import meshcat
+
+        if not self._camera_set:
+            self.set_camera()
+        js_path = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
+        js = js_path.read_text(encoding="utf-8")
+        cmds = "\n".join(
+            'viewer.handle_command_bytearray(_b("' + base64.b64encode(c).decode("ascii") + '"));'
+            for c in self._window.commands()
+        )
+        return (
+            "<!DOCTYPE html>\n<html><head><meta charset=utf-8><title>armhand scene</title>"
+            "<style>body{margin:0}#meshcat-pane{width:100vw;height:100vh;overflow:hidden}</style>"
+            "</head><body><div id='meshcat-pane'></div>\n<script>" + js + "</script>\n<script>\n"
+            "function _b(s){const r=atob(s);const a=new Uint8Array(r.length);"
+            "for(let i=0;i<r.length;i++){a[i]=r.charCodeAt(i);}return a;}\n"
+            "var viewer = new MeshCat.Viewer(document.getElementById('meshcat-pane'));\n"
+            + cmds
+            + "\n</script></body></html>\n"
+        )
+
+    def to_html(self, path: str | os.PathLike[str]) -> Path:
+        """Write :meth:`html` to ``path`` and return the path."""
+        out = Path(path)
+        out.write_text(self.html(), encoding="utf-8")
+        return out
+
+    def show(self, height: int = 420) -> Any:
+        """An inline Jupyter view (an iframe holding the static page); return it from a cell."""
+        from IPython.display import HTML
+
+        doc = _html.escape(self.html(), quote=True)
+        return HTML(
+            f'<iframe srcdoc="{doc}" style="width:100%;height:{height}px;border:none"></iframe>'
+        )
+
+    def close(self) -> None:
+        """Stop the live server, if this scene started one."""
+        if self._server_proc is not None:
+            self._server_proc.kill()
+            self._server_proc = None
+
+
+def _rotation_y_to(d: FloatArray) -> FloatArray:
+    """A rotation mapping +Y onto the unit vector ``d``."""
+    y = np.array([0.0, 1.0, 0.0])
+    v = np.cross(y, d)
+    c = float(np.dot(y, d))
+    if np.linalg.norm(v) < 1e-12:
+        return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
+    from armhand.frames import skew
+
+    K = skew(v)
+    return np.eye(3) + K + K @ K * (1.0 / (1.0 + c))
