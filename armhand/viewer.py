@@ -428,7 +428,7 @@ class Scene:
         """Aim the camera at ``target`` from ``distance`` (defaults frame everything drawn)."""
         lo, hi = self.bounds()
         c = (lo + hi) / 2 if target is None else as_array("target", target, (3,))
-        d = distance if distance is not None else max(1.8 * float(np.linalg.norm(hi - lo)), 0.2)
+        d = distance if distance is not None else max(1.1 * float(np.linalg.norm(hi - lo)), 0.2)
         az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
         offset = d * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
         # meshcat's camera sits at /Cameras/default/rotated/<object>, whose frame is y-up.

@@ -1,2 +1,14 @@
-"""Arm-hand robot models (the KUKA LWR 4+ with a Barrett hand, and systems composed from
-example-robot-data)."""
+"""Arm-hand robot models for fingertip grasping.
+
+* :func:`load` (``"kuka_barrett"``, ``"panda_allegro"``) returns an :class:`ArmHand` with the
+  Pinocchio model, collision and visual geometry, the fingers (thumb first), the palm frame, the
+  home configuration, joint limits, fingertip positions/normals and their Jacobians, and the model
+  with the virtual revolute joint at the thumb tip.
+* :func:`robots.kuka_barrett.kuka_barrett_urdf` generates the KUKA-Barrett URDF from the thesis'
+  DH tables B.1-B.4.
+"""
+
+from robots.arm_hand import ArmHand, Finger, ForwardKinematics
+from robots.registry import available, describe, load
+
+__all__ = ["ArmHand", "Finger", "ForwardKinematics", "available", "describe", "load"]

@@ -3,9 +3,195 @@
 from __future__ import annotations
 
 import argparse
+import sys
+from typing import Any
 
-__all__ = ["register"]
+import numpy as np
+
+__all__ = ["register", "build_scene"]
+
+_Q_HELP = (
+    "joint values in radians, comma-separated, in the robot's joint order (see `armhand robots "
+    "--json`); negative first values work as `--q -0.5,...` or `--q=-0.5,...`; default: home"
+)
+
+
+def _robot_arg(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--robot", default="kuka_barrett", help="system name (default kuka_barrett)")
+
+
+def _load(name: str) -> Any:
+    import robots
+
+    return robots.load(name)
+
+
+def _q(robot: Any, text: str | None) -> np.ndarray:
+    from armhand.cli import parse_floats
+
+    if text is None:
+        return np.asarray(robot.q_home, dtype=float)
+    values = parse_floats("--q", text)
+    return robot.check_q(np.array(values), "--q")
+
+
+def _cmd_robots(args: argparse.Namespace) -> int:
+    import robots
+
+    if not args.json:
+        for name, summary in robots.describe().items():
+            print(f"{name:16s} {summary}")
+        return 0
+    out = []
+    for name in robots.available():
+        r = robots.load(name)
+        out.append(
+            {
+                "name": name,
+                "description": r.description,
+                "nq": r.nq,
+                "joint_names": r.joint_names,
+                "fingers": [f.name for f in r.fingers],
+                "thumb": r.thumb.name,
+                "palm_frame": r.palm_frame,
+                "lower": r.lower.tolist(),
+                "upper": r.upper.tolist(),
+                "q_home": r.q_home.tolist(),
+            }
+        )
+    print(__import__("json").dumps({"robots": out}))
+    return 0
+
+
+def _cmd_fk(args: argparse.Namespace) -> int:
+    from armhand.cli import emit
+
+    robot = _load(args.robot)
+    q = _q(robot, args.q)
+    fk = robot.forward_kinematics(q)
+    out = fk.to_dict(robot.name, robot.joint_names)
+    text = [f"robot {robot.name}, q = {np.array2string(q, precision=4)} (rad)"]
+    text.append(f"palm position [m]: {np.array2string(fk.palm[:3, 3], precision=4)}")
+    for f in out["fingertips"]:
+        p, n = np.array(f["position"]), np.array(f["normal"])
+        text.append(
+            f"{f['finger']:8s} p = {np.array2string(p, precision=4)} m  "
+            f"n = {np.array2string(n, precision=4)}"
+        )
+    if not robot.within_limits(q):
+        print("armhand: warning: q is outside the joint limits", file=sys.stderr)
+    emit(out, args.json, "\n".join(text))
+    return 0
+
+
+def _cmd_urdf(args: argparse.Namespace) -> int:
+    from armhand.errors import InputError
+
+    if args.robot == "kuka_barrett":
+        from robots.kuka_barrett import kuka_barrett_urdf
+
+        sys.stdout.write(kuka_barrett_urdf())
+    elif args.robot == "panda_allegro":
+        from robots.panda_allegro import urdf
+
+        sys.stdout.write(urdf())
+    else:
+        import robots
+
+        raise InputError(
+            "--robot", f"unknown robot '{args.robot}'; expected one of {robots.available()}"
+        )
+    return 0
+
+
+def build_scene(
+    robot: Any,
+    q: np.ndarray,
+    object_path: str | None = None,
+    object_at: list[float] | None = None,
+    live: bool = False,
+) -> Any:
+    """A :class:`armhand.viewer.Scene` with the robot at ``q``, its fingertip contacts and frames,
+    and optionally an object resting on the ``z = 0`` plane below the home palm."""
+    from armhand.viewer import Scene
+
+    scene = Scene(live=live)
+    scene.add_robot("robot", robot.model, robot.visual_model, q)
+    fk = robot.forward_kinematics(q)
+    scene.add_contacts("fingertips", fk.positions, fk.normals, length=0.04)
+    scene.add_frame("palm", fk.palm, scale=0.06)
+    scene.add_frame("base", np.eye(4), scale=0.15)
+    if object_path is not None:
+        from armhand.objects import load_object
+
+        obj = load_object(object_path)
+        if object_at is None:
+            home_palm = robot.palm_pose(robot.q_home)[:3, 3]
+            obj = obj.resting_at(home_palm[:2], 0.0)
+        else:
+            obj = obj.translated(np.asarray(object_at) - obj.centroid)
+        if obj.faces is not None:
+            scene.add_mesh("object", obj.points, obj.faces, color=0x3070D0)
+        else:
+            scene.add_points("object", obj.points, color=(0.2, 0.45, 0.85))
+    return scene
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from armhand.cli import parse_floats
+    from armhand.errors import InputError
+
+    if not args.html and not args.live:
+        raise InputError("--html", "give --html OUT.html (static page) or --live (meshcat server)")
+    robot = _load(args.robot)
+    q = _q(robot, args.q)
+    at = parse_floats("--object-at", args.object_at, 3) if args.object_at else None
+    scene = build_scene(robot, q, args.object, at, live=args.live)
+    if args.html:
+        path = scene.to_html(args.html)
+        print(f"wrote {path}")
+    if args.live:
+        print(f"meshcat scene at {scene.url} (Ctrl-C to stop)")
+        try:
+            import time
+
+            while True:
+                time.sleep(1.0)
+        except KeyboardInterrupt:
+            scene.close()
+    return 0
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add this package's sub-commands (filled in by the foundation issue)."""
+    """Add ``robots``, ``fk``, ``urdf`` and ``view``."""
+    p = sub.add_parser("robots", help="list the arm-hand systems")
+    p.add_argument("--json", action="store_true", help="JSON with joints, fingers and limits")
+    p.set_defaults(func=_cmd_robots)
+
+    p = sub.add_parser(
+        "fk",
+        help="forward kinematics: palm pose, fingertip positions and contact normals",
+        description="Forward kinematics in the robot base frame (metres; q in radians).",
+    )
+    _robot_arg(p)
+    p.add_argument("--q", help=_Q_HELP)
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_fk)
+
+    p = sub.add_parser("urdf", help="print the URDF of a system")
+    _robot_arg(p)
+    p.set_defaults(func=_cmd_urdf)
+
+    p = sub.add_parser(
+        "view",
+        help="meshcat view of a robot (and an object): static HTML or a live server",
+    )
+    _robot_arg(p)
+    p.add_argument("--q", help=_Q_HELP)
+    p.add_argument("--object", help="mesh (.ply/.stl/.obj) or point cloud (.xyz/.txt/.npy) file")
+    p.add_argument(
+        "--object-at", help="x,y,z of the object's centroid (default: on z=0 under the palm)"
+    )
+    p.add_argument("--html", help="write a self-contained HTML page here")
+    p.add_argument("--live", action="store_true", help="start a meshcat server and print its URL")
+    p.set_defaults(func=_cmd_view)

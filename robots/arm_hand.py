@@ -1,0 +1,315 @@
+"""One model type for every arm-hand system: :class:`ArmHand`.
+
+An :class:`ArmHand` holds a Pinocchio model of the physical system (virtual joint locked), the
+same model with the **virtual revolute joint at the thumb tip** unlocked (``virtual_model``, for
+the arm-thumb closed chain of IK-TFCC, Section 4.5), collision and visual geometry, the fingers
+(thumb first), the palm frame, the home configuration and the joint limits.
+
+Kinematic quantities, all in the robot base (world) frame, metres:
+
+* fingertip position ``p_i(q)`` and contact normal ``n_i(q) = R_i(q) n_i^0`` (``n_i^0`` the
+  normal in the tip frame; for the Barrett hand the tip frame's y-axis, Appendix B);
+* position Jacobian ``J_p,i = dp_i/dq``: the linear rows of the tip frame Jacobian in
+  ``LOCAL_WORLD_ALIGNED`` (Pinocchio);
+* normal Jacobian ``J_n,i = dn_i/dq``: since ``dn/dt = omega x n``, ``J_n,i = -[n_i]x J_omega,i``
+  with ``J_omega,i`` the angular rows of the same frame Jacobian;
+* palm pose ``T_hp(q)`` and its 6 x nv Jacobian (linear rows first).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from armhand.errors import InputError
+from armhand.frames import skew
+from armhand.validation import as_array
+
+__all__ = ["Finger", "ArmHand", "ForwardKinematics"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Finger:
+    """A finger of an arm-hand system.
+
+    Attributes:
+        name: e.g. ``"thumb"``, ``"finger2"``.
+        tip_frame: the Pinocchio frame at the fingertip contact point.
+        normal_axis: the contact normal (unit, pointing the way the finger pushes) in the tip frame.
+        joints: the finger's own joints, base to tip (names in the physical model).
+    """
+
+    name: str
+    tip_frame: str
+    normal_axis: tuple[float, float, float]
+    joints: tuple[str, ...]
+
+
+@dataclass
+class ForwardKinematics:
+    """Palm pose and fingertip positions / normals at one configuration (base frame, metres)."""
+
+    q: FloatArray
+    palm: FloatArray
+    positions: FloatArray
+    normals: FloatArray
+    finger_names: tuple[str, ...]
+
+    def to_dict(self, robot: str, joint_names: Sequence[str]) -> dict[str, Any]:
+        """The JSON form printed by ``armhand fk --json``."""
+        return {
+            "robot": robot,
+            "joint_names": list(joint_names),
+            "q": self.q.tolist(),
+            "palm": {"position": self.palm[:3, 3].tolist(), "rotation": self.palm[:3, :3].tolist()},
+            "fingertips": [
+                {"finger": n, "position": p.tolist(), "normal": v.tolist()}
+                for n, p, v in zip(self.finger_names, self.positions, self.normals)
+            ],
+        }
+
+
+@dataclass
+class ArmHand:
+    """An integrated arm-hand system (see the module docstring for the maths).
+
+    Build one with :func:`robots.load`; the constructor takes already-built Pinocchio objects.
+
+    Attributes:
+        name: registry name, e.g. ``"kuka_barrett"``.
+        virtual_model: the model with the virtual thumb joint (nq = physical nq + 1).
+        virtual_collision_model: collision geometry of ``virtual_model``.
+        virtual_visual_model: visual geometry of ``virtual_model``.
+        fingers: thumb first.
+        palm_frame: frame name of the palm.
+        arm_joints: the arm's joints, base to flange.
+        virtual_joint: name of the virtual revolute joint at the thumb tip.
+        contact_frame: the frame beyond the virtual joint (the thumb contact in the closed chain).
+        q_home: home configuration of the physical model.
+        fingertip_geometries: names of collision objects at the fingertips (the contact pads),
+            which hand-object collision checks exclude.
+        description: one line for ``armhand robots``.
+        urdf: the URDF text this system was built from, if it came from one.
+    """
+
+    name: str
+    virtual_model: Any
+    virtual_collision_model: Any
+    virtual_visual_model: Any
+    fingers: tuple[Finger, ...]
+    palm_frame: str
+    arm_joints: tuple[str, ...]
+    virtual_joint: str
+    contact_frame: str
+    q_home: FloatArray
+    fingertip_geometries: tuple[str, ...] = ()
+    description: str = ""
+    urdf: str | None = None
+    disabled_collision_pairs: list[tuple[str, str, str]] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        import pinocchio as pin
+
+        vm = self.virtual_model
+        self.virtual_joint_id = int(vm.getJointId(self.virtual_joint))
+        if self.virtual_joint_id >= vm.njoints:
+            raise InputError("virtual_joint", f"no joint named '{self.virtual_joint}'")
+        self.model, (self.collision_model, self.visual_model) = pin.buildReducedModel(
+            vm,
+            [self.virtual_collision_model, self.virtual_visual_model],
+            [self.virtual_joint_id],
+            pin.neutral(vm),
+        )
+        self.data = self.model.createData()
+        self.virtual_data = vm.createData()
+        self.q_home = as_array("q_home", self.q_home, (self.model.nq,))
+        self._tip_ids = [self._frame_id(self.model, f.tip_frame) for f in self.fingers]
+        self._normals0 = np.array([f.normal_axis for f in self.fingers], dtype=float)
+        self._palm_id = self._frame_id(self.model, self.palm_frame)
+
+    # ------------------------------------------------------------------------------ basics
+    @staticmethod
+    def _frame_id(model: Any, name: str) -> int:
+        if not model.existFrame(name):
+            raise InputError("frame", f"the model has no frame '{name}'")
+        return int(model.getFrameId(name))
+
+    @property
+    def nq(self) -> int:
+        """Number of configuration variables of the physical system."""
+        return int(self.model.nq)
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Names of the actuated joints in configuration order (mimic joints excluded)."""
+        m = self.model
+        named = [
+            (m.joints[j].idx_q, m.names[j])
+            for j in range(1, m.njoints)
+            if m.joints[j].nq > 0 and "Mimic" not in m.joints[j].shortname()
+        ]
+        return [n for _, n in sorted(named)]
+
+    @property
+    def lower(self) -> FloatArray:
+        """Lower joint limits (rad)."""
+        return np.array(self.model.lowerPositionLimit, dtype=float)
+
+    @property
+    def upper(self) -> FloatArray:
+        """Upper joint limits (rad)."""
+        return np.array(self.model.upperPositionLimit, dtype=float)
+
+    @property
+    def thumb(self) -> Finger:
+        """The thumb (the first finger)."""
+        return self.fingers[0]
+
+    def check_q(self, q: ArrayLike, field_name: str = "q") -> FloatArray:
+        """``q`` as a finite vector of length ``nq``, or an :class:`InputError` naming it."""
+        arr = np.asarray(q, dtype=float) if not isinstance(q, np.ndarray) else q
+        if arr.shape != (self.nq,):
+            raise InputError(
+                field_name,
+                f"expected {self.nq} joint values for {self.name} ({', '.join(self.joint_names)})"
+                f", got {arr.size}",
+            )
+        return as_array(field_name, arr, (self.nq,))
+
+    def within_limits(self, q: ArrayLike, tol: float = 1e-9) -> bool:
+        """True when every joint value lies within its limits (inclusive, up to ``tol``)."""
+        qv = self.check_q(q)
+        return bool(np.all(qv >= self.lower - tol) and np.all(qv <= self.upper + tol))
+
+    def random_configuration(self, rng: np.random.Generator) -> FloatArray:
+        """A configuration drawn uniformly within the joint limits."""
+        return rng.uniform(self.lower, self.upper)
+
+    # -------------------------------------------------------------------------- kinematics
+    def _update(self, q: FloatArray) -> None:
+        import pinocchio as pin
+
+        pin.framesForwardKinematics(self.model, self.data, q)
+
+    def forward_kinematics(self, q: ArrayLike) -> ForwardKinematics:
+        """Palm pose, fingertip positions and contact normals at ``q``."""
+        qv = self.check_q(q)
+        self._update(qv)
+        Rs = [self.data.oMf[i].rotation for i in self._tip_ids]
+        return ForwardKinematics(
+            q=qv.copy(),
+            palm=self.data.oMf[self._palm_id].homogeneous.copy(),
+            positions=np.array([self.data.oMf[i].translation for i in self._tip_ids]),
+            normals=np.array([R @ n0 for R, n0 in zip(Rs, self._normals0)]),
+            finger_names=tuple(f.name for f in self.fingers),
+        )
+
+    def fingertip_positions(self, q: ArrayLike) -> FloatArray:
+        """``(F, 3)`` fingertip positions, thumb first."""
+        return self.forward_kinematics(q).positions
+
+    def fingertip_normals(self, q: ArrayLike) -> FloatArray:
+        """``(F, 3)`` unit contact normals (the push directions), thumb first."""
+        return self.forward_kinematics(q).normals
+
+    def palm_pose(self, q: ArrayLike) -> FloatArray:
+        """4x4 palm pose in the base frame."""
+        return self.forward_kinematics(q).palm
+
+    def frame_pose(self, q: ArrayLike, frame: str) -> FloatArray:
+        """4x4 pose of any frame of the physical model."""
+        qv = self.check_q(q)
+        fid = self._frame_id(self.model, frame)
+        self._update(qv)
+        return self.data.oMf[fid].homogeneous.copy()
+
+    def frame_jacobian(self, q: ArrayLike, frame: str) -> FloatArray:
+        """6 x nv Jacobian (linear rows, then angular) of ``frame`` in LOCAL_WORLD_ALIGNED."""
+        import pinocchio as pin
+
+        qv = self.check_q(q)
+        fid = self._frame_id(self.model, frame)
+        return np.array(
+            pin.computeFrameJacobian(self.model, self.data, qv, fid, pin.LOCAL_WORLD_ALIGNED)
+        )
+
+    def _tip_jacobians6(self, qv: FloatArray) -> FloatArray:
+        import pinocchio as pin
+
+        pin.computeJointJacobians(self.model, self.data, qv)
+        pin.updateFramePlacements(self.model, self.data)
+        return np.array(
+            [
+                pin.getFrameJacobian(self.model, self.data, i, pin.LOCAL_WORLD_ALIGNED)
+                for i in self._tip_ids
+            ]
+        )
+
+    def fingertip_jacobians(self, q: ArrayLike) -> FloatArray:
+        """``(F, 3, nv)`` position Jacobians ``dp_i/dq`` of the fingertips."""
+        return self._tip_jacobians6(self.check_q(q))[:, :3, :]
+
+    def normal_jacobians(self, q: ArrayLike) -> FloatArray:
+        """``(F, 3, nv)`` normal Jacobians ``dn_i/dq = -[n_i]x J_omega,i``."""
+        qv = self.check_q(q)
+        J = self._tip_jacobians6(qv)
+        normals = [self.data.oMf[i].rotation @ n0 for i, n0 in zip(self._tip_ids, self._normals0)]
+        return np.array([-skew(n) @ Ji[3:] for n, Ji in zip(normals, J)])
+
+    def palm_jacobian(self, q: ArrayLike) -> FloatArray:
+        """6 x nv palm Jacobian (LOCAL_WORLD_ALIGNED: linear velocity of the palm origin first)."""
+        return self.frame_jacobian(q, self.palm_frame)
+
+    # ------------------------------------------------------------------- virtual-joint model
+    def to_virtual(self, q: ArrayLike, virtual_angle: float = 0.0) -> FloatArray:
+        """The configuration of ``virtual_model`` for physical ``q`` and a virtual-joint angle."""
+        qv = self.check_q(q)
+        vm = self.virtual_model
+        k = vm.joints[self.virtual_joint_id].idx_q
+        return np.concatenate([qv[:k], [float(virtual_angle)], qv[k:]])
+
+    def from_virtual(self, qv: ArrayLike) -> tuple[FloatArray, float]:
+        """Split a ``virtual_model`` configuration into (physical q, virtual-joint angle)."""
+        x = as_array("q_virtual", qv, (self.virtual_model.nq,))
+        k = self.virtual_model.joints[self.virtual_joint_id].idx_q
+        return np.concatenate([x[:k], x[k + 1 :]]), float(x[k])
+
+    # ---------------------------------------------------------------------------- collisions
+    def self_collisions(self, q: ArrayLike) -> list[tuple[str, str]]:
+        """Pairs of collision objects in contact at ``q`` (after the disabled pairs)."""
+        import pinocchio as pin
+
+        qv = self.check_q(q)
+        gdata = pin.GeometryData(self.collision_model)
+        pin.computeCollisions(self.model, self.data, self.collision_model, gdata, qv, False)
+        hits = []
+        for k, cp in enumerate(self.collision_model.collisionPairs):
+            if gdata.collisionResults[k].isCollision():
+                a = self.collision_model.geometryObjects[cp.first].name
+                b = self.collision_model.geometryObjects[cp.second].name
+                hits.append((a, b))
+        return hits
+
+    def min_self_distance(self, q: ArrayLike) -> float:
+        """Smallest distance (m) between any active collision pair at ``q`` (< 0: penetration)."""
+        import pinocchio as pin
+
+        qv = self.check_q(q)
+        gdata = pin.GeometryData(self.collision_model)
+        pin.computeDistances(self.model, self.data, self.collision_model, gdata, qv)
+        return float(min(r.min_distance for r in gdata.distanceResults))
+
+    def geometry_placements(self, q: ArrayLike) -> list[FloatArray]:
+        """World poses (4x4) of every collision object at ``q``."""
+        import pinocchio as pin
+
+        qv = self.check_q(q)
+        gdata = pin.GeometryData(self.collision_model)
+        pin.updateGeometryPlacements(self.model, self.data, self.collision_model, gdata, qv)
+        return [M.homogeneous.copy() for M in gdata.oMg]

@@ -1,0 +1,70 @@
+"""Self-collision pairs: which geometry pairs an arm-hand model checks.
+
+Like an SRDF's ``disable_collisions``, a pair is disabled when it can never matter:
+
+* **adjacent**: both objects hang on the same joint, or on a joint and its parent joint;
+* **always**: the pair is in contact in at least ``always_ratio`` of ``samples`` random
+  configurations within the joint limits (e.g. capsules that share an elbow between two links).
+
+The sampling uses a fixed seed, so the same model always gets the same pairs.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+__all__ = ["configure_self_collision"]
+
+
+def configure_self_collision(
+    model: Any,
+    geom_model: Any,
+    samples: int = 200,
+    always_ratio: float = 0.95,
+    seed: int = 0,
+) -> list[tuple[str, str, str]]:
+    """Activate all pairs, then remove the adjacent and always-colliding ones.
+
+    Returns:
+        The disabled pairs as ``(name_a, name_b, reason)`` with reason ``"adjacent"`` or
+        ``"always"``.
+    """
+    import pinocchio as pin
+
+    objs = geom_model.geometryObjects
+    disabled: list[tuple[str, str, str]] = []
+    candidates: list[tuple[int, int]] = []
+    for a in range(len(objs)):
+        for b in range(a + 1, len(objs)):
+            ja, jb = objs[a].parentJoint, objs[b].parentJoint
+            if ja == jb or model.parents[ja] == jb or model.parents[jb] == ja:
+                disabled.append((objs[a].name, objs[b].name, "adjacent"))
+            else:
+                candidates.append((a, b))
+    _set_pairs(geom_model, candidates)
+    rng = np.random.default_rng(seed)
+    lo, hi = model.lowerPositionLimit, model.upperPositionLimit
+    data, gdata = model.createData(), pin.GeometryData(geom_model)
+    hits = np.zeros(len(candidates))
+    for _ in range(samples):
+        q = rng.uniform(lo, hi)
+        pin.computeCollisions(model, data, geom_model, gdata, q, False)
+        hits += [gdata.collisionResults[k].isCollision() for k in range(len(candidates))]
+    keep = []
+    for k, (a, b) in enumerate(candidates):
+        if hits[k] >= always_ratio * samples:
+            disabled.append((objs[a].name, objs[b].name, "always"))
+        else:
+            keep.append((a, b))
+    _set_pairs(geom_model, keep)
+    return disabled
+
+
+def _set_pairs(geom_model: Any, pairs: list[tuple[int, int]]) -> None:
+    import pinocchio as pin
+
+    geom_model.removeAllCollisionPairs()
+    for a, b in pairs:
+        geom_model.addCollisionPair(pin.CollisionPair(a, b))

@@ -1,0 +1,142 @@
+"""Both arm-hand systems: loading, limits, home, Jacobians against finite differences, and the
+Panda-Allegro composition (appendModel) against its merged URDF loaded independently."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import robots
+from armhand.errors import InputError
+
+NAMES = robots.available()
+
+
+@pytest.fixture(scope="module", params=NAMES)
+def robot(request):
+    return robots.load(request.param)
+
+
+def test_registry_lists_both_systems():
+    assert {"kuka_barrett", "panda_allegro"} <= set(NAMES)
+    with pytest.raises(InputError, match="robot: unknown robot 'nope'"):
+        robots.load("nope")
+
+
+def test_home_within_limits_and_collision_free(robot):
+    assert robot.within_limits(robot.q_home)
+    assert robot.self_collisions(robot.q_home) == []
+    assert robot.min_self_distance(robot.q_home) > 0
+
+
+def test_fingers_thumb_first_with_unit_normals(robot):
+    assert robot.fingers[0].name == "thumb"
+    n = robot.fingertip_normals(robot.q_home)
+    np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0, atol=1e-12)
+    for f in robot.fingers:
+        assert set(f.joints) <= set(robot.joint_names)
+
+
+def test_thumb_opposes_the_other_fingers_when_closing(robot):
+    """At home the thumb's push direction points towards the other fingertips (a pinch)."""
+    fk = robot.forward_kinematics(robot.q_home)
+    for i in range(1, len(robot.fingers)):
+        to_finger = fk.positions[i] - fk.positions[0]
+        assert np.dot(fk.normals[0], to_finger) > 0
+        assert np.dot(fk.normals[i], -to_finger) > 0
+
+
+def _q_in_limits(robot, u):
+    return robot.lower + np.asarray(u) * (robot.upper - robot.lower)
+
+
+unit_q = st.lists(st.floats(0.02, 0.98), min_size=23, max_size=23)
+
+
+def _fd(f, q, h=1e-6):
+    cols = []
+    for k in range(len(q)):
+        dq = np.zeros_like(q)
+        dq[k] = h
+        cols.append((f(q + dq) - f(q - dq)) / (2 * h))
+    return np.stack(cols, axis=-1)
+
+
+@settings(max_examples=15)
+@given(u=unit_q)
+def test_fingertip_and_normal_jacobians_match_finite_differences(robot, u):
+    q = _q_in_limits(robot, u[: robot.nq])
+    Jp = robot.fingertip_jacobians(q)
+    Jn = robot.normal_jacobians(q)
+    np.testing.assert_allclose(Jp, _fd(robot.fingertip_positions, q), atol=1e-8)
+    np.testing.assert_allclose(Jn, _fd(robot.fingertip_normals, q), atol=1e-8)
+
+
+@settings(max_examples=10)
+@given(u=unit_q)
+def test_palm_jacobian_matches_finite_differences(robot, u):
+    from armhand.frames import so3_log
+
+    q = _q_in_limits(robot, u[: robot.nq])
+    J = robot.palm_jacobian(q)
+    T0 = robot.palm_pose(q)
+    np.testing.assert_allclose(J[:3], _fd(lambda x: robot.palm_pose(x)[:3, 3], q), atol=1e-8)
+
+    def rotvec(x):  # world-frame angular displacement log(R(x) R0^T)
+        return so3_log(robot.palm_pose(x)[:3, :3] @ T0[:3, :3].T)
+
+    np.testing.assert_allclose(J[3:], _fd(rotvec, q), atol=1e-7)
+
+
+def test_mimic_spread_column_moves_both_fingers():
+    kb = robots.load("kuka_barrett")
+    J = kb.fingertip_jacobians(kb.q_home)
+    k = kb.joint_names.index("ab")
+    assert np.linalg.norm(J[1][:, k]) > 1e-3 and np.linalg.norm(J[2][:, k]) > 1e-3
+    assert np.linalg.norm(J[0][:, k]) == 0.0
+
+
+def test_bad_configurations_are_rejected_with_the_field_named(robot):
+    with pytest.raises(InputError, match=r"q: expected \d+ joint values"):
+        robot.forward_kinematics(np.zeros(3))
+    bad = robot.q_home.copy()
+    bad[2] = np.nan
+    with pytest.raises(InputError, match="q: contains NaN"):
+        robot.fingertip_jacobians(bad)
+
+
+def test_panda_allegro_composition_matches_its_merged_urdf():
+    """appendModel's model and the merged URDF (loaded by Pinocchio's parser) agree on FK."""
+    import pinocchio as pin
+
+    from robots.panda_allegro import urdf
+
+    pa = robots.load("panda_allegro")
+    m = pin.buildModelFromXML(urdf())
+    d = m.createData()
+    rng = np.random.default_rng(3)
+    for _ in range(10):
+        qv = pa.to_virtual(pa.random_configuration(rng), rng.uniform(-1, 1))
+        # map by joint name: the two models may order joints differently
+        vm = pa.virtual_model
+        q_urdf = np.zeros(m.nq)
+        for j in range(1, vm.njoints):
+            name = vm.names[j]
+            q_urdf[m.joints[m.getJointId(name)].idx_q] = qv[vm.joints[j].idx_q]
+        pin.framesForwardKinematics(m, d, q_urdf)
+        pin.framesForwardKinematics(vm, pa.virtual_data, qv)
+        for frame in ("palm_link", "thumb_tip", "index_tip", "ring_tip", "thumb_contact"):
+            A = pa.virtual_data.oMf[vm.getFrameId(frame)].homogeneous
+            B = d.oMf[m.getFrameId(frame)].homogeneous
+            np.testing.assert_allclose(A, B, atol=1e-12)
+
+
+def test_panda_allegro_has_no_panda_gripper_and_a_virtual_thumb_joint():
+    pa = robots.load("panda_allegro")
+    assert pa.nq == 23 and pa.virtual_model.nq == 24
+    names = {o.name for o in pa.collision_model.geometryObjects}
+    assert not any(n.startswith(("panda_hand", "panda_leftfinger", "panda_rightfinger"))
+                   for n in names)  # fmt: skip
+    assert set(pa.fingertip_geometries) <= names
