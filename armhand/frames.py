@@ -49,13 +49,13 @@ def so3_exp(w: ArrayLike) -> FloatArray:
 def so3_log(R: ArrayLike) -> FloatArray:
     """Rotation vector ``w`` with ``exp([w]x) = R`` and ``|w| <= pi`` (stable near 0 and pi)."""
     R = np.asarray(R, dtype=float)
-    cos_t = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
-    theta = float(np.arccos(cos_t))
     v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    # sin(theta) = |v| / 2 and cos(theta) = (tr R - 1) / 2: atan2 is accurate at every angle.
+    theta = float(np.arctan2(0.5 * np.linalg.norm(v), 0.5 * (np.trace(R) - 1.0)))
     if theta < 1e-6:
         return 0.5 * v
-    if np.pi - theta < 1e-4:
-        # Near pi: R ~ 2 a a^T - I; take the column of R + I with the largest norm.
+    if np.pi - theta < 1e-6:
+        # Near pi: R + I ~ 2 a a^T; take its column of largest norm, signed like v.
         M = R + np.eye(3)
         k = int(np.argmax(np.linalg.norm(M, axis=0)))
         a = M[:, k] / np.linalg.norm(M[:, k])

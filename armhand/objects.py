@@ -40,6 +40,30 @@ class ObjectModel:
         """Axis-aligned (min, max) corners."""
         return self.points.min(axis=0), self.points.max(axis=0)
 
+    def to_coal(self) -> Any:
+        """A coal geometry: the triangle mesh (BVH) or, for a point cloud, its convex hull."""
+        import coal
+
+        if self.faces is not None:
+            bvh = coal.BVHModelOBBRSS()
+            bvh.beginModel(len(self.faces), len(self.points))
+            bvh.addVertices(self.points)
+            bvh.addTriangles(self.faces)
+            bvh.endModel()
+            return bvh
+        from scipy.spatial import ConvexHull
+
+        hull = ConvexHull(self.points)
+        verts = self.points[hull.vertices]
+        index = {int(v): k for k, v in enumerate(hull.vertices)}
+        tris = np.array([[index[int(i)] for i in f] for f in hull.simplices], dtype=np.int64)
+        bvh = coal.BVHModelOBBRSS()
+        bvh.beginModel(len(tris), len(verts))
+        bvh.addVertices(verts)
+        bvh.addTriangles(tris)
+        bvh.endModel()
+        return bvh
+
     def translated(self, offset: NDArray[np.float64]) -> ObjectModel:
         """A copy moved by ``offset``."""
         return ObjectModel(self.name, self.points + np.asarray(offset, float), self.faces)

@@ -8,7 +8,16 @@
   DH tables B.1-B.4.
 """
 
-from robots.arm_hand import ArmHand, Finger, ForwardKinematics
+from robots.arm_hand import ArmHand, Finger, ForwardKinematics, ObjectDistance, object_distances
 from robots.registry import available, describe, load
 
-__all__ = ["ArmHand", "Finger", "ForwardKinematics", "available", "describe", "load"]
+__all__ = [
+    "ArmHand",
+    "Finger",
+    "ForwardKinematics",
+    "ObjectDistance",
+    "object_distances",
+    "available",
+    "describe",
+    "load",
+]

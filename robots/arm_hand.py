@@ -29,7 +29,7 @@ from armhand.errors import InputError
 from armhand.frames import skew
 from armhand.validation import as_array
 
-__all__ = ["Finger", "ArmHand", "ForwardKinematics"]
+__all__ = ["Finger", "ArmHand", "ForwardKinematics", "ObjectDistance", "object_distances"]
 
 FloatArray = NDArray[np.float64]
 
@@ -305,6 +305,16 @@ class ArmHand:
         pin.computeDistances(self.model, self.data, self.collision_model, gdata, qv)
         return float(min(r.min_distance for r in gdata.distanceResults))
 
+    def object_distances(
+        self,
+        q: ArrayLike,
+        geometry: Any,
+        T_object: ArrayLike | None = None,
+        exclude_fingertips: bool = True,
+    ) -> list[ObjectDistance]:
+        """Hand/arm-object distances at ``q`` (see :func:`object_distances`)."""
+        return object_distances(self, q, geometry, T_object, exclude_fingertips)
+
     def geometry_placements(self, q: ArrayLike) -> list[FloatArray]:
         """World poses (4x4) of every collision object at ``q``."""
         import pinocchio as pin
@@ -313,3 +323,52 @@ class ArmHand:
         gdata = pin.GeometryData(self.collision_model)
         pin.updateGeometryPlacements(self.model, self.data, self.collision_model, gdata, qv)
         return [M.homogeneous.copy() for M in gdata.oMg]
+
+
+@dataclass
+class ObjectDistance:
+    """Distance from one robot collision object to an object (negative: penetration depth)."""
+
+    geometry: str
+    distance: float
+    point_robot: FloatArray
+    point_object: FloatArray
+
+
+def object_distances(
+    robot: ArmHand,
+    q: ArrayLike,
+    geometry: Any,
+    T_object: ArrayLike | None = None,
+    exclude_fingertips: bool = True,
+) -> list[ObjectDistance]:
+    """Distances (coal) from every robot collision object to ``geometry`` at ``T_object``.
+
+    Args:
+        robot: the arm-hand system.
+        q: its configuration.
+        geometry: a coal collision geometry (e.g. from :meth:`armhand.objects.ObjectModel.to_coal`).
+        T_object: 4x4 pose of the object in the base frame (identity: the geometry is in base
+            coordinates already).
+        exclude_fingertips: skip the fingertip pads (the intended contacts).
+
+    Returns:
+        One :class:`ObjectDistance` per robot geometry, in the collision model's order.
+    """
+    import coal
+
+    placements = robot.geometry_placements(q)
+    To = np.eye(4) if T_object is None else as_array("T_object", T_object, (4, 4))
+    tf_o = coal.Transform3s(To[:3, :3], To[:3, 3])
+    skip = set(robot.fingertip_geometries) if exclude_fingertips else set()
+    req = coal.DistanceRequest()
+    out = []
+    for obj, M in zip(robot.collision_model.geometryObjects, placements):
+        if obj.name in skip:
+            continue
+        res = coal.DistanceResult()
+        d = coal.distance(obj.geometry, coal.Transform3s(M[:3, :3], M[:3, 3]), geometry, tf_o,
+                          req, res)  # fmt: skip
+        out.append(ObjectDistance(str(obj.name), float(d), np.array(res.getNearestPoint1()),
+                                  np.array(res.getNearestPoint2())))  # fmt: skip
+    return out

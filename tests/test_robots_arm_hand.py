@@ -140,3 +140,44 @@ def test_panda_allegro_has_no_panda_gripper_and_a_virtual_thumb_joint():
     assert not any(n.startswith(("panda_hand", "panda_leftfinger", "panda_rightfinger"))
                    for n in names)  # fmt: skip
     assert set(pa.fingertip_geometries) <= names
+
+
+def test_object_distances_match_sphere_geometry(robot):
+    """A sphere object: the pad distance is |p_tip - c| - r_pad - r; excluded pads are skipped."""
+    import coal
+
+    fk = robot.forward_kinematics(robot.q_home)
+    c = fk.positions[0] + 0.05 * fk.normals[0]  # 5 cm in front of the thumb pad
+    ball = coal.Sphere(0.02)
+    T = np.eye(4)
+    T[:3, 3] = c
+    all_d = {d.geometry: d for d in robot.object_distances(robot.q_home, ball, T, False)}
+    pad = robot.fingertip_geometries[0]
+    gobj = next(o for o in robot.collision_model.geometryObjects if o.name == pad)
+    centre = robot.geometry_placements(robot.q_home)[
+        [o.name for o in robot.collision_model.geometryObjects].index(pad)
+    ][:3, 3]
+    expected = np.linalg.norm(centre - c) - gobj.geometry.radius - 0.02
+    assert all_d[pad].distance == pytest.approx(expected, abs=1e-9)
+    np.testing.assert_allclose(np.linalg.norm(all_d[pad].point_object - c), 0.02, atol=1e-9)
+    kept = {d.geometry for d in robot.object_distances(robot.q_home, ball, T)}
+    assert pad not in kept and len(kept) == len(all_d) - len(robot.fingertip_geometries)
+
+
+def test_object_mesh_to_coal_distance(tmp_path):
+    import trimesh
+
+    from armhand.objects import load_object
+
+    kb = robots.load("kuka_barrett")
+    trimesh.creation.box(extents=[0.1, 0.1, 0.1]).export(tmp_path / "b.stl")
+    obj = load_object(tmp_path / "b.stl")
+    fk = kb.forward_kinematics(kb.q_home)
+    moved = obj.translated(fk.palm[:3, 3] + [0, 0, -0.5])  # well below the palm
+    ds = kb.object_distances(kb.q_home, moved.to_coal())
+    assert min(d.distance for d in ds) > 0.1
+    pts = load_object(tmp_path / "b.stl")  # point-cloud path: convex hull of the vertices
+    pts.faces = None
+    hull = pts.translated(fk.palm[:3, 3] + [0, 0, -0.5]).to_coal()
+    d2 = kb.object_distances(kb.q_home, hull)
+    np.testing.assert_allclose([d.distance for d in d2], [d.distance for d in ds], atol=1e-6)
