@@ -29,6 +29,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "quality.cli",
     "calib.cli",
     "armhand.bench",
+    "armhand.demo",
 )
 
 _NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)

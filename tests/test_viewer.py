@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
 import tempfile
@@ -75,9 +76,13 @@ def test_robot_animation_is_recorded():
 
 
 @pytest.mark.browser
-@pytest.mark.skipif(CHROMIUM is None, reason="headless Chromium is not installed")
 def test_kuka_barrett_scene_renders_in_headless_chromium(tmp_path):
     from robots.cli import build_scene
+
+    if CHROMIUM is None:
+        if os.environ.get("ARMHAND_REQUIRE_BROWSER"):
+            pytest.fail("ARMHAND_REQUIRE_BROWSER is set but no chromium is installed")
+        pytest.skip("headless Chromium is not installed (Debian package `chromium`)")
 
     kb = robots.load("kuka_barrett")
     scene = build_scene(kb, kb.q_home)
