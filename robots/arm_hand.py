@@ -280,6 +280,32 @@ class ArmHand:
         k = self.virtual_model.joints[self.virtual_joint_id].idx_q
         return np.concatenate([x[:k], x[k + 1 :]]), float(x[k])
 
+    def virtual_frame_pose(self, q_virtual: ArrayLike, frame: str) -> FloatArray:
+        """4x4 pose of ``frame`` in ``virtual_model`` at ``q_virtual`` (nq + 1 values)."""
+        import pinocchio as pin
+
+        x = as_array("q_virtual", q_virtual, (self.virtual_model.nq,))
+        fid = self._frame_id(self.virtual_model, frame)
+        pin.framesForwardKinematics(self.virtual_model, self.virtual_data, x)
+        return self.virtual_data.oMf[fid].homogeneous.copy()
+
+    def virtual_frame_jacobian(self, q_virtual: ArrayLike, frame: str) -> FloatArray:
+        """6 x (nv + 1) LOCAL_WORLD_ALIGNED Jacobian of ``frame`` in ``virtual_model``.
+
+        For the closed arm-thumb chain (IK-TFCC, (4.22)-(4.24)) use ``frame =
+        self.contact_frame``: its column of the virtual joint is the rotation about the thumb's
+        contact normal.
+        """
+        import pinocchio as pin
+
+        x = as_array("q_virtual", q_virtual, (self.virtual_model.nq,))
+        fid = self._frame_id(self.virtual_model, frame)
+        return np.array(
+            pin.computeFrameJacobian(
+                self.virtual_model, self.virtual_data, x, fid, pin.LOCAL_WORLD_ALIGNED
+            )
+        )
+
     # ---------------------------------------------------------------------------- collisions
     def self_collisions(self, q: ArrayLike) -> list[tuple[str, str]]:
         """Pairs of collision objects in contact at ``q`` (after the disabled pairs)."""

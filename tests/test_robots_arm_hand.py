@@ -181,3 +181,21 @@ def test_object_mesh_to_coal_distance(tmp_path):
     hull = pts.translated(fk.palm[:3, 3] + [0, 0, -0.5]).to_coal()
     d2 = kb.object_distances(kb.q_home, hull)
     np.testing.assert_allclose([d.distance for d in d2], [d.distance for d in ds], atol=1e-6)
+
+
+def test_virtual_contact_jacobian_matches_finite_differences(robot):
+    from armhand.frames import so3_log
+
+    rng = np.random.default_rng(5)
+    x = robot.to_virtual(robot.random_configuration(rng), 0.4)
+    f = robot.contact_frame
+    J = robot.virtual_frame_jacobian(x, f)
+    T0 = robot.virtual_frame_pose(x, f)
+    np.testing.assert_allclose(J[:3], _fd(lambda y: robot.virtual_frame_pose(y, f)[:3, 3], x),
+                               atol=1e-8)  # fmt: skip
+    rot = _fd(lambda y: so3_log(robot.virtual_frame_pose(y, f)[:3, :3] @ T0[:3, :3].T), x)
+    np.testing.assert_allclose(J[3:], rot, atol=1e-7)
+    k = robot.virtual_model.joints[robot.virtual_joint_id].idx_v
+    n = robot.fingertip_normals(robot.from_virtual(x)[0])[0]
+    np.testing.assert_allclose(J[3:, k], n, atol=1e-12)  # virtual joint turns about the normal
+    np.testing.assert_allclose(J[:3, k], 0.0, atol=1e-12)  # and does not move the contact

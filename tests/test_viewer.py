@@ -92,3 +92,13 @@ def test_kuka_barrett_scene_renders_in_headless_chromium(tmp_path):
     screenshot(empty, tmp_path / "empty.png")
     assert orange_pixels(tmp_path / "empty.png") == 0
     assert orange_pixels(tmp_path / "kb.png") > 2000  # the KUKA's orange links are on screen
+
+
+def test_live_scene_starts_a_server_and_streams(capsys):
+    s = Scene(live=True)
+    try:
+        assert s.url is not None and s.url.startswith("http://127.0.0.1:")
+        s.add_points("p", np.zeros((3, 3)))  # goes through the zmq server without blocking
+        assert s._window.commands()
+    finally:
+        s.close()
