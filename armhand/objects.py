@@ -42,27 +42,14 @@ class ObjectModel:
 
     def to_coal(self) -> Any:
         """A coal geometry: the triangle mesh (BVH) or, for a point cloud, its convex hull."""
-        import coal
-
         if self.faces is not None:
-            bvh = coal.BVHModelOBBRSS()
-            bvh.beginModel(len(self.faces), len(self.points))
-            bvh.addVertices(self.points)
-            bvh.addTriangles(self.faces)
-            bvh.endModel()
-            return bvh
+            return _bvh(self.points, self.faces)
         from scipy.spatial import ConvexHull
 
         hull = ConvexHull(self.points)
-        verts = self.points[hull.vertices]
         index = {int(v): k for k, v in enumerate(hull.vertices)}
         tris = np.array([[index[int(i)] for i in f] for f in hull.simplices], dtype=np.int64)
-        bvh = coal.BVHModelOBBRSS()
-        bvh.beginModel(len(tris), len(verts))
-        bvh.addVertices(verts)
-        bvh.addTriangles(tris)
-        bvh.endModel()
-        return bvh
+        return _bvh(self.points[hull.vertices], tris)
 
     def translated(self, offset: NDArray[np.float64]) -> ObjectModel:
         """A copy moved by ``offset``."""
@@ -73,6 +60,17 @@ class ObjectModel:
         lo, hi = self.bounds
         centre = (lo + hi) / 2
         return self.translated(np.array([xy[0] - centre[0], xy[1] - centre[1], z - lo[2]]))
+
+
+def _bvh(vertices: NDArray[np.float64], triangles: NDArray[np.int64]) -> Any:
+    import coal
+
+    bvh = coal.BVHModelOBBRSS()
+    bvh.beginModel(len(triangles), len(vertices))
+    bvh.addVertices(vertices)
+    bvh.addTriangles(triangles)
+    bvh.endModel()
+    return bvh
 
 
 def load_object(path: str | os.PathLike[str]) -> ObjectModel:
