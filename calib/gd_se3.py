@@ -109,6 +109,9 @@ def gd_se3(
     while True:
         Bl = (B - p) @ R  # rows R^T (b_i - p): the base points in the current camera estimate
         r = C - Bl  # top 3 entries of C_i - T^-1 B_i (the 4th is 0)
+        if not float(np.abs(r).max()) < 1e50:
+            status = "diverged"
+            break
         if record_history:
             hist["cost"].append(float(np.einsum("ij,ij->", r, r)) / n)
         if k >= max_iter:

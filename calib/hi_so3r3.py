@@ -53,6 +53,9 @@ from calib.result import Registration
 
 __all__ = ["hi_so3r3", "hi_gains"]
 
+#: Residuals above this (metres) mean the iteration has diverged.
+_DIVERGED = 1e50
+
 FloatArray = NDArray[np.float64]
 
 
@@ -127,6 +130,9 @@ def hi_so3r3(
     eye = np.eye(3)
     while True:
         e = B - C @ R.T - p  # (2.20)
+        if not float(np.abs(e).max()) < _DIVERGED:
+            status = "diverged"  # gains far above (2.30)/(2.35): keep the last finite iterate
+            break
         if record_history:
             hist["cost"].append(float(np.einsum("ij,ij->", e, e)) / n)
         if k >= max_iter:

@@ -160,7 +160,6 @@ def test_hi_gains_table_2_1() -> None:
     assert abs(ap * len(B) - 0.9) < 1e-15
 
 
-@pytest.mark.filterwarnings("ignore::RuntimeWarning")  # the divergent run overflows on purpose
 def test_hi_caps_return_unconverged() -> None:
     C, B, _ = point_scene(0, noise_m=1e-3)
     r = hi_so3r3(C, B, init="random", rng=0, max_iter=3, tol=1e-15)
