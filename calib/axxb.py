@@ -172,7 +172,7 @@ def daniilidis(A: Sequence[FloatArray], B: Sequence[FloatArray]) -> FloatArray:
         S[3:, 4] = av - bv
         S[3:, 5:8] = skew(av + bv)
         blocks.append(S)
-    _, _, Vt = np.linalg.svd(np.vstack(blocks))
+    _, _, Vt = np.linalg.svd(np.vstack(blocks), full_matrices=False)
     v7, v8 = Vt[6], Vt[7]
     u1, w1 = v7[:4], v7[4:]
     u2, w2 = v8[:4], v8[4:]

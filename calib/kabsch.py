@@ -19,7 +19,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from calib.point_pairs import PointPairs
+from armhand.errors import InputError
+from calib.point_pairs import RANK_TOL, PointPairs, check_spread
 from calib.result import Registration
 
 __all__ = ["kabsch", "kabsch_rt"]
@@ -44,13 +45,19 @@ def kabsch_rt(
         mc = w @ camera
         mb = w @ base
         H = ((camera - mc) * w[:, None]).T @ (base - mb)
-    U, _, Vt = np.linalg.svd(H)
+    R, _ = _rotation_from_cross_covariance(H)
+    return R, mb - R @ mc
+
+
+def _rotation_from_cross_covariance(H: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``R = V diag(1, 1, det(V U^T)) U^T`` from ``H = U S V^T``; also returns ``S``."""
+    U, sv, Vt = np.linalg.svd(H)
     R = Vt.T @ U.T
     if np.linalg.det(R) < 0:  # reflection fix: flip the axis of the smallest singular value
         Vt = Vt.copy()
         Vt[2] *= -1.0
         R = Vt.T @ U.T
-    return R, mb - R @ mc
+    return R, sv
 
 
 def kabsch(camera: Any, base: Any, weights: Any = None) -> Registration:
@@ -69,7 +76,21 @@ def kabsch(camera: Any, base: Any, weights: Any = None) -> Registration:
         InputError: too few, mismatched, non-finite, collinear or coincident points.
     """
     t0 = time.perf_counter()
-    pairs = PointPairs.make(camera, base, weights)
-    R, t = kabsch_rt(pairs.camera, pairs.base, pairs.weights)
+    pairs = PointPairs.make(camera, base, weights, check_rank=False)
+    C, B, w = pairs.camera, pairs.base, pairs.weights
+    if w is None:
+        mc, mb = C.mean(axis=0), B.mean(axis=0)
+        H = (C - mc).T @ (B - mb)
+    else:
+        wn = w / w.sum()
+        mc, mb = wn @ C, wn @ B
+        H = ((C - mc) * wn[:, None]).T @ (B - mb)
+    R, sv = _rotation_from_cross_covariance(H)
+    if not sv[1] > RANK_TOL**2 * sv[0]:
+        # rank(H) < 2: one set is collinear/coincident (named), or the sets are unrelated
+        check_spread("camera", C, w)
+        check_spread("base", B, w)
+        raise InputError("base", "cross-covariance with camera is rank-deficient")
+    t = mb - R @ mc
     rms = float(np.sqrt(pairs.cost(R, t)))
     return Registration(R, t, rms, 0, time.perf_counter() - t0, True, "kabsch", "closed_form", {})
