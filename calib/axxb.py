@@ -13,10 +13,10 @@ part is :math:`R_A R_X = R_X R_B`, the translation part :math:`(R_A - I) t_X = R
 * **Horaud** (Horaud & Dornaika 1995): unit quaternions, :math:`q_A q_X = q_X q_B`, i.e.
   :math:`(L(q_A) - R(q_B)) q_X = 0`; :math:`q_X` is the eigenvector of the smallest eigenvalue of
   :math:`\sum (L - R)^\top (L - R)`.
-* **Andreff** (Andreff, Horaud & Espiau 2001): the linear system in ``[vec R_X; t_X]``
-  :math:`(I_3 \otimes R_A - R_B^\top \otimes I_3)\operatorname{vec} R_X = 0`,
-  :math:`(R_A - I) t_X - (t_B^\top \otimes I_3)\operatorname{vec} R_X = -t_A` solved simultaneously
-  in least squares; :math:`R_X` is then normalised (:math:`\det^{-1/3}`) and projected onto SO(3).
+* **Andreff** (Andreff, Horaud & Espiau 2001): the linear system in ``[vec R_X; t_X]`` :math:`(I_3
+  \otimes R_A - R_B^\top \otimes I_3)\operatorname{vec} R_X = 0`, :math:`(R_A - I) t_X - (t_B^\top
+  \otimes I_3)\operatorname{vec} R_X = -t_A` solved simultaneously in least squares; :math:`R_X` is
+  then normalised (:math:`\det^{-1/3}`) and projected onto SO(3).
 * **Daniilidis** (1999): dual quaternions :math:`\check q = q + \epsilon q'`; each motion gives six
   rows :math:`[[a - b, [a + b]_\times, 0, 0], [a' - b', [a' + b']_\times, a - b, [a + b]_\times]]`
   (vector parts); the two right singular vectors of the smallest singular values span the solution,

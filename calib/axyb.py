@@ -2,28 +2,22 @@ r"""Robot-world / hand-eye AX=YB solvers: Shah (2013) and Li, Wang & Wu (2010).
 
 A fixed target gives :math:`G_i\, {}^G_C T\, T_i = {}^B_W T` (gripper pose :math:`G_i`, target pose
 :math:`T_i` in the camera). Written as :math:`A_i X = Y B_i` with :math:`A_i = T_i`
-(``target_in_camera``), :math:`B_i = G_i^{-1}` (``base_in_gripper``), the unknowns are
-:math:`X = ({}^B_W T)^{-1}` (``base_in_target``) and :math:`Y = ({}^G_C T)^{-1}`
-(``gripper_in_camera``);
-this is the form of OpenCV's ``calibrateRobotWorldHandEye``, so the least-squares residuals (and
-results) coincide with it. Rotation: :math:`R_{A} R_X = R_Y R_{B}`; translation:
-:math:`R_A t_X - t_Y = R_Y t_B - t_A`. :func:`calibrate_axyb` returns ``camera_in_gripper`` and
-``target_in_base``.
+(``target_in_camera``), :math:`B_i = G_i^{-1}` (``base_in_gripper``), the unknowns are :math:`X =
+({}^B_W T)^{-1}` (``base_in_target``) and :math:`Y = ({}^G_C T)^{-1}` (``gripper_in_camera``); this
+is the form of OpenCV's ``calibrateRobotWorldHandEye``, so the least-squares residuals (and results)
+coincide with it. Rotation: :math:`R_{A} R_X = R_Y R_{B}`; translation: :math:`R_A t_X - t_Y = R_Y
+t_B - t_A`. :func:`calibrate_axyb` returns ``camera_in_gripper`` and ``target_in_base``.
 
-* **Shah**: :math:`R_{A_i} R_X R_{B_i}^\top = R_Y` gives
-  :math:`K = \sum_i R_{B_i} \otimes R_{A_i}` with :math:`K \operatorname{vec} R_X = m
-  \operatorname{vec} R_Y`;
-  the leading singular pair of :math:`K` gives :math:`\operatorname{vec} R_Y \propto u_1`,
-  :math:`\operatorname{vec} R_X \propto v_1`, scaled by :math:`\det^{-1/3}` and projected onto
-  SO(3);
-  then :math:`[R_A, -I][t_X; t_Y] = R_Y t_B - t_A` in least squares.
-* **Li**: one linear least-squares system in :math:`[\operatorname{vec} R_X; \operatorname{vec}
-  R_Y; t_X; t_Y]`
-  (24 unknowns, 12 rows per pose):
-  :math:`(I \otimes R_A)\operatorname{vec} R_X - (R_B^\top \otimes I)\operatorname{vec} R_Y = 0`,
-  :math:`R_A t_X - t_Y - (t_B^\top \otimes I)\operatorname{vec} R_Y = -t_A`; rotations normalised
-  and
-  projected onto SO(3), then the translations re-solved with the rotations fixed.
+* **Shah**: :math:`R_{A_i} R_X R_{B_i}^\top = R_Y` gives :math:`K = \sum_i R_{B_i} \otimes R_{A_i}`
+  with :math:`K \operatorname{vec} R_X = m \operatorname{vec} R_Y`; the leading singular pair of
+  :math:`K` gives :math:`\operatorname{vec} R_Y \propto u_1`, :math:`\operatorname{vec} R_X \propto
+  v_1`, scaled by :math:`\det^{-1/3}` and projected onto SO(3); then :math:`[R_A, -I][t_X; t_Y] =
+  R_Y t_B - t_A` in least squares.
+* **Li**: one linear least-squares system in :math:`[\operatorname{vec} R_X; \operatorname{vec} R_Y;
+  t_X; t_Y]` (24 unknowns, 12 rows per pose): :math:`(I \otimes R_A)\operatorname{vec} R_X -
+  (R_B^\top \otimes I)\operatorname{vec} R_Y = 0`, :math:`R_A t_X - t_Y - (t_B^\top \otimes
+  I)\operatorname{vec} R_Y = -t_A`; rotations normalised and projected onto SO(3); the translations
+  are kept from the same solve (as OpenCV; they are biased on noisy data).
 """
 
 from __future__ import annotations

@@ -1,11 +1,9 @@
-"""The thesis' stopping test on the last three iterations (Alg. 2.1 lines 5-13, Alg. 2.2 lines
-3-10).
+"""The thesis' stopping test on the last three iterations (Alg. 2.1 l. 5-13, Alg. 2.2 l. 3-10).
 
-At iteration ``k`` the mean change of the rotation (as the quaternion angle
-``acos(q_j . q_{j+1} / (|q_j| |q_{j+1}|))``) and of the translation ``|p_j - p_{j+1}|`` over the
-last
-three steps ``j = k-3 .. k-1`` (over the ``k`` steps available while ``0 < k < 3``) are ``dR`` and
-``dp``; the solver stops when both are below the tolerance ``sigma``.
+At iteration ``k`` the mean change of the rotation (as the quaternion angle ``acos(q_j . q_{j+1} /
+(|q_j| |q_{j+1}|))``) and of the translation ``|p_j - p_{j+1}|`` over the last three steps ``j = k-3
+.. k-1`` (over the ``k`` steps available while ``0 < k < 3``) are ``dR`` and ``dp``; the solver
+stops when both are below the tolerance ``sigma``.
 """
 
 from __future__ import annotations

@@ -1,19 +1,18 @@
 r"""Rigid Coherent Point Drift (Myronenko & Song 2010): registration without correspondences.
 
 The camera points :math:`y_m` are the centroids of a Gaussian mixture moved by :math:`T(y) = R y +
-t`
-and the base points :math:`x_n` are its data. EM: the E-step posteriors
+t` and the base points :math:`x_n` are its data. EM: the E-step posteriors
 
 .. math:: P_{mn} = \frac{\exp(-\|x_n - T(y_m)\|^2 / 2\sigma^2)}
           {\sum_k \exp(-\|x_n - T(y_k)\|^2 / 2\sigma^2) +
           (2\pi\sigma^2)^{3/2}\frac{w}{1-w}\frac{M}{N}},
 
 then with :math:`N_P = \mathbf 1^\top P \mathbf 1`, :math:`\mu_x = X^\top P^\top \mathbf 1 / N_P`,
-:math:`\mu_y = Y^\top P \mathbf 1 / N_P`, :math:`\hat X = X - \mathbf 1\mu_x^\top`,
-:math:`\hat Y = Y - \mathbf 1\mu_y^\top`, :math:`A = \hat X^\top P^\top \hat Y = U S V^\top`:
-:math:`R = U \operatorname{diag}(1, 1, \det(U V^\top)) V^\top`, :math:`t = \mu_x - R\mu_y` and
-:math:`\sigma^2 = \sum_{mn} P_{mn}\|x_n - T(y_m)\|^2 / (3 N_P)`. No scale (rigid hand-eye).
-The stop is the thesis' three-iteration test on :math:`(R, t)`.
+:math:`\mu_y = Y^\top P \mathbf 1 / N_P`, :math:`\hat X = X - \mathbf 1\mu_x^\top`, :math:`\hat Y =
+Y - \mathbf 1\mu_y^\top`, :math:`A = \hat X^\top P^\top \hat Y = U S V^\top`: :math:`R = U
+\operatorname{diag}(1, 1, \det(U V^\top)) V^\top`, :math:`t = \mu_x - R\mu_y` and :math:`\sigma^2 =
+\sum_{mn} P_{mn}\|x_n - T(y_m)\|^2 / (3 N_P)`. No scale (rigid hand-eye). The stop is the thesis'
+three-iteration test on :math:`(R, t)`.
 """
 
 from __future__ import annotations

@@ -7,13 +7,23 @@ right-invariant gradient (2.17) is :math:`\operatorname{grad} f = \hat T\, \math
 
 and :math:`\mathbb P` the projection (2.14) onto se(3) (skew part of the 3x3 block, the top-right
 column, zero last row). The update (2.18) is
-:math:`\hat T_{k+1} = \hat T_k \exp(-\alpha\, \hat T_k^{-1} \operatorname{grad} f) = \hat T_k
-\exp(-\alpha \mathbb P(U))`
-with AdaDelta's scalar rate (2.19): :math:`E[g^2] \leftarrow \rho E[g^2] + (1-\rho) g^2`,
+:math:`\hat T_{k+1} = \hat T_k \exp(-\alpha\, \hat T_k^{-1} \operatorname{grad} f)
+= \hat T_k \exp(-\alpha\, \mathbb P(U))`, with AdaDelta's scalar rate (2.19):
+:math:`E[g^2] \leftarrow \rho E[g^2] + (1-\rho) g^2`,
 :math:`\alpha = \sqrt{(E[\Delta x^2] + \tau)/(E[g^2] + \tau)}`,
-:math:`E[\Delta x^2] \leftarrow \rho E[\Delta x^2] + (1-\rho)(\alpha g)^2` where
+:math:`E[\Delta x^2] \leftarrow \rho E[\Delta x^2] + (1-\rho)(\alpha g)^2`, where
 :math:`g = \|\operatorname{grad} f\|_F` (Alg. 2.1 lines 20-21). The thesis gives no values for
-:math:`\rho, \tau`; the defaults are AdaDelta's (Zeiler 2012: 0.95, 1e-6).
+:math:`\rho, \tau`; the defaults are AdaDelta's (Zeiler 2012: 0.95 and 1e-6).
+
+**Step cap (a deviation, needed for convergence).** As both AdaDelta accumulators decay near the
+optimum, :math:`\alpha \to 1`. Near the optimum the twist :math:`\xi` of the error evolves as
+:math:`\xi \leftarrow (I - \alpha D H)\xi` with :math:`H = \frac{2}{n}\sum_i J_i^\top J_i`,
+:math:`J_i = [-[c_i]_\times, I]` and :math:`D = \operatorname{diag}(\tfrac12 I, I)` (the
+Frobenius metric (2.10) counts a rotation twice), which is stable only for
+:math:`\alpha < 2/L`, :math:`L = \lambda_{max}(D^{1/2} H D^{1/2}) > 2`. Run as printed, Alg. 2.1
+then settles into a limit cycle (checked: a board at 0.5 m stalls at 247 mm RMS after 1e6
+iterations). The rate is therefore capped at :math:`1/L` (:func:`gd_step_cap`; ``alpha_max``;
+``float("inf")`` runs the printed algorithm).
 """
 
 from __future__ import annotations

@@ -1,23 +1,20 @@
 r"""Hand-eye calibration from point sets (Section 2.2): eye-in-hand (2.4, 2.7) and eye-to-hand.
 
 *Eye-to-hand* (a fixed camera): the unknown is ``camera_in_base`` itself, the registration
-(2.5)-(2.6)
-of camera points to base points.
+(2.5)-(2.6) of camera points to base points.
 
 *Eye-in-hand* (camera on the gripper): at pose ``i`` the gripper is at :math:`G_i`
-(``gripper_in_base``,
-from kinematics), the camera sees points :math:`c_{ij}` whose base coordinates :math:`b_{ij}` are
-known (corners touched by the robot). The per-pose registration gives
+(``gripper_in_base``, from kinematics), the camera sees points :math:`c_{ij}` whose base coordinates
+:math:`b_{ij}` are known (corners touched by the robot). The per-pose registration gives
 :math:`{}^B_C\hat T_i`, and (2.4)/(2.7) :math:`X_i = G_i^{-1}\, {}^B_C\hat T_i`
-(``camera_in_gripper``).
-Two ways to combine poses:
+(``camera_in_gripper``). Two ways to combine poses:
 
 * ``"pooled"`` (default): since :math:`b_{ij} = G_i X c_{ij}` and :math:`G_i` is rigid,
   :math:`\sum_{ij} \|G_i X c_{ij} - b_{ij}\|^2 = \sum_{ij} \|X c_{ij} - G_i^{-1} b_{ij}\|^2`: one
   registration of all :math:`c_{ij}` to all :math:`G_i^{-1} b_{ij}` is the exact least-squares X.
 * ``"mean"`` (the thesis' training: "averaging the results from the training data sets"): the
-  chordal mean of the :math:`X_i` (rotation: projection of :math:`\sum R_i` onto SO(3);
-  translation: the mean).
+  chordal mean of the :math:`X_i` (rotation: projection of :math:`\sum R_i` onto SO(3); translation:
+  the mean).
 """
 
 from __future__ import annotations

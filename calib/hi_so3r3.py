@@ -1,39 +1,37 @@
 r"""HI-SO(3)R3 (Alg. 2.2): the decoupled discrete nonlinear estimator on SO(3) x R^3.
 
 With :math:`e_i = b_i - (\hat R_k c_i + \hat p_k)` (2.20), the centre :math:`\bar b` of the base
-points and the innovations :math:`\Delta_R = \sum_i e_i (b_i - \bar b)^\top` (2.21),
-:math:`\Delta_p = \sum_i e_i` (2.22), one step is (2.23)-(2.24)
+points and the innovations :math:`\Delta_R = \sum_i e_i (b_i - \bar b)^\top` (2.21) and
+:math:`\Delta_p = \sum_i e_i` (2.22), one step is (2.23)-(2.24), with the sign of (2.23)
+corrected (see the erratum below):
 
 .. math::
-    \mathcal R = \exp\big(-\tfrac{\alpha_R}{2}(\Delta_R - \Delta_R^\top)\big), \quad
+    \mathcal R = \exp\big(+\tfrac{\alpha_R}{2}(\Delta_R - \Delta_R^\top)\big), \quad
     \hat R_{k+1} = \mathcal R \hat R_k, \quad
     \hat p_{k+1} = \mathcal R(\hat p_k + \alpha_p \Delta_p - \bar b) + \bar b.
 
 Gains: (2.30) asks :math:`0 < \alpha_R(\operatorname{tr}\mathcal M - \lambda_i) < 1` with
 :math:`\mathcal M = \sum_i (b_i - \bar b)(b_i - \bar b)^\top` (2.27, 2.31), and (2.35)
 :math:`0 < n\alpha_p < 1`; the defaults are Table 2.1's
-:math:`\alpha_R = 1.5 / (\operatorname{tr}\mathcal M - \lambda_{min})`, :math:`\alpha_p = 0.9/n`.
-The stop is the three-iteration test (:mod:`calib.convergence`).
+:math:`\alpha_R = 1.5 / (\operatorname{tr}\mathcal M - \lambda_{min})` and
+:math:`\alpha_p = 0.9/n`. The stop is the three-iteration test (:mod:`calib.convergence`).
+The fixed point (:math:`\Delta_p = 0`, :math:`\Delta_R` symmetric) is the stationary point of
+(2.6), i.e. the closed-form optimum of :mod:`calib.kabsch` (erratum 2).
 
-**Erratum (sign of (2.23)).** With (2.20)-(2.21) as printed, a small error :math:`E = I +
-[\theta]_\times`
-(2.25) gives :math:`\Delta_R - \Delta_R^\top = [(\operatorname{tr}\mathcal M\, I - \mathcal
-M)\theta]_\times`
-and (2.28) becomes :math:`E_{k+1} \approx I + [\theta + \tfrac{\alpha_R}{2}(\operatorname{tr}
-\mathcal M I - \mathcal M)\theta]_\times`: the truth *repels*, and from a random start the printed
-update converges to the 180-degree flip about the eigenvector of :math:`\lambda_{min}(\mathcal M)`
-(checked numerically: noise-free data end 180 degrees off; ReCoDE ends at 36.7 mm RMS instead of
-0.802 mm). The implemented step is therefore
-:math:`\hat R_{k+1} = \exp(+\tfrac{\alpha_R}{2}(\Delta_R - \Delta_R^\top))\hat R_k`, for which
-:math:`E_{k+1} \approx I + [(I - \tfrac{\alpha_R}{2}(\operatorname{tr}\mathcal M I - \mathcal
-M))\theta]_\times`
-contracts whenever :math:`0 < \alpha_R(\operatorname{tr}\mathcal M - \lambda_i) < 4`, which (2.30)
-implies (the same :math:`\mathcal R` is used in (2.24); the translation analysis (2.34) is
-unchanged). ``printed_sign=True`` reproduces the printed update.
-
-Its fixed point
-(:math:`\Delta_p = 0`, :math:`\Delta_R` symmetric) is the stationary point of (2.6), i.e. the
-closed-form optimum of :mod:`calib.kabsch` (erratum 2).
+**Erratum: the sign of (2.23).** With (2.20)-(2.21) as printed, a small rotation error
+:math:`E = I + [\theta]_\times` (2.25) gives
+:math:`\Delta_R - \Delta_R^\top = [(\operatorname{tr}\mathcal M\, I - \mathcal M)\theta]_\times`,
+and the printed update :math:`\mathcal R = \exp(-\tfrac{\alpha_R}{2}(\Delta_R - \Delta_R^\top))`
+turns (2.28) into
+:math:`\theta_{k+1} = (I + \tfrac{\alpha_R}{2}(\operatorname{tr}\mathcal M\, I - \mathcal M))
+\theta_k`: the truth *repels*. From a random start the printed update converges to the
+180-degree flip about the eigenvector of :math:`\lambda_{min}(\mathcal M)` (checked: noise-free
+data end 180 degrees off; the ReCoDE set ends at 36.7 mm RMS instead of 0.802 mm). With the
+``+`` sign, :math:`\theta_{k+1} = (I - \tfrac{\alpha_R}{2}(\operatorname{tr}\mathcal M\, I -
+\mathcal M))\theta_k` contracts whenever
+:math:`0 < \alpha_R(\operatorname{tr}\mathcal M - \lambda_i) < 4`, which (2.30) implies (and the
+measured Fig. 2.9 sweep converges up to a gain scale of 3, not 4, on a near-planar board). The
+translation analysis (2.34) is unchanged. ``printed_sign=True`` runs the update as printed.
 """
 
 from __future__ import annotations

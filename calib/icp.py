@@ -1,11 +1,9 @@
 r"""ICP (Besl & McKay 1992), the point-set baseline of Tables 2.2-2.4, point-to-point.
 
 Each iteration matches every camera point :math:`c_i` to a base point :math:`b_{j(i)}` and replaces
-the
-estimate by the closed-form optimum (:mod:`calib.kabsch`) of (2.6) over those matches:
+the estimate by the closed-form optimum (:mod:`calib.kabsch`) of (2.6) over those matches:
 :math:`(\hat R_{k+1}, \hat p_{k+1}) = \arg\min \sum_i \|R c_i + p - b_{j(i)}\|^2`. Matches are
-either
-*known* (``j(i) = i``, the hand-eye case: one step reaches the optimum) or the *nearest*
+either *known* (``j(i) = i``, the hand-eye case: one step reaches the optimum) or the *nearest*
 neighbour of :math:`\hat R_k c_i + \hat p_k` (``scipy.spatial.cKDTree``). The stop is the thesis'
 three-iteration test (:mod:`calib.convergence`), tolerance 1e-4 and cap 1e4 (Table 2.1).
 """

@@ -1,10 +1,9 @@
-r"""Closed-form optimum of (2.6): Kabsch / Horn / Umeyama (thesis erratum 2; the SVD start of Table
-2.4).
+r"""Closed-form optimum of (2.6): Kabsch/Umeyama (erratum 2; the SVD start of Table 2.4).
 
-With weights :math:`w_i \ge 0`, centroids :math:`\bar c = \sum w_i c_i / \sum w_i`,
-:math:`\bar b = \sum w_i b_i / \sum w_i` and the cross-covariance
-:math:`H = \sum_i w_i (c_i - \bar c)(b_i - \bar b)^\top = U S V^\top`, the minimiser of
-:math:`\sum_i w_i \|R c_i + t - b_i\|^2` over :math:`SO(3) \times \mathbb{R}^3` is
+With weights :math:`w_i \ge 0`, centroids :math:`\bar c = \sum w_i c_i / \sum w_i`, :math:`\bar b =
+\sum w_i b_i / \sum w_i` and the cross-covariance :math:`H = \sum_i w_i (c_i - \bar c)(b_i - \bar
+b)^\top = U S V^\top`, the minimiser of :math:`\sum_i w_i \|R c_i + t - b_i\|^2` over :math:`SO(3)
+\times \mathbb{R}^3` is
 
 .. math:: R = V \operatorname{diag}(1, 1, \det(V U^\top)) U^\top, \qquad t = \bar b - R \bar c,
 

@@ -1,5 +1,4 @@
-"""Validated AX=XB / AX=YB input: gripper-in-base and target-in-camera poses, and motion pairs
-(2.1)."""
+"""Validated AX=XB / AX=YB input: gripper and target poses, and the motion pairs of (2.1)."""
 
 from __future__ import annotations
 
@@ -29,8 +28,7 @@ PARALLEL_TOL = 1e-3
 
 @dataclass(frozen=True)
 class HandEyePoses:
-    """``m >= 3`` synchronised poses: ``gripper_in_base[i]`` (kinematics) and
-    ``target_in_camera[i]``.
+    """``m >= 3`` synchronised poses: ``gripper_in_base[i]`` and ``target_in_camera[i]``.
 
     Attributes:
         gripper_in_base: 4x4 poses :math:`{}^B_G T_i` (the thesis' :math:`A_i` before (2.1)).
@@ -85,8 +83,7 @@ class HandEyePoses:
         )
 
     def motions(self, pairing: str = "all") -> tuple[list[FloatArray], list[FloatArray]]:
-        """Relative motions ``(A, B)`` of (2.1): ``A = G_j^-1 G_i``, ``B = T_j T_i^-1``, ``A X = X
-        B``.
+        """Relative motions of (2.1): ``A = G_j^-1 G_i``, ``B = T_j T_i^-1``, ``A X = X B``.
 
         Args:
             pairing: ``"all"`` pairs i < j, or ``"consecutive"``.

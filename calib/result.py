@@ -28,7 +28,7 @@ class Registration:
         time_s: wall time of the solve, seconds.
         converged: whether the stopping test passed (``False`` when a cap stopped the solver).
         method: the solver's name (``"kabsch"``, ``"hi_so3r3"``, ``"gd_se3"``, ``"icp"``,
-        ``"cpd"``).
+            ``"cpd"``).
         status: ``"converged"``, ``"max_iterations"``, ``"max_time"``, ``"diverged"`` (the
             iterate overflowed; the last finite one is returned) or ``"closed_form"``.
         history: per-iteration records for convergence plots (Figs. 2.7-2.8): ``"cost"`` (2.6),

@@ -1,15 +1,14 @@
 r"""A synthetic eye-in-hand experiment like Section 2.5: stereo camera, touched board, 100 views.
 
 * A 9 x 6 board (54 corners like the thesis') lies fixed in the base frame (``target_in_base``).
-* The robot *touches* each corner once: the base points are the true corners plus isotropic
-  encoder noise ``touch_noise_m`` (the thesis' :math:`\{{}^B P\}`, Fig. 2.3a).
+* The robot *touches* each corner once: the base points are the true corners plus isotropic encoder
+  noise ``touch_noise_m`` (the thesis' :math:`\{{}^B P\}`, Fig. 2.3a).
 * ``n_views`` camera poses look at the board from 0.35-0.7 m with random roll; the gripper pose is
   ``G_i = camera_in_base_i X^-1`` with the true ``X = camera_in_gripper``; the *recorded* G_i carry
   encoder noise (``gripper_rot_noise_rad``, ``gripper_trans_noise_m``).
 * The stereo camera triangulates each corner (the thesis' :math:`\{{}^C P\}`) with noise that grows
-  with depth: lateral :math:`\sigma_{xy} = z\sigma_{px}/f`, depth
-  :math:`\sigma_z = z^2 \sqrt 2 \sigma_{px} / (f b)` (disparity noise), focal ``focal_px``,
-  baseline ``baseline_m``.
+  with depth: lateral :math:`\sigma_{xy} = z\sigma_{px}/f`, depth :math:`\sigma_z = z^2 \sqrt 2
+  \sigma_{px} / (f b)` (disparity noise), focal ``focal_px``, baseline ``baseline_m``.
 * ``target_in_camera`` (the AX=XB input :math:`B_i`) is the board model fitted to the noisy corners.
 * The views are split 70/30 into training and validation (``train``, ``val``).
 """

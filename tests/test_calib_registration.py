@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from armhand.errors import InputError
@@ -310,3 +310,22 @@ def test_bad_options() -> None:
         icp(C, B, correspondence="guess")
     with pytest.raises(InputError, match="^weights:"):
         kabsch(C, B, weights=-np.ones(len(C)))
+
+
+@settings(max_examples=15)
+@given(seeds, st.floats(0.0, 3e-3))
+def test_hi_equivariant_and_optimal_on_random_scenes(seed: int, noise: float) -> None:
+    """HI-SO(3)R3 from a random start reaches the closed-form optimum, and moving the base frame by
+    M and the camera frame by N moves its result to M T N^-1."""
+    rng = np.random.default_rng(seed)
+    C, B, _ = point_scene(seed, noise_m=noise)
+    M = make_transform(random_rotation(rng), rng.normal(size=3))
+    N = make_transform(random_rotation(rng), rng.normal(size=3))
+    a = hi_so3r3(C, B, init="random", rng=seed, tol=1e-12)
+    b = hi_so3r3(
+        transform_points(N, C), transform_points(M, B), init="random", rng=seed + 1, tol=1e-12
+    )
+    ref = kabsch(C, B)
+    assert a.converged and b.converged
+    assert abs(a.cost - ref.cost) <= 1e-9 * ref.cost + 1e-24
+    assert np.allclose(b.transform, M @ a.transform @ invert_transform(N), atol=1e-7)
