@@ -6,7 +6,8 @@ part is :math:`R_A R_X = R_X R_B`, the translation part :math:`(R_A - I) t_X = R
 
 * **Tsai** (Tsai & Lenz 1989): modified Rodrigues vectors :math:`P = 2\sin(\theta/2)\,a`;
   :math:`[P_A + P_B]_\times P' = P_B - P_A` in least squares, :math:`P_X = 2P'/\sqrt{1 + |P'|^2}`,
-  :math:`R_X = (1 - |P_X|^2/2) I + \tfrac12(P_X P_X^\top + \sqrt{4 - |P_X|^2}[P_X]_\times)`.
+  :math:`R_X = (1 - |P_X|^2/2) I + \tfrac12(P_X P_X^\top + \sqrt{4 - |P_X|^2}[P_X]_\times)`;
+  motions rotating 120 degrees or more are left out (as OpenCV does).
 * **Park** (Park & Martin 1994): :math:`\alpha = \log R_A`, :math:`\beta = \log R_B`,
   :math:`\mathcal M = \sum \beta\alpha^\top`, :math:`R_X = (\mathcal M^\top \mathcal M)^{-1/2}
   \mathcal M^\top`.
@@ -78,7 +79,20 @@ def _modified_rodrigues(R: FloatArray) -> FloatArray:
 
 
 def tsai(A: Sequence[FloatArray], B: Sequence[FloatArray]) -> FloatArray:
-    """Tsai-Lenz: ``X`` (4x4) from motions ``A X = X B`` (see the module docstring)."""
+    """Tsai-Lenz: ``X`` (4x4) from motions ``A X = X B`` (see the module docstring).
+
+    Motions whose gripper rotation is 120 degrees or more (``tr R_A <= 0``) are left out of both
+    least-squares systems: there ``P = 2 sin(theta/2) a`` is nearly flat in ``theta`` and the
+    rows ``[P_A + P_B]x`` are badly conditioned. This is also what OpenCV 4.x does (its
+    ``calibrateHandEye`` TSAI result is reproduced to 1e-13 on the ViSP data with this rule).
+    """
+    keep = [k for k, a in enumerate(A) if np.trace(a[:3, :3]) > 0.0]
+    if len(keep) < 2:
+        raise InputError(
+            "motions", f"Tsai needs 2 motions rotating less than 120 degrees, got {len(keep)}"
+        )
+    A = [A[k] for k in keep]
+    B = [B[k] for k in keep]
     rows, rhs = [], []
     for a, b in zip(A, B):
         Pa = _modified_rodrigues(a[:3, :3])

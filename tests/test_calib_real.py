@@ -92,16 +92,17 @@ def test_visp_axxb_agrees_with_opencv(visp: HandEyePoses, method: str) -> None:
     assert np.degrees(er) < 0.06 and et < 0.5e-3
 
 
-def test_visp_tsai_close_to_opencv_and_to_park(visp: HandEyePoses) -> None:
-    """Our Tsai-Lenz differs from OpenCV's by about 0.2 deg / 2 mm on these poses (motions up to
-    168 degrees); it agrees with Park to 0.06 deg / 0.1 mm. Bounds documented, not 0.06 deg."""
+def test_visp_tsai_agrees_with_opencv_and_park(visp: HandEyePoses) -> None:
+    """Tsai with motions of 120 degrees or more left out (the poses include motions up to 168
+    degrees) agrees with OpenCV's TSAI; Tsai and Park then differ by about 0.25 deg on this
+    real data (OpenCV's two differ by the same), so only a loose bound holds between them."""
     cv2 = pytest.importorskip("cv2")
     R, t = cv2.calibrateHandEye(*_cv2_poses(visp), method=cv2.CALIB_HAND_EYE_TSAI)
     X = calibrate_axxb(visp, method="tsai").X
     er, et = transform_error(X, make_transform(R, np.asarray(t).ravel()))
-    assert np.degrees(er) < 0.3 and et < 3e-3
-    er, et = transform_error(X, calibrate_axxb(visp, method="park").X)
     assert np.degrees(er) < 0.06 and et < 0.5e-3
+    er, et = transform_error(X, calibrate_axxb(visp, method="park").X)
+    assert np.degrees(er) < 0.4 and et < 3e-3
 
 
 @pytest.mark.parametrize("method", ["shah", "li"])
