@@ -472,10 +472,14 @@ class Scene:
         """An inline Jupyter view (an iframe holding the static page); return it from a cell."""
         from IPython.display import HTML
 
+        import warnings
+
         doc = _html.escape(self.html(), quote=True)
-        return HTML(
-            f'<iframe srcdoc="{doc}" style="width:100%;height:{height}px;border:none"></iframe>'
-        )
+        with warnings.catch_warnings():  # IPython suggests IFrame, which cannot take a srcdoc
+            warnings.simplefilter("ignore", UserWarning)
+            return HTML(
+                f'<iframe srcdoc="{doc}" style="width:100%;height:{height}px;border:none"></iframe>'
+            )
 
     def close(self) -> None:
         """Stop the live server, if this scene started one."""
