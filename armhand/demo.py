@@ -18,7 +18,7 @@ from typing import Any
 __all__ = ["register", "run_demo", "DEMO_STEPS"]
 
 #: Modules providing ``demo_step() -> dict`` (a summary printed by the demo), in order.
-DEMO_STEPS: tuple[str, ...] = ("robots.demo",)
+DEMO_STEPS: tuple[str, ...] = ("robots.demo", "calib.demo")
 
 
 def run_demo(html: str | None) -> dict[str, Any]:

@@ -470,9 +470,9 @@ class Scene:
 
     def show(self, height: int = 420) -> Any:
         """An inline Jupyter view (an iframe holding the static page); return it from a cell."""
-        from IPython.display import HTML
-
         import warnings
+
+        from IPython.display import HTML
 
         doc = _html.escape(self.html(), quote=True)
         with warnings.catch_warnings():  # IPython suggests IFrame, which cannot take a srcdoc
