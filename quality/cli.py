@@ -1,11 +1,134 @@
-"""Command-line sub-commands of ``quality`` (registered by :mod:`armhand.cli`)."""
+"""``armhand quality``: Q-distance of the grasps in a JSON file (registered by :mod:`armhand.cli`).
+
+Usage::
+
+    armhand quality --grasp FILE --method exact|cbf|qhull [--edges M] [--metric linf|l1] [--json]
+
+``FILE`` holds ``{"mu": 0.5, "gamma": 0.2, "contact": "hard"|"soft", "metric": "linf"|"l1",
+"center": [x, y, z], "grasps": [{"points": [[x, y, z], ...], "normals": [[nx, ny, nz], ...]},
+...]}``
+(a single grasp object without ``"grasps"`` is accepted too; a grasp may override the file-level
+keys). Normals are inward unit normals (the direction the finger pushes), metres. ``--grasp`` also
+accepts the name of a packaged example (``box_grasp``, in ``quality/examples``). Output
+(``--json``): ``{"results": [{"q", "lower", "upper", "force_closure", "time_s"}, ...]}`` in input order; Q in
+newtons per unit normal force, torque about the centre (default: centroid of the contact points).
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+from pathlib import Path
+from typing import Any
 
-__all__ = ["register"]
+from armhand.errors import InputError
+
+__all__ = ["register", "load_grasp_file", "EXAMPLES_DIR"]
+
+#: Packaged example grasp files.
+EXAMPLES_DIR = Path(__file__).resolve().parent / "examples"
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add this package's sub-commands (none yet)."""
+    """Add the ``quality`` sub-command."""
+    p = sub.add_parser(
+        "quality",
+        help="Ferrari-Canny Q-distance of grasps (exact, the thesis' method, or Qhull-m)",
+        description=__doc__.split("Usage::")[0].strip() if __doc__ else None,
+    )
+    p.add_argument("--grasp", required=True, metavar="FILE",
+                   help="grasp JSON file (or a packaged example name: box_grasp)")
+    p.add_argument("--method", default="exact", metavar="exact|cbf|qhull",
+                   help="exact (certified bracket, default), cbf (the thesis' Alg. 3.1, an upper "
+                        "bound) or qhull (Qhull-m: lower = inscribed, upper = circumscribed)")
+    p.add_argument("--edges", default="8", metavar="M", help="pyramid sides for qhull (default 8)")
+    p.add_argument("--metric", default=None, metavar="linf|l1",
+                   help="overrides the file's 'metric' (default linf)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_handler)
+
+
+def _resolve(path_text: str) -> Path:
+    p = Path(path_text)
+    if p.is_file():
+        return p
+    for cand in (EXAMPLES_DIR / path_text, EXAMPLES_DIR / f"{path_text}.json"):
+        if cand.is_file():
+            return cand
+    raise InputError("--grasp", f"{path_text}: file not found")
+
+
+def load_grasp_file(path_text: str) -> tuple[list[Any], str | None]:
+    """Read a grasp file: the grasps (in order) and the file's ``metric`` (or ``None``).
+
+    Raises:
+        InputError: naming ``--grasp`` (unreadable file, malformed JSON) or the offending key.
+    """
+    from quality.grasp import Grasp
+
+    path = _resolve(path_text)
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except json.JSONDecodeError as exc:
+        raise InputError(
+            "--grasp", f"{path}: malformed JSON at line {exc.lineno} column {exc.colno}: {exc.msg}"
+        ) from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError("--grasp", f"{path}: cannot read ({exc})") from None
+    if not isinstance(data, dict):
+        raise InputError("--grasp", f"expected a JSON object, got {type(data).__name__}")
+    defaults = {k: data[k] for k in ("mu", "gamma", "contact", "center") if k in data}
+    metric = data.get("metric")
+    if "grasps" in data:
+        items = data["grasps"]
+        if not isinstance(items, list) or not items:
+            raise InputError("grasps", "expected a non-empty list of grasp objects")
+        grasps = [Grasp.from_dict(g, defaults, f"grasps[{i}]") for i, g in enumerate(items)]
+    else:
+        grasps = [Grasp.from_dict(data, None, "grasp")]
+    return grasps, metric
+
+
+def _handler(args: argparse.Namespace) -> int:
+    from quality.exact import exact_quality
+    from quality.result import Q_UNITS
+    from quality.wrench_set import check_metric
+
+    grasps, file_metric = load_grasp_file(args.grasp)
+    metric = check_metric("--metric" if args.metric is not None else "metric",
+                          args.metric if args.metric is not None else (file_metric or "linf"))
+    method = args.method
+    if method not in ("exact", "cbf", "qhull"):
+        raise InputError("--method", f"expected exact, cbf or qhull, got {method!r}")
+    try:
+        edges = int(args.edges)
+    except ValueError:
+        raise InputError("--edges", f"expected an integer >= 3, got {args.edges!r}") from None
+    if edges < 3:
+        raise InputError("--edges", f"expected an integer >= 3, got {edges}")
+    results = []
+    for g in grasps:
+        if method == "exact":
+            r = exact_quality(g, metric)
+        elif method == "cbf":
+            from quality.cbf import cbf_quality
+
+            if metric != "linf":
+                raise InputError("--metric", "the thesis' method (cbf) is defined for linf only")
+            r = cbf_quality(g, metric)
+        else:
+            from quality.qhull import qhull_quality
+
+            r = qhull_quality(g, edges, metric, variant="both")
+        results.append(r)
+    if args.json:
+        print(json.dumps({"results": [r.to_json() for r in results]}))
+    else:
+        print(f"# method {method}, metric {metric}; Q in {Q_UNITS}")
+        for i, r in enumerate(results):
+            print(
+                f"grasp {i}: Q = {r.q:.6g}  [{r.lower:.6g}, {r.upper:.6g}]  "
+                f"force closure: {'yes' if r.force_closure else 'no'}  "
+                f"({r.status}, {1e3 * r.time_s:.1f} ms)"
+            )
+    return 0

@@ -1,0 +1,148 @@
+"""Exact Ferrari-Canny Q (L-inf and L1, hard and soft finger) with a certified bracket.
+
+``Q = min_{|u| = 1} h(u)`` for the support function ``h`` of the exact coupled grasp wrench set
+``W`` (:mod:`quality.wrench_set`). The algorithm grows an inner polytope ``P = conv(S)`` from
+support points ``S`` of ``W`` (an expanding-polytope scheme in the spirit of Zheng's method [26] of
+Chapter 3; scipy's Qhull does the facet bookkeeping):
+
+1. seed ``S`` with the support points along the 12 coordinate directions ``+-e_k``;
+2. take the facet of ``P`` nearest to the origin (outward unit normal ``u``, plane distance ``b``),
+   evaluate ``h(u)`` and add the support point ``s(u)`` (``batch`` nearest facets per iteration);
+3. since ``P`` is inside ``W``, ``lower = max(0, min b) <= Q``; since ``h(u) >= Q`` for every unit
+   ``u``, ``upper = min`` of every evaluated ``h(u) >= Q``;
+4. stop when ``upper - lower <= rtol * upper + atol``, or at the iteration or time cap.
+
+Qhull is run on the points after a known random joggle of at most ``J = 1e-12 max|S|`` per
+coordinate (more, in steps, if Qhull still reports a precision error); the joggled hull lies within
+``sqrt(6) J`` of ``P``, so ``lower`` is reduced by that margin and stays certified.
+
+When the origin stays outside ``P`` the dual SOCP of
+:func:`quality.force_closure.separating_direction` is solved once: a separating direction certifies
+``Q = 0`` (not force closure); otherwise the expansion continues and must enclose the origin.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.spatial import ConvexHull, QhullError
+
+from quality.force_closure import _rank, separating_direction
+from quality.grasp import Grasp
+from quality.result import QualityResult
+from quality.wrench_set import Metric, WrenchSet, check_metric
+
+__all__ = ["exact_quality", "DEFAULT_RTOL"]
+
+FloatArray = NDArray[np.float64]
+
+#: Default relative gap of the certified bracket.
+DEFAULT_RTOL = 1e-6
+
+#: Relative joggles tried in turn when Qhull reports a precision error.
+_JOGGLES = (1e-12, 1e-10, 1e-8)
+
+_SEEDS = np.vstack([np.eye(6), -np.eye(6)])
+
+
+def exact_quality(
+    grasp: Grasp,
+    metric: Metric | str = "linf",
+    rtol: float = DEFAULT_RTOL,
+    atol: float = 1e-12,
+    max_iter: int = 2000,
+    max_time: float = 5.0,
+    batch: int = 1,
+) -> QualityResult:
+    """Exact Q-distance of ``grasp`` with a certified bracket ``lower <= Q <= upper``.
+
+    Args:
+        grasp: the grasp (points, inward normals, ``mu``, ``gamma``, hard/soft, centre).
+        metric: ``"linf"`` (normal forces <= 1, Minkowski sum 3.8) or ``"l1"`` (3.9).
+        rtol: relative gap at which to stop.
+        atol: absolute gap at which to stop (for Q near zero).
+        max_iter: iteration cap (polytope expansions).
+        max_time: time cap (s); the bracket found so far is returned with status
+            ``"time_limit"``.
+        batch: facets refined per iteration (the nearest ones).
+
+    Returns:
+        A :class:`QualityResult` (``method="exact"``); ``q`` is the bracket's midpoint, or 0 when
+        the grasp is certified not force closure (``status`` ``"rank_deficient"`` or
+        ``"not_force_closure"``, ``weakest_wrench`` then a direction with ``h(u) = 0``).
+    """
+    m = check_metric("metric", metric)
+    t0 = time.perf_counter()
+    ws = WrenchSet(grasp, m)
+
+    def done(
+        q: float, lo: float, up: float, fc: bool, it: int, status: str, u: FloatArray | None
+    ) -> QualityResult:
+        return QualityResult(q, lo, up, fc, it, time.perf_counter() - t0, status, u, "exact", m)
+
+    rank, null_dir = _rank(grasp)
+    if rank < 6:
+        return done(0.0, 0.0, 0.0, False, 0, "rank_deficient", null_dir)
+    h, P = ws.support(_SEEDS)
+    j = int(np.argmin(h))
+    upper, best_u = float(h[j]), _SEEDS[j].copy()
+    if upper <= atol:
+        return done(0.0, 0.0, upper, False, 0, "not_force_closure", best_u)
+    scale = float(np.abs(P).max())
+    rng = np.random.default_rng(12345)
+    jog_level = 0
+    checked_fc = False
+    lower = 0.0
+    status = "max_iter"
+    it = 0
+    n_facets = 0
+    for it in range(1, max_iter + 1):
+        jog = _JOGGLES[jog_level] * scale
+        try:
+            hull = ConvexHull(P + rng.uniform(-jog, jog, size=P.shape), qhull_options="Qt")
+        except QhullError:
+            if jog_level + 1 < len(_JOGGLES):
+                jog_level += 1
+                continue
+            status = "qhull_error"
+            break
+        margin = jog * np.sqrt(6.0)
+        eq = hull.equations
+        off = -eq[:, 6]
+        n_facets = len(off)
+        dmin = float(off.min()) - margin
+        lower = max(0.0, dmin)
+        if dmin > 0 and upper - lower <= rtol * upper + atol:
+            status = "converged"
+            break
+        if dmin <= 0 and not checked_fc and it >= 8:
+            checked_fc = True
+            sep = separating_direction(grasp)
+            if sep is not None:
+                hs = float(ws.value(sep[None])[0])
+                return done(0.0, 0.0, min(upper, hs), False, it, "not_force_closure", sep)
+        if time.perf_counter() - t0 > max_time:
+            status = "time_limit"
+            break
+        kk = min(batch, n_facets)
+        cand = np.argpartition(off, kk - 1)[:kk] if n_facets > kk else np.arange(n_facets)
+        U = eq[cand, :6]
+        hc, Pc = ws.support(U)
+        jm = int(np.argmin(hc))
+        if hc[jm] < upper:
+            upper, best_u = float(hc[jm]), U[jm].copy()
+        gain = hc - off[cand]
+        new = Pc[gain > 0.25 * max(rtol * upper, atol) + 2 * margin]
+        if len(new) == 0:
+            status = "converged" if dmin > 0 else "stalled"
+            break
+        P = np.vstack([P, new])
+    if lower <= 0 and not checked_fc:
+        sep = separating_direction(grasp)
+        if sep is not None:
+            return done(0.0, 0.0, upper, False, it, "not_force_closure", sep)
+    out = done(0.5 * (lower + upper), lower, upper, lower > 0, it, status, best_u)
+    out.details.update(points=float(len(P)), facets=float(n_facets))
+    return out

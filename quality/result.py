@@ -1,0 +1,72 @@
+"""The result of every Q-distance method (:class:`QualityResult`)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+__all__ = ["QualityResult", "Q_UNITS"]
+
+FloatArray = NDArray[np.float64]
+
+#: How Q values are stated wherever they are printed (thesis erratum 7).
+Q_UNITS = "N per unit normal force (torque about the centre in N m, metres, no torque scaling)"
+
+
+@dataclass
+class QualityResult:
+    """A Ferrari-Canny Q-distance with its certificate.
+
+    Attributes:
+        q: the value (newtons per unit normal force; torque in N m about the grasp centre).
+        lower: certified lower bound (``lower <= Q``; for the thesis' method and Qhull-m this is
+            the method's own value, see ``method``).
+        upper: certified upper bound (``Q <= upper``).
+        force_closure: the verdict (``q > 0``).
+        iterations: solver iterations (polytope expansions, optimiser runs, ...).
+        time_s: wall time of the computation (s).
+        status: ``"converged"``, ``"not_force_closure"``, ``"rank_deficient"``, ``"max_iter"``,
+            ``"time_limit"`` or a solver status.
+        weakest_wrench: unit 6-D wrench direction ``u`` (force; torque) the grasp resists least,
+            ``h(u) = Q``; the boundary wrench nearest to the origin is ``q * u``.
+        method: ``"exact"``, ``"cbf"``, ``"qhull-<m>"`` or ``"qhull-<m>-outer"``.
+        metric: ``"linf"`` or ``"l1"``.
+        details: method-specific values (e.g. the thesis' d1f, d1t, d2f, d2t).
+    """
+
+    q: float
+    lower: float
+    upper: float
+    force_closure: bool
+    iterations: int = 0
+    time_s: float = 0.0
+    status: str = "converged"
+    weakest_wrench: FloatArray | None = None
+    method: str = "exact"
+    metric: str = "linf"
+    details: dict[str, Any] = field(default_factory=dict)
+
+    def to_json(self, full: bool = False) -> dict[str, Any]:
+        """The CLI's record ``{"q", "lower", "upper", "force_closure", "time_s"}`` (+ the rest)."""
+        out: dict[str, Any] = {
+            "q": float(self.q),
+            "lower": float(self.lower),
+            "upper": float(self.upper),
+            "force_closure": bool(self.force_closure),
+            "time_s": float(self.time_s),
+        }
+        if full:
+            out.update(
+                iterations=int(self.iterations),
+                status=self.status,
+                method=self.method,
+                metric=self.metric,
+                weakest_wrench=None
+                if self.weakest_wrench is None
+                else [float(x) for x in self.weakest_wrench],
+                details={k: float(v) for k, v in self.details.items()},
+            )
+        return out
