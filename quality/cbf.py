@@ -22,7 +22,8 @@ QT.3 uses it exactly so. It can be positive for grasps that are not force closur
 Implementation note on (3.25)/(3.35): as printed they eliminate ``sin(theta_1)`` with the third
 row of ``R_i^T R_1 v(theta_1) = v(theta_i)`` and drop ``cos^2 + sin^2 = 1`` for ``i > 1``, so they
 do not parameterise boundary points. We use the exact statement they encode, (3.20)/(3.31): a
-boundary point of a Minkowski sum with outward normal ``v`` is the sum of the summands' support points in ``v``.
+boundary point of a Minkowski sum with outward normal ``v`` is the sum of the summands' support
+points in ``v``.
 With ``v = (cos a cos b, sin a cos b, sin b)`` the two trigonometric problems become
 ``min_{a, b} h(v)^2 / 2`` for the closed-form support function ``h`` of ``(+)F_i`` or ``(+)T_i``
 (``h_F(v) = sum_i max(0, an + mu |a_t|)`` with ``a = R_i^T v``; for ``T_i`` with

@@ -10,8 +10,9 @@ Usage::
 (a single grasp object without ``"grasps"`` is accepted too; a grasp may override the file-level
 keys). Normals are inward unit normals (the direction the finger pushes), metres. ``--grasp`` also
 accepts the name of a packaged example (``box_grasp``, in ``quality/examples``). Output
-(``--json``): ``{"results": [{"q", "lower", "upper", "force_closure", "time_s"}, ...]}`` in input order; Q in
-newtons per unit normal force, torque about the centre (default: centroid of the contact points).
+(``--json``): ``{"results": [{"q", "lower", "upper", "force_closure", "time_s"}, ...]}`` in input
+order; Q in newtons per unit normal force, torque about the centre (default: centroid of the
+contact points).
 """
 
 from __future__ import annotations

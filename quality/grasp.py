@@ -95,12 +95,12 @@ class Grasp:
         if center is None and object_points is not None:
             center = as_points("object_points", object_points).mean(axis=0)
         return cls(
-            np.asarray(points, dtype=float) if not isinstance(points, np.ndarray) else points,
-            np.asarray(normals, dtype=float) if not isinstance(normals, np.ndarray) else normals,
+            points,  # type: ignore[arg-type]  # checked and converted in __post_init__
+            normals,  # type: ignore[arg-type]
             mu=mu,
             gamma=gamma,
             contact=check_contact_model("contact", contact),
-            center=None if center is None else np.asarray(center, dtype=float),
+            center=center,  # type: ignore[arg-type]
         )
 
     @classmethod

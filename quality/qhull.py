@@ -11,8 +11,8 @@ wrench set is approximated by
 and Q is the smallest distance from the origin to a facet of its convex hull (scipy's Qhull), or 0
 when the origin is not inside. With INSCRIBED pyramids the polytope lies inside the exact wrench set
 (so ``Q_inner(m) <= Q``); with CIRCUMSCRIBED pyramids (edge radius ``mu / cos(pi/m)``) it
-contains it (``Q <= Q_outer(m)``), so the two bracket the exact Q and close on it as m grows. (The thesis used
-the inscribed form only; its Table 3.2-3.4 values swing with m because of it.)
+contains it (``Q <= Q_outer(m)``), so the two bracket the exact Q and close on it as m grows. (The
+thesis used the inscribed form only; its Table 3.2-3.4 values swing with m because of it.)
 
 The Minkowski sum is built one contact at a time, keeping only the hull vertices of each partial
 sum once it is full-dimensional: mathematically the same polytope as all ``(m+1)^N`` combinations,

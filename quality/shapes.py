@@ -10,7 +10,8 @@ Every shape gives surface points with INWARD unit normals (the direction a finge
   centroid (scans are not watertight, so the winding cannot be trusted).
 
 :func:`random_grasp` draws ``n`` contacts uniformly on the surface;
-:func:`random_force_closure_grasps` keeps drawing until it has ``count`` grasps that are force closure (exact Q > 0).
+:func:`random_force_closure_grasps` keeps drawing until it has
+``count`` grasps that are force closure.
 """
 
 from __future__ import annotations
@@ -138,7 +139,7 @@ class Ellipsoid(Shape):
         self.center = np.zeros(3)
 
     def sample(self, n: int, rng: np.random.Generator) -> tuple[FloatArray, FloatArray]:
-        """Points ``axes * v`` for uniform unit ``v`` (not area-uniform), analytic inward normals."""
+        """Points ``axes * v`` for uniform unit ``v`` (not area-uniform), exact inward normals."""
         v = rng.normal(size=(n, 3))
         v /= np.linalg.norm(v, axis=1, keepdims=True)
         p = v * self.axes

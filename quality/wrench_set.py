@@ -113,7 +113,7 @@ class WrenchSet:
         return h[rows, j], W[rows, j]
 
     def value(self, U: ArrayLike) -> FloatArray:
-        """Support values ``h(u)`` only, for ``(M, 6)`` directions (cheaper than :meth:`support`)."""
+        """Support values ``h(u)`` only for ``(M, 6)`` directions (cheaper than :meth:`support`)."""
         Um = np.asarray(U, dtype=float).reshape(-1, 6)
         A = (Um @ self._Gflat).reshape(len(Um), self.N, self.k)
         val = A[..., 2] + self.mu * np.hypot(A[..., 0], A[..., 1])

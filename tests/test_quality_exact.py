@@ -1,0 +1,146 @@
+"""Exact Q: certified bracket, independent checks (brute force, Qhull-m brackets, closed forms)."""
+
+from functools import cache
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from armhand.frames import make_transform, random_rotation
+from quality.exact import exact_quality
+from quality.grasp import Grasp
+from quality.qhull import qhull_quality
+from quality.shapes import (
+    Box,
+    Cylinder,
+    Ellipsoid,
+    Shape,
+    Sphere,
+    random_force_closure_grasps,
+    random_grasp,
+)
+from quality.wrench_set import WrenchSet
+
+SHAPES: dict[str, Shape] = {
+    "box": Box(0.05, 0.03, 0.08),
+    "cylinder": Cylinder(0.035, 0.06),
+    "sphere": Sphere(0.05),
+    "ellipsoid": Ellipsoid(0.06, 0.04, 0.03),
+}
+
+
+@cache
+def fc_grasps(shape: str, n: int, contact: str, count: int = 2, seed: int = 0) -> list[Grasp]:
+    rng = np.random.default_rng(seed + 100 * n + (contact == "soft"))
+    return random_force_closure_grasps(SHAPES[shape], n, count, rng, mu=0.3, gamma=0.2,
+                                       contact=contact)
+
+
+@pytest.mark.parametrize("shape", sorted(SHAPES))
+@pytest.mark.parametrize("contact", ["hard", "soft"])
+def test_bracket_is_tight_and_no_direction_beats_it(shape: str, contact: str) -> None:
+    for g in fc_grasps(shape, 4, contact):
+        r = exact_quality(g)
+        assert r.status == "converged" and r.force_closure
+        assert 0 < r.lower <= r.q <= r.upper
+        assert r.upper - r.lower <= 1e-6 * r.upper + 1e-12
+        # the weakest direction attains the upper bound
+        assert r.weakest_wrench is not None
+        ws = WrenchSet(g)
+        u = r.weakest_wrench / np.linalg.norm(r.weakest_wrench)
+        assert ws.value(u[None])[0] == pytest.approx(r.upper, rel=1e-9)
+        # brute force over many directions: none has a support value below the lower bound
+        U = np.random.default_rng(1).normal(size=(20000, 6))
+        U /= np.linalg.norm(U, axis=1, keepdims=True)
+        near = u + 0.05 * np.random.default_rng(2).normal(size=(5000, 6))
+        near /= np.linalg.norm(near, axis=1, keepdims=True)
+        assert ws.value(np.vstack([U, near])).min() >= r.lower * (1 - 1e-9)
+
+
+@pytest.mark.parametrize("shape", sorted(SHAPES))
+@pytest.mark.parametrize("contact", ["hard", "soft"])
+def test_exact_l1_inside_qhull_brackets_that_narrow(shape: str, contact: str) -> None:
+    for g in fc_grasps(shape, 4, contact):
+        r = exact_quality(g, "l1")
+        widths = []
+        for m in (8, 12, 16):
+            b = qhull_quality(g, m, "l1", variant="both")
+            assert b.lower <= r.lower * (1 + 1e-9) and r.upper <= b.upper * (1 + 1e-9)
+            widths.append(b.upper - b.lower)
+        assert widths[0] > widths[1] > widths[2]
+        assert widths[2] < 0.5 * widths[0]  # the gap shrinks like (pi/m)^2
+
+
+@pytest.mark.parametrize("shape", sorted(SHAPES))
+def test_exact_linf_inside_qhull_brackets(shape: str) -> None:
+    g = fc_grasps(shape, 3, "hard", count=1)[0]
+    r = exact_quality(g)
+    widths = []
+    for m in (4, 8):
+        b = qhull_quality(g, m, "linf", variant="both")
+        assert b.lower <= r.lower * (1 + 1e-9) and r.upper <= b.upper * (1 + 1e-9)
+        widths.append(b.upper - b.lower)
+    assert widths[1] < widths[0]
+
+
+@given(st.sampled_from(sorted(SHAPES)), st.integers(0, 2**31), st.sampled_from(["hard", "soft"]))
+@settings(max_examples=8)
+def test_two_hard_fingers_give_zero_and_l1_below_linf(shape: str, seed: int, contact: str) -> None:
+    rng = np.random.default_rng(seed)
+    g2 = random_grasp(SHAPES[shape], 2, rng, mu=0.5)
+    r2 = exact_quality(g2)
+    assert r2.q == 0.0 and not r2.force_closure and r2.upper <= 1e-7
+    g = random_grasp(SHAPES[shape], 4, rng, contact=contact)
+    a, b = exact_quality(g, "l1"), exact_quality(g, "linf")
+    assert a.lower <= b.upper * (1 + 1e-9)
+    assert a.q <= b.q * (1 + 2e-6) + 1e-12
+
+
+@given(st.integers(0, 2**31), st.sampled_from(["hard", "soft"]), st.sampled_from(["linf", "l1"]))
+@settings(max_examples=6)
+def test_rigid_motion_invariance(seed: int, contact: str, metric: str) -> None:
+    rng = np.random.default_rng(seed)
+    g = random_grasp(SHAPES["ellipsoid"], 4, rng, contact=contact)
+    T = make_transform(random_rotation(rng), rng.normal(size=3))
+    a, b = exact_quality(g, metric), exact_quality(g.transformed(T), metric)
+    assert a.force_closure == b.force_closure
+    assert b.lower <= a.upper * (1 + 1e-9) + 1e-12 and a.lower <= b.upper * (1 + 1e-9) + 1e-12
+
+
+def test_antipodal_soft_pair_closed_form() -> None:
+    # Two soft fingers at +-r e_z on a sphere, normals to the centre. With gamma small the weakest
+    # wrench is a twist about z with a push along z: Q = 2 gamma / sqrt(1 + gamma^2).
+    r, mu, gamma = 0.05, 0.3, 0.01
+    g = Grasp.create([[0, 0, r], [0, 0, -r]], [[0, 0, -1.0], [0, 0, 1.0]], mu, gamma, "soft",
+                     center=[0, 0, 0])
+    res = exact_quality(g)
+    assert res.q == pytest.approx(2 * gamma / np.sqrt(1 + gamma**2), rel=1e-6)
+    # with torsion ample, one finger's friction edge is weakest: 2 mu r / sqrt(1 + r^2 + 4 mu^2 r^2)
+    g = g.with_(gamma=0.2)
+    res = exact_quality(g, max_time=1.0)
+    q = 2 * mu * r / np.sqrt(1 + r**2 + 4 * mu**2 * r**2)
+    assert res.lower <= q <= res.upper * (1 + 1e-12)
+    assert res.upper - res.lower <= 0.05 * q
+
+
+def test_symmetric_tripod_on_sphere_equals_rotated_copy_and_two_hard_fingers_zero() -> None:
+    a = np.deg2rad([90.0, 210.0, 330.0])
+    p = 0.05 * np.column_stack([np.cos(a), np.sin(a), np.zeros(3)])
+    g = Grasp.create(p, -p / 0.05, 0.5, 0.2, "hard", center=[0, 0, 0])
+    r = exact_quality(g)
+    T = make_transform(np.array([[np.cos(2.0944), -np.sin(2.0944), 0],
+                                 [np.sin(2.0944), np.cos(2.0944), 0], [0, 0, 1]]))
+    r2 = exact_quality(g.transformed(T))
+    assert r.force_closure and abs(r.q - r2.q) <= 2e-6 * r.q
+    # removing a finger kills force closure
+    assert exact_quality(Grasp.create(p[:2], -p[:2] / 0.05, 0.5, center=[0, 0, 0])).q == 0.0
+
+
+def test_caps_are_respected() -> None:
+    g = fc_grasps("box", 5, "soft", count=1)[0]
+    r = exact_quality(g, max_iter=3)
+    assert r.status == "max_iter" and r.iterations == 3
+    assert r.lower <= r.upper
+    r = exact_quality(g, max_time=0.0)
+    assert r.status in ("time_limit", "converged")
