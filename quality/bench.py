@@ -1,0 +1,279 @@
+"""Benchmark reproducing the thesis' Tables 3.2-3.4 (``armhand bench quality``).
+
+Six objects from the YCB meshes in ``../shared/data/objects/ycb`` (built-in stand-in shapes when
+that folder is absent), ``mu = 0.3``, ``gamma = 0.2``, 100 random force-closure grasps each
+(contacts sampled on the mesh surface; torque about the vertex centroid): banana, power drill and bleach
+cleanser with 3, 4 and 5 hard-finger contacts; master chef can, claw hammer and cracker box with 3,
+4 and 5 soft-finger contacts. For every method: min/max Q, mean/sd time, and the error against
+the exact Q. The exact Q and the thesis' method run on every grasp; Qhull-m, whose cost grows
+like ``(m + 1)^N`` (soft: ``(2m + 1)^N``), runs on the first few grasps of each object and for the
+m values that fit a per-object time budget (listed in the output). Timings are single-process
+wall times on the machine recorded by the runner.
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+__all__ = ["run", "render", "OBJECTS", "THESIS"]
+
+#: (object, YCB file, contact model, contacts, stand-in shape) as in Tables 3.2-3.4.
+OBJECTS: list[tuple[str, str, str, int]] = [
+    ("banana", "banana.ply", "hard", 3),
+    ("power drill", "power_drill.ply", "hard", 4),
+    ("cleanser bottle", "bleach_cleanser.ply", "hard", 5),
+    ("can", "master_chef_can.ply", "soft", 3),
+    ("hammer", "claw_hammer.ply", "soft", 4),
+    ("cracker box", "cracker_box.ply", "soft", 5),
+]
+
+#: Thesis Tables 3.2-3.4 (MATLAB r2019b, i5-5200U): method -> (Q min, Q max, time mean s, sd s).
+THESIS: dict[str, dict[str, tuple[float, float, float, float]]] = {
+    "banana": {
+        "Proposed": (1.18e-7, 1.16e-3, 1.1091, 0.6660),
+        "Qhull-5": (4.21e-2, 8.93e-2, 6.5833, 0.6923),
+        "Qhull-8": (5.00e-7, 1.01e-2, 8.4916, 1.4610),
+        "Qhull-9": (4.85e-7, 7.40e-5, 10.9036, 1.1889),
+        "Qhull-10": (9.54e-5, 2.75e-3, 15.9925, 3.0494),
+        "Qhull-13": (2.50e-2, 3.90e-2, 20.4811, 4.0401),
+        "Qhull-15": (5.35e-7, 2.72e-5, 25.1361, 5.1627),
+        "Qhull-17": (1.95e-2, 3.26e-2, 22.3091, 4.8169),
+    },
+    "can": {
+        "Proposed": (1.03e-5, 1.69e-3, 1.1946, 0.8121),
+        "Qhull-5": (4.64e-3, 8.72e-2, 19.7646, 2.5444),
+        "Qhull-8": (2.09e-7, 1.22e-2, 20.3274, 2.9333),
+        "Qhull-9": (4.33e-7, 6.02e-7, 13.7367, 0.9708),
+        "Qhull-10": (3.57e-3, 1.61e-2, 29.6489, 5.8831),
+        "Qhull-13": (2.63e-2, 7.88e-2, 43.8785, 11.1880),
+        "Qhull-15": (5.24e-7, 6.85e-7, 31.7682, 12.7370),
+        "Qhull-17": (2.18e-2, 7.61e-2, 45.4346, 20.2032),
+    },
+    "power drill": {
+        "Proposed": (1.41e-7, 1.26e-3, 1.2441, 0.8372),
+        "Qhull-5": (2.19e-2, 1.40e-1, 10.8608, 3.0631),
+        "Qhull-8": (5.01e-7, 2.30e-2, 16.8790, 2.3686),
+        "Qhull-9": (5.33e-7, 2.82e-4, 17.8227, 3.3504),
+        "Qhull-10": (7.38e-7, 1.58e-2, 28.6167, 4.5378),
+        "Qhull-13": (1.31e-2, 7.58e-2, 19.6621, 5.2444),
+        "Qhull-15": (1.31e-2, 7.58e-2, 43.3528, 13.3126),
+        "Qhull-17": (1.04e-2, 5.62e-2, 24.7275, 5.7986),
+    },
+    "hammer": {
+        "Proposed": (2.16e-7, 3.37e-4, 1.4569, 0.9688),
+        "Qhull-5": (1.58e-2, 5.27e-2, 21.0927, 3.4943),
+        "Qhull-8": (7.52e-3, 1.35e-2, 32.9613, 14.7716),
+        "Qhull-9": (4.48e-7, 6.64e-7, 38.7754, 23.0801),
+        "Qhull-10": (4.54e-3, 9.01e-3, 66.7382, 29.1699),
+        "Qhull-13": (3.18e-2, 5.22e-2, 106.9676, 129.3091),
+        "Qhull-15": (5.23e-7, 7.29e-7, 685.1036, 848.6893),
+        "Qhull-17": (2.93e-2, 5.12e-2, 178.7923, 143.2959),
+    },
+    "cleanser bottle": {
+        "Proposed": (1.27e-7, 1.30e-3, 1.5835, 1.1145),
+        "Qhull-5": (1.16e-1, 2.09e-1, 8.5327, 2.3327),
+        "Qhull-8": (5.00e-7, 1.19e-2, 20.7646, 5.0158),
+        "Qhull-9": (4.83e-7, 6.62e-4, 37.7040, 10.8483),
+        "Qhull-10": (7.22e-7, 3.50e-3, 55.4412, 20.7376),
+        "Qhull-13": (4.45e-2, 8.72e-2, 26.3182, 9.1274),
+        "Qhull-15": (5.23e-7, 1.91e-4, 464.3587, 484.6158),
+        "Qhull-17": (3.66e-2, 8.12e-2, 53.8731, 24.1987),
+    },
+    "cracker box": {
+        "Proposed": (2.80e-7, 1.96e-3, 1.7293, 0.3502),
+        "Qhull-5": (3.33e-2, 5.37e-2, 82.8356, 46.0398),
+        "Qhull-8": (1.74e-3, 8.23e-3, 258.4507, 317.9621),
+        "Qhull-9": (4.13e-7, 5.89e-7, 629.7605, 570.6241),
+        "Qhull-10": (4.20e-3, 9.19e-3, 1373.8469, 1404.2188),
+    },
+}
+
+#: Rough Qhull-m cost per point of the Minkowski sum (s), used only to skip runs that would not
+#: fit the time budget.
+_S_PER_POINT = 1e-3
+
+_TABLE_OF = {"banana": "3.2", "can": "3.2", "power drill": "3.3", "hammer": "3.3",
+             "cleanser bottle": "3.4", "cracker box": "3.4"}
+
+
+def _stand_in(name: str) -> Any:
+    from quality.shapes import Box, Cylinder, Ellipsoid
+
+    return {
+        "banana": Ellipsoid(0.09, 0.02, 0.018),
+        "power drill": Box(0.09, 0.03, 0.095),
+        "cleanser bottle": Box(0.05, 0.035, 0.125),
+        "can": Cylinder(0.051, 0.07),
+        "hammer": Box(0.16, 0.02, 0.014),
+        "cracker box": Box(0.08, 0.03, 0.105),
+    }[name]
+
+
+def _ycb_dir() -> Path:
+    shared = Path(os.environ.get("ARMHAND_SHARED", Path(__file__).resolve().parents[2] / "shared"))
+    return shared / "data" / "objects" / "ycb"
+
+
+def _stats(q: list[float], t: list[float], q_ref: list[float] | None) -> dict[str, Any]:
+    qa, ta = np.asarray(q), np.asarray(t)
+    out: dict[str, Any] = {
+        "n": len(qa),
+        "q_min": float(qa.min()),
+        "q_max": float(qa.max()),
+        "t_mean_s": float(ta.mean()),
+        "t_sd_s": float(ta.std(ddof=1)) if len(ta) > 1 else 0.0,
+        "t_median_s": float(np.median(ta)),
+    }
+    if q_ref is not None:
+        ref = np.asarray(q_ref[: len(qa)])
+        rel = (qa - ref) / ref
+        out.update(rel_err_mean=float(rel.mean()), rel_err_min=float(rel.min()),
+                   rel_err_max=float(rel.max()))
+    return out
+
+
+def run(quick: bool = False) -> dict[str, Any]:
+    """Run the benchmark (``quick``: 4 grasps per object, 2 for Qhull-m, small budgets)."""
+    from tqdm import tqdm
+
+    from quality.cbf import cbf_quality
+    from quality.exact import exact_quality
+    from quality.qhull import qhull_quality
+    from quality.shapes import MeshObject, random_force_closure_grasps
+
+    n_grasps = 4 if quick else 100
+    n_qhull = 2 if quick else 3
+    budget = 2.0 if quick else 60.0  # estimated seconds of Qhull-m per object and m
+    m_values = (3, 4, 5, 8) if quick else (3, 4, 5, 8, 9, 10, 13, 15, 17)
+    rng = np.random.default_rng(2021)
+    ycb = _ycb_dir()
+    objects = []
+    for name, fname, contact, nc in OBJECTS:
+        path = ycb / fname
+        if path.is_file():
+            shape: Any = MeshObject.load(path)
+            source = f"YCB {fname}"
+        else:
+            shape = _stand_in(name)
+            source = f"stand-in {type(shape).__name__}"
+        t0 = time.perf_counter()
+        grasps = random_force_closure_grasps(shape, nc, n_grasps, rng, 0.3, 0.2, contact)
+        t_sample = time.perf_counter() - t0
+        q_ex, t_ex, st_ex, q_cb, t_cb = [], [], [], [], []
+        for g in tqdm(grasps, desc=f"{name}: exact + cbf", leave=False):
+            r = exact_quality(g)
+            q_ex.append(r.q)
+            t_ex.append(r.time_s)
+            st_ex.append(r.status)
+            c = cbf_quality(g)
+            q_cb.append(c.q)
+            t_cb.append(c.time_s)
+        methods: dict[str, Any] = {
+            "exact": {**_stats(q_ex, t_ex, None),
+                      "statuses": {s: st_ex.count(s) for s in sorted(set(st_ex))}},
+            "cbf": _stats(q_cb, t_cb, q_ex),
+        }
+        not_run: list[int] = []
+        k_soft = 2 if contact == "soft" else 1
+        for m in m_values:
+            combos = (k_soft * m + 1) ** nc
+            n_q = min(n_qhull, int(budget // (2 * _S_PER_POINT * combos)))
+            if n_q < 1:
+                not_run.append(m)
+                continue
+            qs, ts, qo = [], [], []
+            for g in tqdm(grasps[:n_q], desc=f"{name}: Qhull-{m}", leave=False):
+                r = qhull_quality(g, m)
+                qs.append(r.q)
+                ts.append(r.time_s)
+                qo.append(qhull_quality(g, m, variant="outer").q)
+            methods[f"qhull-{m}"] = _stats(qs, ts, q_ex)
+            outer = _stats(qo, ts, q_ex)
+            for key in ("t_mean_s", "t_sd_s", "t_median_s"):
+                del outer[key]
+            methods[f"qhull-{m}-outer"] = outer
+        speed: dict[str, Any] = {}
+        if "qhull-8" in methods:
+            k = methods["qhull-8"]["n"]
+            speed = {
+                "grasps": k,
+                "exact_median_s": float(np.median(t_ex[:k])),
+                "qhull8_median_s": methods["qhull-8"]["t_median_s"],
+                "ratio_qhull8_over_exact": methods["qhull-8"]["t_median_s"]
+                / float(np.median(t_ex[:k])),
+            }
+        objects.append({
+            "object": name, "source": source, "contact": contact, "n_contacts": nc,
+            "n_grasps": len(grasps), "sampling_s": t_sample, "methods": methods,
+            "qhull_grasps": n_qhull, "qhull_budget_s": budget,
+            "qhull_m_not_run": not_run,
+            "speed_vs_qhull8": speed,
+        })
+    return {"mu": 0.3, "gamma": 0.2, "metric": "linf", "objects": objects,
+            "q_units": "N per unit normal force (torque about the vertex centroid, metres)"}
+
+
+def _fmt(x: float) -> str:
+    return f"{x:.3g}"
+
+
+def render(result: dict[str, Any]) -> str:
+    """The Markdown section ``## Grasp quality (Chapter 3)`` with the thesis' Tables 3.2-3.4."""
+    lines = [
+        "## Grasp quality (Chapter 3)",
+        "",
+        f"Ferrari-Canny Q, L-inf metric, mu = {result['mu']}, gamma = {result['gamma']}; Q in "
+        f"{result['q_units']}. *exact*: certified bracket (rel. gap 1e-6), its midpoint; *cbf*: "
+        "the thesis' continuous boundary formulation (Alg. 3.1), an upper bound on Q (erratum 1); "
+        "*Qhull-m*: inscribed m-sided pyramids (the thesis' baseline), run on the first grasps "
+        "only (its cost grows like (m+1)^N); *outer*: circumscribed pyramids. Relative error = "
+        "(Q_method - Q_exact) / Q_exact per grasp (mean, and min..max). Thesis columns: "
+        "Tables 3.2-3.4 (MATLAB, i5-5200U), whose Q values come from a different sample of "
+        "grasps and a point-cloud centroid of their own.",
+        "",
+    ]
+    for ob in result["objects"]:
+        name = ob["object"]
+        th = THESIS.get(name, {})
+        lines += [
+            f"### {name} ({ob['contact']} finger, {ob['n_contacts']} contacts; "
+            f"{ob['source']}; thesis Table {_TABLE_OF.get(name, '?')})",
+            "",
+            "| method | n | Q min | Q max | time mean (s) | time sd (s) | rel. error vs exact "
+            "| thesis Q min | thesis Q max | thesis time mean (s) | thesis sd (s) |",
+            "|---|---|---|---|---|---|---|---|---|---|---|",
+        ]
+        for key, s in ob["methods"].items():
+            label = {"exact": "exact (ours)", "cbf": "cbf (thesis' method, ours)"}.get(key, key)
+            tkey = "Proposed" if key == "cbf" else (
+                f"Qhull-{key.split('-')[1]}" if key.startswith("qhull") and
+                not key.endswith("outer") else "")
+            t = th.get(tkey)
+            err = (f"{s['rel_err_mean']:+.3g} ({s['rel_err_min']:+.3g}..{s['rel_err_max']:+.3g})"
+                   if "rel_err_mean" in s else "-")
+            tm = f"{s['t_mean_s']:.4g}" if "t_mean_s" in s else "-"
+            tsd = f"{s['t_sd_s']:.3g}" if "t_sd_s" in s else "-"
+            tcols = (f"{_fmt(t[0])} | {_fmt(t[1])} | {t[2]:.4g} | {t[3]:.4g}" if t
+                     else "- | - | - | -")
+            lines.append(f"| {label} | {s['n']} | {_fmt(s['q_min'])} | {_fmt(s['q_max'])} | {tm} "
+                         f"| {tsd} | {err} | {tcols} |")
+        ex = ob["methods"]["exact"]
+        notes = [f"exact statuses: {ex.get('statuses')}; median exact time "
+                 f"{1e3 * ex['t_median_s']:.1f} ms; grasp sampling {ob['sampling_s']:.1f} s"]
+        sp = ob.get("speed_vs_qhull8") or {}
+        if sp:
+            notes.append(f"on the {sp['grasps']} grasps run by both, Qhull-8 median "
+                         f"{sp['qhull8_median_s']:.3g} s vs exact "
+                         f"{1e3 * sp['exact_median_s']:.1f} ms "
+                         f"(x{sp['ratio_qhull8_over_exact']:.1f})")
+        if ob.get("qhull_m_not_run"):
+            notes.append(f"Qhull-m not run for m = {ob['qhull_m_not_run']} (estimated over the "
+                         f"{ob['qhull_budget_s']:.0f} s budget per m); Qhull-m on at most "
+                         f"{ob['qhull_grasps']} grasps")
+        lines += ["", "; ".join(notes) + ".", ""]
+    return "\n".join(lines)
