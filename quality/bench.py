@@ -4,7 +4,8 @@ Six objects from the YCB meshes in ``../shared/data/objects/ycb`` (built-in stan
 that folder is absent), ``mu = 0.3``, ``gamma = 0.2``, 100 random force-closure grasps each
 (contacts sampled on the mesh surface; torque about the vertex centroid): banana, power drill and
 bleach cleanser with 3, 4 and 5 hard-finger contacts; master chef can, claw hammer and cracker box
-with 3, 4 and 5 soft-finger contacts. For every method: min/max Q, mean/sd time, and the error against
+with 3, 4 and 5 soft-finger contacts. For every method: min/max Q, mean/sd time, and the error
+against
 the exact Q. The exact Q and the thesis' method run on every grasp; Qhull-m, whose cost grows
 like ``(m + 1)^N`` (soft: ``(2m + 1)^N``), runs on the first few grasps of each object and for the
 m values that fit a per-object time budget (listed in the output). Timings are single-process

@@ -28,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
-from armhand.errors import InputError
+from armhand.errors import InputError, SolverError
 from quality.contact import friction_cone_edges
 from quality.grasp import Grasp
 from quality.grasp_matrix import grasp_matrices
@@ -65,12 +65,17 @@ def _hull_vertices(points: FloatArray) -> FloatArray:
         return points  # not yet full-dimensional
 
 
-def _polytope_points(prims: FloatArray, metric: Metric) -> FloatArray:
+def _polytope_points(prims: FloatArray, metric: Metric, max_points: int) -> FloatArray:
     zero = np.zeros((1, 6))
     if metric == "l1":
         return np.vstack([zero, prims.reshape(-1, 6)])
     S = zero
     for Pi in prims:
+        if len(S) * (len(Pi) + 1) > max_points:
+            raise SolverError(
+                f"Qhull-m: the Minkowski sum would have {len(S) * (len(Pi) + 1)} points "
+                f"(max_points={max_points}); use fewer edges or the exact method"
+            )
         opts = np.vstack([zero, Pi])
         S = (S[:, None, :] + opts[None, :, :]).reshape(-1, 6)
         if len(S) > 64:
@@ -91,7 +96,11 @@ def _q_of_hull(points: FloatArray) -> tuple[float, FloatArray | None]:
 
 
 def qhull_quality(
-    grasp: Grasp, m: int = 8, metric: Metric | str = "linf", variant: Variant | str = "inner"
+    grasp: Grasp,
+    m: int = 8,
+    metric: Metric | str = "linf",
+    variant: Variant | str = "inner",
+    max_points: int = 400_000,
 ) -> QualityResult:
     """Q-distance by the Qhull-m method with m-sided pyramids.
 
@@ -102,6 +111,8 @@ def qhull_quality(
         variant: ``"inner"`` (the classic method: inscribed pyramids, ``q = lower = upper``),
             ``"outer"`` (circumscribed) or ``"both"`` (``q = lower`` = inner, ``upper`` = outer:
             a bracket of the exact Q).
+        max_points: cap on the points of a partial Minkowski sum (the cost cap of this
+            non-iterative method); above it :class:`armhand.errors.SolverError` is raised.
     """
     mt = check_metric("metric", metric)
     if variant not in ("inner", "outer", "both"):
@@ -110,7 +121,7 @@ def qhull_quality(
     vals: dict[str, tuple[float, FloatArray | None]] = {}
     for name, circ in (("inner", False), ("outer", True)):
         if variant in (name, "both"):
-            pts = _polytope_points(primitive_wrenches(grasp, m, circ), mt)
+            pts = _polytope_points(primitive_wrenches(grasp, m, circ), mt, max_points)
             vals[name] = _q_of_hull(pts)
     if variant == "both":
         lo, u = vals["inner"]

@@ -44,3 +44,11 @@ def test_bad_variant() -> None:
     g = random_force_closure_grasps(Box(), 3, 1, np.random.default_rng(1))[0]
     with pytest.raises(InputError, match="variant"):
         qhull_quality(g, 6, variant="middle")
+
+
+def test_size_cap_raises_one_line_error() -> None:
+    from armhand.errors import SolverError
+
+    g = random_force_closure_grasps(Box(), 4, 1, np.random.default_rng(2), contact="soft")[0]
+    with pytest.raises(SolverError, match="max_points"):
+        qhull_quality(g, 8, max_points=10_000)
