@@ -5,10 +5,10 @@ that folder is absent), ``mu = 0.3``, ``gamma = 0.2``, 100 random force-closure 
 (contacts sampled on the mesh surface; torque about the vertex centroid): banana, power drill and
 bleach cleanser with 3, 4 and 5 hard-finger contacts; master chef can, claw hammer and cracker box
 with 3, 4 and 5 soft-finger contacts. For every method: min/max Q, mean/sd time, and the error
-against
-the exact Q. The exact Q and the thesis' method run on every grasp; Qhull-m, whose cost grows
-like ``(m + 1)^N`` (soft: ``(2m + 1)^N``), runs on the first few grasps of each object and for the
-m values that fit a per-object time budget (listed in the output). Timings are single-process
+against the exact Q. The exact Q and the thesis' method run on every grasp; Qhull-m, whose cost
+grows like ``(m + 1)^N`` (soft: ``(2m + 1)^N``), runs on the first few grasps of each object and,
+in increasing m, for as long as its estimated cost fits a per-object time budget (the m values
+left out are listed in the output). Timings are single-process
 wall times on the machine recorded by the runner.
 """
 
@@ -96,7 +96,7 @@ THESIS: dict[str, dict[str, tuple[float, float, float, float]]] = {
 
 #: Rough Qhull-m cost per point of the Minkowski sum (s), used only to skip runs that would not
 #: fit the time budget.
-_S_PER_POINT = 1e-3
+_S_PER_POINT = 2.5e-3
 
 _TABLE_OF = {"banana": "3.2", "can": "3.2", "power drill": "3.3", "hammer": "3.3",
              "cleanser bottle": "3.4", "cracker box": "3.4"}
@@ -149,8 +149,8 @@ def run(quick: bool = False) -> dict[str, Any]:
 
     n_grasps = 4 if quick else 100
     n_qhull = 2 if quick else 3
-    budget = 2.0 if quick else 60.0  # estimated seconds of Qhull-m per object and m
-    m_values = (3, 4, 5, 8) if quick else (3, 4, 5, 8, 9, 10, 13, 15, 17)
+    budget = 2.0 if quick else 50.0  # estimated seconds of Qhull-m per object, all m together
+    m_values = (3, 4, 5, 8) if quick else (5, 8, 9, 10, 13, 15, 17)
     rng = np.random.default_rng(2021)
     ycb = _ycb_dir()
     objects = []
@@ -181,12 +181,15 @@ def run(quick: bool = False) -> dict[str, Any]:
         }
         not_run: list[int] = []
         k_soft = 2 if contact == "soft" else 1
+        left = budget
         for m in m_values:
             combos = (k_soft * m + 1) ** nc
-            n_q = min(n_qhull, int(budget // (2 * _S_PER_POINT * combos)))
+            n_q = min(n_qhull, int(left // (2 * _S_PER_POINT * combos)))
             if n_q < 1:
                 not_run.append(m)
+                left = 0.0
                 continue
+            left -= n_q * 2 * _S_PER_POINT * combos
             qs, ts, qo = [], [], []
             for g in tqdm(grasps[:n_q], desc=f"{name}: Qhull-{m}", leave=False):
                 r = qhull_quality(g, m)
@@ -273,8 +276,8 @@ def render(result: dict[str, Any]) -> str:
                          f"{1e3 * sp['exact_median_s']:.1f} ms "
                          f"(x{sp['ratio_qhull8_over_exact']:.1f})")
         if ob.get("qhull_m_not_run"):
-            notes.append(f"Qhull-m not run for m = {ob['qhull_m_not_run']} (estimated over the "
-                         f"{ob['qhull_budget_s']:.0f} s budget per m); Qhull-m on at most "
+            notes.append(f"Qhull-m not run for m = {ob['qhull_m_not_run']} (estimated cost over "
+                         f"the {ob['qhull_budget_s']:.0f} s budget per object); Qhull-m on at most "
                          f"{ob['qhull_grasps']} grasps")
         lines += ["", "; ".join(notes) + ".", ""]
     return "\n".join(lines)
