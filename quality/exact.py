@@ -3,7 +3,7 @@
 ``Q = min_{|u| = 1} h(u)`` for the support function ``h`` of the exact coupled grasp wrench set
 ``W`` (:mod:`quality.wrench_set`). The algorithm grows an inner polytope ``P = conv(S)`` from
 support points ``S`` of ``W`` (an expanding-polytope scheme in the spirit of Zheng's method [26] of
-Chapter 3; scipy's Qhull does the facet bookkeeping):
+Chapter 3; scipy's incremental Qhull does the facet bookkeeping):
 
 1. seed ``S`` with the support points along the 12 coordinate directions ``+-e_k``;
 2. take the facet of ``P`` nearest to the origin (outward unit normal ``u``, plane distance ``b``),
@@ -12,9 +12,10 @@ Chapter 3; scipy's Qhull does the facet bookkeeping):
    ``u``, ``upper = min`` of every evaluated ``h(u) >= Q``;
 4. stop when ``upper - lower <= rtol * upper + atol``, or at the iteration or time cap.
 
-Qhull is run on the points after a known random joggle of at most ``J = 1e-12 max|S|`` per
+Qhull gets the points after a known random joggle of at most ``J = 1e-12 max|S|`` per
 coordinate (more, in steps, if Qhull still reports a precision error); the joggled hull lies within
-``sqrt(6) J`` of ``P``, so ``lower`` is reduced by that margin and stays certified.
+``sqrt(6) J`` of ``P``, so ``lower`` is reduced by that margin and stays certified. On a Qhull
+precision error the hull is rebuilt from scratch with the next larger joggle.
 
 When the origin stays outside ``P`` the dual SOCP of
 :func:`quality.force_closure.separating_direction` is solved once: a separating direction certifies
@@ -55,6 +56,7 @@ def exact_quality(
     max_iter: int = 2000,
     max_time: float = 5.0,
     batch: int = 1,
+    incremental: bool = True,
 ) -> QualityResult:
     """Exact Q-distance of ``grasp`` with a certified bracket ``lower <= Q <= upper``.
 
@@ -67,6 +69,7 @@ def exact_quality(
         max_time: time cap (s); the bracket found so far is returned with status
             ``"time_limit"``.
         batch: facets refined per iteration (the nearest ones).
+        incremental: grow one Qhull hull point by point (fast) instead of rebuilding it.
 
     Returns:
         A :class:`QualityResult` (``method="exact"``); ``q`` is the bracket's midpoint, or 0 when
@@ -98,11 +101,21 @@ def exact_quality(
     status = "max_iter"
     it = 0
     n_facets = 0
+    hull: ConvexHull | None = None
+    pending = P
     for it in range(1, max_iter + 1):
         jog = _JOGGLES[jog_level] * scale
         try:
-            hull = ConvexHull(P + rng.uniform(-jog, jog, size=P.shape), qhull_options="Qt")
+            if hull is None:
+                hull = ConvexHull(
+                    P + rng.uniform(-jog, jog, size=P.shape), incremental=incremental
+                )
+            else:
+                hull.add_points(pending + rng.uniform(-jog, jog, size=pending.shape))
         except QhullError:
+            if hull is not None and incremental:
+                hull.close()
+            hull = None
             if jog_level + 1 < len(_JOGGLES):
                 jog_level += 1
                 continue
@@ -139,6 +152,11 @@ def exact_quality(
             status = "converged" if dmin > 0 else "stalled"
             break
         P = np.vstack([P, new])
+        pending = new
+        if not incremental:
+            hull = None
+    if hull is not None and incremental:
+        hull.close()
     if lower <= 0 and not checked_fc:
         sep = separating_direction(grasp)
         if sep is not None:

@@ -144,3 +144,9 @@ def test_caps_are_respected() -> None:
     assert r.lower <= r.upper
     r = exact_quality(g, max_time=0.0)
     assert r.status in ("time_limit", "converged")
+
+
+def test_rebuild_and_incremental_hulls_agree() -> None:
+    for g in fc_grasps("cylinder", 3, "soft"):
+        a, b = exact_quality(g), exact_quality(g, incremental=False)
+        assert b.lower <= a.upper * (1 + 1e-9) and a.lower <= b.upper * (1 + 1e-9)
