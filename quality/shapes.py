@@ -6,8 +6,7 @@ Every shape gives surface points with INWARD unit normals (the direction a finge
   (radius ``r``, half height ``h``, axis z, with caps), :class:`Ellipsoid` (semi-axes ``a, b, c``;
   the inward normal at ``x`` is ``-(x/a^2, y/b^2, z/c^2)`` normalised), all centred at the origin;
 * :class:`MeshObject`: a triangle mesh (e.g. a YCB scan, read with trimesh); points are sampled
-  on faces and the inward normal is minus the face normal, oriented to point towards the
-  centroid (scans are not watertight, so the winding cannot be trusted).
+  on faces and the inward normal is minus the (consistently wound, outward) face normal.
 
 :func:`random_grasp` draws ``n`` contacts uniformly on the surface;
 :func:`random_force_closure_grasps` keeps drawing until it has
@@ -154,9 +153,22 @@ class MeshObject(Shape):
         vertices: ``(V, 3)`` vertex positions (metres).
         faces: ``(F, 3)`` vertex indices.
         name: label.
+        orient: how inward normals are found. ``"winding"``: minus the face normal of a
+            consistently wound mesh, the whole mesh flipped when its signed volume is negative
+            (right for the YCB scans, which are consistently wound though not watertight);
+            ``"centroid"``: each face normal turned towards the centroid (for meshes without a
+            consistent winding; wrong on concave parts).
     """
 
-    def __init__(self, vertices: FloatArray, faces: NDArray[np.int64], name: str = "mesh") -> None:
+    def __init__(
+        self,
+        vertices: FloatArray,
+        faces: NDArray[np.int64],
+        name: str = "mesh",
+        orient: str = "winding",
+    ) -> None:
+        if orient not in ("winding", "centroid"):
+            raise InputError("orient", f"expected 'winding' or 'centroid', got {orient!r}")
         self.vertices = np.asarray(vertices, dtype=float)
         self.faces = np.asarray(faces, dtype=np.int64)
         self.name = name
@@ -166,21 +178,27 @@ class MeshObject(Shape):
         area = np.linalg.norm(cr, axis=1)
         ok = area > 1e-14
         self._tri, self._area = tri[ok], area[ok]
-        nrm = cr[ok] / area[ok, None]
-        # inward: towards the centroid (scans are not watertight; winding is not trusted)
-        to_c = self.center - self._tri.mean(axis=1)
-        self._normal = np.where((np.sum(nrm * to_c, axis=1) < 0)[:, None], -nrm, nrm)
+        outward = cr[ok] / area[ok, None]
+        if orient == "winding":
+            signed_volume = float(np.sum(tri[:, 0] * np.cross(tri[:, 1], tri[:, 2]))) / 6.0
+            self._normal = -outward if signed_volume >= 0 else outward
+        else:
+            to_c = self.center - self._tri.mean(axis=1)
+            self._normal = np.where(
+                (np.sum(outward * to_c, axis=1) < 0)[:, None], -outward, outward
+            )
 
     @classmethod
     def load(cls, path: str | Path) -> MeshObject:
-        """Read a mesh file (PLY, STL, OBJ) with trimesh."""
+        """Read a mesh file (PLY, STL, OBJ) with trimesh (winding used when consistent)."""
         import trimesh
 
         p = Path(path)
         if not p.is_file():
             raise InputError("mesh", f"{p}: file not found")
         mesh: Any = trimesh.load(p, force="mesh")
-        return cls(np.asarray(mesh.vertices), np.asarray(mesh.faces), p.stem)
+        orient = "winding" if mesh.is_winding_consistent else "centroid"
+        return cls(np.asarray(mesh.vertices), np.asarray(mesh.faces), p.stem, orient)
 
     def sample(self, n: int, rng: np.random.Generator) -> tuple[FloatArray, FloatArray]:
         """Area-weighted random points on the faces with the faces' inward normals."""

@@ -30,10 +30,12 @@ def test_mesh_object_normals_point_inwards_on_a_cube_mesh() -> None:
     v = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float) * 0.05
     f = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
                   [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
-    m = MeshObject(v, f)
-    p, n = m.sample(300, np.random.default_rng(1))
-    assert np.all(np.max(np.abs(p), axis=1) == pytest.approx(0.05))
-    assert np.all(np.sum(n * (m.center - p), axis=1) > 0)
+    for faces in (f, f[:, ::-1]):  # either winding: the signed volume fixes the orientation
+        for orient in ("winding", "centroid"):
+            m = MeshObject(v, faces, orient=orient)
+            p, n = m.sample(300, np.random.default_rng(1))
+            assert np.all(np.max(np.abs(p), axis=1) == pytest.approx(0.05))
+            assert np.all(np.sum(n * (m.center - p), axis=1) > 0)
 
 
 @pytest.mark.shared
@@ -42,3 +44,6 @@ def test_ycb_meshes_load(shared_data) -> None:  # type: ignore[no-untyped-def]
     p, n = m.sample(100, np.random.default_rng(0))
     assert p.shape == (100, 3) and np.allclose(np.linalg.norm(n, axis=1), 1.0)
     assert np.ptp(m.vertices, axis=0).max() < 0.3  # metres
+    # inward: stepping 1 mm along the normal from a sampled point enters the closed-ish scan,
+    # i.e. the ray from there against the normal leaves through the sampled face's side
+    assert np.mean(np.sum(n * (m.center - p), axis=1) > 0) > 0.7  # mostly towards the middle
