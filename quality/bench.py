@@ -132,9 +132,11 @@ def _stats(q: list[float], t: list[float], q_ref: list[float] | None) -> dict[st
     }
     if q_ref is not None:
         ref = np.asarray(q_ref[: len(qa)])
-        rel = (qa - ref) / ref
-        out.update(rel_err_mean=float(rel.mean()), rel_err_min=float(rel.min()),
-                   rel_err_max=float(rel.max()))
+        ok = ref > 1e-12  # relative errors only where the exact Q is not zero
+        rel = (qa[ok] - ref[ok]) / ref[ok]
+        if len(rel):
+            out.update(rel_err_mean=float(rel.mean()), rel_err_min=float(rel.min()),
+                       rel_err_max=float(rel.max()), rel_err_n=int(ok.sum()))
     return out
 
 
@@ -149,8 +151,8 @@ def run(quick: bool = False) -> dict[str, Any]:
 
     n_grasps = 4 if quick else 100
     n_qhull = 2 if quick else 3
-    budget = 2.0 if quick else 50.0  # estimated seconds of Qhull-m per object, all m together
-    m_values = (3, 4, 5, 8) if quick else (5, 8, 9, 10, 13, 15, 17)
+    budget = 2.0 if quick else 100.0  # estimated seconds of Qhull-m per object, all m together
+    m_values = (3, 4, 5, 8) if quick else (3, 4, 5, 8, 9, 10, 13, 15, 17)
     rng = np.random.default_rng(2021)
     ycb = _ycb_dir()
     objects = []
@@ -185,6 +187,8 @@ def run(quick: bool = False) -> dict[str, Any]:
         for m in m_values:
             combos = (k_soft * m + 1) ** nc
             n_q = min(n_qhull, int(left // (2 * _S_PER_POINT * combos)))
+            if m == m_values[0]:
+                n_q = max(n_q, 1)  # the smallest m always runs on one grasp at least
             if n_q < 1:
                 not_run.append(m)
                 left = 0.0
