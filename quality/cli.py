@@ -35,7 +35,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser(
         "quality",
         help="Ferrari-Canny Q-distance of grasps (exact, the thesis' method, or Qhull-m)",
-        description=__doc__.split("Usage::")[0].strip() if __doc__ else None,
+        description="Ferrari-Canny Q-distance of each grasp in FILE, in input order. Q is in "
+        "newtons per unit normal force (L-inf: every normal force <= 1; L1: their sum <= 1), "
+        "torque in N m about the file's 'center' (default: centroid of the contact points).",
+        epilog='FILE: {"mu": 0.5, "gamma": 0.2, "contact": "hard"|"soft", "metric": "linf"|"l1", '
+        '"center": [x, y, z], "grasps": [{"points": [[x, y, z], ...], "normals": [[nx, ny, nz], '
+        '...]}, ...]} (or one grasp object without "grasps"); normals are inward unit normals '
+        "(the direction the finger pushes), metres. --json prints "
+        '{"results": [{"q", "lower", "upper", "force_closure", "time_s"}, ...]}.',
     )
     p.add_argument("--grasp", required=True, metavar="FILE",
                    help="grasp JSON file (or a packaged example name: box_grasp)")
