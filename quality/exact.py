@@ -146,6 +146,10 @@ def exact_quality(
         jm = int(np.argmin(hc))
         if hc[jm] < upper:
             upper, best_u = float(hc[jm]), U[jm].copy()
+            if upper <= atol:  # a direction the grasp cannot resist: a certificate of Q = 0
+                if incremental:
+                    hull.close()
+                return done(0.0, 0.0, upper, False, it, "not_force_closure", best_u)
         gain = hc - off[cand]
         new = Pc[gain > 0.25 * max(rtol * upper, atol) + 2 * margin]
         if len(new) == 0:

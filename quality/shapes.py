@@ -234,13 +234,17 @@ def random_force_closure_grasps(
     contact: str = "hard",
     max_tries: int = 100_000,
 ) -> list[Grasp]:
-    """``count`` random grasps that pass the force-closure test (QT.1 + dual SOCP)."""
-    from quality.force_closure import is_force_closure
+    """``count`` random grasps that are force closure.
+
+    A grasp is kept when QT.1, the dual certificate test and the SOCP test (5.5) all say so
+    (the two SOCPs disagree only on boundary cases, which are dropped).
+    """
+    from quality.force_closure import is_force_closure, socp_force_closure
 
     out: list[Grasp] = []
     for _ in range(max_tries):
         g = random_grasp(shape, n_contacts, rng, mu, gamma, contact)
-        if is_force_closure(g):
+        if is_force_closure(g) and socp_force_closure(g).force_closure:
             out.append(g)
             if len(out) == count:
                 return out
