@@ -98,8 +98,14 @@ THESIS: dict[str, dict[str, tuple[float, float, float, float]]] = {
 #: fit the time budget.
 _S_PER_POINT = 2.5e-3
 
-_TABLE_OF = {"banana": "3.2", "can": "3.2", "power drill": "3.3", "hammer": "3.3",
-             "cleanser bottle": "3.4", "cracker box": "3.4"}
+_TABLE_OF = {
+    "banana": "3.2",
+    "can": "3.2",
+    "power drill": "3.3",
+    "hammer": "3.3",
+    "cleanser bottle": "3.4",
+    "cracker box": "3.4",
+}
 
 
 def _stand_in(name: str) -> Any:
@@ -135,8 +141,12 @@ def _stats(q: list[float], t: list[float], q_ref: list[float] | None) -> dict[st
         ok = ref > 1e-12  # relative errors only where the exact Q is not zero
         rel = (qa[ok] - ref[ok]) / ref[ok]
         if len(rel):
-            out.update(rel_err_mean=float(rel.mean()), rel_err_min=float(rel.min()),
-                       rel_err_max=float(rel.max()), rel_err_n=int(ok.sum()))
+            out.update(
+                rel_err_mean=float(rel.mean()),
+                rel_err_min=float(rel.min()),
+                rel_err_max=float(rel.max()),
+                rel_err_n=int(ok.sum()),
+            )
     return out
 
 
@@ -177,8 +187,10 @@ def run(quick: bool = False) -> dict[str, Any]:
             q_cb.append(c.q)
             t_cb.append(c.time_s)
         methods: dict[str, Any] = {
-            "exact": {**_stats(q_ex, t_ex, None),
-                      "statuses": {s: st_ex.count(s) for s in sorted(set(st_ex))}},
+            "exact": {
+                **_stats(q_ex, t_ex, None),
+                "statuses": {s: st_ex.count(s) for s in sorted(set(st_ex))},
+            },
             "cbf": _stats(q_cb, t_cb, q_ex),
         }
         not_run: list[int] = []
@@ -215,15 +227,28 @@ def run(quick: bool = False) -> dict[str, Any]:
                 "ratio_qhull8_over_exact": methods["qhull-8"]["t_median_s"]
                 / float(np.median(t_ex[:k])),
             }
-        objects.append({
-            "object": name, "source": source, "contact": contact, "n_contacts": nc,
-            "n_grasps": len(grasps), "sampling_s": t_sample, "methods": methods,
-            "qhull_grasps": n_qhull, "qhull_budget_s": budget,
-            "qhull_m_not_run": not_run,
-            "speed_vs_qhull8": speed,
-        })
-    return {"mu": 0.3, "gamma": 0.2, "metric": "linf", "objects": objects,
-            "q_units": "N per unit normal force (torque about the vertex centroid, metres)"}
+        objects.append(
+            {
+                "object": name,
+                "source": source,
+                "contact": contact,
+                "n_contacts": nc,
+                "n_grasps": len(grasps),
+                "sampling_s": t_sample,
+                "methods": methods,
+                "qhull_grasps": n_qhull,
+                "qhull_budget_s": budget,
+                "qhull_m_not_run": not_run,
+                "speed_vs_qhull8": speed,
+            }
+        )
+    return {
+        "mu": 0.3,
+        "gamma": 0.2,
+        "metric": "linf",
+        "objects": objects,
+        "q_units": "N per unit normal force (torque about the vertex centroid, metres)",
+    }
 
 
 def _fmt(x: float) -> str:
@@ -258,30 +283,48 @@ def render(result: dict[str, Any]) -> str:
         ]
         for key, s in ob["methods"].items():
             label = {"exact": "exact (ours)", "cbf": "cbf (thesis' method, ours)"}.get(key, key)
-            tkey = "Proposed" if key == "cbf" else (
-                f"Qhull-{key.split('-')[1]}" if key.startswith("qhull") and
-                not key.endswith("outer") else "")
+            tkey = (
+                "Proposed"
+                if key == "cbf"
+                else (
+                    f"Qhull-{key.split('-')[1]}"
+                    if key.startswith("qhull") and not key.endswith("outer")
+                    else ""
+                )
+            )
             t = th.get(tkey)
-            err = (f"{s['rel_err_mean']:+.3g} ({s['rel_err_min']:+.3g}..{s['rel_err_max']:+.3g})"
-                   if "rel_err_mean" in s else "-")
+            err = (
+                f"{s['rel_err_mean']:+.3g} ({s['rel_err_min']:+.3g}..{s['rel_err_max']:+.3g})"
+                if "rel_err_mean" in s
+                else "-"
+            )
             tm = f"{s['t_mean_s']:.4g}" if "t_mean_s" in s else "-"
             tsd = f"{s['t_sd_s']:.3g}" if "t_sd_s" in s else "-"
-            tcols = (f"{_fmt(t[0])} | {_fmt(t[1])} | {t[2]:.4g} | {t[3]:.4g}" if t
-                     else "- | - | - | -")
-            lines.append(f"| {label} | {s['n']} | {_fmt(s['q_min'])} | {_fmt(s['q_max'])} | {tm} "
-                         f"| {tsd} | {err} | {tcols} |")
+            tcols = (
+                f"{_fmt(t[0])} | {_fmt(t[1])} | {t[2]:.4g} | {t[3]:.4g}" if t else "- | - | - | -"
+            )
+            lines.append(
+                f"| {label} | {s['n']} | {_fmt(s['q_min'])} | {_fmt(s['q_max'])} | {tm} "
+                f"| {tsd} | {err} | {tcols} |"
+            )
         ex = ob["methods"]["exact"]
-        notes = [f"exact statuses: {ex.get('statuses')}; median exact time "
-                 f"{1e3 * ex['t_median_s']:.1f} ms; grasp sampling {ob['sampling_s']:.1f} s"]
+        notes = [
+            f"exact statuses: {ex.get('statuses')}; median exact time "
+            f"{1e3 * ex['t_median_s']:.1f} ms; grasp sampling {ob['sampling_s']:.1f} s"
+        ]
         sp = ob.get("speed_vs_qhull8") or {}
         if sp:
-            notes.append(f"on the {sp['grasps']} grasps run by both, Qhull-8 median "
-                         f"{sp['qhull8_median_s']:.3g} s vs exact "
-                         f"{1e3 * sp['exact_median_s']:.1f} ms "
-                         f"(x{sp['ratio_qhull8_over_exact']:.1f})")
+            notes.append(
+                f"on the {sp['grasps']} grasps run by both, Qhull-8 median "
+                f"{sp['qhull8_median_s']:.3g} s vs exact "
+                f"{1e3 * sp['exact_median_s']:.1f} ms "
+                f"(x{sp['ratio_qhull8_over_exact']:.1f})"
+            )
         if ob.get("qhull_m_not_run"):
-            notes.append(f"Qhull-m not run for m = {ob['qhull_m_not_run']} (estimated cost over "
-                         f"the {ob['qhull_budget_s']:.0f} s budget per object); Qhull-m on at most "
-                         f"{ob['qhull_grasps']} grasps")
+            notes.append(
+                f"Qhull-m not run for m = {ob['qhull_m_not_run']} (estimated cost over "
+                f"the {ob['qhull_budget_s']:.0f} s budget per object); Qhull-m on at most "
+                f"{ob['qhull_grasps']} grasps"
+            )
         lines += ["", "; ".join(notes) + ".", ""]
     return "\n".join(lines)

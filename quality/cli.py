@@ -44,14 +44,26 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "(the direction the finger pushes), metres. --json prints "
         '{"results": [{"q", "lower", "upper", "force_closure", "time_s"}, ...]}.',
     )
-    p.add_argument("--grasp", required=True, metavar="FILE",
-                   help="grasp JSON file (or a packaged example name: box_grasp)")
-    p.add_argument("--method", default="exact", metavar="exact|cbf|qhull",
-                   help="exact (certified bracket, default), cbf (the thesis' Alg. 3.1, an upper "
-                        "bound) or qhull (Qhull-m: lower = inscribed, upper = circumscribed)")
+    p.add_argument(
+        "--grasp",
+        required=True,
+        metavar="FILE",
+        help="grasp JSON file (or a packaged example name: box_grasp)",
+    )
+    p.add_argument(
+        "--method",
+        default="exact",
+        metavar="exact|cbf|qhull",
+        help="exact (certified bracket, default), cbf (the thesis' Alg. 3.1, an upper "
+        "bound) or qhull (Qhull-m: lower = inscribed, upper = circumscribed)",
+    )
     p.add_argument("--edges", default="8", metavar="M", help="pyramid sides for qhull (default 8)")
-    p.add_argument("--metric", default=None, metavar="linf|l1",
-                   help="overrides the file's 'metric' (default linf)")
+    p.add_argument(
+        "--metric",
+        default=None,
+        metavar="linf|l1",
+        help="overrides the file's 'metric' (default linf)",
+    )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_handler)
 
@@ -103,8 +115,10 @@ def _handler(args: argparse.Namespace) -> int:
     from quality.wrench_set import check_metric
 
     grasps, file_metric = load_grasp_file(args.grasp)
-    metric = check_metric("--metric" if args.metric is not None else "metric",
-                          args.metric if args.metric is not None else (file_metric or "linf"))
+    metric = check_metric(
+        "--metric" if args.metric is not None else "metric",
+        args.metric if args.metric is not None else (file_metric or "linf"),
+    )
     method = args.method
     if method not in ("exact", "cbf", "qhull"):
         raise InputError("--method", f"expected exact, cbf or qhull, got {method!r}")

@@ -107,9 +107,7 @@ def exact_quality(
         jog = _JOGGLES[jog_level] * scale
         try:
             if hull is None:
-                hull = ConvexHull(
-                    P + rng.uniform(-jog, jog, size=P.shape), incremental=incremental
-                )
+                hull = ConvexHull(P + rng.uniform(-jog, jog, size=P.shape), incremental=incremental)
             else:
                 hull.add_points(pending + rng.uniform(-jog, jog, size=pending.shape))
         except QhullError:

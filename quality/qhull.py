@@ -131,6 +131,4 @@ def qhull_quality(
         q, u = vals[str(variant)]
         lo = up = q
         method = f"qhull-{m}" + ("-outer" if variant == "outer" else "")
-    return QualityResult(
-        q, lo, up, q > 0, 1, time.perf_counter() - t0, "converged", u, method, mt
-    )
+    return QualityResult(q, lo, up, q > 0, 1, time.perf_counter() - t0, "converged", u, method, mt)

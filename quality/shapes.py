@@ -76,8 +76,9 @@ class Box(Shape):
     c: float = 0.08
 
     def __post_init__(self) -> None:
-        self.half = np.array([as_positive("a", self.a), as_positive("b", self.b),
-                              as_positive("c", self.c)])
+        self.half = np.array(
+            [as_positive("a", self.a), as_positive("b", self.b), as_positive("c", self.c)]
+        )
         self.center = np.zeros(3)
 
     def sample(self, n: int, rng: np.random.Generator) -> tuple[FloatArray, FloatArray]:
@@ -113,8 +114,13 @@ class Cylinder(Shape):
         nrm = np.zeros((n, 3))
         t = rng.uniform(0, 2 * np.pi, size=n)
         s = kind == 0
-        p[s] = np.column_stack([self.r * np.cos(t[s]), self.r * np.sin(t[s]),
-                                rng.uniform(-self.h, self.h, size=s.sum())])
+        p[s] = np.column_stack(
+            [
+                self.r * np.cos(t[s]),
+                self.r * np.sin(t[s]),
+                rng.uniform(-self.h, self.h, size=s.sum()),
+            ]
+        )
         nrm[s] = np.column_stack([-np.cos(t[s]), -np.sin(t[s]), np.zeros(s.sum())])
         for k, z in ((1, self.h), (2, -self.h)):
             s = kind == k
@@ -133,8 +139,9 @@ class Ellipsoid(Shape):
     c: float = 0.03
 
     def __post_init__(self) -> None:
-        self.axes = np.array([as_positive("a", self.a), as_positive("b", self.b),
-                              as_positive("c", self.c)])
+        self.axes = np.array(
+            [as_positive("a", self.a), as_positive("b", self.b), as_positive("c", self.c)]
+        )
         self.center = np.zeros(3)
 
     def sample(self, n: int, rng: np.random.Generator) -> tuple[FloatArray, FloatArray]:

@@ -8,12 +8,31 @@ def test_render_places_thesis_numbers_beside_ours() -> None:
         "cbf": _stats([0.004, 0.008, 0.001], [0.05, 0.05, 0.05], q_ex),
         "qhull-8": _stats([0.0019], [0.5], q_ex),
     }
-    result = {"mu": 0.3, "gamma": 0.2, "q_units": "N", "objects": [{
-        "object": "banana", "source": "stand-in", "contact": "hard", "n_contacts": 3,
-        "n_grasps": 3, "sampling_s": 0.1, "methods": methods, "qhull_grasps": 1,
-        "qhull_budget_s": 1.0, "qhull_m_not_run": [9],
-        "speed_vs_qhull8": {"grasps": 1, "exact_median_s": 0.01, "qhull8_median_s": 0.5,
-                            "ratio_qhull8_over_exact": 50.0}}]}
+    result = {
+        "mu": 0.3,
+        "gamma": 0.2,
+        "q_units": "N",
+        "objects": [
+            {
+                "object": "banana",
+                "source": "stand-in",
+                "contact": "hard",
+                "n_contacts": 3,
+                "n_grasps": 3,
+                "sampling_s": 0.1,
+                "methods": methods,
+                "qhull_grasps": 1,
+                "qhull_budget_s": 1.0,
+                "qhull_m_not_run": [9],
+                "speed_vs_qhull8": {
+                    "grasps": 1,
+                    "exact_median_s": 0.01,
+                    "qhull8_median_s": 0.5,
+                    "ratio_qhull8_over_exact": 50.0,
+                },
+            }
+        ],
+    }
     md = render(result)
     assert md.startswith("## Grasp quality (Chapter 3)")
     assert "Table 3.2" in md and "x50.0" in md and "m = [9]" in md

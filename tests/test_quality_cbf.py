@@ -14,8 +14,9 @@ from quality.shapes import Box, Cylinder, Ellipsoid, Sphere, random_grasp
 SHAPES = [Box(), Cylinder(), Sphere(), Ellipsoid()]
 
 
-@given(st.integers(0, 3), st.integers(3, 5), st.sampled_from(["hard", "soft"]),
-       st.integers(0, 2**31))
+@given(
+    st.integers(0, 3), st.integers(3, 5), st.sampled_from(["hard", "soft"]), st.integers(0, 2**31)
+)
 @settings(max_examples=12)
 def test_cbf_is_never_below_exact(shape: int, n: int, contact: str, seed: int) -> None:
     g = random_grasp(SHAPES[shape], n, np.random.default_rng(seed), contact=contact)

@@ -26,15 +26,19 @@ def test_example_file_exact_json(capsys) -> None:  # type: ignore[no-untyped-def
 
 
 def test_packaged_name_methods_and_metric_override(capsys, tmp_path: Path) -> None:  # type: ignore[no-untyped-def]
-    single = {"mu": 0.5, "contact": "soft",
-              "points": [[0.05, 0, 0], [-0.05, 0.01, 0], [-0.05, -0.01, 0.02]],
-              "normals": [[-1, 0, 0], [1, 0, 0], [1, 0, 0]]}
+    single = {
+        "mu": 0.5,
+        "contact": "soft",
+        "points": [[0.05, 0, 0], [-0.05, 0.01, 0], [-0.05, -0.01, 0.02]],
+        "normals": [[-1, 0, 0], [1, 0, 0], [1, 0, 0]],
+    }
     f = tmp_path / "one.json"
     f.write_text(json.dumps(single))
     rc, out, _ = _run(capsys, "--grasp", str(f), "--metric", "l1", "--json")
     ex = json.loads(out)["results"]
-    rc2, out2, _ = _run(capsys, "--grasp", str(f), "--method", "qhull", "--edges", "12",
-                        "--metric", "l1", "--json")
+    rc2, out2, _ = _run(
+        capsys, "--grasp", str(f), "--method", "qhull", "--edges", "12", "--metric", "l1", "--json"
+    )
     qh = json.loads(out2)["results"][0]
     assert rc == rc2 == 0 and len(ex) == 1
     assert qh["lower"] <= ex[0]["upper"] * (1 + 1e-9)
@@ -57,22 +61,45 @@ def test_packaged_name_methods_and_metric_override(capsys, tmp_path: Path) -> No
         ('{"points": [[0,0,0],[1,0,0]], "normals": [[0,0,1],[0,0,0]]}', [], "grasp.normals[1]"),
         ('{"points": [[0,0,0],[1,0,0]], "normals": [[0,0,1]]}', [], "grasp.normals"),
         ('{"points": [[0,0,0]], "normals": [[0,0,1]]}', [], "grasp.points"),
-        ('{"mu": 0, "grasps": [{"points": [[0,0,0],[1,0,0]], "normals": [[0,0,1],[0,0,1]]}]}',
-         [], "grasps[0].mu"),
-        ('{"mu": -1, "grasps": [{"points": [[0,0,0],[1,0,0]], "normals": [[0,0,1],[0,0,1]]}]}',
-         [], "grasps[0].mu"),
-        ('{"points": [[0,0,0],[1,0,0]], "normals": [[0,0,1],[0,0,1]]}', ["--metric", "l2"],
-         "--metric"),
-        ('{"points": [[0,0,0],[1,0,0]], "normals": [[0,0,1],[0,0,1]]}', ["--method", "fast"],
-         "--method"),
-        ('{"points": [[0,0,0],[1,0,0]], "normals": [[0,0,1],[0,0,1]]}', ["--edges", "two"],
-         "--edges"),
-        ('{"points": [[0,0,0],[1,0,0]], "normals": [[0,0,1],[0,0,1]]}', ["--edges", "2"],
-         "--edges"),
+        (
+            '{"mu": 0, "grasps": [{"points": [[0,0,0],[1,0,0]], "normals": [[0,0,1],[0,0,1]]}]}',
+            [],
+            "grasps[0].mu",
+        ),
+        (
+            '{"mu": -1, "grasps": [{"points": [[0,0,0],[1,0,0]], "normals": [[0,0,1],[0,0,1]]}]}',
+            [],
+            "grasps[0].mu",
+        ),
+        (
+            '{"points": [[0,0,0],[1,0,0]], "normals": [[0,0,1],[0,0,1]]}',
+            ["--metric", "l2"],
+            "--metric",
+        ),
+        (
+            '{"points": [[0,0,0],[1,0,0]], "normals": [[0,0,1],[0,0,1]]}',
+            ["--method", "fast"],
+            "--method",
+        ),
+        (
+            '{"points": [[0,0,0],[1,0,0]], "normals": [[0,0,1],[0,0,1]]}',
+            ["--edges", "two"],
+            "--edges",
+        ),
+        (
+            '{"points": [[0,0,0],[1,0,0]], "normals": [[0,0,1],[0,0,1]]}',
+            ["--edges", "2"],
+            "--edges",
+        ),
     ],
 )
-def test_bad_input_one_line_naming_the_field(capsys, tmp_path: Path, content: str,  # type: ignore[no-untyped-def]
-                                             extra: list[str], field: str) -> None:
+def test_bad_input_one_line_naming_the_field(
+    capsys,
+    tmp_path: Path,
+    content: str,  # type: ignore[no-untyped-def]
+    extra: list[str],
+    field: str,
+) -> None:
     f = tmp_path / "bad.json"
     f.write_text(content)
     rc, out, err = _run(capsys, "--grasp", str(f), "--json", *extra)

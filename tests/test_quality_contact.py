@@ -34,8 +34,9 @@ def test_contact_frames_have_normal_as_third_column() -> None:
     n /= np.linalg.norm(n, axis=1, keepdims=True)
     R = contact_frames(n)
     np.testing.assert_allclose(R[:, :, 2], n, atol=1e-12)
-    np.testing.assert_allclose(np.einsum("nij,nik->njk", R, R), np.broadcast_to(np.eye(3), R.shape),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        np.einsum("nij,nik->njk", R, R), np.broadcast_to(np.eye(3), R.shape), atol=1e-12
+    )
     assert np.allclose(np.linalg.det(R), 1.0)
 
 

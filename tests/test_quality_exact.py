@@ -33,8 +33,9 @@ SHAPES: dict[str, Shape] = {
 @cache
 def fc_grasps(shape: str, n: int, contact: str, count: int = 2, seed: int = 0) -> list[Grasp]:
     rng = np.random.default_rng(seed + 100 * n + (contact == "soft"))
-    return random_force_closure_grasps(SHAPES[shape], n, count, rng, mu=0.3, gamma=0.2,
-                                       contact=contact)
+    return random_force_closure_grasps(
+        SHAPES[shape], n, count, rng, mu=0.3, gamma=0.2, contact=contact
+    )
 
 
 @pytest.mark.parametrize("shape", sorted(SHAPES))
@@ -112,8 +113,9 @@ def test_antipodal_soft_pair_closed_form() -> None:
     # Two soft fingers at +-r e_z on a sphere, normals to the centre. With gamma small the weakest
     # wrench is a twist about z with a push along z: Q = 2 gamma / sqrt(1 + gamma^2).
     r, mu, gamma = 0.05, 0.3, 0.01
-    g = Grasp.create([[0, 0, r], [0, 0, -r]], [[0, 0, -1.0], [0, 0, 1.0]], mu, gamma, "soft",
-                     center=[0, 0, 0])
+    g = Grasp.create(
+        [[0, 0, r], [0, 0, -r]], [[0, 0, -1.0], [0, 0, 1.0]], mu, gamma, "soft", center=[0, 0, 0]
+    )
     res = exact_quality(g)
     assert res.q == pytest.approx(2 * gamma / np.sqrt(1 + gamma**2), rel=1e-6)
     # with torsion ample, one finger's friction edge is weakest: 2 mu r / sqrt(1 + r^2 + 4 mu^2 r^2)
@@ -129,8 +131,11 @@ def test_symmetric_tripod_on_sphere_equals_rotated_copy_and_two_hard_fingers_zer
     p = 0.05 * np.column_stack([np.cos(a), np.sin(a), np.zeros(3)])
     g = Grasp.create(p, -p / 0.05, 0.5, 0.2, "hard", center=[0, 0, 0])
     r = exact_quality(g)
-    T = make_transform(np.array([[np.cos(2.0944), -np.sin(2.0944), 0],
-                                 [np.sin(2.0944), np.cos(2.0944), 0], [0, 0, 1]]))
+    T = make_transform(
+        np.array(
+            [[np.cos(2.0944), -np.sin(2.0944), 0], [np.sin(2.0944), np.cos(2.0944), 0], [0, 0, 1]]
+        )
+    )
     r2 = exact_quality(g.transformed(T))
     assert r.force_closure and abs(r.q - r2.q) <= 2e-6 * r.q
     # removing a finger kills force closure

@@ -4,8 +4,10 @@ import pytest
 from quality.shapes import Box, Cylinder, Ellipsoid, MeshObject, Sphere
 
 
-@pytest.mark.parametrize("shape", [Box(0.05, 0.03, 0.08), Cylinder(0.03, 0.05), Sphere(0.04),
-                                   Ellipsoid(0.06, 0.04, 0.03)])
+@pytest.mark.parametrize(
+    "shape",
+    [Box(0.05, 0.03, 0.08), Cylinder(0.03, 0.05), Sphere(0.04), Ellipsoid(0.06, 0.04, 0.03)],
+)
 def test_points_on_surface_and_normals_inward(shape) -> None:  # type: ignore[no-untyped-def]
     p, n = shape.sample(500, np.random.default_rng(0))
     np.testing.assert_allclose(np.linalg.norm(n, axis=1), 1.0)
@@ -28,8 +30,22 @@ def _implicit(shape):  # type: ignore[no-untyped-def]
 
 def test_mesh_object_normals_point_inwards_on_a_cube_mesh() -> None:
     v = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float) * 0.05
-    f = np.array([[0, 1, 3], [0, 3, 2], [4, 6, 7], [4, 7, 5], [0, 4, 5], [0, 5, 1],
-                  [2, 3, 7], [2, 7, 6], [0, 2, 6], [0, 6, 4], [1, 5, 7], [1, 7, 3]])
+    f = np.array(
+        [
+            [0, 1, 3],
+            [0, 3, 2],
+            [4, 6, 7],
+            [4, 7, 5],
+            [0, 4, 5],
+            [0, 5, 1],
+            [2, 3, 7],
+            [2, 7, 6],
+            [0, 2, 6],
+            [0, 6, 4],
+            [1, 5, 7],
+            [1, 7, 3],
+        ]
+    )
     for faces in (f, f[:, ::-1]):  # either winding: the signed volume fixes the orientation
         for orient in ("winding", "centroid"):
             m = MeshObject(v, faces, orient=orient)
