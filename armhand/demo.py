@@ -1,9 +1,11 @@
 """``armhand demo``: the toolkit end to end on built-in examples (no data files needed).
 
-1. Load both arm-hand systems; forward kinematics and Jacobians at home; self-collision check.
-2. Write a meshcat scene of the KUKA-Barrett at home as a self-contained HTML page.
+1. ``robots``: both arm-hand systems; FK, Jacobians against finite differences, self-collision.
+2. ``calib``: point-set registration and AX=XB on the packaged synthetic examples.
+3. ``quality``: exact Q (certified bracket), Qhull-8 and the thesis' method on packaged grasps.
+4. A meshcat scene of the KUKA-Barrett at home, written as a self-contained HTML page.
 
-Later steps (grasp quality, calibration) are added by their packages' ``demo_step`` functions.
+Each step is a package's ``demo_step() -> dict`` (listed in :data:`DEMO_STEPS`).
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ from typing import Any
 __all__ = ["register", "run_demo", "DEMO_STEPS"]
 
 #: Modules providing ``demo_step() -> dict`` (a summary printed by the demo), in order.
-DEMO_STEPS: tuple[str, ...] = ("robots.demo", "calib.demo")
+DEMO_STEPS: tuple[str, ...] = ("robots.demo", "calib.demo", "quality.demo")
 
 
 def run_demo(html: str | None) -> dict[str, Any]:
