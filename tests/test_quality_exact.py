@@ -85,6 +85,20 @@ def test_exact_linf_inside_qhull_brackets(shape: str) -> None:
     assert widths[1] < widths[0]
 
 
+@pytest.mark.parametrize("shape", sorted(SHAPES))
+def test_exact_linf_inside_qhull_8_12_16_brackets_that_narrow(shape: str) -> None:
+    """L-inf with m = 8, 12, 16 on two soft fingers (the Minkowski sum stays small there)."""
+    g = fc_grasps(shape, 2, "soft", count=1, seed=7)[0]
+    r = exact_quality(g)
+    assert r.status == "converged" and r.force_closure
+    widths = []
+    for m in (8, 12, 16):
+        b = qhull_quality(g, m, "linf", variant="both")
+        assert b.lower <= r.lower * (1 + 1e-9) and r.upper <= b.upper * (1 + 1e-9)
+        widths.append(b.upper - b.lower)
+    assert widths[0] > widths[1] > widths[2]
+
+
 @given(st.sampled_from(sorted(SHAPES)), st.integers(0, 2**31), st.sampled_from(["hard", "soft"]))
 @settings(max_examples=8)
 def test_two_hard_fingers_give_zero_and_l1_below_linf(shape: str, seed: int, contact: str) -> None:
