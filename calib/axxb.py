@@ -82,17 +82,16 @@ def tsai(A: Sequence[FloatArray], B: Sequence[FloatArray]) -> FloatArray:
     """Tsai-Lenz: ``X`` (4x4) from motions ``A X = X B`` (see the module docstring).
 
     Motions whose gripper rotation is 120 degrees or more (``tr R_A <= 0``) are left out of both
-    least-squares systems: there ``P = 2 sin(theta/2) a`` is nearly flat in ``theta`` and the
-    rows ``[P_A + P_B]x`` are badly conditioned. This is also what OpenCV 4.x does (its
-    ``calibrateHandEye`` TSAI result is reproduced to 1e-13 on the ViSP data with this rule).
+    least-squares systems when at least two others remain: there ``P = 2 sin(theta/2) a`` is
+    nearly flat in ``theta`` and the rows ``[P_A + P_B]x`` are badly conditioned. This is also
+    what OpenCV 4.x does (its ``calibrateHandEye`` TSAI result is reproduced to 1e-13 on the ViSP
+    data with this rule). Without two such motions about distinct axes, all motions are used.
     """
     keep = [k for k, a in enumerate(A) if np.trace(a[:3, :3]) > 0.0]
-    if len(keep) < 2:
-        raise InputError(
-            "motions", f"Tsai needs 2 motions rotating less than 120 degrees, got {len(keep)}"
-        )
-    A = [A[k] for k in keep]
-    B = [B[k] for k in keep]
+    axes = np.array([_modified_rodrigues(A[k][:3, :3]) for k in keep]).reshape(-1, 3)
+    if len(keep) >= 2 and np.linalg.matrix_rank(axes, tol=1e-9) >= 2:
+        A = [A[k] for k in keep]
+        B = [B[k] for k in keep]
     rows, rhs = [], []
     for a, b in zip(A, B):
         Pa = _modified_rodrigues(a[:3, :3])
