@@ -42,6 +42,7 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize
 
 from armhand.errors import InputError
+from quality.force_closure import contact_force_cones
 from quality.grasp import Grasp
 from quality.grasp_matrix import grasp_matrices
 from quality.result import QualityResult
@@ -125,38 +126,7 @@ def _min_norm_socp(
     N = grasp.n_contacts
     n = N * k
     P = sp.csc_matrix(np.triu(Bmat.T @ Bmat))
-    rows: list[FloatArray] = []
-    b: list[float] = []
-    cones: list[object] = []
-    for i in range(N):
-        o = i * k
-        blk = np.zeros((3, n))
-        blk[0, o + 2] = -grasp.mu
-        blk[1, o] = -1.0
-        blk[2, o + 1] = -1.0
-        rows.append(blk)
-        b += [0.0, 0.0, 0.0]
-        cones.append(clarabel.SecondOrderConeT(3))
-    lin: list[FloatArray] = []
-    for i in range(N):
-        o = i * k
-        r = np.zeros(n)
-        r[o + 2] = -1.0  # fn - eps >= 0
-        lin.append(r)
-        b.append(-eps)
-        r = np.zeros(n)
-        r[o + 2] = 1.0  # 1 - fn >= 0
-        lin.append(r)
-        b.append(1.0)
-        if k == 4:
-            for sgn in (1.0, -1.0):
-                r = np.zeros(n)
-                r[o + 2] = -grasp.gamma
-                r[o + 3] = sgn
-                lin.append(r)
-                b.append(0.0)
-    rows.append(np.array(lin))
-    cones.append(clarabel.NonnegativeConeT(len(lin)))
+    rows, b, cones = contact_force_cones(grasp, k, fn_min=eps, fn_max=1.0)
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.max_iter = 200

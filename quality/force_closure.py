@@ -32,6 +32,7 @@ from quality.grasp import Grasp
 from quality.grasp_matrix import grasp_matrices, grasp_matrix
 
 __all__ = [
+    "contact_force_cones",
     "ForceClosureResult",
     "rank_test",
     "socp_force_closure",
@@ -72,6 +73,58 @@ def _rank(grasp: Grasp, tol: float = 1e-9) -> tuple[int, FloatArray]:
 def rank_test(grasp: Grasp, tol: float = 1e-9) -> bool:
     """QT.1: whether the grasp matrix ``G`` has full row rank 6 (relative tolerance ``tol``)."""
     return _rank(grasp, tol)[0] == 6
+
+
+def contact_force_cones(
+    grasp: Grasp, k: int, fn_min: float, fn_max: float | None = None
+) -> tuple[list[FloatArray], list[float], list[object]]:
+    """Clarabel constraints ``s = b - A x`` on the stacked contact forces ``x`` (``k`` per contact).
+
+    Per contact, in this order: the Coulomb cone ``|(f1, f2)| <= mu fn`` (SOC(3)); then, in one
+    nonnegative cone, ``fn >= fn_min``, ``fn <= fn_max`` (when given) and, for the soft finger,
+    ``|ft| <= gamma fn`` (3.4). Shared by the force-closure SOCP (5.5) and the thesis' SOCPs.
+
+    Returns:
+        The rows of ``A``, the entries of ``b`` and the cones, to append after the caller's own.
+    """
+    import clarabel
+
+    N = grasp.n_contacts
+    n = N * k
+    rows: list[FloatArray] = []
+    b: list[float] = []
+    cones: list[object] = []
+    for i in range(N):
+        o = i * k
+        blk = np.zeros((3, n))  # s = [mu fn, f1, f2]
+        blk[0, o + 2] = -grasp.mu
+        blk[1, o] = -1.0
+        blk[2, o + 1] = -1.0
+        rows.append(blk)
+        b += [0.0, 0.0, 0.0]
+        cones.append(clarabel.SecondOrderConeT(3))
+    lin: list[FloatArray] = []
+    for i in range(N):
+        o = i * k
+        r = np.zeros(n)
+        r[o + 2] = -1.0  # s = fn - fn_min >= 0
+        lin.append(r)
+        b.append(-fn_min)
+        if fn_max is not None:
+            r = np.zeros(n)
+            r[o + 2] = 1.0  # s = fn_max - fn >= 0
+            lin.append(r)
+            b.append(fn_max)
+        if k == 4:
+            for sgn in (1.0, -1.0):  # s = gamma fn -+ ft >= 0
+                r = np.zeros(n)
+                r[o + 2] = -grasp.gamma
+                r[o + 3] = sgn
+                lin.append(r)
+                b.append(0.0)
+    rows.append(np.array(lin))
+    cones.append(clarabel.NonnegativeConeT(len(lin)))
+    return rows, b, cones
 
 
 def _clarabel_solve(
@@ -122,33 +175,10 @@ def socp_force_closure(
     rows.append(blk)
     b += [eps_w] + [0.0] * 6
     cones.append(clarabel.SecondOrderConeT(7))
-    for i in range(N):
-        o = i * k
-        blk = np.zeros((3, n))  # s = [mu fn, f1, f2]
-        blk[0, o + 2] = -grasp.mu
-        blk[1, o] = -1.0
-        blk[2, o + 1] = -1.0
-        rows.append(blk)
-        b += [0.0, 0.0, 0.0]
-        cones.append(clarabel.SecondOrderConeT(3))
-    lin: list[FloatArray] = []
-    lb: list[float] = []
-    for i in range(N):
-        o = i * k
-        r = np.zeros(n)
-        r[o + 2] = -1.0  # s = fn - eps_f >= 0
-        lin.append(r)
-        lb.append(-eps_f)
-        if k == 4:
-            for sgn in (1.0, -1.0):  # gamma fn -+ ft >= 0
-                r = np.zeros(n)
-                r[o + 2] = -grasp.gamma
-                r[o + 3] = sgn
-                lin.append(r)
-                lb.append(0.0)
-    rows.append(np.array(lin))
-    b += lb
-    cones.append(clarabel.NonnegativeConeT(len(lin)))
+    c_rows, c_b, c_cones = contact_force_cones(grasp, k, fn_min=eps_f)
+    rows += c_rows
+    b += c_b
+    cones += c_cones
     A = sp.csc_matrix(np.vstack(rows))
     status, x = _clarabel_solve(
         sp.csc_matrix((n, n)), np.zeros(n), A, np.array(b), cones, time_limit=time_limit
