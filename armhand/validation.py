@@ -24,6 +24,7 @@ __all__ = [
     "as_transform",
     "as_positive",
     "as_nonnegative",
+    "as_choice",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -123,3 +124,12 @@ def as_nonnegative(name: str, value: Any) -> float:
     if not x >= 0:
         raise InputError(name, f"must be >= 0, got {float(x)}")
     return float(x)
+
+
+def as_choice(name: str, value: Any, choices: Sequence[str]) -> str:
+    """Return ``value`` if it is one of ``choices``, else an error listing them."""
+    if isinstance(value, str) and value in choices:
+        return value
+    quoted = [f"'{c}'" for c in choices]
+    listed = quoted[0] if len(quoted) == 1 else ", ".join(quoted[:-1]) + " or " + quoted[-1]
+    raise InputError(name, f"expected {listed}, got {value!r}")

@@ -16,14 +16,14 @@ circumscribed pyramids used only by the Qhull-m baseline (:mod:`quality.qhull`).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Literal, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armhand.errors import InputError
 from armhand.frames import orthonormal_frame
-from armhand.validation import as_nonnegative, as_positive, as_vector
+from armhand.validation import as_choice, as_nonnegative, as_positive, as_vector
 
 __all__ = [
     "ContactModel",
@@ -46,11 +46,7 @@ CONTACT_MODELS: tuple[str, ...] = ("hard", "soft")
 
 def check_contact_model(name: str, value: object) -> ContactModel:
     """Return ``value`` if it is ``"hard"`` or ``"soft"``, else raise :class:`InputError`."""
-    if value == "hard":
-        return "hard"
-    if value == "soft":
-        return "soft"
-    raise InputError(name, f"expected 'hard' or 'soft', got {value!r}")
+    return cast(ContactModel, as_choice(name, value, CONTACT_MODELS))
 
 
 def force_dim(model: ContactModel) -> int:

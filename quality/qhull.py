@@ -28,7 +28,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
-from armhand.errors import InputError, SolverError
+from armhand.errors import SolverError
+from armhand.validation import as_choice
 from quality.contact import friction_cone_edges
 from quality.grasp import Grasp
 from quality.grasp_matrix import grasp_matrices
@@ -115,8 +116,7 @@ def qhull_quality(
             non-iterative method); above it :class:`armhand.errors.SolverError` is raised.
     """
     mt = check_metric("metric", metric)
-    if variant not in ("inner", "outer", "both"):
-        raise InputError("variant", f"expected 'inner', 'outer' or 'both', got {variant!r}")
+    as_choice("variant", variant, ("inner", "outer", "both"))
     t0 = time.perf_counter()
     vals: dict[str, tuple[float, FloatArray | None]] = {}
     for name, circ in (("inner", False), ("outer", True)):

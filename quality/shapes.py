@@ -23,7 +23,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armhand.errors import InputError
-from armhand.validation import as_positive
+from armhand.validation import as_choice, as_positive
 from quality.grasp import Grasp
 
 __all__ = [
@@ -174,8 +174,7 @@ class MeshObject(Shape):
         name: str = "mesh",
         orient: str = "winding",
     ) -> None:
-        if orient not in ("winding", "centroid"):
-            raise InputError("orient", f"expected 'winding' or 'centroid', got {orient!r}")
+        as_choice("orient", orient, ("winding", "centroid"))
         self.vertices = np.asarray(vertices, dtype=float)
         self.faces = np.asarray(faces, dtype=np.int64)
         self.name = name

@@ -27,12 +27,12 @@ the boundary of ``W`` (3.10), zero exactly when the grasp is not force closure.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, cast
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from armhand.errors import InputError
+from armhand.validation import as_choice
 from quality.grasp import Grasp
 from quality.grasp_matrix import grasp_matrices
 
@@ -47,11 +47,7 @@ METRICS: tuple[str, ...] = ("linf", "l1")
 
 def check_metric(name: str, value: object) -> Metric:
     """Return ``value`` if it is ``"linf"`` or ``"l1"``, else raise :class:`InputError`."""
-    if value == "linf":
-        return "linf"
-    if value == "l1":
-        return "l1"
-    raise InputError(name, f"expected 'linf' or 'l1', got {value!r}")
+    return cast(Metric, as_choice(name, value, METRICS))
 
 
 class WrenchSet:

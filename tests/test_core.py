@@ -140,3 +140,11 @@ def test_bench_runner_writes_json_and_markdown(tmp_path, capsys):
     assert data["systems"]["kuka_barrett"]["nq"] == 14
     text = md.read_text()
     assert "## Robot models" in text and "Machine:" in text
+
+
+def test_as_choice():
+    assert validation.as_choice("metric", "l1", ("linf", "l1")) == "l1"
+    with pytest.raises(InputError, match=r"^metric: expected 'linf' or 'l1', got 'l2'$"):
+        validation.as_choice("metric", "l2", ("linf", "l1"))
+    with pytest.raises(InputError, match=r"^v: expected 'a', 'b' or 'c', got 3$"):
+        validation.as_choice("v", 3, ("a", "b", "c"))
