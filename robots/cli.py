@@ -85,22 +85,9 @@ def _cmd_fk(args: argparse.Namespace) -> int:
 
 
 def _cmd_urdf(args: argparse.Namespace) -> int:
-    from armhand.errors import InputError
+    from robots.registry import urdf
 
-    if args.robot == "kuka_barrett":
-        from robots.kuka_barrett import kuka_barrett_urdf
-
-        sys.stdout.write(kuka_barrett_urdf())
-    elif args.robot == "panda_allegro":
-        from robots.panda_allegro import urdf
-
-        sys.stdout.write(urdf())
-    else:
-        import robots
-
-        raise InputError(
-            "--robot", f"unknown robot '{args.robot}'; expected one of {robots.available()}"
-        )
+    sys.stdout.write(urdf(args.robot))
     return 0
 
 

@@ -47,6 +47,7 @@ __all__ = [
     "FINGERTIP_RADIUS",
     "kuka_barrett_urdf",
     "load",
+    "urdf",
 ]
 
 PI = math.pi
@@ -277,3 +278,8 @@ def load() -> ArmHand:
     )
     robot.disabled_collision_pairs = configure_self_collision(robot.model, robot.collision_model)
     return robot
+
+
+def urdf() -> str:
+    """The URDF ``armhand urdf`` prints (the generator's output)."""
+    return kuka_barrett_urdf()

@@ -4,11 +4,12 @@ from __future__ import annotations
 
 import importlib
 from dataclasses import dataclass
+from typing import Any
 
 from armhand.errors import InputError
 from robots.arm_hand import ArmHand
 
-__all__ = ["available", "load", "describe", "SYSTEMS"]
+__all__ = ["available", "load", "describe", "urdf", "SYSTEMS"]
 
 
 @dataclass(frozen=True)
@@ -17,7 +18,7 @@ class _Entry:
     summary: str
 
 
-#: name -> (module with a ``load() -> ArmHand``, one-line summary).
+#: name -> (module with ``load() -> ArmHand`` and ``urdf() -> str``, one-line summary).
 SYSTEMS: dict[str, _Entry] = {
     "kuka_barrett": _Entry(
         "robots.kuka_barrett", "KUKA LWR 4+ + Barrett BH8-282, 14 DoF, from the thesis' DH tables"
@@ -39,10 +40,19 @@ def describe() -> dict[str, str]:
     return {k: v.summary for k, v in SYSTEMS.items()}
 
 
-def load(name: str) -> ArmHand:
-    """Build the arm-hand system ``name`` (see :func:`available`)."""
+def _module(name: str) -> Any:
     if name not in SYSTEMS:
         raise InputError("robot", f"unknown robot '{name}'; expected one of {', '.join(SYSTEMS)}")
-    module = importlib.import_module(SYSTEMS[name].module)
-    robot: ArmHand = module.load()
+    return importlib.import_module(SYSTEMS[name].module)
+
+
+def load(name: str) -> ArmHand:
+    """Build the arm-hand system ``name`` (see :func:`available`)."""
+    robot: ArmHand = _module(name).load()
     return robot
+
+
+def urdf(name: str) -> str:
+    """The URDF text of system ``name`` (generated, or the composed systems' merged URDFs)."""
+    text: str = _module(name).urdf()
+    return text
