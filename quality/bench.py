@@ -178,11 +178,22 @@ def run(quick: bool = False) -> dict[str, Any]:
         grasps = random_force_closure_grasps(shape, nc, n_grasps, rng, 0.3, 0.2, contact)
         t_sample = time.perf_counter() - t0
         q_ex, t_ex, st_ex, q_cb, t_cb = [], [], [], [], []
+        q_qh, t_qh, engines, disagree = [], [], [], 0
         for g in tqdm(grasps, desc=f"{name}: exact + cbf", leave=False):
             r = exact_quality(g)
             q_ex.append(r.q)
             t_ex.append(r.time_s)
             st_ex.append(r.status)
+            eng = str(r.details.get("engine", "?"))
+            if "fallback_from" in r.details:
+                eng += f" (after epa: {r.details['fallback_from']})"
+            engines.append(eng)
+            rq = exact_quality(g, engine="qhull")  # the same algorithm on scipy's Qhull
+            q_qh.append(rq.q)
+            t_qh.append(rq.time_s)
+            tol = 1e-12 * max(r.upper, rq.upper)
+            if r.lower > rq.upper + tol or rq.lower > r.upper + tol:
+                disagree += 1
             c = cbf_quality(g)
             q_cb.append(c.q)
             t_cb.append(c.time_s)
@@ -191,8 +202,13 @@ def run(quick: bool = False) -> dict[str, Any]:
                 **_stats(q_ex, t_ex, None),
                 "statuses": {s: st_ex.count(s) for s in sorted(set(st_ex))},
             },
+            "exact-qhull": {
+                **_stats(q_qh, t_qh, q_ex),
+                "disjoint_brackets": disagree,
+            },
             "cbf": _stats(q_cb, t_cb, q_ex),
         }
+        methods["exact"]["engines"] = {e: engines.count(e) for e in sorted(set(engines))}
         not_run: list[int] = []
         k_soft = 2 if contact == "soft" else 1
         left = budget
@@ -282,7 +298,11 @@ def render(result: dict[str, Any]) -> str:
             "|---|---|---|---|---|---|---|---|---|---|---|",
         ]
         for key, s in ob["methods"].items():
-            label = {"exact": "exact (ours)", "cbf": "cbf (thesis' method, ours)"}.get(key, key)
+            label = {
+                "exact": "exact (ours; compiled kernel, Qhull fallback)",
+                "exact-qhull": "exact, Qhull engine (ours)",
+                "cbf": "cbf (thesis' method, ours)",
+            }.get(key, key)
             tkey = (
                 "Proposed"
                 if key == "cbf"
@@ -312,6 +332,13 @@ def render(result: dict[str, Any]) -> str:
             f"exact statuses: {ex.get('statuses')}; median exact time "
             f"{1e3 * ex['t_median_s']:.1f} ms; grasp sampling {ob['sampling_s']:.1f} s"
         ]
+        qh = ob["methods"].get("exact-qhull")
+        if qh:
+            notes.append(
+                f"engines {ex.get('engines')}; the Qhull engine on the same grasps: median "
+                f"{1e3 * qh['t_median_s']:.1f} ms (x{qh['t_median_s'] / ex['t_median_s']:.1f} "
+                f"the compiled kernel), brackets disjoint on {qh['disjoint_brackets']} grasps"
+            )
         sp = ob.get("speed_vs_qhull8") or {}
         if sp:
             notes.append(

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Any
 
 from armhand.errors import InputError
+from armhand.validation import as_choice
 
 __all__ = ["register", "load_grasp_file", "EXAMPLES_DIR"]
 
@@ -63,6 +64,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         default=None,
         metavar="linf|l1",
         help="overrides the file's 'metric' (default linf)",
+    )
+    p.add_argument(
+        "--engine",
+        default="auto",
+        metavar="auto|epa|qhull",
+        help="exact method's polytope engine: auto (compiled kernel, Qhull fallback; default), "
+        "epa (kernel only) or qhull (scipy's incremental Qhull)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_handler)
@@ -128,10 +136,13 @@ def _handler(args: argparse.Namespace) -> int:
         raise InputError("--edges", f"expected an integer >= 3, got {args.edges!r}") from None
     if edges < 3:
         raise InputError("--edges", f"expected an integer >= 3, got {edges}")
+    from quality.exact import ENGINES
+
+    engine = as_choice("--engine", args.engine, ENGINES)
     results = []
     for g in grasps:
         if method == "exact":
-            r = exact_quality(g, metric)
+            r = exact_quality(g, metric, engine=engine)
         elif method == "cbf":
             from quality.cbf import cbf_quality
 

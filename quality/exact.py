@@ -30,12 +30,14 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
+from armhand.validation import as_choice
+from quality.epa import EPA_STATUS, run_epa
 from quality.force_closure import _rank, separating_direction
 from quality.grasp import Grasp
 from quality.result import QualityResult
 from quality.wrench_set import Metric, WrenchSet, check_metric
 
-__all__ = ["exact_quality", "DEFAULT_RTOL"]
+__all__ = ["exact_quality", "DEFAULT_RTOL", "ENGINES"]
 
 FloatArray = NDArray[np.float64]
 
@@ -47,6 +49,16 @@ _JOGGLES = (1e-12, 1e-10, 1e-8)
 
 _SEEDS = np.vstack([np.eye(6), -np.eye(6)])
 
+#: Engines of :func:`exact_quality`.
+ENGINES = ("auto", "epa", "qhull")
+
+#: Largest radial pull of a point towards the interior (keeps it inside ``W``).
+_PULL = 1e-10
+
+#: Caps of the compiled kernel (beyond them the Qhull engine takes over).
+_EPA_MAX_ITER = 600
+_EPA_MAX_FACETS = 16384
+
 
 def exact_quality(
     grasp: Grasp,
@@ -57,6 +69,7 @@ def exact_quality(
     max_time: float = 5.0,
     batch: int = 1,
     incremental: bool = True,
+    engine: str = "auto",
 ) -> QualityResult:
     """Exact Q-distance of ``grasp`` with a certified bracket ``lower <= Q <= upper``.
 
@@ -69,7 +82,10 @@ def exact_quality(
         max_time: time cap (s); the bracket found so far is returned with status
             ``"time_limit"``.
         batch: facets refined per iteration (the nearest ones).
-        incremental: grow one Qhull hull point by point (fast) instead of rebuilding it.
+        incremental: grow one Qhull hull point by point instead of rebuilding it (Qhull engine).
+        engine: ``"auto"`` (the compiled kernel of :mod:`quality.epa`, falling back to Qhull when
+            it does not converge or its complex fails a consistency check), ``"epa"`` (the kernel
+            only; its status is returned as is) or ``"qhull"`` (scipy's incremental Qhull only).
 
     Returns:
         A :class:`QualityResult` (``method="exact"``); ``q`` is the bracket's midpoint, or 0 when
@@ -77,6 +93,8 @@ def exact_quality(
         ``"not_force_closure"``, ``weakest_wrench`` then a direction with ``h(u) = 0``).
     """
     m = check_metric("metric", metric)
+    engine = as_choice("engine", engine, ENGINES)
+    fallback_reason = ""
     t0 = time.perf_counter()
     ws = WrenchSet(grasp, m)
 
@@ -93,8 +111,27 @@ def exact_quality(
     upper, best_u = float(h[j]), _SEEDS[j].copy()
     if upper <= atol:
         return done(0.0, 0.0, upper, False, 0, "not_force_closure", best_u)
-    scale = float(np.abs(P).max())
     rng = np.random.default_rng(12345)
+    if engine in ("auto", "epa"):
+        fast = _run_compiled(ws, P, upper, best_u, rtol, atol, min(max_iter, _EPA_MAX_ITER), rng)
+        code, lo_f, up_f, it_f, n_pts, n_fac, u_f = fast
+        name = EPA_STATUS[code]
+        if name == "converged":
+            out = done(0.5 * (lo_f + up_f), lo_f, up_f, True, it_f, "converged", u_f)
+            out.details.update(points=float(n_pts), facets=float(n_fac), engine="epa")
+            return out
+        if name == "not_force_closure":
+            out = done(0.0, 0.0, up_f, False, it_f, "not_force_closure", u_f)
+            out.details.update(engine="epa")
+            return out
+        if engine == "epa":
+            out = done(
+                0.5 * (max(lo_f, 0.0) + up_f), max(lo_f, 0.0), up_f, lo_f > 0, it_f, name, u_f
+            )
+            out.details.update(points=float(n_pts), facets=float(n_fac), engine="epa")
+            return out
+        fallback_reason = name
+    scale = float(np.abs(P).max())
     jog_level = 0
     checked_fc = False
     lower = 0.0
@@ -164,5 +201,44 @@ def exact_quality(
         if sep is not None:
             return done(0.0, 0.0, upper, False, it, "not_force_closure", sep)
     out = done(0.5 * (lower + upper), lower, upper, lower > 0, it, status, best_u)
-    out.details.update(points=float(len(P)), facets=float(n_facets))
+    out.details.update(points=float(len(P)), facets=float(n_facets), engine="qhull")
+    if fallback_reason:
+        out.details["fallback_from"] = fallback_reason
     return out
+
+
+def _run_compiled(
+    ws: WrenchSet,
+    P: FloatArray,
+    upper: float,
+    best_u: FloatArray,
+    rtol: float,
+    atol: float,
+    max_iter: int,
+    rng: np.random.Generator,
+) -> tuple[int, float, float, int, int, int, FloatArray]:
+    """Run :func:`quality.epa.run_epa` from the seeds ``P``; status 4 if the seeds' hull fails.
+
+    Each seed is pulled towards a random point of the seeds' hull by a random fraction in
+    ``[0, 1e-10]`` of the way (it stays inside ``W``); their simplicial hull comes from Qhull.
+    """
+    # distinct seeds only (coinciding support points would make needle-thin facets)
+    scale = float(np.abs(P).max())
+    _, keep = np.unique(np.round(P / (1e-9 * scale)), axis=0, return_index=True)
+    P = P[np.sort(keep)]
+    n = len(P)
+    Q0 = rng.dirichlet(np.ones(n), size=n) @ P
+    P0 = P + rng.uniform(0.0, _PULL, size=(n, 1)) * (Q0 - P)
+    try:
+        hull = ConvexHull(P0, qhull_options="Qt")
+    except (QhullError, ValueError):
+        return 4, 0.0, upper, 0, len(P), 0, best_u
+    jog = rng.uniform(0.0, _PULL, size=max_iter)
+    targets = rng.dirichlet(np.ones(n), size=max_iter) @ P0
+    code, lo, up, it, n_pts, n_fac, u = run_epa(
+        ws._Gflat, ws.N, ws.k, float(ws.mu), float(ws.gamma), ws.metric == "linf",
+        P0, hull.simplices.astype(np.int64), hull.neighbors.astype(np.int64), jog, targets,
+        float(upper), np.asarray(best_u, dtype=float), float(rtol), float(atol), int(max_iter),
+        _EPA_MAX_FACETS,
+    )  # fmt: skip
+    return int(code), float(lo), float(up), int(it), int(n_pts), int(n_fac), u.copy()

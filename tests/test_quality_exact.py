@@ -167,5 +167,75 @@ def test_caps_are_respected() -> None:
 
 def test_rebuild_and_incremental_hulls_agree() -> None:
     for g in fc_grasps("cylinder", 3, "soft"):
-        a, b = exact_quality(g), exact_quality(g, incremental=False)
+        a = exact_quality(g, engine="qhull")
+        b = exact_quality(g, engine="qhull", incremental=False)
         assert b.lower <= a.upper * (1 + 1e-9) and a.lower <= b.upper * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("metric", ["linf", "l1"])
+@pytest.mark.parametrize("contact", ["hard", "soft"])
+@pytest.mark.parametrize("shape", sorted(SHAPES))
+def test_compiled_kernel_and_qhull_engine_agree(shape: str, contact: str, metric: str) -> None:
+    """The compiled kernel's bracket overlaps the Qhull engine's and survives brute force."""
+    for n in (3, 5):
+        for g in fc_grasps(shape, n, contact):
+            a = exact_quality(g, metric, engine="epa")
+            b = exact_quality(g, metric, engine="qhull")
+            assert b.status == "converged"
+            assert a.status in ("converged", "inconsistent", "stalled", "max_iter", "capacity")
+            assert a.lower <= b.upper * (1 + 1e-9) and b.lower <= a.upper * (1 + 1e-9)
+            if a.status == "converged":
+                assert a.details["engine"] == "epa"
+                assert a.upper - a.lower <= 1e-6 * a.upper + 1e-12
+                ws = WrenchSet(g, metric)
+                U = np.random.default_rng(3).normal(size=(20000, 6))
+                U /= np.linalg.norm(U, axis=1, keepdims=True)
+                assert a.weakest_wrench is not None
+                near = a.weakest_wrench + 0.02 * np.random.default_rng(4).normal(size=(5000, 6))
+                near /= np.linalg.norm(near, axis=1, keepdims=True)
+                assert ws.value(np.vstack([U, near])).min() >= a.lower * (1 - 1e-9)
+                assert ws.value(a.weakest_wrench[None])[0] == pytest.approx(a.upper, rel=1e-9)
+
+
+@pytest.mark.parametrize("metric", ["linf", "l1"])
+@pytest.mark.parametrize("contact", ["hard", "soft"])
+def test_compiled_support_matches_numpy_closed_form(contact: str, metric: str) -> None:
+    from quality.epa import support_point
+
+    g = fc_grasps("ellipsoid", 4, contact)[0]
+    ws = WrenchSet(g, metric)
+    U = np.random.default_rng(5).normal(size=(200, 6))
+    h_np, s_np = ws.support(U)
+    s = np.empty(6)
+    for u, hv, sv in zip(U, h_np, s_np, strict=True):
+        got = support_point(ws._Gflat, ws.N, ws.k, ws.mu, ws.gamma, metric == "linf", u, s)
+        assert got == pytest.approx(hv, rel=1e-12, abs=1e-15)
+        np.testing.assert_allclose(s, sv, rtol=1e-12, atol=1e-14)
+        assert float(u @ s) == pytest.approx(hv, rel=1e-12, abs=1e-15)
+
+
+def test_auto_engine_falls_back_to_qhull_when_the_kernel_fails(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import quality.exact as exact_module
+
+    g = fc_grasps("box", 4, "hard")[0]
+    ref = exact_quality(g, engine="qhull")
+
+    def broken(*args: object) -> tuple[int, float, float, int, int, int, np.ndarray]:
+        return 4, 0.0, float("inf"), 0, 12, 0, np.zeros(6)
+
+    monkeypatch.setattr(exact_module, "run_epa", broken)
+    r = exact_quality(g)
+    assert r.status == "converged" and r.details["engine"] == "qhull"
+    assert r.details["fallback_from"] == "inconsistent"
+    assert r.lower <= ref.upper * (1 + 1e-9) and ref.lower <= r.upper * (1 + 1e-9)
+    r = exact_quality(g, engine="epa")
+    assert r.status == "inconsistent" and not r.force_closure
+
+
+def test_engine_is_checked() -> None:
+    from armhand.errors import InputError
+
+    with pytest.raises(InputError, match="engine"):
+        exact_quality(fc_grasps("box", 3, "hard")[0], engine="fast")
