@@ -9,7 +9,8 @@ no torque scaling. Q is in newtons per unit normal force.
 * :func:`rank_test` (QT.1), :func:`socp_force_closure` (5.5), :func:`separating_direction`,
   :func:`is_force_closure`;
 * :class:`WrenchSet`: closed-form support function of the exact wrench set (L-inf, L1);
-* :func:`exact_quality`: exact Q with a certified bracket (the project's Q);
+* :func:`exact_quality`: exact Q with a certified bracket (the project's Q), on the compiled
+  expanding-polytope kernel of :mod:`quality.epa` with scipy's Qhull as fallback;
 * :func:`cbf_quality`, :func:`cbf_terms`: the thesis' Algorithm 3.1 (an upper bound on Q);
 * :func:`qhull_quality`: the Qhull-m baseline, inscribed and circumscribed;
 * :func:`batch_quality`: many grasps at once (process pool);

@@ -213,7 +213,7 @@ def run_epa(
         for j in range(6):
             scale = max(scale, abs(P0[i, j] - c[j]))
     piv_tol = 1e-14 * scale
-    tau = 1e-13 * scale  # visibility threshold
+    tau = 0.0  # visibility: strictly above the plane (a threshold above 0 leaves folds)
     cvx_tol = 1e-11 * scale  # local convexity tolerance
     F = np.empty((max_facets, 6), dtype=np.int64)
     NB = np.empty((max_facets, 6), dtype=np.int64)

@@ -17,6 +17,13 @@ coordinate (more, in steps, if Qhull still reports a precision error); the joggl
 ``sqrt(6) J`` of ``P``, so ``lower`` is reduced by that margin and stays certified. On a Qhull
 precision error the hull is rebuilt from scratch with the next larger joggle.
 
+Two engines do the facet bookkeeping. The default (``engine="auto"``) is the compiled kernel of
+:mod:`quality.epa` (breadth-first visible region, horizon matched exactly, every new facet checked
+for local convexity; points joggled by pulling them a fraction <= 1e-10 of the way towards an
+interior point, so they stay inside ``W``); when it reports an inconsistent complex, a cap or a
+stall, the computation restarts on scipy's incremental Qhull (``engine="qhull"``, the loop below),
+and ``details["fallback_from"]`` says why.
+
 When the origin stays outside ``P`` the dual SOCP of
 :func:`quality.force_closure.separating_direction` is solved once: a separating direction certifies
 ``Q = 0`` (not force closure); otherwise the expansion continues and must enclose the origin.
@@ -227,14 +234,14 @@ def _run_compiled(
     _, keep = np.unique(np.round(P / (1e-9 * scale)), axis=0, return_index=True)
     P = P[np.sort(keep)]
     n = len(P)
-    Q0 = rng.dirichlet(np.ones(n), size=n) @ P
+    Q0 = _convex_weights(rng, n, n) @ P
     P0 = P + rng.uniform(0.0, _PULL, size=(n, 1)) * (Q0 - P)
     try:
         hull = ConvexHull(P0, qhull_options="Qt")
     except (QhullError, ValueError):
         return 4, 0.0, upper, 0, len(P), 0, best_u
     jog = rng.uniform(0.0, _PULL, size=max_iter)
-    targets = rng.dirichlet(np.ones(n), size=max_iter) @ P0
+    targets = _convex_weights(rng, max_iter, n) @ P0
     code, lo, up, it, n_pts, n_fac, u = run_epa(
         ws._Gflat, ws.N, ws.k, float(ws.mu), float(ws.gamma), ws.metric == "linf",
         P0, hull.simplices.astype(np.int64), hull.neighbors.astype(np.int64), jog, targets,
@@ -242,3 +249,9 @@ def _run_compiled(
         _EPA_MAX_FACETS,
     )  # fmt: skip
     return int(code), float(lo), float(up), int(it), int(n_pts), int(n_fac), u.copy()
+
+
+def _convex_weights(rng: np.random.Generator, rows: int, n: int) -> FloatArray:
+    """``(rows, n)`` random convex-combination weights (non-negative, rows summing to one)."""
+    w = rng.random((rows, n)) + 1e-3
+    return w / w.sum(axis=1, keepdims=True)
