@@ -36,12 +36,12 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["run_epa", "support_point", "EPA_STATUS"]
+__all__ = ["run_epa", "support_point", "EPA_STATUS", "INCONSISTENT"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
-#: Names of the kernel's status codes.
+#: Names of the kernel's status codes (the index is the code).
 EPA_STATUS = (
     "converged",
     "max_iter",
@@ -50,6 +50,7 @@ EPA_STATUS = (
     "inconsistent",
     "capacity",
 )
+CONVERGED, MAX_ITER, STALLED, NOT_FORCE_CLOSURE, INCONSISTENT, CAPACITY = range(6)
 
 
 @njit(cache=True)
@@ -89,20 +90,14 @@ def support_point(
         f3 = 0.0
         if k == 4:
             f3 = gamma if a3 > 0.0 else (-gamma if a3 < 0.0 else 0.0)
-        if linf:
-            h += val
-            for r in range(6):
-                w = Gf[r, base] * f0 + Gf[r, base + 1] * f1 + Gf[r, base + 2]
-                if k == 4:
-                    w += Gf[r, base + 3] * f3
-                s[r] += w
-        elif val > h:
-            h = val
-            for r in range(6):
-                w = Gf[r, base] * f0 + Gf[r, base + 1] * f1 + Gf[r, base + 2]
-                if k == 4:
-                    w += Gf[r, base + 3] * f3
-                s[r] = w
+        if not linf and val <= h:
+            continue  # L1 keeps the largest contact only
+        h = h + val if linf else val
+        for r in range(6):
+            w = Gf[r, base] * f0 + Gf[r, base + 1] * f1 + Gf[r, base + 2]
+            if k == 4:
+                w += Gf[r, base + 3] * f3
+            s[r] = s[r] + w if linf else w
     return h
 
 
@@ -168,6 +163,24 @@ def _plane(
 
 
 @njit(cache=True)
+def _nearest_facet(top: int, alive: NDArray[np.bool_], BMIN: FloatArray) -> tuple[int, float]:
+    """The live facet with the smallest certified offset, and that offset."""
+    jf = -1
+    lower = np.inf
+    for f in range(top):
+        if alive[f] and BMIN[f] < lower:
+            lower = BMIN[f]
+            jf = f
+    return jf, lower
+
+
+@njit(cache=True)
+def _closed(lower: float, upper: float, rtol: float, atol: float) -> bool:
+    """Stopping test: ``lower > 0`` and ``upper - lower <= rtol upper + atol``."""
+    return lower > 0.0 and upper - lower <= rtol * upper + atol
+
+
+@njit(cache=True)
 def run_epa(
     Gf: FloatArray, n_contacts: int, k: int, mu: float, gamma: float, linf: bool,
     P0: FloatArray, F0: IntArray, NB0: IntArray, joggle: FloatArray, targets: FloatArray,
@@ -201,7 +214,7 @@ def run_epa(
     n0 = P0.shape[0]
     max_pts = n0 + max_iter + 1
     if max_pts > 2048 or max_facets > 100000:  # the sub-ridge keys hold 11-bit vertex indices
-        return 5, 0.0, upper0, 0, n0, 0, u0.copy()
+        return CAPACITY, 0.0, upper0, 0, n0, 0, u0.copy()
     pts = np.empty((max_pts, 6))
     c = np.zeros(6)
     for i in range(n0):
@@ -225,7 +238,7 @@ def run_epa(
     best_u = u0.copy()
     m0 = F0.shape[0]
     if m0 > max_facets:
-        return 5, 0.0, upper0, 0, n0, 0, best_u
+        return CAPACITY, 0.0, upper0, 0, n0, 0, best_u
     nu = np.empty(6)
     A = np.empty((6, 7))
     nvec = np.empty(6)
@@ -237,7 +250,7 @@ def run_epa(
             NB[f, r] = NB0[f, r]
         ok, off, bmin = _plane(pts, F[f], c, nu, piv_tol, A, nvec)
         if not ok:
-            return 4, 0.0, upper0, 0, n0, m0, best_u
+            return INCONSISTENT, 0.0, upper0, 0, n0, m0, best_u
         NU[f] = nu
         BPL[f] = off
         BMIN[f] = bmin
@@ -254,18 +267,11 @@ def run_epa(
     hor_f = np.empty(max_facets, dtype=np.int64)
     hor_r = np.empty(max_facets, dtype=np.int64)
     hor_g = np.empty(max_facets, dtype=np.int64)
-    lower = -np.inf
     n_alive = m0
     for it in range(1, max_iter + 1):
-        # nearest facet (by its certified offset)
-        jf = -1
-        lower = np.inf
-        for f in range(top):
-            if alive[f] and BMIN[f] < lower:
-                lower = BMIN[f]
-                jf = f
-        if lower > 0.0 and upper - lower <= rtol * upper + atol:
-            return 0, lower, upper, it - 1, n_pts, n_alive, best_u
+        jf, lower = _nearest_facet(top, alive, BMIN)
+        if _closed(lower, upper, rtol, atol):
+            return CONVERGED, lower, upper, it - 1, n_pts, n_alive, best_u
         for j in range(6):
             u[j] = NU[jf, j]
         hv = support_point(Gf, n_contacts, k, mu, gamma, linf, u, s)
@@ -273,10 +279,11 @@ def run_epa(
             upper = hv
             best_u[:] = u
             if upper <= atol:
-                return 3, 0.0, upper, it, n_pts, n_alive, best_u
+                return NOT_FORCE_CLOSURE, 0.0, upper, it, n_pts, n_alive, best_u
         gain = hv - BPL[jf]
         if gain <= 0.25 * max(rtol * upper, atol) + tau:
-            status = 0 if (lower > 0.0 and upper - lower <= rtol * upper + atol) else 2
+            # (upper may have dropped onto the bracket with this very support value)
+            status = CONVERGED if _closed(lower, upper, rtol, atol) else STALLED
             return status, lower, upper, it, n_pts, n_alive, best_u
         # the new point, pulled towards an interior target (stays inside W)
         ip = n_pts
@@ -320,7 +327,7 @@ def run_epa(
         # slots for the new facets: freed in earlier iterations, or fresh (never this
         # iteration's visible facets, whose vertices and links are still read below)
         if n_free + (max_facets - top) < nh:
-            return 5, lower, upper, it, n_pts, n_alive, best_u
+            return CAPACITY, lower, upper, it, n_pts, n_alive, best_u
         new_ids = np.empty(nh, dtype=np.int64)
         for q in range(nh):
             if n_free > 0:
@@ -348,7 +355,7 @@ def run_epa(
                     found = True
                     break
             if not found:
-                return 4, lower, upper, it, n_pts, n_alive, best_u
+                return INCONSISTENT, lower, upper, it, n_pts, n_alive, best_u
             # each 4-vertex sub-ridge (ridge minus one vertex) as sorted 11-bit vertex indices,
             # with the entry number in the low 19 bits, so that one sort pairs them up
             for mm in range(5):
@@ -371,9 +378,9 @@ def run_epa(
         while q < nh * 5:
             kq = ks[q] >> 19
             if q + 1 >= nh * 5 or (ks[q + 1] >> 19) != kq:
-                return 4, lower, upper, it, n_pts, n_alive, best_u
+                return INCONSISTENT, lower, upper, it, n_pts, n_alive, best_u
             if q + 2 < nh * 5 and (ks[q + 2] >> 19) == kq:
-                return 4, lower, upper, it, n_pts, n_alive, best_u
+                return INCONSISTENT, lower, upper, it, n_pts, n_alive, best_u
             e1 = ks[q] & 524287
             e2 = ks[q + 1] & 524287
             NB[new_ids[e1 // 5], e1 % 5] = new_ids[e2 // 5]
@@ -383,7 +390,7 @@ def run_epa(
             nf = new_ids[q]
             ok, off, bmin = _plane(pts, F[nf], c, nu, piv_tol, A, nvec)
             if not ok:
-                return 4, lower, upper, it, n_pts, n_alive, best_u
+                return INCONSISTENT, lower, upper, it, n_pts, n_alive, best_u
             NU[nf] = nu
             BPL[nf] = off
             BMIN[nf] = bmin
@@ -406,7 +413,7 @@ def run_epa(
                         for t in range(6):
                             d += NU[nf, t] * pts[w, t]
                         if d > cvx_tol:
-                            return 4, lower, upper, it, n_pts, n_alive, best_u
+                            return INCONSISTENT, lower, upper, it, n_pts, n_alive, best_u
                         break
         for q in range(nt):
             state[touched[q]] = 0
@@ -415,8 +422,5 @@ def run_epa(
             n_free += 1
             alive[vis[q]] = False
         n_alive += nh - nv
-    lower = np.inf
-    for f in range(top):
-        if alive[f] and BMIN[f] < lower:
-            lower = BMIN[f]
-    return 1, lower, upper, max_iter, n_pts, n_alive, best_u
+    lower = _nearest_facet(top, alive, BMIN)[1]
+    return MAX_ITER, lower, upper, max_iter, n_pts, n_alive, best_u

@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
 from armhand.validation import as_choice
-from quality.epa import EPA_STATUS, run_epa
+from quality.epa import EPA_STATUS, INCONSISTENT, run_epa
 from quality.force_closure import _rank, separating_direction
 from quality.grasp import Grasp
 from quality.result import QualityResult
@@ -59,7 +59,7 @@ _SEEDS = np.vstack([np.eye(6), -np.eye(6)])
 #: Engines of :func:`exact_quality`.
 ENGINES = ("auto", "epa", "qhull")
 
-#: Largest radial pull of a point towards the interior (keeps it inside ``W``).
+#: Largest fraction of the way a point is pulled towards an interior point (keeps it in ``W``).
 _PULL = 1e-10
 
 #: Caps of the compiled kernel (beyond them the Qhull engine takes over).
@@ -123,18 +123,10 @@ def exact_quality(
         fast = _run_compiled(ws, P, upper, best_u, rtol, atol, min(max_iter, _EPA_MAX_ITER), rng)
         code, lo_f, up_f, it_f, n_pts, n_fac, u_f = fast
         name = EPA_STATUS[code]
-        if name == "converged":
-            out = done(0.5 * (lo_f + up_f), lo_f, up_f, True, it_f, "converged", u_f)
-            out.details.update(points=float(n_pts), facets=float(n_fac), engine="epa")
-            return out
-        if name == "not_force_closure":
-            out = done(0.0, 0.0, up_f, False, it_f, "not_force_closure", u_f)
-            out.details.update(engine="epa")
-            return out
-        if engine == "epa":
-            out = done(
-                0.5 * (max(lo_f, 0.0) + up_f), max(lo_f, 0.0), up_f, lo_f > 0, it_f, name, u_f
-            )
+        if name in ("converged", "not_force_closure") or engine == "epa":
+            lo = 0.0 if name == "not_force_closure" else max(lo_f, 0.0)
+            q = 0.0 if name == "not_force_closure" else 0.5 * (lo + up_f)
+            out = done(q, lo, up_f, lo > 0, it_f, name, u_f)
             out.details.update(points=float(n_pts), facets=float(n_fac), engine="epa")
             return out
         fallback_reason = name
@@ -224,7 +216,7 @@ def _run_compiled(
     max_iter: int,
     rng: np.random.Generator,
 ) -> tuple[int, float, float, int, int, int, FloatArray]:
-    """Run :func:`quality.epa.run_epa` from the seeds ``P``; status 4 if the seeds' hull fails.
+    """Run :func:`quality.epa.run_epa` from the seeds ``P`` (``INCONSISTENT`` if their hull fails).
 
     Each seed is pulled towards a random point of the seeds' hull by a random fraction in
     ``[0, 1e-10]`` of the way (it stays inside ``W``); their simplicial hull comes from Qhull.
@@ -239,7 +231,7 @@ def _run_compiled(
     try:
         hull = ConvexHull(P0, qhull_options="Qt")
     except (QhullError, ValueError):
-        return 4, 0.0, upper, 0, len(P), 0, best_u
+        return INCONSISTENT, 0.0, upper, 0, len(P), 0, best_u
     jog = rng.uniform(0.0, _PULL, size=max_iter)
     targets = _convex_weights(rng, max_iter, n) @ P0
     code, lo, up, it, n_pts, n_fac, u = run_epa(

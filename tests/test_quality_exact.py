@@ -218,12 +218,13 @@ def test_auto_engine_falls_back_to_qhull_when_the_kernel_fails(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     import quality.exact as exact_module
+    from quality.epa import INCONSISTENT
 
     g = fc_grasps("box", 4, "hard")[0]
     ref = exact_quality(g, engine="qhull")
 
     def broken(*args: object) -> tuple[int, float, float, int, int, int, np.ndarray]:
-        return 4, 0.0, float("inf"), 0, 12, 0, np.zeros(6)
+        return INCONSISTENT, 0.0, float("inf"), 0, 12, 0, np.zeros(6)
 
     monkeypatch.setattr(exact_module, "run_epa", broken)
     r = exact_quality(g)
