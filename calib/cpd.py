@@ -133,14 +133,6 @@ def cpd(
                 hist["sigma2"].append(sigma2)
             break
     rms = math.sqrt(_paired_cost(Y, X, R, t))
-    return Registration(
-        R,
-        t,
-        rms,
-        k,
-        time.perf_counter() - t0,
-        status == "converged",
-        "cpd",
-        status,
-        hist if record_history else {},
+    return Registration.of_iterations(
+        "cpd", R, t, rms, k, t0, status, hist if record_history else None
     )

@@ -158,14 +158,6 @@ def gd_se3(
                 hist["cost"].append(pairs.cost(R, p))
             break
     rms = math.sqrt(pairs.cost(R, p))
-    return Registration(
-        R,
-        p,
-        rms,
-        k,
-        time.perf_counter() - t0,
-        status == "converged",
-        "gd_se3",
-        status,
-        hist if record_history else {},
+    return Registration.of_iterations(
+        "gd_se3", R, p, rms, k, t0, status, hist if record_history else None
     )

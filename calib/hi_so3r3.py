@@ -174,14 +174,6 @@ def hi_so3r3(
                 hist["cost"].append(float(np.einsum("ij,ij->", e, e)) / n)
             break
     rms = math.sqrt(pairs.cost(R, p))
-    return Registration(
-        R,
-        p,
-        rms,
-        k,
-        time.perf_counter() - t0,
-        status == "converged",
-        "hi_so3r3",
-        status,
-        hist if record_history else {},
+    return Registration.of_iterations(
+        "hi_so3r3", R, p, rms, k, t0, status, hist if record_history else None
     )

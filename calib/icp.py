@@ -140,14 +140,6 @@ def icp(
                 hist["cost"].append(_paired_cost(C, B, R, p))
             break
     rms = math.sqrt(_paired_cost(C, B, R, p))
-    return Registration(
-        R,
-        p,
-        rms,
-        k,
-        time.perf_counter() - t0,
-        status == "converged",
-        "icp",
-        status,
-        hist if record_history else {},
+    return Registration.of_iterations(
+        "icp", R, p, rms, k, t0, status, hist if record_history else None
     )

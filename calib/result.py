@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -44,6 +45,34 @@ class Registration:
     method: str = ""
     status: str = "converged"
     history: dict[str, list[float]] = field(default_factory=dict)
+
+    @classmethod
+    def of_iterations(
+        cls,
+        method: str,
+        rotation: FloatArray,
+        translation: FloatArray,
+        rms: float,
+        iterations: int,
+        t0: float,
+        status: str,
+        history: dict[str, list[float]] | None,
+    ) -> Registration:
+        """The result of an iterative solver started at ``time.perf_counter() == t0``.
+
+        ``converged`` follows from ``status``; ``history`` is ``None`` when it was not recorded.
+        """
+        return cls(
+            rotation,
+            translation,
+            rms,
+            iterations,
+            time.perf_counter() - t0,
+            status == "converged",
+            method,
+            status,
+            history or {},
+        )
 
     @property
     def transform(self) -> FloatArray:
