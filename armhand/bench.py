@@ -21,8 +21,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from armhand.errors import InputError
 from armhand.machine import machine_info
+from armhand.validation import as_choice
 
 __all__ = ["BENCHMARKS", "run_benchmark", "render_markdown", "register"]
 
@@ -55,8 +55,7 @@ def run_benchmark(
     name: str, quick: bool = False, out_dir: str | Path = "docs/bench"
 ) -> dict[str, Any]:
     """Run benchmark ``name``, save ``out_dir/NAME.json`` and return the result."""
-    if name not in BENCHMARKS:
-        raise InputError("benchmark", f"unknown '{name}'; expected one of {sorted(BENCHMARKS)}")
+    name = as_choice("benchmark", name, sorted(BENCHMARKS))
     mod = importlib.import_module(BENCHMARKS[name])
     t0 = time.perf_counter()
     result = mod.run(quick=quick)

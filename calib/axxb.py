@@ -46,6 +46,7 @@ from armhand.frames import (
     skew,
     so3_log,
 )
+from armhand.validation import as_choice
 from calib.poses import HandEyePoses
 from calib.result import HandEyeResult
 
@@ -236,8 +237,7 @@ def calibrate_axxb(
             two non-parallel rotation axes).
     """
     t0 = time.perf_counter()
-    if method not in AXXB_METHODS:
-        raise InputError("method", f"unknown '{method}'; expected one of {list(AXXB_METHODS)}")
+    method = as_choice("method", method, list(AXXB_METHODS))
     poses = (
         gripper_in_base
         if isinstance(gripper_in_base, HandEyePoses)

@@ -31,6 +31,7 @@ from numpy.typing import NDArray
 
 from armhand.errors import InputError
 from armhand.frames import invert_transform, make_transform, project_to_rotation
+from armhand.validation import as_choice
 from calib.poses import HandEyePoses
 from calib.result import HandEyeResult
 
@@ -99,8 +100,7 @@ def calibrate_axyb(
         InputError: unknown method, < 3 poses, malformed poses or degenerate motion.
     """
     t0 = time.perf_counter()
-    if method not in AXYB_METHODS:
-        raise InputError("method", f"unknown '{method}'; expected one of {list(AXYB_METHODS)}")
+    method = as_choice("method", method, list(AXYB_METHODS))
     poses = (
         gripper_in_base
         if isinstance(gripper_in_base, HandEyePoses)

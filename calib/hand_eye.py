@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 
 from armhand.errors import InputError
 from armhand.frames import invert_transform, make_transform, project_to_rotation, transform_points
-from armhand.validation import as_points, as_transform
+from armhand.validation import as_choice, as_points, as_transform
 from calib.methods import register_points
 from calib.result import HandEyeResult
 
@@ -77,8 +77,7 @@ def eye_in_hand(
         InputError: mismatched counts or bad poses/points.
     """
     t0 = time.perf_counter()
-    if combine not in COMBINE:
-        raise InputError("combine", f"unknown '{combine}'; expected one of {list(COMBINE)}")
+    combine = as_choice("combine", combine, list(COMBINE))
     m = len(gripper_in_base)
     if m < 1:
         raise InputError("gripper_in_base", "expected at least 1 pose")

@@ -17,8 +17,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
-from armhand.validation import as_points, as_positive
+from armhand.validation import as_choice, as_points, as_positive
 from calib.convergence import ThreeIterationTest
 from calib.initial_guess import initial_guess
 from calib.kabsch import kabsch_rt
@@ -96,10 +95,7 @@ def icp(
     from scipy.spatial import cKDTree
 
     t0 = time.perf_counter()
-    if correspondence not in CORRESPONDENCES:
-        raise InputError(
-            "correspondence", f"unknown '{correspondence}'; expected one of {list(CORRESPONDENCES)}"
-        )
+    correspondence = as_choice("correspondence", correspondence, list(CORRESPONDENCES))
     if correspondence == "known" or init == "svd":
         pairs = PointPairs.make(camera, base)
     else:

@@ -7,9 +7,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
 from armhand.frames import random_rotation
-from armhand.validation import as_rotation, as_vector
+from armhand.validation import as_choice, as_rotation, as_vector
 from calib.kabsch import kabsch_rt
 from calib.point_pairs import PointPairs
 
@@ -41,8 +40,7 @@ def initial_guess(
     Raises:
         InputError: unknown ``init`` or a malformed ``R0``/``p0``.
     """
-    if init not in INITS:
-        raise InputError("init", f"unknown '{init}'; expected one of {list(INITS)}")
+    init = as_choice("init", init, list(INITS))
     if init == "svd":
         R, p = kabsch_rt(pairs.camera, pairs.base, pairs.weights)
     elif init == "random":

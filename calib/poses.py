@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from armhand.errors import InputError
 from armhand.frames import invert_transform, so3_log
-from armhand.validation import as_transform
+from armhand.validation import as_choice, as_transform
 
 __all__ = ["HandEyePoses", "PAIRINGS"]
 
@@ -88,8 +88,7 @@ class HandEyePoses:
         Args:
             pairing: ``"all"`` pairs i < j, or ``"consecutive"``.
         """
-        if pairing not in PAIRINGS:
-            raise InputError("pairing", f"unknown '{pairing}'; expected one of {list(PAIRINGS)}")
+        pairing = as_choice("pairing", pairing, list(PAIRINGS))
         m = self.m
         pairs = (
             [(i, j) for i in range(m) for j in range(i + 1, m)]

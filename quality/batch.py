@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
-from armhand.errors import InputError
+from armhand.validation import as_choice
 from quality.grasp import Grasp
 from quality.result import QualityResult
 
@@ -54,8 +54,7 @@ def batch_quality(
         workers: worker processes; ``None`` = one per usable core, ``0`` or ``1`` = this process.
         **kwargs: passed to the method's function.
     """
-    if method not in METHODS:
-        raise InputError("method", f"expected one of {METHODS}, got {method!r}")
+    method = as_choice("method", method, METHODS)
     jobs = [(g, method, metric, kwargs) for g in grasps]
     n = len(os.sched_getaffinity(0)) if workers is None else workers
     if n <= 1 or len(jobs) < 2 * n:
