@@ -38,7 +38,6 @@ from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
 from armhand.validation import as_choice
-from quality.epa import EPA_STATUS, INCONSISTENT, run_epa
 from quality.force_closure import _rank, separating_direction
 from quality.grasp import Grasp
 from quality.result import QualityResult
@@ -121,8 +120,7 @@ def exact_quality(
     rng = np.random.default_rng(12345)
     if engine in ("auto", "epa"):
         fast = _run_compiled(ws, P, upper, best_u, rtol, atol, min(max_iter, _EPA_MAX_ITER), rng)
-        code, lo_f, up_f, it_f, n_pts, n_fac, u_f = fast
-        name = EPA_STATUS[code]
+        name, lo_f, up_f, it_f, n_pts, n_fac, u_f = fast
         if name in ("converged", "not_force_closure") or engine == "epa":
             lo = 0.0 if name == "not_force_closure" else max(lo_f, 0.0)
             q = 0.0 if name == "not_force_closure" else 0.5 * (lo + up_f)
@@ -215,12 +213,14 @@ def _run_compiled(
     atol: float,
     max_iter: int,
     rng: np.random.Generator,
-) -> tuple[int, float, float, int, int, int, FloatArray]:
-    """Run :func:`quality.epa.run_epa` from the seeds ``P`` (``INCONSISTENT`` if their hull fails).
+) -> tuple[str, float, float, int, int, int, FloatArray]:
+    """Run :func:`quality.epa.run_epa` from the seeds ``P``; its status by name (``EPA_STATUS``).
 
     Each seed is pulled towards a random point of the seeds' hull by a random fraction in
     ``[0, 1e-10]`` of the way (it stays inside ``W``); their simplicial hull comes from Qhull.
     """
+    from quality import epa  # numba loads on the first exact Q, not with every CLI command
+
     # distinct seeds only (coinciding support points would make needle-thin facets)
     scale = float(np.abs(P).max())
     _, keep = np.unique(np.round(P / (1e-9 * scale)), axis=0, return_index=True)
@@ -231,16 +231,17 @@ def _run_compiled(
     try:
         hull = ConvexHull(P0, qhull_options="Qt")
     except (QhullError, ValueError):
-        return INCONSISTENT, 0.0, upper, 0, len(P), 0, best_u
+        return "inconsistent", 0.0, upper, 0, len(P), 0, best_u
     jog = rng.uniform(0.0, _PULL, size=max_iter)
     targets = _convex_weights(rng, max_iter, n) @ P0
-    code, lo, up, it, n_pts, n_fac, u = run_epa(
+    code, lo, up, it, n_pts, n_fac, u = epa.run_epa(
         ws._Gflat, ws.N, ws.k, float(ws.mu), float(ws.gamma), ws.metric == "linf",
         P0, hull.simplices.astype(np.int64), hull.neighbors.astype(np.int64), jog, targets,
         float(upper), np.asarray(best_u, dtype=float), float(rtol), float(atol), int(max_iter),
         _EPA_MAX_FACETS,
     )  # fmt: skip
-    return int(code), float(lo), float(up), int(it), int(n_pts), int(n_fac), u.copy()
+    name = epa.EPA_STATUS[int(code)]
+    return name, float(lo), float(up), int(it), int(n_pts), int(n_fac), u.copy()
 
 
 def _convex_weights(rng: np.random.Generator, rows: int, n: int) -> FloatArray:

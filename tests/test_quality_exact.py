@@ -217,7 +217,7 @@ def test_compiled_support_matches_numpy_closed_form(contact: str, metric: str) -
 def test_auto_engine_falls_back_to_qhull_when_the_kernel_fails(
     monkeypatch: pytest.MonkeyPatch,
 ) -> None:
-    import quality.exact as exact_module
+    import quality.epa as epa_module
     from quality.epa import INCONSISTENT
 
     g = fc_grasps("box", 4, "hard")[0]
@@ -226,7 +226,7 @@ def test_auto_engine_falls_back_to_qhull_when_the_kernel_fails(
     def broken(*args: object) -> tuple[int, float, float, int, int, int, np.ndarray]:
         return INCONSISTENT, 0.0, float("inf"), 0, 12, 0, np.zeros(6)
 
-    monkeypatch.setattr(exact_module, "run_epa", broken)
+    monkeypatch.setattr(epa_module, "run_epa", broken)
     r = exact_quality(g)
     assert r.status == "converged" and r.details["engine"] == "qhull"
     assert r.details["fallback_from"] == "inconsistent"
