@@ -8,8 +8,9 @@ with 3, 4 and 5 soft-finger contacts. For every method: min/max Q, mean/sd time,
 against the exact Q. The exact Q and the thesis' method run on every grasp; Qhull-m, whose cost
 grows like ``(m + 1)^N`` (soft: ``(2m + 1)^N``), runs on the first few grasps of each object and,
 in increasing m, for as long as its estimated cost fits a per-object time budget (the m values
-left out are listed in the output). Timings are single-process
-wall times on the machine recorded by the runner.
+left out are listed in the output); Qhull-8, the speed reference, runs on one grasp at least
+wherever that is estimated under ``_Q8_MIN_RUN_S``. Timings are single-process wall times on the
+machine recorded by the runner.
 """
 
 from __future__ import annotations
@@ -98,6 +99,11 @@ THESIS: dict[str, dict[str, tuple[float, float, float, float]]] = {
 #: fit the time budget.
 _S_PER_POINT = 2.5e-3
 
+#: Qhull-8 is the speed reference of the exact Q: it runs on one grasp at least whenever its
+#: estimated cost (inner and outer) is under this many seconds, beyond the per-object budget
+#: (measured here: 55 s for one inner run on 5 hard contacts, 113 s on 4 soft ones).
+_Q8_MIN_RUN_S = 450.0
+
 _TABLE_OF = {
     "banana": "3.2",
     "can": "3.2",
@@ -177,6 +183,8 @@ def run(quick: bool = False) -> dict[str, Any]:
         t0 = time.perf_counter()
         grasps = random_force_closure_grasps(shape, nc, n_grasps, rng, 0.3, 0.2, contact)
         t_sample = time.perf_counter() - t0
+        if not objects:  # load the compiled kernel (a one-time cost per process) untimed
+            exact_quality(grasps[0])
         q_ex, t_ex, st_ex, q_cb, t_cb = [], [], [], [], []
         q_qh, t_qh, engines, disagree = [], [], [], 0
         for g in tqdm(grasps, desc=f"{name}: exact + cbf", leave=False):
@@ -214,14 +222,15 @@ def run(quick: bool = False) -> dict[str, Any]:
         left = budget
         for m in m_values:
             combos = (k_soft * m + 1) ** nc
-            n_q = min(n_qhull, int(left // (2 * _S_PER_POINT * combos)))
-            if m == m_values[0]:
-                n_q = max(n_q, 1)  # the smallest m always runs on one grasp at least
+            est = 2 * _S_PER_POINT * combos  # one inner and one outer run
+            n_q = min(n_qhull, int(left // est))
+            if m == m_values[0] or (m == 8 and est <= _Q8_MIN_RUN_S and not quick):
+                n_q = max(n_q, 1)  # on one grasp at least
             if n_q < 1:
                 not_run.append(m)
                 left = 0.0
                 continue
-            left -= n_q * 2 * _S_PER_POINT * combos
+            left -= n_q * est
             qs, ts, qo = [], [], []
             for g in tqdm(grasps[:n_q], desc=f"{name}: Qhull-{m}", leave=False):
                 r = qhull_quality(g, m)
@@ -283,7 +292,8 @@ def render(result: dict[str, Any]) -> str:
         "only (its cost grows like (m+1)^N); *outer*: circumscribed pyramids. Relative error = "
         "(Q_method - Q_exact) / Q_exact per grasp (mean, and min..max). Thesis columns: "
         "Tables 3.2-3.4 (MATLAB, i5-5200U), whose Q values come from a different sample of "
-        "grasps and a point-cloud centroid of their own.",
+        "grasps and a point-cloud centroid of their own. Exact times exclude the one-time load "
+        "of the compiled kernel (one untimed call before the first object).",
         "",
     ]
     for ob in result["objects"]:

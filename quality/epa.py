@@ -1,33 +1,43 @@
 """Compiled expanding-polytope kernel for the exact Q (the fast path of :mod:`quality.exact`).
 
 The same algorithm as :func:`quality.exact.exact_quality` (grow an inner polytope ``P = conv(S)``
-of support points of the exact wrench set ``W``, refine the facet nearest to the origin), with the
-facet bookkeeping written out for 6-D simplicial facets and compiled with numba, so that one
-expansion costs microseconds instead of a Qhull update.
+of support points of the exact wrench set ``W``, refine the facet nearest to the origin), with its
+own convex-hull bookkeeping for 6-D simplicial facets, compiled with numba, so that one expansion
+costs tens of microseconds instead of a Qhull update.
 
 Facet ``f`` has vertices ``F[f]``, neighbours ``NB[f, r]`` (the facet across the ridge opposite
-vertex ``r``), outward unit normal ``NU[f]`` (computed relative to a fixed interior point ``c``:
-``n . (x - c) = 1`` through its six vertices, so the orientation needs no bookkeeping), plane
-offset ``BPL[f]`` and certified offset ``BMIN[f] = min_j NU[f] . v_j``.
+vertex ``r``), outward unit normal ``NU[f]``, plane offset ``BPL[f]`` and certified offset
+``BMIN[f] = min_j NU[f] . v_j`` (``inf`` once the facet is gone).
+
+**The hull.** The seven seeds farthest from each other's affine hull form a simplex (its centroid
+``c`` orients every plane: the seed facets solve ``n . (v_j - c) = 1``); the other seeds and then
+every support point are added by a beneath-beyond step (:func:`_insert`): the facets strictly
+below the new point are found breadth-first from one of them, each ridge of that region's
+boundary (the horizon) gets a new facet with the point as apex, and the new facets are linked to
+each other through a hash table of their 4-vertex sub-ridges. A new facet's plane is the member
+of its ridge's pencil through the apex, ``hf (g's plane) - hg (f's plane)`` from the apex's
+heights over the visible ``f`` and the hidden ``g`` (a few dot products instead of a 6 x 6
+solve), accepted when its six vertices lie on it within ``1e-12`` of the scale, else solved for.
 
 **Why the lower bound is certified.** Every ray from the origin meets some facet simplex ``T``
 of a closed, locally convex complex around ``c``; for a unit ``x`` and any unit ``nu`` the
 meeting point ``y = t x`` in ``T`` has ``|y| >= nu . y >= min_j nu . v_j``, and ``[0, y]`` lies
 in ``conv(S) <= W``, so ``h(x) >= t >= BMIN[f]``: the bound does not depend on how accurately the
 normal was computed, only on the complex being a closed convex surface. The kernel keeps that
-invariant by construction (visible region grown by breadth-first search from the refined facet,
-each horizon ridge matched exactly twice, every new facet checked for local convexity against
-its neighbours) and reports failure otherwise; the caller then falls back to Qhull.
+invariant by construction (each horizon sub-ridge paired exactly once, every new facet checked for
+local convexity against all six neighbours) and reports failure otherwise; the caller then
+retries with other random pulls, and finally falls back to Qhull.
 
 **Joggle that stays inside ``W``.** Support points of ``W`` are often exactly degenerate (flat
 faces of the Minkowski sum; for L1 whole families in one contact's 3-D subspace). Every point
 ``s`` is moved towards its own random point ``q`` of the seeds' hull (a random convex combination
-of the seeds) by a random fraction in ``[0, 1e-10]`` of the way; the moved point lies on the
-segment ``[s, q]`` inside ``W``, so the bound stays certified and the degeneracy is broken.
+of the seeds) by a random fraction of the way (at most ``seed_pull`` for the seeds, ``pull`` for
+the rest); the moved point lies on the segment ``[s, q]`` inside ``W``, so the bound stays
+certified and the degeneracy is broken.
 
 Status codes returned by :func:`run_epa`: ``0`` converged, ``1`` iteration cap, ``2`` stalled
 (no support point beyond the nearest facet), ``3`` a direction with ``h(u) <= atol`` (not force
-closure), ``4`` inconsistent complex (fall back), ``5`` capacity exceeded (fall back).
+closure), ``4`` inconsistent complex (retry, then fall back), ``5`` capacity exceeded (fall back).
 """
 
 from __future__ import annotations
@@ -163,12 +173,61 @@ def _plane(
 
 
 @njit(cache=True)
-def _nearest_facet(top: int, alive: NDArray[np.bool_], BMIN: FloatArray) -> tuple[int, float]:
-    """The live facet with the smallest certified offset, and that offset."""
+def _pencil_plane(
+    NU: FloatArray, BPL: FloatArray, f: int, g: int, hf: float, hg: float, pts: FloatArray,
+    verts: IntArray, nu: FloatArray, res_tol: float,
+) -> tuple[bool, float, float]:  # fmt: skip
+    """Plane through the ridge of the visible ``f`` and hidden ``g`` and the new point.
+
+    The hyperplanes through a ridge form a pencil, so the new facet's plane is
+    ``hf (NU[g] . x - BPL[g]) - hg (NU[f] . x - BPL[f]) = 0`` with the new point's heights
+    ``hf > 0 >= hg`` above the two planes: it passes through the ridge and the point, and the
+    coefficients' signs keep the interior on its negative side. It is accepted only if all six
+    vertices lie within ``res_tol`` of it (``ok = False`` otherwise; the caller then solves for
+    the plane with :func:`_plane`). Writes the unit normal into ``nu``; returns
+    ``(ok, offset, certified offset)``.
+    """
+    a = hf
+    b = -hg
+    norm = 0.0
+    for j in range(6):
+        x = a * NU[g, j] + b * NU[f, j]
+        nu[j] = x
+        norm += x * x
+    norm = np.sqrt(norm)
+    if not (norm > 0.0 and np.isfinite(norm)):
+        return False, 0.0, 0.0
+    off = (a * BPL[g] + b * BPL[f]) / norm
+    for j in range(6):
+        nu[j] /= norm
+    bmin = np.inf
+    for i in range(6):
+        d = 0.0
+        v = verts[i]
+        for j in range(6):
+            d += nu[j] * pts[v, j]
+        if abs(d - off) > res_tol:
+            return False, 0.0, 0.0
+        bmin = min(bmin, d)
+    return True, off, bmin
+
+
+@njit(cache=True)
+def _height(NU: FloatArray, BPL: FloatArray, f: int, pts: FloatArray, w: int) -> float:
+    """Signed height of point ``w`` above the plane of facet ``f``."""
+    d = -BPL[f]
+    for t in range(6):
+        d += NU[f, t] * pts[w, t]
+    return d
+
+
+@njit(cache=True)
+def _nearest_facet(top: int, BMIN: FloatArray) -> tuple[int, float]:
+    """The live facet with the smallest certified offset (dead ones hold ``inf``), and it."""
     jf = -1
     lower = np.inf
     for f in range(top):
-        if alive[f] and BMIN[f] < lower:
+        if BMIN[f] < lower:
             lower = BMIN[f]
             jf = f
     return jf, lower
@@ -181,12 +240,252 @@ def _closed(lower: float, upper: float, rtol: float, atol: float) -> bool:
 
 
 @njit(cache=True)
+def _subridge_key(F: IntArray, nf: int, mm: int, quad: IntArray) -> int:
+    """Key of the sub-ridge of new facet ``nf`` without ridge vertex ``F[nf, mm]``.
+
+    The four remaining ridge vertices (the new point, shared by all new facets, is left out),
+    sorted, packed as 11-bit fields.
+    """
+    cc = 0
+    for j in range(5):
+        if j != mm:
+            quad[cc] = F[nf, j]
+            cc += 1
+    for x in range(1, 4):  # insertion sort of four indices
+        y = quad[x]
+        z = x - 1
+        while z >= 0 and quad[z] > y:
+            quad[z + 1] = quad[z]
+            z -= 1
+        quad[z + 1] = y
+    return ((quad[0] * 2048 + quad[1]) * 2048 + quad[2]) * 2048 + quad[3]
+
+
+@njit(cache=True)
+def _initial_simplex(pts: FloatArray, n: int, order: IntArray, tol: float) -> bool:
+    """Reorder ``order`` so that its first seven points are affinely independent.
+
+    Greedy: the point farthest from the seeds' centroid, then each time the point farthest from
+    the affine hull of those chosen (Gram-Schmidt on the differences). ``False`` when no point
+    is farther than ``tol`` (the seeds do not span six dimensions).
+    """
+    basis = np.zeros((6, 6))
+    c = np.zeros(6)
+    for i in range(n):
+        for j in range(6):
+            c[j] += pts[i, j] / n
+    r = np.empty(6)
+    for step in range(7):
+        best = -1.0
+        bi = step
+        for a in range(step, n):
+            i = order[a]
+            for j in range(6):
+                r[j] = pts[i, j] - (c[j] if step == 0 else pts[order[0], j])
+            for b in range(step - 1):
+                d = 0.0
+                for j in range(6):
+                    d += r[j] * basis[b, j]
+                for j in range(6):
+                    r[j] -= d * basis[b, j]
+            d = 0.0
+            for j in range(6):
+                d += r[j] * r[j]
+            if d > best:
+                best = d
+                bi = a
+        if np.sqrt(best) <= tol:
+            return False
+        tmp = order[step]
+        order[step] = order[bi]
+        order[bi] = tmp
+        if step > 0:  # the new direction, orthonormalised
+            i = order[step]
+            for j in range(6):
+                r[j] = pts[i, j] - pts[order[0], j]
+            for b in range(step - 1):
+                d = 0.0
+                for j in range(6):
+                    d += r[j] * basis[b, j]
+                for j in range(6):
+                    r[j] -= d * basis[b, j]
+            nr = 0.0
+            for j in range(6):
+                nr += r[j] * r[j]
+            nr = np.sqrt(nr)
+            for j in range(6):
+                basis[step - 1, j] = r[j] / nr
+    return True
+
+
+@njit(cache=True)
+def _pull(pts: FloatArray, ip: int, S: FloatArray, frac: float) -> None:
+    """Move point ``ip`` a random fraction ``<= frac`` of the way to a random point of conv(S)."""
+    n = S.shape[0]
+    w = np.empty(n)
+    tot = 0.0
+    for i in range(n):
+        w[i] = np.random.random() + 1e-3
+        tot += w[i]
+    t = np.random.random() * frac
+    for j in range(6):
+        q = 0.0
+        for i in range(n):
+            q += w[i] * S[i, j]
+        pts[ip, j] += t * (q / tot - pts[ip, j])
+
+
+@njit(cache=True)
+def _insert(
+    ip: int, jf: int, pts: FloatArray, c: FloatArray,
+    F: IntArray, NB: IntArray, NU: FloatArray, BPL: FloatArray, BMIN: FloatArray,
+    state: NDArray[np.int8], HGT: FloatArray, vis: IntArray, touched: IntArray,
+    hor_f: IntArray, hor_r: IntArray, hor_g: IntArray, free: IntArray,
+    HK: IntArray, HV: IntArray, HU: NDArray[np.bool_], work: FloatArray, A: FloatArray,
+    quad: IntArray, top: int, n_free: int, tols: FloatArray,
+) -> tuple[int, int, int, int]:  # fmt: skip
+    """Add point ``ip``, visible from facet ``jf``, to the complex (one beneath-beyond step).
+
+    The visible region (strictly above the plane; a threshold above 0 leaves folds) is grown
+    breadth-first from ``jf``; each horizon ridge gets a new facet with the point as apex, whose
+    plane comes from the pencil of its ridge (:func:`_pencil_plane`, else :func:`_plane`); new
+    facets are linked to each other through a hash table of their sub-ridges (each must pair
+    exactly once) and checked for local convexity across every ridge.
+
+    Returns:
+        ``(status, top, n_free, change in the number of facets)``; status ``-1`` ok, else
+        ``INCONSISTENT`` or ``CAPACITY``.
+    """
+    piv_tol, res_tol, cvx_tol = tols[0], tols[1], tols[2]
+    max_facets = F.shape[0]
+    nu = work[:6]
+    nvec = work[6:12]
+    nv = 0
+    nt = 0
+    nh = 0
+    vis[nv] = jf
+    nv += 1
+    state[jf] = 1
+    touched[nt] = jf
+    nt += 1
+    head = 0
+    while head < nv:
+        f = vis[head]
+        head += 1
+        for r in range(6):
+            g = NB[f, r]
+            if state[g] == 0:
+                d = _height(NU, BPL, g, pts, ip)
+                HGT[g] = d
+                touched[nt] = g
+                nt += 1
+                if d > 0.0:
+                    state[g] = 1
+                    vis[nv] = g
+                    nv += 1
+                else:
+                    state[g] = 2
+            if state[g] == 2:
+                hor_f[nh] = f
+                hor_r[nh] = r
+                hor_g[nh] = g
+                nh += 1
+    # slots for the new facets: freed in earlier steps, or fresh (never this step's visible
+    # facets, whose vertices and links are still read below)
+    if n_free + (max_facets - top) < nh:
+        return CAPACITY, top, n_free, 0
+    new_ids = np.empty(nh, dtype=np.int64)
+    for q in range(nh):
+        if n_free > 0:
+            n_free -= 1
+            new_ids[q] = free[n_free]
+        else:
+            new_ids[q] = top
+            top += 1
+    size = 64
+    while size < 10 * nh:
+        size *= 2
+    mask = size - 1
+    HU[:size] = False
+    n_open = 0
+    for q in range(nh):  # new facet q: horizon ridge q + the new point
+        f = hor_f[q]
+        r = hor_r[q]
+        g = hor_g[q]
+        nf = new_ids[q]
+        col = 0
+        for j in range(6):
+            if j != r:
+                F[nf, col] = F[f, j]
+                col += 1
+        F[nf, 5] = ip
+        NB[nf, 5] = g
+        far = -1
+        for j in range(6):
+            if NB[g, j] == f:
+                NB[g, j] = nf
+                far = F[g, j]  # g's vertex off the horizon ridge
+                break
+        if far < 0:
+            return INCONSISTENT, top, n_free, 0
+        ok, off, bmin = _pencil_plane(NU, BPL, f, g, HGT[f], HGT[g], pts, F[nf], nu, res_tol)
+        if not ok:
+            ok, off, bmin = _plane(pts, F[nf], c, nu, piv_tol, A, nvec)
+            if not ok:
+                return INCONSISTENT, top, n_free, 0
+        NU[nf] = nu
+        BPL[nf] = off
+        BMIN[nf] = bmin
+        state[nf] = 0
+        # local convexity across the horizon ridge (the point is below g's plane: g is hidden)
+        if _height(NU, BPL, nf, pts, far) > cvx_tol:
+            return INCONSISTENT, top, n_free, 0
+        # pair each sub-ridge with the other new facet on it (exactly one)
+        for mm in range(5):
+            key = _subridge_key(F, nf, mm, quad)
+            slot = ((key * -7046029254386353131) >> 20) & mask  # Fibonacci hashing
+            while True:
+                if not HU[slot]:  # empty: wait here for the partner
+                    HU[slot] = True
+                    HK[slot] = key
+                    HV[slot] = 5 * q + mm
+                    n_open += 1
+                    break
+                if HK[slot] == key:
+                    e2 = HV[slot]
+                    if e2 < 0:  # a third facet on this sub-ridge
+                        return INCONSISTENT, top, n_free, 0
+                    HV[slot] = -1
+                    n_open -= 1
+                    f2 = new_ids[e2 // 5]
+                    m2 = e2 % 5
+                    NB[nf, mm] = f2
+                    NB[f2, m2] = nf
+                    # local convexity: each one's off-ridge vertex below the other's plane
+                    if _height(NU, BPL, nf, pts, F[f2, m2]) > cvx_tol:
+                        return INCONSISTENT, top, n_free, 0
+                    if _height(NU, BPL, f2, pts, F[nf, mm]) > cvx_tol:
+                        return INCONSISTENT, top, n_free, 0
+                    break
+                slot = (slot + 1) & mask
+    if n_open != 0:  # a sub-ridge of the horizon without its partner
+        return INCONSISTENT, top, n_free, 0
+    for q in range(nt):
+        state[touched[q]] = 0
+    for q in range(nv):
+        free[n_free] = vis[q]
+        n_free += 1
+        BMIN[vis[q]] = np.inf
+    return -1, top, n_free, nh - nv
+
+
+@njit(cache=True)
 def run_epa(
     Gf: FloatArray, n_contacts: int, k: int, mu: float, gamma: float, linf: bool,
-    P0: FloatArray, F0: IntArray, NB0: IntArray, joggle: FloatArray, targets: FloatArray,
+    S: FloatArray, seed_pull: float, pull: float, rng_seed: int,
     upper0: float, u0: FloatArray, rtol: float, atol: float, max_iter: int, max_facets: int,
 ) -> tuple[int, float, float, int, int, int, FloatArray]:  # fmt: skip
-    """Expand the inner polytope from the simplicial hull ``(P0, F0, NB0)`` of the seeds.
+    """Expand an inner polytope of ``W`` from the support points ``S`` of the seed directions.
 
     Args:
         Gf: ``(6, N k)`` stacked grasp matrices.
@@ -195,12 +494,11 @@ def run_epa(
         mu: Coulomb friction coefficient.
         gamma: torsional coefficient (soft contacts).
         linf: L-inf metric (Minkowski sum) if true, else L1 (hull of the union).
-        P0: ``(n0, 6)`` seed support points (already pulled towards the interior).
-        F0: ``(m0, 6)`` facets of their hull.
-        NB0: ``(m0, 6)`` neighbours (Qhull's convention: ``NB0[f, r]`` is opposite
-            vertex ``F0[f, r]``).
-        joggle: ``(max_iter,)`` pull fractions of the added points.
-        targets: ``(max_iter, 6)`` points of ``conv(P0)`` towards which they are pulled.
+        S: ``(n0, 6)`` seed support points.
+        seed_pull: largest fraction of the way each seed is pulled towards a random point of
+            ``conv(S)``.
+        pull: the same for every added support point.
+        rng_seed: seed of the pulls' random numbers (numba's generator).
         upper0: the best upper bound so far (from the seeds).
         u0: its direction.
         rtol: relative gap at which to stop.
@@ -211,65 +509,98 @@ def run_epa(
     Returns:
         ``(status, lower, upper, iterations, points, facets, best_u)``.
     """
-    n0 = P0.shape[0]
+    np.random.seed(rng_seed)
+    n0 = S.shape[0]
     max_pts = n0 + max_iter + 1
-    if max_pts > 2048 or max_facets > 100000:  # the sub-ridge keys hold 11-bit vertex indices
-        return CAPACITY, 0.0, upper0, 0, n0, 0, u0.copy()
+    best_u = u0.copy()
+    if n0 < 7 or max_pts > 2048 or max_facets > 100000:  # keys hold 11-bit vertex indices
+        return CAPACITY, 0.0, upper0, 0, n0, 0, best_u
     pts = np.empty((max_pts, 6))
-    c = np.zeros(6)
     for i in range(n0):
         for j in range(6):
-            pts[i, j] = P0[i, j]
-            c[j] += P0[i, j] / n0
+            pts[i, j] = S[i, j]
+        _pull(pts, i, S, seed_pull)
     scale = 0.0
     for i in range(n0):
         for j in range(6):
-            scale = max(scale, abs(P0[i, j] - c[j]))
-    piv_tol = 1e-14 * scale
-    tau = 0.0  # visibility: strictly above the plane (a threshold above 0 leaves folds)
-    cvx_tol = 1e-11 * scale  # local convexity tolerance
+            scale = max(scale, abs(pts[i, j] - pts[0, j]))
+    tols = np.array([1e-14 * scale, 1e-12 * scale, 1e-11 * scale])  # pivot, pencil, convexity
+    order = np.arange(n0)
+    if not _initial_simplex(pts, n0, order, 1e-9 * scale):
+        return INCONSISTENT, 0.0, upper0, 0, n0, 0, best_u
+    # facets: vertices, neighbours, unit normal, plane offset, certified offset (inf: dead),
+    # this step's visibility state (0 unknown, 1 visible, 2 hidden), the new point's height
     F = np.empty((max_facets, 6), dtype=np.int64)
     NB = np.empty((max_facets, 6), dtype=np.int64)
-    NU = np.zeros((max_facets, 6))
-    BPL = np.full(max_facets, np.inf)
-    BMIN = np.full(max_facets, np.inf)
-    alive = np.zeros(max_facets, dtype=np.bool_)
-    state = np.zeros(max_facets, dtype=np.int8)  # 0 unknown, 1 visible, 2 hidden
-    best_u = u0.copy()
-    m0 = F0.shape[0]
-    if m0 > max_facets:
-        return CAPACITY, 0.0, upper0, 0, n0, 0, best_u
-    nu = np.empty(6)
+    NU = np.empty((max_facets, 6))
+    BPL = np.empty(max_facets)
+    BMIN = np.empty(max_facets)
+    state = np.empty(max_facets, dtype=np.int8)
+    HGT = np.empty(max_facets)
+    work = np.empty(12)
     A = np.empty((6, 7))
-    nvec = np.empty(6)
     quad = np.empty(4, dtype=np.int64)
-    keys = np.empty(5 * max_facets, dtype=np.int64)
-    for f in range(m0):
-        for r in range(6):
-            F[f, r] = F0[f, r]
-            NB[f, r] = NB0[f, r]
-        ok, off, bmin = _plane(pts, F[f], c, nu, piv_tol, A, nvec)
-        if not ok:
-            return INCONSISTENT, 0.0, upper0, 0, n0, m0, best_u
-        NU[f] = nu
-        BPL[f] = off
-        BMIN[f] = bmin
-        alive[f] = True
-    top = m0  # facets in use are < top
+    tbl = 64
+    while tbl < 10 * max_facets:
+        tbl *= 2
+    HK = np.empty(tbl, dtype=np.int64)  # sub-ridge table: key,
+    HV = np.empty(tbl, dtype=np.int64)  # entry 5 q + mm waiting for its partner (-1: paired),
+    HU = np.empty(tbl, dtype=np.bool_)  # slot in use in this step
     free = np.empty(max_facets, dtype=np.int64)
-    n_free = 0
-    n_pts = n0
-    upper = upper0
-    s = np.empty(6)
-    u = np.empty(6)
     vis = np.empty(max_facets, dtype=np.int64)
     touched = np.empty(max_facets, dtype=np.int64)
     hor_f = np.empty(max_facets, dtype=np.int64)
     hor_r = np.empty(max_facets, dtype=np.int64)
     hor_g = np.empty(max_facets, dtype=np.int64)
-    n_alive = m0
+    # the simplex of the first seven: facet f omits vertex order[f]; the facet across the
+    # ridge opposite vertex order[r] omits that vertex too, so it is facet r
+    c = np.zeros(6)
+    for a in range(7):
+        for j in range(6):
+            c[j] += pts[order[a], j] / 7.0
+    for f in range(7):
+        col = 0
+        for a in range(7):
+            if a != f:
+                F[f, col] = order[a]
+                NB[f, col] = a
+                col += 1
+        ok, off, bmin = _plane(pts, F[f], c, work[:6], tols[0], A, work[6:12])
+        if not ok:
+            return INCONSISTENT, 0.0, upper0, 0, n0, 0, best_u
+        NU[f] = work[:6]
+        BPL[f] = off
+        BMIN[f] = bmin
+        state[f] = 0
+    top = 7
+    n_free = 0
+    n_alive = 7
+    for a in range(7, n0):  # the other seeds, where they lie outside
+        ip = order[a]
+        jf = -1
+        hmax = 0.0
+        for f in range(top):
+            if BMIN[f] < np.inf:
+                d = _height(NU, BPL, f, pts, ip)
+                if d > hmax:
+                    hmax = d
+                    jf = f
+        if jf < 0:
+            continue
+        HGT[jf] = hmax
+        code, top, n_free, dn = _insert(
+            ip, jf, pts, c, F, NB, NU, BPL, BMIN, state, HGT, vis, touched, hor_f, hor_r,
+            hor_g, free, HK, HV, HU, work, A, quad, top, n_free, tols,
+        )  # fmt: skip
+        if code >= 0:
+            return code, 0.0, upper0, 0, n0, n_alive, best_u
+        n_alive += dn
+    n_pts = n0
+    upper = upper0
+    s = np.empty(6)
+    u = np.empty(6)
     for it in range(1, max_iter + 1):
-        jf, lower = _nearest_facet(top, alive, BMIN)
+        jf, lower = _nearest_facet(top, BMIN)
         if _closed(lower, upper, rtol, atol):
             return CONVERGED, lower, upper, it - 1, n_pts, n_alive, best_u
         for j in range(6):
@@ -280,147 +611,22 @@ def run_epa(
             best_u[:] = u
             if upper <= atol:
                 return NOT_FORCE_CLOSURE, 0.0, upper, it, n_pts, n_alive, best_u
-        gain = hv - BPL[jf]
-        if gain <= 0.25 * max(rtol * upper, atol) + tau:
+        ip = n_pts
+        for j in range(6):
+            pts[ip, j] = s[j]
+        _pull(pts, ip, S, pull)  # (stays inside W)
+        HGT[jf] = _height(NU, BPL, jf, pts, ip)
+        if hv - BPL[jf] <= 0.25 * max(rtol * upper, atol) or HGT[jf] <= 0.0:
             # (upper may have dropped onto the bracket with this very support value)
             status = CONVERGED if _closed(lower, upper, rtol, atol) else STALLED
             return status, lower, upper, it, n_pts, n_alive, best_u
-        # the new point, pulled towards an interior target (stays inside W)
-        ip = n_pts
-        for j in range(6):
-            pts[ip, j] = s[j] + joggle[it - 1] * (targets[it - 1, j] - s[j])
         n_pts += 1
-        p = pts[ip]
-        # visible region: breadth-first from the refined facet
-        nv = 0
-        nt = 0
-        nh = 0
-        vis[nv] = jf
-        nv += 1
-        state[jf] = 1
-        touched[nt] = jf
-        nt += 1
-        head = 0
-        while head < nv:
-            f = vis[head]
-            head += 1
-            for r in range(6):
-                g = NB[f, r]
-                if state[g] == 0:
-                    d = -BPL[g]
-                    for j in range(6):
-                        d += NU[g, j] * p[j]
-                    touched[nt] = g
-                    nt += 1
-                    if d > tau:
-                        state[g] = 1
-                        vis[nv] = g
-                        nv += 1
-                    else:
-                        state[g] = 2
-                if state[g] == 2:
-                    hor_f[nh] = f
-                    hor_r[nh] = r
-                    hor_g[nh] = g
-                    nh += 1
-        # new facets: horizon ridge + the new point (slot = the ridge's index in the new list)
-        # slots for the new facets: freed in earlier iterations, or fresh (never this
-        # iteration's visible facets, whose vertices and links are still read below)
-        if n_free + (max_facets - top) < nh:
-            return CAPACITY, lower, upper, it, n_pts, n_alive, best_u
-        new_ids = np.empty(nh, dtype=np.int64)
-        for q in range(nh):
-            if n_free > 0:
-                n_free -= 1
-                new_ids[q] = free[n_free]
-            else:
-                new_ids[q] = top
-                top += 1
-        for q in range(nh):
-            f = hor_f[q]
-            r = hor_r[q]
-            nf = new_ids[q]
-            col = 0
-            for j in range(6):
-                if j != r:
-                    F[nf, col] = F[f, j]
-                    col += 1
-            F[nf, 5] = ip
-            NB[nf, 5] = hor_g[q]
-            g = hor_g[q]
-            found = False
-            for j in range(6):
-                if NB[g, j] == f:
-                    NB[g, j] = nf
-                    found = True
-                    break
-            if not found:
-                return INCONSISTENT, lower, upper, it, n_pts, n_alive, best_u
-            # each 4-vertex sub-ridge (ridge minus one vertex) as sorted 11-bit vertex indices,
-            # with the entry number in the low 19 bits, so that one sort pairs them up
-            for mm in range(5):
-                cc = 0
-                for j in range(5):
-                    if j != mm:
-                        quad[cc] = F[nf, j]
-                        cc += 1
-                for x in range(1, 4):  # insertion sort of four indices
-                    y = quad[x]
-                    z = x - 1
-                    while z >= 0 and quad[z] > y:
-                        quad[z + 1] = quad[z]
-                        z -= 1
-                    quad[z + 1] = y
-                key = ((quad[0] * 2048 + quad[1]) * 2048 + quad[2]) * 2048 + quad[3]
-                keys[q * 5 + mm] = key * 524288 + (q * 5 + mm)
-        ks = np.sort(keys[: nh * 5])
-        q = 0
-        while q < nh * 5:
-            kq = ks[q] >> 19
-            if q + 1 >= nh * 5 or (ks[q + 1] >> 19) != kq:
-                return INCONSISTENT, lower, upper, it, n_pts, n_alive, best_u
-            if q + 2 < nh * 5 and (ks[q + 2] >> 19) == kq:
-                return INCONSISTENT, lower, upper, it, n_pts, n_alive, best_u
-            e1 = ks[q] & 524287
-            e2 = ks[q + 1] & 524287
-            NB[new_ids[e1 // 5], e1 % 5] = new_ids[e2 // 5]
-            NB[new_ids[e2 // 5], e2 % 5] = new_ids[e1 // 5]
-            q += 2
-        for q in range(nh):
-            nf = new_ids[q]
-            ok, off, bmin = _plane(pts, F[nf], c, nu, piv_tol, A, nvec)
-            if not ok:
-                return INCONSISTENT, lower, upper, it, n_pts, n_alive, best_u
-            NU[nf] = nu
-            BPL[nf] = off
-            BMIN[nf] = bmin
-            alive[nf] = True
-        # local convexity: across each ridge of a new facet, the neighbour's far vertex lies
-        # below the new facet's plane
-        for q in range(nh):
-            nf = new_ids[q]
-            for r in range(6):
-                g = NB[nf, r]
-                for j in range(6):
-                    w = F[g, j]
-                    inside = False
-                    for t in range(6):
-                        if F[nf, t] == w:
-                            inside = True
-                            break
-                    if not inside:
-                        d = -BPL[nf]
-                        for t in range(6):
-                            d += NU[nf, t] * pts[w, t]
-                        if d > cvx_tol:
-                            return INCONSISTENT, lower, upper, it, n_pts, n_alive, best_u
-                        break
-        for q in range(nt):
-            state[touched[q]] = 0
-        for q in range(nv):
-            free[n_free] = vis[q]
-            n_free += 1
-            alive[vis[q]] = False
-        n_alive += nh - nv
-    lower = _nearest_facet(top, alive, BMIN)[1]
+        code, top, n_free, dn = _insert(
+            ip, jf, pts, c, F, NB, NU, BPL, BMIN, state, HGT, vis, touched, hor_f, hor_r,
+            hor_g, free, HK, HV, HU, work, A, quad, top, n_free, tols,
+        )  # fmt: skip
+        if code >= 0:
+            return code, lower, upper, it, n_pts, n_alive, best_u
+        n_alive += dn
+    lower = _nearest_facet(top, BMIN)[1]
     return MAX_ITER, lower, upper, max_iter, n_pts, n_alive, best_u

@@ -18,11 +18,13 @@ coordinate (more, in steps, if Qhull still reports a precision error); the joggl
 precision error the hull is rebuilt from scratch with the next larger joggle.
 
 Two engines do the facet bookkeeping. The default (``engine="auto"``) is the compiled kernel of
-:mod:`quality.epa` (breadth-first visible region, horizon matched exactly, every new facet checked
-for local convexity; points joggled by pulling them a fraction <= 1e-10 of the way towards an
-interior point, so they stay inside ``W``); when it reports an inconsistent complex, a cap or a
-stall, the computation restarts on scipy's incremental Qhull (``engine="qhull"``, the loop below),
-and ``details["fallback_from"]`` says why.
+:mod:`quality.epa` (its own beneath-beyond hull: breadth-first visible region, planes from the
+ridge pencil, horizon paired through a hash table, every new facet checked for local convexity;
+points joggled by pulling them a small random fraction of the way towards an interior point, so
+they stay inside ``W``). When the kernel reports an inconsistent complex it is rerun with the seeds
+pulled further and from more seed directions (``_ATTEMPTS``; ``details["attempts"]``); when that
+fails too, or it reports a cap or a stall, the computation restarts on scipy's incremental Qhull
+(``engine="qhull"``, the loop below), and ``details["fallback_from"]`` says why.
 
 When the origin stays outside ``P`` the dual SOCP of
 :func:`quality.force_closure.separating_direction` is solved once: a separating direction certifies
@@ -38,7 +40,7 @@ from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
 from armhand.validation import as_choice
-from quality.force_closure import _rank, separating_direction
+from quality.force_closure import _rank_of, separating_direction
 from quality.grasp import Grasp
 from quality.result import QualityResult
 from quality.wrench_set import Metric, WrenchSet, check_metric
@@ -60,6 +62,16 @@ ENGINES = ("auto", "epa", "qhull")
 
 #: Largest fraction of the way a point is pulled towards an interior point (keeps it in ``W``).
 _PULL = 1e-10
+
+#: The kernel's successive attempts (seed pull, whether ``_MORE_SEEDS`` join the axes): when its
+#: complex fails a consistency check (exactly degenerate seeds, e.g. L1 support points that span
+#: only a 5-D affine subspace), it is rerun with the seeds pulled further inside (they stay in
+#: ``W``; the added points keep ``_PULL``) and from more seed directions.
+_ATTEMPTS = ((1e-8, False), (1e-6, True), (1e-4, True))
+
+#: 24 fixed unit directions (seeded draw) that join the 12 axes after a failed attempt.
+_MORE_SEEDS = np.random.default_rng(2021).normal(size=(24, 6))
+_MORE_SEEDS /= np.linalg.norm(_MORE_SEEDS, axis=1, keepdims=True)
 
 #: Caps of the compiled kernel (beyond them the Qhull engine takes over).
 _EPA_MAX_ITER = 600
@@ -109,7 +121,7 @@ def exact_quality(
     ) -> QualityResult:
         return QualityResult(q, lo, up, fc, it, time.perf_counter() - t0, status, u, "exact", m)
 
-    rank, null_dir = _rank(grasp)
+    rank, null_dir = _rank_of(ws._Gflat)
     if rank < 6:
         return done(0.0, 0.0, 0.0, False, 0, "rank_deficient", null_dir)
     h, P = ws.support(_SEEDS)
@@ -117,17 +129,34 @@ def exact_quality(
     upper, best_u = float(h[j]), _SEEDS[j].copy()
     if upper <= atol:
         return done(0.0, 0.0, upper, False, 0, "not_force_closure", best_u)
-    rng = np.random.default_rng(12345)
     if engine in ("auto", "epa"):
-        fast = _run_compiled(ws, P, upper, best_u, rtol, atol, min(max_iter, _EPA_MAX_ITER), rng)
-        name, lo_f, up_f, it_f, n_pts, n_fac, u_f = fast
-        if name in ("converged", "not_force_closure") or engine == "epa":
-            lo = 0.0 if name == "not_force_closure" else max(lo_f, 0.0)
-            q = 0.0 if name == "not_force_closure" else 0.5 * (lo + up_f)
-            out = done(q, lo, up_f, lo > 0, it_f, name, u_f)
-            out.details.update(points=float(n_pts), facets=float(n_fac), engine="epa")
-            return out
-        fallback_reason = name
+        S = P
+        for attempt, (pull, more_seeds) in enumerate(_ATTEMPTS):
+            if more_seeds and len(S) == len(P):
+                he, Pe = ws.support(_MORE_SEEDS)
+                S = np.vstack([P, Pe])
+                je = int(np.argmin(he))
+                if he[je] < upper:
+                    upper, best_u = float(he[je]), _MORE_SEEDS[je].copy()
+                    if upper <= atol:
+                        return done(0.0, 0.0, upper, False, 0, "not_force_closure", best_u)
+            kernel_iter = min(max_iter, _EPA_MAX_ITER)
+            fast = _run_compiled(ws, S, upper, best_u, rtol, atol, kernel_iter, attempt, pull)
+            name, lo_f, up_f, it_f, n_pts, n_fac, u_f = fast
+            if name in ("converged", "not_force_closure") or (
+                engine == "epa" and (name != "inconsistent" or attempt + 1 == len(_ATTEMPTS))
+            ):
+                lo = 0.0 if name == "not_force_closure" else max(lo_f, 0.0)
+                q = 0.0 if name == "not_force_closure" else 0.5 * (lo + up_f)
+                out = done(q, lo, up_f, lo > 0, it_f, name, u_f)
+                out.details.update(
+                    points=float(n_pts), facets=float(n_fac), engine="epa", attempts=attempt + 1.0
+                )
+                return out
+            fallback_reason = name
+            if name != "inconsistent":
+                break  # a cap or a stall: another pull would not change it
+    rng = np.random.default_rng(12345)
     scale = float(np.abs(P).max())
     jog_level = 0
     checked_fc = False
@@ -212,39 +241,22 @@ def _run_compiled(
     rtol: float,
     atol: float,
     max_iter: int,
-    rng: np.random.Generator,
+    rng_seed: int,
+    seed_pull: float = _PULL,
 ) -> tuple[str, float, float, int, int, int, FloatArray]:
     """Run :func:`quality.epa.run_epa` from the seeds ``P``; its status by name (``EPA_STATUS``).
 
     Each seed is pulled towards a random point of the seeds' hull by a random fraction in
-    ``[0, 1e-10]`` of the way (it stays inside ``W``); their simplicial hull comes from Qhull.
+    ``[0, seed_pull]`` of the way, each added point likewise by at most ``1e-10``, so they stay
+    inside ``W``.
     """
     from quality import epa  # numba loads on the first exact Q, not with every CLI command
 
-    # distinct seeds only (coinciding support points would make needle-thin facets)
-    scale = float(np.abs(P).max())
-    _, keep = np.unique(np.round(P / (1e-9 * scale)), axis=0, return_index=True)
-    P = P[np.sort(keep)]
-    n = len(P)
-    Q0 = _convex_weights(rng, n, n) @ P
-    P0 = P + rng.uniform(0.0, _PULL, size=(n, 1)) * (Q0 - P)
-    try:
-        hull = ConvexHull(P0, qhull_options="Qt")
-    except (QhullError, ValueError):
-        return "inconsistent", 0.0, upper, 0, len(P), 0, best_u
-    jog = rng.uniform(0.0, _PULL, size=max_iter)
-    targets = _convex_weights(rng, max_iter, n) @ P0
     code, lo, up, it, n_pts, n_fac, u = epa.run_epa(
         ws._Gflat, ws.N, ws.k, float(ws.mu), float(ws.gamma), ws.metric == "linf",
-        P0, hull.simplices.astype(np.int64), hull.neighbors.astype(np.int64), jog, targets,
+        np.ascontiguousarray(P, dtype=float), float(seed_pull), _PULL, int(rng_seed),
         float(upper), np.asarray(best_u, dtype=float), float(rtol), float(atol), int(max_iter),
         _EPA_MAX_FACETS,
     )  # fmt: skip
     name = epa.EPA_STATUS[int(code)]
     return name, float(lo), float(up), int(it), int(n_pts), int(n_fac), u.copy()
-
-
-def _convex_weights(rng: np.random.Generator, rows: int, n: int) -> FloatArray:
-    """``(rows, n)`` random convex-combination weights (non-negative, rows summing to one)."""
-    w = rng.random((rows, n)) + 1e-3
-    return w / w.sum(axis=1, keepdims=True)

@@ -64,7 +64,11 @@ class ForceClosureResult:
 
 
 def _rank(grasp: Grasp, tol: float = 1e-9) -> tuple[int, FloatArray]:
-    G = grasp_matrix(grasp)
+    return _rank_of(grasp_matrix(grasp), tol)
+
+
+def _rank_of(G: FloatArray, tol: float = 1e-9) -> tuple[int, FloatArray]:
+    """Numerical rank of the grasp matrix ``G`` and a unit wrench direction of least gain."""
     Uu, s, _ = np.linalg.svd(G)
     rank = int(np.sum(s > tol * max(s[0], 1e-300)))
     return rank, Uu[:, -1]

@@ -1,6 +1,7 @@
 """Exact Q: certified bracket, independent checks (brute force, Qhull-m brackets, closed forms)."""
 
 from functools import cache
+from typing import Any
 
 import numpy as np
 import pytest
@@ -240,3 +241,81 @@ def test_engine_is_checked() -> None:
 
     with pytest.raises(InputError, match="engine"):
         exact_quality(fc_grasps("box", 3, "hard")[0], engine="fast")
+
+
+def _solved_plane(pts: np.ndarray, verts: np.ndarray, c: np.ndarray) -> tuple[np.ndarray, float]:
+    """Unit normal and offset of the hyperplane through ``pts[verts]``, facing away from ``c``."""
+    V = pts[verts]
+    n = np.linalg.solve(V - c, np.ones(6))
+    off = 1.0 / np.linalg.norm(n) + float(n @ c) / np.linalg.norm(n)
+    return n / np.linalg.norm(n), off
+
+
+@given(st.integers(0, 2**31))
+@settings(max_examples=40, deadline=None)
+def test_pencil_plane_is_the_plane_through_ridge_and_apex(seed: int) -> None:
+    """The kernel's pencil plane equals a direct solve through the new facet's six vertices."""
+    from quality.epa import _pencil_plane
+
+    rng = np.random.default_rng(seed)
+    # a ridge (5 points), the far vertices a of f and b of g, the interior point c, apex p
+    pts = rng.normal(size=(8, 6))
+    c = np.zeros(6)
+    f_verts, g_verts, new_verts = np.r_[0:5, 5], np.r_[0:5, 6], np.r_[0:5, 7]
+    nf, bf = _solved_plane(pts, f_verts, c)
+    ng, bg = _solved_plane(pts, g_verts, c)
+    hf, hg = float(nf @ pts[7] - bf), float(ng @ pts[7] - bg)
+    if not (hf > 1e-3 and hg < -1e-3):  # the configuration of a horizon ridge only
+        return
+    NU = np.vstack([nf, ng])
+    BPL = np.array([bf, bg])
+    nu = np.empty(6)
+    ok, off, bmin = _pencil_plane(NU, BPL, 0, 1, hf, hg, pts, new_verts, nu, 1e-9)
+    n_ref, off_ref = _solved_plane(pts, new_verts, c)
+    assert ok
+    np.testing.assert_allclose(nu, n_ref, atol=1e-9)
+    assert off == pytest.approx(off_ref, abs=1e-9)
+    assert bmin == pytest.approx(min(pts[new_verts] @ nu), abs=1e-12)
+    # it keeps the interior on its negative side
+    assert float(nu @ c) < off
+
+
+def test_initial_simplex_picks_affinely_independent_seeds() -> None:
+    from quality.epa import _initial_simplex
+
+    rng = np.random.default_rng(7)
+    pts = rng.normal(size=(12, 6))
+    order = np.arange(12)
+    assert _initial_simplex(pts, 12, order, 1e-9)
+    assert sorted(order) == list(range(12))
+    D = pts[order[1:7]] - pts[order[0]]
+    assert abs(np.linalg.det(D)) > 1e-3
+    # seeds in a 5-D affine subspace cannot span a simplex
+    flat = pts.copy()
+    flat[:, 5] = 0.3
+    assert not _initial_simplex(flat, 12, np.arange(12), 1e-9)
+
+
+def test_inconsistent_kernel_is_retried_before_falling_back(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    import quality.epa as epa_module
+    from quality.epa import INCONSISTENT
+
+    g = fc_grasps("ellipsoid", 4, "soft")[0]
+    ref = exact_quality(g, engine="qhull")
+    real = epa_module.run_epa
+    calls: list[float] = []
+
+    def flaky(*args: Any) -> tuple[int, float, float, int, int, int, np.ndarray]:
+        calls.append(float(args[7]))  # the seed pull of this attempt
+        if len(calls) == 1:
+            return INCONSISTENT, 0.0, float("inf"), 0, 12, 0, np.zeros(6)
+        return real(*args)  # type: ignore[no-any-return]
+
+    monkeypatch.setattr(epa_module, "run_epa", flaky)
+    r = exact_quality(g)
+    assert r.status == "converged" and r.details["engine"] == "epa"
+    assert r.details["attempts"] == 2 and "fallback_from" not in r.details
+    assert calls[1] > calls[0]  # the retry pulls the seeds further inside
+    assert r.lower <= ref.upper * (1 + 1e-9) and ref.lower <= r.upper * (1 + 1e-9)
