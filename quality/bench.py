@@ -171,7 +171,7 @@ def run(quick: bool = False) -> dict[str, Any]:
     m_values = (3, 4, 5, 8) if quick else (3, 4, 5, 8, 9, 10, 13, 15, 17)
     rng = np.random.default_rng(2021)
     ycb = _ycb_dir()
-    objects = []
+    objects: list[dict[str, Any]] = []
     for name, fname, contact, nc in OBJECTS:
         path = ycb / fname
         if path.is_file():
