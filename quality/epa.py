@@ -513,7 +513,7 @@ def run_epa(
     n0 = S.shape[0]
     max_pts = n0 + max_iter + 1
     best_u = u0.copy()
-    if n0 < 7 or max_pts > 2048 or max_facets > 100000:  # keys hold 11-bit vertex indices
+    if n0 < 7 or max_pts > 2048 or max_facets > 1 << 22:  # keys hold 11-bit vertex indices
         return CAPACITY, 0.0, upper0, 0, n0, 0, best_u
     pts = np.empty((max_pts, 6))
     for i in range(n0):

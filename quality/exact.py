@@ -74,8 +74,8 @@ _MORE_SEEDS = np.random.default_rng(2021).normal(size=(24, 6))
 _MORE_SEEDS /= np.linalg.norm(_MORE_SEEDS, axis=1, keepdims=True)
 
 #: Caps of the compiled kernel (beyond them the Qhull engine takes over).
-_EPA_MAX_ITER = 600
-_EPA_MAX_FACETS = 16384
+_EPA_MAX_ITER = 2000
+_EPA_MAX_FACETS = 131072
 
 
 def exact_quality(

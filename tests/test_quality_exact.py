@@ -319,3 +319,18 @@ def test_inconsistent_kernel_is_retried_before_falling_back(
     assert r.details["attempts"] == 2 and "fallback_from" not in r.details
     assert calls[1] > calls[0]  # the retry pulls the seeds further inside
     assert r.lower <= ref.upper * (1 + 1e-9) and ref.lower <= r.upper * (1 + 1e-9)
+
+
+def test_symmetric_four_finger_grasp_stays_on_the_kernel() -> None:
+    """The packaged example's symmetric grasp needs ~200 expansions and ~20k facets."""
+    g = Grasp(
+        points=[[0.05, 0, 0.01], [-0.05, 0, 0.01], [0, 0.03, -0.02], [0, -0.03, -0.02]],
+        normals=[[-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0]],
+        mu=0.5,
+        center=[0, 0, 0],
+    )
+    a = exact_quality(g)
+    b = exact_quality(g, engine="qhull")
+    assert a.status == b.status == "converged"
+    assert a.details["engine"] == "epa" and "fallback_from" not in a.details
+    assert a.lower <= b.upper * (1 + 1e-9) and b.lower <= a.upper * (1 + 1e-9)
