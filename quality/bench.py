@@ -156,6 +156,45 @@ def _stats(q: list[float], t: list[float], q_ref: list[float] | None) -> dict[st
     return out
 
 
+def _exact_both_engines(
+    grasps: list[Any], metric: str, name: str
+) -> tuple[dict[str, Any], dict[str, Any], list[float], list[float]]:
+    """The exact Q of every grasp on the compiled kernel and on the Qhull engine (the baseline).
+
+    Returns the two engines' statistics (engine counts and statuses; the Qhull engine's error
+    against the kernel and the number of grasps whose brackets are disjoint) and the kernel's Q
+    and times.
+    """
+    from tqdm import tqdm
+
+    from quality.exact import exact_quality
+
+    q_ex, t_ex, st_ex, engines = [], [], [], []
+    q_qh, t_qh, disagree = [], [], 0
+    for g in tqdm(grasps, desc=f"{name}: exact ({metric})", leave=False):
+        r = exact_quality(g, metric)
+        q_ex.append(r.q)
+        t_ex.append(r.time_s)
+        st_ex.append(r.status)
+        eng = str(r.details.get("engine", "?"))
+        if "fallback_from" in r.details:
+            eng += f" (after epa: {r.details['fallback_from']})"
+        engines.append(eng)
+        rq = exact_quality(g, metric, engine="qhull")  # the same algorithm on scipy's Qhull
+        q_qh.append(rq.q)
+        t_qh.append(rq.time_s)
+        tol = 1e-12 * max(r.upper, rq.upper)
+        if r.lower > rq.upper + tol or rq.lower > r.upper + tol:
+            disagree += 1
+    exact = {
+        **_stats(q_ex, t_ex, None),
+        "statuses": {s: st_ex.count(s) for s in sorted(set(st_ex))},
+        "engines": {e: engines.count(e) for e in sorted(set(engines))},
+    }
+    qhull = {**_stats(q_qh, t_qh, q_ex), "disjoint_brackets": disagree}
+    return exact, qhull, q_ex, t_ex
+
+
 def run(quick: bool = False) -> dict[str, Any]:
     """Run the benchmark (``quick``: 4 grasps per object, 2 for Qhull-m, small budgets)."""
     from tqdm import tqdm
@@ -185,38 +224,18 @@ def run(quick: bool = False) -> dict[str, Any]:
         t_sample = time.perf_counter() - t0
         if not objects:  # load the compiled kernel (a one-time cost per process) untimed
             exact_quality(grasps[0])
-        q_ex, t_ex, st_ex, q_cb, t_cb = [], [], [], [], []
-        q_qh, t_qh, engines, disagree = [], [], [], 0
-        for g in tqdm(grasps, desc=f"{name}: exact + cbf", leave=False):
-            r = exact_quality(g)
-            q_ex.append(r.q)
-            t_ex.append(r.time_s)
-            st_ex.append(r.status)
-            eng = str(r.details.get("engine", "?"))
-            if "fallback_from" in r.details:
-                eng += f" (after epa: {r.details['fallback_from']})"
-            engines.append(eng)
-            rq = exact_quality(g, engine="qhull")  # the same algorithm on scipy's Qhull
-            q_qh.append(rq.q)
-            t_qh.append(rq.time_s)
-            tol = 1e-12 * max(r.upper, rq.upper)
-            if r.lower > rq.upper + tol or rq.lower > r.upper + tol:
-                disagree += 1
+        exact_s, qhull_s, q_ex, t_ex = _exact_both_engines(grasps, "linf", name)
+        q_cb, t_cb = [], []
+        for g in tqdm(grasps, desc=f"{name}: cbf", leave=False):
             c = cbf_quality(g)
             q_cb.append(c.q)
             t_cb.append(c.time_s)
         methods: dict[str, Any] = {
-            "exact": {
-                **_stats(q_ex, t_ex, None),
-                "statuses": {s: st_ex.count(s) for s in sorted(set(st_ex))},
-            },
-            "exact-qhull": {
-                **_stats(q_qh, t_qh, q_ex),
-                "disjoint_brackets": disagree,
-            },
+            "exact": exact_s,
+            "exact-qhull": qhull_s,
             "cbf": _stats(q_cb, t_cb, q_ex),
         }
-        methods["exact"]["engines"] = {e: engines.count(e) for e in sorted(set(engines))}
+        l1_exact, l1_qhull, _, _ = _exact_both_engines(grasps, "l1", name)
         not_run: list[int] = []
         k_soft = 2 if contact == "soft" else 1
         left = budget
@@ -265,6 +284,7 @@ def run(quick: bool = False) -> dict[str, Any]:
                 "qhull_budget_s": budget,
                 "qhull_m_not_run": not_run,
                 "speed_vs_qhull8": speed,
+                "l1": {"exact": l1_exact, "exact-qhull": l1_qhull},
             }
         )
     return {
@@ -348,6 +368,16 @@ def render(result: dict[str, Any]) -> str:
                 f"engines {ex.get('engines')}; the Qhull engine on the same grasps: median "
                 f"{1e3 * qh['t_median_s']:.1f} ms (x{qh['t_median_s'] / ex['t_median_s']:.1f} "
                 f"the compiled kernel), brackets disjoint on {qh['disjoint_brackets']} grasps"
+            )
+        l1 = ob.get("l1")
+        if l1:
+            e1, q1 = l1["exact"], l1["exact-qhull"]
+            notes.append(
+                f"L1 metric (3.9, not in the thesis' tables), same grasps: exact median "
+                f"{1e3 * e1['t_median_s']:.1f} ms (statuses {e1['statuses']}, engines "
+                f"{e1['engines']}), the Qhull engine {1e3 * q1['t_median_s']:.1f} ms "
+                f"(x{q1['t_median_s'] / e1['t_median_s']:.1f}), brackets disjoint on "
+                f"{q1['disjoint_brackets']} grasps"
             )
         sp = ob.get("speed_vs_qhull8") or {}
         if sp:

@@ -39,3 +39,20 @@ def test_render_places_thesis_numbers_beside_ours() -> None:
     assert f"{THESIS['banana']['Proposed'][2]:.4g}" in md  # 1.109 s beside cbf
     assert methods["cbf"]["rel_err_n"] == 2  # the zero exact Q is left out of relative errors
     assert methods["cbf"]["rel_err_mean"] == 1.0
+
+
+def test_both_engines_agree_on_the_benchmark_path() -> None:
+    import numpy as np
+
+    from quality.bench import _exact_both_engines
+    from quality.shapes import Box, random_force_closure_grasps
+
+    grasps = random_force_closure_grasps(
+        Box(0.05, 0.03, 0.08), 4, 3, np.random.default_rng(3), 0.3, 0.2, "soft"
+    )
+    for metric in ("linf", "l1"):
+        exact, qhull, q, t = _exact_both_engines(grasps, metric, "box")
+        assert exact["n"] == qhull["n"] == len(q) == len(t) == 3
+        assert sum(exact["engines"].values()) == 3
+        assert qhull["disjoint_brackets"] == 0
+        assert abs(qhull["rel_err_max"]) < 2e-6 and abs(qhull["rel_err_min"]) < 2e-6
