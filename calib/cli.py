@@ -16,6 +16,9 @@ from typing import Any
 
 __all__ = ["register"]
 
+# The solver registries' names, listed here so that registering the sub-commands does not import
+# the solvers (every ``armhand`` command registers them); a test pins them to the registries
+# (calib.methods.POINT_METHODS; calib.axxb.AXXB_METHODS then calib.axyb.AXYB_METHODS).
 _POINT_METHODS = ["kabsch", "hi", "gd", "icp", "cpd"]
 _AXXB_METHODS = ["tsai", "park", "horaud", "andreff", "daniilidis", "shah", "li"]
 

@@ -200,3 +200,11 @@ def test_bench_quick_runs_and_renders() -> None:
     # the point-set methods with correspondences all reach the same per-view optimum
     assert rows["hi"]["train_rae_mm"] == pytest.approx(rows["kabsch"]["train_rae_mm"], rel=1e-3)
     assert rows["icp"]["train_rae_mm"] == pytest.approx(rows["kabsch"]["train_rae_mm"], rel=1e-6)
+
+
+def test_cli_method_lists_are_the_solver_registries() -> None:
+    from calib import AXXB_METHODS, AXYB_METHODS, POINT_METHODS
+    from calib.cli import _AXXB_METHODS, _POINT_METHODS
+
+    assert _POINT_METHODS == list(POINT_METHODS)
+    assert _AXXB_METHODS == [*AXXB_METHODS, *AXYB_METHODS]
