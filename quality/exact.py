@@ -101,9 +101,10 @@ def exact_quality(
             ``"time_limit"``.
         batch: facets refined per iteration (the nearest ones).
         incremental: grow one Qhull hull point by point instead of rebuilding it (Qhull engine).
-        engine: ``"auto"`` (the compiled kernel of :mod:`quality.epa`, falling back to Qhull when
-            it does not converge or its complex fails a consistency check), ``"epa"`` (the kernel
-            only; its status is returned as is) or ``"qhull"`` (scipy's incremental Qhull only).
+        engine: ``"auto"`` (the compiled kernel of :mod:`quality.epa`, rerun with other seeds
+            when its complex fails a consistency check (``details["attempts"]``), falling back to
+            Qhull when that keeps failing or it does not converge), ``"epa"`` (the kernel only;
+            its last status is returned as is) or ``"qhull"`` (scipy's incremental Qhull only).
 
     Returns:
         A :class:`QualityResult` (``method="exact"``); ``q`` is the bracket's midpoint, or 0 when
