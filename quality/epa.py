@@ -275,6 +275,7 @@ def _initial_simplex(pts: FloatArray, n: int, order: IntArray, tol: float) -> bo
         for j in range(6):
             c[j] += pts[i, j] / n
     r = np.empty(6)
+    rbest = np.empty(6)  # the chosen point's residual (its direction joins the basis)
     for step in range(7):
         best = -1.0
         bi = step
@@ -294,27 +295,15 @@ def _initial_simplex(pts: FloatArray, n: int, order: IntArray, tol: float) -> bo
             if d > best:
                 best = d
                 bi = a
+                rbest[:] = r
         if np.sqrt(best) <= tol:
             return False
         tmp = order[step]
         order[step] = order[bi]
         order[bi] = tmp
         if step > 0:  # the new direction, orthonormalised
-            i = order[step]
             for j in range(6):
-                r[j] = pts[i, j] - pts[order[0], j]
-            for b in range(step - 1):
-                d = 0.0
-                for j in range(6):
-                    d += r[j] * basis[b, j]
-                for j in range(6):
-                    r[j] -= d * basis[b, j]
-            nr = 0.0
-            for j in range(6):
-                nr += r[j] * r[j]
-            nr = np.sqrt(nr)
-            for j in range(6):
-                basis[step - 1, j] = r[j] / nr
+                basis[step - 1, j] = rbest[j] / np.sqrt(best)
     return True
 
 
