@@ -12,6 +12,7 @@ from armhand.frames import make_transform, random_rotation
 from quality.exact import exact_quality
 from quality.grasp import Grasp
 from quality.qhull import qhull_quality
+from quality.result import QualityResult
 from quality.shapes import (
     Box,
     Cylinder,
@@ -60,16 +61,24 @@ def test_bracket_is_tight_and_no_direction_beats_it(shape: str, contact: str) ->
         assert ws.value(np.vstack([U, near])).min() >= r.lower * (1 - 1e-9)
 
 
+def inside_qhull_brackets(
+    g: Grasp, r: QualityResult, ms: tuple[int, ...], metric: str
+) -> list[float]:
+    """Assert the exact bracket of ``r`` lies inside each Qhull-m bracket; their widths."""
+    widths = []
+    for m in ms:
+        b = qhull_quality(g, m, metric, variant="both")
+        assert b.lower <= r.lower * (1 + 1e-9) and r.upper <= b.upper * (1 + 1e-9)
+        widths.append(b.upper - b.lower)
+    return widths
+
+
 @pytest.mark.parametrize("shape", sorted(SHAPES))
 @pytest.mark.parametrize("contact", ["hard", "soft"])
 def test_exact_l1_inside_qhull_brackets_that_narrow(shape: str, contact: str) -> None:
     for g in fc_grasps(shape, 4, contact):
         r = exact_quality(g, "l1")
-        widths = []
-        for m in (8, 12, 16):
-            b = qhull_quality(g, m, "l1", variant="both")
-            assert b.lower <= r.lower * (1 + 1e-9) and r.upper <= b.upper * (1 + 1e-9)
-            widths.append(b.upper - b.lower)
+        widths = inside_qhull_brackets(g, r, (8, 12, 16), "l1")
         assert widths[0] > widths[1] > widths[2]
         assert widths[2] < 0.5 * widths[0]  # the gap shrinks like (pi/m)^2
 
@@ -78,11 +87,7 @@ def test_exact_l1_inside_qhull_brackets_that_narrow(shape: str, contact: str) ->
 def test_exact_linf_inside_qhull_brackets(shape: str) -> None:
     g = fc_grasps(shape, 3, "hard", count=1)[0]
     r = exact_quality(g)
-    widths = []
-    for m in (4, 8):
-        b = qhull_quality(g, m, "linf", variant="both")
-        assert b.lower <= r.lower * (1 + 1e-9) and r.upper <= b.upper * (1 + 1e-9)
-        widths.append(b.upper - b.lower)
+    widths = inside_qhull_brackets(g, r, (4, 8), "linf")
     assert widths[1] < widths[0]
 
 
@@ -92,11 +97,7 @@ def test_exact_linf_inside_qhull_8_12_16_brackets_that_narrow(shape: str) -> Non
     g = fc_grasps(shape, 2, "soft", count=1, seed=7)[0]
     r = exact_quality(g)
     assert r.status == "converged" and r.force_closure
-    widths = []
-    for m in (8, 12, 16):
-        b = qhull_quality(g, m, "linf", variant="both")
-        assert b.lower <= r.lower * (1 + 1e-9) and r.upper <= b.upper * (1 + 1e-9)
-        widths.append(b.upper - b.lower)
+    widths = inside_qhull_brackets(g, r, (8, 12, 16), "linf")
     assert widths[0] > widths[1] > widths[2]
 
 
