@@ -3,7 +3,7 @@
 ``Q = min_{|u| = 1} h(u)`` for the support function ``h`` of the exact coupled grasp wrench set
 ``W`` (:mod:`quality.wrench_set`). The algorithm grows an inner polytope ``P = conv(S)`` from
 support points ``S`` of ``W`` (an expanding-polytope scheme in the spirit of Zheng's method [26] of
-Chapter 3; scipy's incremental Qhull does the facet bookkeeping):
+Chapter 3; one of the two engines below does the facet bookkeeping):
 
 1. seed ``S`` with the support points along the 12 coordinate directions ``+-e_k``;
 2. take the facet of ``P`` nearest to the origin (outward unit normal ``u``, plane distance ``b``),
@@ -12,10 +12,10 @@ Chapter 3; scipy's incremental Qhull does the facet bookkeeping):
    ``u``, ``upper = min`` of every evaluated ``h(u) >= Q``;
 4. stop when ``upper - lower <= rtol * upper + atol``, or at the iteration or time cap.
 
-Qhull gets the points after a known random joggle of at most ``J = 1e-12 max|S|`` per
-coordinate (more, in steps, if Qhull still reports a precision error); the joggled hull lies within
-``sqrt(6) J`` of ``P``, so ``lower`` is reduced by that margin and stays certified. On a Qhull
-precision error the hull is rebuilt from scratch with the next larger joggle.
+On the Qhull engine, Qhull gets the points after a known random joggle of at most
+``J = 1e-12 max|S|`` per coordinate (more, in steps, if Qhull still reports a precision error); the
+joggled hull lies within ``sqrt(6) J`` of ``P``, so ``lower`` is reduced by that margin and stays
+certified. On a Qhull precision error the hull is rebuilt from scratch with the next larger joggle.
 
 Two engines do the facet bookkeeping. The default (``engine="auto"``) is the compiled kernel of
 :mod:`quality.epa` (its own beneath-beyond hull: breadth-first visible region, planes from the
