@@ -5,8 +5,16 @@ adds its sub-commands and sets ``func`` (a callable taking the parsed ``argparse
 returning an exit code). Heavy imports (Pinocchio, meshcat) happen inside those callables, so
 ``armhand --help`` stays fast.
 
-Errors raised on purpose (:class:`armhand.errors.ArmhandError`) are printed as one line,
-``armhand: error: <field>: <problem>``, with exit status 2; nothing else is caught.
+Every parser is an :class:`ArmhandParser`, so the help of every sub-command is written the same
+way without each package repeating it: descriptions and epilogs are plain text (reST markup such
+as roles and double backquotes is removed, paragraphs and lists are re-wrapped), a sub-command
+without a description gets its one-line help, every option with a value shows its default, and a
+missing sub-command prints the help and exits with status 2.
+
+File options (:data:`armhand.examples.FILE_OPTIONS`) are resolved before the command runs, so
+each accepts a path or a packaged example name. Errors raised on purpose
+(:class:`armhand.errors.ArmhandError`) are printed as one line, ``armhand: error: <field>:
+<problem>``, with exit status 2; nothing else is caught.
 """
 
 from __future__ import annotations
@@ -16,12 +24,21 @@ import importlib
 import json
 import re
 import sys
+import textwrap
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, NoReturn
 
 from armhand.errors import ArmhandError
 
-__all__ = ["main", "build_parser", "emit", "parse_floats", "COMMAND_MODULES"]
+__all__ = [
+    "main",
+    "build_parser",
+    "emit",
+    "parse_floats",
+    "plain_text",
+    "ArmhandParser",
+    "COMMAND_MODULES",
+]
 
 #: Modules whose ``register(subparsers)`` adds sub-commands, in ``--help`` order.
 COMMAND_MODULES: tuple[str, ...] = (
@@ -30,6 +47,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "calib.cli",
     "armhand.bench",
     "armhand.demo",
+    "armhand.examples",
 )
 
 _NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
@@ -85,9 +103,102 @@ def emit(obj: Any, as_json: bool, text: str | None = None) -> None:
         print(text)
 
 
+_ROLE = re.compile(r":(?:mod|func|class|meth|data|attr|obj|exc|ref|doc|term):`~?([^`]*)`")
+_LIST_ITEM = re.compile(r"(?:[*-]|\d+\.)\s+")
+
+
+def plain_text(text: str) -> str:
+    """Docstring text without reST markup: roles (``:mod:`x```) and double backquotes go, a
+    literal-block ``::`` becomes ``:``; indentation is normalised (:func:`inspect.cleandoc`)."""
+    import inspect
+
+    text = _ROLE.sub(lambda m: m.group(1), inspect.cleandoc(text))
+    text = text.replace("``", "")
+    return re.sub(r"(\S)::$", r"\1:", re.sub(r"^::$", "", text, flags=re.M), flags=re.M)
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """Re-wraps description paragraphs and list items (``*``, ``-``, ``1.``) to the terminal,
+    keeps indented blocks as they are, and appends ``(default: X)`` to every option that takes a
+    value and whose help does not state its default already."""
+
+    def _fill_text(self, text: str, width: int, indent: str) -> str:
+        out = []
+        for para in re.split(r"\n\s*\n", text.strip("\n")):
+            lines = para.splitlines()
+            if all(line.startswith("  ") for line in lines):  # a literal block
+                out.append("\n".join(indent + line for line in lines))
+                continue
+            items: list[str] = []
+            for line in lines:
+                if not items or _LIST_ITEM.match(line.strip()):
+                    items.append(line.strip())
+                else:
+                    items[-1] += " " + line.strip()
+            wrapped = []
+            for item in items:
+                m = _LIST_ITEM.match(item)
+                hang = indent + " " * (len(m.group(0)) if m else 0)
+                wrapped.append(
+                    textwrap.fill(item, width, initial_indent=indent, subsequent_indent=hang)
+                )
+            out.append("\n".join(wrapped))
+        return "\n\n".join(out)
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        if (
+            action.option_strings
+            and action.nargs != 0
+            and not action.required
+            and action.default not in (None, argparse.SUPPRESS)
+            and "default" not in text.lower()
+        ):
+            text += " (default: %(default)s)"
+        return text
+
+
+class _SubParsersAction(argparse._SubParsersAction):  # type: ignore[type-arg]
+    """Sub-commands whose parser description defaults to the sub-command's one-line help."""
+
+    def add_parser(self, name: str, **kwargs: Any) -> argparse.ArgumentParser:
+        if kwargs.get("description") is None and kwargs.get("help"):
+            kwargs["description"] = kwargs["help"][0].upper() + kwargs["help"][1:] + "."
+        return super().add_parser(name, **kwargs)  # type: ignore[no-any-return]
+
+
+class ArmhandParser(argparse.ArgumentParser):
+    """The parser class of ``armhand`` and of every sub-command (argparse makes sub-parsers of
+    their parent's class): plain-text help (:func:`plain_text`, :class:`HelpFormatter`),
+    required sub-commands, and the full help on a missing sub-command."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        if kwargs.get("formatter_class") in (None, argparse.RawDescriptionHelpFormatter):
+            kwargs["formatter_class"] = HelpFormatter
+        for key in ("description", "epilog"):
+            if kwargs.get(key):
+                kwargs[key] = plain_text(kwargs[key])
+        super().__init__(*args, **kwargs)
+        self.register("action", "parsers", _SubParsersAction)
+
+    def add_subparsers(self, **kwargs: Any) -> Any:
+        """Sub-commands are required (a missing one is a usage error, exit status 2)."""
+        kwargs.setdefault("required", True)
+        return super().add_subparsers(**kwargs)
+
+    def error(self, message: str) -> NoReturn:
+        """On a missing sub-command print the full help (to stderr), then the error; exit 2."""
+        subs = [a for a in self._actions if isinstance(a, argparse._SubParsersAction)]
+        if subs and subs[0].metavar and f"required: {subs[0].metavar}" in message:
+            self.print_help(sys.stderr)
+            choices = ", ".join(subs[0].choices or ())
+            self.exit(2, f"{self.prog}: error: missing {subs[0].metavar} (one of: {choices})\n")
+        super().error(message)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The full parser with every package's sub-commands registered."""
-    parser = argparse.ArgumentParser(
+    parser = ArmhandParser(
         prog="armhand",
         description="Precision grasp planning for integrated arm-hand systems.",
         epilog="Negative numbers may follow an option directly (--q -0.5,0.3,...) or with '='.",
@@ -106,10 +217,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args_list = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
     parser = build_parser()
     args = parser.parse_args(args_list)
-    if not getattr(args, "func", None):
-        parser.print_help()
-        return 0
+    if not getattr(args, "func", None):  # pragma: no cover - sub-commands are required
+        parser.error("the following arguments are required: COMMAND")
     try:
+        from armhand.examples import resolve_file_options
+
+        resolve_file_options(args)
         return int(args.func(args) or 0)
     except ArmhandError as exc:
         print(f"armhand: error: {exc}", file=sys.stderr)

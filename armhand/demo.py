@@ -5,7 +5,9 @@
 3. ``quality``: exact Q (certified bracket), Qhull-8 and the thesis' method on packaged grasps.
 4. A meshcat scene of the KUKA-Barrett at home, written as a self-contained HTML page.
 
-Each step is a package's ``demo_step() -> dict`` (listed in :data:`DEMO_STEPS`).
+Each step is a package's ``demo_step() -> dict`` (listed in :data:`DEMO_STEPS`). The result has
+one shape whatever the options: ``{"robots": {...}, "calib": {...}, "quality": {...},
+"scene_html": path or None}``, each step's summary with its ``time_s``.
 """
 
 from __future__ import annotations
@@ -24,13 +26,15 @@ DEMO_STEPS: tuple[str, ...] = ("robots.demo", "calib.demo", "quality.demo")
 
 
 def run_demo(html: str | None) -> dict[str, Any]:
-    """Run every demo step; returns their summaries keyed by module."""
+    """Run every demo step; their summaries keyed by package, and ``scene_html`` (the page
+    written, or ``None`` when ``html`` is empty)."""
     out: dict[str, Any] = {}
     for mod in DEMO_STEPS:
         t0 = time.perf_counter()
         summary = importlib.import_module(mod).demo_step()
         summary["time_s"] = round(time.perf_counter() - t0, 3)
         out[mod.split(".")[0]] = summary
+    out["scene_html"] = None
     if html:
         from robots import load
         from robots.cli import build_scene
@@ -52,13 +56,28 @@ def _cmd_demo(args: argparse.Namespace) -> int:
                 for k, v in summary.items():
                     print(f"   {k}: {v}")
             else:
-                print(f"   {summary}")
+                print(f"   {summary if summary is not None else '(not written)'}")
     return 0
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``armhand demo``."""
-    p = sub.add_parser("demo", help="run the toolkit end to end on built-in examples")
-    p.add_argument("--html", default="armhand_demo.html", help="scene page to write ('' = none)")
+    p = sub.add_parser(
+        "demo",
+        help="run the toolkit end to end on built-in examples",
+        description="Run the toolkit end to end on built-in examples (no data files needed): "
+        "both arm-hand systems (FK, Jacobians against finite differences, self-collision at "
+        "home), hand-eye calibration on the packaged synthetic data (closed form, HI-SO(3)R3, "
+        "AX=XB), grasp quality of the packaged box_grasp (exact Q, Qhull-m, the thesis' "
+        "method), and a meshcat scene of the KUKA-Barrett written as a self-contained HTML page.",
+        epilog='--json prints {"robots": {"kuka_barrett": {...}, "panda_allegro": {...}, '
+        '"time_s"}, "calib": {..., "time_s"}, "quality": {..., "time_s"}, "scene_html"}; '
+        "scene_html is the page's absolute path, or null with --html ''.",
+    )
+    p.add_argument(
+        "--html",
+        default="armhand_demo.html",
+        help="scene page to write, '' for none (default: armhand_demo.html)",
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")
     p.set_defaults(func=_cmd_demo)

@@ -89,8 +89,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser(
         "calib",
         help="hand-eye calibration: point-set matching and AX=XB / AX=YB (Chapter 2)",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Hand-eye calibration (Chapter 2). 'points': the rigid transform mapping "
+        "camera points to base points (2.5)-(2.6), eye-to-hand camera_in_base. 'axxb': "
+        "eye-in-hand camera_in_gripper from robot and camera poses (AX=XB, or AX=YB which also "
+        "gives target_in_base). Packaged examples: camera_points, base_points, poses "
+        "(see armhand examples).",
     )
     cs = p.add_subparsers(dest="calib_command", metavar="SUBCOMMAND")
     pp = cs.add_parser(
@@ -99,10 +102,23 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         description="Registration of corresponding points (files: N x 3, metres; text, CSV or "
         ".npy; row i of both files is the same physical point). Prints the transform that maps "
         "camera points to base points.",
+        epilog='--json prints {"rotation", "translation", "rms_m", "iterations", "time_s", '
+        '"converged"} (rotation 3x3 and translation in metres: base = R camera + t).',
     )
-    pp.add_argument("--camera", required=True, help="camera-frame points file")
-    pp.add_argument("--base", required=True, help="base-frame points file")
-    pp.add_argument("--method", choices=_POINT_METHODS, default="kabsch")
+    pp.add_argument(
+        "--camera",
+        required=True,
+        help="camera-frame points file, or a packaged example (camera_points)",
+    )
+    pp.add_argument(
+        "--base", required=True, help="base-frame points file, or a packaged example (base_points)"
+    )
+    pp.add_argument(
+        "--method",
+        choices=_POINT_METHODS,
+        default="kabsch",
+        help="kabsch (closed form), hi (HI-SO(3)R3), gd (GD-SE(3)), icp or cpd",
+    )
     pp.add_argument(
         "--init",
         choices=["svd", "random", "identity"],
@@ -110,8 +126,15 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="initial guess of the iterative methods (default: svd, Table 2.4)",
     )
     pp.add_argument("--seed", type=int, default=0, help="seed of the random initial guess")
-    pp.add_argument("--tol", type=float, default=None, help="convergence tolerance sigma")
-    pp.add_argument("--max-iter", type=int, default=None, help="iteration cap N")
+    pp.add_argument(
+        "--tol",
+        type=float,
+        default=None,
+        help="convergence tolerance sigma (default: the method's own)",
+    )
+    pp.add_argument(
+        "--max-iter", type=int, default=None, help="iteration cap N (default: the method's own)"
+    )
     pp.add_argument(
         "--correspondence",
         choices=["known", "nearest"],
@@ -125,9 +148,18 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="eye-in-hand camera_in_gripper from poses (AX=XB, AX=YB)",
         description="AX=XB (tsai, park, horaud, andreff, daniilidis) or AX=YB (shah, li) from a "
         "poses.json with gripper_in_base and target_in_camera {R, t} per pose.",
+        epilog='--json prints {"camera_in_gripper", "target_in_base"} (4x4 transforms, metres; '
+        "target_in_base is null for the AX=XB methods).",
     )
-    pa.add_argument("--poses", required=True, help="poses.json")
-    pa.add_argument("--method", choices=_AXXB_METHODS, default="park")
+    pa.add_argument(
+        "--poses", required=True, help="poses.json file, or the packaged example (poses)"
+    )
+    pa.add_argument(
+        "--method",
+        choices=_AXXB_METHODS,
+        default="park",
+        help="AX=XB: tsai, park, horaud, andreff, daniilidis; AX=YB: shah, li",
+    )
     pa.add_argument(
         "--pairing",
         choices=["all", "consecutive"],
@@ -136,4 +168,3 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     pa.add_argument("--json", action="store_true", help="print JSON")
     pa.set_defaults(func=_axxb)
-    p.set_defaults(func=lambda args: (p.print_help(), 0)[1])

@@ -118,9 +118,9 @@ class HandEyeResult:
     per_pose: list[Registration] = field(default_factory=list)
 
     def to_json(self) -> dict[str, Any]:
-        """The CLI's JSON form: ``camera_in_gripper`` (or ``camera_in_base``) and
-        ``target_in_base``."""
-        out: dict[str, Any] = {f"camera_in_{self.frame}": self.X.tolist()}
-        if self.Y is not None:
-            out["target_in_base"] = self.Y.tolist()
-        return out
+        """The CLI's JSON form, one shape for every method: ``camera_in_gripper`` (or
+        ``camera_in_base``) and ``target_in_base`` (``None`` unless AX=YB)."""
+        return {
+            f"camera_in_{self.frame}": self.X.tolist(),
+            "target_in_base": None if self.Y is None else self.Y.tolist(),
+        }

@@ -151,34 +151,59 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``robots``, ``fk``, ``urdf`` and ``view``."""
-    p = sub.add_parser("robots", help="list the arm-hand systems")
+    p = sub.add_parser(
+        "robots",
+        help="list the arm-hand systems",
+        description="List the arm-hand systems (names for --robot) with their degrees of freedom.",
+        epilog='--json prints {"robots": [{"name", "description", "nq", "joint_names", '
+        '"fingers", "thumb", "palm_frame", "lower", "upper", "q_home"}, ...]} (joint limits '
+        "and the home configuration in radians, in joint_names order).",
+    )
     p.add_argument("--json", action="store_true", help="JSON with joints, fingers and limits")
     p.set_defaults(func=_cmd_robots)
 
     p = sub.add_parser(
         "fk",
         help="forward kinematics: palm pose, fingertip positions and contact normals",
-        description="Forward kinematics in the robot base frame (metres; q in radians).",
+        description="Forward kinematics in the robot base frame (metres; q in radians): the "
+        "palm pose and each fingertip's contact point and inward contact normal.",
+        epilog='--json prints {"robot", "joint_names", "q", "palm": {"position", "rotation"}, '
+        '"fingertips": [{"finger", "position", "normal"}, ...]} (base frame, metres; rotation '
+        "is 3x3, row-major).",
     )
     _robot_arg(p)
     p.add_argument("--q", help=_Q_HELP)
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_fk)
 
-    p = sub.add_parser("urdf", help="print the URDF of a system")
+    p = sub.add_parser(
+        "urdf",
+        help="print the URDF of a system",
+        description="Print the URDF of a system to stdout (e.g. armhand urdf > kuka_barrett.urdf).",
+    )
     _robot_arg(p)
     p.set_defaults(func=_cmd_urdf)
 
     p = sub.add_parser(
         "view",
         help="meshcat view of a robot (and an object): static HTML or a live server",
+        description="A meshcat scene of a robot at q with its fingertip contacts and frames, "
+        "and optionally an object: written as a self-contained HTML page (--html) or served "
+        "live (--live, until Ctrl-C).",
     )
     _robot_arg(p)
     p.add_argument("--q", help=_Q_HELP)
-    p.add_argument("--object", help="mesh (.ply/.stl/.obj) or point cloud (.xyz/.txt/.npy) file")
+    p.add_argument(
+        "--object",
+        help="mesh (.ply/.stl/.obj) or point cloud (.xyz/.txt/.npy) file, or a packaged example "
+        "(mug); default: no object",
+    )
     p.add_argument(
         "--object-at", help="x,y,z of the object's centroid (default: on z=0 under the palm)"
     )
-    p.add_argument("--html", help="write a self-contained HTML page here")
+    p.add_argument(
+        "--html",
+        help="write a self-contained HTML page here (default: none; give --html or --live)",
+    )
     p.add_argument("--live", action="store_true", help="start a meshcat server and print its URL")
     p.set_defaults(func=_cmd_view)

@@ -109,11 +109,8 @@ def test_axxb_json_on_bundled_example(capsys: pytest.CaptureFixture[str], method
     )
     assert rc == 0
     j = json.loads(out)
-    assert set(j) == (
-        {"camera_in_gripper", "target_in_base"}
-        if method in ("shah", "li")
-        else {"camera_in_gripper"}
-    )
+    assert set(j) == {"camera_in_gripper", "target_in_base"}  # one shape for every method
+    assert (j["target_in_base"] is None) == (method not in ("shah", "li"))
     X = np.array(j["camera_in_gripper"])
     assert X.shape == (4, 4)
     # the simultaneous linear solvers' translations are biased (as OpenCV's, see test_calib_real)

@@ -2,7 +2,12 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
+import re
+import shutil
+import subprocess
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -127,19 +132,104 @@ def test_load_object_mesh_and_cloud(tmp_path):
         load_object(tmp_path / "x.foo")
 
 
+def _closed_and_outward(faces: np.ndarray) -> bool:
+    """Every directed edge once and its reverse once: closed, consistently oriented."""
+    directed = [(int(f[i]), int(f[(i + 1) % 3])) for f in faces for i in range(3)]
+    return len(set(directed)) == len(directed) and set(directed) == {(b, a) for a, b in directed}
+
+
+def test_packaged_mug_is_the_generated_closed_mesh():
+    from armhand.examples import example_path
+    from armhand.objects import load_object, mug
+
+    m, f = mug(), load_object(example_path("mug", "object"))
+    np.testing.assert_allclose(f.points, m.points, atol=5e-7)  # 6 decimals in the PLY
+    np.testing.assert_array_equal(f.faces, m.faces)
+    # two closed components (body, handle), each outward: positive divergence-theorem volume
+    in_body = m.faces.max(axis=1) < 2 + 4 * 32  # the body's vertices: 2 on the axis, 4 rings
+    body, handle = m.faces[in_body], m.faces[~in_body]
+    assert handle.min() >= 2 + 4 * 32  # no triangle joins the two
+    assert _closed_and_outward(body) and _closed_and_outward(handle)
+
+    def volume(tris: np.ndarray) -> float:
+        a, b, c = (m.points[tris[:, k]] for k in range(3))
+        return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6)
+
+    n, R, H, w = 32, 0.04, 0.095, 0.004  # a polygonal cylinder minus its polygonal cavity
+    assert volume(body) == pytest.approx(
+        n / 2 * np.sin(2 * np.pi / n) * (R**2 * H - (R - w) ** 2 * (H - w)), rel=1e-12
+    )
+    # Pappus: the tube's 12-gon section area x its centre line's length (an arc inside the wall)
+    t0 = np.arccos((0.01 - w / 2) / 0.03)
+    section = 12 / 2 * np.sin(2 * np.pi / 12) * 0.006**2
+    assert volume(handle) == pytest.approx(section * 0.03 * 2 * t0, rel=0.01)
+    lo, hi = m.bounds
+    np.testing.assert_allclose(lo[2], 0.0, atol=1e-15)
+    np.testing.assert_allclose(hi[2], H)
+
+
 # ------------------------------------------------------------------------------ bench runner
-def test_bench_runner_writes_json_and_markdown(tmp_path, capsys):
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _tree_state() -> tuple[str, dict[str, str]]:
+    """``git status`` of the checkout (empty when it is not one) and a hash of every docs file."""
+    status = ""
+    if (ROOT / ".git").exists() and shutil.which("git"):
+        cmd = ["git", "status", "--porcelain", "--untracked-files=all"]
+        status = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, check=True).stdout
+    docs = {str(p): hashlib.sha256(p.read_bytes()).hexdigest()
+            for p in sorted((ROOT / "docs").rglob("*")) if p.is_file()}  # fmt: skip
+    return status, docs
+
+
+def test_bench_writes_to_out_and_leaves_the_checkout_unchanged(tmp_path, capsys, monkeypatch):
     from armhand.cli import main
 
-    md = tmp_path / "benchmarks.md"
-    code = main(["bench", "robots", "--quick", "--out-dir", str(tmp_path), "--markdown", str(md),
-                 "--json"])  # fmt: skip
-    assert code == 0
-    data = json.loads(capsys.readouterr().out)["robots"]
-    assert data["_meta"]["command"] == "armhand bench robots --quick"
-    assert data["systems"]["kuka_barrett"]["nq"] == 14
-    text = md.read_text()
+    before = _tree_state()
+    monkeypatch.chdir(ROOT)  # the worst case: run from the checkout itself
+    out = tmp_path / "run"
+    assert main(["bench", "robots", "--quick", "--out", str(out), "--json"]) == 0
+    assert _tree_state() == before
+    data = json.loads(capsys.readouterr().out)
+    assert data["out_dir"] == str(out) and data["markdown"] == str(out / "benchmarks.md")
+    robots_json = json.loads((out / "robots.json").read_text())
+    assert robots_json == data["results"]["robots"]
+    assert robots_json["_meta"]["command"] == "armhand bench robots --quick"
+    assert robots_json["systems"]["kuka_barrett"]["nq"] == 14
+    text = (out / "benchmarks.md").read_text()
     assert "## Robot models" in text and "Machine:" in text
+
+
+def test_bench_default_out_is_a_fresh_folder_in_the_working_directory(tmp_path, monkeypatch):
+    from armhand.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["bench", "robots", "--quick"]) == 0
+    assert main(["bench", "robots", "--quick"]) == 0
+    runs = sorted(p.name for p in tmp_path.iterdir())
+    assert len(runs) == 2 and all(
+        re.fullmatch(r"armhand-bench-\d{8}-\d{6}(-\d+)?", r) for r in runs
+    )
+    for r in runs:
+        assert sorted(p.name for p in (tmp_path / r).iterdir()) == ["benchmarks.md", "robots.json"]
+
+
+def test_bench_update_docs_is_explicit_and_needs_a_checkout(tmp_path, capsys, monkeypatch):
+    import armhand.bench
+    from armhand.cli import main
+
+    before = _tree_state()
+    assert main(["bench", "robots", "--quick", "--update-docs"]) == 2
+    assert "--update-docs: the docs hold full runs" in capsys.readouterr().err
+    assert main(["bench", "robots", "--update-docs", "--out", str(tmp_path)]) == 2
+    assert "--out: give either --out DIR or --update-docs" in capsys.readouterr().err
+    fake = tmp_path / "site-packages" / "armhand" / "bench.py"
+    monkeypatch.setattr(armhand.bench, "__file__", str(fake))
+    assert main(["bench", "robots", "--update-docs"]) == 2
+    err = capsys.readouterr().err
+    assert "--update-docs: armhand is not running from a source checkout" in err
+    assert _tree_state() == before
 
 
 def test_as_choice():
