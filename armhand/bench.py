@@ -174,7 +174,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     text = render_markdown(out_dir, f"armhand bench NAME {how}")
     out_dir.mkdir(parents=True, exist_ok=True)
     markdown.write_text(text, encoding="utf-8")
-    print(f"armhand: wrote {out_dir}/ and {markdown}", file=sys.stderr)
+    wrote = [] if args.render_only else [str(out_dir / f"{n}.json") for n in names]
+    print(f"armhand: wrote {', '.join([*wrote, str(markdown)])}", file=sys.stderr)
     if args.json:
         results = {}
         for name in names:

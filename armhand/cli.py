@@ -140,10 +140,19 @@ class HelpFormatter(argparse.HelpFormatter):
                 m = _LIST_ITEM.match(item)
                 hang = indent + " " * (len(m.group(0)) if m else 0)
                 wrapped.append(
-                    textwrap.fill(item, width, initial_indent=indent, subsequent_indent=hang)
+                    textwrap.fill(
+                        item,
+                        width,
+                        initial_indent=indent,
+                        subsequent_indent=hang,
+                        break_on_hyphens=False,  # keeps --update-docs, 20-30 whole
+                    )
                 )
             out.append("\n".join(wrapped))
         return "\n\n".join(out)
+
+    def _split_lines(self, text: str, width: int) -> list[str]:
+        return textwrap.wrap(" ".join(text.split()), width, break_on_hyphens=False)
 
     def _get_help_string(self, action: argparse.Action) -> str:
         text = action.help or ""

@@ -11,7 +11,8 @@ def test_demo_runs_and_is_consistent(capsys, tmp_path):
     html = tmp_path / "demo.html"
     assert main(["demo", "--json", "--html", str(html)]) == 0
     out = json.loads(capsys.readouterr().out)
-    assert html.stat().st_size > 100_000
+    assert html.stat().st_size > 100_000 and out["scene_html"] == str(html.resolve())
+    assert set(out) == {"robots", "calib", "quality", "scene_html"}
     for name in ("kuka_barrett", "panda_allegro"):
         r = out["robots"][name]
         assert r["home_self_collisions"] == 0 and r["jacobian_vs_finite_difference"] < 1e-7
