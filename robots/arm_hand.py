@@ -29,7 +29,14 @@ from armhand.errors import InputError
 from armhand.frames import skew
 from armhand.validation import as_array
 
-__all__ = ["Finger", "ArmHand", "ForwardKinematics", "ObjectDistance", "object_distances"]
+__all__ = [
+    "Finger",
+    "ArmHand",
+    "ForwardKinematics",
+    "LimitViolation",
+    "ObjectDistance",
+    "object_distances",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -49,6 +56,19 @@ class Finger:
     tip_frame: str
     normal_axis: tuple[float, float, float]
     joints: tuple[str, ...]
+
+
+@dataclass(frozen=True)
+class LimitViolation:
+    """A joint value outside its limits (radians)."""
+
+    joint: str
+    value: float
+    lower: float
+    upper: float
+
+    def __str__(self) -> str:
+        return f"{self.joint} = {self.value:.4g} is outside [{self.lower:.4g}, {self.upper:.4g}]"
 
 
 @dataclass
@@ -128,7 +148,7 @@ class ArmHand:
         )
         self.data = self.model.createData()
         self.virtual_data = vm.createData()
-        self.q_home = as_array("q_home", self.q_home, (self.model.nq,))
+        self.q_home = self.check_q(self.q_home, "q_home")
         self._tip_ids = [self._frame_id(self.model, f.tip_frame) for f in self.fingers]
         self._normals0 = np.array([f.normal_axis for f in self.fingers], dtype=float)
         self._palm_id = self._frame_id(self.model, self.palm_frame)
@@ -171,21 +191,49 @@ class ArmHand:
         """The thumb (the first finger)."""
         return self.fingers[0]
 
-    def check_q(self, q: ArrayLike, field_name: str = "q") -> FloatArray:
-        """``q`` as a finite vector of length ``nq``, or an :class:`InputError` naming it."""
-        arr = np.asarray(q, dtype=float) if not isinstance(q, np.ndarray) else q
-        if arr.shape != (self.nq,):
+    @property
+    def virtual_joint_names(self) -> list[str]:
+        """Names of the actuated joints of ``virtual_model`` in its configuration order."""
+        m = self.virtual_model
+        named = [
+            (m.joints[j].idx_q, m.names[j])
+            for j in range(1, m.njoints)
+            if m.joints[j].nq > 0 and "Mimic" not in m.joints[j].shortname()
+        ]
+        return [n for _, n in sorted(named)]
+
+    def check_q(self, q: ArrayLike, field_name: str = "q", virtual: bool = False) -> FloatArray:
+        """``q`` as a finite vector of shape ``(nq,)`` (``virtual``: of ``virtual_model``, nq + 1).
+
+        The one configuration check of every accessor: a wrong shape, a value that is not a
+        number, NaN or infinity raises an :class:`InputError` naming ``field_name``, the expected
+        and the given shape and the joints in order.
+        """
+        names = self.virtual_joint_names if virtual else self.joint_names
+        n = int(self.virtual_model.nq if virtual else self.model.nq)
+        arr = as_array(field_name, q)  # numbers only (names the field otherwise)
+        if arr.shape != (n,):
+            model = f"{self.name}'s virtual-joint model" if virtual else self.name
             raise InputError(
                 field_name,
-                f"expected {self.nq} joint values for {self.name} ({', '.join(self.joint_names)})"
-                f", got {arr.size}",
+                f"expected shape ({n},), the {n} joint values of {model} ({', '.join(names)}), "
+                f"got shape {tuple(arr.shape)}",
             )
-        return as_array(field_name, arr, (self.nq,))
+        return arr
+
+    def limit_violations(self, q: ArrayLike, tol: float = 1e-9) -> list[LimitViolation]:
+        """The joints of ``q`` outside their limits (by more than ``tol``), in joint order."""
+        qv = self.check_q(q)
+        lo, hi = self.lower, self.upper
+        return [
+            LimitViolation(name, float(qv[k]), float(lo[k]), float(hi[k]))
+            for k, name in enumerate(self.joint_names)
+            if qv[k] < lo[k] - tol or qv[k] > hi[k] + tol
+        ]
 
     def within_limits(self, q: ArrayLike, tol: float = 1e-9) -> bool:
         """True when every joint value lies within its limits (inclusive, up to ``tol``)."""
-        qv = self.check_q(q)
-        return bool(np.all(qv >= self.lower - tol) and np.all(qv <= self.upper + tol))
+        return not self.limit_violations(q, tol)
 
     def random_configuration(self, rng: np.random.Generator) -> FloatArray:
         """A configuration drawn uniformly within the joint limits."""
@@ -276,7 +324,7 @@ class ArmHand:
 
     def from_virtual(self, qv: ArrayLike) -> tuple[FloatArray, float]:
         """Split a ``virtual_model`` configuration into (physical q, virtual-joint angle)."""
-        x = as_array("q_virtual", qv, (self.virtual_model.nq,))
+        x = self.check_q(qv, "q_virtual", virtual=True)
         k = self.virtual_model.joints[self.virtual_joint_id].idx_q
         return np.concatenate([x[:k], x[k + 1 :]]), float(x[k])
 
@@ -284,7 +332,7 @@ class ArmHand:
         """4x4 pose of ``frame`` in ``virtual_model`` at ``q_virtual`` (nq + 1 values)."""
         import pinocchio as pin
 
-        x = as_array("q_virtual", q_virtual, (self.virtual_model.nq,))
+        x = self.check_q(q_virtual, "q_virtual", virtual=True)
         fid = self._frame_id(self.virtual_model, frame)
         pin.framesForwardKinematics(self.virtual_model, self.virtual_data, x)
         return self.virtual_data.oMf[fid].homogeneous.copy()
@@ -298,7 +346,7 @@ class ArmHand:
         """
         import pinocchio as pin
 
-        x = as_array("q_virtual", q_virtual, (self.virtual_model.nq,))
+        x = self.check_q(q_virtual, "q_virtual", virtual=True)
         fid = self._frame_id(self.virtual_model, frame)
         return np.array(
             pin.computeFrameJacobian(

@@ -19,7 +19,11 @@ Barrett spread 0..pi, proximal 0..2.44 rad, distal 0..0.84 rad, all independent 
 
 Collision geometry: capsules (written as cylinders in the URDF, which has no capsule element, and
 turned into coal capsules of the same radius and length when loaded), a cylindrical palm and small
-spheres at the fingertips, sized to the real links (arm radius 60-70 mm, fingers 12 mm).
+spheres at the fingertips, sized to the real links (arm radius 60-70 mm, fingers 12 mm). Each
+fingertip pad is a sphere of radius r = 10 mm (the thesis' fingertip size r_f = 20 mm, Table 5.1)
+whose surface passes through the thesis' fingertip point with the contact normal as its outward
+normal there: its centre is ``-r y`` in the tip frame, so the contact point (the DH tip, Appendix
+B) lies on the pad and the normal runs along the pad's radius.
 """
 
 from __future__ import annotations
@@ -68,7 +72,7 @@ ARM_DH: tuple[DHRow, ...] = (
 )
 
 _F = 0.012  # finger capsule radius (Barrett fingers are about 25 mm wide)
-FINGERTIP_RADIUS = 0.010  # the fingertip pad sphere at each tip frame
+FINGERTIP_RADIUS = 0.010  # the fingertip pad sphere, centred r behind each tip frame (along -y)
 _TIP_GAP = 0.020  # the distal capsule stops this far before the tip: the pad is the contact
 
 #: Table B.2: palm to the tip of finger 1 (the thumb; no spread joint).
@@ -231,7 +235,9 @@ def kuka_barrett_urdf() -> str:
         # Pinocchio orders sibling joints by name: these fixed joints keep the fingers in order.
         b.joint(f"palm_to_f{k}", "fixed", "palm", f"f{k}_base", np.eye(4))
         tip = b.chain(f"f{k}_base", rows, links, f"{finger}_tip", _HAND_COLOR)
-        b.sphere(tip, np.eye(4), FINGERTIP_RADIUS, _PAD_COLOR)
+        # The pad touches the contact point (the tip frame's origin) with outward normal +y.
+        pad_centre = np.array([0.0, -FINGERTIP_RADIUS, 0.0])
+        b.sphere(tip, _transform(np.eye(3), pad_centre), FINGERTIP_RADIUS, _PAD_COLOR)
     # The virtual revolute joint at the thumb tip, about the contact normal (the tip's y-axis).
     b.joint("thumb_virtual", "revolute", "thumb_tip", "thumb_contact", np.eye(4), axis="0 1 0",
             limits=(-PI, PI))  # fmt: skip

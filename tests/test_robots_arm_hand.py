@@ -99,12 +99,156 @@ def test_mimic_spread_column_moves_both_fingers():
 
 
 def test_bad_configurations_are_rejected_with_the_field_named(robot):
-    with pytest.raises(InputError, match=r"q: expected \d+ joint values"):
+    with pytest.raises(
+        InputError, match=rf"q: expected shape \({robot.nq},\), the {robot.nq} joint"
+    ):
         robot.forward_kinematics(np.zeros(3))
     bad = robot.q_home.copy()
     bad[2] = np.nan
     with pytest.raises(InputError, match="q: contains NaN"):
         robot.fingertip_jacobians(bad)
+    with pytest.raises(InputError, match="q: expected numbers"):
+        robot.forward_kinematics(["a"] * robot.nq)
+
+
+def _accessors(robot):
+    names = {"forward_kinematics": robot.forward_kinematics,
+             "fingertip_positions": robot.fingertip_positions,
+             "fingertip_normals": robot.fingertip_normals,
+             "fingertip_jacobians": robot.fingertip_jacobians,
+             "normal_jacobians": robot.normal_jacobians, "palm_pose": robot.palm_pose,
+             "palm_jacobian": robot.palm_jacobian, "within_limits": robot.within_limits,
+             "limit_violations": robot.limit_violations, "to_virtual": robot.to_virtual,
+             "self_collisions": robot.self_collisions,
+             "min_self_distance": robot.min_self_distance,
+             "geometry_placements": robot.geometry_placements,
+             "frame_pose": lambda q: robot.frame_pose(q, robot.palm_frame),
+             "frame_jacobian": lambda q: robot.frame_jacobian(q, robot.palm_frame)}  # fmt: skip
+    return names
+
+
+def test_a_matrix_of_the_right_size_is_refused_naming_both_shapes(robot):
+    """Issue 9 item 7: (2, 7) zeros for a 14-DoF robot said "expected 14 ... got 14"."""
+    n = robot.nq
+    rows = 2 if n % 2 == 0 else 1
+    wrong = np.zeros((rows, n // rows))  # as many values as joints, in the wrong shape
+    for name, f in _accessors(robot).items():
+        with pytest.raises(InputError) as err:
+            f(wrong)
+        msg = str(err.value)
+        assert msg.startswith("q: ") and f"expected shape ({n},)" in msg, name
+        assert f"got shape {wrong.shape}" in msg, (name, msg)
+    m = robot.virtual_model.nq
+    virtual = {
+        "from_virtual": robot.from_virtual,
+        "virtual_frame_pose": lambda x: robot.virtual_frame_pose(x, "thumb_contact"),
+        "virtual_frame_jacobian": lambda x: robot.virtual_frame_jacobian(x, "thumb_contact"),
+    }
+    for name, f in virtual.items():
+        with pytest.raises(InputError, match=rf"q_virtual: expected shape \({m},\)") as err:
+            f(np.zeros((1, m)))
+        assert "got shape (1, " in str(err.value), name
+
+
+def test_limit_violations_name_each_joint_its_value_and_limits(robot):
+    q = robot.q_home.copy()
+    k = robot.nq - 1
+    q[0] = robot.upper[0] + 0.5
+    q[k] = robot.lower[k] - 0.25
+    v = robot.limit_violations(q)
+    assert [x.joint for x in v] == [robot.joint_names[0], robot.joint_names[k]]
+    assert v[0].value == q[0] and (v[0].lower, v[0].upper) == (robot.lower[0], robot.upper[0])
+    assert str(v[1]).startswith(f"{robot.joint_names[k]} = {q[k]:.4g} is outside [")
+    assert not robot.within_limits(q) and robot.limit_violations(robot.q_home) == []
+
+
+def _sphere_pads(robot, q):
+    """Every collision sphere at ``q``: name, parent joint, world centre, radius (coal model)."""
+    import coal
+
+    out = []
+    for obj, M in zip(robot.collision_model.geometryObjects, robot.geometry_placements(q)):
+        if isinstance(obj.geometry, coal.Sphere):
+            out.append((obj.name, obj.parentJoint, M[:3, 3], obj.geometry.radius))
+    return out
+
+
+def _point_triangle_distances(p, tris):
+    """Distances from ``p`` to each triangle ``tris`` (T, 3, 3) (brute force) and the nearest's
+    index: the plane distance where the projection falls inside, else the nearest edge."""
+    a, b, c = tris[:, 0], tris[:, 1], tris[:, 2]
+    nrm = np.cross(b - a, c - a)
+    area2 = np.linalg.norm(nrm, axis=1)
+    ok = area2 > 1e-15
+    a, b, c, nrm, area2 = a[ok], b[ok], c[ok], nrm[ok], area2[ok]
+    u = nrm / area2[:, None]
+    h = np.einsum("ij,ij->i", p - a, u)
+    x = p - h[:, None] * u  # projection onto each plane
+    inside = np.ones(len(a), dtype=bool)
+    for s0, s1 in ((a, b), (b, c), (c, a)):
+        inside &= np.einsum("ij,ij->i", np.cross(s1 - s0, x - s0), u) >= 0
+
+    def seg(s0, s1):
+        d = s1 - s0
+        t = np.clip(np.einsum("ij,ij->i", p - s0, d) / np.einsum("ij,ij->i", d, d), 0, 1)
+        return np.linalg.norm(p - (s0 + t[:, None] * d), axis=1)
+
+    edge = np.minimum(np.minimum(seg(a, b), seg(b, c)), seg(c, a))
+    dist = np.full(len(ok), np.inf)
+    dist[ok] = np.where(inside, np.abs(h), edge)
+    return dist, int(np.argmin(dist))
+
+
+def _visual_distance_and_normal(robot, q, finger_index, p):
+    """Distance from ``p`` to the visual surface (meshes via trimesh, spheres) of the fingertip
+    link, and that surface's outward normal at its closest point."""
+    import coal
+    import pinocchio as pin
+    import trimesh
+
+    tip = robot.model.frames[robot.model.getFrameId(robot.fingers[finger_index].tip_frame)]
+    vdata = pin.GeometryData(robot.visual_model)
+    pin.forwardKinematics(robot.model, robot.data, q)
+    pin.updateGeometryPlacements(robot.model, robot.data, robot.visual_model, vdata)
+    best = (np.inf, np.zeros(3))
+    for k, obj in enumerate(robot.visual_model.geometryObjects):
+        if obj.parentJoint != tip.parentJoint:
+            continue
+        M = vdata.oMg[k].homogeneous
+        local = M[:3, :3].T @ (p - M[:3, 3])
+        if obj.meshPath.lower().endswith(".stl"):
+            mesh = trimesh.load(obj.meshPath)
+            mesh.apply_scale(np.asarray(obj.meshScale))
+            dist, tri = _point_triangle_distances(local, mesh.vertices[mesh.faces])
+            cand = (float(dist[tri]), M[:3, :3] @ mesh.face_normals[tri])
+        elif isinstance(obj.geometry, coal.Sphere):
+            r = obj.geometry.radius
+            cand = (abs(np.linalg.norm(local) - r), M[:3, :3] @ (local / np.linalg.norm(local)))
+        else:
+            continue
+        best = min(best, cand, key=lambda c: c[0])
+    return best
+
+
+@pytest.mark.parametrize("seed", [None, 0, 1, 2])
+def test_contact_points_lie_on_the_fingertip_pads(robot, seed):
+    """Issue 9 item 1: each contact point lies on its fingertip's pad and its normal is the pad's
+    outward surface normal there (the object's inward normal), checked against the collision
+    model's spheres and the visual geometry (the Allegro's tip meshes), not the finger specs."""
+    q = robot.q_home if seed is None else robot.random_configuration(np.random.default_rng(seed))
+    fk = robot.forward_kinematics(q)
+    pads = _sphere_pads(robot, q)
+    for i, (p, n) in enumerate(zip(fk.positions, fk.normals)):
+        # the collision sphere whose surface is nearest the contact point
+        name, joint, c, r = min(pads, key=lambda s: abs(np.linalg.norm(p - s[2]) - s[3]))
+        assert abs(np.linalg.norm(p - c) - r) < 1e-9, (robot.fingers[i].name, np.linalg.norm(p - c))
+        tip = robot.model.frames[robot.model.getFrameId(robot.fingers[i].tip_frame)]
+        assert joint == tip.parentJoint  # a sphere of the fingertip's own link
+        assert name == robot.fingertip_geometries[i]  # the pad the object checks exclude
+        np.testing.assert_allclose(n, (p - c) / r, atol=1e-9)  # along the radius, outward
+        d, normal = _visual_distance_and_normal(robot, q, i, p)
+        assert d < 1e-6, (robot.fingers[i].name, d)  # on the drawn fingertip too
+        assert np.dot(normal, n) > 0.99
 
 
 def test_panda_allegro_composition_matches_its_merged_urdf():
@@ -140,6 +284,34 @@ def test_panda_allegro_has_no_panda_gripper_and_a_virtual_thumb_joint():
     assert not any(n.startswith(("panda_hand", "panda_leftfinger", "panda_rightfinger"))
                    for n in names)  # fmt: skip
     assert set(pa.fingertip_geometries) <= names
+
+
+def test_panda_allegro_joints_are_named_after_the_fingers():
+    """Issue 10 item 11: finger + role names; each maps to the Allegro URDF joint of the same
+    limits, and a finger's tip moves with exactly the arm's joints and its own four."""
+    import xml.etree.ElementTree as ET
+
+    from robots.composed import erd_urdf_path
+    from robots.panda_allegro import JOINT_NAMES
+
+    pa = robots.load("panda_allegro")
+    hand = ET.parse(erd_urdf_path("allegro_right_hand")).getroot()
+    limits = {
+        j.get("name"): j.find("limit") for j in hand.iter("joint") if j.get("type") != "fixed"
+    }
+    assert set(JOINT_NAMES) == set(limits)
+    hand_names = pa.joint_names[7:]
+    assert not any(n.startswith("joint_") for n in pa.joint_names)
+    assert {n.split("_")[0] for n in hand_names} == {"thumb", "index", "middle", "ring"}
+    for old, new in JOINT_NAMES.items():
+        k = pa.joint_names.index(new)
+        assert pa.lower[k] == float(limits[old].get("lower"))
+        assert pa.upper[k] == float(limits[old].get("upper"))
+    J = pa.fingertip_jacobians(pa.q_home)
+    for f, Jf in zip(pa.fingers, J):
+        moving = {pa.joint_names[k] for k in np.flatnonzero(np.linalg.norm(Jf, axis=0) > 1e-12)}
+        assert moving - set(pa.arm_joints) == set(f.joints)
+        assert all(j.startswith(f.name + "_") for j in f.joints)
 
 
 def test_object_distances_match_sphere_geometry(robot):

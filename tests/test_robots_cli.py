@@ -54,7 +54,7 @@ def test_fk_accepts_a_negative_first_value(capsys, form):
 @pytest.mark.parametrize(
     ("argv", "needle"),
     [
-        (["fk", "--q", "0,0,0"], "--q: expected 14 joint values"),
+        (["fk", "--q", "0,0,0"], "--q: expected shape (14,), the 14 joint values"),
         (["fk", "--q", ",".join(["0"] * 13 + ["nan"])], "--q[13]: 'nan' is not a finite number"),
         (["fk", "--q", ",".join(["0"] * 13 + ["abc"])], "--q[13]: 'abc' is not a number"),
         (["fk", "--robot", "ur99"], "unknown robot 'ur99'"),
