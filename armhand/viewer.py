@@ -12,23 +12,26 @@ finger's side), half-angle ``atan(mu)``.
 
 from __future__ import annotations
 
+import atexit
 import base64
 import html as _html
 import os
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from armhand.errors import InputError
 from armhand.frames import make_transform
-from armhand.validation import as_array, as_points, as_unit_vectors
+from armhand.validation import as_array, as_points, as_positive, as_unit_vectors
 
 if TYPE_CHECKING:  # pragma: no cover
     import pinocchio as pin
 
-__all__ = ["Scene", "color_hex"]
+__all__ = ["CameraView", "Scene", "color_hex", "html_output_path"]
 
 FloatArray = NDArray[np.float64]
 
@@ -163,6 +166,8 @@ class Scene:
             )
             forward = window
             self._server_proc = getattr(window, "server_proc", None)
+            if self._server_proc is not None:
+                atexit.register(self.close)  # also when the interpreter exits without close()
             self.url: str | None = window.web_url
         else:
             self.url = None
@@ -170,8 +175,10 @@ class Scene:
         self.vis = meshcat.Visualizer(window=self._window)
         self._lo = np.full(3, np.inf)
         self._hi = np.full(3, -np.inf)
+        self._extent: list[FloatArray] = []  # points that outline what is drawn (for framing)
         self._robots: dict[str, tuple[Any, Any, Any]] = {}
-        self._camera_set = False
+        #: The camera last set by :meth:`set_camera` (the page's initial view), or None.
+        self.camera: CameraView | None = None
         self.show_grid(False)
 
     def show_grid(self, visible: bool = True) -> None:
@@ -183,8 +190,15 @@ class Scene:
     def _grow(self, points: ArrayLike) -> None:
         p = np.asarray(points, dtype=float).reshape(-1, 3)
         if p.size:
-            self._lo = np.minimum(self._lo, p.min(axis=0))
-            self._hi = np.maximum(self._hi, p.max(axis=0))
+            lo, hi = p.min(axis=0), p.max(axis=0)
+            self._lo = np.minimum(self._lo, lo)
+            self._hi = np.maximum(self._hi, hi)
+            self._extent.append(p if len(p) <= 64 else _corners(lo, hi))
+
+    def extent_points(self) -> FloatArray:
+        """Points outlining everything drawn (the ground excluded): each primitive's or robot
+        geometry's bounding-box corners, small point sets as they are. The camera frames these."""
+        return np.vstack(self._extent) if self._extent else np.zeros((1, 3))
 
     @staticmethod
     def _material(color: Any, opacity: float = 1.0) -> Any:
@@ -338,6 +352,37 @@ class Scene:
         self.vis[name].set_transform(Tm)
         self._grow([Tm[:3, 3] - scale, Tm[:3, 3] + scale])
 
+    def add_ground(
+        self,
+        name: str = "ground",
+        z: float = 0.0,
+        spacing: float = 0.1,
+        margin: float = 0.15,
+        color: Any = 0x9AA0A6,
+    ) -> None:
+        """A ground grid with a faint plane at height ``z`` (a table at the robot base) under
+        everything drawn so far: lines every ``spacing`` metres over the scene's x-y bounds plus
+        ``margin``. It does not count in :meth:`bounds`, so the camera frames what stands on it.
+        """
+        import meshcat.geometry as mg
+
+        step = as_positive("spacing", spacing)
+        lo, hi = self.bounds()
+        x0, x1 = (np.floor((lo[0] - margin) / step) * step, np.ceil((hi[0] + margin) / step) * step)
+        y0, y1 = (np.floor((lo[1] - margin) / step) * step, np.ceil((hi[1] + margin) / step) * step)
+        xs = np.arange(round((x1 - x0) / step) + 1) * step + x0
+        ys = np.arange(round((y1 - y0) / step) + 1) * step + y0
+        segs = [[(x, y0, z), (x, y1, z)] for x in xs] + [[(x0, y, z), (x1, y, z)] for y in ys]
+        pts = np.array(segs, dtype=float).reshape(-1, 3)
+        self.vis[name]["grid"].set_object(
+            mg.LineSegments(mg.PointsGeometry(pts.T), mg.LineBasicMaterial(color=color_hex(color)))
+        )
+        plane = mg.Box([float(x1 - x0), float(y1 - y0), 0.002])
+        self.vis[name]["plane"].set_object(plane, self._material(0xE8EAED, 0.6))
+        self.vis[name]["plane"].set_transform(
+            make_transform(t=[(x0 + x1) / 2, (y0 + y1) / 2, z - 0.0011])
+        )
+
     def delete(self, name: str) -> None:
         """Remove ``name`` and everything below it."""
         self.vis[name].delete()
@@ -394,9 +439,9 @@ class Scene:
         pin.forwardKinematics(model, data, qv)
         pin.updateGeometryPlacements(model, data, gmodel, gdata)
         for k, obj in enumerate(gmodel.geometryObjects):
-            M = gdata.oMg[k]
-            self.vis[name][f"{k:03d}_{obj.name}"].set_transform(M.homogeneous)
-            self._grow(M.translation)
+            M = gdata.oMg[k].homogeneous
+            self.vis[name][f"{k:03d}_{obj.name}"].set_transform(M)
+            self._grow(_box_corners(obj.geometry) @ M[:3, :3].T + M[:3, 3])
 
     def animate_robot(
         self, name: str, configurations: Sequence[ArrayLike], fps: float = 10.0, loop: bool = True
@@ -424,26 +469,55 @@ class Scene:
         distance: float | None = None,
         azimuth_deg: float = 35.0,
         elevation_deg: float = 25.0,
-    ) -> None:
-        """Aim the camera at ``target`` from ``distance`` (defaults frame everything drawn)."""
+        fill: float = 0.8,
+        aspect: float = 4.0 / 3.0,
+    ) -> CameraView:
+        """Aim the camera at ``target`` from ``distance``, looking down by ``elevation_deg``.
+
+        Defaults frame everything drawn (:meth:`extent_points`; the ground does not count): the
+        target is moved until the projection of those points is centred, and the distance is the
+        smallest at which all of them project inside ``fill`` of the view (in NDC, both axes)
+        for a page of width/height ``aspect`` (see :class:`CameraView` for the projection).
+        Meshcat's orbit controls turn about the world origin, so the scene (``/meshcat``) is
+        shifted by ``-target``: dragging then orbits the target.
+        """
+        if not 0.0 < fill <= 1.0:
+            raise InputError("fill", f"must be in (0, 1], got {fill}")
+        if not -90.0 < elevation_deg < 90.0:
+            raise InputError("elevation_deg", f"must be in (-90, 90) degrees, got {elevation_deg}")
+        as_positive("aspect", aspect)
         lo, hi = self.bounds()
-        c = (lo + hi) / 2 if target is None else as_array("target", target, (3,))
-        d = distance if distance is not None else max(1.1 * float(np.linalg.norm(hi - lo)), 0.2)
+        corners = self.extent_points()
         az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
-        offset = d * np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+        direction = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
+        c = (lo + hi) / 2 if target is None else as_array("target", target, (3,))
+        d = float(distance) if distance is not None else 1.0
+        for _ in range(1 if target is not None else 4):
+            if distance is None:
+                d = _fit_distance(corners, c, direction, fill, aspect)
+            view = CameraView(c, c + d * direction, aspect=aspect)
+            if target is not None:
+                break
+            ndc = view.project(corners)
+            shift = (ndc.max(axis=0) + ndc.min(axis=0)) / 2  # centre of the projected box
+            half_h = d * np.tan(np.radians(view.fov_deg) / 2)
+            c = c + shift[0] * half_h * aspect * view.right + shift[1] * half_h * view.up
+        offset = view.position - view.target
+        self.vis.set_transform(make_transform(t=-view.target))  # "/meshcat": target -> origin
+        self.vis[_DEFAULT_CAMERA].set_transform(np.eye(4))
         # meshcat's camera sits at /Cameras/default/rotated/<object>, whose frame is y-up.
-        self.vis[_DEFAULT_CAMERA].set_transform(make_transform(t=c))
         self.vis[_DEFAULT_CAMERA]["rotated"]["<object>"].set_property(
             "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
         )
-        self._camera_set = True
+        self.camera = view
+        return view
 
     # ---------------------------------------------------------------------------------- export
     def html(self) -> str:
         """A self-contained HTML page of the scene (no network needed to view it)."""
         import meshcat
 
-        if not self._camera_set:
+        if self.camera is None:
             self.set_camera()
         js_path = Path(meshcat.__file__).parent / "viewer" / "dist" / "main.min.js"
         js = js_path.read_text(encoding="utf-8")
@@ -464,7 +538,7 @@ class Scene:
 
     def to_html(self, path: str | os.PathLike[str]) -> Path:
         """Write :meth:`html` to ``path`` and return the path."""
-        out = Path(path)
+        out = html_output_path("path", path)
         out.write_text(self.html(), encoding="utf-8")
         return out
 
@@ -482,10 +556,125 @@ class Scene:
             )
 
     def close(self) -> None:
-        """Stop the live server, if this scene started one."""
-        if self._server_proc is not None:
-            self._server_proc.kill()
-            self._server_proc = None
+        """Stop the live server, if this scene started one (meshcat 0.3.2's ``vis.close()`` is
+        broken: the server process is killed and reaped here). Safe to call twice."""
+        proc, self._server_proc = self._server_proc, None
+        if proc is not None:
+            atexit.unregister(self.close)
+            proc.kill()
+            try:
+                proc.wait(timeout=5)
+            except Exception:  # noqa: BLE001 - a kill that is slow to land is not our error
+                pass
+
+
+@dataclass(frozen=True)
+class CameraView:
+    """The page's initial view: meshcat's perspective camera (vertical field of view
+    ``fov_deg`` = 75 degrees, three.js ``PerspectiveCamera(75, ...)``) at ``position`` looking at
+    ``target`` with the world z-axis up.
+
+    A point X projects to normalised device coordinates ``(x, y)`` in [-1, 1]^2 (x right, y up)
+    with camera axes ``f = (target - position) / |.|``, ``r = f x z / |.|``, ``u = r x f``:
+    ``x = (X - C).r / (depth tan(fov/2) aspect)``, ``y = (X - C).u / (depth tan(fov/2))``,
+    ``depth = (X - C).f``; pixel ``((x + 1) W / 2, (1 - y) H / 2)`` on a W x H page.
+    """
+
+    target: FloatArray
+    position: FloatArray
+    fov_deg: float = 75.0
+    aspect: float = 4.0 / 3.0
+
+    @property
+    def forward(self) -> FloatArray:
+        """Unit view direction ``f``."""
+        f = np.asarray(self.target - self.position, dtype=float)
+        return f / np.linalg.norm(f)
+
+    @property
+    def right(self) -> FloatArray:
+        """Unit screen-right axis ``r``."""
+        r = np.cross(self.forward, [0.0, 0.0, 1.0])
+        return r / np.linalg.norm(r)
+
+    @property
+    def up(self) -> FloatArray:
+        """Unit screen-up axis ``u``."""
+        return np.cross(self.right, self.forward)
+
+    def depths(self, points: ArrayLike) -> FloatArray:
+        """Distance of each point in front of the camera, along the view direction."""
+        return (np.asarray(points, dtype=float).reshape(-1, 3) - self.position) @ self.forward
+
+    def project(self, points: ArrayLike) -> FloatArray:
+        """``(N, 2)`` normalised device coordinates of ``points`` (see the class docstring)."""
+        rel = np.asarray(points, dtype=float).reshape(-1, 3) - self.position
+        depth = rel @ self.forward
+        t = np.tan(np.radians(self.fov_deg) / 2)
+        return np.column_stack(
+            [(rel @ self.right) / (depth * t * self.aspect), (rel @ self.up) / (depth * t)]
+        )
+
+    def pixels(self, points: ArrayLike, width: int, height: int) -> FloatArray:
+        """``(N, 2)`` pixel coordinates (column, row) on a ``width`` x ``height`` page."""
+        ndc = self.project(points)
+        return np.column_stack([(ndc[:, 0] + 1) * width / 2, (1 - ndc[:, 1]) * height / 2])
+
+
+def _box_corners(geometry: Any) -> FloatArray:
+    """The 8 corners of a coal geometry's local bounding box (its origin if it has none)."""
+    try:
+        geometry.computeLocalAABB()
+        lo = np.asarray(geometry.aabb_local.min_, dtype=float)
+        hi = np.asarray(geometry.aabb_local.max_, dtype=float)
+    except (AttributeError, RuntimeError):
+        return np.zeros((1, 3))
+    if not (np.all(np.isfinite(lo)) and np.all(np.isfinite(hi))):
+        return np.zeros((1, 3))
+    return _corners(lo, hi)
+
+
+def _corners(lo: FloatArray, hi: FloatArray) -> FloatArray:
+    """The 8 corners of the box ``[lo, hi]``."""
+    return np.array(
+        [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
+    )
+
+
+def html_output_path(field: str, path: str | os.PathLike[str]) -> Path:
+    """``path`` as a page to write, or an :class:`InputError` naming ``field`` when its folder
+    does not exist or it is a folder itself (checked before any work is done)."""
+    out = Path(path)
+    if out.is_dir():
+        raise InputError(field, f"'{out}' is a folder; expected a file name such as scene.html")
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        what = "is not a folder" if parent.exists() else "does not exist"
+        raise InputError(field, f"cannot write '{out}': the folder '{parent}' {what}")
+    return out
+
+
+def _fit_distance(
+    corners: FloatArray, target: FloatArray, direction: FloatArray, fill: float, aspect: float
+) -> float:
+    """The smallest camera distance along ``direction`` from ``target`` at which every corner is
+    in front of the camera and projects inside ``[-fill, fill]^2`` (bisection, 60 steps)."""
+    size = float(np.linalg.norm(corners.max(axis=0) - corners.min(axis=0)))
+    scale = max(size, 0.05)
+
+    def fits(d: float) -> bool:
+        view = CameraView(target, target + d * direction, aspect=aspect)
+        if np.any(view.depths(corners) <= 0.01 * scale):
+            return False
+        return bool(np.all(np.abs(view.project(corners)) <= fill))
+
+    lo, hi = 0.0, scale
+    while not fits(hi):  # the projected box shrinks as the camera backs away
+        lo, hi = hi, 2.0 * hi
+    for _ in range(60):
+        mid = (lo + hi) / 2
+        lo, hi = (lo, mid) if fits(mid) else (mid, hi)
+    return hi
 
 
 def _rotation_y_to(d: FloatArray) -> FloatArray:

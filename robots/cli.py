@@ -27,12 +27,23 @@ def _load(name: str) -> Any:
 
 
 def _q(robot: Any, text: str | None) -> np.ndarray:
+    """``--q`` as a configuration (home when absent); warns on stderr, naming each joint, its
+    value and its limits, when a value is outside the limits."""
     from armhand.cli import parse_floats
 
     if text is None:
         return np.asarray(robot.q_home, dtype=float)
     values = parse_floats("--q", text)
-    return robot.check_q(np.array(values), "--q")
+    q = robot.check_q(np.array(values), "--q")
+    for v in robot.limit_violations(q):
+        print(f"armhand: warning: --q: {v} rad (the pose is computed anyway)", file=sys.stderr)
+    return q
+
+
+def _fmt(values: Any) -> str:
+    """Fixed-point, 4 decimals, without rounding noise: 4.9e-32 and -0.0 print as 0."""
+    rounded = np.round(np.asarray(values, dtype=float), 4) + 0.0  # + 0.0 turns -0.0 into 0.0
+    return "[" + " ".join(f"{v:.4f}" for v in rounded) + "]"
 
 
 def _cmd_robots(args: argparse.Namespace) -> int:
@@ -70,16 +81,10 @@ def _cmd_fk(args: argparse.Namespace) -> int:
     q = _q(robot, args.q)
     fk = robot.forward_kinematics(q)
     out = fk.to_dict(robot.name, robot.joint_names)
-    text = [f"robot {robot.name}, q = {np.array2string(q, precision=4)} (rad)"]
-    text.append(f"palm position [m]: {np.array2string(fk.palm[:3, 3], precision=4)}")
+    text = [f"robot {robot.name}, q = {_fmt(q)} (rad)"]
+    text.append(f"palm position [m]: {_fmt(fk.palm[:3, 3])}")
     for f in out["fingertips"]:
-        p, n = np.array(f["position"]), np.array(f["normal"])
-        text.append(
-            f"{f['finger']:8s} p = {np.array2string(p, precision=4)} m  "
-            f"n = {np.array2string(n, precision=4)}"
-        )
-    if not robot.within_limits(q):
-        print("armhand: warning: q is outside the joint limits", file=sys.stderr)
+        text.append(f"{f['finger']:8s} p = {_fmt(f['position'])} m  n = {_fmt(f['normal'])}")
     emit(out, args.json, "\n".join(text))
     return 0
 
@@ -97,15 +102,18 @@ def build_scene(
     object_path: str | None = None,
     object_at: list[float] | None = None,
     live: bool = False,
+    mu: float | None = None,
 ) -> Any:
-    """A :class:`armhand.viewer.Scene` with the robot at ``q``, its fingertip contacts and frames,
-    and optionally an object resting on the ``z = 0`` plane below the home palm."""
+    """A :class:`armhand.viewer.Scene` with the robot at ``q``, its fingertip contacts (with
+    friction cones of coefficient ``mu``, if given) and frames, optionally an object resting on
+    the ``z = 0`` plane below the home palm, a ground grid at the robot base (``z = 0``) and the
+    camera framing robot and object."""
     from armhand.viewer import Scene
 
     scene = Scene(live=live)
     scene.add_robot("robot", robot.model, robot.visual_model, q)
     fk = robot.forward_kinematics(q)
-    scene.add_contacts("fingertips", fk.positions, fk.normals, length=0.04)
+    scene.add_contacts("fingertips", fk.positions, fk.normals, mu=mu, length=0.04)
     scene.add_frame("palm", fk.palm, scale=0.06)
     scene.add_frame("base", np.eye(4), scale=0.15)
     if object_path is not None:
@@ -121,31 +129,55 @@ def build_scene(
             scene.add_mesh("object", obj.points, obj.faces, color=0x3070D0)
         else:
             scene.add_points("object", obj.points, color=(0.2, 0.45, 0.85))
+    scene.add_ground(z=0.0)
+    scene.set_camera()
     return scene
+
+
+def _stop_on_sigterm() -> None:
+    """Turn SIGTERM (and SIGHUP) into ``SystemExit``, so ``finally`` blocks and ``atexit`` run
+    (the default action ends the process at once and leaves the meshcat server running)."""
+    import signal
+
+    def _exit(signum: int, _frame: Any) -> None:
+        raise SystemExit(128 + signum)
+
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), _exit)
 
 
 def _cmd_view(args: argparse.Namespace) -> int:
     from armhand.cli import parse_floats
     from armhand.errors import InputError
+    from armhand.validation import as_nonnegative
+    from armhand.viewer import html_output_path
 
     if not args.html and not args.live:
         raise InputError("--html", "give --html OUT.html (static page) or --live (meshcat server)")
+    if args.html:
+        html_output_path("--html", args.html)  # a missing folder fails now, not after the scene
+    mu = None if args.mu is None else as_nonnegative("--mu", args.mu)
     robot = _load(args.robot)
     q = _q(robot, args.q)
     at = parse_floats("--object-at", args.object_at, 3) if args.object_at else None
-    scene = build_scene(robot, q, args.object, at, live=args.live)
-    if args.html:
-        path = scene.to_html(args.html)
-        print(f"wrote {path}")
     if args.live:
-        print(f"meshcat scene at {scene.url} (Ctrl-C to stop)")
-        try:
+        _stop_on_sigterm()  # before the server starts
+    scene = build_scene(robot, q, args.object, at, live=args.live, mu=mu)
+    try:
+        if args.html:
+            path = scene.to_html(args.html)
+            print(f"wrote {path}", flush=True)
+        if args.live:
             import time
 
+            print(f"meshcat scene at {scene.url} (Ctrl-C to stop)", flush=True)
             while True:
                 time.sleep(1.0)
-        except KeyboardInterrupt:
-            scene.close()
+    except KeyboardInterrupt:
+        pass
+    finally:
+        scene.close()
     return 0
 
 
@@ -179,6 +211,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument(
         "--object-at", help="x,y,z of the object's centroid (default: on z=0 under the palm)"
     )
+    p.add_argument("--mu", type=float, help="draw friction cones of this coefficient (e.g. 0.5)")
     p.add_argument("--html", help="write a self-contained HTML page here")
-    p.add_argument("--live", action="store_true", help="start a meshcat server and print its URL")
+    p.add_argument(
+        "--live",
+        action="store_true",
+        help="start a meshcat server and print its URL; Ctrl-C or SIGTERM stops it",
+    )
     p.set_defaults(func=_cmd_view)

@@ -108,3 +108,134 @@ def test_every_subcommand_has_help():
         r = subprocess.run([sys.executable, "-m", "armhand", *cmd, "--help"], capture_output=True,
                            text=True, timeout=60)  # fmt: skip
         assert r.returncode == 0 and "usage:" in r.stdout, (cmd, r.stderr)
+
+
+def test_view_to_a_missing_folder_says_the_folder_is_missing(capsys, tmp_path):
+    """Issue 10 item 9: it said "file not found"; the folder is what is missing."""
+    missing = tmp_path / "nonexistent" / "dir"
+    code, out, err = run(capsys, "view", "--html", str(missing / "x.html"))
+    assert code == 2 and out == ""
+    assert (
+        f"--html: cannot write '{missing / 'x.html'}': the folder '{missing}' does not exist" in err
+    )
+    code, _, err = run(capsys, "view", "--html", str(tmp_path))
+    assert code == 2 and "--html: " in err and "is a folder" in err
+
+
+@pytest.mark.parametrize("cmd", ["fk", "view"])
+def test_out_of_range_q_warns_naming_joint_value_and_limits(capsys, tmp_path, cmd):
+    """Issue 10 item 9: the warning named no joint (view gave none at all)."""
+    from robots.kuka_barrett import LOWER_LIMITS, UPPER_LIMITS
+
+    q = np.zeros(14)
+    q[0], q[13] = 5.0, -1.0
+    extra = ["--html", str(tmp_path / "s.html")] if cmd == "view" else []
+    code, _, err = run(capsys, cmd, "--q=" + ",".join(map(str, q)), *extra)
+    assert code == 0
+    lines = [ln for ln in err.splitlines() if "warning" in ln]
+    assert len(lines) == 2
+    assert f"a1 = 5 is outside [{LOWER_LIMITS[0]:.4g}, {UPPER_LIMITS[0]:.4g}]" in lines[0]
+    assert f"f33 = -1 is outside [{LOWER_LIMITS[13]:.4g}, {UPPER_LIMITS[13]:.4g}]" in lines[1]
+
+
+def test_fk_text_has_no_rounding_noise(capsys):
+    """Issue 10 item 11: the text showed -6.2986e-17 (and 4.9e-32) for zeros; it now prints the
+    JSON's values rounded to 4 decimals, fixed point, with no negative zero."""
+    q = ",".join(["0"] * 14)
+    code, text, _ = run(capsys, "fk", "--q", q)
+    code2, js, _ = run(capsys, "fk", "--q", q, "--json")
+    assert code == code2 == 0
+    assert "e-" not in text and "e+" not in text and "-0.0000" not in text
+    data = json.loads(js)
+    for f in data["fingertips"]:
+        line = next(ln for ln in text.splitlines() if ln.startswith(f["finger"]))
+        p, n = (np.array(part.split("]")[0].split(), dtype=float)
+                for part in line.split("[")[1:])  # fmt: skip
+        np.testing.assert_allclose(p, f["position"], atol=5e-5)
+        np.testing.assert_allclose(n, f["normal"], atol=5e-5)
+
+
+def test_the_demo_page_is_ignored_by_git():
+    import shutil
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    if shutil.which("git") is None or not (root / ".git").exists():
+        pytest.skip("not a git checkout")
+    r = subprocess.run(["git", "check-ignore", "-q", "armhand_demo.html"], cwd=root, timeout=30)
+    assert r.returncode == 0
+
+
+def _children(pid):
+    """Live descendants of ``pid`` (psutil if installed, else /proc)."""
+    try:
+        import psutil
+    except ImportError:  # pragma: no cover - psutil is a test dependency here
+        psutil = None
+    if psutil is not None:
+        try:
+            kids = psutil.Process(pid).children(recursive=True)
+        except psutil.NoSuchProcess:
+            return []
+        return [k.pid for k in kids if k.status() != psutil.STATUS_ZOMBIE]
+    from pathlib import Path
+
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _alive(pid):
+    from pathlib import Path
+
+    try:
+        state = (Path("/proc") / str(pid) / "stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.skipif(sys.platform != "linux", reason="reads /proc")
+def test_sigterm_stops_the_live_meshcat_server(tmp_path):
+    """Issue 10 item 10: ``view --live`` killed by SIGTERM left its meshcat server running."""
+    import os
+    import selectors
+    import signal
+    import time
+
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen([sys.executable, "-m", "armhand", "view", "--live"], cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)  # fmt: skip
+    servers = []
+    try:
+        sel = selectors.DefaultSelector()
+        sel.register(proc.stdout, selectors.EVENT_READ)
+        deadline, seen = time.monotonic() + 90, b""
+        while b"meshcat scene at" not in seen and time.monotonic() < deadline:
+            if sel.select(timeout=1.0):
+                chunk = os.read(proc.stdout.fileno(), 4096)
+                if not chunk:
+                    break
+                seen += chunk
+        assert b"meshcat scene at" in seen, (seen, proc.poll())
+        servers = _children(proc.pid)
+        assert servers, "the live view started no server process"
+        proc.send_signal(signal.SIGTERM)
+        proc.wait(timeout=30)
+        deadline = time.monotonic() + 10
+        while any(_alive(s) for s in servers) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not [s for s in servers if _alive(s)], "meshcat server survived SIGTERM"
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(timeout=10)
+        for s in servers:  # never leave a server behind, even when the test fails
+            if _alive(s):
+                os.kill(s, signal.SIGKILL)

@@ -102,3 +102,150 @@ def test_live_scene_starts_a_server_and_streams(capsys):
         assert s._window.commands()
     finally:
         s.close()
+
+
+def _collision_points(robot, q):
+    """World bounding-box corners of every collision object (Pinocchio placements, coal AABBs):
+    an outline of the robot independent of the visual model the scene draws."""
+    out = []
+    for obj, M in zip(robot.collision_model.geometryObjects, robot.geometry_placements(q)):
+        obj.geometry.computeLocalAABB()
+        lo, hi = np.asarray(obj.geometry.aabb_local.min_), np.asarray(obj.geometry.aabb_local.max_)
+        box = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                        for z in (lo[2], hi[2])])  # fmt: skip
+        out.append(box @ M[:3, :3].T + M[:3, 3])
+    return np.vstack(out)
+
+
+@pytest.mark.parametrize("name", ["kuka_barrett", "panda_allegro"])
+def test_the_camera_frames_robot_and_object(name, tmp_path):
+    """Issue 10 item 11: the robot and the object fill the middle of the view (they covered the
+    upper half before): projected with the camera the page starts from, the robot's collision
+    geometry and the object are all in view, centred, and span most of one axis."""
+    import trimesh
+
+    from robots.cli import build_scene
+
+    robot = robots.load(name)
+    trimesh.creation.box(extents=[0.08, 0.08, 0.12]).export(tmp_path / "box.stl")
+    scene = build_scene(robot, robot.q_home, str(tmp_path / "box.stl"))
+    cam = scene.camera
+    home_palm = robot.palm_pose(robot.q_home)[:3, 3]
+    box = np.array([[x, y, z] for x in (-0.04, 0.04) for y in (-0.04, 0.04) for z in (0, 0.12)])
+    pts = np.vstack([_collision_points(robot, robot.q_home), box + [*home_palm[:2], 0.0]])
+    assert np.all(cam.depths(pts) > 0)
+    ndc = cam.project(pts)
+    lo, hi = ndc.min(axis=0), ndc.max(axis=0)
+    assert np.all(lo >= -1) and np.all(hi <= 1), (lo, hi)  # everything in view
+    assert np.all(np.abs((lo + hi) / 2) < 0.15), (lo, hi)  # centred
+    assert np.max(hi - lo) > 1.2 and np.min(hi - lo) > 0.5, (lo, hi)  # 60 % / 25 % of the axes
+
+
+def test_camera_view_projection_is_a_pinhole():
+    """Points on the view axis project to the centre; a point at the edge of the vertical field
+    of view projects to y = 1; x scales with 1/aspect."""
+    from armhand.viewer import CameraView
+
+    cam = CameraView(np.zeros(3), np.array([2.0, 0, 0]), fov_deg=90.0, aspect=2.0)
+    np.testing.assert_allclose(cam.project([[0, 0, 0], [-3, 0, 0]]), 0, atol=1e-12)
+    np.testing.assert_allclose(cam.project([[0, 0, 2.0]]), [[0, 1]], atol=1e-12)  # tan 45 = 1
+    np.testing.assert_allclose(cam.project([[0, 2.0, 0]]), [[0.5, 0]], atol=1e-12)  # +y: right
+    np.testing.assert_allclose(cam.pixels([[0, 0, 2.0]], 800, 600), [[400, 0]], atol=1e-9)
+
+
+def test_ground_grid_lies_at_the_base_under_the_robot():
+    import umsgpack
+
+    from robots.cli import build_scene
+
+    kb = robots.load("kuka_barrett")
+    scene = build_scene(kb, kb.q_home)
+    grid = umsgpack.unpackb(scene._window.entries[("set_object", "/meshcat/ground/grid")])
+    packed = grid["object"]["geometries"][0]["data"]["attributes"]["position"]["array"]
+    pts = np.frombuffer(packed.data, dtype=np.float32).reshape(-1, 3)  # a msgpack typed array
+    np.testing.assert_allclose(pts[:, 2], 0.0)
+    lo, hi = scene.bounds()
+    assert np.all(pts[:, :2].min(axis=0) <= lo[:2]) and np.all(pts[:, :2].max(axis=0) >= hi[:2])
+
+
+def test_friction_cones_have_half_angle_atan_mu():
+    import umsgpack
+
+    from robots.cli import build_scene
+
+    kb = robots.load("kuka_barrett")
+    scene = build_scene(kb, kb.q_home, mu=0.5)
+    for i in range(len(kb.fingers)):
+        key = ("set_object", f"/meshcat/fingertips/cone_{i}")
+        cmd = umsgpack.unpackb(scene._window.entries[key])
+        g = cmd["object"]["geometries"][0]
+        assert g["radiusTop"] == 0 and g["radiusBottom"] / g["height"] == pytest.approx(0.5)
+    assert not any("cone" in k[1] for k in build_scene(kb, kb.q_home)._window.entries)
+
+
+def test_html_to_a_missing_folder_names_the_folder(tmp_path):
+    from armhand.errors import InputError
+
+    with pytest.raises(InputError, match=r"path: cannot write .* the folder '.*nope' does not"):
+        Scene().to_html(tmp_path / "nope" / "x.html")
+    with pytest.raises(InputError, match="is a folder; expected a file name"):
+        Scene().to_html(tmp_path)
+
+
+def _render_page(scene: Scene, tmp_path: Path, stem: str) -> np.ndarray:
+    from PIL import Image
+
+    html = scene.to_html(tmp_path / f"{stem}.html")
+    screenshot(html, tmp_path / f"{stem}.png")
+    return np.asarray(Image.open(tmp_path / f"{stem}.png").convert("RGB")).astype(int)
+
+
+def _require_browser():
+    if CHROMIUM is None:
+        if os.environ.get("ARMHAND_REQUIRE_BROWSER"):
+            pytest.fail("ARMHAND_REQUIRE_BROWSER is set but no chromium is installed")
+        pytest.skip("headless Chromium is not installed (Debian package `chromium`)")
+
+
+@pytest.mark.browser
+def test_the_browser_draws_points_where_the_camera_view_projects_them(tmp_path):
+    """Chromium's render is the reference for :class:`CameraView`: coloured balls land within a
+    few pixels of their projected positions (800 x 600 page)."""
+    _require_browser()
+    pts = np.array([[0.3, -0.2, 0.1], [0.5, 0.4, 0.9], [0.2, 0.3, 0.0]])
+    colors = [(255, 0, 0), (0, 255, 0), (255, 0, 255)]
+    s = Scene()
+    for i, (p, c) in enumerate(zip(pts, colors)):
+        s.add_sphere(f"s{i}", p, 0.02, color=tuple(v / 255 for v in c))
+    cam = s.set_camera(azimuth_deg=150.0, elevation_deg=40.0)
+    img = _render_page(s, tmp_path, "balls")
+    expected = cam.pixels(pts, img.shape[1], img.shape[0])
+    chroma = img - img.mean(axis=2, keepdims=True)
+    for c, (ex, ey) in zip(colors, expected):
+        ref = np.array(c) - np.mean(c)
+        cos = (chroma @ ref) / (np.linalg.norm(ref) * np.maximum(np.linalg.norm(chroma, axis=2), 1))
+        ys, xs = np.nonzero((cos > 0.9) & (np.linalg.norm(chroma, axis=2) > 60))
+        assert len(xs) > 20
+        assert abs(xs.mean() - ex) < 4 and abs(ys.mean() - ey) < 4, (xs.mean(), ys.mean(), ex, ey)
+
+
+@pytest.mark.browser
+@pytest.mark.parametrize("name", ["kuka_barrett", "panda_allegro"])
+def test_the_rendered_robot_fills_the_middle_of_the_page(name, tmp_path):
+    """Issue 10 item 11 in the browser: the pixels that differ from the empty page's background
+    (ground hidden) span more than half the height and are centred (the KUKA spanned rows
+    125-340 of 600 before: the lower 45 % was empty)."""
+    from robots.cli import build_scene
+
+    _require_browser()
+    robot = robots.load(name)
+    scene = build_scene(robot, robot.q_home)
+    scene.delete("ground")
+    img = _render_page(scene, tmp_path, name)
+    empty = _render_page(Scene(), tmp_path, "empty")
+    ys, xs = np.nonzero(np.abs(img - empty).sum(axis=2) > 60)
+    ys = ys[ys > 30]  # below meshcat's "Open Controls" bar
+    h, w = img.shape[:2]
+    assert (ys.max() - ys.min()) > 0.5 * h, (ys.min(), ys.max())
+    assert abs((ys.max() + ys.min()) / 2 - h / 2) < 0.15 * h
+    assert abs((xs.max() + xs.min()) / 2 - w / 2) < 0.15 * w
