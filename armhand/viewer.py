@@ -658,9 +658,12 @@ def _fit_distance(
     corners: FloatArray, target: FloatArray, direction: FloatArray, fill: float, aspect: float
 ) -> float:
     """The smallest camera distance along ``direction`` from ``target`` at which every corner is
-    in front of the camera and projects inside ``[-fill, fill]^2`` (bisection, 60 steps)."""
+    in front of the camera and projects inside ``[-fill, fill]^2`` (bisection, 60 steps); 1 m
+    for a scene of a single point (or nothing drawn)."""
     size = float(np.linalg.norm(corners.max(axis=0) - corners.min(axis=0)))
-    scale = max(size, 0.05)
+    if size < 1e-9:
+        return 1.0
+    scale = size
 
     def fits(d: float) -> bool:
         view = CameraView(target, target + d * direction, aspect=aspect)

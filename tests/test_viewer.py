@@ -10,6 +10,9 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
 
 import robots
 from armhand.viewer import Scene, color_hex
@@ -249,3 +252,30 @@ def test_the_rendered_robot_fills_the_middle_of_the_page(name, tmp_path):
     assert (ys.max() - ys.min()) > 0.5 * h, (ys.min(), ys.max())
     assert abs((ys.max() + ys.min()) / 2 - h / 2) < 0.15 * h
     assert abs((xs.max() + xs.min()) / 2 - w / 2) < 0.15 * w
+
+
+@settings(max_examples=40)
+@given(
+    pts=arrays(np.float64, st.tuples(st.integers(2, 40), st.just(3)),
+               elements=st.floats(-2, 2, allow_nan=False)),
+    az=st.floats(-180, 180),
+    el=st.floats(-60, 80),
+    fill=st.floats(0.3, 1.0),
+)  # fmt: skip
+def test_default_camera_fits_everything_drawn_tightly(pts, az, el, fill):
+    """For any drawn points and view direction, the default camera puts every point in front
+    of it and inside ``fill`` of the view, and one point on that border (the nearest such
+    camera)."""
+    from hypothesis import assume
+
+    a, e = np.radians(az), np.radians(el)
+    view_dir = np.array([np.cos(e) * np.cos(a), np.cos(e) * np.sin(a), np.sin(e)])
+    across = (pts - pts.mean(axis=0)) - np.outer((pts - pts.mean(axis=0)) @ view_dir, view_dir)
+    assume(np.linalg.norm(across, axis=1).max() > 1e-3)  # not all on one line of sight
+    s = Scene()
+    s.add_points("p", pts)
+    cam = s.set_camera(azimuth_deg=az, elevation_deg=el, fill=fill)
+    ndc = cam.project(pts)
+    assert np.all(cam.depths(pts) > 0)
+    assert np.abs(ndc).max() <= fill + 1e-9
+    assert np.abs(ndc).max() >= fill * (1 - 1e-6)
