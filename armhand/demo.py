@@ -40,7 +40,7 @@ def run_demo(html: str | None) -> dict[str, Any]:
         from robots.cli import build_scene
 
         kb = load("kuka_barrett")
-        build_scene(kb, kb.q_home).to_html(html)
+        build_scene(kb, kb.q_home, mu=0.5).to_html(html)  # friction cones, mu of Table 5.1
         out["scene_html"] = str(Path(html).resolve())
     return out
 
