@@ -9,6 +9,7 @@
 """
 
 from robots.arm_hand import ArmHand, Finger, ForwardKinematics, ObjectDistance, object_distances
+from robots.configuration import Configuration
 from robots.registry import available, describe, load
 
 __all__ = [
@@ -20,4 +21,5 @@ __all__ = [
     "available",
     "describe",
     "load",
+    "Configuration",
 ]

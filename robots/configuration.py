@@ -1,0 +1,259 @@
+"""One configuration of an arm-hand system, with its kinematics computed in one Pinocchio pass.
+
+A :class:`Configuration` holds a robot, a joint vector ``q`` of either its physical model or its
+virtual model (the model with the revolute joint at the thumb tip, Section 4.5), and its own
+Pinocchio ``Data``. :meth:`Configuration.update` runs ``computeJointJacobians`` (which includes the
+forward kinematics) and ``updateFramePlacements`` once; every quantity below is then read from that
+data without recomputing the kinematics (the shape of pink's ``Configuration``).
+
+All quantities are in the robot base (world) frame, metres, and every Jacobian is taken in
+Pinocchio's ``LOCAL_WORLD_ALIGNED`` convention (linear rows = velocity of the frame origin, angular
+rows = angular velocity, both in world axes):
+
+* fingertip position ``p_i(q)``, rotation ``R_i(q)``, contact normal ``n_i = R_i n_i^0``;
+* position Jacobian ``J_p,i = dp_i/dq`` and angular Jacobian ``J_w,i``;
+* normal Jacobian ``J_n,i = dn_i/dq = -[n_i]x J_w,i`` (since ``dn/dt = w x n``);
+* palm pose ``T_hp`` and its 6 x nv Jacobian; the pose and Jacobian of any frame;
+* the Jacobian of any point fixed to a joint's body: ``J_p(x) = J_v,j - [x - o_j]x J_w,j``
+  (``o_j`` the joint origin), which the distance constraints of
+  :class:`robots.environment.Environment` use at the witness points.
+
+Column maps name which columns of a Jacobian (entries of ``dq``) belong to each finger, to the arm
+and, in the virtual model, to the virtual joint (read from the model, never assumed).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from armhand.errors import InputError
+from armhand.frames import skew
+from armhand.validation import as_array
+
+if TYPE_CHECKING:
+    from robots.arm_hand import ArmHand
+
+__all__ = ["Configuration"]
+
+FloatArray = NDArray[np.float64]
+
+
+def _joint_columns(model: Any, name: str) -> tuple[int, ...]:
+    """The velocity columns that joint ``name`` moves (a mimic joint: its primary's column)."""
+    if not model.existJointName(name):
+        raise InputError("joint", f"the model has no joint '{name}'")
+    joint = model.joints[int(model.getJointId(name))]
+    if joint.nv > 0:
+        return tuple(range(joint.idx_v, joint.idx_v + joint.nv))
+    return (int(joint.idx_v),)
+
+
+class Configuration:
+    """An arm-hand system at one joint vector (see the module docstring for the maths).
+
+    Args:
+        robot: the arm-hand system.
+        q: joint vector of the physical model (``robot.nq`` values) or, with ``virtual=True``, of
+            ``robot.virtual_model`` (one more value: the virtual joint's angle).
+        virtual: which model ``q`` belongs to.
+
+    Attributes:
+        robot: the system.
+        virtual: whether this is a configuration of the virtual model.
+        model: the Pinocchio model in use (``robot.model`` or ``robot.virtual_model``).
+        data: this configuration's own Pinocchio data (never shared with ``robot``).
+    """
+
+    def __init__(self, robot: ArmHand, q: ArrayLike, virtual: bool = False) -> None:
+        self.robot = robot
+        self.virtual = bool(virtual)
+        self.model = robot.virtual_model if self.virtual else robot.model
+        self.data = self.model.createData()
+        self._tip_ids = [self.frame_id(f.tip_frame) for f in robot.fingers]
+        self._normals0 = np.array([f.normal_axis for f in robot.fingers], dtype=float)
+        self._palm_id = self.frame_id(robot.palm_frame)
+        self._finger_columns = tuple(
+            tuple(sorted({c for j in f.joints for c in _joint_columns(self.model, j)}))
+            for f in robot.fingers
+        )
+        self._arm_columns = tuple(
+            c for j in robot.arm_joints for c in _joint_columns(self.model, j)
+        )
+        self._virtual_column: int | None = None
+        if self.virtual:
+            (self._virtual_column,) = _joint_columns(self.model, robot.virtual_joint)
+        self._gdata: Any = None
+        self.update(q)
+
+    # ---------------------------------------------------------------------------- the pass
+    def update(self, q: ArrayLike) -> None:
+        """Set ``q`` and recompute everything (one kinematics pass; raises on a bad ``q``)."""
+        import pinocchio as pin
+
+        field = "q_virtual" if self.virtual else "q"
+        qv = as_array(field, q, (self.model.nq,)).copy()
+        pin.computeJointJacobians(self.model, self.data, qv)
+        pin.updateFramePlacements(self.model, self.data)
+        self._q = qv
+        oMf = self.data.oMf
+        self._positions = np.array([oMf[i].translation for i in self._tip_ids])
+        self._rotations = np.array([oMf[i].rotation for i in self._tip_ids])
+        self._normals = np.einsum("fij,fj->fi", self._rotations, self._normals0)
+        J6 = np.array(
+            [
+                pin.getFrameJacobian(self.model, self.data, i, pin.LOCAL_WORLD_ALIGNED)
+                for i in self._tip_ids
+            ]
+        )
+        self._jp = J6[:, :3, :]
+        self._jw = J6[:, 3:, :]
+        self._jn = np.array([-skew(n) @ Jw for n, Jw in zip(self._normals, self._jw)])
+        self._gdata = None
+
+    # ----------------------------------------------------------------------------- basics
+    @property
+    def q(self) -> FloatArray:
+        """The joint vector (a copy)."""
+        return self._q.copy()
+
+    @property
+    def nv(self) -> int:
+        """Number of velocity variables (columns of every Jacobian)."""
+        return int(self.model.nv)
+
+    @property
+    def physical_q(self) -> FloatArray:
+        """The physical joint vector (the virtual joint's entry removed, if any)."""
+        if not self.virtual:
+            return self.q
+        return self.robot.from_virtual(self._q)[0]
+
+    @property
+    def virtual_angle(self) -> float:
+        """The virtual joint's angle (0 for a physical configuration: the joint is locked)."""
+        if not self.virtual:
+            return 0.0
+        return self.robot.from_virtual(self._q)[1]
+
+    def frame_id(self, name: str) -> int:
+        """Id of frame ``name`` in this configuration's model."""
+        if not self.model.existFrame(name):
+            raise InputError("frame", f"the model has no frame '{name}'")
+        return int(self.model.getFrameId(name))
+
+    # ---------------------------------------------------------------------- column maps
+    def finger_columns(self, finger: int) -> tuple[int, ...]:
+        """Columns of finger ``finger``'s own joints (KUKA-Barrett: ``ab`` in fingers 2 and 3)."""
+        return self._finger_columns[finger]
+
+    @property
+    def arm_columns(self) -> tuple[int, ...]:
+        """Columns of the arm's joints, base to flange."""
+        return self._arm_columns
+
+    @property
+    def virtual_column(self) -> int | None:
+        """Column of the virtual thumb joint (``None`` in a physical configuration)."""
+        return self._virtual_column
+
+    # ----------------------------------------------------------------------- fingertips
+    @property
+    def positions(self) -> FloatArray:
+        """``(F, 3)`` fingertip contact points, thumb first."""
+        return self._positions.copy()
+
+    @property
+    def rotations(self) -> FloatArray:
+        """``(F, 3, 3)`` fingertip frame rotations."""
+        return self._rotations.copy()
+
+    @property
+    def normals(self) -> FloatArray:
+        """``(F, 3)`` unit contact normals (the push directions), thumb first."""
+        return self._normals.copy()
+
+    @property
+    def position_jacobians(self) -> FloatArray:
+        """``(F, 3, nv)`` ``J_p,i = dp_i/dq``."""
+        return self._jp.copy()
+
+    @property
+    def angular_jacobians(self) -> FloatArray:
+        """``(F, 3, nv)`` angular-velocity Jacobians ``J_w,i`` of the tip frames."""
+        return self._jw.copy()
+
+    @property
+    def normal_jacobians(self) -> FloatArray:
+        """``(F, 3, nv)`` ``J_n,i = dn_i/dq = -[n_i]x J_w,i``."""
+        return self._jn.copy()
+
+    # ------------------------------------------------------------------ palm and frames
+    @property
+    def palm_pose(self) -> FloatArray:
+        """4x4 palm pose."""
+        return np.array(self.data.oMf[self._palm_id].homogeneous)
+
+    @property
+    def palm_jacobian(self) -> FloatArray:
+        """6 x nv palm Jacobian (linear rows first)."""
+        return self._frame_jacobian(self._palm_id)
+
+    def frame_pose(self, name: str) -> FloatArray:
+        """4x4 pose of frame ``name``."""
+        return np.array(self.data.oMf[self.frame_id(name)].homogeneous)
+
+    def frame_jacobian(self, name: str) -> FloatArray:
+        """6 x nv Jacobian of frame ``name`` (linear rows first)."""
+        return self._frame_jacobian(self.frame_id(name))
+
+    def _frame_jacobian(self, fid: int) -> FloatArray:
+        import pinocchio as pin
+
+        return np.array(pin.getFrameJacobian(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED))
+
+    def point_jacobian(self, joint_id: int, point: ArrayLike) -> FloatArray:
+        """3 x nv Jacobian of the world point ``point`` fixed to joint ``joint_id``'s body.
+
+        ``J_p(x) = J_v,j - [x - o_j]x J_w,j`` with ``J_v,j, J_w,j`` the joint's
+        ``LOCAL_WORLD_ALIGNED`` Jacobian (origin ``o_j``); zero for the world (joint 0).
+        """
+        import pinocchio as pin
+
+        x = np.asarray(point, dtype=float)
+        if joint_id == 0:
+            return np.zeros((3, self.nv))
+        J = pin.getJointJacobian(self.model, self.data, joint_id, pin.LOCAL_WORLD_ALIGNED)
+        origin = self.data.oMi[joint_id].translation
+        return np.asarray(J[:3] - skew(x - origin) @ J[3:])
+
+    # -------------------------------------------------------------------------- geometry
+    @property
+    def collision_model(self) -> Any:
+        """The collision geometry of this configuration's model."""
+        return self.robot.virtual_collision_model if self.virtual else self.robot.collision_model
+
+    @property
+    def geometry_data(self) -> Any:
+        """Pinocchio ``GeometryData`` with every collision object placed at ``q`` (cached)."""
+        import pinocchio as pin
+
+        if self._gdata is None:
+            gm = self.collision_model
+            self._gdata = pin.GeometryData(gm)
+            pin.updateGeometryPlacements(self.model, self.data, gm, self._gdata)
+        return self._gdata
+
+    # ------------------------------------------------------------------------ integration
+    def integrate(self, dq: ArrayLike) -> FloatArray:
+        """``q (+) dq`` on the model's configuration space (a new joint vector; self unchanged)."""
+        import pinocchio as pin
+
+        step = as_array("dq", dq, (self.nv,))
+        return np.asarray(pin.integrate(self.model, self._q, step))
+
+    def integrate_inplace(self, dq: ArrayLike) -> None:
+        """``update(integrate(dq))``."""
+        self.update(self.integrate(dq))
