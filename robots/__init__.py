@@ -10,6 +10,7 @@
 
 from robots.arm_hand import ArmHand, Finger, ForwardKinematics, ObjectDistance, object_distances
 from robots.configuration import Configuration
+from robots.environment import Distance, Environment, Obstacle, Table
 from robots.registry import available, describe, load
 
 __all__ = [
@@ -22,4 +23,8 @@ __all__ = [
     "describe",
     "load",
     "Configuration",
+    "Environment",
+    "Obstacle",
+    "Table",
+    "Distance",
 ]

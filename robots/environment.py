@@ -1,0 +1,242 @@
+"""The robot's surroundings: a table and objects, and the robot-obstacle distances with Jacobians.
+
+An :class:`Environment` holds a :class:`Table` (a half-space, or a box, whose top is the plane
+``z = height``; the robot base is mounted on it) and zero or more :class:`Obstacle` objects, each
+a coal geometry at a fixed pose (built once and cached). :meth:`Environment.distances` returns,
+for every robot collision object and every obstacle, a :class:`Distance`:
+
+* the signed distance ``d`` (negative: penetration depth), from coal;
+* the witness points ``a`` on the robot and ``b`` on the obstacle and the unit normal ``n`` from
+  the robot towards the obstacle, so that ``d = n^T (b - a)``;
+* the distance's Jacobian row ``J_d = dd/dq = -n^T J_p(a)``, with ``J_p(a)`` the Jacobian of the
+  witness point as a point fixed to the robot body (the obstacles do not move). This is the row
+  that pink and mink build for their collision limits, ``n^T (J_p(b) - J_p(a))`` with
+  ``J_p(b) = 0``; to first order ``d(q + dq) = d + J_d dq``, so the IK's distance constraint is
+  ``d + J_d dq >= d_min``. (It is the exact derivative wherever the closest features do not
+  switch, by the envelope theorem: the witness point's own motion along the surface is
+  orthogonal to ``n``.)
+
+Pairs left out: the fingertip pads (``robot.fingertip_geometries``, the intended contacts) against
+objects, but not against the table; and robot geometry fixed to the world (the base, which stands
+on the table) against the table.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from armhand.errors import InputError
+from armhand.validation import as_array, as_positive, as_transform
+
+if TYPE_CHECKING:
+    from armhand.objects import ObjectModel
+    from robots.configuration import Configuration
+
+__all__ = ["Table", "Obstacle", "Distance", "Environment"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Table:
+    """The support surface: its top is the plane ``z = height`` (base frame, metres).
+
+    Args:
+        height: z of the table top.
+        size: ``None`` for a half-space (infinite table), else the box's ``(x, y, thickness)``
+            extents, centred over ``center_xy``.
+        center_xy: the box's centre in x and y (ignored for a half-space).
+    """
+
+    height: float = 0.0
+    size: tuple[float, float, float] | None = None
+    center_xy: tuple[float, float] = (0.0, 0.0)
+
+    def to_obstacle(self) -> Obstacle:
+        """The table as an obstacle (coal ``Halfspace`` or ``Box``)."""
+        import coal
+
+        h = float(as_array("table height", self.height, ()))
+        if self.size is None:
+            return Obstacle("table", coal.Halfspace(np.array([0.0, 0.0, 1.0]), h), np.eye(4), True)
+        sx, sy, sz = (as_positive(f"table size[{k}]", v) for k, v in enumerate(self.size))
+        cx, cy = as_array("table center_xy", self.center_xy, (2,))
+        pose = np.eye(4)
+        pose[:3, 3] = [cx, cy, h - sz / 2]
+        return Obstacle("table", coal.Box(sx, sy, sz), pose, True)
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A static obstacle: a coal geometry at ``pose`` (4x4, base frame).
+
+    Attributes:
+        name: label in :class:`Distance` results.
+        geometry: the coal collision geometry (in its own frame).
+        pose: its placement.
+        is_table: the support surface (the fingertip pads are checked against it).
+    """
+
+    name: str
+    geometry: Any
+    pose: FloatArray
+    is_table: bool = False
+    _transform: Any = field(default=None, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        import coal
+
+        pose = as_transform(f"obstacle '{self.name}' pose", self.pose)
+        object.__setattr__(self, "pose", pose)
+        object.__setattr__(self, "_transform", coal.Transform3s(pose[:3, :3], pose[:3, 3]))
+
+    @classmethod
+    def from_object(
+        cls, obj: ObjectModel, pose: ArrayLike | None = None, convex: bool = True
+    ) -> Obstacle:
+        """An obstacle from an :class:`armhand.objects.ObjectModel` (vertices in its own frame).
+
+        Args:
+            obj: the object.
+            pose: where it stands (identity: its points are in base coordinates already).
+            convex: use the convex hull of its points (signed distances inside the object, as
+                the distance constraints need; conservative for a concave object) rather than
+                its triangle mesh (exact surface, but no penetration depth).
+        """
+        import coal
+
+        T = np.eye(4) if pose is None else as_transform("pose", pose)
+        if convex:
+            points = coal.StdVec_Vec3s()
+            points.extend(list(np.asarray(obj.points, dtype=float)))
+            geometry = coal.Convex.convexHull(points, False, "Qt")
+        else:
+            geometry = obj.to_coal()
+        return cls(obj.name, geometry, T)
+
+
+@dataclass(frozen=True)
+class Distance:
+    """The signed distance from one robot collision object to one obstacle, with its Jacobian.
+
+    Attributes:
+        geometry: the robot collision object's name.
+        obstacle: the obstacle's name.
+        distance: signed distance (m; negative: penetration depth).
+        point_robot: witness point ``a`` on the robot.
+        point_obstacle: witness point ``b`` on the obstacle.
+        normal: unit normal from the robot towards the obstacle (``d = n^T (b - a)``).
+        jacobian: ``dd/dq = -n^T J_p(a)`` (length nv of the configuration's model).
+    """
+
+    geometry: str
+    obstacle: str
+    distance: float
+    point_robot: FloatArray
+    point_obstacle: FloatArray
+    normal: FloatArray
+    jacobian: FloatArray
+
+
+_DEFAULT_TABLE = Table()
+
+
+class Environment:
+    """A table and objects around an arm-hand system (see the module docstring).
+
+    Args:
+        table: the support surface (default: a half-space with its top at z = 0), or ``None``
+            for none.
+        objects: obstacles, or :class:`armhand.objects.ObjectModel` objects (placed as given,
+            convex hull).
+        tolerance: coal's GJK/EPA tolerance (m).
+    """
+
+    def __init__(
+        self,
+        table: Table | None = _DEFAULT_TABLE,
+        objects: Sequence[Obstacle | ObjectModel] = (),
+        tolerance: float = 1e-10,
+    ) -> None:
+        self.tolerance = as_positive("tolerance", tolerance)
+        obstacles = [] if table is None else [table.to_obstacle()]
+        for k, obj in enumerate(objects):
+            if isinstance(obj, Obstacle):
+                obstacles.append(obj)
+            elif hasattr(obj, "points"):
+                obstacles.append(Obstacle.from_object(obj))
+            else:
+                raise InputError(f"objects[{k}]", "expected an Obstacle or an ObjectModel")
+        self.obstacles: tuple[Obstacle, ...] = tuple(obstacles)
+
+    def _pairs(self, configuration: Configuration) -> list[tuple[int, int]]:
+        """``(robot geometry index, obstacle index)`` pairs that are checked."""
+        gm = configuration.collision_model
+        pads = set(configuration.robot.fingertip_geometries)
+        pairs = []
+        for g, obj in enumerate(gm.geometryObjects):
+            for o, obstacle in enumerate(self.obstacles):
+                if obstacle.is_table and obj.parentJoint == 0:
+                    continue  # the base stands on the table
+                if not obstacle.is_table and obj.name in pads:
+                    continue  # the intended contacts
+                pairs.append((g, o))
+        return pairs
+
+    def distances(
+        self, configuration: Configuration, max_distance: float = np.inf
+    ) -> list[Distance]:
+        """Every checked pair's :class:`Distance` at ``configuration`` (see the module docstring).
+
+        Args:
+            configuration: the robot's configuration (physical or virtual model).
+            max_distance: leave out pairs farther apart than this (their constraints are
+                inactive); the infinite default keeps them all.
+        """
+        import coal
+
+        gm = configuration.collision_model
+        placements = configuration.geometry_data.oMg
+        request = coal.DistanceRequest()
+        # GJK/EPA stop at 1e-6 by default, which leaves the normal of curved shapes (cylinders)
+        # off by ~1e-4; the Jacobian rows need it tighter.
+        request.gjk_tolerance = self.tolerance
+        request.epa_tolerance = self.tolerance
+        request.gjk_max_iterations = 1000
+        request.epa_max_iterations = 1000
+        out = []
+        for g, o in self._pairs(configuration):
+            obj, obstacle = gm.geometryObjects[g], self.obstacles[o]
+            M = placements[g]
+            result = coal.DistanceResult()
+            d = float(
+                coal.distance(
+                    obj.geometry,
+                    coal.Transform3s(M.rotation, M.translation),
+                    obstacle.geometry,
+                    obstacle._transform,
+                    request,
+                    result,
+                )
+            )
+            if d > max_distance:
+                continue
+            a = np.array(result.getNearestPoint1())
+            b = np.array(result.getNearestPoint2())
+            n = np.array(result.normal)
+            jacobian = -n @ configuration.point_jacobian(int(obj.parentJoint), a)
+            out.append(Distance(str(obj.name), obstacle.name, d, a, b, n, jacobian))
+        return out
+
+    def min_distance(self, configuration: Configuration) -> float:
+        """The smallest signed distance over the checked pairs (``inf`` when there are none)."""
+        return min((d.distance for d in self.distances(configuration)), default=np.inf)
+
+    def in_collision(self, configuration: Configuration, margin: float = 0.0) -> bool:
+        """True when some checked pair is closer than ``margin`` (0: touching or penetrating)."""
+        return self.min_distance(configuration) <= margin
