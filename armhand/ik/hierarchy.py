@@ -1,0 +1,291 @@
+"""A strict lexicographic hierarchy of least-squares levels, solved as a stack of ProxSuite QPs.
+
+Given levels ``(A_k, b_k)``, k = 1..K, in priority order, a box ``lower <= x <= upper`` and
+inequalities ``l <= C x <= u`` (the limits), the lexicographic problem is
+
+    level 1:  x_1 = argmin ||A_1 x - b_1||^2                       s.t. limits,
+    level k:  x_k = argmin ||A_k x - b_k||^2                       s.t. limits and
+                           A_j x = A_j x_j  for every j < k.
+
+Holding ``A_j x`` at its achieved value is exactly "level j stays at its optimum": a convex
+quadratic ``||A_j x - b_j||^2`` over a convex set has a unique optimal ``A_j x`` (it is strictly
+convex in ``y = A_j x``), so its optimal set is ``{x feasible : A_j x = A_j x_j}``. A lower level
+therefore never worsens a higher one; the closed form without limits is the augmented null-space
+projection ``x_k = x_{k-1} + (A_k N_{k-1})^+ (b_k - A_k x_{k-1})`` (4.2).
+
+The holds are applied by **elimination**: after level k, ``Z_k`` is an orthonormal basis of the
+null space of the stacked ``A_1..A_k`` (``Z_k = Z_{k-1} null(A_k Z_{k-1})``, by SVD), and level
+k + 1 optimises only over ``x = x_k + Z_k y``, so every higher ``A_j x`` stays exactly where it is
+(holding them as equality or two-sided inequality rows instead leaves ProxSuite with redundant,
+nearly contradictory rows that it often fails to solve). The limits stay: level 1 has them as a
+box (``l_box``/``u_box``) plus ``C``; deeper levels as the rows ``lower - x_k <= Z_k y <= upper -
+x_k`` and ``l - C x_k <= C Z_k y <= u - C x_k``. ``x_k`` is feasible, so ``y = 0`` always is. Each
+level adds ``damping ||x||^2`` (on the whole step, so that the limit is the minimum-norm
+lexicographic solution), which makes every QP strictly convex. A level whose unconstrained
+minimiser ``-H^{-1} g`` satisfies every limit takes it directly (0 QP iterations).
+
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from armhand.errors import InputError
+from armhand.validation import as_array, as_nonnegative, as_positive
+
+__all__ = ["Level", "HierarchyStep", "Hierarchy"]
+
+FloatArray = NDArray[np.float64]
+
+#: How far a QP result that ProxSuite did not mark solved may violate a row and still be used.
+FEASIBILITY_TOL = 1e-7
+
+
+@dataclass(frozen=True)
+class Level:
+    """One priority level: minimise ``||A x - b||^2``.
+
+    Attributes:
+        A: ``(m, n)`` matrix (a task Jacobian, rows scaled by the task's weights).
+        b: ``(m,)`` target (minus the weighted task error times the gain).
+        name: label for traces.
+    """
+
+    A: FloatArray
+    b: FloatArray
+    name: str = ""
+
+
+@dataclass(frozen=True)
+class HierarchyStep:
+    """The lexicographic solution of one call.
+
+    Attributes:
+        x: the solution (the last level's QP solution).
+        residuals: ``||A_k x - b_k||`` of every level at ``x``.
+        statuses: each level's QP status: ``"solved"``; ``"inaccurate"`` (ProxSuite stopped
+            short but its point satisfies every row to ``FEASIBILITY_TOL``, and is used);
+            ``"max_iterations"`` or ``"infeasible"`` (not used: ``x`` stays where the level above
+            put it).
+        iterations: ProxSuite iterations per level.
+        time_s: wall time of the whole stack.
+    """
+
+    x: FloatArray
+    residuals: tuple[float, ...]
+    statuses: tuple[str, ...]
+    iterations: tuple[int, ...]
+    time_s: float
+
+    @property
+    def solved(self) -> bool:
+        """True when every level's result was used (``"solved"`` or ``"inaccurate"``)."""
+        return all(s in ("solved", "inaccurate") for s in self.statuses)
+
+
+def _status(info: Any) -> str:
+    from proxsuite import proxqp
+
+    s = info.status
+    if s == proxqp.QPSolverOutput.PROXQP_SOLVED:
+        return "solved"
+    if s == proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED:
+        return "max_iterations"
+    if s in (
+        proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE,
+        proxqp.QPSolverOutput.PROXQP_DUAL_INFEASIBLE,
+    ):
+        return "infeasible"
+    return str(s).rsplit(".", 1)[-1].lower()
+
+
+class Hierarchy:
+    """Persistent ProxSuite QPs for a lexicographic stack (see the module docstring).
+
+    Args:
+        n: number of variables.
+        damping: Tikhonov weight ``mu`` on the step (``mu ||x||^2`` in every level).
+        rank_tolerance: singular values of ``A_k Z_{k-1}`` below this (relative to the largest)
+            count as zero when the null space is updated.
+        eps_abs: ProxSuite's absolute tolerance.
+        max_qp_iterations: ProxSuite's iteration cap per level.
+    """
+
+    def __init__(
+        self,
+        n: int,
+        damping: float = 1e-6,
+        rank_tolerance: float = 1e-9,
+        eps_abs: float = 1e-9,
+        max_qp_iterations: int = 1000,
+    ) -> None:
+        if int(n) < 1:
+            raise InputError("n", f"expected at least one variable, got {n}")
+        self.n = int(n)
+        self.damping = as_nonnegative("damping", damping)
+        self.rank_tolerance = as_positive("rank_tolerance", rank_tolerance)
+        self.eps_abs = as_positive("eps_abs", eps_abs)
+        self.max_qp_iterations = int(max_qp_iterations)
+        self._qps: dict[int, tuple[tuple[int, int, bool], Any]] = {}
+
+    def _solve_qp(
+        self, k: int, H: FloatArray, g: FloatArray, C: FloatArray, l: FloatArray,  # noqa: E741
+        u: FloatArray, lb: FloatArray | None, ub: FloatArray | None,
+    ) -> tuple[FloatArray | None, str, int]:  # fmt: skip
+        """Solve level ``k``'s QP on its persistent object (rebuilt when its sizes change)."""
+        from proxsuite import proxqp
+
+        # When no limit is active the unconstrained minimiser is the optimum: take it exactly
+        # (ProxSuite converges slowly along the directions only the damping shapes).
+        y_free = np.linalg.solve(H, -g)
+        if (
+            np.all(C @ y_free <= u)
+            and np.all(C @ y_free >= l)
+            and (lb is None or ub is None or (np.all(y_free >= lb) and np.all(y_free <= ub)))
+        ):
+            return y_free, "solved", 0
+        key = (H.shape[0], C.shape[0], lb is not None)
+        Cq, lq, uq = (C, l, u) if C.shape[0] else (None, None, None)
+        entry = self._qps.get(k)
+        if entry is None or entry[0] != key:
+            qp = proxqp.dense.QP(H.shape[0], 0, C.shape[0], box_constraints=lb is not None)
+            qp.settings.eps_abs = self.eps_abs
+            qp.settings.eps_rel = 0.0
+            qp.settings.max_iter = self.max_qp_iterations
+            qp.settings.verbose = False
+            qp.settings.eps_primal_inf = 1e-12
+            qp.settings.eps_dual_inf = 1e-12
+            # Without the duality-gap test ProxSuite reports "solved" with small primal and dual
+            # residuals but unmet complementarity at active bounds (x off by 1e-4 measured).
+            qp.settings.check_duality_gap = True
+            qp.settings.eps_duality_gap_abs = self.eps_abs
+            qp.settings.eps_duality_gap_rel = 0.0
+            if lb is not None:
+                qp.init(H, g, None, None, Cq, lq, uq, l_box=lb, u_box=ub)
+            else:
+                qp.init(H, g, None, None, Cq, lq, uq)
+            qp.solve()
+            # Only after a first solve: ProxSuite 0.8 segfaults when a QP that has never been
+            # solved is asked to warm start from its (absent) previous result.
+            qp.settings.initial_guess = proxqp.InitialGuess.WARM_START_WITH_PREVIOUS_RESULT
+            self._qps[k] = (key, qp)
+        else:
+            qp = entry[1]
+            if lb is not None:
+                qp.update(H=H, g=g, C=Cq, l=lq, u=uq, l_box=lb, u_box=ub)
+            else:
+                qp.update(H=H, g=g, C=Cq, l=lq, u=uq)
+            qp.solve()
+        status = _status(qp.results.info)
+        x = np.array(qp.results.x)
+        if status != "solved":
+            # ProxSuite stops short on degenerate faces (its cap, or an infeasibility flag raised
+            # next to a feasible point). A point that satisfies every row to FEASIBILITY_TOL is
+            # still used, as "inaccurate"; anything else is not.
+            viol = max(
+                float(np.max(C @ x - u, initial=0.0)),
+                float(np.max(l - C @ x, initial=0.0)),
+                float(np.max(x - ub, initial=0.0)) if ub is not None else 0.0,
+                float(np.max(lb - x, initial=0.0)) if lb is not None else 0.0,
+            )
+            if viol <= FEASIBILITY_TOL:
+                status = "inaccurate"
+        usable = status in ("solved", "inaccurate")
+        return (x if usable else None), status, int(qp.results.info.iter)
+
+    def solve(
+        self,
+        levels: Sequence[Level],
+        lower: ArrayLike,
+        upper: ArrayLike,
+        C: ArrayLike | None = None,
+        l: ArrayLike | None = None,  # noqa: E741
+        u: ArrayLike | None = None,
+    ) -> HierarchyStep:
+        """Solve the stack ``levels`` (highest priority first) under the limits.
+
+        A level whose QP fails leaves ``x`` where the level above put it (see
+        :attr:`HierarchyStep.statuses`); a level with no freedom left (``Z`` empty) is
+        ``"solved"`` in 0 iterations.
+
+        Args:
+            levels: the priority levels.
+            lower: the box's lower side on ``x`` (a scalar broadcasts; ``-inf`` allowed).
+            upper: its upper side (``inf`` allowed).
+            C: general inequality rows ``l <= C x <= u`` (``None``: none).
+            l: their lower bounds (``None``: ``-inf``).
+            u: their upper bounds (``None``: ``inf``).
+        """
+        t0 = time.perf_counter()
+        n = self.n
+        lb, ub = _bounds("lower", lower, n), _bounds("upper", upper, n)
+        if np.any(lb > ub):
+            k = int(np.flatnonzero(lb > ub)[0])
+            raise InputError(f"lower[{k}]", f"exceeds upper[{k}] ({lb[k]} > {ub[k]})")
+        if C is None:
+            Cm, lo, hi = np.zeros((0, n)), np.zeros(0), np.zeros(0)
+        else:
+            Cm = as_array("C", C, (None, n))
+            m = Cm.shape[0]
+            lo = _bounds("l", -np.inf if l is None else l, m)
+            hi = _bounds("u", np.inf if u is None else u, m)
+        As = [as_array(f"levels[{k}].A", lv.A, (None, n)) for k, lv in enumerate(levels)]
+        bs = [as_array(f"levels[{k}].b", lv.b, (a.shape[0],)) for k, (lv, a) in
+              enumerate(zip(levels, As))]  # fmt: skip
+
+        x = np.zeros(n)
+        Z = np.eye(n)
+        mu = self.damping
+        statuses: list[str] = []
+        iterations: list[int] = []
+        for k, (A, b) in enumerate(zip(As, bs)):
+            if Z.shape[1] == 0:
+                statuses.append("solved")
+                iterations.append(0)
+                continue
+            AZ = A @ Z
+            H = AZ.T @ AZ + mu * np.eye(Z.shape[1])
+            g = AZ.T @ (A @ x - b) + mu * (Z.T @ x)
+            if k == 0:  # Z = I: the box stays a box
+                y, status, its = self._solve_qp(k, H, g, Cm, lo, hi, lb, ub)
+            else:
+                Ck = np.vstack([Z, Cm @ Z])
+                # y = 0 stays feasible even where x_k overshoots a limit by the solver's eps.
+                lk = np.minimum(np.concatenate([lb - x, lo - Cm @ x]), 0.0)
+                uk = np.maximum(np.concatenate([ub - x, hi - Cm @ x]), 0.0)
+                y, status, its = self._solve_qp(k, H, g, Ck, lk, uk, None, None)
+            statuses.append(status)
+            iterations.append(its)
+            if y is not None:
+                x = x + Z @ y
+            Z = _null_space_update(Z, AZ, self.rank_tolerance)
+        residuals = tuple(float(np.linalg.norm(A @ x - b)) for A, b in zip(As, bs))
+        return HierarchyStep(
+            x, residuals, tuple(statuses), tuple(iterations), time.perf_counter() - t0
+        )
+
+
+def _null_space_update(Z: FloatArray, AZ: FloatArray, rtol: float) -> FloatArray:
+    """``Z null(A Z)``: an orthonormal basis of the directions that leave ``A x`` unchanged."""
+    if AZ.shape[0] == 0:
+        return Z
+    _, s, Vt = np.linalg.svd(AZ, full_matrices=True)
+    rank = int(np.sum(s > rtol * max(float(s[0]), 1.0))) if s.size else 0
+    return np.asarray(Z @ Vt[rank:].T)
+
+
+def _bounds(name: str, value: ArrayLike, m: int) -> FloatArray:
+    """A length-``m`` bound vector (a scalar broadcasts; +-inf allowed, NaN not)."""
+    try:
+        arr = np.broadcast_to(np.asarray(value, dtype=float), (m,)).copy()
+    except ValueError:
+        raise InputError(name, f"expected {m} values, got shape {np.shape(value)}") from None
+    if np.isnan(arr).any():
+        raise InputError(name, "contains NaN")
+    return arr

@@ -1,0 +1,180 @@
+"""armhand.ik.hierarchy: the stacked ProxSuite QPs are lexicographic (brute-force references)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import assume, given, settings
+from hypothesis import strategies as st
+
+from armhand.errors import InputError
+from armhand.ik.hierarchy import Hierarchy, Level
+
+# qpsolvers converts the reference's dense matrices for Clarabel and says so each time.
+# (and reports an "AlmostSolved" reference, whose values the tolerances below still check).
+pytestmark = [
+    pytest.mark.filterwarnings("ignore:Converted matrix"),
+    pytest.mark.filterwarnings("ignore:Clarabel.rs terminated"),
+]
+
+
+def _stack(rng, n, sizes, rank_deficient=False):
+    levels = []
+    for k, m in enumerate(sizes):
+        A = rng.normal(size=(m, n))
+        if rank_deficient and m > 1 and k == 1:
+            A[-1] = A[0] * 2.0  # a level whose own rows are dependent
+        levels.append(Level(A, rng.normal(size=m), f"level{k}"))
+    return levels
+
+
+def _pinv(M, tol=1e-9):
+    """Moore-Penrose inverse with an absolute singular-value cut-off."""
+    U, s, Vt = np.linalg.svd(M, full_matrices=False)
+    inv = np.where(s > tol, 1.0 / np.where(s > tol, s, 1.0), 0.0)
+    return (Vt.T * inv) @ U.T
+
+
+def _nullspace_closed_form(levels, n):
+    """Augmented null-space projection (4.2): x_k = x + (A_k N)^+ (b_k - A_k x), no limits."""
+    x = np.zeros(n)
+    N = np.eye(n)
+    stacked = np.zeros((0, n))
+    smallest = np.inf  # the smallest non-zero singular value of any A_k N_{k-1}
+    for lv in levels:
+        sv = np.linalg.svd(lv.A @ N, compute_uv=False)
+        smallest = min(smallest, float(np.min(sv[sv > 1e-9], initial=np.inf)))
+        x = x + _pinv(lv.A @ N) @ (lv.b - lv.A @ x)
+        stacked = np.vstack([stacked, lv.A])
+        N = np.eye(n) - _pinv(stacked) @ stacked
+    return x, smallest
+
+
+def _held_reference(levels, n, lower, upper, C=None, lo=None, hi=None):
+    """Level by level with the higher levels held by equality rows, solved by Clarabel.
+
+    This is the textbook formulation (A_j x = A_j x_j for j < k, the held rows reduced to a
+    basis of their row space so that the interior-point solver sees no redundant equalities),
+    a different formulation and a different solver from the code under test (null-space
+    elimination with ProxSuite). Returns each level's optimal A_k x.
+    """
+    from qpsolvers import solve_qp
+
+    x = np.zeros(n)
+    held_A, held_y = np.zeros((0, n)), np.zeros(0)
+    values = []
+    for lv in levels:
+        P = lv.A.T @ lv.A + 1e-12 * np.eye(n)
+        q = -lv.A.T @ lv.b
+        G = [np.eye(n), -np.eye(n)]
+        h = [upper, -lower]
+        if C is not None:
+            G += [C, -C]
+            h += [hi, -lo]
+        # The limits widened by 1e-9: the held values come from a solver with its own round-off,
+        # and an interior-point method needs the feasible set not to collapse onto a face.
+        G, h = np.vstack(G), np.concatenate(h) + 1e-9
+        keep = np.isfinite(h)
+        Aeq = beq = None
+        if held_A.shape[0]:
+            U, s, _ = np.linalg.svd(held_A, full_matrices=False)
+            basis = U[:, s > 1e-9 * s[0]].T  # combinations of the held rows, independent
+            Aeq, beq = basis @ held_A, basis @ held_y
+        if Aeq is not None and Aeq.shape[0] == n:
+            pass  # the levels above fix x completely
+        else:
+            for tol in (1e-11, 1e-9, 1e-7):  # Clarabel stalls on some degenerate faces
+                sol = solve_qp(P, q, G[keep], h[keep], Aeq, beq, solver="clarabel",
+                               tol_feas=tol, tol_gap_abs=tol, tol_gap_rel=tol)  # fmt: skip
+                if sol is not None:
+                    break
+            assert sol is not None
+            x = sol
+        values.append(lv.A @ x)
+        held_A = np.vstack([held_A, lv.A])
+        held_y = np.concatenate([held_y, lv.A @ x])
+    return values
+
+
+@settings(max_examples=25)
+@given(seed=st.integers(0, 10_000), n=st.integers(3, 8), deficient=st.booleans())
+def test_unconstrained_stack_equals_the_nullspace_closed_form(seed, n, deficient):
+    rng = np.random.default_rng(seed)
+    sizes = list(rng.integers(1, 4, size=rng.integers(2, 5)))
+    levels = _stack(rng, n, sizes, deficient)
+    step = Hierarchy(n, damping=1e-10).solve(levels, -np.inf, np.inf)
+    # (A level may end "max_iterations" here: with damping 1e-10 the directions no level
+    # constrains have almost no curvature; the levels' values are what must hold.)
+    x_ref, smallest = _nullspace_closed_form(levels, n)
+    # The damping biases a level by about damping / sigma^2: keep the stacks where that is < 1e-6.
+    assume(smallest > 1e-2)
+    for lv in levels:
+        np.testing.assert_allclose(lv.A @ step.x, lv.A @ x_ref, rtol=1e-5, atol=1e-5)
+    # (x itself is unique only up to the null space of the whole stack, where the damping is
+    # the only, very weak, objective: the levels' values are what the hierarchy defines.)
+
+
+@settings(max_examples=25)
+@given(seed=st.integers(0, 10_000), n=st.integers(3, 8), with_inequalities=st.booleans())
+def test_limited_stack_is_lexicographic_against_brute_force(seed, n, with_inequalities):
+    rng = np.random.default_rng(seed)
+    sizes = list(rng.integers(1, 4, size=rng.integers(2, 5)))
+    levels = _stack(rng, n, sizes)
+    lower = -rng.uniform(0.05, 1.0, size=n)
+    upper = rng.uniform(0.05, 1.0, size=n)
+    C = lo = hi = None
+    if with_inequalities:
+        C = rng.normal(size=(2, n))
+        lo, hi = np.array([-0.3, -np.inf]), np.array([np.inf, 0.2])
+    step = Hierarchy(n, damping=1e-10).solve(levels, lower, upper, C, lo, hi)
+    assert step.solved, step.statuses
+    assert np.all(step.x >= lower - 1e-7) and np.all(step.x <= upper + 1e-7)
+    if C is not None:
+        assert (C @ step.x)[0] >= -0.3 - 1e-7 and (C @ step.x)[1] <= 0.2 + 1e-7
+    reference = _held_reference(levels, n, lower, upper, C, lo, hi)
+    for k, (lv, y_ref) in enumerate(zip(levels, reference)):
+        np.testing.assert_allclose(lv.A @ step.x, y_ref, rtol=1e-5, atol=2e-5, err_msg=f"level {k}")
+        # Never worse than the level's optimum under the levels above it.
+        assert step.residuals[k] <= np.linalg.norm(y_ref - lv.b) * (1 + 1e-5) + 2e-5
+
+
+def test_a_lower_level_cannot_pull_a_higher_one():
+    """Two conflicting one-row levels on one variable: the first wins exactly."""
+    levels = [Level(np.array([[1.0]]), np.array([0.3])), Level(np.array([[1.0]]), np.array([-5.0]))]
+    step = Hierarchy(1).solve(levels, -1.0, 1.0)
+    assert step.x[0] == pytest.approx(0.3, abs=1e-6)
+    assert step.residuals == pytest.approx((0.0, 5.3), abs=1e-6)
+    # With the box tighter than the first target, level 1 is optimal at the bound.
+    step = Hierarchy(1).solve(levels, -1.0, 0.1)
+    assert step.x[0] == pytest.approx(0.1, abs=1e-6)
+
+
+def test_persistent_qps_warm_start_and_rebuild_on_new_sizes():
+    rng = np.random.default_rng(1)
+    h = Hierarchy(6)
+    for _ in range(3):  # same sizes: update + warm start
+        levels = _stack(rng, 6, [3, 2, 4])
+        lower, upper = -rng.uniform(0.1, 1, 6), rng.uniform(0.1, 1, 6)
+        warm = h.solve(levels, lower, upper)
+        cold = Hierarchy(6).solve(levels, lower, upper)
+        for lv in levels:
+            np.testing.assert_allclose(lv.A @ warm.x, lv.A @ cold.x, atol=1e-6)
+    levels = _stack(rng, 6, [2, 2])  # new sizes: the QPs are rebuilt
+    warm, cold = h.solve(levels, -1, 1), Hierarchy(6).solve(levels, -1, 1)
+    for lv in levels:
+        np.testing.assert_allclose(lv.A @ warm.x, lv.A @ cold.x, atol=1e-6)
+
+
+def test_bad_input_names_the_field():
+    h = Hierarchy(2)
+    good = [Level(np.eye(2), np.zeros(2))]
+    with pytest.raises(InputError, match=r"levels\[0\]\.A"):
+        h.solve([Level(np.eye(3), np.zeros(3))], -1, 1)
+    with pytest.raises(InputError, match=r"levels\[0\]\.b"):
+        h.solve([Level(np.eye(2), np.array([np.nan, 0.0]))], -1, 1)
+    with pytest.raises(InputError, match=r"lower\[1\]"):
+        h.solve(good, [0.0, 2.0], [1.0, 1.0])
+    with pytest.raises(InputError, match="^upper"):
+        h.solve(good, -1, [1.0, 1.0, 1.0])
+    with pytest.raises(InputError, match="^n:"):
+        Hierarchy(0)
