@@ -143,7 +143,7 @@ class Hierarchy:
 
         # When no limit is active the unconstrained minimiser is the optimum: take it exactly
         # (ProxSuite converges slowly along the directions only the damping shapes).
-        y_free = np.linalg.solve(H, -g)
+        y_free: FloatArray = np.asarray(np.linalg.solve(H, -g), dtype=float)
         if (
             np.all(C @ y_free <= u)
             and np.all(C @ y_free >= l)
