@@ -9,6 +9,8 @@
 """
 
 from robots.arm_hand import ArmHand, Finger, ForwardKinematics, ObjectDistance, object_distances
+from robots.configuration import Configuration
+from robots.environment import Distance, Environment, Obstacle, Table
 from robots.registry import available, describe, load
 
 __all__ = [
@@ -20,4 +22,9 @@ __all__ = [
     "available",
     "describe",
     "load",
+    "Configuration",
+    "Environment",
+    "Obstacle",
+    "Table",
+    "Distance",
 ]
