@@ -75,19 +75,26 @@ def test_distance_jacobian_rows_match_finite_differences_of_coal(kuka, which):
 
 
 def test_pad_to_table_distance_is_the_closed_form(kuka):
-    """A spherical pad above a table of height h: d = z_tip - r - h (both table kinds)."""
+    """A spherical pad above a table of height h: d = z_centre - r - h (both table kinds).
+
+    The pad's centre lies r behind the contact point along the inward normal, c = p - r n, so
+    z_centre and its Jacobian follow from the contact point's and the normal's.
+    """
     from robots.kuka_barrett import FINGERTIP_RADIUS
+
+    r = FINGERTIP_RADIUS
 
     c = Configuration(kuka, kuka.q_home)
     for table in (Table(height=0.1), Table(height=0.1, size=(3.0, 3.0, 0.2))):
         ds = _index(Environment(table).distances(c))
         for f, pad in enumerate(kuka.fingertip_geometries):
             d = ds[(pad, "table")]
-            expected = c.positions[f][2] - FINGERTIP_RADIUS - 0.1
+            expected = c.positions[f][2] - r * c.normals[f][2] - r - 0.1
             assert d.distance == pytest.approx(expected, abs=1e-9)
             np.testing.assert_allclose(d.normal, [0.0, 0.0, -1.0], atol=1e-9)
-            # dd/dq = dz_tip/dq for a sphere above a plane.
-            np.testing.assert_allclose(d.jacobian, c.position_jacobians[f][2], atol=1e-9)
+            # dd/dq = dz_centre/dq = dz_tip/dq - r dn_z/dq for a sphere above a plane.
+            dz = c.position_jacobians[f][2] - r * c.normal_jacobians[f][2]
+            np.testing.assert_allclose(d.jacobian, dz, atol=1e-9)
 
 
 def test_witnesses_normal_and_distance_agree(kuka):
