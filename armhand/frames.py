@@ -55,8 +55,10 @@ def so3_log(R: ArrayLike) -> FloatArray:
     if theta < 1e-6:
         return 0.5 * v
     if np.pi - theta < 1e-6:
-        # Near pi: R + I ~ 2 a a^T; take its column of largest norm, signed like v.
-        M = R + np.eye(3)
+        # Near pi the axis comes from the symmetric part, (R + R^T)/2 - cos(theta) I =
+        # (1 - cos theta) a a^T exactly (R + I would add the skew part sin(theta) [a]x, an axis
+        # error of order pi - theta); take its column of largest norm, signed like v.
+        M = 0.5 * (R + R.T) - 0.5 * (np.trace(R) - 1.0) * np.eye(3)
         k = int(np.argmax(np.linalg.norm(M, axis=0)))
         a = M[:, k] / np.linalg.norm(M[:, k])
         if np.dot(a, v) < 0:

@@ -10,7 +10,8 @@ part is :math:`R_A R_X = R_X R_B`, the translation part :math:`(R_A - I) t_X = R
   motions rotating 120 degrees or more are left out (as OpenCV does).
 * **Park** (Park & Martin 1994): :math:`\alpha = \log R_A`, :math:`\beta = \log R_B`,
   :math:`\mathcal M = \sum \beta\alpha^\top`, :math:`R_X = (\mathcal M^\top \mathcal M)^{-1/2}
-  \mathcal M^\top`.
+  \mathcal M^\top` (computed from the SVD of :math:`\mathcal M`, exact also at rank 2, i.e. with
+  two motions).
 * **Horaud** (Horaud & Dornaika 1995): unit quaternions, :math:`q_A q_X = q_X q_B`, i.e.
   :math:`(L(q_A) - R(q_B)) q_X = 0`; :math:`q_X` is the eigenvector of the smallest eigenvalue of
   :math:`\sum (L - R)^\top (L - R)`.
@@ -24,6 +25,13 @@ part is :math:`R_A R_X = R_X R_B`, the translation part :math:`(R_A - I) t_X = R
   fixed by :math:`|q| = 1` and :math:`q^\top q' = 0`.
 
 Tsai, Park and Horaud then solve the translation equation in least squares.
+
+**Half turns.** Tsai, Park, Horaud and Daniilidis take every motion's rotation from one place,
+:func:`calib.motions.motion_quaternions`, whose quaternion signs agree between :math:`A_k` and
+:math:`B_k` also for motions of (nearly) 180 degrees, where the sign of the axis is otherwise set by
+rounding. When the rotations leave :math:`R_X` undetermined (half turns about perpendicular axes,
+:func:`calib.motions.rotation_gap`), those four methods raise :class:`InputError`; Andreff's system
+also uses the translations.
 """
 
 from __future__ import annotations
@@ -41,12 +49,12 @@ from armhand.frames import (
     matrix_from_quat,
     project_to_rotation,
     quat_conjugate,
-    quat_from_matrix,
     quat_multiply,
     skew,
-    so3_log,
 )
 from armhand.validation import as_choice
+from calib.kabsch import rotation_from_cross_covariance
+from calib.motions import check_rotation_determined, motion_quaternions, quat_rotvec
 from calib.poses import HandEyePoses
 from calib.result import HandEyeResult
 
@@ -73,30 +81,27 @@ def translation_lstsq(
     return np.linalg.lstsq(M, rhs, rcond=None)[0]
 
 
-def _modified_rodrigues(R: FloatArray) -> FloatArray:
-    w = so3_log(R)
-    th = float(np.linalg.norm(w))
-    return np.zeros(3) if th < 1e-12 else 2.0 * np.sin(th / 2.0) * w / th
-
-
 def tsai(A: Sequence[FloatArray], B: Sequence[FloatArray]) -> FloatArray:
     """Tsai-Lenz: ``X`` (4x4) from motions ``A X = X B`` (see the module docstring).
 
-    Motions whose gripper rotation is 120 degrees or more (``tr R_A <= 0``) are left out of both
-    least-squares systems when at least two others remain: there ``P = 2 sin(theta/2) a`` is
-    nearly flat in ``theta`` and the rows ``[P_A + P_B]x`` are badly conditioned. This is also
-    what OpenCV 4.x does (its ``calibrateHandEye`` TSAI result is reproduced to 1e-13 on the ViSP
-    data with this rule). Without two such motions about distinct axes, all motions are used.
+    The modified Rodrigues vectors are twice the vector parts of the sign-consistent motion
+    quaternions (:func:`calib.motions.motion_quaternions`): ``P = 2 sin(theta/2) a = 2 v``, which
+    keeps half turns (``|P| = 2``, the sign of ``a`` otherwise arbitrary) consistent between
+    ``A`` and ``B``. Motions whose gripper rotation is 120 degrees or more (``tr R_A <= 0``) are
+    left out of both least-squares systems when at least two others about distinct axes remain:
+    there ``P`` is nearly flat in ``theta`` and the rows ``[P_A + P_B]x`` are badly conditioned.
+    This is also what OpenCV 4.x does (its ``calibrateHandEye`` TSAI result is reproduced to 1e-13
+    on the ViSP data with this rule). Otherwise all motions are used.
     """
+    QA, QB = motion_quaternions(A, B)
     keep = [k for k, a in enumerate(A) if np.trace(a[:3, :3]) > 0.0]
-    axes = np.array([_modified_rodrigues(A[k][:3, :3]) for k in keep]).reshape(-1, 3)
-    if len(keep) >= 2 and np.linalg.matrix_rank(axes, tol=1e-9) >= 2:
+    if len(keep) >= 2 and np.linalg.matrix_rank(QA[keep, 1:], tol=1e-9) >= 2:
         A = [A[k] for k in keep]
         B = [B[k] for k in keep]
+        QA, QB = QA[keep], QB[keep]
     rows, rhs = [], []
-    for a, b in zip(A, B):
-        Pa = _modified_rodrigues(a[:3, :3])
-        Pb = _modified_rodrigues(b[:3, :3])
+    for qa, qb in zip(QA, QB):
+        Pa, Pb = 2.0 * qa[1:], 2.0 * qb[1:]
         rows.append(skew(Pa + Pb))
         rhs.append(Pb - Pa)
     Pp = np.linalg.lstsq(np.vstack(rows), np.concatenate(rhs), rcond=None)[0]
@@ -111,13 +116,20 @@ def tsai(A: Sequence[FloatArray], B: Sequence[FloatArray]) -> FloatArray:
 
 def park(A: Sequence[FloatArray], B: Sequence[FloatArray]) -> FloatArray:
     """Park-Martin: ``R_X = (M^T M)^(-1/2) M^T`` with ``M = sum beta alpha^T``; t by least
-    squares."""
+    squares.
+
+    ``alpha``, ``beta`` are the rotation vectors of the sign-consistent motion quaternions
+    (:func:`calib.motions.motion_quaternions`, so half turns agree). With ``M = U S V^T``,
+    ``(M^T M)^(-1/2) M^T = V U^T``: the orthogonal Procrustes solution of ``alpha = R_X beta``,
+    computed as Kabsch's ``V diag(1, 1, det(V U^T)) U^T``. That form needs no inverse square root,
+    so it stays exact when ``M`` has rank 2 (two motions: the third axis is the cross product of
+    the two) and never returns a reflection.
+    """
+    QA, QB = motion_quaternions(A, B)
     M = np.zeros((3, 3))
-    for a, b in zip(A, B):
-        M += np.outer(so3_log(b[:3, :3]), so3_log(a[:3, :3]))
-    lam, V = np.linalg.eigh(M.T @ M)
-    R = V @ np.diag(1.0 / np.sqrt(lam)) @ V.T @ M.T
-    R = project_to_rotation(R)
+    for qa, qb in zip(QA, QB):
+        M += np.outer(quat_rotvec(qb), quat_rotvec(qa))
+    R, _ = rotation_from_cross_covariance(M)
     return make_transform(R, translation_lstsq(A, B, R))
 
 
@@ -133,10 +145,9 @@ def _qmat_right(q: FloatArray) -> FloatArray:
 
 def horaud(A: Sequence[FloatArray], B: Sequence[FloatArray]) -> FloatArray:
     """Horaud-Dornaika: ``q_X`` minimising ``sum |q_A q_X - q_X q_B|^2``; t by least squares."""
+    QA, QB = motion_quaternions(A, B)
     S = np.zeros((4, 4))
-    for a, b in zip(A, B):
-        qa = quat_from_matrix(a[:3, :3])
-        qb = quat_from_matrix(b[:3, :3])
+    for qa, qb in zip(QA, QB):
         D = _qmat_left(qa) - _qmat_right(qb)
         S += D.T @ D
     _, V = np.linalg.eigh(S)
@@ -163,20 +174,17 @@ def andreff(A: Sequence[FloatArray], B: Sequence[FloatArray]) -> FloatArray:
     return make_transform(project_to_rotation(Rv), x[9:])
 
 
-def _dual_quat(T: FloatArray) -> tuple[FloatArray, FloatArray]:
-    q = quat_from_matrix(T[:3, :3])
-    qd = 0.5 * quat_multiply(np.concatenate([[0.0], T[:3, 3]]), q)
-    return q, qd
+def _dual_part(T: FloatArray, q: FloatArray) -> FloatArray:
+    """The dual part ``q' = t q / 2`` of the unit dual quaternion of ``T`` with real part ``q``."""
+    return 0.5 * quat_multiply(np.concatenate([[0.0], T[:3, 3]]), q)
 
 
 def daniilidis(A: Sequence[FloatArray], B: Sequence[FloatArray]) -> FloatArray:
     """Daniilidis: dual-quaternion SVD solution (rotation and translation together)."""
+    QA, QB = motion_quaternions(A, B)  # screw congruence needs consistent signs
     blocks = []
-    for a, b in zip(A, B):
-        qa, qa_d = _dual_quat(a)
-        qb, qb_d = _dual_quat(b)
-        if qa[0] * qb[0] < 0:  # screw congruence needs equal scalar parts
-            qb, qb_d = -qb, -qb_d
+    for a, b, qa, qb in zip(A, B, QA, QB):
+        qa_d, qb_d = _dual_part(a, qa), _dual_part(b, qb)
         av, bv, avd, bvd = qa[1:], qb[1:], qa_d[1:], qb_d[1:]
         S = np.zeros((6, 8))
         S[:3, 0] = av - bv
@@ -208,6 +216,12 @@ def daniilidis(A: Sequence[FloatArray], B: Sequence[FloatArray]) -> FloatArray:
     return make_transform(matrix_from_quat(q), t)
 
 
+#: The methods that need ``R_X`` determined by the rotations alone (Tsai, Park, Horaud solve it
+#: from them; Daniilidis' screw congruence takes its half turns' quaternion signs from them); they
+#: refuse motions that leave it undetermined (:func:`calib.motions.check_rotation_determined`).
+#: Andreff's simultaneous system also uses the translations.
+ROTATION_ONLY = ("tsai", "park", "horaud", "daniilidis")
+
 #: ``--method`` name -> solver on motion lists.
 AXXB_METHODS: dict[str, Callable[[Sequence[FloatArray], Sequence[FloatArray]], FloatArray]] = {
     "tsai": tsai,
@@ -234,7 +248,8 @@ def calibrate_axxb(
 
     Raises:
         InputError: unknown method, < 3 poses, malformed poses, or degenerate motion (fewer than
-            two non-parallel rotation axes).
+            two non-parallel rotation axes; for :data:`ROTATION_ONLY` methods also rotations that
+            determine ``R_X`` only up to a half turn).
     """
     t0 = time.perf_counter()
     method = as_choice("method", method, list(AXXB_METHODS))
@@ -245,5 +260,7 @@ def calibrate_axxb(
     )
     A, B = poses.motions(pairing)
     poses.check_motions(A)
+    if method in ROTATION_ONLY:
+        check_rotation_determined(A, method)
     X = AXXB_METHODS[method](A, B)
     return HandEyeResult(X, method, time.perf_counter() - t0)

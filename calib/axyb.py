@@ -32,6 +32,7 @@ from numpy.typing import NDArray
 from armhand.errors import InputError
 from armhand.frames import invert_transform, make_transform, project_to_rotation
 from armhand.validation import as_choice
+from calib.motions import check_rotation_determined
 from calib.poses import HandEyePoses
 from calib.result import HandEyeResult
 
@@ -108,6 +109,8 @@ def calibrate_axyb(
     )
     A_rel, _ = poses.motions("all")
     poses.check_motions(A_rel)
+    if method == "shah":  # its rotations come from the rotations alone
+        check_rotation_determined(A_rel, method)
     A = poses.target_in_camera
     B = [invert_transform(g) for g in poses.gripper_in_base]
     base_in_target, gripper_in_camera = AXYB_METHODS[method](A, B)

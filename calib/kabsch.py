@@ -22,7 +22,7 @@ from armhand.errors import InputError
 from calib.point_pairs import RANK_TOL, PointPairs, check_spread
 from calib.result import Registration
 
-__all__ = ["kabsch", "kabsch_rt"]
+__all__ = ["kabsch", "kabsch_rt", "rotation_from_cross_covariance"]
 
 FloatArray = NDArray[np.float64]
 
@@ -44,11 +44,11 @@ def kabsch_rt(
         mc = w @ camera
         mb = w @ base
         H = ((camera - mc) * w[:, None]).T @ (base - mb)
-    R, _ = _rotation_from_cross_covariance(H)
+    R, _ = rotation_from_cross_covariance(H)
     return R, mb - R @ mc
 
 
-def _rotation_from_cross_covariance(H: FloatArray) -> tuple[FloatArray, FloatArray]:
+def rotation_from_cross_covariance(H: FloatArray) -> tuple[FloatArray, FloatArray]:
     """``R = V diag(1, 1, det(V U^T)) U^T`` from ``H = U S V^T``; also returns ``S``."""
     U, sv, Vt = np.linalg.svd(H)
     R = Vt.T @ U.T
@@ -84,7 +84,7 @@ def kabsch(camera: Any, base: Any, weights: Any = None) -> Registration:
         wn = w / w.sum()
         mc, mb = wn @ C, wn @ B
         H = ((C - mc) * wn[:, None]).T @ (B - mb)
-    R, sv = _rotation_from_cross_covariance(H)
+    R, sv = rotation_from_cross_covariance(H)
     if not sv[1] > RANK_TOL**2 * sv[0]:
         # rank(H) < 2: one set is collinear/coincident (named), or the sets are unrelated
         check_spread("camera", C, w)
