@@ -24,7 +24,6 @@ _AXXB_METHODS = ["tsai", "park", "horaud", "andreff", "daniilidis", "shah", "li"
 
 
 def _points(args: argparse.Namespace) -> int:
-    import numpy as np
 
     from armhand.cli import emit
     from calib.icp import unpaired_sets
@@ -41,7 +40,9 @@ def _points(args: argparse.Namespace) -> int:
         PointPairs.make(C, B, names=names)
     opts: dict[str, Any] = {}
     if args.method != "kabsch":
-        opts.update(init=args.init, rng=np.random.default_rng(args.seed))
+        opts["rng"] = args.seed
+        if args.init is not None:
+            opts["init"] = args.init
         if args.tol is not None:
             opts["tol"] = args.tol
         if args.max_iter is not None:
@@ -105,18 +106,21 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     pp.add_argument("--method", choices=_POINT_METHODS, default="kabsch")
     pp.add_argument(
         "--init",
-        choices=["svd", "random", "identity"],
-        default="svd",
-        help="initial guess of the iterative methods (default: svd, Table 2.4)",
+        choices=["svd", "random", "identity", "principal_axes"],
+        default=None,
+        help="initial guess of the iterative methods (default: the method's own, as in the "
+        "Python API: svd for hi and gd, principal_axes multistart for icp and cpd)",
     )
-    pp.add_argument("--seed", type=int, default=0, help="seed of the random initial guess")
+    pp.add_argument(
+        "--seed", type=int, default=0, help="seed of every random choice (default: 0, as the API)"
+    )
     pp.add_argument("--tol", type=float, default=None, help="convergence tolerance sigma")
     pp.add_argument("--max-iter", type=int, default=None, help="iteration cap N")
     pp.add_argument(
         "--correspondence",
         choices=["known", "nearest"],
-        default="known",
-        help="icp only: row correspondences or nearest neighbours",
+        default="nearest",
+        help="icp only: row correspondences or nearest neighbours (default: nearest, as the API)",
     )
     pp.add_argument("--json", action="store_true", help="print JSON")
     pp.set_defaults(func=_points)

@@ -13,6 +13,11 @@ Y - \mathbf 1\mu_y^\top`, :math:`A = \hat X^\top P^\top \hat Y = U S V^\top`: :m
 \operatorname{diag}(1, 1, \det(U V^\top)) V^\top`, :math:`t = \mu_x - R\mu_y` and :math:`\sigma^2 =
 \sum_{mn} P_{mn}\|x_n - T(y_m)\|^2 / (3 N_P)`. No scale (rigid hand-eye). The stop is the thesis'
 three-iteration test on :math:`(R, t)`.
+
+EM is a local method: from the identity it failed on 19 of 26 scenes (issue 9). By default it runs
+from several starts (:func:`calib.initial_guess.multistart`), keeps the end point with the lowest
+nearest-neighbour residual, and reports ``"local_minimum"`` when that residual is far above the
+noise (:func:`calib.icp.spacing_threshold`).
 """
 
 from __future__ import annotations
@@ -25,10 +30,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armhand.errors import InputError
-from armhand.validation import as_positive
+from armhand.validation import as_choice, as_positive
 from calib.convergence import ThreeIterationTest
-from calib.icp import _paired_cost, unpaired_sets
-from calib.initial_guess import initial_guess
+from calib.icp import _paired_cost, spacing_threshold, unpaired_sets
+from calib.initial_guess import INITS, MULTISTART, RESTARTS, initial_guess, multistart
 from calib.point_pairs import PointPairs
 from calib.result import Registration
 
@@ -37,47 +42,19 @@ __all__ = ["cpd"]
 FloatArray = NDArray[np.float64]
 
 
-def cpd(
-    camera: Any,
-    base: Any,
-    *,
-    w: float = 0.0,
-    init: str = "identity",
-    R0: Any = None,
-    p0: Any = None,
-    tol: float = 1e-6,
-    max_iter: int = 1000,
-    max_time_s: float = 10.0,
-    rng: np.random.Generator | int | None = None,
-    record_history: bool = True,
-) -> Registration:
-    """Estimate ``base ~ R camera + t`` by rigid CPD (correspondences not used).
-
-    Args:
-        camera: ``(M, 3)`` camera-frame points (the GMM centroids).
-        base: ``(N, 3)`` base-frame points (the data).
-        w: outlier weight in [0, 1).
-        init: ``"identity"`` (the default, CPD's usual start), ``"random"`` or ``"svd"``.
-        R0: explicit initial rotation.
-        p0: explicit initial translation.
-        tol: three-iteration tolerance on (R, t).
-        max_iter: EM iteration cap.
-        max_time_s: wall-time cap.
-        rng: generator or seed for the random start.
-        record_history: keep per-iteration cost, sigma2, dR, dp.
-
-    Returns:
-        A :class:`Registration`; ``rms`` is over row pairs when the counts agree, else to the
-        nearest base points.
-    """
-    t0 = time.perf_counter()
-    if not 0.0 <= float(w) < 1.0:
-        raise InputError("w", f"must be in [0, 1), got {w}")
-    pairs = PointPairs.make(camera, base) if init == "svd" else unpaired_sets(camera, base)
-    Y, X = pairs.camera, pairs.base
+def _cpd_from(
+    Y: FloatArray,
+    X: FloatArray,
+    R: FloatArray,
+    t: FloatArray,
+    w: float,
+    tol: float,
+    max_iter: int,
+    deadline: float,
+    record_history: bool,
+) -> tuple[FloatArray, FloatArray, int, str, dict[str, list[float]]]:
+    """One EM run from ``(R, t)``: ``(R, t, iterations, status, history)``."""
     M, N = len(Y), len(X)
-    R, t = initial_guess(pairs, init, R0, p0, rng)
-    tol = as_positive("tol", tol)
     TY = Y @ R.T + t
     d2 = ((X[None, :, :] - TY[:, None, :]) ** 2).sum(-1)  # (M, N)
     sigma2 = float(d2.sum()) / (3 * M * N)
@@ -92,7 +69,7 @@ def cpd(
             hist["sigma2"].append(sigma2)
         if k >= max_iter:
             break
-        if time.perf_counter() - t0 > max_time_s:
+        if time.perf_counter() > deadline:
             status = "max_time"
             break
         # E-step, stabilised in the log domain
@@ -132,7 +109,84 @@ def cpd(
                 hist["cost"].append(_paired_cost(Y, X, R, t))
                 hist["sigma2"].append(sigma2)
             break
+    return R, t, k, status, hist
+
+
+def cpd(
+    camera: Any,
+    base: Any,
+    *,
+    w: float = 0.0,
+    init: str = MULTISTART,
+    R0: Any = None,
+    p0: Any = None,
+    tol: float = 1e-6,
+    max_iter: int = 1000,
+    max_time_s: float = 10.0,
+    rng: np.random.Generator | int | None = 0,
+    restarts: int = RESTARTS,
+    noise_m: float | None = None,
+    record_history: bool = True,
+) -> Registration:
+    """Estimate ``base ~ R camera + t`` by rigid CPD (correspondences not used).
+
+    Args:
+        camera: ``(M, 3)`` camera-frame points (the GMM centroids).
+        base: ``(N, 3)`` base-frame points (the data).
+        w: outlier weight in [0, 1).
+        init: ``"principal_axes"`` (the default: EM from every start of
+            :func:`calib.initial_guess.multistart`, keeping the lowest nearest-neighbour
+            residual), ``"identity"`` (CPD's usual single start), ``"random"`` or ``"svd"``;
+            ``R0``/``p0`` give a single explicit start instead.
+        R0: explicit initial rotation.
+        p0: explicit initial translation.
+        tol: three-iteration tolerance on the change of (R, t) (rad, m); it bounds the step, not
+            the error.
+        max_iter: EM iteration cap, per start.
+        max_time_s: wall-time cap, all starts together.
+        rng: seed (or generator) of every random choice (random starts); the fixed default 0 makes
+            default runs reproducible; ``None`` draws fresh entropy.
+        restarts: random starts added to the four principal-axes ones.
+        noise_m: expected residual for the local-minimum test (see
+            :func:`calib.icp.spacing_threshold`).
+        record_history: keep per-iteration cost, sigma2, dR, dp (of the run returned).
+
+    Returns:
+        A :class:`Registration`; ``rms`` is over row pairs when the counts agree, else to the
+        nearest base points; ``iterations`` counts all starts; status ``"local_minimum"`` when the
+        run passed the stopping test but its nearest-neighbour residual is above the threshold.
+    """
+    from scipy.spatial import cKDTree
+
+    t0 = time.perf_counter()
+    if not 0.0 <= float(w) < 1.0:
+        raise InputError("w", f"must be in [0, 1), got {w}")
+    init = as_choice("init", init, [MULTISTART, *INITS])
+    pairs = PointPairs.make(camera, base) if init == "svd" else unpaired_sets(camera, base)
+    Y, X = pairs.camera, pairs.base
+    tol = as_positive("tol", tol)
+    if init == MULTISTART and R0 is None and p0 is None:
+        starts = multistart(Y, X, rng, restarts)
+    else:
+        starts = [initial_guess(pairs, "identity" if init == MULTISTART else init, R0, p0, rng)]
+    tree = cKDTree(X)
+    deadline = t0 + max_time_s
+    best: tuple[float, Any] | None = None
+    total = 0
+    for R, t in starts:
+        run = _cpd_from(Y, X, R, t, float(w), tol, max_iter, deadline, record_history)
+        total += run[2]
+        d, _ = tree.query(Y @ run[0].T + run[1])
+        score = float(np.sqrt(np.mean(d**2)))
+        if best is None or score < best[0]:
+            best = (score, run)
+        if run[3] == "max_time":
+            break
+    assert best is not None
+    score, (R, t, _, status, hist) = best
+    if status == "converged" and score > spacing_threshold(X, noise_m):
+        status = "local_minimum"
     rms = math.sqrt(_paired_cost(Y, X, R, t))
     return Registration.of_iterations(
-        "cpd", R, t, rms, k, t0, status, hist if record_history else None
+        "cpd", R, t, rms, total, t0, status, hist if record_history else None
     )

@@ -69,7 +69,7 @@ def gd_se3(
     camera: Any,
     base: Any,
     *,
-    init: str = "random",
+    init: str = "svd",
     R0: Any = None,
     p0: Any = None,
     tol: float = 1e-7,
@@ -78,7 +78,7 @@ def gd_se3(
     rho: float = 0.95,
     tau: float = 1e-6,
     alpha_max: float | None = None,
-    rng: np.random.Generator | int | None = None,
+    rng: np.random.Generator | int | None = 0,
     record_history: bool = True,
 ) -> Registration:
     """Estimate ``base ~ R camera + p`` with GD-SE(3) (Alg. 2.1, gradient (2.17), update (2.18)).
@@ -86,17 +86,20 @@ def gd_se3(
     Args:
         camera: ``(n, 3)`` camera-frame points.
         base: ``(n, 3)`` corresponding base-frame points.
-        init: ``"random"`` (Table 2.1), ``"svd"`` or ``"identity"``; ``R0``/``p0`` override it.
+        init: ``"svd"`` (the default), ``"random"`` (Table 2.1, drawn from ``rng``) or
+            ``"identity"``; ``R0``/``p0`` override it.
         R0: explicit initial rotation.
         p0: explicit initial translation.
-        tol: tolerance sigma of the three-iteration test (Table 2.1: 1e-7).
+        tol: tolerance sigma of the three-iteration test (Table 2.1: 1e-7) on the steps (rad, m):
+            it bounds the change over the last three iterations, not the error.
         max_iter: iteration cap N (Table 2.1: 1e6).
         max_time_s: wall-time cap.
         rho: AdaDelta decay constant.
         tau: AdaDelta smoothing term.
         alpha_max: cap on the AdaDelta rate (default ``1/L``, see the module docstring;
             ``float("inf")`` for the printed Alg. 2.1).
-        rng: generator or seed for the random start.
+        rng: seed (or generator) of the random start; the fixed default 0 makes default runs
+            reproducible; ``None`` draws fresh entropy.
         record_history: keep per-iteration cost, dR, dp.
 
     Returns:

@@ -32,6 +32,21 @@ data end 180 degrees off; the ReCoDE set ends at 36.7 mm RMS instead of 0.802 mm
 :math:`0 < \alpha_R(\operatorname{tr}\mathcal M - \lambda_i) < 4`, which (2.30) implies (and the
 measured Fig. 2.9 sweep converges up to a gain scale of 3, not 4, on a near-planar board). The
 translation analysis (2.34) is unchanged. ``printed_sign=True`` runs the update as printed.
+
+**What ``tol`` bounds, and when the result is "converged".** The three-iteration test bounds the
+*steps* (the mean rotation angle and translation length of the last three updates), not the
+distance to the optimum: where the contraction is slow (three points; a start near one of the
+cost's saddle points, the half turns of the optimum about the principal axes) the steps are tiny
+while the iterate is far off (issue 9: 2.1e-4 rad error "converged" at tol 1e-5; from random starts
+on three points up to 3.0 rad). The run therefore stops only when, besides the step test, the
+first-order distance to the stationary point is below ``tol``: with :math:`K = \sum_i (c_i - \bar
+c)(b_i - \bar b)^\top`, :math:`N = \hat R K` (symmetric at a stationary point) and :math:`H =
+\operatorname{tr}(N_s) I - N_s`, :math:`N_s = (N + N^\top)/2`, the rotation error
+:math:`\hat R = \exp([\theta]_\times) R^*` is :math:`\theta \approx H^{-1}
+\operatorname{vee}(N - N^\top)` and the translation error :math:`p^* - \hat p \approx \Delta_p /
+n + \theta \times \hat R \bar c`; and :math:`H` is positive definite (the stationary point is the
+minimum, not a saddle). Then ``converged`` means: within about ``tol`` (rad, m) of the closed-form
+optimum (:mod:`calib.kabsch`).
 """
 
 from __future__ import annotations
@@ -69,11 +84,28 @@ def hi_gains(base: FloatArray, scale_R: float = 1.5, scale_p: float = 0.9) -> tu
     return scale_R / (float(np.trace(M)) - float(lam[0])), scale_p / len(base)
 
 
+def _near_optimum(
+    R: FloatArray, p: FloatArray, K: FloatArray, B: FloatArray, C: FloatArray, tol: float
+) -> bool:
+    """Whether ``(R, p)`` is within ``tol`` (first order) of the minimum of (2.6) (docstring)."""
+    N = R @ K
+    Ns = 0.5 * (N + N.T)
+    H = np.trace(Ns) * np.eye(3) - Ns
+    lam = np.linalg.eigvalsh(H)
+    if not lam[0] > 1e-12 * max(abs(float(lam[-1])), 1e-300):
+        return False  # at (or near) a saddle point of the cost: not the minimum
+    g = np.array([N[2, 1] - N[1, 2], N[0, 2] - N[2, 0], N[1, 0] - N[0, 1]])
+    theta = np.linalg.solve(H, g)
+    n = len(B)
+    dp = (B.sum(axis=0) - C.sum(axis=0) @ R.T) / n - p + np.cross(theta, R @ C.mean(axis=0))
+    return bool(np.linalg.norm(theta) < tol and np.linalg.norm(dp) < tol)
+
+
 def hi_so3r3(
     camera: Any,
     base: Any,
     *,
-    init: str = "random",
+    init: str = "svd",
     R0: Any = None,
     p0: Any = None,
     alpha_R: float | None = None,
@@ -81,7 +113,7 @@ def hi_so3r3(
     tol: float = 1e-5,
     max_iter: int = 10_000,
     max_time_s: float = 10.0,
-    rng: np.random.Generator | int | None = None,
+    rng: np.random.Generator | int | None = 0,
     record_history: bool = True,
     printed_sign: bool = False,
 ) -> Registration:
@@ -90,22 +122,26 @@ def hi_so3r3(
     Args:
         camera: ``(n, 3)`` camera-frame points :math:`{}^C X_i`.
         base: ``(n, 3)`` corresponding base-frame points :math:`{}^B X_i`.
-        init: ``"random"`` (Table 2.1: random R_0, p_0 = 0), ``"svd"`` (Table 2.4) or
-            ``"identity"``; ``R0``/``p0`` override it.
+        init: ``"svd"`` (the default, Table 2.4), ``"random"`` (Table 2.1: random R_0, p_0 = 0,
+            drawn from ``rng``) or ``"identity"``; ``R0``/``p0`` override it.
         R0: explicit initial rotation.
         p0: explicit initial translation.
         alpha_R: rotation gain (default Table 2.1, :func:`hi_gains`).
         alpha_p: translation gain (default ``0.9 / n``).
-        tol: the tolerance sigma of the three-iteration test (Table 2.1 has 1e-4; the thesis
-            recommends 1e-5, the default).
+        tol: the tolerance sigma (rad, m) of the three-iteration test on the steps (Table 2.1 has
+            1e-4; the thesis recommends 1e-5, the default) and of the first-order distance to the
+            optimum (module docstring).
         max_iter: iteration cap N (Table 2.1: 1e4).
         max_time_s: wall-time cap.
-        rng: generator or seed for the random start.
+        rng: seed (or generator) of the random start; the fixed default 0 makes default runs
+            reproducible; ``None`` draws fresh entropy.
         record_history: keep per-iteration cost, dR, dp (Figs. 2.7-2.8).
         printed_sign: use (2.23) exactly as printed (diverges from the optimum; see the erratum).
 
     Returns:
-        A :class:`Registration`; ``converged`` is ``False`` when a cap stopped the loop.
+        A :class:`Registration`; ``converged`` (status ``"converged"``) means the step test passed
+        and the first-order distance to the optimum is below ``tol``; a cap stopping the loop
+        gives ``"max_iterations"`` or ``"max_time"``.
 
     Raises:
         InputError: bad points (see :class:`calib.point_pairs.PointPairs`) or gains.
@@ -120,6 +156,8 @@ def hi_so3r3(
     tol = as_positive("tol", tol)
     Bc = B.mean(axis=0)
     Bd = B - Bc
+    Cc = C.mean(axis=0)
+    Kcb = (C - Cc).T @ Bd  # cross-covariance of the stationarity test
     sign = -1.0 if printed_sign else 1.0
     test = ThreeIterationTest(tol)
     hist: dict[str, list[float]] = {"cost": [], "dR": [], "dp": []}
@@ -163,7 +201,9 @@ def hi_so3r3(
         k += 1
         # Quaternion angle of the step exp([w]x) is |w|/2 (= acos(q_k . q_{k+1})), |w| <= pi.
         half = min(th, 2 * math.pi - th) / 2.0 if th > math.pi else th / 2.0
-        done = test.push(half, float(np.linalg.norm(step_p)))
+        done = test.push(half, float(np.linalg.norm(step_p))) and _near_optimum(
+            R, p, Kcb, B, C, tol
+        )
         if record_history:
             hist["dR"].append(test.dR)
             hist["dp"].append(test.dp)

@@ -6,6 +6,13 @@ the estimate by the closed-form optimum (:mod:`calib.kabsch`) of (2.6) over thos
 either *known* (``j(i) = i``, the hand-eye case: one step reaches the optimum) or the *nearest*
 neighbour of :math:`\hat R_k c_i + \hat p_k` (``scipy.spatial.cKDTree``). The stop is the thesis'
 three-iteration test (:mod:`calib.convergence`), tolerance 1e-4 and cap 1e4 (Table 2.1).
+
+With nearest neighbours ICP is a local method: from a poor start it stops, "converged" by the
+step test, in a wrong matching (issue 9: 2.5 rad off on exact data from a random start). The
+default therefore runs from several starts (the principal-axes alignments and seeded random
+rotations, :func:`calib.initial_guess.multistart`), keeps the end point with the lowest
+nearest-neighbour residual, and reports ``"local_minimum"`` when even that residual is far above
+the noise (:func:`spacing_threshold`).
 """
 
 from __future__ import annotations
@@ -19,12 +26,12 @@ from numpy.typing import NDArray
 
 from armhand.validation import as_choice, as_points, as_positive
 from calib.convergence import ThreeIterationTest
-from calib.initial_guess import initial_guess
+from calib.initial_guess import INITS, MULTISTART, RESTARTS, initial_guess, multistart
 from calib.kabsch import kabsch_rt
 from calib.point_pairs import PointPairs, check_spread
 from calib.result import Registration
 
-__all__ = ["icp", "CORRESPONDENCES", "unpaired_sets"]
+__all__ = ["icp", "CORRESPONDENCES", "unpaired_sets", "spacing_threshold"]
 
 FloatArray = NDArray[np.float64]
 
@@ -59,51 +66,39 @@ def _paired_cost(C: FloatArray, B: FloatArray, R: FloatArray, p: FloatArray) -> 
     return float(np.mean(d**2))
 
 
-def icp(
-    camera: Any,
-    base: Any,
-    *,
-    correspondence: str = "nearest",
-    init: str = "random",
-    R0: Any = None,
-    p0: Any = None,
-    tol: float = 1e-4,
-    max_iter: int = 10_000,
-    max_time_s: float = 10.0,
-    rng: np.random.Generator | int | None = None,
-    record_history: bool = True,
-) -> Registration:
-    """Estimate ``base ~ R camera + p`` by ICP.
+def spacing_threshold(base: FloatArray, noise_m: float | None) -> float:
+    """The residual RMS above which a correspondence-free fit counts as a local minimum.
 
-    Args:
-        camera: ``(n, 3)`` camera-frame points.
-        base: ``(m, 3)`` base-frame points (``m = n``, row-paired, for ``"known"``).
-        correspondence: ``"known"`` or ``"nearest"``.
-        init: ``"random"`` (Table 2.1), ``"svd"`` (Table 2.4, needs row pairs) or ``"identity"``.
-        R0: explicit initial rotation.
-        p0: explicit initial translation.
-        tol: three-iteration tolerance sigma (Table 2.1: 1e-4).
-        max_iter: iteration cap (Table 2.1: 1e4).
-        max_time_s: wall-time cap.
-        rng: generator or seed for the random start.
-        record_history: keep per-iteration cost, dR, dp.
-
-    Returns:
-        A :class:`Registration`. ``rms`` is the residual over row pairs when the counts agree (the
-        thesis' RAE with the true correspondence), otherwise to the nearest base points.
+    ``3 noise_m`` when the noise level is given; otherwise a quarter of the median distance from a
+    base point to its nearest other base point: at the true pose the residual is the noise, far
+    below the point spacing, while a wrong nearest-neighbour matching (a local minimum) leaves
+    residuals of the order of the spacing.
     """
+    if noise_m is not None:
+        return 3.0 * as_positive("noise_m", noise_m)
     from scipy.spatial import cKDTree
 
-    t0 = time.perf_counter()
-    correspondence = as_choice("correspondence", correspondence, list(CORRESPONDENCES))
-    if correspondence == "known" or init == "svd":
-        pairs = PointPairs.make(camera, base)
-    else:
-        pairs = unpaired_sets(camera, base)
-    C, B = pairs.camera, pairs.base
-    R, p = initial_guess(pairs, init, R0, p0, rng)
-    tol = as_positive("tol", tol)
-    tree = cKDTree(B) if correspondence == "nearest" else None
+    d, _ = cKDTree(base).query(base, k=2)
+    return 0.25 * float(np.median(d[:, 1]))
+
+
+def _match_rms(tree: Any, C: FloatArray, R: FloatArray, p: FloatArray) -> float:
+    d, _ = tree.query(C @ R.T + p)
+    return float(np.sqrt(np.mean(d**2)))
+
+
+def _icp_from(
+    C: FloatArray,
+    B: FloatArray,
+    tree: Any,
+    R: FloatArray,
+    p: FloatArray,
+    tol: float,
+    max_iter: int,
+    deadline: float,
+    record_history: bool,
+) -> tuple[FloatArray, FloatArray, int, str, dict[str, list[float]]]:
+    """One ICP run from ``(R, p)``: ``(R, p, iterations, status, history)``."""
     test = ThreeIterationTest(tol)
     test.update(R, p)
     hist: dict[str, list[float]] = {"cost": [], "dR": [], "dp": [], "match_rms": []}
@@ -114,7 +109,7 @@ def icp(
             hist["cost"].append(_paired_cost(C, B, R, p))
         if k >= max_iter:
             break
-        if time.perf_counter() - t0 > max_time_s:
+        if time.perf_counter() > deadline:
             status = "max_time"
             break
         if tree is None:
@@ -135,7 +130,88 @@ def icp(
             if record_history:
                 hist["cost"].append(_paired_cost(C, B, R, p))
             break
+    return R, p, k, status, hist
+
+
+def icp(
+    camera: Any,
+    base: Any,
+    *,
+    correspondence: str = "nearest",
+    init: str = MULTISTART,
+    R0: Any = None,
+    p0: Any = None,
+    tol: float = 1e-4,
+    max_iter: int = 10_000,
+    max_time_s: float = 10.0,
+    rng: np.random.Generator | int | None = 0,
+    restarts: int = RESTARTS,
+    noise_m: float | None = None,
+    record_history: bool = True,
+) -> Registration:
+    """Estimate ``base ~ R camera + p`` by ICP.
+
+    Args:
+        camera: ``(n, 3)`` camera-frame points.
+        base: ``(m, 3)`` base-frame points (``m = n``, row-paired, for ``"known"``).
+        correspondence: ``"nearest"`` (the default) or ``"known"``.
+        init: ``"principal_axes"`` (the default: run from every start of
+            :func:`calib.initial_guess.multistart` and keep the lowest nearest-neighbour residual),
+            ``"random"`` (Table 2.1), ``"svd"`` (Table 2.4, needs row pairs) or ``"identity"``;
+            ``R0``/``p0`` give a single explicit start instead.
+        R0: explicit initial rotation.
+        p0: explicit initial translation.
+        tol: three-iteration tolerance sigma (Table 2.1: 1e-4) on the change of the iterate (rad
+            and m over the last three steps); it bounds the step, not the error.
+        max_iter: iteration cap (Table 2.1: 1e4), per start.
+        max_time_s: wall-time cap, all starts together.
+        rng: seed (or generator) of every random choice (random starts); the fixed default 0 makes
+            default runs reproducible; ``None`` draws fresh entropy.
+        restarts: random starts added to the four principal-axes ones (``"principal_axes"``).
+        noise_m: expected residual (point noise, m) for the local-minimum test; default: a
+            quarter of the base points' median nearest-neighbour spacing (see
+            :func:`spacing_threshold`).
+        record_history: keep per-iteration cost, dR, dp (of the run returned).
+
+    Returns:
+        A :class:`Registration`. ``rms`` is the residual over row pairs when the counts agree (the
+        thesis' RAE with the true correspondence), otherwise to the nearest base points.
+        ``iterations`` counts all starts. With nearest neighbours, a run that passed the stopping
+        test but whose nearest-neighbour residual is above the threshold has status
+        ``"local_minimum"`` (not converged).
+    """
+    from scipy.spatial import cKDTree
+
+    t0 = time.perf_counter()
+    correspondence = as_choice("correspondence", correspondence, list(CORRESPONDENCES))
+    init = as_choice("init", init, [MULTISTART, *INITS])
+    if correspondence == "known" or init == "svd":
+        pairs = PointPairs.make(camera, base)
+    else:
+        pairs = unpaired_sets(camera, base)
+    C, B = pairs.camera, pairs.base
+    tol = as_positive("tol", tol)
+    if init == MULTISTART and R0 is None and p0 is None:
+        starts = multistart(C, B, rng, restarts)
+    else:
+        starts = [initial_guess(pairs, "identity" if init == MULTISTART else init, R0, p0, rng)]
+    tree = cKDTree(B) if correspondence == "nearest" else None
+    deadline = t0 + max_time_s
+    best: tuple[float, Any] | None = None
+    total = 0
+    for R, p in starts:
+        run = _icp_from(C, B, tree, R, p, tol, max_iter, deadline, record_history)
+        total += run[2]
+        score = _match_rms(tree, C, run[0], run[1]) if tree is not None else 0.0
+        if best is None or score < best[0]:
+            best = (score, run)
+        if run[3] == "max_time" or tree is None:
+            break  # out of time; with known pairs every start reaches the same optimum
+    assert best is not None
+    score, (R, p, _, status, hist) = best
+    if tree is not None and status == "converged" and score > spacing_threshold(B, noise_m):
+        status = "local_minimum"
     rms = math.sqrt(_paired_cost(C, B, R, p))
     return Registration.of_iterations(
-        "icp", R, p, rms, k, t0, status, hist if record_history else None
+        "icp", R, p, rms, total, t0, status, hist if record_history else None
     )

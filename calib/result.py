@@ -27,11 +27,14 @@ class Registration:
             training points).
         iterations: iterations run (0 for the closed form).
         time_s: wall time of the solve, seconds.
-        converged: whether the stopping test passed (``False`` when a cap stopped the solver).
+        converged: ``status == "converged"``: the solver's stopping test passed (each solver says
+            what that certifies); ``False`` when a cap stopped it or it found a local minimum.
         method: the solver's name (``"kabsch"``, ``"hi_so3r3"``, ``"gd_se3"``, ``"icp"``,
             ``"cpd"``).
         status: ``"converged"``, ``"max_iterations"``, ``"max_time"``, ``"diverged"`` (the
-            iterate overflowed; the last finite one is returned) or ``"closed_form"``.
+            iterate overflowed; the last finite one is returned), ``"local_minimum"`` (ICP with
+            nearest neighbours or CPD stopped by its step test with a residual far above the
+            noise: a wrong matching) or ``"closed_form"``.
         history: per-iteration records for convergence plots (Figs. 2.7-2.8): ``"cost"`` (2.6),
             ``"dR"`` and ``"dp"`` (the three-iteration test quantities); empty for the closed form.
     """
