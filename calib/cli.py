@@ -104,7 +104,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         ".npy; row i of both files is the same physical point). Prints the transform that maps "
         "camera points to base points.",
         epilog='--json prints {"rotation", "translation", "rms_m", "iterations", "time_s", '
-        '"converged"} (rotation 3x3 and translation in metres: base = R camera + t).',
+        '"converged", "status"} (rotation 3x3 and translation in metres: base = R camera + t; '
+        "status: converged, max_iterations, max_time, diverged or local_minimum).",
     )
     pp.add_argument(
         "--camera",

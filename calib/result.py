@@ -88,7 +88,7 @@ class Registration:
         return self.rms**2
 
     def to_json(self) -> dict[str, Any]:
-        """The CLI's JSON form: rotation, translation, rms_m, iterations, time_s, converged."""
+        """The CLI's JSON form: transform, rms_m, iterations, time_s, converged, status."""
         return {
             "rotation": self.rotation.tolist(),
             "translation": self.translation.tolist(),
@@ -96,6 +96,7 @@ class Registration:
             "iterations": int(self.iterations),
             "time_s": float(self.time_s),
             "converged": bool(self.converged),
+            "status": self.status,
         }
 
 

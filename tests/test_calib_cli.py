@@ -47,7 +47,15 @@ def test_points_json(capsys: pytest.CaptureFixture[str], scene_files, method: st
     )
     assert rc == 0
     j = json.loads(out)
-    assert set(j) == {"rotation", "translation", "rms_m", "iterations", "time_s", "converged"}
+    assert set(j) == {
+        "rotation",
+        "translation",
+        "rms_m",
+        "iterations",
+        "time_s",
+        "converged",
+        "status",
+    }
     ref = kabsch(load_points(cam), load_points(base))
     tol = 1e-3 if method == "cpd" else 1e-6  # CPD's optimum (a GMM fit) is near, not equal
     assert np.allclose(j["rotation"], ref.rotation, atol=tol)

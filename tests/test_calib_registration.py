@@ -267,7 +267,15 @@ def test_dispatch_and_json(method: str) -> None:
         opts["correspondence"] = "known"
     r = register_points(method, C, B, **opts)
     j = r.to_json()
-    assert set(j) == {"rotation", "translation", "rms_m", "iterations", "time_s", "converged"}
+    assert set(j) == {
+        "rotation",
+        "translation",
+        "rms_m",
+        "iterations",
+        "time_s",
+        "converged",
+        "status",
+    }
     assert np.allclose(j["rotation"], T[:3, :3], atol=1e-6)
 
 
