@@ -1,0 +1,168 @@
+r"""Contact normal alignment: finger ``i``'s normal ``n_i(q)`` along the desired ``n_id``.
+
+Two rotational degrees of freedom are constrained; the rotation about the normal stays free (the
+thumb's functional redundancy, Fig. 4.1).
+
+**The thesis' error** (4.16)-(4.17), for the thesis' own solvers (:func:`thesis_normal_error`):
+
+    e_io = phi_i (n_ic x n_id) / ||n_ic x n_id||,
+    phi_i = 2 atan2(||U||, ||V||),
+    U = ||n_id|| n_ic - ||n_ic|| n_id,   V = ||n_id|| n_ic + ||n_ic|| n_id,
+
+the rotation vector (axis times angle) of the smallest rotation taking ``n_ic`` onto ``n_id``.
+Its three rows have rank 2 (it is always perpendicular to both normals) and it has no defined
+direction at ``phi = pi``.
+
+**The error of :class:`ContactNormalTask`: the log map of the unit sphere at ``n_id``**, written
+in an orthonormal basis ``B = [t_1, t_2]`` of the plane perpendicular to ``n_id`` (fixed by the
+target, :func:`armhand.frames.orthonormal_frame`):
+
+    e(q) = B^T Log_{n_id}(n_i),   Log_{n_d}(n) = phi (n - cos(phi) n_d) / sin(phi),
+
+with ``phi = atan2(||B^T n||, n . n_d)`` the angle between the normals (the same angle as
+(4.17)). It is the thesis' error turned by 90 degrees inside that plane,
+``Log_{n_d}(n_c) = n_d x e_io`` (so ``||e|| = phi``, the quantity the 3 degree tolerance is
+on), but with exactly two rows: why this form rather than the 3-row rotation vector or
+``n_c x n_d``:
+
+* two rows, full rank 2 for every ``phi < pi``: the log map is a diffeomorphism from the sphere
+  without the antipode onto the open disc of radius ``pi``. ``n_c x n_d`` and the projection
+  ``B^T n`` lose rank at ``phi = 90`` degrees (their Jacobian's range collapses to one
+  direction there), and vanish again at ``phi = 180`` degrees (a false optimum); the 3-row
+  forms have a permanently dependent row, which a strict hierarchy would have to detect by a
+  rank cut-off at every step;
+* ``||e|| = phi`` exactly, so a Gauss-Newton step on it removes the angle, not its sine.
+
+Jacobian. With ``v = B^T n`` (``s = ||v|| = sin phi``), ``c = n . n_d = cos phi`` and
+``e = (phi / s) v``:
+
+    de/dn = (phi/s) B^T + v (d(phi/s)/dn),
+    d(phi/s)/dn = (c/s^2 - phi/s^3) v^T B^T - n_d^T
+
+(from ``dphi = c ds - s dc`` and ``ds = v^T B^T dn / s``)
+
+and ``J = (de/dn) J_n,i`` with ``J_n,i = dn_i/dq = -[n_i]x J_w,i`` from the configuration. At
+``s -> 0`` the limit is ``J = B^T J_n,i`` (``phi/s -> 1`` with zero derivative), used below
+``s = 1e-7``.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from armhand.frames import orthonormal_frame
+from armhand.ik.tasks.task import Task
+from armhand.validation import as_unit_vectors
+
+if TYPE_CHECKING:
+    from robots.configuration import Configuration
+
+__all__ = ["ContactNormalTask", "normal_angle", "thesis_normal_error", "sphere_log"]
+
+FloatArray = NDArray[np.float64]
+
+_SMALL = 1e-7
+
+
+def normal_angle(n_current: ArrayLike, n_desired: ArrayLike) -> float:
+    """The angle between two (not necessarily unit) vectors by (4.17): ``2 atan2(||U||, ||V||)``.
+
+    Accurate near 0 and pi, where ``arccos`` of the dot product is not.
+    """
+    a = np.asarray(n_current, dtype=float)
+    b = np.asarray(n_desired, dtype=float)
+    na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
+    U = nb * a - na * b
+    V = nb * a + na * b
+    return float(2.0 * np.arctan2(np.linalg.norm(U), np.linalg.norm(V)))
+
+
+def thesis_normal_error(n_current: ArrayLike, n_desired: ArrayLike) -> FloatArray:
+    """The thesis' normal error (4.16)-(4.17): ``phi (n_c x n_d) / ||n_c x n_d||`` (3,).
+
+    The rotation vector of the smallest rotation taking ``n_current`` onto ``n_desired``; zero
+    when they are parallel. At ``phi = pi`` (antiparallel) the axis is undefined; any axis
+    perpendicular to ``n_current`` is then used (deterministically).
+    """
+    a = np.asarray(n_current, dtype=float)
+    b = np.asarray(n_desired, dtype=float)
+    phi = normal_angle(a, b)
+    w = np.cross(a, b)
+    nw = float(np.linalg.norm(w))
+    if nw < 1e-12:
+        if phi < 1.0:
+            return np.zeros(3)
+        w, nw = orthonormal_frame(a)[:, 0], 1.0
+    return np.asarray(phi * w / nw)
+
+
+def sphere_log(n: ArrayLike, n_desired: ArrayLike, basis: ArrayLike | None = None) -> FloatArray:
+    """``B^T Log_{n_d}(n)`` (2,), the error of :class:`ContactNormalTask` (module docstring).
+
+    Args:
+        n: the current unit normal.
+        n_desired: the desired unit normal ``n_d``.
+        basis: ``B`` (3 x 2), an orthonormal basis of the plane perpendicular to ``n_d``
+            (default: the first two columns of ``orthonormal_frame(n_d)``).
+    """
+    nd = np.asarray(n_desired, dtype=float)
+    B = orthonormal_frame(nd)[:, :2] if basis is None else np.asarray(basis, dtype=float)
+    nn = np.asarray(n, dtype=float)
+    v = B.T @ nn
+    s = float(np.linalg.norm(v))
+    c = float(nn @ nd)
+    if s < _SMALL:
+        return np.asarray(v) if c > 0 else np.array([np.pi, 0.0])
+    return np.asarray(np.arctan2(s, c) / s * v)
+
+
+class ContactNormalTask(Task):
+    """Finger ``finger``'s contact normal along ``target`` (2 rows; module docstring).
+
+    Args:
+        finger: finger index, thumb = 0.
+        target: desired unit contact normal (the push direction: the inward object normal).
+        weight, gain, name: see :class:`armhand.ik.tasks.task.Task` (the error is in radians).
+    """
+
+    dimension = 2
+
+    def __init__(
+        self,
+        finger: int,
+        target: ArrayLike,
+        weight: ArrayLike = 1.0,
+        gain: float = 1.0,
+        name: str = "",
+    ) -> None:
+        super().__init__(weight, gain, name or f"normal[{finger}]")
+        self.finger = int(finger)
+        self.target: FloatArray = as_unit_vectors("target", [target])[0].copy()
+        self.basis: FloatArray = orthonormal_frame(self.target)[:, :2].copy()
+
+    def angle(self, configuration: Configuration) -> float:
+        """The angle between the current and the desired normal (rad), ``||error||``."""
+        return normal_angle(configuration.normals[self.finger], self.target)
+
+    def error(self, configuration: Configuration) -> FloatArray:
+        """``B^T Log_{n_d}(n_i(q))`` (2,)."""
+        return sphere_log(configuration.normals[self.finger], self.target, self.basis)
+
+    def jacobian(self, configuration: Configuration) -> FloatArray:
+        """``(de/dn) J_n,i`` (2 x nv; module docstring)."""
+        n = configuration.normals[self.finger]
+        Jn = configuration.normal_jacobians[self.finger]
+        B, nd = self.basis, self.target
+        v = B.T @ n
+        s = float(np.linalg.norm(v))
+        if s < _SMALL:
+            return np.asarray(B.T @ Jn)
+        c = float(n @ nd)
+        phi = float(np.arctan2(s, c))
+        r = phi / s
+        dr = (c / s**2 - phi / s**3) * (v @ B.T) - nd  # d(phi/s)/dn, (3,)
+        de_dn = r * B.T + np.outer(v, dr)
+        return np.asarray(de_dn @ Jn)
