@@ -1,0 +1,153 @@
+r"""Limits of one IK step ``dq``: joint boxes with a step cap, and distance constraints.
+
+**Joint limits as step bounds.** With the model's position limits ``q_lo <= q <= q_hi`` (on the
+virtual model these include the virtual thumb joint's range) and a cap ``s`` on each joint's
+step, the next configuration ``q + dq`` stays within the limits when
+
+    clip(q_lo - q, -s, s) <= dq <= clip(q_hi - q, -s, s)
+
+(all joints are revolute, ``nq = nv``, so ``q (+) dq = q + dq``). Clipping both sides into
+``[-s, s]`` keeps the box non-empty even from a ``q`` outside its limits, which it then moves
+back towards them by at most ``s``. The cap is the step's trust region: the tasks are
+linearised, and a large step would leave the region where the linearisation holds.
+
+**Distance constraints.** For each checked (robot geometry, obstacle) pair of a
+:class:`robots.environment.Environment`, with signed distance ``d`` and its Jacobian row ``J_d``
+(``dd/dq = -n^T J_p(a)``, the witness point's Jacobian on the normal, as pink and mink build it),
+the first-order distance after the step stays above ``d_min``:
+
+    d + J_d dq >= d_min + margin       i.e.   J_d dq >= d_min + margin - d.
+
+``margin`` absorbs the linearisation error of one step (the IK re-checks the true distances).
+The rows have a fixed count (one per checked pair, for persistent QPs of fixed size): a pair
+farther than ``activation_distance`` is an inactive row, a zero row with the lower bound
+``-inf``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armhand.validation import as_nonnegative, as_positive
+
+if TYPE_CHECKING:
+    from robots.configuration import Configuration
+    from robots.environment import Distance, Environment
+
+__all__ = ["JointLimits", "DistanceLimits", "DistanceRows"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Joint position limits of the configuration's model as step bounds (module docstring).
+
+    Attributes:
+        max_step: the cap ``s`` on every joint's step (rad).
+    """
+
+    max_step: float = 0.3
+
+    def __post_init__(self) -> None:
+        as_positive("max_step", self.max_step)
+
+    def bounds(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
+        """``(lower, upper)`` on ``dq`` (``nv`` each)."""
+        model = configuration.model
+        q = configuration.q
+        s = self.max_step
+        lo = np.clip(np.asarray(model.lowerPositionLimit) - q, -s, s)
+        hi = np.clip(np.asarray(model.upperPositionLimit) - q, -s, s)
+        return lo, hi
+
+
+@dataclass(frozen=True)
+class DistanceRows:
+    """Distance constraints of one step: ``lower <= C dq`` (``upper`` is ``+inf``).
+
+    Attributes:
+        C: ``(m, nv)`` the active pairs' ``J_d`` (zero rows for inactive pairs).
+        lower: ``(m,)`` ``d_min + margin - d`` for active pairs, ``-inf`` for inactive ones.
+        upper: ``(m,)`` all ``+inf``.
+        distances: ``(m,)`` the pairs' signed distances (``+inf`` where not computed).
+        active: ``(m,)`` which rows constrain.
+    """
+
+    C: FloatArray
+    lower: FloatArray
+    upper: FloatArray
+    distances: FloatArray
+    active: NDArray[np.bool_]
+
+
+class DistanceLimits:
+    """Distance constraints ``d + J_d dq >= d_min + margin`` from an environment.
+
+    Args:
+        environment: the table and objects.
+        d_min: the smallest distance allowed between a checked robot geometry and an obstacle.
+        margin: added to ``d_min`` in the linearised rows (module docstring).
+        activation_distance: pairs farther than this do not constrain the step.
+
+    The row order (one per checked pair: ``keys``) is fixed on the first call for each model
+    (physical, virtual).
+    """
+
+    def __init__(
+        self,
+        environment: Environment,
+        d_min: float = 0.005,
+        margin: float = 0.002,
+        activation_distance: float = 0.10,
+    ) -> None:
+        self.environment = environment
+        self.d_min = as_nonnegative("d_min", d_min)
+        self.margin = as_nonnegative("margin", margin)
+        self.activation_distance = as_positive("activation_distance", activation_distance)
+        self._keys: dict[bool, dict[tuple[str, str], int]] = {}
+
+    def keys(self, configuration: Configuration) -> dict[tuple[str, str], int]:
+        """``(geometry, obstacle) -> row`` for the configuration's model."""
+        v = configuration.virtual
+        if v not in self._keys:
+            pairs = self.environment.distances(configuration)
+            self._keys[v] = {(d.geometry, d.obstacle): k for k, d in enumerate(pairs)}
+        return self._keys[v]
+
+    def n_rows(self, configuration: Configuration) -> int:
+        """Number of rows (checked pairs) for the configuration's model."""
+        return len(self.keys(configuration))
+
+    def distances(self, configuration: Configuration) -> list[Distance]:
+        """Every checked pair's distance at ``configuration`` (coal, independent of the rows)."""
+        return self.environment.distances(configuration)
+
+    def rows(self, configuration: Configuration) -> DistanceRows:
+        """The step's rows at ``configuration`` (module docstring)."""
+        keys = self.keys(configuration)
+        m, nv = len(keys), configuration.nv
+        C = np.zeros((m, nv))
+        lower = np.full(m, -np.inf)
+        dist = np.full(m, np.inf)
+        for d in self.environment.distances(configuration, self.activation_distance):
+            k = keys[(d.geometry, d.obstacle)]
+            C[k] = d.jacobian
+            lower[k] = self.d_min + self.margin - d.distance
+            dist[k] = d.distance
+        return DistanceRows(C, lower, np.full(m, np.inf), dist, np.isfinite(lower))
+
+    def satisfied(self, configuration: Configuration, tol: float = 1e-9) -> bool:
+        """True when every checked pair is at least ``d_min - tol`` apart (coal)."""
+        return all(d.distance >= self.d_min - tol for d in self.distances(configuration))
+
+    def min_distances(self, configuration: Configuration) -> dict[str, float]:
+        """Obstacle name -> the smallest distance of any checked robot geometry to it."""
+        out: dict[str, float] = {}
+        for d in self.distances(configuration):
+            out[d.obstacle] = min(out.get(d.obstacle, np.inf), d.distance)
+        return out

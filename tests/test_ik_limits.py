@@ -1,0 +1,102 @@
+"""armhand.ik.limits: step bounds keep q + dq inside every limit (brute force over the box's
+corners and random points), distance rows are the first-order distances (checked by coal after
+small steps) with a fixed row count."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import robots
+from armhand.ik.limits import DistanceLimits, JointLimits
+from armhand.objects import ObjectModel
+from robots.configuration import Configuration
+from robots.environment import Environment, Obstacle, Table
+
+
+@pytest.fixture(scope="module", params=["kuka_barrett", "panda_allegro"])
+def robot(request):
+    return robots.load(request.param)
+
+
+@settings(max_examples=20)
+@given(seed=st.integers(0, 10_000), virtual=st.booleans(), outside=st.booleans())
+def test_step_bounds_keep_q_within_the_limits(robot, seed, virtual, outside):
+    rng = np.random.default_rng(seed)
+    c = Configuration(robot, robot.to_virtual(robot.q_home) if virtual else robot.q_home, virtual)
+    lo, hi = np.asarray(c.model.lowerPositionLimit), np.asarray(c.model.upperPositionLimit)
+    q = rng.uniform(lo, hi)
+    if outside:  # a start a little outside its limits is pulled back, never pushed further
+        q[0] = hi[0] + 0.5
+    c.update(q)
+    limits = JointLimits(max_step=0.2)
+    lower, upper = limits.bounds(c)
+    assert np.all(lower <= upper) and np.all(np.abs(lower) <= 0.2) and np.all(upper <= 0.2)
+    for dq in [lower, upper, rng.uniform(lower, upper)]:
+        x = q + dq
+        inside = (x >= lo - 1e-12) & (x <= hi + 1e-12)
+        if outside:
+            assert x[0] < q[0] and np.all(inside[1:])
+        else:
+            assert np.all(inside)
+    # the bounds are tight: each side is a limit or the cap
+    touching = np.isclose(q + upper, hi) | np.isclose(upper, 0.2)
+    assert np.all(touching[1:] if outside else touching)
+
+
+def _box(name, centre, half):
+    corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)])
+    return ObjectModel(name, centre + half * corners)
+
+
+def test_distance_rows_are_first_order_distances(robot):
+    """Two-sided against a sphere (smooth distances); one-sided against a box, where a flat
+    face parallel to a link's face makes the distance a minimum of smooth functions, which its
+    linearisation at one witness point can only overestimate: d(q + dq) <= d + J_d dq + O(dq^2).
+    """
+    import coal
+
+    c = Configuration(robot, robot.q_home)
+    palm = c.palm_pose[:3, 3]
+    ball_pose = np.eye(4)
+    ball_pose[:3, 3] = palm + [0.0, 0.05, -0.10]
+    env = Environment(
+        Table(height=0.0),
+        [Obstacle.from_object(_box("box", palm + [0, 0, -0.12], 0.04)),
+         Obstacle("ball", coal.Sphere(0.04), ball_pose)],
+    )  # fmt: skip
+    limits = DistanceLimits(env, d_min=0.005, margin=0.0, activation_distance=0.2)
+    rows = limits.rows(c)
+    m = limits.n_rows(c)
+    assert rows.C.shape == (m, c.nv) and m == len(env.distances(c))
+    # inactive rows are -inf and zero; active ones carry d_min - d
+    far = rows.distances > 0.2
+    assert np.all(np.isneginf(rows.lower[~rows.active])) and np.all(rows.C[~rows.active] == 0)
+    assert not np.any(rows.active & far)
+    act = rows.active
+    assert act.sum() > 3
+    np.testing.assert_allclose(rows.lower[act], 0.005 - rows.distances[act])
+    rng = np.random.default_rng(0)
+    keys = limits.keys(c)
+    for scale in (1e-3, 1e-4):
+        dq = rng.normal(size=c.nv) * scale
+        after = {(d.geometry, d.obstacle): d.distance for d in env.distances(
+            Configuration(robot, c.q + dq))}  # fmt: skip
+        for key, k in keys.items():
+            if act[k]:
+                predicted = rows.distances[k] + rows.C[k] @ dq
+                if key[1] == "ball":
+                    assert after[key] == pytest.approx(predicted, abs=50 * scale**2)
+                else:
+                    assert after[key] <= predicted + 50 * scale**2
+    # the row count does not change with the configuration
+    c2 = Configuration(robot, robot.random_configuration(rng))
+    assert limits.rows(c2).C.shape == (m, c.nv)
+    cv = Configuration(robot, robot.to_virtual(robot.q_home), virtual=True)
+    assert limits.rows(cv).C.shape == (m, c.nv + 1)
+    md = limits.min_distances(c)
+    assert set(md) == {"table", "box", "ball"}
+    assert md["box"] == pytest.approx(min(d.distance for d in env.distances(c)
+                                          if d.obstacle == "box"))  # fmt: skip
