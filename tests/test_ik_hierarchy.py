@@ -178,3 +178,22 @@ def test_bad_input_names_the_field():
         h.solve(good, -1, [1.0, 1.0, 1.0])
     with pytest.raises(InputError, match="^n:"):
         Hierarchy(0)
+
+
+@settings(max_examples=15)
+@given(seed=st.integers(0, 10_000), mu=st.sampled_from([0.0, 1e-6, 1e-3]))
+def test_solve_free_is_the_augmented_null_space_closed_form(seed, mu):
+    """Without limits, solve_free (one SVD per level) equals the closed form (4.2) (mu = 0)
+    and the QP path with infinite bounds (any mu)."""
+    rng = np.random.default_rng(seed)
+    n = 12
+    levels = _stack(rng, n, [3, 4, 2, n], rank_deficient=True)
+    free = Hierarchy(n, damping=mu).solve_free(levels)
+    assert free.statuses == ("solved",) * 4
+    if mu == 0.0:
+        x, smallest = _nullspace_closed_form(levels, n)
+        assume(smallest > 1e-3)
+        np.testing.assert_allclose(free.x, x, atol=1e-8)
+    else:
+        qp = Hierarchy(n, damping=mu).solve(levels, -np.inf, np.inf)
+        np.testing.assert_allclose(free.x, qp.x, atol=1e-8)

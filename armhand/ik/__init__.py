@@ -4,11 +4,15 @@
   orientation (4.13)-(4.14), closed-chain contact (Section 4.6.2), posture), pink's shape.
 * :mod:`armhand.ik.targets`: :class:`GraspTarget`, the validated per-finger points and normals.
 * :mod:`armhand.ik.result`: :class:`IKResult`, the one result type, and the status vocabulary.
+* :mod:`armhand.ik.limits`: joint boxes as step bounds, distance rows from an Environment.
+* :mod:`armhand.ik.solve`: :func:`solve_ik`, the one entry (methods by name, :mod:`.problem`'s
+  registry); ``qp`` is :mod:`armhand.ik.thumb_first` (Alg. 4.1 priorities, then the closed chain).
 * :mod:`armhand.ik.hierarchy`: a strict lexicographic stack of least-squares levels under box and
   inequality limits, solved as persistent ProxSuite QPs (:class:`Hierarchy`, :class:`Level`).
 """
 
 from armhand.ik.hierarchy import Hierarchy, HierarchyStep, Level
+from armhand.ik.problem import METHODS, IKProblem, register_method
 from armhand.ik.result import STATUSES, IKResult, PhaseTrace
 from armhand.ik.targets import GraspTarget
 from armhand.ik.tasks import (
@@ -21,6 +25,11 @@ from armhand.ik.tasks import (
 )
 
 __all__ = [
+    "solve_ik",
+    "available_methods",
+    "IKProblem",
+    "METHODS",
+    "register_method",
     "Hierarchy",
     "HierarchyStep",
     "Level",
@@ -35,3 +44,5 @@ __all__ = [
     "ClosedChainContactTask",
     "PostureTask",
 ]
+
+from armhand.ik.solve import available_methods, solve_ik  # noqa: E402  (after the names it needs)

@@ -270,6 +270,44 @@ class Hierarchy:
             x, residuals, tuple(statuses), tuple(iterations), time.perf_counter() - t0
         )
 
+    def solve_free(self, levels: Sequence[Level]) -> HierarchyStep:
+        """The lexicographic solution without limits, in closed form (no QP).
+
+        Per level, with ``A Z = U S V^T`` (full SVD) and ``r = b - A x``, the damped level
+        ``min ||A Z y - r||^2 + mu ||x + Z y||^2`` has the solution
+        ``y = V (S^2 + mu)^-1 (S U^T r - mu V^T Z^T x)`` and the next basis is ``Z V_0`` (the
+        right singular vectors of the zero singular values): one SVD per level serves both.
+        The result equals :meth:`solve` with infinite bounds (every level "solved", 0 QP
+        iterations); the IK uses it first and falls back to :meth:`solve` only when the free
+        step breaks a limit.
+        """
+        t0 = time.perf_counter()
+        n = self.n
+        mu = self.damping
+        x = np.zeros(n)
+        Z = np.eye(n)
+        As = [np.asarray(lv.A, dtype=float) for lv in levels]
+        bs = [np.asarray(lv.b, dtype=float) for lv in levels]
+        for A, b in zip(As, bs):
+            if Z.shape[1] == 0 or A.shape[0] == 0:
+                continue
+            AZ = A @ Z
+            U, sv, Vt = np.linalg.svd(AZ, full_matrices=True)
+            r = b - A @ x
+            k = sv.size
+            rhs = -mu * (Vt @ (Z.T @ x))
+            rhs[:k] += sv * (U[:, :k].T @ r)
+            denom = np.full(Vt.shape[0], mu)
+            denom[:k] += sv**2
+            rank = int(np.sum(sv > self.rank_tolerance * max(float(sv[0]), 1.0))) if k else 0
+            if mu == 0.0:  # undamped: the pseudo-inverse, cut at the rank
+                denom[rank:] = np.inf
+            x = x + Z @ (Vt.T @ (rhs / denom))
+            Z = Z @ Vt[rank:].T
+        residuals = tuple(float(np.linalg.norm(A @ x - b)) for A, b in zip(As, bs))
+        K = len(As)
+        return HierarchyStep(x, residuals, ("solved",) * K, (0,) * K, time.perf_counter() - t0)
+
 
 def _null_space_update(Z: FloatArray, AZ: FloatArray, rtol: float) -> FloatArray:
     """``Z null(A Z)``: an orthonormal basis of the directions that leave ``A x`` unchanged."""

@@ -1,0 +1,180 @@
+"""One IK problem as every method sees it (:class:`IKProblem`), the method registry, and the
+helpers that every method shares: the reach test and the result builder.
+
+A method is a function ``method(problem: IKProblem) -> IKResult`` registered under a name with
+:func:`register_method`; :func:`armhand.ik.solve.solve_ik` validates the input, builds the
+problem and calls the method by name. The thesis' solvers (HIK-ArmHand, IK-TFCC, DLS, EDLM)
+register themselves the same way.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armhand.ik.result import IKResult, PhaseTrace
+from armhand.ik.targets import GraspTarget
+
+if TYPE_CHECKING:
+    from robots.arm_hand import ArmHand
+    from robots.environment import Environment
+
+__all__ = ["IKProblem", "IKMethod", "METHODS", "register_method", "reach_bounds"]
+
+FloatArray = NDArray[np.float64]
+
+IKMethod = Callable[["IKProblem"], IKResult]
+
+#: name -> method; filled by :func:`register_method`
+METHODS: dict[str, IKMethod] = {}
+
+
+def register_method(name: str) -> Callable[[IKMethod], IKMethod]:
+    """Decorator: register ``method`` under ``name`` for :func:`armhand.ik.solve.solve_ik`."""
+
+    def deco(fn: IKMethod) -> IKMethod:
+        METHODS[name] = fn
+        return fn
+
+    return deco
+
+
+@dataclass(frozen=True)
+class IKProblem:
+    """Everything a method needs (already validated by :func:`armhand.ik.solve.solve_ik`).
+
+    Attributes:
+        robot: the arm-hand system.
+        targets: one contact point and push direction per finger, thumb first.
+        q0: the start configuration (physical model).
+        environment: table and objects (``None``: no distance constraints).
+        tol_position: success tolerance on every finger's position error (m).
+        tol_normal: success tolerance on every finger's normal angle (rad).
+        seed: seed of the random restarts (the same seed, the same result).
+        time_budget_s: wall-time budget of the whole solve, restarts included (s).
+        max_iterations: iteration cap of one attempt (all phases together).
+        max_restarts: random restarts allowed after the first attempt (0: none).
+        d_min: smallest allowed robot-obstacle distance (m; with an environment).
+        trace: record each phase's configurations.
+        options: method-specific settings (e.g. the thesis' damping factors).
+        t0: ``time.perf_counter()`` at the start of the solve.
+    """
+
+    robot: ArmHand
+    targets: GraspTarget
+    q0: FloatArray
+    environment: Environment | None = None
+    tol_position: float = 0.005
+    tol_normal: float = float(np.deg2rad(3.0))
+    seed: int = 0
+    time_budget_s: float = 1.0
+    max_iterations: int = 200
+    max_restarts: int = 50
+    d_min: float = 0.005
+    trace: bool = False
+    options: dict[str, Any] | None = None
+    t0: float = 0.0
+
+    @property
+    def deadline(self) -> float:
+        """``time.perf_counter()`` value at which the budget runs out."""
+        return self.t0 + self.time_budget_s
+
+    def out_of_time(self) -> bool:
+        """True once the time budget is spent."""
+        return time.perf_counter() >= self.deadline
+
+    @cached_property
+    def unreachable(self) -> str:
+        """Why some target point is beyond its finger's reach (empty when none is)."""
+        roots, bounds = reach_bounds(self.robot)
+        for i, (p, o, b) in enumerate(zip(self.targets.points, roots, bounds)):
+            dist = float(np.linalg.norm(p - o))
+            if dist > b:
+                name = self.robot.fingers[i].name
+                return (
+                    f"{name}'s target is {dist:.3f} m from the arm's first joint, beyond its "
+                    f"reach of at most {b:.3f} m"
+                )
+        return ""
+
+    def result(
+        self,
+        method: str,
+        q: FloatArray,
+        virtual_angle: float,
+        status: str,
+        iterations: int,
+        restarts: int,
+        trace: tuple[PhaseTrace, ...] = (),
+        message: str = "",
+        require_limits: bool = True,
+    ) -> IKResult:
+        """The :class:`IKResult` at physical ``q``: errors and distances measured here.
+
+        ``success`` is true when every finger is within tolerance and (``require_limits``)
+        ``q`` lies within the joint limits and every checked pair is ``>= d_min`` apart;
+        a ``"converged"`` status that fails this check becomes ``"local_minimum"``.
+        """
+        from robots.configuration import Configuration
+
+        c = Configuration(self.robot, q)
+        pos, ang = self.targets.errors(c.positions, c.normals)
+        ok = bool(np.all(pos <= self.tol_position) and np.all(ang <= self.tol_normal))
+        min_d: dict[str, float] = {}
+        if self.environment is not None:
+            for d in self.environment.distances(c):
+                min_d[d.obstacle] = min(min_d.get(d.obstacle, np.inf), d.distance)
+        if require_limits:
+            ok = ok and self.robot.within_limits(q, 1e-9)
+            ok = ok and all(v >= self.d_min - 1e-9 for v in min_d.values())
+        if status == "converged" and not ok:
+            status = "local_minimum"
+        return IKResult(
+            success=ok and status == "converged",
+            status=status,
+            q=np.asarray(q, dtype=float).copy(),
+            virtual_angle=float(virtual_angle),
+            position_errors_m=pos,
+            normal_errors_rad=ang,
+            iterations=int(iterations),
+            restarts=int(restarts),
+            time_s=time.perf_counter() - self.t0,
+            method=method,
+            min_distances=min_d,
+            trace=trace,
+            message=message,
+        )
+
+
+def reach_bounds(robot: ArmHand) -> tuple[FloatArray, FloatArray]:
+    """Per finger: the fixed origin of its chain's first joint and an upper bound on the
+    distance from it to the contact point over **all** configurations.
+
+    Each joint's origin is fixed in its parent's body, so ``|o_j - o_parent(j)|`` is the
+    constant ``|jointPlacement_j.translation|``; by the triangle inequality the contact point is
+    never farther from the first joint's origin than the sum of these lengths along the chain
+    plus the tip frame's offset from its joint.
+    """
+    import pinocchio as pin
+
+    m = robot.model
+    data = m.createData()
+    pin.forwardKinematics(m, data, pin.neutral(m))
+    roots, bounds = [], []
+    for f in robot.fingers:
+        frame = m.frames[m.getFrameId(f.tip_frame)]
+        total = float(np.linalg.norm(frame.placement.translation))
+        j = int(frame.parentJoint)
+        while m.parents[j] != 0:
+            total += float(np.linalg.norm(m.jointPlacements[j].translation))
+            j = int(m.parents[j])
+        roots.append(np.array(data.oMi[j].translation))
+        bounds.append(total)
+    return np.array(roots), np.array(bounds)

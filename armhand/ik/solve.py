@@ -1,0 +1,108 @@
+"""The one entry point of the arm-hand IK: :func:`solve_ik` (methods by name, see
+:data:`armhand.ik.problem.METHODS`)."""
+
+from __future__ import annotations
+
+import time
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from armhand.errors import InputError
+from armhand.ik.problem import METHODS, IKProblem
+from armhand.ik.result import IKResult
+from armhand.ik.targets import GraspTarget
+from armhand.validation import as_choice, as_nonnegative, as_positive
+
+if TYPE_CHECKING:
+    from robots.arm_hand import ArmHand
+    from robots.environment import Environment
+
+__all__ = ["solve_ik", "available_methods"]
+
+
+def available_methods() -> list[str]:
+    """The registered method names (``qp`` and whatever else has been imported)."""
+    import armhand.ik.thumb_first  # noqa: F401  (registers "qp")
+
+    return sorted(METHODS)
+
+
+def solve_ik(
+    robot: ArmHand,
+    targets: GraspTarget | dict[str, Any],
+    method: str = "qp",
+    q0: ArrayLike | None = None,
+    environment: Environment | None = None,
+    tol_position: float = 0.005,
+    tol_normal: float = float(np.deg2rad(3.0)),
+    seed: int = 0,
+    time_budget_s: float = 1.0,
+    max_iterations: int = 200,
+    max_restarts: int = 50,
+    d_min: float = 0.005,
+    trace: bool = False,
+    options: dict[str, Any] | None = None,
+) -> IKResult:
+    """Find a configuration that puts every fingertip on its point with its normal aligned.
+
+    Args:
+        robot: the arm-hand system (:func:`robots.load`).
+        targets: a :class:`GraspTarget` (or its dict form ``{"points", "normals"}``): one contact
+            point (m, base frame) and push direction (unit, the inward object normal) per
+            finger, thumb first.
+        method: a registered method (:func:`available_methods`); ``"qp"``, the default, is the
+            Thumb-First / closed-chain hierarchy of QPs (:mod:`armhand.ik.thumb_first`).
+        q0: start configuration (physical model; default ``robot.q_home``, the thesis' fixed
+            start of Fig. 4.4(a) for KUKA-Barrett).
+        environment: table and objects as distance constraints (``None``: none).
+        tol_position: success tolerance per finger (m; the thesis' 5 mm).
+        tol_normal: success tolerance on each normal's angle (rad; the thesis' 0.0524 = 3 deg).
+        seed: seed of the random restarts (fixed default: deterministic results).
+        time_budget_s: wall-time budget, restarts included (s).
+        max_iterations: iteration cap of one attempt.
+        max_restarts: random restarts after the first attempt (0: the start ``q0`` only).
+        d_min: smallest allowed distance between a checked robot geometry and an obstacle (m;
+            the fingertip pads are not checked against objects, see
+            :class:`robots.environment.Environment`).
+        trace: record the phases' configurations in :attr:`IKResult.trace`.
+        options: method-specific settings (``qp``: :class:`armhand.ik.thumb_first.QPSettings`).
+
+    Returns:
+        An :class:`IKResult` (``success``, ``status``, ``q`` in the thesis' joint order, ...).
+
+    Raises:
+        InputError: a bad input, naming the field (the wrong number of fingers, NaN, a zero or
+            non-unit normal, an unknown method, a ``q0`` of the wrong shape, ...).
+    """
+    t0 = time.perf_counter()
+    names = available_methods()
+    name = as_choice("method", method, names)
+    if isinstance(targets, GraspTarget):
+        target = targets
+    else:
+        target = GraspTarget.from_dict(targets)
+    target.check_robot(robot)
+    start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
+    if int(max_iterations) < 1:
+        raise InputError("max_iterations", f"must be >= 1, got {max_iterations}")
+    if int(max_restarts) < 0:
+        raise InputError("max_restarts", f"must be >= 0, got {max_restarts}")
+    problem = IKProblem(
+        robot=robot,
+        targets=target,
+        q0=start,
+        environment=environment,
+        tol_position=as_positive("tol_position", tol_position),
+        tol_normal=as_positive("tol_normal", tol_normal),
+        seed=int(seed),
+        time_budget_s=as_positive("time_budget_s", time_budget_s),
+        max_iterations=int(max_iterations),
+        max_restarts=int(max_restarts),
+        d_min=as_nonnegative("d_min", d_min),
+        trace=bool(trace),
+        options=options,
+        t0=t0,
+    )
+    return METHODS[name](problem)

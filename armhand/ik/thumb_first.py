@@ -1,0 +1,376 @@
+r"""The ``qp`` method: the Thumb-First strategy and the arm-thumb closed chain as strict
+lexicographic hierarchies of QPs (:class:`armhand.ik.hierarchy.Hierarchy`), one per iteration.
+
+Each iteration linearises the tasks at ``q`` (:mod:`armhand.ik.tasks`), solves the stack for
+the step ``dq`` under the limits (:mod:`armhand.ik.limits`: joint boxes with a step cap, and the
+distance rows ``d + J_d dq >= d_min + margin``) and moves to ``q + dq``: a Gauss-Newton step on
+the lexicographic problem, where level ``k`` minimises its own linearised error while every
+higher level stays at its optimum.
+
+**Phase 1, Thumb-First** (Alg. 4.1 with HIK-ArmHand's priorities, Table 4.1), physical model:
+
+    1. thumb position (4.16)      2. thumb normal (4.16)-(4.17), two rows
+    3. palm orientation, estimated from the contacts (4.13)-(4.14)
+    4. posture (stay near the phase's start)
+
+until the thumb is within ``phase1_fraction`` of the tolerances (or a cap).
+
+**Phase 2, closed chain** (Section 4.6; Fig. 4.2), virtual model (the revolute joint about the
+thumb's contact normal unlocked, starting at 0):
+
+    1. the thumb contact's full pose held (:class:`ClosedChainContactTask`; the virtual joint
+       free, so the thumb tip may turn about the normal: its functional redundancy)
+    2. the other fingers' positions and normals, one level (normal rows weighted by
+       ``tol_position / tol_normal``, so each error counts in units of its tolerance)
+    3. posture
+
+The held pose is the one reached in phase 1, its point moved onto the thumb's target and its
+normal turned onto the target normal by the smallest rotation (so that a thumb within
+tolerance is also driven to its exact target). Everything below level 1 moves the arm-thumb
+closed chain and the other fingers only along motions that keep the thumb contact where it is:
+IK-TFCC's "palm as the end effector of the closed chain" with the palm's motion (4.25)-(4.30)
+left implicit, since the other fingers' own tasks act on the chain directly.
+
+An attempt ends ``converged`` (every finger within tolerance, every joint within its limits,
+every distance >= ``d_min`` by coal), ``local_minimum`` (the worst normalised error
+``max_i max(e_p,i / tol_p, e_n,i / tol_n)`` has not dropped by 1 % in ``stall_iterations``
+iterations), ``max_iterations`` or ``max_time``; the solve restarts from random
+configurations within the limits (a generator seeded by ``seed``) while attempts and time are
+left.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armhand.errors import InputError
+from armhand.frames import rotation_about
+from armhand.ik.hierarchy import Hierarchy, Level
+from armhand.ik.limits import DistanceLimits, JointLimits
+from armhand.ik.problem import IKProblem, register_method
+from armhand.ik.result import IKResult, PhaseTrace
+from armhand.ik.tasks import (
+    ClosedChainContactTask,
+    ContactNormalTask,
+    FingertipPositionTask,
+    PalmOrientationTask,
+    PostureTask,
+    Task,
+    normal_angle,
+)
+
+if TYPE_CHECKING:
+    from robots.configuration import Configuration
+
+__all__ = ["QPSettings", "solve_qp", "Attempt"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class QPSettings:
+    """Settings of the ``qp`` method (``IKProblem.options`` entries override them by name).
+
+    Attributes:
+        max_step: cap on each joint's step per iteration (rad), the trust region.
+        phase1_fraction: phase 1 ends once the thumb is within this fraction of the tolerances.
+        phase1_max_iterations: cap on phase 1's iterations (of ``max_iterations``).
+        stall_iterations: an attempt stalls after this many iterations without 1 % progress.
+        hold_fraction: in phase 2 the thumb is kept within this fraction of its tolerances:
+            a step that moves it farther is followed by closed-chain-only corrections.
+        hold_corrections: cap on those corrections per step.
+        posture_weight: row weight of the posture level (it only uses what is left).
+        margin: added to ``d_min`` in the linearised distance rows (m).
+        activation_distance: pairs farther apart do not constrain a step (m).
+        damping: the hierarchy's Tikhonov weight on the step (each level's damped least
+            squares: singular values well below ``sqrt(damping)`` are damped).
+        qp_eps: ProxSuite's absolute tolerance where a step needs the QPs.
+    """
+
+    max_step: float = 0.3
+    phase1_fraction: float = 0.5
+    phase1_max_iterations: int = 40
+    stall_iterations: int = 8
+    hold_fraction: float = 0.5
+    hold_corrections: int = 4
+    posture_weight: float = 0.1
+    margin: float = 0.002
+    activation_distance: float = 0.05
+    damping: float = 1e-4
+    qp_eps: float = 1e-7
+
+
+@dataclass
+class Attempt:
+    """What one attempt reached."""
+
+    q: FloatArray
+    virtual_angle: float
+    status: str
+    iterations: int
+    score: float
+    trace: list[PhaseTrace]
+
+
+def _score(problem: IKProblem, c: Configuration, fingers: range | list[int]) -> float:
+    """``max_i max(e_p,i / tol_p, e_n,i / tol_n)`` over ``fingers`` (<= 1: within tolerance)."""
+    t = problem.targets
+    P, N = c.positions, c.normals
+    worst = 0.0
+    for i in fingers:
+        worst = max(
+            worst,
+            float(np.linalg.norm(P[i] - t.points[i])) / problem.tol_position,
+            normal_angle(N[i], t.normals[i]) / problem.tol_normal,
+        )
+    return worst
+
+
+class _Stepper:
+    """Runs one phase: the hierarchy of ``tasks`` under the limits, iterated."""
+
+    def __init__(
+        self,
+        problem: IKProblem,
+        settings: QPSettings,
+        n: int,
+        distances: DistanceLimits | None,
+    ) -> None:
+        self.problem = problem
+        self.settings = settings
+        self.hierarchy = Hierarchy(
+            n, damping=settings.damping, eps_abs=settings.qp_eps, max_qp_iterations=200
+        )
+        self.qp_steps = 0
+        self.joints = JointLimits(settings.max_step)
+        self.distances = distances
+
+    def step(self, c: Configuration, tasks: list[list[Task]]) -> bool:
+        """One iteration in place on ``c``; False when the stack yielded no usable step.
+
+        The free lexicographic step (closed form, :meth:`Hierarchy.solve_free`) is scaled into
+        the step cap (a damped Gauss-Newton step along the same direction); when it then keeps
+        every joint within its limits and every distance row, it is taken; otherwise the stack
+        is solved as QPs under the limits (:meth:`Hierarchy.solve`).
+        """
+        levels = []
+        for group in tasks:
+            parts = [t.level(c) for t in group]
+            if len(parts) == 1:
+                levels.append(parts[0])
+            else:
+                levels.append(
+                    Level(np.vstack([p.A for p in parts]), np.concatenate([p.b for p in parts]))
+                )
+        q = c.q
+        cap = self.settings.max_step
+        x = self.hierarchy.solve_free(levels).x
+        biggest = float(np.max(np.abs(x), initial=0.0))
+        if biggest > cap:
+            x = x * (cap / biggest)
+        lo = np.asarray(c.model.lowerPositionLimit) - q
+        hi = np.asarray(c.model.upperPositionLimit) - q
+        rows = None if self.distances is None else self.distances.rows(c)
+        free_ok = bool(np.all(x >= np.minimum(lo, 0.0)) and np.all(x <= np.maximum(hi, 0.0)))
+        if free_ok and rows is not None:
+            free_ok = bool(np.all(rows.C @ x >= rows.lower - 1e-12))
+        if not free_ok:
+            self.qp_steps += 1
+            lower, upper = self.joints.bounds(c)
+            if rows is not None:
+                step = self.hierarchy.solve(levels, lower, upper, rows.C, rows.lower, rows.upper)
+            else:
+                step = self.hierarchy.solve(levels, lower, upper)
+            x = step.x
+        if not np.any(x):
+            return False
+        # the QPs meet their bounds to their tolerance (~1e-7 rad): land exactly inside
+        c.update(np.clip(q + x, np.minimum(q, q + lo), np.maximum(q, q + hi)))
+        return True
+
+    def distances_ok(self, c: Configuration) -> bool:
+        return self.distances is None or self.distances.satisfied(c)
+
+
+def _run_phase(
+    problem: IKProblem,
+    stepper: _Stepper,
+    c: Configuration,
+    tasks: list[list[Task]],
+    fingers: range | list[int],
+    target: float,
+    cap: int,
+    name: str,
+    attempt: int,
+    hold: list[Task] | None = None,
+) -> tuple[str, int, PhaseTrace | None]:
+    """Iterate one phase until ``_score(fingers) <= target`` and the distances hold; with
+    ``hold``, each step is followed by steps of ``hold`` alone until the thumb is back within
+    ``hold_fraction`` of its tolerances (at most ``hold_corrections``)."""
+    s = stepper.settings
+    trace_q = [c.physical_q] if problem.trace else []
+    trace_v = [c.virtual_angle] if problem.trace else []
+    best, best_at = np.inf, 0
+    status = "max_iterations"
+    k = 0
+    while True:
+        score = _score(problem, c, fingers)
+        if score <= target and stepper.distances_ok(c):
+            status = "converged"
+            break
+        if score < 0.99 * best:
+            best, best_at = score, k
+        elif k - best_at >= s.stall_iterations:
+            status = "local_minimum"
+            break
+        if k >= cap:
+            status = "max_iterations"
+            break
+        if problem.out_of_time():
+            status = "max_time"
+            break
+        if not stepper.step(c, tasks):
+            status = "local_minimum"
+            break
+        k += 1
+        if hold is not None:  # project back onto the held contact (Newton on level 1 alone)
+            for _ in range(s.hold_corrections):
+                if _score(problem, c, [0]) <= s.hold_fraction or not stepper.step(c, [hold]):
+                    break
+                k += 1
+        if problem.trace:
+            trace_q.append(c.physical_q)
+            trace_v.append(c.virtual_angle)
+    tr = PhaseTrace(name, np.array(trace_q), np.array(trace_v), attempt) if problem.trace else None
+    return status, k, tr
+
+
+def _contact_target(c: Configuration, point: FloatArray, normal: FloatArray) -> FloatArray:
+    """The contact frame's pose with its point moved onto ``point`` and its normal turned onto
+    ``normal`` by the smallest rotation (the phase-2 hold)."""
+    T = c.frame_pose(c.robot.contact_frame)
+    n = c.normals[0]
+    axis = np.cross(n, normal)
+    angle = normal_angle(n, normal)
+    R = rotation_about(axis, angle) if np.linalg.norm(axis) > 1e-12 else np.eye(3)
+    out = T.copy()
+    out[:3, :3] = R @ T[:3, :3]
+    out[:3, 3] = point
+    return out
+
+
+def run_attempt(
+    problem: IKProblem,
+    settings: QPSettings,
+    q_start: FloatArray,
+    attempt: int,
+    steppers: tuple[_Stepper, _Stepper],
+) -> Attempt:
+    """Phase 1 then phase 2 from ``q_start`` (module docstring)."""
+    from robots.configuration import Configuration
+
+    robot, t = problem.robot, problem.targets
+    F = len(robot.fingers)
+    c = Configuration(robot, q_start)
+    w_n = problem.tol_position / problem.tol_normal  # errors in units of their tolerances
+    palm: list[Task] = []
+    try:
+        palm = [PalmOrientationTask.from_contacts(t.points, c)]
+    except InputError:  # collinear contacts: no palm plane to aim at
+        palm = []
+    phase1: list[list[Task]] = [
+        [FingertipPositionTask(0, t.points[0])],
+        [ContactNormalTask(0, t.normals[0], weight=w_n)],
+    ]
+    if palm:
+        phase1.append(palm)
+    phase1.append([PostureTask(q_start, weight=settings.posture_weight)])
+    traces: list[PhaseTrace] = []
+    cap1 = min(settings.phase1_max_iterations, problem.max_iterations)
+    st1, k1, tr1 = _run_phase(
+        problem, steppers[0], c, phase1, [0], settings.phase1_fraction, cap1, "thumb_first",
+        attempt,
+    )  # fmt: skip
+    if tr1 is not None:
+        traces.append(tr1)
+    if st1 == "max_time":
+        return Attempt(c.q, 0.0, st1, k1, _score(problem, c, range(F)), traces)
+    q1 = c.q
+    cv = Configuration(robot, robot.to_virtual(q1, 0.0), virtual=True)
+    others = list(range(1, F))
+    phase2: list[list[Task]] = [
+        [ClosedChainContactTask(_contact_target(cv, t.points[0], t.normals[0]))],
+        [FingertipPositionTask(i, t.points[i]) for i in others]
+        + [ContactNormalTask(i, t.normals[i], weight=w_n) for i in others],
+        [PostureTask(q1, weight=settings.posture_weight)],
+    ]
+    cap2 = max(problem.max_iterations - k1, 0)
+    st2, k2, tr2 = _run_phase(
+        problem, steppers[1], cv, phase2, range(F), 1.0, cap2, "closed_chain", attempt,
+        hold=phase2[0],
+    )  # fmt: skip
+    if tr2 is not None:
+        traces.append(tr2)
+    return Attempt(
+        cv.physical_q, cv.virtual_angle, st2, k1 + k2, _score(problem, cv, range(F)), traces
+    )
+
+
+def _settings(problem: IKProblem) -> QPSettings:
+    opts = dict(problem.options or {})
+    known = set(QPSettings.__dataclass_fields__)
+    unknown = sorted(set(opts) - known)
+    if unknown:
+        raise InputError("options", f"unknown qp option(s) {unknown}; expected {sorted(known)}")
+    return QPSettings(**opts)
+
+
+@register_method("qp")
+def solve_qp(problem: IKProblem) -> IKResult:
+    """The ``qp`` method (module docstring): attempts from ``q0``, then seeded random restarts."""
+    settings = _settings(problem)
+    robot = problem.robot
+    if problem.unreachable:
+        return problem.result("qp", problem.q0, 0.0, "infeasible", 0, 0, (),
+                              problem.unreachable)  # fmt: skip
+    distances = (
+        None
+        if problem.environment is None
+        else DistanceLimits(
+            problem.environment, problem.d_min, settings.margin, settings.activation_distance
+        )
+    )
+    steppers = (
+        _Stepper(problem, settings, robot.model.nv, distances),
+        _Stepper(problem, settings, robot.virtual_model.nv, distances),
+    )
+    rng = np.random.default_rng(problem.seed)
+    best: Attempt | None = None
+    iterations = 0
+    traces: list[PhaseTrace] = []
+    restarts = 0
+    q_start = problem.q0
+    while True:
+        a = run_attempt(problem, settings, q_start, restarts, steppers)
+        iterations += a.iterations
+        traces += a.trace
+        if best is None or a.score < best.score or a.status == "converged":
+            best = a
+        if a.status == "converged" or a.status == "max_time":
+            break
+        if restarts >= problem.max_restarts or problem.out_of_time():
+            if problem.out_of_time():
+                best.status = "max_time"
+            break
+        restarts += 1
+        q_start = robot.random_configuration(rng)
+    status = best.status if best.status == "converged" else a.status
+    if best.status != "converged" and problem.out_of_time():
+        status = "max_time"
+    return problem.result(
+        "qp", best.q, best.virtual_angle, status, iterations, restarts, tuple(traces)
+    )
