@@ -1,9 +1,48 @@
 """Inverse kinematics of arm-hand systems for fingertip grasps (Chapter 4; issue 11, in progress).
 
+* :mod:`armhand.ik.tasks`: the tasks (fingertip position, contact normal (4.16)-(4.17), palm
+  orientation (4.13)-(4.14), closed-chain contact (Section 4.6.2), posture), pink's shape.
+* :mod:`armhand.ik.targets`: :class:`GraspTarget`, the validated per-finger points and normals.
+* :mod:`armhand.ik.result`: :class:`IKResult`, the one result type, and the status vocabulary.
+* :mod:`armhand.ik.limits`: joint boxes as step bounds, distance rows from an Environment.
+* :mod:`armhand.ik.solve`: :func:`solve_ik`, the one entry (methods by name, :mod:`.problem`'s
+  registry); ``qp`` is :mod:`armhand.ik.thumb_first` (Alg. 4.1 priorities, then the closed chain).
 * :mod:`armhand.ik.hierarchy`: a strict lexicographic stack of least-squares levels under box and
   inequality limits, solved as persistent ProxSuite QPs (:class:`Hierarchy`, :class:`Level`).
 """
 
 from armhand.ik.hierarchy import Hierarchy, HierarchyStep, Level
+from armhand.ik.problem import METHODS, IKProblem, register_method
+from armhand.ik.result import STATUSES, IKResult, PhaseTrace
+from armhand.ik.targets import GraspTarget
+from armhand.ik.tasks import (
+    ClosedChainContactTask,
+    ContactNormalTask,
+    FingertipPositionTask,
+    PalmOrientationTask,
+    PostureTask,
+    Task,
+)
 
-__all__ = ["Hierarchy", "HierarchyStep", "Level"]
+__all__ = [
+    "solve_ik",
+    "available_methods",
+    "IKProblem",
+    "METHODS",
+    "register_method",
+    "Hierarchy",
+    "HierarchyStep",
+    "Level",
+    "IKResult",
+    "PhaseTrace",
+    "STATUSES",
+    "GraspTarget",
+    "Task",
+    "FingertipPositionTask",
+    "ContactNormalTask",
+    "PalmOrientationTask",
+    "ClosedChainContactTask",
+    "PostureTask",
+]
+
+from armhand.ik.solve import available_methods, solve_ik  # noqa: E402  (after the names it needs)
