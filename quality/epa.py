@@ -37,7 +37,9 @@ certified and the degeneracy is broken.
 
 Status codes returned by :func:`run_epa`: ``0`` converged, ``1`` iteration cap, ``2`` stalled
 (no support point beyond the nearest facet), ``3`` a direction with ``h(u) <= atol`` (not force
-closure), ``4`` inconsistent complex (retry, then fall back), ``5`` capacity exceeded (fall back).
+closure), ``4`` inconsistent complex (retry, then fall back), ``5`` capacity exceeded
+(``max_facets`` facets or ``MAX_POINTS`` points; the facet arrays and the sub-ridge table start
+small and double as the hull grows).
 """
 
 from __future__ import annotations
@@ -46,7 +48,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-__all__ = ["run_epa", "support_point", "EPA_STATUS", "INCONSISTENT"]
+__all__ = ["run_epa", "support_point", "EPA_STATUS", "INCONSISTENT", "MAX_POINTS"]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -61,6 +63,30 @@ EPA_STATUS = (
     "capacity",
 )
 CONVERGED, MAX_ITER, STALLED, NOT_FORCE_CLOSURE, INCONSISTENT, CAPACITY = range(6)
+
+#: Most points of one run: the sub-ridge keys pack four 15-bit vertex indices.
+MAX_POINTS = 32768
+
+#: Initial facet capacity and sub-ridge table size of a run; both double as the hull grows
+#: (up to the caller's ``max_facets`` and ``16 max_facets``).
+_FIRST_CAPACITY = 1 << 14
+_FIRST_TABLE = 1 << 12
+
+
+@njit(cache=True)
+def _grow(a: NDArray, n: int) -> NDArray:  # type: ignore[type-arg]
+    """A copy of the 1-D array ``a`` with room for ``n`` entries (the first ``len(a)`` kept)."""
+    out = np.empty(n, a.dtype)
+    out[: a.shape[0]] = a
+    return out
+
+
+@njit(cache=True)
+def _grow2(a: NDArray, n: int) -> NDArray:  # type: ignore[type-arg]
+    """A copy of the 2-D array ``a`` with room for ``n`` rows (the first ``len(a)`` kept)."""
+    out = np.empty((n, a.shape[1]), a.dtype)
+    out[: a.shape[0]] = a
+    return out
 
 
 @njit(cache=True)
@@ -109,6 +135,14 @@ def support_point(
                 w += Gf[r, base + 3] * f3
             s[r] = s[r] + w if linf else w
     return h
+
+
+@njit(cache=True)
+def _xnorm(nu: FloatArray, arm: float) -> float:
+    """``|D nu|`` for ``D = diag(1, 1, 1, 1/arm, 1/arm, 1/arm)``: see :func:`run_epa`."""
+    a = nu[0] * nu[0] + nu[1] * nu[1] + nu[2] * nu[2]
+    b = nu[3] * nu[3] + nu[4] * nu[4] + nu[5] * nu[5]
+    return np.sqrt(a + b / (arm * arm))
 
 
 @njit(cache=True)
@@ -244,7 +278,7 @@ def _subridge_key(F: IntArray, nf: int, mm: int, quad: IntArray) -> int:
     """Key of the sub-ridge of new facet ``nf`` without ridge vertex ``F[nf, mm]``.
 
     The four remaining ridge vertices (the new point, shared by all new facets, is left out),
-    sorted, packed as 11-bit fields.
+    sorted, packed as 15-bit fields (``MAX_POINTS``).
     """
     cc = 0
     for j in range(5):
@@ -258,7 +292,7 @@ def _subridge_key(F: IntArray, nf: int, mm: int, quad: IntArray) -> int:
             quad[z + 1] = quad[z]
             z -= 1
         quad[z + 1] = y
-    return ((quad[0] * 2048 + quad[1]) * 2048 + quad[2]) * 2048 + quad[3]
+    return ((quad[0] * 32768 + quad[1]) * 32768 + quad[2]) * 32768 + quad[3]
 
 
 @njit(cache=True)
@@ -343,7 +377,8 @@ def _insert(
 
     Returns:
         ``(status, top, n_free, change in the number of facets)``; status ``-1`` ok, else
-        ``INCONSISTENT`` or ``CAPACITY``.
+        ``INCONSISTENT`` or ``CAPACITY`` (the facet arrays or the sub-ridge table are too
+        small; the complex is then unchanged, so the step can be retried after growing them).
     """
     piv_tol, res_tol, cvx_tol = tols[0], tols[1], tols[2]
     max_facets = F.shape[0]
@@ -375,13 +410,23 @@ def _insert(
                 else:
                     state[g] = 2
             if state[g] == 2:
+                if nh == hor_f.shape[0]:
+                    for q in range(nt):
+                        state[touched[q]] = 0
+                    return CAPACITY, top, n_free, 0
                 hor_f[nh] = f
                 hor_r[nh] = r
                 hor_g[nh] = g
                 nh += 1
     # slots for the new facets: freed in earlier steps, or fresh (never this step's visible
-    # facets, whose vertices and links are still read below)
-    if n_free + (max_facets - top) < nh:
+    # facets, whose vertices and links are still read below); when they or the sub-ridge table
+    # do not suffice, nothing has changed yet: the caller grows the arrays and calls again
+    size = 64
+    while size < 10 * nh:
+        size *= 2
+    if n_free + (max_facets - top) < nh or size > HK.shape[0]:
+        for q in range(nt):
+            state[touched[q]] = 0
         return CAPACITY, top, n_free, 0
     new_ids = np.empty(nh, dtype=np.int64)
     for q in range(nh):
@@ -391,9 +436,6 @@ def _insert(
         else:
             new_ids[q] = top
             top += 1
-    size = 64
-    while size < 10 * nh:
-        size *= 2
     mask = size - 1
     HU[:size] = False
     n_open = 0
@@ -424,7 +466,7 @@ def _insert(
                 return INCONSISTENT, top, n_free, 0
         NU[nf] = nu
         BPL[nf] = off
-        BMIN[nf] = bmin
+        BMIN[nf] = bmin / _xnorm(nu, tols[3])  # the distance in wrench space
         state[nf] = 0
         # local convexity across the horizon ridge (the point is below g's plane: g is hidden)
         if _height(NU, BPL, nf, pts, far) > cvx_tol:
@@ -473,17 +515,26 @@ def run_epa(
     Gf: FloatArray, n_contacts: int, k: int, mu: float, gamma: float, linf: bool,
     S: FloatArray, seed_pull: float, pull: float, rng_seed: int,
     upper0: float, u0: FloatArray, rtol: float, atol: float, max_iter: int, max_facets: int,
+    arm: float,
 ) -> tuple[int, float, float, int, int, int, FloatArray]:  # fmt: skip
     """Expand an inner polytope of ``W`` from the support points ``S`` of the seed directions.
 
+    The hull lives in coordinates ``y = D x`` with ``D = diag(1, 1, 1, 1/arm, 1/arm, 1/arm)``
+    (torques divided by the torque arm), where force and torque are of one magnitude whatever
+    the grasp's size, so the relative tolerances hold at any scale. ``Gf`` and ``S`` are given
+    in those coordinates. Distances are those of wrench space: a facet ``nu . y = b`` is
+    ``(D nu) . x = b``, at distance ``b / |D nu|`` (:func:`_xnorm`); the support value in the
+    wrench direction ``u = D nu / |D nu|`` is ``h_y(nu) / |D nu|``. Bounds, the direction
+    returned and the stopping test are all in wrench space.
+
     Args:
-        Gf: ``(6, N k)`` stacked grasp matrices.
+        Gf: ``(6, N k)`` stacked grasp matrices, torque rows divided by ``arm``.
         n_contacts: number of contacts ``N``.
         k: force coordinates per contact (3 hard, 4 soft).
         mu: Coulomb friction coefficient.
         gamma: torsional coefficient (soft contacts).
         linf: L-inf metric (Minkowski sum) if true, else L1 (hull of the union).
-        S: ``(n0, 6)`` seed support points.
+        S: ``(n0, 6)`` seed support points (torques divided by ``arm``).
         seed_pull: largest fraction of the way each seed is pulled towards a random point of
             ``conv(S)``.
         pull: the same for every added support point.
@@ -493,7 +544,8 @@ def run_epa(
         rtol: relative gap at which to stop.
         atol: absolute gap at which to stop.
         max_iter: expansion cap.
-        max_facets: facet capacity.
+        max_facets: facet capacity (the arrays start smaller and double as needed).
+        arm: the torque arm (m) dividing the torque coordinates.
 
     Returns:
         ``(status, lower, upper, iterations, points, facets, best_u)``.
@@ -502,7 +554,7 @@ def run_epa(
     n0 = S.shape[0]
     max_pts = n0 + max_iter + 1
     best_u = u0.copy()
-    if n0 < 7 or max_pts > 2048 or max_facets > 1 << 22:  # keys hold 11-bit vertex indices
+    if n0 < 7 or max_pts > MAX_POINTS:  # sub-ridge keys hold 15-bit vertex indices
         return CAPACITY, 0.0, upper0, 0, n0, 0, best_u
     pts = np.empty((max_pts, 6))
     for i in range(n0):
@@ -513,34 +565,33 @@ def run_epa(
     for i in range(n0):
         for j in range(6):
             scale = max(scale, abs(pts[i, j] - pts[0, j]))
-    tols = np.array([1e-14 * scale, 1e-12 * scale, 1e-11 * scale])  # pivot, pencil, convexity
+    # pivot, pencil and convexity tolerances; the torque arm of the coordinates
+    tols = np.array([1e-14 * scale, 1e-12 * scale, 1e-11 * scale, arm])
     order = np.arange(n0)
     if not _initial_simplex(pts, n0, order, 1e-9 * scale):
         return INCONSISTENT, 0.0, upper0, 0, n0, 0, best_u
     # facets: vertices, neighbours, unit normal, plane offset, certified offset (inf: dead),
     # this step's visibility state (0 unknown, 1 visible, 2 hidden), the new point's height
-    F = np.empty((max_facets, 6), dtype=np.int64)
-    NB = np.empty((max_facets, 6), dtype=np.int64)
-    NU = np.empty((max_facets, 6))
-    BPL = np.empty(max_facets)
-    BMIN = np.empty(max_facets)
-    state = np.empty(max_facets, dtype=np.int8)
-    HGT = np.empty(max_facets)
+    cap = min(max_facets, _FIRST_CAPACITY)
+    F = np.empty((cap, 6), dtype=np.int64)
+    NB = np.empty((cap, 6), dtype=np.int64)
+    NU = np.empty((cap, 6))
+    BPL = np.empty(cap)
+    BMIN = np.empty(cap)
+    state = np.empty(cap, dtype=np.int8)
+    HGT = np.empty(cap)
     work = np.empty(12)
     A = np.empty((6, 7))
     quad = np.empty(4, dtype=np.int64)
-    tbl = 64
-    while tbl < 10 * max_facets:
-        tbl *= 2
-    HK = np.empty(tbl, dtype=np.int64)  # sub-ridge table: key,
-    HV = np.empty(tbl, dtype=np.int64)  # entry 5 q + mm waiting for its partner (-1: paired),
-    HU = np.empty(tbl, dtype=np.bool_)  # slot in use in this step
-    free = np.empty(max_facets, dtype=np.int64)
-    vis = np.empty(max_facets, dtype=np.int64)
-    touched = np.empty(max_facets, dtype=np.int64)
-    hor_f = np.empty(max_facets, dtype=np.int64)
-    hor_r = np.empty(max_facets, dtype=np.int64)
-    hor_g = np.empty(max_facets, dtype=np.int64)
+    HK = np.empty(_FIRST_TABLE, dtype=np.int64)  # sub-ridge table: key,
+    HV = np.empty(_FIRST_TABLE, dtype=np.int64)  # entry 5 q + mm waiting for its partner (-1:
+    HU = np.empty(_FIRST_TABLE, dtype=np.bool_)  # paired), slot in use in this step
+    free = np.empty(cap, dtype=np.int64)
+    vis = np.empty(cap, dtype=np.int64)
+    touched = np.empty(cap, dtype=np.int64)
+    hor_f = np.empty(cap, dtype=np.int64)
+    hor_r = np.empty(cap, dtype=np.int64)
+    hor_g = np.empty(cap, dtype=np.int64)
     # the simplex of the first seven: facet f omits vertex order[f]; the facet across the
     # ridge opposite vertex order[r] omits that vertex too, so it is facet r
     c = np.zeros(6)
@@ -559,7 +610,7 @@ def run_epa(
             return INCONSISTENT, 0.0, upper0, 0, n0, 0, best_u
         NU[f] = work[:6]
         BPL[f] = off
-        BMIN[f] = bmin
+        BMIN[f] = bmin / _xnorm(NU[f], arm)
         state[f] = 0
     top = 7
     n_free = 0
@@ -577,10 +628,40 @@ def run_epa(
         if jf < 0:
             continue
         HGT[jf] = hmax
-        code, top, n_free, dn = _insert(
-            ip, jf, pts, c, F, NB, NU, BPL, BMIN, state, HGT, vis, touched, hor_f, hor_r,
-            hor_g, free, HK, HV, HU, work, A, quad, top, n_free, tols,
-        )  # fmt: skip
+        while True:
+            code, top, n_free, dn = _insert(
+                ip, jf, pts, c, F, NB, NU, BPL, BMIN, state, HGT, vis, touched, hor_f, hor_r,
+                hor_g, free, HK, HV, HU, work, A, quad, top, n_free, tols,
+            )  # fmt: skip
+            if code != CAPACITY or (F.shape[0] >= max_facets and HK.shape[0] >= 16 * max_facets):
+                break
+            if F.shape[0] < max_facets:  # grow (the step left the complex unchanged)
+                n = min(2 * F.shape[0], max_facets)
+                F, NB, NU, BPL, BMIN = (
+                    _grow2(F, n),
+                    _grow2(NB, n),
+                    _grow2(NU, n),
+                    _grow(BPL, n),
+                    _grow(BMIN, n),
+                )
+                state, HGT, free, vis = (
+                    _grow(state, n),
+                    _grow(HGT, n),
+                    _grow(free, n),
+                    _grow(vis, n),
+                )
+                touched, hor_f, hor_r, hor_g = (
+                    _grow(touched, n),
+                    _grow(hor_f, n),
+                    _grow(hor_r, n),
+                    _grow(hor_g, n),
+                )
+            if HK.shape[0] < 16 * max_facets:
+                HK, HV, HU = (
+                    _grow(HK, 2 * HK.shape[0]),
+                    _grow(HV, 2 * HK.shape[0]),
+                    _grow(HU, 2 * HK.shape[0]),
+                )
         if code >= 0:
             return code, 0.0, upper0, 0, n0, n_alive, best_u
         n_alive += dn
@@ -595,9 +676,11 @@ def run_epa(
         for j in range(6):
             u[j] = NU[jf, j]
         hv = support_point(Gf, n_contacts, k, mu, gamma, linf, u, s)
-        if hv < upper:
-            upper = hv
-            best_u[:] = u
+        xn = _xnorm(u, arm)  # h(D u / |D u|) = hv / xn in wrench space
+        if hv / xn < upper:
+            upper = hv / xn
+            for j in range(6):
+                best_u[j] = u[j] / xn if j < 3 else u[j] / (arm * xn)
             if upper <= atol:
                 return NOT_FORCE_CLOSURE, 0.0, upper, it, n_pts, n_alive, best_u
         ip = n_pts
@@ -605,15 +688,45 @@ def run_epa(
             pts[ip, j] = s[j]
         _pull(pts, ip, S, pull)  # (stays inside W)
         HGT[jf] = _height(NU, BPL, jf, pts, ip)
-        if hv - BPL[jf] <= 0.25 * max(rtol * upper, atol) or HGT[jf] <= 0.0:
+        if (hv - BPL[jf]) / xn <= 0.25 * max(rtol * upper, atol) or HGT[jf] <= 0.0:
             # (upper may have dropped onto the bracket with this very support value)
             status = CONVERGED if _closed(lower, upper, rtol, atol) else STALLED
             return status, lower, upper, it, n_pts, n_alive, best_u
         n_pts += 1
-        code, top, n_free, dn = _insert(
-            ip, jf, pts, c, F, NB, NU, BPL, BMIN, state, HGT, vis, touched, hor_f, hor_r,
-            hor_g, free, HK, HV, HU, work, A, quad, top, n_free, tols,
-        )  # fmt: skip
+        while True:
+            code, top, n_free, dn = _insert(
+                ip, jf, pts, c, F, NB, NU, BPL, BMIN, state, HGT, vis, touched, hor_f, hor_r,
+                hor_g, free, HK, HV, HU, work, A, quad, top, n_free, tols,
+            )  # fmt: skip
+            if code != CAPACITY or (F.shape[0] >= max_facets and HK.shape[0] >= 16 * max_facets):
+                break
+            if F.shape[0] < max_facets:  # grow (the step left the complex unchanged)
+                n = min(2 * F.shape[0], max_facets)
+                F, NB, NU, BPL, BMIN = (
+                    _grow2(F, n),
+                    _grow2(NB, n),
+                    _grow2(NU, n),
+                    _grow(BPL, n),
+                    _grow(BMIN, n),
+                )
+                state, HGT, free, vis = (
+                    _grow(state, n),
+                    _grow(HGT, n),
+                    _grow(free, n),
+                    _grow(vis, n),
+                )
+                touched, hor_f, hor_r, hor_g = (
+                    _grow(touched, n),
+                    _grow(hor_f, n),
+                    _grow(hor_r, n),
+                    _grow(hor_g, n),
+                )
+            if HK.shape[0] < 16 * max_facets:
+                HK, HV, HU = (
+                    _grow(HK, 2 * HK.shape[0]),
+                    _grow(HV, 2 * HK.shape[0]),
+                    _grow(HU, 2 * HK.shape[0]),
+                )
         if code >= 0:
             return code, lower, upper, it, n_pts, n_alive, best_u
         n_alive += dn

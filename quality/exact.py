@@ -12,10 +12,17 @@ Chapter 3; one of the two engines below does the facet bookkeeping):
    ``u``, ``upper = min`` of every evaluated ``h(u) >= Q``;
 4. stop when ``upper - lower <= rtol * upper + atol``, or at the iteration or time cap.
 
+Both engines build the hull in coordinates ``y = D x``, ``D = diag(1, 1, 1, 1/a, 1/a, 1/a)`` with
+the torque arm ``a`` (:attr:`quality.grasp.Grasp.arm`): force and torque then have one magnitude
+whatever the grasp's size, so every relative tolerance (rank test, pivots, joggles) holds at any
+scale, and a grasp scaled by ``s`` gets the same relative bracket. Bounds are converted back: a
+facet ``nu . y = b`` lies at distance ``b / |D nu|`` from the origin of wrench space.
+
 On the Qhull engine, Qhull gets the points after a known random joggle of at most
-``J = 1e-12 max|S|`` per coordinate (more, in steps, if Qhull still reports a precision error); the
-joggled hull lies within ``sqrt(6) J`` of ``P``, so ``lower`` is reduced by that margin and stays
-certified. On a Qhull precision error the hull is rebuilt from scratch with the next larger joggle.
+``J = 1e-12 max|D S|`` per coordinate (more, in steps, if Qhull still reports a precision error);
+the joggled hull lies within ``sqrt(6) J`` of ``D P``, so each facet's distance is reduced by
+``sqrt(6) J / |D nu|`` and ``lower`` stays certified. On a Qhull precision error the hull is
+rebuilt from scratch with the next larger joggle.
 
 Two engines do the facet bookkeeping. The default (``engine="auto"``) is the compiled kernel of
 :mod:`quality.epa` (its own beneath-beyond hull: breadth-first visible region, planes from the
@@ -23,8 +30,11 @@ ridge pencil, horizon paired through a hash table, every new facet checked for l
 points joggled by pulling them a small random fraction of the way towards an interior point, so
 they stay inside ``W``). When the kernel reports an inconsistent complex it is rerun with the seeds
 pulled further and from more seed directions (``_ATTEMPTS``; ``details["attempts"]``); when that
-fails too, or it reports a cap or a stall, the computation restarts on scipy's incremental Qhull
-(``engine="qhull"``, the loop below), and ``details["fallback_from"]`` says why.
+fails too, or it stalls, the computation restarts on scipy's incremental Qhull (``engine="qhull"``,
+the loop below), from the kernel's best bounds (the best bracket of both engines is kept), and
+``details["fallback_from"]`` says why. The kernel's caps (iterations; facets, whose arrays
+double as the hull grows) end the computation there: its random pulls are seeded, so its result
+is a function of the input alone, never of wall time.
 
 When the origin stays outside ``P`` the dual SOCP of
 :func:`quality.force_closure.separating_direction` is solved once: a separating direction certifies
@@ -73,9 +83,15 @@ _ATTEMPTS = ((1e-8, False), (1e-6, True), (1e-4, True))
 _MORE_SEEDS = np.random.default_rng(2021).normal(size=(24, 6))
 _MORE_SEEDS /= np.linalg.norm(_MORE_SEEDS, axis=1, keepdims=True)
 
-#: Caps of the compiled kernel (beyond them the Qhull engine takes over).
-_EPA_MAX_ITER = 2000
-_EPA_MAX_FACETS = 131072
+#: Facet cap of the compiled kernel (about 220 bytes a facet, so about 230 MB at most; its arrays
+#: start small and double as needed). With its iteration cap it bounds the kernel's cost.
+_EPA_MAX_FACETS = 1 << 20
+
+#: Kernel statuses after which ``engine="auto"`` restarts on Qhull: numerical failures of the
+#: kernel's own bookkeeping. Not its caps (``max_iter``, ``capacity``): Qhull grows the same hull
+#: more slowly and would stop at its time cap, which makes a result depend on wall time (a kernel
+#: run is a function of its input alone: its random pulls are seeded).
+_FALL_BACK_ON = ("inconsistent", "stalled")
 
 
 def exact_quality(
@@ -95,7 +111,10 @@ def exact_quality(
         grasp: the grasp (points, inward normals, ``mu``, ``gamma``, hard/soft, centre).
         metric: ``"linf"`` (normal forces <= 1, Minkowski sum 3.8) or ``"l1"`` (3.9).
         rtol: relative gap at which to stop.
-        atol: absolute gap at which to stop (for Q near zero).
+        atol: absolute gap at which to stop (for Q near zero), in newtons per metre of torque
+            arm below 1 m: the gap used is ``atol * min(1, grasp.arm)``, so that it shrinks with
+            the torques of a small grasp (Q of a grasp scaled by ``s < 1`` is at least ``s`` times
+            the unscaled Q) and a scaled grasp gets the same relative bracket.
         max_iter: iteration cap (polytope expansions).
         max_time: time cap (s); the bracket found so far is returned with status
             ``"time_limit"``.
@@ -113,6 +132,7 @@ def exact_quality(
     """
     m = check_metric("metric", metric)
     engine = as_choice("engine", engine, ENGINES)
+    atol = float(atol) * min(1.0, grasp.arm)
     fallback_reason = ""
     t0 = time.perf_counter()
     ws = WrenchSet(grasp, m)
@@ -122,7 +142,7 @@ def exact_quality(
     ) -> QualityResult:
         return QualityResult(q, lo, up, fc, it, time.perf_counter() - t0, status, u, "exact", m)
 
-    rank, null_dir = _rank_of(ws._Gflat)
+    rank, null_dir = _rank_of(ws._Gflat, grasp.arm)
     if rank < 6:
         return done(0.0, 0.0, 0.0, False, 0, "rank_deficient", null_dir)
     h, P = ws.support(_SEEDS)
@@ -130,6 +150,7 @@ def exact_quality(
     upper, best_u = float(h[j]), _SEEDS[j].copy()
     if upper <= atol:
         return done(0.0, 0.0, upper, False, 0, "not_force_closure", best_u)
+    kernel_lower = 0.0  # the compiled kernel's best certified lower bound
     if engine in ("auto", "epa"):
         S = P
         for attempt, (pull, more_seeds) in enumerate(_ATTEMPTS):
@@ -141,15 +162,30 @@ def exact_quality(
                     upper, best_u = float(he[je]), _MORE_SEEDS[je].copy()
                     if upper <= atol:
                         return done(0.0, 0.0, upper, False, 0, "not_force_closure", best_u)
-            kernel_iter = min(max_iter, _EPA_MAX_ITER)
+            from quality.epa import MAX_POINTS
+
+            kernel_iter = min(max_iter, MAX_POINTS - len(S) - 1)
             fast = _run_compiled(ws, S, upper, best_u, rtol, atol, kernel_iter, attempt, pull)
             name, lo_f, up_f, it_f, n_pts, n_fac, u_f = fast
-            if name in ("converged", "not_force_closure") or (
-                engine == "epa" and (name != "inconsistent" or attempt + 1 == len(_ATTEMPTS))
+            if name == "not_force_closure":
+                out = done(0.0, 0.0, up_f, False, it_f, name, u_f)
+                out.details.update(engine="epa", attempts=attempt + 1.0)
+                return out
+            # every run's bounds are certified (a failed step leaves the last closed complex's
+            # lower bound): keep the best bracket across attempts and engines
+            kernel_lower = max(kernel_lower, lo_f)
+            if up_f < upper:
+                upper, best_u = up_f, u_f
+            last_attempt = attempt + 1 == len(_ATTEMPTS)
+            if (
+                name == "converged"
+                or (engine == "epa" and (name != "inconsistent" or last_attempt))
+                or (engine == "auto" and name not in _FALL_BACK_ON)
             ):
-                lo = 0.0 if name == "not_force_closure" else max(lo_f, 0.0)
-                q = 0.0 if name == "not_force_closure" else 0.5 * (lo + up_f)
-                out = done(q, lo, up_f, lo > 0, it_f, name, u_f)
+                closed = kernel_lower > 0 and upper - kernel_lower <= rtol * upper + atol
+                status = "converged" if closed else name
+                out = done(0.5 * (kernel_lower + upper), kernel_lower, upper, kernel_lower > 0,
+                           it_f, status, best_u)  # fmt: skip
                 out.details.update(
                     points=float(n_pts), facets=float(n_fac), engine="epa", attempts=attempt + 1.0
                 )
@@ -158,7 +194,9 @@ def exact_quality(
             if name != "inconsistent":
                 break  # a cap or a stall: another pull would not change it
     rng = np.random.default_rng(12345)
-    scale = float(np.abs(P).max())
+    d = _torque_weights(grasp)  # the hull is built on y = D x (torques / torque arm)
+    Y = P * d
+    scale = float(np.abs(Y).max())
     jog_level = 0
     checked_fc = False
     lower = 0.0
@@ -166,12 +204,12 @@ def exact_quality(
     it = 0
     n_facets = 0
     hull: ConvexHull | None = None
-    pending = P
+    pending = Y
     for it in range(1, max_iter + 1):
         jog = _JOGGLES[jog_level] * scale
         try:
             if hull is None:
-                hull = ConvexHull(P + rng.uniform(-jog, jog, size=P.shape), incremental=incremental)
+                hull = ConvexHull(Y + rng.uniform(-jog, jog, size=Y.shape), incremental=incremental)
             else:
                 hull.add_points(pending + rng.uniform(-jog, jog, size=pending.shape))
         except QhullError:
@@ -183,16 +221,17 @@ def exact_quality(
                 continue
             status = "qhull_error"
             break
-        margin = jog * np.sqrt(6.0)
         eq = hull.equations
-        off = -eq[:, 6]
+        xn = np.linalg.norm(eq[:, :6] * d, axis=1)  # facet nu . y = b is at b / |D nu|
+        off = -eq[:, 6] / xn
+        margin = jog * np.sqrt(6.0) / xn
         n_facets = len(off)
-        dmin = float(off.min()) - margin
-        lower = max(0.0, dmin)
-        if dmin > 0 and upper - lower <= rtol * upper + atol:
+        dmin = float((off - margin).min())
+        lower = max(0.0, dmin, kernel_lower)
+        if lower > 0 and upper - lower <= rtol * upper + atol:
             status = "converged"
             break
-        if dmin <= 0 and not checked_fc and it >= 8:
+        if lower <= 0 and not checked_fc and it >= 8:
             checked_fc = True
             sep = separating_direction(grasp)
             if sep is not None:
@@ -203,7 +242,7 @@ def exact_quality(
             break
         kk = min(batch, n_facets)
         cand = np.argpartition(off, kk - 1)[:kk] if n_facets > kk else np.arange(n_facets)
-        U = eq[cand, :6]
+        U = eq[cand, :6] * d / xn[cand, None]
         hc, Pc = ws.support(U)
         jm = int(np.argmin(hc))
         if hc[jm] < upper:
@@ -213,12 +252,14 @@ def exact_quality(
                     hull.close()
                 return done(0.0, 0.0, upper, False, it, "not_force_closure", best_u)
         gain = hc - off[cand]
-        new = Pc[gain > 0.25 * max(rtol * upper, atol) + 2 * margin]
-        if len(new) == 0:
-            status = "converged" if dmin > 0 else "stalled"
+        new = Pc[gain > 0.25 * max(rtol * upper, atol) + 2 * margin[cand]]
+        if len(new) == 0:  # (converged only where the stated gap holds, not merely dmin > 0)
+            closed = lower > 0 and upper - lower <= rtol * upper + atol
+            status = "converged" if closed else "stalled"
             break
         P = np.vstack([P, new])
-        pending = new
+        Y = np.vstack([Y, new * d])
+        pending = new * d
         if not incremental:
             hull = None
     if hull is not None and incremental:
@@ -232,6 +273,19 @@ def exact_quality(
     if fallback_reason:
         out.details["fallback_from"] = fallback_reason
     return out
+
+
+def _torque_weights(grasp: Grasp) -> FloatArray:
+    """``diag(D) = (1, 1, 1, 1/arm, 1/arm, 1/arm)``: the hull's coordinates are ``y = D x``.
+
+    Dividing torques by the torque arm (:attr:`Grasp.arm`) puts force and torque on one scale
+    whatever the grasp's size, so the engines' relative tolerances hold at any scale; bounds are
+    converted back to wrench space (a facet ``nu . y = b`` lies at distance ``b / |D nu|``).
+    """
+    d = np.ones(6)
+    if grasp.arm > 0:
+        d[3:] = 1.0 / grasp.arm
+    return d
 
 
 def _run_compiled(
@@ -253,11 +307,12 @@ def _run_compiled(
     """
     from quality import epa  # numba loads on the first exact Q, not with every CLI command
 
+    d = _torque_weights(ws.grasp)
     code, lo, up, it, n_pts, n_fac, u = epa.run_epa(
-        ws._Gflat, ws.N, ws.k, float(ws.mu), float(ws.gamma), ws.metric == "linf",
-        np.ascontiguousarray(P, dtype=float), float(seed_pull), _PULL, int(rng_seed),
-        float(upper), np.asarray(best_u, dtype=float), float(rtol), float(atol), int(max_iter),
-        _EPA_MAX_FACETS,
+        np.ascontiguousarray(d[:, None] * ws._Gflat), ws.N, ws.k, float(ws.mu),
+        float(ws.gamma), ws.metric == "linf", np.ascontiguousarray(P * d, dtype=float),
+        float(seed_pull), _PULL, int(rng_seed), float(upper), np.asarray(best_u, dtype=float),
+        float(rtol), float(atol), int(max_iter), _EPA_MAX_FACETS, 1.0 / float(d[3]),
     )  # fmt: skip
     name = epa.EPA_STATUS[int(code)]
     return name, float(lo), float(up), int(it), int(n_pts), int(n_fac), u.copy()

@@ -64,18 +64,33 @@ class ForceClosureResult:
 
 
 def _rank(grasp: Grasp, tol: float = 1e-9) -> tuple[int, FloatArray]:
-    return _rank_of(grasp_matrix(grasp), tol)
+    return _rank_of(grasp_matrix(grasp), grasp.arm, tol)
 
 
-def _rank_of(G: FloatArray, tol: float = 1e-9) -> tuple[int, FloatArray]:
-    """Numerical rank of the grasp matrix ``G`` and a unit wrench direction of least gain."""
-    Uu, s, _ = np.linalg.svd(G)
+def _rank_of(G: FloatArray, arm: float, tol: float = 1e-9) -> tuple[int, FloatArray]:
+    """Numerical rank of the grasp matrix ``G`` and a unit wrench direction of least gain.
+
+    The torque rows are divided by the grasp's torque arm ``arm`` (largest contact distance from
+    the centre) first: ``D G`` with ``D = diag(1, 1, 1, 1/arm, 1/arm, 1/arm)`` has the rank of
+    ``G`` (``D`` is invertible), but its rows are of one magnitude, so the relative tolerance
+    ``tol`` does not depend on the grasp's size (a grasp scaled by ``s`` has torque rows ``s``
+    times as large). A null direction ``u'`` of ``D G`` gives ``u = D u' / |D u'|`` for ``G``.
+    """
+    d = np.ones(6)
+    if arm > 0:
+        d[3:] = 1.0 / arm
+    Uu, s, _ = np.linalg.svd(d[:, None] * G)
     rank = int(np.sum(s > tol * max(s[0], 1e-300)))
-    return rank, Uu[:, -1]
+    u = d * Uu[:, -1]
+    return rank, u / np.linalg.norm(u)
 
 
 def rank_test(grasp: Grasp, tol: float = 1e-9) -> bool:
-    """QT.1: whether the grasp matrix ``G`` has full row rank 6 (relative tolerance ``tol``)."""
+    """QT.1: whether the grasp matrix ``G`` has full row rank 6.
+
+    ``tol`` is relative to the largest singular value of ``G`` with its torque rows divided by
+    the torque arm (:attr:`quality.grasp.Grasp.arm`), so the verdict does not depend on scale.
+    """
     return _rank(grasp, tol)[0] == 6
 
 

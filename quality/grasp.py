@@ -138,6 +138,15 @@ class Grasp:
         return self.center
 
     @property
+    def arm(self) -> float:
+        """Torque arm: the largest distance ``max_i |p_i - c|`` of a contact from the centre (m).
+
+        The grasp's own length scale: scaling every point and the centre by ``s`` scales every
+        torque, and this, by ``s``; tolerances on torques are taken relative to it.
+        """
+        return float(np.linalg.norm(self.points - self.c, axis=1).max())
+
+    @property
     def n_contacts(self) -> int:
         """Number of contacts ``N``."""
         return int(self.points.shape[0])

@@ -335,3 +335,92 @@ def test_symmetric_four_finger_grasp_stays_on_the_kernel() -> None:
     assert a.status == b.status == "converged"
     assert a.details["engine"] == "epa" and "fallback_from" not in a.details
     assert a.lower <= b.upper * (1 + 1e-9) and b.lower <= a.upper * (1 + 1e-9)
+
+
+def _antipodal_soft(r: float = 0.03, mu: float = 0.5, gamma: float = 0.2) -> Grasp:
+    return Grasp.create([[r, 0, 0], [-r, 0, 0]], [[-1.0, 0, 0], [1.0, 0, 0]], mu, gamma, "soft")
+
+
+def test_symmetric_soft_pair_is_deterministic_and_keeps_the_kernels_bracket() -> None:
+    # Issue 9 item 4: the kernel stopped at its facet capacity (0.15 s), the Qhull fallback threw
+    # its bracket away and stopped at the 5 s time cap, so two calls differed. The closed form
+    # (one finger's friction edge, see test_antipodal_soft_pair_closed_form) must stay inside,
+    # the auto bracket must be at least the kernel's, and two calls must agree exactly.
+    r, mu = 0.03, 0.5
+    g = _antipodal_soft(r, mu)
+    q = 2 * mu * r / np.sqrt(1 + r**2 + 4 * mu**2 * r**2)
+    a, b, k = exact_quality(g), exact_quality(g), exact_quality(g, engine="epa")
+    assert (a.lower, a.upper, a.status) == (b.lower, b.upper, b.status)
+    assert a.status != "time_limit" and "fallback_from" not in a.details
+    assert a.lower >= k.lower and a.upper <= k.upper
+    assert a.lower <= q <= a.upper * (1 + 1e-12)
+    assert (a.upper - a.lower) / a.upper < 1e-3  # was 3.5e-3 (Qhull cut by the time cap)
+
+
+def test_capacity_grows_with_the_hull() -> None:
+    # the kernel's facet arrays start small and double: a soft pair that needs ~10^5 facets
+    # converges at rtol 1e-3 instead of stopping at a fixed capacity
+    r, mu = 0.03, 0.5
+    res = exact_quality(_antipodal_soft(r, mu), engine="epa", rtol=1e-3)
+    assert res.status == "converged" and res.details["facets"] > 1 << 14
+    q = 2 * mu * r / np.sqrt(1 + r**2 + 4 * mu**2 * r**2)
+    assert res.lower <= q <= res.upper * (1 + 1e-12)
+
+
+def _torque_only_min(g: Grasp, n: int = 20000) -> float:
+    """Brute force: min of h over pure-torque unit directions (a Fibonacci grid of n)."""
+    k = np.arange(n) + 0.5
+    z = 1 - 2 * k / n
+    t = np.pi * (1 + 5**0.5) * k
+    v = np.column_stack([np.sqrt(1 - z**2) * np.cos(t), np.sqrt(1 - z**2) * np.sin(t), z])
+    return float(WrenchSet(g).value(np.hstack([np.zeros_like(v), v])).min())
+
+
+@given(st.floats(-12.0, 0.0), st.sampled_from([0, 1]))
+@settings(max_examples=12, deadline=None)
+def test_q_obeys_the_scaling_law(log_s: float, which: int) -> None:
+    # Issue 9 item 5. Scaling points and centre by s scales torques by s: W_s = D_s W with
+    # D_s = diag(1, 1, 1, s, s, s), so h_s(u) = h(D_s u). Hence (s <= 1)
+    #   s Q(1) <= Q(s)                      (h(D_s u) >= |D_s u| Q(1) >= s Q(1))
+    #   Q(s) <= s min_{|v|=1} h(0, v)       (pure torque directions)
+    # and, for every u, Q(s) <= h(D_s u) (brute force on the UNSCALED wrench set).
+    s = 10.0**log_s
+    g = fc_grasps("box", 3 + which, "hard")[0]
+    gs = g.with_(points=g.points * s, center=g.c * s)
+    one = exact_quality(g)
+    res = exact_quality(gs)
+    assert res.status == "converged" and res.force_closure
+    assert res.upper >= s * one.lower * (1 - 1e-9)
+    assert res.lower <= s * _torque_only_min(g) * (1 + 1e-9)
+    U = np.random.default_rng(0).normal(size=(20000, 6))
+    U /= np.linalg.norm(U, axis=1, keepdims=True)
+    U[:, 3:] *= s
+    assert res.lower <= float(WrenchSet(g).value(U).min()) * (1 + 1e-9)
+    assert (res.upper - res.lower) <= 1e-6 * res.upper + 1e-12 * s
+
+
+def test_tiny_grasp_is_not_rank_deficient() -> None:
+    # Issue 9 item 5: at 1e-10 m the torque rows are 1e-10 of the force rows, below the rank
+    # test's relative tolerance: called rank_deficient with Q = 0 before.
+    from quality.force_closure import rank_test
+
+    g = fc_grasps("box", 4, "hard")[0]
+    gs = g.with_(points=g.points * 1e-10, center=g.c * 1e-10)
+    assert rank_test(gs)
+    res = exact_quality(gs)
+    assert res.status == "converged" and res.lower >= 1e-10 * exact_quality(g).lower * (1 - 1e-9)
+
+
+def test_qhull_engine_says_converged_only_when_the_gap_holds() -> None:
+    # Issue 9 item 7: with Q ~ 1e-7 the joggle margin exceeds rtol upper + atol; the Qhull
+    # engine stopped adding points and said "converged" with a gap 6 times the stated one.
+    g = Grasp.create(
+        [[0.05, 0, 0.01], [-0.05, 0, 0.01], [0, 0.03, -0.02], [0, -0.03, -0.02]],
+        [[-1.0, 0, 0], [1.0, 0, 0], [0, -1.0, 0], [0, 1.0, 0]],
+        mu=1e-6,
+        center=[0, 0, 0],
+    )
+    res = exact_quality(g, engine="qhull")
+    tol = 1e-6 * res.upper + 1e-12  # (the default atol is 1e-12 times an arm below 1 m)
+    assert res.status != "converged" or res.upper - res.lower <= tol
+    assert res.lower <= exact_quality(g).upper and exact_quality(g).lower <= res.upper
