@@ -178,7 +178,9 @@ def cbf_quality(grasp: Grasp, metric: Metric | str = "linf", **kwargs: float) ->
     """Q by the thesis' continuous boundary formulation (Alg. 3.1): an UPPER BOUND on Q.
 
     ``q = upper = sqrt(2 min(d1f + d1t, d2f + d2t))`` (3.39); ``lower = 0`` (no lower certificate);
-    ``force_closure`` is ``q > 0`` as the thesis would report it (erratum 1: not a valid test).
+    ``force_closure`` is NOT taken from ``q`` (an upper bound is positive for grasps that are not
+    force closure, erratum 1): it is the rank test and SOCP of
+    :func:`quality.force_closure.is_force_closure` (QT.1 + the dual of 5.5), as in Chapter 5.
     Only the L-inf metric is defined in the thesis.
     """
     if check_metric("metric", metric) != "linf":
@@ -186,11 +188,13 @@ def cbf_quality(grasp: Grasp, metric: Metric | str = "linf", **kwargs: float) ->
     t0 = time.perf_counter()
     t = cbf_terms(grasp, **kwargs)  # type: ignore[arg-type]
     q = float(np.sqrt(2.0 * min(t.d1f + t.d1t, t.d2f + t.d2t)))
+    from quality.force_closure import is_force_closure
+
     return QualityResult(
         q,
         0.0,
         q,
-        q > 0,
+        is_force_closure(grasp),
         t.iterations,
         time.perf_counter() - t0,
         t.status,

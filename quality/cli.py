@@ -27,6 +27,9 @@ from armhand.validation import as_choice
 
 __all__ = ["register", "load_grasp_file", "EXAMPLES_DIR"]
 
+#: Keys of a grasp file (a single-grasp file also has "points" and "normals").
+_FILE_KEYS = ("mu", "gamma", "contact", "metric", "center", "grasps")
+
 #: Packaged example grasp files.
 EXAMPLES_DIR = Path(__file__).resolve().parent / "examples"
 
@@ -83,7 +86,15 @@ def _resolve(path_text: str) -> Path:
     for cand in (EXAMPLES_DIR / path_text, EXAMPLES_DIR / f"{path_text}.json"):
         if cand.is_file():
             return cand
-    raise InputError("--grasp", f"{path_text}: file not found")
+    import difflib
+
+    names = sorted(q.stem for q in EXAMPLES_DIR.glob("*.json"))
+    near = difflib.get_close_matches(path_text, names, n=1, cutoff=0.3)
+    hint = f"; did you mean {near[0]!r}?" if near else ""
+    raise InputError(
+        "--grasp",
+        f"{path_text}: no such file, nor a packaged example (examples: {', '.join(names)}){hint}",
+    )
 
 
 def load_grasp_file(path_text: str) -> tuple[list[Any], str | None]:
@@ -105,6 +116,13 @@ def load_grasp_file(path_text: str) -> tuple[list[Any], str | None]:
         raise InputError("--grasp", f"{path}: cannot read ({exc})") from None
     if not isinstance(data, dict):
         raise InputError("--grasp", f"expected a JSON object, got {type(data).__name__}")
+    unknown = sorted(
+        set(data) - set(_FILE_KEYS) - ({"points", "normals"} if "grasps" not in data else set())
+    )
+    if unknown:
+        raise InputError(
+            "--grasp", f"{path}: unknown keys {unknown}; expected some of {list(_FILE_KEYS)}"
+        )
     defaults = {k: data[k] for k in ("mu", "gamma", "contact", "center") if k in data}
     metric = data.get("metric")
     if "grasps" in data:
@@ -159,9 +177,15 @@ def _handler(args: argparse.Namespace) -> int:
     else:
         print(f"# method {method}, metric {metric}; Q in {Q_UNITS}")
         for i, r in enumerate(results):
+            # the thesis' method gives an upper bound only: no bracket, and its verdict comes
+            # from the rank test and SOCP (QT.1, 5.5), not from its Q
+            value = (
+                f"Q <= {r.upper:.6g} (upper bound)"
+                if method == "cbf"
+                else f"Q = {r.q:.6g}  [{r.lower:.6g}, {r.upper:.6g}]"
+            )
             print(
-                f"grasp {i}: Q = {r.q:.6g}  [{r.lower:.6g}, {r.upper:.6g}]  "
-                f"force closure: {'yes' if r.force_closure else 'no'}  "
+                f"grasp {i}: {value}  force closure: {'yes' if r.force_closure else 'no'}  "
                 f"({r.status}, {1e3 * r.time_s:.1f} ms)"
             )
     return 0

@@ -114,6 +114,10 @@ class Grasp:
         """
         if not isinstance(data, dict):
             raise InputError(where, f"expected a JSON object, got {type(data).__name__}")
+        known = ("points", "normals", "mu", "gamma", "contact", "center")
+        unknown = sorted(set(data) - set(known))
+        if unknown:
+            raise InputError(where, f"unknown keys {unknown}; expected some of {list(known)}")
         merged = dict(defaults or {})
         merged.update(data)
         for key in ("points", "normals"):

@@ -50,6 +50,25 @@ def test_cbf_positive_for_a_non_force_closure_pair() -> None:
     assert cbf_quality(g).q >= 0.0
 
 
+def test_cbf_verdict_is_not_taken_from_its_upper_bound() -> None:
+    # Issue 10 item 5: box_grasp's 2-contact grasp: cbf Q = 1.7e-14 > 0 said "force closure:
+    # yes"; the rank test (two contacts on one line: rank 5) and the exact Q say no.
+    import subprocess
+    import sys
+
+    from quality.cli import load_grasp_file
+
+    g = load_grasp_file("box_grasp")[0][2]
+    assert exact_quality(g).status == "rank_deficient"
+    assert not cbf_quality(g).force_closure
+    out = subprocess.run(
+        [sys.executable, "-m", "armhand", "quality", "--grasp", "box_grasp", "--method", "cbf"],
+        capture_output=True, text=True, check=True,
+    ).stdout  # fmt: skip
+    lines = [ln for ln in out.splitlines() if ln.startswith("grasp 2")]
+    assert lines and "upper bound" in lines[0] and "force closure: no" in lines[0]
+
+
 def test_cbf_rejects_l1() -> None:
     g = random_grasp(Box(), 3, np.random.default_rng(0))
     with pytest.raises(InputError, match="metric"):

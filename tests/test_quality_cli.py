@@ -111,3 +111,27 @@ def test_bad_input_one_line_naming_the_field(
 def test_missing_file(capsys) -> None:  # type: ignore[no-untyped-def]
     rc, out, err = _run(capsys, "--grasp", "/nonexistent/g.json")
     assert rc == 2 and err.startswith("armhand: error: --grasp:") and len(err.splitlines()) == 1
+
+
+def test_unknown_example_name_lists_the_examples_and_suggests_one() -> None:
+    # Issue 10 item 9: "--grasp box" said only "file not found"
+    from armhand.errors import InputError
+    from quality.cli import load_grasp_file
+
+    with pytest.raises(InputError, match="did you mean 'box_grasp'"):
+        load_grasp_file("box")
+
+
+def test_unknown_keys_in_a_grasp_file_are_named(tmp_path: Path) -> None:
+    # Issue 10 item 9: a misspelt key ("normal", "friction") was silently ignored
+    from armhand.errors import InputError
+    from quality.cli import load_grasp_file
+
+    f = tmp_path / "g.json"
+    g = {"points": [[0.05, 0, 0], [-0.05, 0, 0]], "normals": [[-1, 0, 0], [1, 0, 0]]}
+    f.write_text(json.dumps({"friction": 0.3, "grasps": [g]}))
+    with pytest.raises(InputError, match="friction"):
+        load_grasp_file(str(f))
+    f.write_text(json.dumps({"grasps": [{**g, "centre": [0, 0, 0]}]}))
+    with pytest.raises(InputError, match=r"grasps\[0\].*centre"):
+        load_grasp_file(str(f))
