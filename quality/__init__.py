@@ -11,6 +11,7 @@ no torque scaling. Q is in newtons per unit normal force.
 * :class:`WrenchSet`: closed-form support function of the exact wrench set (L-inf, L1);
 * :func:`exact_quality`: exact Q with a certified bracket (the project's Q), on the compiled
   expanding-polytope kernel of :mod:`quality.epa` with scipy's Qhull as fallback;
+  :func:`warm_up` loads that kernel (compiling and caching it on first use) ahead of time;
 * :func:`cbf_quality`, :func:`cbf_terms`: the thesis' Algorithm 3.1 (an upper bound on Q);
 * :func:`qhull_quality`: the Qhull-m baseline, inscribed and circumscribed;
 * :func:`batch_quality`: many grasps at once (process pool);
@@ -40,6 +41,7 @@ from quality.force_closure import (
 )
 from quality.grasp import Grasp
 from quality.grasp_matrix import contact_grasp_matrix, grasp_matrices, grasp_matrix
+from quality.kernel import KernelLoad, warm_up
 from quality.qhull import primitive_wrenches, qhull_quality
 from quality.result import Q_UNITS, QualityResult
 from quality.shapes import (
@@ -65,6 +67,7 @@ __all__ = [
     "Ellipsoid",
     "ForceClosureResult",
     "Grasp",
+    "KernelLoad",
     "METRICS",
     "MeshObject",
     "Metric",
@@ -92,4 +95,5 @@ __all__ = [
     "rank_test",
     "separating_direction",
     "socp_force_closure",
+    "warm_up",
 ]

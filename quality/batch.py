@@ -59,5 +59,9 @@ def batch_quality(
     n = len(os.sched_getaffinity(0)) if workers is None else workers
     if n <= 1 or len(jobs) < 2 * n:
         return [_one(j) for j in jobs]
+    if method == "exact":
+        from quality.kernel import warm_up
+
+        warm_up()  # compile once here, not in every worker at the same time
     with ProcessPoolExecutor(max_workers=n) as pool:
         return list(pool.map(_one, jobs, chunksize=max(1, len(jobs) // (4 * n))))

@@ -50,6 +50,7 @@ from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
 from armhand.validation import as_choice
+from quality import kernel
 from quality.force_closure import _rank_of, separating_direction
 from quality.grasp import Grasp
 from quality.result import QualityResult
@@ -129,6 +130,8 @@ def exact_quality(
         A :class:`QualityResult` (``method="exact"``); ``q`` is the bracket's midpoint, or 0 when
         the grasp is certified not force closure (``status`` ``"rank_deficient"`` or
         ``"not_force_closure"``, ``weakest_wrench`` then a direction with ``h(u) = 0``).
+        ``time_s`` excludes the kernel's one-time load (or, on first use, compile) in this
+        process (:mod:`quality.kernel`); the call that paid it has it in ``details["load_s"]``.
     """
     m = check_metric("metric", metric)
     engine = as_choice("engine", engine, ENGINES)
@@ -137,10 +140,16 @@ def exact_quality(
     t0 = time.perf_counter()
     ws = WrenchSet(grasp, m)
 
+    load_s = 0.0  # the kernel's one-time load or compile in this process, not in time_s
+
     def done(
         q: float, lo: float, up: float, fc: bool, it: int, status: str, u: FloatArray | None
     ) -> QualityResult:
-        return QualityResult(q, lo, up, fc, it, time.perf_counter() - t0, status, u, "exact", m)
+        t = time.perf_counter() - t0 - load_s
+        out = QualityResult(q, lo, up, fc, it, t, status, u, "exact", m)
+        if load_s > 0:
+            out.details["load_s"] = load_s
+        return out
 
     rank, null_dir = _rank_of(ws._Gflat, grasp.arm)
     if rank < 6:
@@ -152,6 +161,7 @@ def exact_quality(
         return done(0.0, 0.0, upper, False, 0, "not_force_closure", best_u)
     kernel_lower = 0.0  # the compiled kernel's best certified lower bound
     if engine in ("auto", "epa"):
+        load_s = kernel.ensure_loaded()  # numba's import and the kernel: once per process
         S = P
         for attempt, (pull, more_seeds) in enumerate(_ATTEMPTS):
             if more_seeds and len(S) == len(P):
@@ -237,7 +247,7 @@ def exact_quality(
             if sep is not None:
                 hs = float(ws.value(sep[None])[0])
                 return done(0.0, 0.0, min(upper, hs), False, it, "not_force_closure", sep)
-        if time.perf_counter() - t0 > max_time:
+        if time.perf_counter() - t0 - load_s > max_time:
             status = "time_limit"
             break
         kk = min(batch, n_facets)
@@ -307,12 +317,15 @@ def _run_compiled(
     """
     from quality import epa  # numba loads on the first exact Q, not with every CLI command
 
+    # the argument types are those of quality.kernel.kernel_arg_types (one specialisation, the
+    # one quality.kernel.warm_up compiles): C-contiguous float64 arrays, int, float and bool
     d = _torque_weights(ws.grasp)
     code, lo, up, it, n_pts, n_fac, u = epa.run_epa(
-        np.ascontiguousarray(d[:, None] * ws._Gflat), ws.N, ws.k, float(ws.mu),
-        float(ws.gamma), ws.metric == "linf", np.ascontiguousarray(P * d, dtype=float),
-        float(seed_pull), _PULL, int(rng_seed), float(upper), np.asarray(best_u, dtype=float),
-        float(rtol), float(atol), int(max_iter), _EPA_MAX_FACETS, 1.0 / float(d[3]),
+        np.ascontiguousarray(d[:, None] * ws._Gflat, dtype=np.float64), int(ws.N), int(ws.k),
+        float(ws.mu), float(ws.gamma), bool(ws.metric == "linf"),
+        np.ascontiguousarray(P * d, dtype=np.float64), float(seed_pull), float(_PULL),
+        int(rng_seed), float(upper), np.ascontiguousarray(best_u, dtype=np.float64),
+        float(rtol), float(atol), int(max_iter), int(_EPA_MAX_FACETS), 1.0 / float(d[3]),
     )  # fmt: skip
     name = epa.EPA_STATUS[int(code)]
     return name, float(lo), float(up), int(it), int(n_pts), int(n_fac), u.copy()
