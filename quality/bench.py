@@ -7,10 +7,10 @@ bleach cleanser with 3, 4 and 5 hard-finger contacts; master chef can, claw hamm
 with 3, 4 and 5 soft-finger contacts. For every method: min/max Q, mean/sd time, and the error
 against the exact Q. The exact Q and the thesis' method run on every grasp; Qhull-m, whose cost
 grows like ``(m + 1)^N`` (soft: ``(2m + 1)^N``), runs on the first few grasps of each object and,
-in increasing m, for as long as its estimated cost fits a per-object time budget (the m values
-left out are listed in the output); Qhull-8, the speed reference, runs on one grasp at least
-wherever that is estimated under ``_Q8_MIN_RUN_S``. Timings are single-process wall times on the
-machine recorded by the runner.
+in increasing m, for as long as its estimated cost (:func:`quality.qhull.qhull_cost_s`) fits a
+per-object time budget (the m values left out are listed in the output); Qhull-8, the speed
+reference, runs on one grasp at least wherever that is estimated under ``_Q8_MIN_RUN_S``.
+Timings are single-process wall times on the machine recorded by the runner.
 """
 
 from __future__ import annotations
@@ -94,10 +94,6 @@ THESIS: dict[str, dict[str, tuple[float, float, float, float]]] = {
         "Qhull-10": (4.20e-3, 9.19e-3, 1373.8469, 1404.2188),
     },
 }
-
-#: Rough Qhull-m cost per point of the Minkowski sum (s), used only to skip runs that would not
-#: fit the time budget.
-_S_PER_POINT = 2.5e-3
 
 #: Qhull-8 is the speed reference of the exact Q: it runs on one grasp at least whenever its
 #: estimated cost (inner and outer) is under this many seconds, beyond the per-object budget
@@ -200,8 +196,8 @@ def run(quick: bool = False) -> dict[str, Any]:
     from tqdm import tqdm
 
     from quality.cbf import cbf_quality
-    from quality.exact import exact_quality
-    from quality.qhull import qhull_quality
+    from quality.kernel import warm_up
+    from quality.qhull import qhull_cost_s, qhull_quality
     from quality.shapes import MeshObject, random_force_closure_grasps
 
     n_grasps = 4 if quick else 100
@@ -223,7 +219,7 @@ def run(quick: bool = False) -> dict[str, Any]:
         grasps = random_force_closure_grasps(shape, nc, n_grasps, rng, 0.3, 0.2, contact)
         t_sample = time.perf_counter() - t0
         if not objects:  # load the compiled kernel (a one-time cost per process) untimed
-            exact_quality(grasps[0])
+            warm_up()
         exact_s, qhull_s, q_ex, t_ex = _exact_both_engines(grasps, "linf", name)
         q_cb, t_cb = [], []
         for g in tqdm(grasps, desc=f"{name}: cbf", leave=False):
@@ -237,11 +233,9 @@ def run(quick: bool = False) -> dict[str, Any]:
         }
         l1_exact, l1_qhull, _, _ = _exact_both_engines(grasps, "l1", name)
         not_run: list[int] = []
-        k_soft = 2 if contact == "soft" else 1
         left = budget
         for m in m_values:
-            combos = (k_soft * m + 1) ** nc
-            est = 2 * _S_PER_POINT * combos  # one inner and one outer run
+            est = qhull_cost_s(nc, m, contact, "linf", "both")  # one inner and one outer run
             n_q = min(n_qhull, int(left // est))
             if m == m_values[0] or (m == 8 and est <= _Q8_MIN_RUN_S and not quick):
                 n_q = max(n_q, 1)  # on one grasp at least
@@ -313,7 +307,7 @@ def render(result: dict[str, Any]) -> str:
         "(Q_method - Q_exact) / Q_exact per grasp (mean, and min..max). Thesis columns: "
         "Tables 3.2-3.4 (MATLAB, i5-5200U), whose Q values come from a different sample of "
         "grasps and a point-cloud centroid of their own. Exact times exclude the one-time load "
-        "of the compiled kernel (one untimed call before the first object).",
+        "of the compiled kernel (quality.warm_up() before the first object).",
         "",
     ]
     for ob in result["objects"]:

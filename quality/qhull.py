@@ -17,10 +17,18 @@ thesis used the inscribed form only; its Table 3.2-3.4 values swing with m becau
 The Minkowski sum is built one contact at a time, keeping only the hull vertices of each partial
 sum once it is full-dimensional: mathematically the same polytope as all ``(m+1)^N`` combinations,
 far fewer points.
+
+**Cost.** The method is not iterative: its cost is fixed by the number of points of the sum,
+``P = (k m + 1)^N`` for L-inf (``k = 1`` hard, ``2`` soft: a soft contact's pyramid has ``2m``
+edges) and ``N k m + 1`` for L1, and grows without bound in ``m`` and ``N`` (seconds at
+``N = 4, m = 8``, minutes at ``N = 5``). :func:`qhull_cost_s` estimates the wall time from ``P``
+before anything runs, so that callers (the ``armhand quality`` command, the benchmark) can refuse
+or budget a run.
 """
 
 from __future__ import annotations
 
+import math
 import time
 from typing import Literal
 
@@ -36,12 +44,58 @@ from quality.grasp_matrix import grasp_matrices
 from quality.result import QualityResult
 from quality.wrench_set import Metric, check_metric
 
-__all__ = ["primitive_wrenches", "qhull_quality", "Variant"]
+__all__ = ["primitive_wrenches", "qhull_quality", "qhull_points", "qhull_cost_s", "Variant"]
 
 FloatArray = NDArray[np.float64]
 
 #: ``"inner"`` (inscribed pyramids), ``"outer"`` (circumscribed) or ``"both"`` (a bracket).
 Variant = Literal["inner", "outer", "both"]
+
+
+#: Fit of the wall time ``t`` (s) of one Qhull-m hull (inner or outer) to the point count ``P``
+#: of :func:`qhull_points`: ``ln t = a0 + a1 ln P + a2 (ln P)^2``, least squares over 21 runs on
+#: this project's machine (2 shared cores; random box grasps and box_grasp, hard and soft, 2 to 5
+#: contacts, m = 3 to 10, P = 64 to 83521). Single runs lie within a factor of about 2 of it
+#: (box_grasp's symmetric 4-contact grasp at m = 8: 11 to 18 s against 10 s estimated).
+_COST_FIT = (-12.85, 2.459, -0.0837)
+
+#: Above the ``ln P`` where the fit's slope falls to 1, the estimate grows linearly in ``P`` (every
+#: point is read at least once), which keeps it increasing and not optimistic for large sums.
+_LINEAR_FROM = (1.0 - _COST_FIT[1]) / (2.0 * _COST_FIT[2])
+
+
+def qhull_points(
+    n_contacts: int, m: int, contact: str = "hard", metric: Metric | str = "linf"
+) -> int:
+    """Points of the Qhull-m polytope before any reduction: ``(k m + 1)^N`` (L-inf), ``N k m + 1``.
+
+    ``k = 2`` for a soft contact (its pyramid has ``2 m`` edges, :func:`primitive_wrenches`),
+    else 1; the ``+ 1`` is the origin (zero force) of each contact's ``conv({0} u PW_i)``.
+    """
+    k = 2 if contact == "soft" else 1
+    if check_metric("metric", metric) == "l1":
+        return n_contacts * k * m + 1
+    return (k * m + 1) ** n_contacts
+
+
+def qhull_cost_s(
+    n_contacts: int,
+    m: int,
+    contact: str = "hard",
+    metric: Metric | str = "linf",
+    variant: Variant | str = "inner",
+) -> float:
+    """Estimated wall time (s) of :func:`qhull_quality` (``_COST_FIT`` of :func:`qhull_points`).
+
+    Increasing in ``m`` and in ``n_contacts``; ``variant="both"`` costs two hulls. An estimate on
+    this project's reference machine, for refusing or budgeting runs, not a promise.
+    """
+    as_choice("variant", variant, ("inner", "outer", "both"))
+    a0, a1, a2 = _COST_FIT
+    lp = math.log(qhull_points(n_contacts, m, contact, metric))
+    l1 = min(lp, _LINEAR_FROM)
+    one = math.exp(a0 + a1 * l1 + a2 * l1 * l1 + (lp - l1))
+    return 2.0 * one if variant == "both" else one
 
 
 def primitive_wrenches(grasp: Grasp, m: int, circumscribed: bool = False) -> FloatArray:

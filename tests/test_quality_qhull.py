@@ -1,5 +1,7 @@
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from armhand.errors import InputError
 from quality.qhull import primitive_wrenches, qhull_quality
@@ -52,3 +54,68 @@ def test_size_cap_raises_one_line_error() -> None:
     g = random_force_closure_grasps(Box(), 4, 1, np.random.default_rng(2), contact="soft")[0]
     with pytest.raises(SolverError, match="max_points"):
         qhull_quality(g, 8, max_points=10_000)
+
+
+# Issue 10 item 3: the cost estimate used to refuse or budget a run (quality.qhull.qhull_cost_s)
+
+
+@pytest.mark.parametrize("contact", ["hard", "soft"])
+@pytest.mark.parametrize("n", [3, 4])
+def test_point_count_is_that_of_the_polytope_built(contact: str, n: int) -> None:
+    # independent count: every combination of one primitive wrench or zero per contact (L-inf),
+    # the union of all primitive wrenches and the origin (L1), from the actual primitive wrenches
+    import itertools
+
+    from quality.qhull import qhull_points
+
+    g = random_force_closure_grasps(Box(), n, 1, np.random.default_rng(n), contact=contact)[0]
+    m = 3
+    prims = primitive_wrenches(g, m)
+    options = [[np.zeros(6), *p] for p in prims]
+    combos = sum(1 for _ in itertools.product(*options))
+    assert qhull_points(n, m, contact, "linf") == combos
+    assert qhull_points(n, m, contact, "l1") == 1 + prims.shape[0] * prims.shape[1]
+
+
+@settings(max_examples=60)
+@given(
+    n=st.integers(2, 7),
+    m=st.integers(3, 30),
+    contact=st.sampled_from(["hard", "soft"]),
+    metric=st.sampled_from(["linf", "l1"]),
+)
+def test_cost_estimate_increases_with_m_and_contacts(
+    n: int, m: int, contact: str, metric: str
+) -> None:
+    from quality.qhull import qhull_cost_s
+
+    c = qhull_cost_s(n, m, contact, metric)
+    assert 0 < c < qhull_cost_s(n, m + 1, contact, metric)
+    assert c < qhull_cost_s(n + 1, m, contact, metric)
+    assert qhull_cost_s(n, m, contact, metric, "both") == pytest.approx(2 * c)
+    if metric == "linf":
+        assert contact == "soft" or c < qhull_cost_s(n, m, "soft", metric)
+
+
+def test_cost_estimate_is_linear_in_the_points_for_large_sums() -> None:
+    # beyond the fitted range (P of about 6000 and up) every point costs at least as much as the
+    # last: 5 and 6 hard contacts at m = 8 have 9^5 and 9^6 points, so 9 times the cost
+    from quality.qhull import qhull_cost_s
+
+    assert qhull_cost_s(6, 8) / qhull_cost_s(5, 8) == pytest.approx(9.0)
+    assert qhull_cost_s(3, 8) / qhull_cost_s(2, 8) > 9.0  # small sums: superlinear (measured)
+
+
+def test_cost_estimate_within_a_factor_of_a_measured_small_case() -> None:
+    # a sanity band for the fitted constants (a factor of 10 either way on a loaded machine),
+    # not a performance threshold: 3 hard contacts, m = 6 (343 points, a few tenths of a second)
+    import time
+
+    from quality.qhull import qhull_cost_s
+
+    g = random_force_closure_grasps(Box(), 3, 1, np.random.default_rng(7))[0]
+    t0 = time.perf_counter()
+    qhull_quality(g, 6, variant="both")
+    measured = time.perf_counter() - t0
+    est = qhull_cost_s(3, 6, "hard", "linf", "both")
+    assert measured / 10 < est < 10 * measured, (est, measured)
