@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["KernelLoad", "warm_up", "ensure_loaded", "is_cached", "kernel_arg_types"]
+__all__ = ["KernelLoad", "warm_up", "ensure_loaded", "loaded", "is_cached", "kernel_arg_types"]
 
 
 @dataclass(frozen=True)
@@ -118,6 +118,11 @@ def warm_up(verbose: bool = True) -> KernelLoad:
     if announce:
         print(f" done in {seconds:.1f} s", file=sys.stderr, flush=True)
     _LOADED = KernelLoad(seconds, compiled, where)
+    return _LOADED
+
+
+def loaded() -> KernelLoad | None:
+    """The record of this process's load, or ``None`` while the kernel is not loaded."""
     return _LOADED
 
 

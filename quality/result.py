@@ -50,23 +50,28 @@ class QualityResult:
     details: dict[str, Any] = field(default_factory=dict)
 
     def to_json(self, full: bool = False) -> dict[str, Any]:
-        """The CLI's record ``{"q", "lower", "upper", "force_closure", "time_s"}`` (+ the rest)."""
+        """The record every method shares (``armhand quality --json``), in this order.
+
+        ``{"status", "q", "lower", "upper", "force_closure", "time_s", "iterations",
+        "weakest_wrench"}`` (the last a list of 6 floats or ``None``); ``full`` adds ``method``,
+        ``metric`` and ``details``.
+        """
         out: dict[str, Any] = {
+            "status": self.status,
             "q": float(self.q),
             "lower": float(self.lower),
             "upper": float(self.upper),
             "force_closure": bool(self.force_closure),
             "time_s": float(self.time_s),
+            "iterations": int(self.iterations),
+            "weakest_wrench": None
+            if self.weakest_wrench is None
+            else [float(x) for x in self.weakest_wrench],
         }
         if full:
             out.update(
-                iterations=int(self.iterations),
-                status=self.status,
                 method=self.method,
                 metric=self.metric,
-                weakest_wrench=None
-                if self.weakest_wrench is None
-                else [float(x) for x in self.weakest_wrench],
-                details={k: float(v) for k, v in self.details.items()},
+                details={k: v if isinstance(v, str) else float(v) for k, v in self.details.items()},
             )
         return out

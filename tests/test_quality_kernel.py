@@ -27,28 +27,31 @@ print(json.dumps({**out, "compiled": rec.compiled, "seconds": rec.seconds}))
 """
 
 
-def _fresh_process(cache: Path) -> tuple[dict, str]:  # type: ignore[type-arg]
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PYTHONPATH": str(ROOT)}
-    p = subprocess.run(
-        [sys.executable, "-c", _FIRST_USE], env=env, capture_output=True, text=True, check=True
-    )
-    return json.loads(p.stdout), p.stderr
+def _env(cache: Path) -> dict[str, str]:
+    return {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PYTHONPATH": str(ROOT)}
 
 
 def test_first_use_compiles_once_says_so_and_keeps_it_out_of_time_s(tmp_path: Path) -> None:
     # an empty numba cache (NUMBA_CACHE_DIR) is a fresh install: the first exact Q compiles
-    cold, err = _fresh_process(tmp_path / "numba")
-    lines = [ln for ln in err.splitlines() if "exact-Q kernel" in ln]
-    assert len(lines) == 1 and "compiling" in lines[0], err  # said once, for two exact calls
-    assert cold["compiled"] is True
-    assert cold["a"][1] == cold["seconds"]  # the first call carries the load ...
-    assert cold["b"][1] is None  # ... the second does not
-    # the compile (seconds) is not in the first grasp's solve time (milliseconds)
-    assert cold["a"][0] < cold["seconds"]
-    # a later process finds the cache: it loads, says nothing, and reports no compile
-    warm, err2 = _fresh_process(tmp_path / "numba")
-    assert "exact-Q kernel" not in err2, err2
-    assert warm["compiled"] is False and warm["a"][1] == warm["seconds"]
+    cache = tmp_path / "numba"
+    cli = [sys.executable, "-m", "armhand", "quality", "--grasp", "box_grasp", "--json"]
+    p = subprocess.run(cli, env=_env(cache), capture_output=True, text=True, check=True)
+    out = json.loads(p.stdout)  # stdout holds the JSON alone
+    lines = [ln for ln in p.stderr.splitlines() if "exact-Q kernel" in ln]
+    assert len(lines) == 1 and "compiling" in lines[0], p.stderr  # once, for three grasps
+    assert out["kernel_compiled"] is True
+    # the compile (seconds) is reported apart, not as the first grasp's solve (milliseconds)
+    assert out["results"][0]["time_s"] < out["load_s"]
+    # a later process finds the cache: it loads, says nothing, and reports no compile; the
+    # library puts the load on the first call's details only
+    p2 = subprocess.run(
+        [sys.executable, "-c", _FIRST_USE], env=_env(cache), capture_output=True, text=True
+    )
+    assert p2.returncode == 0, p2.stderr
+    assert "exact-Q kernel" not in p2.stderr, p2.stderr
+    warm = json.loads(p2.stdout)
+    assert warm["compiled"] is False
+    assert warm["a"][1] == warm["seconds"] and warm["b"][1] is None
 
 
 def test_warm_up_compiles_the_specialisation_exact_quality_calls() -> None:
@@ -70,8 +73,11 @@ def test_warm_up_compiles_the_specialisation_exact_quality_calls() -> None:
 
 def test_is_cached_reads_numba_s_own_index(tmp_path: Path) -> None:
     code = "from quality import kernel; print(kernel.is_cached())"
-    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "empty"), "PYTHONPATH": str(ROOT)}
     p = subprocess.run(
-        [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
+        [sys.executable, "-c", code],
+        env=_env(tmp_path / "empty"),
+        capture_output=True,
+        text=True,
+        check=True,
     )
     assert p.stdout.strip() == "False"
