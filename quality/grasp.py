@@ -114,6 +114,10 @@ class Grasp:
         """
         if not isinstance(data, dict):
             raise InputError(where, f"expected a JSON object, got {type(data).__name__}")
+        known = ("points", "normals", "mu", "gamma", "contact", "center")
+        unknown = sorted(set(data) - set(known))
+        if unknown:
+            raise InputError(where, f"unknown keys {unknown}; expected some of {list(known)}")
         merged = dict(defaults or {})
         merged.update(data)
         for key in ("points", "normals"):
@@ -136,6 +140,15 @@ class Grasp:
         """The torque centre ``c`` as an array (always set after construction)."""
         assert self.center is not None
         return self.center
+
+    @property
+    def arm(self) -> float:
+        """Torque arm: the largest distance ``max_i |p_i - c|`` of a contact from the centre (m).
+
+        The grasp's own length scale: scaling every point and the centre by ``s`` scales every
+        torque, and this, by ``s``; tolerances on torques are taken relative to it.
+        """
+        return float(np.linalg.norm(self.points - self.c, axis=1).max())
 
     @property
     def n_contacts(self) -> int:
