@@ -26,9 +26,9 @@ import time
 from pathlib import Path
 from typing import Any
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
+from armhand.core.validation import as_choice
 from armhand.machine import machine_info
-from armhand.validation import as_choice
 
 __all__ = [
     "BENCHMARKS",

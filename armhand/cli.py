@@ -11,9 +11,9 @@ as roles and double backquotes is removed, paragraphs and lists are re-wrapped),
 without a description gets its one-line help, every option with a value shows its default, and a
 missing sub-command prints the help and exits with status 2.
 
-File options (:data:`armhand.examples.FILE_OPTIONS`) are resolved before the command runs, so
+File options (:data:`armhand.core.examples.FILE_OPTIONS`) are resolved before the command runs, so
 each accepts a path or a packaged example name. Errors raised on purpose
-(:class:`armhand.errors.ArmhandError`) are printed as one line, ``armhand: error: <field>:
+(:class:`armhand.core.errors.ArmhandError`) are printed as one line, ``armhand: error: <field>:
 <problem>``, with exit status 2; nothing else is caught.
 """
 
@@ -28,13 +28,11 @@ import textwrap
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
-from armhand.errors import ArmhandError
+from armhand.core.errors import ArmhandError
 
 __all__ = [
     "main",
     "build_parser",
-    "emit",
-    "parse_floats",
     "plain_text",
     "ArmhandParser",
     "COMMAND_MODULES",
@@ -43,11 +41,11 @@ __all__ = [
 #: Modules whose ``register(subparsers)`` adds sub-commands, in ``--help`` order.
 COMMAND_MODULES: tuple[str, ...] = (
     "robots.cli",
+    "armhand.view",
     "quality.cli",
     "calib.cli",
     "armhand.bench",
     "armhand.demo",
-    "armhand.examples",
 )
 
 _NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
@@ -71,36 +69,6 @@ def _join_negative_values(argv: Sequence[str]) -> list[str]:
         out.append(tok)
         i += 1
     return out
-
-
-def parse_floats(field: str, text: str, count: int | None = None) -> list[float]:
-    """Parse ``"v1,v2,..."`` (commas and/or spaces) into floats, naming ``field`` on error.
-
-    NaN and infinite values are rejected.
-    """
-    from armhand.errors import InputError
-
-    parts = [p for p in re.split(r"[,\s]+", text.strip()) if p]
-    values: list[float] = []
-    for k, p in enumerate(parts):
-        try:
-            v = float(p)
-        except ValueError:
-            raise InputError(f"{field}[{k}]", f"'{p}' is not a number") from None
-        if v != v or v in (float("inf"), float("-inf")):
-            raise InputError(f"{field}[{k}]", f"'{p}' is not a finite number")
-        values.append(v)
-    if count is not None and len(values) != count:
-        raise InputError(field, f"expected {count} values, got {len(values)}")
-    return values
-
-
-def emit(obj: Any, as_json: bool, text: str | None = None) -> None:
-    """Print ``obj`` as JSON (``as_json``) or ``text`` (default: pretty JSON) to stdout."""
-    if as_json or text is None:
-        print(json.dumps(obj, indent=None if as_json else 2))
-    else:
-        print(text)
 
 
 _ROLE = re.compile(r":(?:mod|func|class|meth|data|attr|obj|exc|ref|doc|term):`~?([^`]*)`")
@@ -205,6 +173,38 @@ class ArmhandParser(argparse.ArgumentParser):
         super().error(message)
 
 
+def _cmd_examples(args: argparse.Namespace) -> int:
+    from armhand.core.examples import EXAMPLES, FILE_OPTIONS
+
+    rows = [
+        {"name": e.name, "kind": e.kind, "path": str(e.path), "description": e.description}
+        for e in EXAMPLES.values()
+    ]
+    if args.json:
+        print(json.dumps({"examples": rows}))
+        return 0
+    options = {
+        k: [f"--{d}" for d, kk in FILE_OPTIONS.items() if kk == k] for k in FILE_OPTIONS.values()
+    }
+    for r in rows:
+        print(f"{r['name']:14s} {'/'.join(options[r['kind']]):16s} {r['description']}")
+    return 0
+
+
+def _register_examples(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``armhand examples``."""
+    p = sub.add_parser(
+        "examples",
+        help="list the packaged example files (names the file options accept)",
+        description="The packaged example files. Every option that reads a file (--object, "
+        "--camera, --base, --poses, --grasp) also takes the name of an example of its kind; an "
+        "existing file of the same name wins.",
+        epilog='--json prints {"examples": [{"name", "kind", "path", "description"}, ...]}',
+    )
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_examples)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The full parser with every package's sub-commands registered."""
     parser = ArmhandParser(
@@ -218,6 +218,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for mod_name in COMMAND_MODULES:
         importlib.import_module(mod_name).register(sub)
+    _register_examples(sub)
     return parser
 
 
@@ -229,7 +230,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):  # pragma: no cover - sub-commands are required
         parser.error("the following arguments are required: COMMAND")
     try:
-        from armhand.examples import resolve_file_options
+        from armhand.core.examples import resolve_file_options
 
         resolve_file_options(args)
         return int(args.func(args) or 0)

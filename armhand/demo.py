@@ -36,8 +36,8 @@ def run_demo(html: str | None) -> dict[str, Any]:
         out[mod.split(".")[0]] = summary
     out["scene_html"] = None
     if html:
+        from armhand.viewer import build_scene
         from robots import load
-        from robots.cli import build_scene
 
         kb = load("kuka_barrett")
         build_scene(kb, kb.q_home, mu=0.5).to_html(html)  # friction cones, mu of Table 5.1

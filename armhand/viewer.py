@@ -24,14 +24,14 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from armhand.errors import InputError
-from armhand.frames import make_transform
-from armhand.validation import as_array, as_points, as_positive, as_unit_vectors
+from armhand.core.errors import InputError
+from armhand.core.frames import make_transform
+from armhand.core.validation import as_array, as_points, as_positive, as_unit_vectors
 
 if TYPE_CHECKING:  # pragma: no cover
     import pinocchio as pin
 
-__all__ = ["CameraView", "Scene", "color_hex", "html_output_path"]
+__all__ = ["CameraView", "Scene", "build_scene", "color_hex", "html_output_path"]
 
 FloatArray = NDArray[np.float64]
 
@@ -687,7 +687,43 @@ def _rotation_y_to(d: FloatArray) -> FloatArray:
     c = float(np.dot(y, d))
     if np.linalg.norm(v) < 1e-12:
         return np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
-    from armhand.frames import skew
+    from armhand.core.frames import skew
 
     K = skew(v)
     return np.eye(3) + K + K @ K * (1.0 / (1.0 + c))
+
+
+def build_scene(
+    robot: Any,
+    q: np.ndarray,
+    object_path: str | None = None,
+    object_at: list[float] | None = None,
+    live: bool = False,
+    mu: float | None = None,
+) -> Any:
+    """A :class:`Scene` with the robot at ``q``, its fingertip contacts (with
+    friction cones of coefficient ``mu``, if given) and frames, optionally an object resting on
+    the ``z = 0`` plane below the home palm, a ground grid at the robot base (``z = 0``) and the
+    camera framing robot and object."""
+    scene = Scene(live=live)
+    scene.add_robot("robot", robot.model, robot.visual_model, q)
+    fk = robot.forward_kinematics(q)
+    scene.add_contacts("fingertips", fk.positions, fk.normals, mu=mu, length=0.04)
+    scene.add_frame("palm", fk.palm, scale=0.06)
+    scene.add_frame("base", np.eye(4), scale=0.15)
+    if object_path is not None:
+        from armhand.core.objects import load_object
+
+        obj = load_object(object_path)
+        if object_at is None:
+            home_palm = robot.palm_pose(robot.q_home)[:3, 3]
+            obj = obj.resting_at(home_palm[:2], 0.0)
+        else:
+            obj = obj.translated(np.asarray(object_at) - obj.centroid)
+        if obj.faces is not None:
+            scene.add_mesh("object", obj.points, obj.faces, color=0x3070D0)
+        else:
+            scene.add_points("object", obj.points, color=(0.2, 0.45, 0.85))
+    scene.add_ground(z=0.0)
+    scene.set_camera()
+    return scene

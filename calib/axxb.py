@@ -43,8 +43,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
-from armhand.frames import (
+from armhand.core.errors import InputError
+from armhand.core.frames import (
     make_transform,
     matrix_from_quat,
     project_to_rotation,
@@ -52,7 +52,7 @@ from armhand.frames import (
     quat_multiply,
     skew,
 )
-from armhand.validation import as_choice
+from armhand.core.validation import as_choice
 from calib.kabsch import rotation_from_cross_covariance
 from calib.motions import check_rotation_determined, motion_quaternions, quat_rotvec
 from calib.poses import HandEyePoses

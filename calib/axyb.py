@@ -29,9 +29,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
-from armhand.frames import invert_transform, make_transform, project_to_rotation
-from armhand.validation import as_choice
+from armhand.core.errors import InputError
+from armhand.core.frames import invert_transform, make_transform, project_to_rotation
+from armhand.core.validation import as_choice
 from calib.motions import check_rotation_determined
 from calib.poses import HandEyePoses
 from calib.result import HandEyeResult

@@ -23,7 +23,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from armhand.frames import (
+from armhand.core.frames import (
     invert_transform,
     make_transform,
     project_to_rotation,

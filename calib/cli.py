@@ -25,7 +25,7 @@ _AXXB_METHODS = ["tsai", "park", "horaud", "andreff", "daniilidis", "shah", "li"
 
 def _points(args: argparse.Namespace) -> int:
 
-    from armhand.cli import emit
+    from armhand.core.output import emit
     from calib.icp import unpaired_sets
     from calib.io import load_points
     from calib.methods import register_points
@@ -45,8 +45,8 @@ def _points(args: argparse.Namespace) -> int:
             opts["init"] = args.init
         if args.tol is not None:
             opts["tol"] = args.tol
-        if args.max_iter is not None:
-            opts["max_iter"] = args.max_iter
+        if args.max_iterations is not None:
+            opts["max_iterations"] = args.max_iterations
         if args.method == "icp":
             opts["correspondence"] = args.correspondence
     reg = register_points(args.method, C, B, **opts)
@@ -65,7 +65,7 @@ def _points(args: argparse.Namespace) -> int:
 
 
 def _axxb(args: argparse.Namespace) -> int:
-    from armhand.cli import emit
+    from armhand.core.output import emit
     from calib.axxb import AXXB_METHODS, calibrate_axxb
     from calib.axyb import calibrate_axyb
     from calib.io import load_poses
@@ -138,7 +138,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="convergence tolerance sigma (default: the method's own)",
     )
     pp.add_argument(
-        "--max-iter", type=int, default=None, help="iteration cap N (default: the method's own)"
+        "--max-iterations",
+        type=int,
+        default=None,
+        help="iteration cap N (default: the method's own)",
     )
     pp.add_argument(
         "--correspondence",

@@ -13,7 +13,7 @@ from collections import deque
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.frames import quat_angle, quat_from_matrix
+from armhand.core.frames import quat_angle, quat_from_matrix
 
 __all__ = ["ThreeIterationTest"]
 

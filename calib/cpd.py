@@ -29,8 +29,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
-from armhand.validation import as_choice, as_positive
+from armhand.core.errors import InputError
+from armhand.core.validation import as_choice, as_positive
 from calib.convergence import ThreeIterationTest
 from calib.icp import _paired_cost, spacing_threshold, unpaired_sets
 from calib.initial_guess import INITS, MULTISTART, RESTARTS, initial_guess, multistart
@@ -49,7 +49,7 @@ def _cpd_from(
     t: FloatArray,
     w: float,
     tol: float,
-    max_iter: int,
+    max_iterations: int,
     deadline: float,
     record_history: bool,
 ) -> tuple[FloatArray, FloatArray, int, str, dict[str, list[float]]]:
@@ -67,7 +67,7 @@ def _cpd_from(
         if record_history:
             hist["cost"].append(_paired_cost(Y, X, R, t))
             hist["sigma2"].append(sigma2)
-        if k >= max_iter:
+        if k >= max_iterations:
             break
         if time.perf_counter() > deadline:
             status = "max_time"
@@ -121,7 +121,7 @@ def cpd(
     R0: Any = None,
     p0: Any = None,
     tol: float = 1e-6,
-    max_iter: int = 1000,
+    max_iterations: int = 1000,
     max_time_s: float = 10.0,
     rng: np.random.Generator | int | None = 0,
     restarts: int = RESTARTS,
@@ -142,7 +142,7 @@ def cpd(
         p0: explicit initial translation.
         tol: three-iteration tolerance on the change of (R, t) (rad, m); it bounds the step, not
             the error.
-        max_iter: EM iteration cap, per start.
+        max_iterations: EM iteration cap, per start.
         max_time_s: wall-time cap, all starts together.
         rng: seed (or generator) of every random choice (random starts); the fixed default 0 makes
             default runs reproducible; ``None`` draws fresh entropy.
@@ -174,7 +174,7 @@ def cpd(
     best: tuple[float, Any] | None = None
     total = 0
     for R, t in starts:
-        run = _cpd_from(Y, X, R, t, float(w), tol, max_iter, deadline, record_history)
+        run = _cpd_from(Y, X, R, t, float(w), tol, max_iterations, deadline, record_history)
         total += run[2]
         d, _ = tree.query(Y @ run[0].T + run[1])
         score = float(np.sqrt(np.mean(d**2)))

@@ -35,8 +35,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.frames import se3_exp
-from armhand.validation import as_positive
+from armhand.core.frames import se3_exp
+from armhand.core.validation import as_positive
 from calib.convergence import ThreeIterationTest
 from calib.initial_guess import initial_guess
 from calib.point_pairs import PointPairs
@@ -73,7 +73,7 @@ def gd_se3(
     R0: Any = None,
     p0: Any = None,
     tol: float = 1e-7,
-    max_iter: int = 1_000_000,
+    max_iterations: int = 1_000_000,
     max_time_s: float = 60.0,
     rho: float = 0.95,
     tau: float = 1e-6,
@@ -92,7 +92,7 @@ def gd_se3(
         p0: explicit initial translation.
         tol: tolerance sigma of the three-iteration test (Table 2.1: 1e-7) on the steps (rad, m):
             it bounds the change over the last three iterations, not the error.
-        max_iter: iteration cap N (Table 2.1: 1e6).
+        max_iterations: iteration cap N (Table 2.1: 1e6).
         max_time_s: wall-time cap.
         rho: AdaDelta decay constant.
         tau: AdaDelta smoothing term.
@@ -127,7 +127,7 @@ def gd_se3(
             break
         if record_history:
             hist["cost"].append(float(np.einsum("ij,ij->", r, r)) / n)
-        if k >= max_iter:
+        if k >= max_iterations:
             break
         if time.perf_counter() - t0 > max_time_s:
             status = "max_time"

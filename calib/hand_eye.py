@@ -26,9 +26,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
-from armhand.frames import invert_transform, make_transform, project_to_rotation, transform_points
-from armhand.validation import as_choice, as_points, as_transform
+from armhand.core.errors import InputError
+from armhand.core.frames import (
+    invert_transform,
+    make_transform,
+    project_to_rotation,
+    transform_points,
+)
+from armhand.core.validation import as_choice, as_points, as_transform
 from calib.methods import register_points
 from calib.result import HandEyeResult
 

@@ -58,7 +58,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.validation import as_positive
+from armhand.core.validation import as_positive
 from calib.convergence import ThreeIterationTest
 from calib.initial_guess import initial_guess
 from calib.point_pairs import PointPairs
@@ -111,7 +111,7 @@ def hi_so3r3(
     alpha_R: float | None = None,
     alpha_p: float | None = None,
     tol: float = 1e-5,
-    max_iter: int = 10_000,
+    max_iterations: int = 10_000,
     max_time_s: float = 10.0,
     rng: np.random.Generator | int | None = 0,
     record_history: bool = True,
@@ -131,7 +131,7 @@ def hi_so3r3(
         tol: the tolerance sigma (rad, m) of the three-iteration test on the steps (Table 2.1 has
             1e-4; the thesis recommends 1e-5, the default) and of the first-order distance to the
             optimum (module docstring).
-        max_iter: iteration cap N (Table 2.1: 1e4).
+        max_iterations: iteration cap N (Table 2.1: 1e4).
         max_time_s: wall-time cap.
         rng: seed (or generator) of the random start; the fixed default 0 makes default runs
             reproducible; ``None`` draws fresh entropy.
@@ -171,7 +171,7 @@ def hi_so3r3(
             break
         if record_history:
             hist["cost"].append(float(np.einsum("ij,ij->", e, e)) / n)
-        if k >= max_iter:
+        if k >= max_iterations:
             break
         if time.perf_counter() - t0 > max_time_s:
             status = "max_time"

@@ -24,7 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.validation import as_choice, as_points, as_positive
+from armhand.core.validation import as_choice, as_points, as_positive
 from calib.convergence import ThreeIterationTest
 from calib.initial_guess import INITS, MULTISTART, RESTARTS, initial_guess, multistart
 from calib.kabsch import kabsch_rt
@@ -94,7 +94,7 @@ def _icp_from(
     R: FloatArray,
     p: FloatArray,
     tol: float,
-    max_iter: int,
+    max_iterations: int,
     deadline: float,
     record_history: bool,
 ) -> tuple[FloatArray, FloatArray, int, str, dict[str, list[float]]]:
@@ -107,7 +107,7 @@ def _icp_from(
     while True:
         if record_history:
             hist["cost"].append(_paired_cost(C, B, R, p))
-        if k >= max_iter:
+        if k >= max_iterations:
             break
         if time.perf_counter() > deadline:
             status = "max_time"
@@ -142,7 +142,7 @@ def icp(
     R0: Any = None,
     p0: Any = None,
     tol: float = 1e-4,
-    max_iter: int = 10_000,
+    max_iterations: int = 10_000,
     max_time_s: float = 10.0,
     rng: np.random.Generator | int | None = 0,
     restarts: int = RESTARTS,
@@ -163,7 +163,7 @@ def icp(
         p0: explicit initial translation.
         tol: three-iteration tolerance sigma (Table 2.1: 1e-4) on the change of the iterate (rad
             and m over the last three steps); it bounds the step, not the error.
-        max_iter: iteration cap (Table 2.1: 1e4), per start.
+        max_iterations: iteration cap (Table 2.1: 1e4), per start.
         max_time_s: wall-time cap, all starts together.
         rng: seed (or generator) of every random choice (random starts); the fixed default 0 makes
             default runs reproducible; ``None`` draws fresh entropy.
@@ -200,7 +200,7 @@ def icp(
     best: tuple[float, Any] | None = None
     total = 0
     for R, p in starts:
-        run = _icp_from(C, B, tree, R, p, tol, max_iter, deadline, record_history)
+        run = _icp_from(C, B, tree, R, p, tol, max_iterations, deadline, record_history)
         total += run[2]
         score = _match_rms(tree, C, run[0], run[1]) if tree is not None else 0.0
         if best is None or score < best[0]:

@@ -19,8 +19,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.frames import random_rotation
-from armhand.validation import as_choice, as_rotation, as_vector
+from armhand.core.frames import random_rotation
+from armhand.core.validation import as_choice, as_rotation, as_vector
 from calib.kabsch import kabsch_rt
 from calib.point_pairs import PointPairs
 

@@ -15,9 +15,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
-from armhand.frames import make_transform
-from armhand.validation import as_array, as_points, as_rotation
+from armhand.core.errors import InputError
+from armhand.core.frames import make_transform
+from armhand.core.validation import as_array, as_points, as_rotation
 from calib.poses import HandEyePoses
 
 __all__ = ["load_points", "load_poses", "save_points"]

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 from calib.point_pairs import RANK_TOL, PointPairs, check_spread
 from calib.result import Registration
 

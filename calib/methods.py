@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 from calib.cpd import cpd
 from calib.gd_se3 import gd_se3
 from calib.hi_so3r3 import hi_so3r3

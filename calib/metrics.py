@@ -8,9 +8,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
-from armhand.frames import rotation_angle, so3_log, transform_points
-from armhand.validation import as_array, as_transform
+from armhand.core.errors import InputError
+from armhand.core.frames import rotation_angle, so3_log, transform_points
+from armhand.core.validation import as_array, as_transform
 
 __all__ = [
     "rae",

@@ -9,19 +9,19 @@ unit quaternion, and the quaternion of a rotation is defined only up to sign: :m
 q_X^*`.
 
 Conjugation preserves the scalar part, :math:`w(q_X q_B q_X^*) = w(q_B)`, so with the convention
-:math:`w \ge 0` (:func:`armhand.frames.quat_from_matrix`) the signs agree automatically *unless*
-:math:`w = \cos(\theta/2) \approx 0`, i.e. the motion rotates by (nearly) 180 degrees. There the
-sign is set by rounding (at exactly :math:`\pi` both :math:`\pm\beta` are logs of :math:`R_B`), and
-a wrong sign turns the motion's equation into a wrong one: this was issue 9 item 3 (0.3-3 rad
-errors from Tsai, Park, Horaud and Daniilidis on exact data). :func:`motion_quaternions` fixes the
-sign of each motion with :math:`|w_A| < ` :data:`NEAR_PI_W` against a sign-free estimate
+:math:`w \ge 0` (:func:`armhand.core.frames.quat_from_matrix`) the signs agree automatically
+*unless* :math:`w = \cos(\theta/2) \approx 0`, i.e. the motion rotates by (nearly) 180 degrees.
+There the sign is set by rounding (at exactly :math:`\pi` both :math:`\pm\beta` are logs of
+:math:`R_B`), and a wrong sign turns the motion's equation into a wrong one: this was issue 9 item 3
+(0.3-3 rad errors from Tsai, Park, Horaud and Daniilidis on exact data). :func:`motion_quaternions`
+fixes the sign of each motion with :math:`|w_A| < ` :data:`NEAR_PI_W` against a sign-free estimate
 :math:`R_0` of :math:`R_X`: the null vector of the Kronecker system :math:`(I \otimes R_A - R_B^\top
-\otimes I)\operatorname{vec} R_X = 0` (the rotation rows of Andreff's method), which involves no
-log and no quaternion, hence no sign.
+\otimes I)\operatorname{vec} R_X = 0` (the rotation rows of Andreff's method), which involves no log
+and no quaternion, hence no sign.
 
-The axis itself comes from :func:`armhand.frames.quat_from_matrix` (Shepperd's method), which near
-:math:`\pi` takes the vector part from the *symmetric* part :math:`R + R^\top` of the matrix, so it
-is accurate at every angle; :func:`quat_rotvec` turns it into the rotation vector
+The axis itself comes from :func:`armhand.core.frames.quat_from_matrix` (Shepperd's method), which
+near :math:`\pi` takes the vector part from the *symmetric* part :math:`R + R^\top` of the matrix,
+so it is accurate at every angle; :func:`quat_rotvec` turns it into the rotation vector
 :math:`2\operatorname{atan2}(|v|, w)\, v/|v|` (its norm exceeds :math:`\pi` when the aligned
 :math:`w` is negative: the other, equally valid, log of the same rotation).
 
@@ -45,8 +45,8 @@ from collections.abc import Sequence
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
-from armhand.frames import project_to_rotation, quat_from_matrix, quat_multiply
+from armhand.core.errors import InputError
+from armhand.core.frames import project_to_rotation, quat_from_matrix, quat_multiply
 
 __all__ = [
     "NEAR_PI_W",

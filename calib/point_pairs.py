@@ -8,8 +8,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
-from armhand.validation import as_points, as_vector
+from armhand.core.errors import InputError
+from armhand.core.validation import as_points, as_vector
 
 __all__ = ["PointPairs", "check_spread"]
 

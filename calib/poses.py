@@ -9,9 +9,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
-from armhand.frames import invert_transform, so3_log
-from armhand.validation import as_choice, as_transform
+from armhand.core.errors import InputError
+from armhand.core.frames import invert_transform, so3_log
+from armhand.core.validation import as_choice, as_transform
 
 __all__ = ["HandEyePoses", "PAIRINGS"]
 

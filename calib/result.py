@@ -9,7 +9,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.frames import make_transform
+from armhand.core.frames import make_transform
+from armhand.core.status import check_status
 
 __all__ = ["Registration", "HandEyeResult"]
 
@@ -48,6 +49,9 @@ class Registration:
     method: str = ""
     status: str = "converged"
     history: dict[str, list[float]] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        check_status(self.status, "Registration.status")
 
     @classmethod
     def of_iterations(

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.frames import (
+from armhand.core.frames import (
     invert_transform,
     make_transform,
     random_rotation,

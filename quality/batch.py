@@ -13,7 +13,7 @@ from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from typing import Any
 
-from armhand.validation import as_choice
+from armhand.core.validation import as_choice
 from quality.grasp import Grasp
 from quality.result import QualityResult
 

@@ -41,7 +41,7 @@ import scipy.sparse as sp
 from numpy.typing import NDArray
 from scipy.optimize import minimize
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 from quality.force_closure import contact_force_cones
 from quality.grasp import Grasp
 from quality.grasp_matrix import grasp_matrices
@@ -96,7 +96,7 @@ def _min_boundary_distance(
     gamma_n: FloatArray | None,
     starts: int,
     grid: int,
-    max_iter: int,
+    max_iterations: int,
 ) -> tuple[float, int]:
     """``min_{|v|=1} h(v)``: distance from 0 to the boundary of the Minkowski sum (multi-start)."""
     V = _fibonacci_sphere(grid)
@@ -110,7 +110,7 @@ def _min_boundary_distance(
             lambda x: float(_support_3d(B, mu, gamma_n, _angles_to_v(x)[None])[0]),
             x0,
             method="Nelder-Mead",
-            options={"maxiter": max_iter, "xatol": 1e-10, "fatol": 1e-14},
+            options={"maxiter": max_iterations, "xatol": 1e-10, "fatol": 1e-14},
         )
         n_it += int(res.nit)
         best = min(best, float(res.fun))
@@ -118,7 +118,7 @@ def _min_boundary_distance(
 
 
 def _min_norm_socp(
-    Bmat: FloatArray, grasp: Grasp, k: int, eps: float, time_limit: float
+    Bmat: FloatArray, grasp: Grasp, k: int, eps: float, max_time_s: float
 ) -> tuple[float, str]:
     """``min |B x|^2 / 2`` over contact forces with ``eps <= x_in <= 1`` in the cones (SOCP)."""
     import clarabel
@@ -130,7 +130,7 @@ def _min_norm_socp(
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.max_iter = 200
-    settings.time_limit = time_limit
+    settings.time_limit = max_time_s
     solver = clarabel.DefaultSolver(
         P, np.zeros(n), sp.csc_matrix(np.vstack(rows)), np.array(b), cones, settings
     )
@@ -144,8 +144,8 @@ def cbf_terms(
     eps: float = EPS_NORMAL,
     starts: int = 4,
     grid: int = 200,
-    max_iter: int = 400,
-    time_limit: float = 1.0,
+    max_iterations: int = 400,
+    max_time_s: float = 1.0,
 ) -> CBFTerms:
     """The four minimisations of Algorithm 3.1 (steps 2-6).
 
@@ -154,8 +154,8 @@ def cbf_terms(
         eps: lower bound on normal components in the SOCPs (d1t, d2f).
         starts: local searches (Nelder-Mead) per trigonometric problem.
         grid: Fibonacci-sphere directions evaluated to pick the starts.
-        max_iter: iteration cap of each local search.
-        time_limit: time cap of each SOCP (s).
+        max_iterations: iteration cap of each local search.
+        max_time_s: time cap of each SOCP (s).
     """
     G = grasp_matrices(grasp)  # (N, 6, k)
     N, _, k = G.shape
@@ -163,13 +163,13 @@ def cbf_terms(
     SR = G[:, 3:, :3]
     gamma_n = grasp.gamma * grasp.normals if grasp.contact == "soft" else None
     # d1f (3.44) and d2t (3.48/3.49): distances to the boundaries of the Minkowski sums
-    hF, it1 = _min_boundary_distance(R, grasp.mu, None, starts, grid, max_iter)
-    hT, it2 = _min_boundary_distance(SR, grasp.mu, gamma_n, starts, grid, max_iter)
+    hF, it1 = _min_boundary_distance(R, grasp.mu, None, starts, grid, max_iterations)
+    hT, it2 = _min_boundary_distance(SR, grasp.mu, gamma_n, starts, grid, max_iterations)
     # d1t (3.45/3.46) and d2f (3.47): SOCPs over the sums themselves
     Bt = np.concatenate(list(G[:, 3:, :]), axis=1)  # torque rows of G
     Bf = np.concatenate(list(G[:, :3, :]), axis=1)  # force rows of G
-    d1t, s1 = _min_norm_socp(Bt, grasp, k, eps, time_limit)
-    d2f, s2 = _min_norm_socp(Bf, grasp, k, eps, time_limit)
+    d1t, s1 = _min_norm_socp(Bt, grasp, k, eps, max_time_s)
+    d2f, s2 = _min_norm_socp(Bf, grasp, k, eps, max_time_s)
     status = "converged" if s1 == "Solved" and s2 == "Solved" else f"d1t:{s1},d2f:{s2}"
     return CBFTerms(0.5 * hF**2, d1t, d2f, 0.5 * hT**2, status, it1 + it2)
 

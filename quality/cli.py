@@ -35,8 +35,8 @@ from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
-from armhand.errors import InputError
-from armhand.validation import as_choice
+from armhand.core.errors import InputError
+from armhand.core.validation import as_choice
 
 __all__ = ["register", "load_grasp_file", "EXAMPLES_DIR", "JSON_SHAPE", "METHOD_KEYS"]
 
@@ -61,28 +61,36 @@ _PROGRESS_MIN_S = 2.0
 
 #: The ``--json`` output, as documented in ``--help``.
 JSON_SHAPE = """\
---json prints one object, of one shape for every method and grasp:
-  {"method": "exact"|"cbf"|"qhull", "metric": "linf"|"l1",
-   "contact": "hard"|"soft", "mu": float, "gamma": float   (null where the grasps differ),
-   "q_units": str,
-   "load_s": seconds spent loading the exact method's compiled kernel (on first use: compiling
-             it), counted in no time_s (0 for cbf and qhull, and once loaded),
-   "kernel_compiled": true when that kernel was compiled in this call,
-   "results": [one per grasp, in input order:
-     {"status": "converged"|"rank_deficient"|"not_force_closure"|"max_iter"|"time_limit"|...,
-      "q", "lower", "upper": float, "force_closure": bool, "time_s": float, "iterations": int,
-      "weakest_wrench": [6 floats] or null, "contacts": int, "contact", "mu", "gamma",
-      and per method:  exact: "engine" ("epa"|"qhull"|null: decided before any engine ran)
-                       cbf:   "d1f", "d1t", "d2f", "d2t" (the thesis' four terms, 3.39)
-                       qhull: "edges" (m), "estimated_s" (the estimate checked against
-                              --max-time-s)}]}
+--json prints {"method", "metric", "contact", "mu", "gamma", "q_units", "load_s",
+"kernel_compiled", "results": [{"status", "q", "lower", "upper", "force_closure", "time_s",
+"iterations", "weakest_wrench", "contacts", "contact", "mu", "gamma", ...}, ...]}: one
+shape for every method and grasp (the ... in a result are the method's own keys, below).
+
+  method "exact"|"cbf"|"qhull"; metric "linf"|"l1"; contact "hard"|"soft"
+  mu, gamma: null at the top where the grasps differ; q_units: the units of Q
+  load_s: seconds spent loading the exact method's compiled kernel (on first use: compiling
+          it), counted in no time_s (0 for cbf and qhull, and once loaded)
+  kernel_compiled: true when that kernel was compiled in this call
+  results: one per grasp, in input order:
+    status: converged|rank_deficient|not_force_closure|max_iterations|max_time|...
+    q, lower, upper (floats), force_closure (bool), time_s, iterations,
+    weakest_wrench (6 floats or null), contacts (count), contact, mu, gamma,
+    and per method: exact "engine" (epa|qhull|null: decided before any engine ran);
+                    cbf "d1f", "d1t", "d2f", "d2t" (the thesis' four terms, 3.39);
+                    qhull "edges" (m), "estimated_s" (checked against --max-time-s)
+
 q is each method's value of Q:
-  exact: the midpoint of the certified bracket lower <= Q <= upper (0 when not force closure);
-  cbf:   the thesis' value, an upper bound (upper = q, lower = 0: no lower certificate);
-  qhull: the inscribed Qhull-m value (lower = q <= Q; upper = the circumscribed value >= Q).
-force_closure: exact: lower > 0 (certified), false when certified not (status rank_deficient
-or not_force_closure; with max_iter or time_limit a false is undecided); cbf: the rank test and
-SOCP (never its Q); qhull: q > 0.
+
+  exact: the midpoint of the certified bracket lower <= Q <= upper (0 when not force closure)
+  cbf:   the thesis' value, an upper bound (upper = q, lower = 0: no lower certificate)
+  qhull: the inscribed Qhull-m value (lower = q <= Q; upper = the circumscribed value >= Q)
+
+force_closure:
+
+  exact: lower > 0 (certified); false when certified not (status rank_deficient or
+         not_force_closure); with max_iterations or max_time a false is undecided
+  cbf:   the rank test and SOCP (never its Q)
+  qhull: q > 0
 """
 
 
@@ -94,13 +102,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         description="Ferrari-Canny Q-distance of each grasp in FILE, in input order. Q is in\n"
         "newtons per unit normal force (L-inf: every normal force <= 1; L1: their sum <= 1),\n"
         "torque in N m about the file's 'center' (default: centroid of the contact points).",
-        epilog='FILE: {"mu": 0.5, "gamma": 0.2, "contact": "hard"|"soft", "metric": "linf"|"l1",\n'
-        '       "center": [x, y, z], "grasps": [{"points": [[x, y, z], ...],\n'
-        '                                        "normals": [[nx, ny, nz], ...]}, ...]}\n'
-        '      (or one grasp object without "grasps"; a grasp may override the file\'s keys);\n'
-        "      normals are inward unit normals (the direction the finger pushes), metres.\n\n"
+        epilog="FILE is a JSON object (or one grasp object without grasps; a grasp may "
+        "override the file's keys); normals are inward unit normals (the direction the finger "
+        "pushes), metres:\n\n"
+        '  {"mu": 0.5, "gamma": 0.2, "contact": "hard"|"soft", "metric": "linf"|"l1",\n'
+        '   "center": [x, y, z], "grasps": [{"points": [[x, y, z], ...],\n'
+        '                                    "normals": [[nx, ny, nz], ...]}, ...]}\n\n'
         + JSON_SHAPE,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     p.add_argument(
         "--grasp",
@@ -134,28 +142,17 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         default=str(DEFAULT_MAX_TIME_S),
         metavar="S",
         help="qhull: refuse a call whose estimated time (all grasps, inner and outer hulls) "
-        f"exceeds S seconds (default {DEFAULT_MAX_TIME_S:g}; inf: no limit)",
+        f"exceeds S seconds (default {DEFAULT_MAX_TIME_S}; inf: no limit)",
     )
     p.add_argument("--json", action="store_true", help="print one JSON object (shape below)")
     p.set_defaults(func=_handler)
 
 
 def _resolve(path_text: str) -> Path:
-    p = Path(path_text)
-    if p.is_file():
-        return p
-    for cand in (EXAMPLES_DIR / path_text, EXAMPLES_DIR / f"{path_text}.json"):
-        if cand.is_file():
-            return cand
-    import difflib
+    """A grasp file's path, or the packaged grasp example of that name (the one resolver)."""
+    from armhand.core.examples import resolve_file
 
-    names = sorted(q.stem for q in EXAMPLES_DIR.glob("*.json"))
-    near = difflib.get_close_matches(path_text, names, n=1, cutoff=0.3)
-    hint = f"; did you mean {near[0]!r}?" if near else ""
-    raise InputError(
-        "--grasp",
-        f"{path_text}: no such file, nor a packaged example (examples: {', '.join(names)}){hint}",
-    )
+    return resolve_file("--grasp", path_text, "grasp")
 
 
 def load_grasp_file(path_text: str) -> tuple[list[Any], str | None]:

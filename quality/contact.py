@@ -1,7 +1,8 @@
 """Contact models: hard and soft finger, circular Coulomb friction cones, contact frames.
 
 A contact at point ``p`` with INWARD unit normal ``n`` (the direction in which the finger pushes on
-the object) has the contact frame ``R = [t1, t2, n]`` (:func:`armhand.frames.orthonormal_frame`).
+the object) has the contact frame ``R = [t1, t2, n]``
+(:func:`armhand.core.frames.orthonormal_frame`).
 A contact force is written in that frame as ``f = [f1, f2, fn]`` (hard finger, HF) or
 ``f = [f1, f2, fn, ft]`` (soft finger, SF, ``ft`` the torsional moment about ``n``), and must lie in
 the Coulomb friction cone (thesis 3.3, 3.4)::
@@ -21,9 +22,9 @@ from typing import Literal, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from armhand.errors import InputError
-from armhand.frames import orthonormal_frame
-from armhand.validation import as_choice, as_nonnegative, as_positive, as_vector
+from armhand.core.errors import InputError
+from armhand.core.frames import orthonormal_frame
+from armhand.core.validation import as_choice, as_nonnegative, as_positive, as_vector
 
 __all__ = [
     "ContactModel",

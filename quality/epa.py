@@ -56,13 +56,13 @@ IntArray = NDArray[np.int64]
 #: Names of the kernel's status codes (the index is the code).
 EPA_STATUS = (
     "converged",
-    "max_iter",
+    "max_iterations",
     "stalled",
     "not_force_closure",
     "inconsistent",
     "capacity",
 )
-CONVERGED, MAX_ITER, STALLED, NOT_FORCE_CLOSURE, INCONSISTENT, CAPACITY = range(6)
+CONVERGED, MAX_ITERATIONS, STALLED, NOT_FORCE_CLOSURE, INCONSISTENT, CAPACITY = range(6)
 
 #: Most points of one run: the sub-ridge keys pack four 15-bit vertex indices.
 MAX_POINTS = 32768
@@ -514,7 +514,7 @@ def _insert(
 def run_epa(
     Gf: FloatArray, n_contacts: int, k: int, mu: float, gamma: float, linf: bool,
     S: FloatArray, seed_pull: float, pull: float, rng_seed: int,
-    upper0: float, u0: FloatArray, rtol: float, atol: float, max_iter: int, max_facets: int,
+    upper0: float, u0: FloatArray, rtol: float, atol: float, max_iterations: int, max_facets: int,
     arm: float,
 ) -> tuple[int, float, float, int, int, int, FloatArray]:  # fmt: skip
     """Expand an inner polytope of ``W`` from the support points ``S`` of the seed directions.
@@ -543,7 +543,7 @@ def run_epa(
         u0: its direction.
         rtol: relative gap at which to stop.
         atol: absolute gap at which to stop.
-        max_iter: expansion cap.
+        max_iterations: expansion cap.
         max_facets: facet capacity (the arrays start smaller and double as needed).
         arm: the torque arm (m) dividing the torque coordinates.
 
@@ -552,7 +552,7 @@ def run_epa(
     """
     np.random.seed(rng_seed)
     n0 = S.shape[0]
-    max_pts = n0 + max_iter + 1
+    max_pts = n0 + max_iterations + 1
     best_u = u0.copy()
     if n0 < 7 or max_pts > MAX_POINTS:  # sub-ridge keys hold 15-bit vertex indices
         return CAPACITY, 0.0, upper0, 0, n0, 0, best_u
@@ -669,7 +669,7 @@ def run_epa(
     upper = upper0
     s = np.empty(6)
     u = np.empty(6)
-    for it in range(1, max_iter + 1):
+    for it in range(1, max_iterations + 1):
         jf, lower = _nearest_facet(top, BMIN)
         if _closed(lower, upper, rtol, atol):
             return CONVERGED, lower, upper, it - 1, n_pts, n_alive, best_u
@@ -731,4 +731,4 @@ def run_epa(
             return code, lower, upper, it, n_pts, n_alive, best_u
         n_alive += dn
     lower = _nearest_facet(top, BMIN)[1]
-    return MAX_ITER, lower, upper, max_iter, n_pts, n_alive, best_u
+    return MAX_ITERATIONS, lower, upper, max_iterations, n_pts, n_alive, best_u

@@ -49,7 +49,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
-from armhand.validation import as_choice
+from armhand.core.validation import as_choice
 from quality import kernel
 from quality.force_closure import _rank_of, separating_direction
 from quality.grasp import Grasp
@@ -89,9 +89,9 @@ _MORE_SEEDS /= np.linalg.norm(_MORE_SEEDS, axis=1, keepdims=True)
 _EPA_MAX_FACETS = 1 << 20
 
 #: Kernel statuses after which ``engine="auto"`` restarts on Qhull: numerical failures of the
-#: kernel's own bookkeeping. Not its caps (``max_iter``, ``capacity``): Qhull grows the same hull
-#: more slowly and would stop at its time cap, which makes a result depend on wall time (a kernel
-#: run is a function of its input alone: its random pulls are seeded).
+#: kernel's own bookkeeping. Not its caps (``max_iterations``, ``capacity``): Qhull grows the
+#: same hull more slowly and would stop at its time cap, which makes a result depend on wall
+#: time (a kernel run is a function of its input alone: its random pulls are seeded).
 _FALL_BACK_ON = ("inconsistent", "stalled")
 
 
@@ -100,8 +100,8 @@ def exact_quality(
     metric: Metric | str = "linf",
     rtol: float = DEFAULT_RTOL,
     atol: float = 1e-12,
-    max_iter: int = 2000,
-    max_time: float = 5.0,
+    max_iterations: int = 2000,
+    max_time_s: float = 5.0,
     batch: int = 1,
     incremental: bool = True,
     engine: str = "auto",
@@ -116,9 +116,9 @@ def exact_quality(
             arm below 1 m: the gap used is ``atol * min(1, grasp.arm)``, so that it shrinks with
             the torques of a small grasp (Q of a grasp scaled by ``s < 1`` is at least ``s`` times
             the unscaled Q) and a scaled grasp gets the same relative bracket.
-        max_iter: iteration cap (polytope expansions).
-        max_time: time cap (s); the bracket found so far is returned with status
-            ``"time_limit"``.
+        max_iterations: iteration cap (polytope expansions).
+        max_time_s: time cap (s); the bracket found so far is returned with status
+            ``"max_time"``.
         batch: facets refined per iteration (the nearest ones).
         incremental: grow one Qhull hull point by point instead of rebuilding it (Qhull engine).
         engine: ``"auto"`` (the compiled kernel of :mod:`quality.epa`, rerun with other seeds
@@ -174,7 +174,7 @@ def exact_quality(
                         return done(0.0, 0.0, upper, False, 0, "not_force_closure", best_u)
             from quality.epa import MAX_POINTS
 
-            kernel_iter = min(max_iter, MAX_POINTS - len(S) - 1)
+            kernel_iter = min(max_iterations, MAX_POINTS - len(S) - 1)
             fast = _run_compiled(ws, S, upper, best_u, rtol, atol, kernel_iter, attempt, pull)
             name, lo_f, up_f, it_f, n_pts, n_fac, u_f = fast
             if name == "not_force_closure":
@@ -210,12 +210,12 @@ def exact_quality(
     jog_level = 0
     checked_fc = False
     lower = 0.0
-    status = "max_iter"
+    status = "max_iterations"
     it = 0
     n_facets = 0
     hull: ConvexHull | None = None
     pending = Y
-    for it in range(1, max_iter + 1):
+    for it in range(1, max_iterations + 1):
         jog = _JOGGLES[jog_level] * scale
         try:
             if hull is None:
@@ -229,7 +229,7 @@ def exact_quality(
             if jog_level + 1 < len(_JOGGLES):
                 jog_level += 1
                 continue
-            status = "qhull_error"
+            status = "numerical_error"
             break
         eq = hull.equations
         xn = np.linalg.norm(eq[:, :6] * d, axis=1)  # facet nu . y = b is at b / |D nu|
@@ -247,8 +247,8 @@ def exact_quality(
             if sep is not None:
                 hs = float(ws.value(sep[None])[0])
                 return done(0.0, 0.0, min(upper, hs), False, it, "not_force_closure", sep)
-        if time.perf_counter() - t0 - load_s > max_time:
-            status = "time_limit"
+        if time.perf_counter() - t0 - load_s > max_time_s:
+            status = "max_time"
             break
         kk = min(batch, n_facets)
         cand = np.argpartition(off, kk - 1)[:kk] if n_facets > kk else np.arange(n_facets)
@@ -305,7 +305,7 @@ def _run_compiled(
     best_u: FloatArray,
     rtol: float,
     atol: float,
-    max_iter: int,
+    max_iterations: int,
     rng_seed: int,
     seed_pull: float = _PULL,
 ) -> tuple[str, float, float, int, int, int, FloatArray]:
@@ -325,7 +325,7 @@ def _run_compiled(
         float(ws.mu), float(ws.gamma), bool(ws.metric == "linf"),
         np.ascontiguousarray(P * d, dtype=np.float64), float(seed_pull), float(_PULL),
         int(rng_seed), float(upper), np.ascontiguousarray(best_u, dtype=np.float64),
-        float(rtol), float(atol), int(max_iter), int(_EPA_MAX_FACETS), 1.0 / float(d[3]),
+        float(rtol), float(atol), int(max_iterations), int(_EPA_MAX_FACETS), 1.0 / float(d[3]),
     )  # fmt: skip
     name = epa.EPA_STATUS[int(code)]
     return name, float(lo), float(up), int(it), int(n_pts), int(n_fac), u.copy()

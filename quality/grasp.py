@@ -18,8 +18,14 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from armhand.errors import InputError
-from armhand.validation import as_nonnegative, as_points, as_positive, as_unit_vectors, as_vector
+from armhand.core.errors import InputError
+from armhand.core.validation import (
+    as_nonnegative,
+    as_points,
+    as_positive,
+    as_unit_vectors,
+    as_vector,
+)
 from quality.contact import Contact, ContactModel, check_contact_model, contact_frames
 
 __all__ = ["Grasp", "MIN_CONTACTS"]

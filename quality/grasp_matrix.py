@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from armhand.frames import skew
+from armhand.core.frames import skew
 from quality.contact import ContactModel, contact_frame
 from quality.grasp import Grasp
 

@@ -36,8 +36,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
-from armhand.errors import SolverError
-from armhand.validation import as_choice
+from armhand.core.errors import SolverError
+from armhand.core.validation import as_choice
 from quality.contact import friction_cone_edges
 from quality.grasp import Grasp
 from quality.grasp_matrix import grasp_matrices
@@ -167,7 +167,7 @@ def qhull_quality(
             ``"outer"`` (circumscribed) or ``"both"`` (``q = lower`` = inner, ``upper`` = outer:
             a bracket of the exact Q).
         max_points: cap on the points of a partial Minkowski sum (the cost cap of this
-            non-iterative method); above it :class:`armhand.errors.SolverError` is raised.
+            non-iterative method); above it :class:`armhand.core.errors.SolverError` is raised.
     """
     mt = check_metric("metric", metric)
     as_choice("variant", variant, ("inner", "outer", "both"))

@@ -8,6 +8,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from armhand.core.status import check_status
+
 __all__ = ["QualityResult", "Q_UNITS"]
 
 FloatArray = NDArray[np.float64]
@@ -28,8 +30,9 @@ class QualityResult:
         force_closure: the verdict (``q > 0``).
         iterations: solver iterations (polytope expansions, optimiser runs, ...).
         time_s: wall time of the computation (s).
-        status: ``"converged"``, ``"not_force_closure"``, ``"rank_deficient"``, ``"max_iter"``,
-            ``"time_limit"`` or a solver status.
+        status: one of :data:`armhand.core.status.STATUSES` (``"converged"``,
+            ``"not_force_closure"``, ``"rank_deficient"``, ``"max_iterations"``, ``"max_time"``,
+            ``"stalled"``, ``"capacity"``, ...), checked on construction.
         weakest_wrench: unit 6-D wrench direction ``u`` (force; torque) the grasp resists least,
             ``h(u) = Q``; the boundary wrench nearest to the origin is ``q * u``.
         method: ``"exact"``, ``"cbf"``, ``"qhull-<m>"`` or ``"qhull-<m>-outer"``.
@@ -48,6 +51,9 @@ class QualityResult:
     method: str = "exact"
     metric: str = "linf"
     details: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        check_status(self.status, "QualityResult.status")
 
     def to_json(self, full: bool = False) -> dict[str, Any]:
         """The record every method shares (``armhand quality --json``), in this order.

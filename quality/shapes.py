@@ -22,8 +22,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
-from armhand.validation import as_choice, as_positive
+from armhand.core.errors import InputError
+from armhand.core.validation import as_choice, as_positive
 from quality.grasp import Grasp
 
 __all__ = [

@@ -32,7 +32,7 @@ from typing import Literal, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from armhand.validation import as_choice
+from armhand.core.validation import as_choice
 from quality.grasp import Grasp
 from quality.grasp_matrix import grasp_matrices
 

@@ -25,9 +25,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from armhand.errors import InputError
-from armhand.frames import skew
-from armhand.validation import as_array
+from armhand.core.errors import InputError
+from armhand.core.frames import skew
+from armhand.core.validation import as_array
 
 __all__ = [
     "Finger",
@@ -421,7 +421,8 @@ def object_distances(
     Args:
         robot: the arm-hand system.
         q: its configuration.
-        geometry: a coal collision geometry (e.g. from :meth:`armhand.objects.ObjectModel.to_coal`).
+        geometry: a coal collision geometry (e.g. from
+            :meth:`armhand.core.objects.ObjectModel.to_coal`).
         T_object: 4x4 pose of the object in the base frame (identity: the geometry is in base
             coordinates already).
         exclude_fingertips: skip the fingertip pads (the intended contacts).

@@ -1,4 +1,4 @@
-"""Command-line sub-commands of ``robots``: ``armhand robots``, ``fk``, ``urdf``, ``view``."""
+"""Command-line sub-commands of ``robots``: ``armhand robots``, ``fk``, ``urdf``."""
 
 from __future__ import annotations
 
@@ -8,28 +8,30 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["register", "build_scene"]
+__all__ = ["register", "add_robot_argument", "load_robot", "q_from_text", "Q_HELP"]
 
-_Q_HELP = (
+Q_HELP = (
     "joint values in radians, comma-separated, in the robot's joint order (see `armhand robots "
     "--json`); negative first values work as `--q -0.5,...` or `--q=-0.5,...`; default: home"
 )
 
 
-def _robot_arg(p: argparse.ArgumentParser) -> None:
+def add_robot_argument(p: argparse.ArgumentParser) -> None:
+    """Add ``--robot`` (a system name, :func:`robots.available`) to a sub-command."""
     p.add_argument("--robot", default="kuka_barrett", help="system name (default kuka_barrett)")
 
 
-def _load(name: str) -> Any:
+def load_robot(name: str) -> Any:
+    """The system ``name`` (:func:`robots.load`; imported here so ``--help`` stays light)."""
     import robots
 
     return robots.load(name)
 
 
-def _q(robot: Any, text: str | None) -> np.ndarray:
+def q_from_text(robot: Any, text: str | None) -> np.ndarray:
     """``--q`` as a configuration (home when absent); warns on stderr, naming each joint, its
     value and its limits, when a value is outside the limits."""
-    from armhand.cli import parse_floats
+    from armhand.core.output import parse_floats
 
     if text is None:
         return np.asarray(robot.q_home, dtype=float)
@@ -75,10 +77,10 @@ def _cmd_robots(args: argparse.Namespace) -> int:
 
 
 def _cmd_fk(args: argparse.Namespace) -> int:
-    from armhand.cli import emit
+    from armhand.core.output import emit
 
-    robot = _load(args.robot)
-    q = _q(robot, args.q)
+    robot = load_robot(args.robot)
+    q = q_from_text(robot, args.q)
     fk = robot.forward_kinematics(q)
     out = fk.to_dict(robot.name, robot.joint_names)
     text = [f"robot {robot.name}, q = {_fmt(q)} (rad)"]
@@ -96,93 +98,8 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_scene(
-    robot: Any,
-    q: np.ndarray,
-    object_path: str | None = None,
-    object_at: list[float] | None = None,
-    live: bool = False,
-    mu: float | None = None,
-) -> Any:
-    """A :class:`armhand.viewer.Scene` with the robot at ``q``, its fingertip contacts (with
-    friction cones of coefficient ``mu``, if given) and frames, optionally an object resting on
-    the ``z = 0`` plane below the home palm, a ground grid at the robot base (``z = 0``) and the
-    camera framing robot and object."""
-    from armhand.viewer import Scene
-
-    scene = Scene(live=live)
-    scene.add_robot("robot", robot.model, robot.visual_model, q)
-    fk = robot.forward_kinematics(q)
-    scene.add_contacts("fingertips", fk.positions, fk.normals, mu=mu, length=0.04)
-    scene.add_frame("palm", fk.palm, scale=0.06)
-    scene.add_frame("base", np.eye(4), scale=0.15)
-    if object_path is not None:
-        from armhand.objects import load_object
-
-        obj = load_object(object_path)
-        if object_at is None:
-            home_palm = robot.palm_pose(robot.q_home)[:3, 3]
-            obj = obj.resting_at(home_palm[:2], 0.0)
-        else:
-            obj = obj.translated(np.asarray(object_at) - obj.centroid)
-        if obj.faces is not None:
-            scene.add_mesh("object", obj.points, obj.faces, color=0x3070D0)
-        else:
-            scene.add_points("object", obj.points, color=(0.2, 0.45, 0.85))
-    scene.add_ground(z=0.0)
-    scene.set_camera()
-    return scene
-
-
-def _stop_on_sigterm() -> None:
-    """Turn SIGTERM (and SIGHUP) into ``SystemExit``, so ``finally`` blocks and ``atexit`` run
-    (the default action ends the process at once and leaves the meshcat server running)."""
-    import signal
-
-    def _exit(signum: int, _frame: Any) -> None:
-        raise SystemExit(128 + signum)
-
-    for name in ("SIGTERM", "SIGHUP"):
-        if hasattr(signal, name):
-            signal.signal(getattr(signal, name), _exit)
-
-
-def _cmd_view(args: argparse.Namespace) -> int:
-    from armhand.cli import parse_floats
-    from armhand.errors import InputError
-    from armhand.validation import as_nonnegative
-    from armhand.viewer import html_output_path
-
-    if not args.html and not args.live:
-        raise InputError("--html", "give --html OUT.html (static page) or --live (meshcat server)")
-    if args.html:
-        html_output_path("--html", args.html)  # a missing folder fails now, not after the scene
-    mu = None if args.mu is None else as_nonnegative("--mu", args.mu)
-    robot = _load(args.robot)
-    q = _q(robot, args.q)
-    at = parse_floats("--object-at", args.object_at, 3) if args.object_at else None
-    if args.live:
-        _stop_on_sigterm()  # before the server starts
-    scene = build_scene(robot, q, args.object, at, live=args.live, mu=mu)
-    try:
-        if args.html:
-            path = scene.to_html(args.html)
-            print(f"wrote {path}", flush=True)
-        if args.live:
-            import time
-
-            print(f"meshcat scene at {scene.url} (Ctrl-C to stop)", flush=True)
-            while True:
-                time.sleep(1.0)
-    except KeyboardInterrupt:
-        pass
-    finally:
-        scene.close()
-    return 0
-
-
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add ``robots``, ``fk``, ``urdf`` and ``view``."""
+    """Add ``robots``, ``fk`` and ``urdf`` (``view`` is the shell's: :mod:`armhand.view`)."""
     p = sub.add_parser(
         "robots",
         help="list the arm-hand systems",
@@ -203,8 +120,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         '"fingertips": [{"finger", "position", "normal"}, ...]} (base frame, metres; rotation '
         "is 3x3, row-major).",
     )
-    _robot_arg(p)
-    p.add_argument("--q", help=_Q_HELP)
+    add_robot_argument(p)
+    p.add_argument("--q", help=Q_HELP)
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_fk)
 
@@ -213,38 +130,5 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="print the URDF of a system",
         description="Print the URDF of a system to stdout (e.g. armhand urdf > kuka_barrett.urdf).",
     )
-    _robot_arg(p)
+    add_robot_argument(p)
     p.set_defaults(func=_cmd_urdf)
-
-    p = sub.add_parser(
-        "view",
-        help="meshcat view of a robot (and an object): static HTML or a live server",
-        description="A meshcat scene of a robot at q with its fingertip contacts and frames, "
-        "and optionally an object: written as a self-contained HTML page (--html) or served "
-        "live (--live, until Ctrl-C or SIGTERM).",
-    )
-    _robot_arg(p)
-    p.add_argument("--q", help=_Q_HELP)
-    p.add_argument(
-        "--object",
-        help="mesh (.ply/.stl/.obj) or point cloud (.xyz/.txt/.npy) file, or a packaged example "
-        "(mug); default: no object",
-    )
-    p.add_argument(
-        "--object-at", help="x,y,z of the object's centroid (default: on z=0 under the palm)"
-    )
-    p.add_argument(
-        "--mu",
-        type=float,
-        help="draw friction cones of this coefficient, e.g. 0.5 (default: no cones)",
-    )
-    p.add_argument(
-        "--html",
-        help="write a self-contained HTML page here (default: none; give --html or --live)",
-    )
-    p.add_argument(
-        "--live",
-        action="store_true",
-        help="start a meshcat server and print its URL; Ctrl-C or SIGTERM stops it",
-    )
-    p.set_defaults(func=_cmd_view)

@@ -29,9 +29,9 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from armhand.errors import InputError
-from armhand.frames import skew
-from armhand.validation import as_array
+from armhand.core.errors import InputError
+from armhand.core.frames import skew
+from armhand.core.validation import as_array
 
 if TYPE_CHECKING:
     from robots.arm_hand import ArmHand

@@ -30,11 +30,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from armhand.errors import InputError
-from armhand.validation import as_array, as_positive, as_transform
+from armhand.core.errors import InputError
+from armhand.core.validation import as_array, as_positive, as_transform
 
 if TYPE_CHECKING:
-    from armhand.objects import ObjectModel
+    from armhand.core.objects import ObjectModel
     from robots.configuration import Configuration
 
 __all__ = ["Table", "Obstacle", "Distance", "Environment"]
@@ -99,7 +99,7 @@ class Obstacle:
     def from_object(
         cls, obj: ObjectModel, pose: ArrayLike | None = None, convex: bool = True
     ) -> Obstacle:
-        """An obstacle from an :class:`armhand.objects.ObjectModel` (vertices in its own frame).
+        """An obstacle from an :class:`~armhand.core.objects.ObjectModel` (vertices in its frame).
 
         Args:
             obj: the object.
@@ -152,7 +152,7 @@ class Environment:
     Args:
         table: the support surface (default: a half-space with its top at z = 0), or ``None``
             for none.
-        objects: obstacles, or :class:`armhand.objects.ObjectModel` objects (placed as given,
+        objects: obstacles, or :class:`armhand.core.objects.ObjectModel` objects (placed as given,
             convex hull).
         tolerance: coal's GJK/EPA tolerance (m).
     """

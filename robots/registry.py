@@ -6,7 +6,7 @@ import importlib
 from dataclasses import dataclass
 from typing import Any
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 from robots.arm_hand import ArmHand
 
 __all__ = ["available", "load", "describe", "urdf", "SYSTEMS"]

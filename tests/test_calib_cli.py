@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from armhand.cli import main
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 from calib import kabsch, load_points, load_poses, point_scene, save_points
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "calib" / "examples"

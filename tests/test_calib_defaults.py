@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armhand.frames import make_transform, rotation_about, transform_points
+from armhand.core.frames import make_transform, rotation_about, transform_points
 from calib import (
     POINT_METHODS,
     cpd,

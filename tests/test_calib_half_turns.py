@@ -10,8 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from armhand.errors import InputError
-from armhand.frames import (
+from armhand.core.errors import InputError
+from armhand.core.frames import (
     invert_transform,
     make_transform,
     random_rotation,

@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from armhand.errors import InputError
-from armhand.frames import (
+from armhand.core.errors import InputError
+from armhand.core.frames import (
     invert_transform,
     make_transform,
     random_rotation,

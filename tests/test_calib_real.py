@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armhand.frames import invert_transform, make_transform, rotation_about
+from armhand.core.frames import invert_transform, make_transform, rotation_about
 from calib import (
     HandEyePoses,
     calibrate_axxb,

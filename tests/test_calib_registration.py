@@ -7,8 +7,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from armhand.errors import InputError
-from armhand.frames import (
+from armhand.core.errors import InputError
+from armhand.core.frames import (
     invert_transform,
     make_transform,
     random_rotation,
@@ -162,12 +162,12 @@ def test_hi_gains_table_2_1() -> None:
 
 def test_hi_caps_return_unconverged() -> None:
     C, B, _ = point_scene(0, noise_m=1e-3)
-    r = hi_so3r3(C, B, init="random", rng=0, max_iter=3, tol=1e-15)
+    r = hi_so3r3(C, B, init="random", rng=0, max_iterations=3, tol=1e-15)
     assert not r.converged and r.iterations == 3 and r.status == "max_iterations"
     r = hi_so3r3(C, B, init="random", rng=0, max_time_s=1e-9, tol=1e-15)
     assert not r.converged and r.status == "max_time"
     # gains far above the bound (2.30)/(2.35): no hang, reported as not converged
-    r = hi_so3r3(C, B, init="random", rng=0, alpha_R=1e3, alpha_p=1.0, max_iter=5000)
+    r = hi_so3r3(C, B, init="random", rng=0, alpha_R=1e3, alpha_p=1.0, max_iterations=5000)
     assert not r.converged and r.status in ("diverged", "max_iterations")
     assert np.all(np.isfinite(r.rotation)) and np.all(np.isfinite(r.translation))
 
@@ -193,7 +193,7 @@ def test_gd_noise_free_recovery() -> None:
 
 def test_gd_caps() -> None:
     C, B, _ = point_scene(0)
-    r = gd_se3(C, B, init="random", rng=0, max_iter=10)
+    r = gd_se3(C, B, init="random", rng=0, max_iterations=10)
     assert not r.converged and r.iterations == 10 and len(r.history["alpha"]) == 10
 
 
@@ -228,7 +228,7 @@ def test_cpd_recovers_without_correspondences() -> None:
     C, B, T = point_scene(1)
     perm = np.random.default_rng(1).permutation(len(B))
     R0 = rotation_about([1, 0, 1], 0.1) @ T[:3, :3]
-    r = cpd(C, B[perm], R0=R0, p0=T[:3, 3] + 0.005, tol=1e-11, max_iter=2000)
+    r = cpd(C, B[perm], R0=R0, p0=T[:3, 3] + 0.005, tol=1e-11, max_iterations=2000)
     er, et = _err(r.rotation, r.translation, T)
     assert er < 1e-6 and et < 1e-6
     with pytest.raises(InputError, match="^w:"):
@@ -237,7 +237,7 @@ def test_cpd_recovers_without_correspondences() -> None:
 
 def test_cpd_with_outlier_weight_runs_and_stops() -> None:
     C, B, _ = point_scene(2, noise_m=1e-3)
-    r = cpd(C, B, w=0.1, init="svd", max_iter=50)
+    r = cpd(C, B, w=0.1, init="svd", max_iterations=50)
     assert r.iterations <= 50 and len(r.history["sigma2"]) == r.iterations + 1
 
 

@@ -11,7 +11,7 @@ from typing import Any
 import pytest
 
 from armhand.cli import build_parser, main, plain_text
-from armhand.examples import EXAMPLES, FILE_OPTIONS
+from armhand.core.examples import EXAMPLES, FILE_OPTIONS
 
 
 def _subparsers(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentParser]:

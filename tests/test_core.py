@@ -14,9 +14,10 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from armhand import frames, validation
-from armhand.cli import _join_negative_values, parse_floats
-from armhand.errors import InputError
+from armhand.cli import _join_negative_values
+from armhand.core import frames, validation
+from armhand.core.errors import InputError
+from armhand.core.output import parse_floats
 
 vec3 = st.lists(st.floats(-3, 3), min_size=3, max_size=3).map(np.array)
 
@@ -112,7 +113,7 @@ def test_parse_floats():
 def test_load_object_mesh_and_cloud(tmp_path):
     import trimesh
 
-    from armhand.objects import load_object
+    from armhand.core.objects import load_object
 
     box = trimesh.creation.box(extents=[0.1, 0.2, 0.3])
     box.export(tmp_path / "box.ply")
@@ -139,8 +140,8 @@ def _closed_and_outward(faces: np.ndarray) -> bool:
 
 
 def test_packaged_mug_is_the_generated_closed_mesh():
-    from armhand.examples import example_path
-    from armhand.objects import load_object, mug
+    from armhand.core.examples import example_path
+    from armhand.core.objects import load_object, mug
 
     m, f = mug(), load_object(example_path("mug", "object"))
     np.testing.assert_allclose(f.points, m.points, atol=5e-7)  # 6 decimals in the PLY

@@ -23,7 +23,7 @@ def test_demo_runs_and_is_consistent(capsys, tmp_path):
         lo, up = row["exact_lower_upper"]
         assert lo <= up
         if row["force_closure"]:
-            inner, outer = next(v for k, v in row.items() if k.startswith("qhull"))
+            inner, outer = row["qhull_inner_outer"]
             assert inner <= lo and up <= outer  # exact Q inside the Qhull-m bracket
             assert row["thesis_cbf_upper_bound"] >= lo  # the thesis' method is an upper bound
         else:

@@ -1,4 +1,4 @@
-"""Tests of the quaternion / SE(3) block of armhand.frames (added for calib)."""
+"""Tests of the quaternion / SE(3) block of armhand.core.frames (added for calib)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,7 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from armhand.frames import (
+from armhand.core.frames import (
     make_transform,
     matrix_from_quat,
     project_to_rotation,

@@ -7,7 +7,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 from armhand.ik.hierarchy import Hierarchy, Level
 
 # qpsolvers converts the reference's dense matrices for Clarabel and says so each time.

@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import robots
+from armhand.core.objects import ObjectModel
 from armhand.ik.limits import DistanceLimits, JointLimits
-from armhand.objects import ObjectModel
 from robots.configuration import Configuration
 from robots.environment import Environment, Obstacle, Table
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import robots
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 from armhand.ik import GraspTarget
 from armhand.ik.solve import available_methods, solve_ik
 
@@ -153,7 +153,7 @@ def _coal_min_distance(robot, q, obstacle, skip):
 def test_environment_distances_hold(kuka):
     """A table and a box beside the grasp: the results keep every geometry but the pads >= d_min
     from the box and every geometry but the base above the table."""
-    from armhand.objects import ObjectModel
+    from armhand.core.objects import ObjectModel
     from robots.environment import Environment, Obstacle, Table
 
     d_min = 0.01

@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import robots
-from armhand.errors import InputError
-from armhand.frames import random_rotation, rotation_about
+from armhand.core.errors import InputError
+from armhand.core.frames import random_rotation, rotation_about
 from armhand.ik.targets import GraspTarget
 from armhand.ik.tasks import (
     ClosedChainContactTask,
@@ -123,7 +123,7 @@ def test_normal_errors_against_closed_forms(a, b):
         # the rotation vector turns n_c onto n_d (Rodrigues)
         np.testing.assert_allclose(rotation_about(e, phi) @ na, nb, atol=1e-9)
         # the sphere log is that rotation vector turned by 90 degrees about n_d
-        from armhand.frames import orthonormal_frame
+        from armhand.core.frames import orthonormal_frame
 
         B = orthonormal_frame(nb)[:, :2]
         np.testing.assert_allclose(B @ sphere_log(na, nb), np.cross(nb, e), atol=1e-9)

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 from quality.batch import batch_quality
 from quality.exact import exact_quality
 from quality.shapes import Box, random_grasp

@@ -5,7 +5,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 from quality.cbf import cbf_quality, cbf_terms
 from quality.exact import exact_quality
 from quality.grasp import Grasp

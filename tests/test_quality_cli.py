@@ -163,7 +163,7 @@ def test_missing_file(capsys) -> None:  # type: ignore[no-untyped-def]
 
 def test_unknown_example_name_lists_the_examples_and_suggests_one() -> None:
     # Issue 10 item 9: "--grasp box" said only "file not found"
-    from armhand.errors import InputError
+    from armhand.core.errors import InputError
     from quality.cli import load_grasp_file
 
     with pytest.raises(InputError, match="did you mean 'box_grasp'"):
@@ -172,7 +172,7 @@ def test_unknown_example_name_lists_the_examples_and_suggests_one() -> None:
 
 def test_unknown_keys_in_a_grasp_file_are_named(tmp_path: Path) -> None:
     # Issue 10 item 9: a misspelt key ("normal", "friction") was silently ignored
-    from armhand.errors import InputError
+    from armhand.core.errors import InputError
     from quality.cli import load_grasp_file
 
     f = tmp_path / "g.json"

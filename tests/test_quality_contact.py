@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 from quality.contact import Contact, contact_frames, friction_cone_edges, in_friction_cone
 
 

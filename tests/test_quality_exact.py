@@ -8,7 +8,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from armhand.frames import make_transform, random_rotation
+from armhand.core.frames import make_transform, random_rotation
 from quality.exact import exact_quality
 from quality.grasp import Grasp
 from quality.qhull import qhull_quality
@@ -136,7 +136,7 @@ def test_antipodal_soft_pair_closed_form() -> None:
     assert res.q == pytest.approx(2 * gamma / np.sqrt(1 + gamma**2), rel=1e-6)
     # with torsion ample, one finger's friction edge is weakest: 2 mu r / sqrt(1 + r^2 + 4 mu^2 r^2)
     g = g.with_(gamma=0.2)
-    res = exact_quality(g, max_time=1.0)
+    res = exact_quality(g, max_time_s=1.0)
     q = 2 * mu * r / np.sqrt(1 + r**2 + 4 * mu**2 * r**2)
     assert res.lower <= q <= res.upper * (1 + 1e-12)
     assert res.upper - res.lower <= 0.05 * q
@@ -160,11 +160,11 @@ def test_symmetric_tripod_on_sphere_equals_rotated_copy_and_two_hard_fingers_zer
 
 def test_caps_are_respected() -> None:
     g = fc_grasps("box", 5, "soft", count=1)[0]
-    r = exact_quality(g, max_iter=3)
-    assert r.status == "max_iter" and r.iterations == 3
+    r = exact_quality(g, max_iterations=3)
+    assert r.status == "max_iterations" and r.iterations == 3
     assert r.lower <= r.upper
-    r = exact_quality(g, max_time=0.0)
-    assert r.status in ("time_limit", "converged")
+    r = exact_quality(g, max_time_s=0.0)
+    assert r.status in ("max_time", "converged")
 
 
 def test_rebuild_and_incremental_hulls_agree() -> None:
@@ -184,7 +184,13 @@ def test_compiled_kernel_and_qhull_engine_agree(shape: str, contact: str, metric
             a = exact_quality(g, metric, engine="epa")
             b = exact_quality(g, metric, engine="qhull")
             assert b.status == "converged"
-            assert a.status in ("converged", "inconsistent", "stalled", "max_iter", "capacity")
+            assert a.status in (
+                "converged",
+                "inconsistent",
+                "stalled",
+                "max_iterations",
+                "capacity",
+            )
             assert a.lower <= b.upper * (1 + 1e-9) and b.lower <= a.upper * (1 + 1e-9)
             if a.status == "converged":
                 assert a.details["engine"] == "epa"
@@ -238,7 +244,7 @@ def test_auto_engine_falls_back_to_qhull_when_the_kernel_fails(
 
 
 def test_engine_is_checked() -> None:
-    from armhand.errors import InputError
+    from armhand.core.errors import InputError
 
     with pytest.raises(InputError, match="engine"):
         exact_quality(fc_grasps("box", 3, "hard")[0], engine="fast")
@@ -351,7 +357,7 @@ def test_symmetric_soft_pair_is_deterministic_and_keeps_the_kernels_bracket() ->
     q = 2 * mu * r / np.sqrt(1 + r**2 + 4 * mu**2 * r**2)
     a, b, k = exact_quality(g), exact_quality(g), exact_quality(g, engine="epa")
     assert (a.lower, a.upper, a.status) == (b.lower, b.upper, b.status)
-    assert a.status != "time_limit" and "fallback_from" not in a.details
+    assert a.status != "max_time" and "fallback_from" not in a.details
     assert a.lower >= k.lower and a.upper <= k.upper
     assert a.lower <= q <= a.upper * (1 + 1e-12)
     assert (a.upper - a.lower) / a.upper < 1e-3  # was 3.5e-3 (Qhull cut by the time cap)

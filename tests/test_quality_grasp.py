@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from armhand.errors import InputError
-from armhand.frames import make_transform, random_rotation
+from armhand.core.errors import InputError
+from armhand.core.frames import make_transform, random_rotation
 from quality.grasp import Grasp
 
 P = [[0.05, 0, 0], [-0.05, 0, 0], [0, 0.05, 0]]

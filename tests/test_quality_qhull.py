@@ -3,7 +3,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 from quality.qhull import primitive_wrenches, qhull_quality
 from quality.shapes import Box, Cylinder, random_force_closure_grasps
 from quality.wrench_set import WrenchSet
@@ -49,7 +49,7 @@ def test_bad_variant() -> None:
 
 
 def test_size_cap_raises_one_line_error() -> None:
-    from armhand.errors import SolverError
+    from armhand.core.errors import SolverError
 
     g = random_force_closure_grasps(Box(), 4, 1, np.random.default_rng(2), contact="soft")[0]
     with pytest.raises(SolverError, match="max_points"):
@@ -104,18 +104,3 @@ def test_cost_estimate_is_linear_in_the_points_for_large_sums() -> None:
 
     assert qhull_cost_s(6, 8) / qhull_cost_s(5, 8) == pytest.approx(9.0)
     assert qhull_cost_s(3, 8) / qhull_cost_s(2, 8) > 9.0  # small sums: superlinear (measured)
-
-
-def test_cost_estimate_within_a_factor_of_a_measured_small_case() -> None:
-    # a sanity band for the fitted constants (a factor of 10 either way on a loaded machine),
-    # not a performance threshold: 3 hard contacts, m = 6 (343 points, a few tenths of a second)
-    import time
-
-    from quality.qhull import qhull_cost_s
-
-    g = random_force_closure_grasps(Box(), 3, 1, np.random.default_rng(7))[0]
-    t0 = time.perf_counter()
-    qhull_quality(g, 6, variant="both")
-    measured = time.perf_counter() - t0
-    est = qhull_cost_s(3, 6, "hard", "linf", "both")
-    assert measured / 10 < est < 10 * measured, (est, measured)

@@ -9,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import robots
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 
 NAMES = robots.available()
 
@@ -77,7 +77,7 @@ def test_fingertip_and_normal_jacobians_match_finite_differences(robot, u):
 @settings(max_examples=10)
 @given(u=unit_q)
 def test_palm_jacobian_matches_finite_differences(robot, u):
-    from armhand.frames import so3_log
+    from armhand.core.frames import so3_log
 
     q = _q_in_limits(robot, u[: robot.nq])
     J = robot.palm_jacobian(q)
@@ -339,7 +339,7 @@ def test_object_distances_match_sphere_geometry(robot):
 def test_object_mesh_to_coal_distance(tmp_path):
     import trimesh
 
-    from armhand.objects import load_object
+    from armhand.core.objects import load_object
 
     kb = robots.load("kuka_barrett")
     trimesh.creation.box(extents=[0.1, 0.1, 0.1]).export(tmp_path / "b.stl")
@@ -356,7 +356,7 @@ def test_object_mesh_to_coal_distance(tmp_path):
 
 
 def test_virtual_contact_jacobian_matches_finite_differences(robot):
-    from armhand.frames import so3_log
+    from armhand.core.frames import so3_log
 
     rng = np.random.default_rng(5)
     x = robot.to_virtual(robot.random_configuration(rng), 0.4)

@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import robots
-from armhand.errors import InputError
-from armhand.frames import so3_log
+from armhand.core.errors import InputError
+from armhand.core.frames import so3_log
 from robots.configuration import Configuration
 
 NAMES = ["kuka_barrett", "panda_allegro"]

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 import robots
-from armhand.errors import InputError
-from armhand.objects import ObjectModel
+from armhand.core.errors import InputError
+from armhand.core.objects import ObjectModel
 from robots.configuration import Configuration
 from robots.environment import Environment, Obstacle, Table
 

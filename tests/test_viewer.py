@@ -80,7 +80,7 @@ def test_robot_animation_is_recorded():
 
 @pytest.mark.browser
 def test_kuka_barrett_scene_renders_in_headless_chromium(tmp_path):
-    from robots.cli import build_scene
+    from armhand.viewer import build_scene
 
     if CHROMIUM is None:
         if os.environ.get("ARMHAND_REQUIRE_BROWSER"):
@@ -127,7 +127,7 @@ def test_the_camera_frames_robot_and_object(name, tmp_path):
     geometry and the object are all in view, centred, and span most of one axis."""
     import trimesh
 
-    from robots.cli import build_scene
+    from armhand.viewer import build_scene
 
     robot = robots.load(name)
     trimesh.creation.box(extents=[0.08, 0.08, 0.12]).export(tmp_path / "box.stl")
@@ -159,7 +159,7 @@ def test_camera_view_projection_is_a_pinhole():
 def test_ground_grid_lies_at_the_base_under_the_robot():
     import umsgpack
 
-    from robots.cli import build_scene
+    from armhand.viewer import build_scene
 
     kb = robots.load("kuka_barrett")
     scene = build_scene(kb, kb.q_home)
@@ -174,7 +174,7 @@ def test_ground_grid_lies_at_the_base_under_the_robot():
 def test_friction_cones_have_half_angle_atan_mu():
     import umsgpack
 
-    from robots.cli import build_scene
+    from armhand.viewer import build_scene
 
     kb = robots.load("kuka_barrett")
     scene = build_scene(kb, kb.q_home, mu=0.5)
@@ -187,7 +187,7 @@ def test_friction_cones_have_half_angle_atan_mu():
 
 
 def test_html_to_a_missing_folder_names_the_folder(tmp_path):
-    from armhand.errors import InputError
+    from armhand.core.errors import InputError
 
     with pytest.raises(InputError, match=r"path: cannot write .* the folder '.*nope' does not"):
         Scene().to_html(tmp_path / "nope" / "x.html")
@@ -238,7 +238,7 @@ def test_the_rendered_robot_fills_the_middle_of_the_page(name, tmp_path):
     """Issue 10 item 11 in the browser: the pixels that differ from the empty page's background
     (ground hidden) span more than half the height and are centred (the KUKA spanned rows
     125-340 of 600 before: the lower 45 % was empty)."""
-    from robots.cli import build_scene
+    from armhand.viewer import build_scene
 
     _require_browser()
     robot = robots.load(name)

@@ -36,8 +36,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from armhand.errors import InputError
-from armhand.validation import as_array, as_nonnegative, as_positive
+from armhand.core.errors import InputError
+from armhand.core.validation import as_array, as_nonnegative, as_positive
 
 __all__ = ["Level", "HierarchyStep", "Hierarchy"]
 

@@ -32,7 +32,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.validation import as_nonnegative, as_positive
+from armhand.core.validation import as_nonnegative, as_positive
 
 if TYPE_CHECKING:
     from robots.configuration import Configuration

@@ -22,12 +22,15 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from armhand.core.status import CONVERGED, INFEASIBLE, LOCAL_MINIMUM, MAX_ITERATIONS, MAX_TIME
+
 __all__ = ["IKResult", "PhaseTrace", "STATUSES"]
 
 FloatArray = NDArray[np.float64]
 
-#: every status an IK method may report (module docstring)
-STATUSES = ("converged", "max_iterations", "max_time", "infeasible", "local_minimum")
+#: every status an IK method may report (module docstring), from the shared vocabulary
+#: :data:`armhand.core.status.STATUSES`
+STATUSES = (CONVERGED, MAX_ITERATIONS, MAX_TIME, INFEASIBLE, LOCAL_MINIMUM)
 
 
 @dataclass(frozen=True)

@@ -9,11 +9,11 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
+from armhand.core.validation import as_choice, as_nonnegative, as_positive
 from armhand.ik.problem import METHODS, IKProblem
 from armhand.ik.result import IKResult
 from armhand.ik.targets import GraspTarget
-from armhand.validation import as_choice, as_nonnegative, as_positive
 
 if TYPE_CHECKING:
     from robots.arm_hand import ArmHand

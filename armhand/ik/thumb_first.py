@@ -47,8 +47,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
-from armhand.frames import rotation_about
+from armhand.core.errors import InputError
+from armhand.core.frames import rotation_about
 from armhand.ik.hierarchy import Hierarchy, Level
 from armhand.ik.limits import DistanceLimits, JointLimits
 from armhand.ik.problem import IKProblem, register_method

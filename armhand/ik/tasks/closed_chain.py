@@ -26,9 +26,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
+from armhand.core.validation import as_transform
 from armhand.ik.tasks.task import Task
-from armhand.validation import as_transform
 
 if TYPE_CHECKING:
     from robots.configuration import Configuration

@@ -15,7 +15,7 @@ direction at ``phi = pi``.
 
 **The error of :class:`ContactNormalTask`: the log map of the unit sphere at ``n_id``**, written
 in an orthonormal basis ``B = [t_1, t_2]`` of the plane perpendicular to ``n_id`` (fixed by the
-target, :func:`armhand.frames.orthonormal_frame`):
+target, :func:`armhand.core.frames.orthonormal_frame`):
 
     e(q) = B^T Log_{n_id}(n_i),   Log_{n_d}(n) = phi (n - cos(phi) n_d) / sin(phi),
 
@@ -53,9 +53,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from armhand.frames import orthonormal_frame
+from armhand.core.frames import orthonormal_frame
+from armhand.core.validation import as_unit_vectors
 from armhand.ik.tasks.task import Task
-from armhand.validation import as_unit_vectors
 
 if TYPE_CHECKING:
     from robots.configuration import Configuration

@@ -25,9 +25,9 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
+from armhand.core.validation import as_array, as_nonnegative
 from armhand.ik.hierarchy import Level
-from armhand.validation import as_array, as_nonnegative
 
 if TYPE_CHECKING:
     from robots.configuration import Configuration

@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
-from armhand.validation import as_points
+from armhand.core.errors import InputError
+from armhand.core.validation import as_points
 
 __all__ = ["ObjectModel", "load_object", "mug", "write_ply", "MESH_SUFFIXES", "CLOUD_SUFFIXES"]
 
@@ -208,7 +208,7 @@ def write_ply(path: str | os.PathLike[str], obj: ObjectModel, digits: int = 6) -
     lines = [
         "ply",
         "format ascii 1.0",
-        f"comment {obj.name}: written by armhand.objects.write_ply (metres)",
+        f"comment {obj.name}: written by armhand.core.objects.write_ply (metres)",
         f"element vertex {len(obj.points)}",
         "property float x",
         "property float y",

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 
 __all__ = [
     "as_array",

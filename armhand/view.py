@@ -1,0 +1,97 @@
+"""``armhand view``: a meshcat scene of a robot (and an object) as a static page or a live server.
+
+The command belongs to the shell (it uses :mod:`armhand.viewer`); the robot arguments are the
+ones of :mod:`robots.cli`.
+"""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from robots.cli import Q_HELP, add_robot_argument, load_robot, q_from_text
+
+__all__ = ["register"]
+
+
+def _stop_on_sigterm() -> None:
+    """Turn SIGTERM (and SIGHUP) into ``SystemExit``, so ``finally`` blocks and ``atexit`` run
+    (the default action ends the process at once and leaves the meshcat server running)."""
+    import signal
+
+    def _exit(signum: int, _frame: Any) -> None:
+        raise SystemExit(128 + signum)
+
+    for name in ("SIGTERM", "SIGHUP"):
+        if hasattr(signal, name):
+            signal.signal(getattr(signal, name), _exit)
+
+
+def _cmd_view(args: argparse.Namespace) -> int:
+    from armhand.core.errors import InputError
+    from armhand.core.output import parse_floats
+    from armhand.core.validation import as_nonnegative
+    from armhand.viewer import build_scene, html_output_path
+
+    if not args.html and not args.live:
+        raise InputError("--html", "give --html OUT.html (static page) or --live (meshcat server)")
+    if args.html:
+        html_output_path("--html", args.html)  # a missing folder fails now, not after the scene
+    mu = None if args.mu is None else as_nonnegative("--mu", args.mu)
+    robot = load_robot(args.robot)
+    q = q_from_text(robot, args.q)
+    at = parse_floats("--object-at", args.object_at, 3) if args.object_at else None
+    if args.live:
+        _stop_on_sigterm()  # before the server starts
+    scene = build_scene(robot, q, args.object, at, live=args.live, mu=mu)
+    try:
+        if args.html:
+            path = scene.to_html(args.html)
+            print(f"wrote {path}", flush=True)
+        if args.live:
+            import time
+
+            print(f"meshcat scene at {scene.url} (Ctrl-C to stop)", flush=True)
+            while True:
+                time.sleep(1.0)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        scene.close()
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``view``."""
+    p = sub.add_parser(
+        "view",
+        help="meshcat view of a robot (and an object): static HTML or a live server",
+        description="A meshcat scene of a robot at q with its fingertip contacts and frames, "
+        "and optionally an object: written as a self-contained HTML page (--html) or served "
+        "live (--live, until Ctrl-C or SIGTERM).",
+    )
+    add_robot_argument(p)
+    p.add_argument("--q", help=Q_HELP)
+    p.add_argument(
+        "--object",
+        help="mesh (.ply/.stl/.obj) or point cloud (.xyz/.txt/.npy) file, or a packaged example "
+        "(mug); default: no object",
+    )
+    p.add_argument(
+        "--object-at", help="x,y,z of the object's centroid (default: on z=0 under the palm)"
+    )
+    p.add_argument(
+        "--mu",
+        type=float,
+        help="draw friction cones of this coefficient, e.g. 0.5 (default: no cones)",
+    )
+    p.add_argument(
+        "--html",
+        help="write a self-contained HTML page here (default: none; give --html or --live)",
+    )
+    p.add_argument(
+        "--live",
+        action="store_true",
+        help="start a meshcat server and print its URL; Ctrl-C or SIGTERM stops it",
+    )
+    p.set_defaults(func=_cmd_view)
