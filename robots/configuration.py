@@ -72,6 +72,7 @@ class Configuration:
         self.virtual = bool(virtual)
         self.model = robot.virtual_model if self.virtual else robot.model
         self.data = self.model.createData()
+        self._frame_ids: dict[str, int] = {}
         self._tip_ids = [self.frame_id(f.tip_frame) for f in robot.fingers]
         self._normals0 = np.array([f.normal_axis for f in robot.fingers], dtype=float)
         self._palm_id = self.frame_id(robot.palm_frame)
@@ -83,41 +84,57 @@ class Configuration:
             c for j in robot.arm_joints for c in _joint_columns(self.model, j)
         )
         self._virtual_column: int | None = None
+        self._virtual_q_index = -1
         if self.virtual:
             (self._virtual_column,) = _joint_columns(self.model, robot.virtual_joint)
+            jid = int(self.model.getJointId(robot.virtual_joint))
+            self._virtual_q_index = int(self.model.joints[jid].idx_q)
         self._gdata: Any = None
         self.update(q)
 
     # ---------------------------------------------------------------------------- the pass
     def update(self, q: ArrayLike) -> None:
-        """Set ``q`` and recompute everything (one kinematics pass; raises on a bad ``q``)."""
+        """Set ``q`` and recompute everything (one kinematics pass; raises on a bad ``q``).
+
+        Every array this configuration hands out is a **read-only** array of the current
+        pass (no copy): an update builds new arrays, so one taken before stays as it was.
+        """
         import pinocchio as pin
 
         field = "q_virtual" if self.virtual else "q"
         qv = as_array(field, q, (self.model.nq,)).copy()
+        qv.setflags(write=False)
         pin.computeJointJacobians(self.model, self.data, qv)
         pin.updateFramePlacements(self.model, self.data)
         self._q = qv
         oMf = self.data.oMf
-        self._positions = np.array([oMf[i].translation for i in self._tip_ids])
-        self._rotations = np.array([oMf[i].rotation for i in self._tip_ids])
-        self._normals = np.einsum("fij,fj->fi", self._rotations, self._normals0)
-        J6 = np.array(
-            [
-                pin.getFrameJacobian(self.model, self.data, i, pin.LOCAL_WORLD_ALIGNED)
-                for i in self._tip_ids
-            ]
-        )
-        self._jp = J6[:, :3, :]
-        self._jw = J6[:, 3:, :]
-        self._jn = np.array([-skew(n) @ Jw for n, Jw in zip(self._normals, self._jw)])
+        P = np.empty((len(self._tip_ids), 3))
+        R = np.empty((len(self._tip_ids), 3, 3))
+        J6 = np.empty((len(self._tip_ids), 6, self.model.nv))
+        lwa = pin.LOCAL_WORLD_ALIGNED
+        for k, i in enumerate(self._tip_ids):
+            M = oMf[i]
+            P[k] = M.translation
+            R[k] = M.rotation
+            J6[k] = pin.getFrameJacobian(self.model, self.data, i, lwa)
+        N = np.einsum("fij,fj->fi", R, self._normals0)
+        Jw = J6[:, 3:, :]
+        # J_n = -[n]x J_w: column c is J_w[:, c] x n (written out: np.cross is slow here)
+        n0, n1, n2 = N[:, 0, None], N[:, 1, None], N[:, 2, None]
+        w0, w1, w2 = Jw[:, 0, :], Jw[:, 1, :], Jw[:, 2, :]
+        Jn = np.stack([w1 * n2 - w2 * n1, w2 * n0 - w0 * n2, w0 * n1 - w1 * n0], axis=1)
+        self._positions, self._rotations, self._normals = P, R, N
+        self._jp, self._jw, self._jn = J6[:, :3, :], Jw, Jn
+        for a in (P, R, N, J6, Jn, self._jp, self._jw):
+            a.setflags(write=False)
+        self._frames: dict[int, tuple[FloatArray, FloatArray | None]] = {}
         self._gdata = None
 
     # ----------------------------------------------------------------------------- basics
     @property
     def q(self) -> FloatArray:
-        """The joint vector (a copy)."""
-        return self._q.copy()
+        """The joint vector (read-only)."""
+        return self._q
 
     @property
     def nv(self) -> int:
@@ -126,9 +143,9 @@ class Configuration:
 
     @property
     def physical_q(self) -> FloatArray:
-        """The physical joint vector (the virtual joint's entry removed, if any)."""
+        """The physical joint vector (the virtual joint's entry removed, if any; a copy)."""
         if not self.virtual:
-            return self.q
+            return self._q.copy()
         return self.robot.from_virtual(self._q)[0]
 
     @property
@@ -136,13 +153,16 @@ class Configuration:
         """The virtual joint's angle (0 for a physical configuration: the joint is locked)."""
         if not self.virtual:
             return 0.0
-        return self.robot.from_virtual(self._q)[1]
+        return float(self._q[self._virtual_q_index])
 
     def frame_id(self, name: str) -> int:
         """Id of frame ``name`` in this configuration's model."""
-        if not self.model.existFrame(name):
-            raise InputError("frame", f"the model has no frame '{name}'")
-        return int(self.model.getFrameId(name))
+        fid = self._frame_ids.get(name)
+        if fid is None:
+            if not self.model.existFrame(name):
+                raise InputError("frame", f"the model has no frame '{name}'")
+            fid = self._frame_ids[name] = int(self.model.getFrameId(name))
+        return fid
 
     # ---------------------------------------------------------------------- column maps
     def finger_columns(self, finger: int) -> tuple[int, ...]:
@@ -162,57 +182,74 @@ class Configuration:
     # ----------------------------------------------------------------------- fingertips
     @property
     def positions(self) -> FloatArray:
-        """``(F, 3)`` fingertip contact points, thumb first."""
-        return self._positions.copy()
+        """``(F, 3)`` fingertip contact points, thumb first (read-only)."""
+        return self._positions
 
     @property
     def rotations(self) -> FloatArray:
-        """``(F, 3, 3)`` fingertip frame rotations."""
-        return self._rotations.copy()
+        """``(F, 3, 3)`` fingertip frame rotations (read-only)."""
+        return self._rotations
 
     @property
     def normals(self) -> FloatArray:
-        """``(F, 3)`` unit contact normals (the push directions), thumb first."""
-        return self._normals.copy()
+        """``(F, 3)`` unit contact normals (the push directions), thumb first (read-only)."""
+        return self._normals
 
     @property
     def position_jacobians(self) -> FloatArray:
-        """``(F, 3, nv)`` ``J_p,i = dp_i/dq``."""
-        return self._jp.copy()
+        """``(F, 3, nv)`` ``J_p,i = dp_i/dq`` (read-only)."""
+        return self._jp
 
     @property
     def angular_jacobians(self) -> FloatArray:
-        """``(F, 3, nv)`` angular-velocity Jacobians ``J_w,i`` of the tip frames."""
-        return self._jw.copy()
+        """``(F, 3, nv)`` angular-velocity Jacobians ``J_w,i`` of the tip frames (read-only)."""
+        return self._jw
 
     @property
     def normal_jacobians(self) -> FloatArray:
-        """``(F, 3, nv)`` ``J_n,i = dn_i/dq = -[n_i]x J_w,i``."""
-        return self._jn.copy()
+        """``(F, 3, nv)`` ``J_n,i = dn_i/dq = -[n_i]x J_w,i`` (read-only)."""
+        return self._jn
 
     # ------------------------------------------------------------------ palm and frames
     @property
     def palm_pose(self) -> FloatArray:
-        """4x4 palm pose."""
-        return np.array(self.data.oMf[self._palm_id].homogeneous)
+        """4x4 palm pose (read-only)."""
+        return self._frame(self._palm_id, False)[0]
 
     @property
     def palm_jacobian(self) -> FloatArray:
-        """6 x nv palm Jacobian (linear rows first)."""
+        """6 x nv palm Jacobian (linear rows first; read-only)."""
         return self._frame_jacobian(self._palm_id)
 
     def frame_pose(self, name: str) -> FloatArray:
-        """4x4 pose of frame ``name``."""
-        return np.array(self.data.oMf[self.frame_id(name)].homogeneous)
+        """4x4 pose of frame ``name`` (read-only)."""
+        return self._frame(self.frame_id(name), False)[0]
 
     def frame_jacobian(self, name: str) -> FloatArray:
-        """6 x nv Jacobian of frame ``name`` (linear rows first)."""
+        """6 x nv Jacobian of frame ``name`` (linear rows first; read-only)."""
         return self._frame_jacobian(self.frame_id(name))
 
-    def _frame_jacobian(self, fid: int) -> FloatArray:
+    def _frame(self, fid: int, jacobian: bool) -> tuple[FloatArray, FloatArray | None]:
+        """The frame's pose (and Jacobian when asked), computed once per pass."""
         import pinocchio as pin
 
-        return np.array(pin.getFrameJacobian(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED))
+        entry = self._frames.get(fid)
+        if entry is None or (jacobian and entry[1] is None):
+            T = entry[0] if entry is not None else np.array(self.data.oMf[fid].homogeneous)
+            T.setflags(write=False)
+            J = None
+            if jacobian:
+                J = np.array(
+                    pin.getFrameJacobian(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED)
+                )
+                J.setflags(write=False)
+            entry = self._frames[fid] = (T, J)
+        return entry
+
+    def _frame_jacobian(self, fid: int) -> FloatArray:
+        J = self._frame(fid, True)[1]
+        assert J is not None
+        return J
 
     def point_jacobian(self, joint_id: int, point: ArrayLike) -> FloatArray:
         """3 x nv Jacobian of the world point ``point`` fixed to joint ``joint_id``'s body.

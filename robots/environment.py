@@ -16,6 +16,12 @@ for every robot collision object and every obstacle, a :class:`Distance`:
   switch, by the envelope theorem: the witness point's own motion along the surface is
   orthogonal to ``n``.)
 
+**Broad phase.** Each robot geometry and each bounded obstacle has a bounding sphere (centre and
+radius of its local AABB's circumscribed sphere, from coal); the table half-space ``z >= h`` is
+kept as a plane. ``|c_a - c_b| - r_a - r_b`` (``c_a,z - h - r_a`` against a half-space table) is a
+lower bound on the pair's distance, so with a finite ``max_distance`` the pairs whose bound
+exceeds it are skipped before coal runs: the same pairs are returned as without the broad phase.
+
 Pairs left out: the fingertip pads (``robot.fingertip_geometries``, the intended contacts) against
 objects, but not against the table; and robot geometry fixed to the world (the base, which stands
 on the table) against the table.
@@ -173,10 +179,17 @@ class Environment:
             else:
                 raise InputError(f"objects[{k}]", "expected an Obstacle or an ObjectModel")
         self.obstacles: tuple[Obstacle, ...] = tuple(obstacles)
+        self._pair_cache: dict[int, tuple[Any, list[tuple[int, int]], list[Any]]] = {}
+        self._bounds: list[tuple[str, FloatArray, float]] | None = None
 
     def _pairs(self, configuration: Configuration) -> list[tuple[int, int]]:
-        """``(robot geometry index, obstacle index)`` pairs that are checked."""
+        """``(robot geometry index, obstacle index)`` pairs that are checked (cached per
+        collision model)."""
         gm = configuration.collision_model
+        key = id(gm)
+        cached = self._pair_cache.get(key)
+        if cached is not None and cached[0] is gm:
+            return cached[1]
         pads = set(configuration.robot.fingertip_geometries)
         pairs = []
         for g, obj in enumerate(gm.geometryObjects):
@@ -186,7 +199,52 @@ class Environment:
                 if not obstacle.is_table and obj.name in pads:
                     continue  # the intended contacts
                 pairs.append((g, o))
+        spheres = []
+        for obj in gm.geometryObjects:
+            geo = obj.geometry
+            geo.computeLocalAABB()
+            spheres.append((np.array(geo.aabb_center, dtype=float), float(geo.aabb_radius)))
+        self._pair_cache[key] = (gm, pairs, spheres)
         return pairs
+
+    def _obstacle_bounds(self) -> list[tuple[str, FloatArray, float]]:
+        """Per obstacle: ``("plane", n, h)`` for a half-space, ``("sphere", c, r)`` otherwise."""
+        if self._bounds is None:
+            import coal
+
+            out = []
+            for ob in self.obstacles:
+                geo = ob.geometry
+                if isinstance(geo, coal.Halfspace):
+                    n = ob.pose[:3, :3] @ np.array(geo.n, dtype=float)
+                    h = float(geo.d) + float(n @ ob.pose[:3, 3])
+                    out.append(("plane", n, h))
+                else:
+                    geo.computeLocalAABB()
+                    c = ob.pose[:3, :3] @ np.array(geo.aabb_center, dtype=float) + ob.pose[:3, 3]
+                    out.append(("sphere", c, float(geo.aabb_radius)))
+            self._bounds = out
+        return self._bounds
+
+    def _lower_bounds(self, configuration: Configuration) -> FloatArray:
+        """Per checked pair, the broad phase's lower bound on its distance (module docstring)."""
+        pairs = self._pairs(configuration)
+        spheres = self._pair_cache[id(configuration.collision_model)][2]
+        placements = configuration.geometry_data.oMg
+        obs = self._obstacle_bounds()
+        centres: dict[int, FloatArray] = {}
+        out = np.empty(len(pairs))
+        for k, (g, o) in enumerate(pairs):
+            c = centres.get(g)
+            if c is None:
+                M = placements[g]
+                c = centres[g] = M.rotation @ spheres[g][0] + M.translation
+            kind, v, r = obs[o]
+            if kind == "plane":
+                out[k] = float(v @ c) - r - spheres[g][1]
+            else:
+                out[k] = float(np.linalg.norm(c - v)) - r - spheres[g][1]
+        return out
 
     def distances(
         self, configuration: Configuration, max_distance: float = np.inf
@@ -210,7 +268,15 @@ class Environment:
         request.gjk_max_iterations = 1000
         request.epa_max_iterations = 1000
         out = []
-        for g, o in self._pairs(configuration):
+        pairs = self._pairs(configuration)
+        near = (
+            np.ones(len(pairs), dtype=bool)
+            if not np.isfinite(max_distance)
+            else self._lower_bounds(configuration) <= max_distance
+        )
+        for (g, o), keep in zip(pairs, near):
+            if not keep:
+                continue  # the broad phase's bound already exceeds max_distance
             obj, obstacle = gm.geometryObjects[g], self.obstacles[o]
             M = placements[g]
             result = coal.DistanceResult()

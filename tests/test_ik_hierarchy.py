@@ -197,3 +197,69 @@ def test_solve_free_is_the_augmented_null_space_closed_form(seed, mu):
     else:
         qp = Hierarchy(n, damping=mu).solve(levels, -np.inf, np.inf)
         np.testing.assert_allclose(free.x, qp.x, atol=1e-8)
+
+
+def _damped_reference(levels, n, lower, upper, mu):
+    """Level by level, the damped objective ||A_k x - b_k||^2 + mu ||x||^2 under the box and
+    the held equalities A_j x = A_j x_j (j < k), by Clarabel at tight tolerance: a different
+    formulation (explicit equalities, an interior-point solver) from the active set under test.
+    With mu > 0 each level's minimiser is unique, so x itself is compared."""
+    from qpsolvers import solve_qp
+
+    x = np.zeros(n)
+    held_A, held_y = np.zeros((0, n)), np.zeros(0)
+    G = np.vstack([np.eye(n), -np.eye(n)])
+    h = np.concatenate([upper, -lower])
+    for lv in levels:
+        P = 2 * (lv.A.T @ lv.A + mu * np.eye(n))
+        q = -2 * lv.A.T @ lv.b
+        Aeq = beq = None
+        if held_A.shape[0]:
+            U, s, _ = np.linalg.svd(held_A, full_matrices=False)
+            basis = U[:, s > 1e-9 * s[0]].T
+            Aeq, beq = basis @ held_A, basis @ held_y
+        for tol in (1e-12, 1e-10, 1e-9):  # Clarabel stalls on some degenerate faces
+            sol = solve_qp(P, q, G, h, Aeq, beq, solver="clarabel",
+                           tol_feas=tol, tol_gap_abs=tol, tol_gap_rel=tol)  # fmt: skip
+            if sol is not None:
+                break
+        assert sol is not None
+        x = sol
+        held_A = np.vstack([held_A, lv.A])
+        held_y = np.concatenate([held_y, lv.A @ x])
+    return x
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 100_000), n=st.integers(2, 9), deficient=st.booleans(),
+       mu=st.sampled_from([1e-4, 1e-2]))  # fmt: skip
+def test_solve_box_active_set_equals_a_tight_qp_reference(seed, n, deficient, mu):
+    """The box-only active set (no ProxSuite) is the exact lexicographic optimum: x equal to
+    Clarabel's held-equality solution on random stacks, with tight boxes that bind."""
+    rng = np.random.default_rng(seed)
+    sizes = list(rng.integers(1, 4, size=rng.integers(1, 5)))
+    levels = _stack(rng, n, sizes, deficient)
+    lower = -rng.uniform(0.01, 0.5, size=n)
+    upper = rng.uniform(0.01, 0.5, size=n)
+    step = Hierarchy(n, damping=mu).solve_box(levels, lower, upper)
+    assert step.statuses == ("solved",) * len(levels)
+    assert np.all(step.x >= lower) and np.all(step.x <= upper)
+    ref = _damped_reference(levels, n, lower, upper, mu)
+    np.testing.assert_allclose(step.x, ref, atol=2e-6)
+
+
+def test_solve_box_from_a_start_outside_the_box_and_equal_bounds():
+    """A box that excludes 0 (a joint beyond its limit, pulled back) and a fixed variable."""
+    levels = [Level(np.array([[1.0, 1.0]]), np.array([1.0]))]
+    step = Hierarchy(2, damping=1e-6).solve_box(levels, [0.2, 0.0], [0.5, 0.0])
+    np.testing.assert_allclose(step.x, [0.5, 0.0], atol=1e-12)
+
+
+def test_solve_box_is_bit_identical_across_calls():
+    rng = np.random.default_rng(3)
+    levels = _stack(rng, 8, [3, 2, 8])
+    lo, hi = -rng.uniform(0.05, 0.2, 8), rng.uniform(0.05, 0.2, 8)
+    a = Hierarchy(8, damping=1e-4).solve_box(levels, lo, hi)
+    b = Hierarchy(8, damping=1e-4).solve_box([Level(lv.A.copy(), lv.b.copy()) for lv in levels],
+                                             lo.copy(), hi.copy())  # fmt: skip
+    np.testing.assert_array_equal(a.x, b.x)

@@ -105,14 +105,16 @@ def test_unreachable_target_fails_with_a_status(kuka):
     assert not res.success and res.status in ("max_time", "local_minimum", "max_iterations")
 
 
-def test_seeded_results_are_deterministic(kuka):
-    """The same seed draws the same restarts. (Bit-identical q is not promised: ProxSuite's
-    results differ in the last bits from run to run, measured, and the iteration amplifies
-    them to ~1e-3 rad; both results meet the tolerances.)"""
-    t = _fk_targets(kuka, 1, seed=5)[0]
-    a, b = solve_ik(kuka, t, seed=3), solve_ik(kuka, t, seed=3)
-    assert a.success and b.success and a.restarts == b.restarts
-    np.testing.assert_allclose(a.q, b.q, atol=2e-2)
+def test_seeded_results_are_bit_identical(kuka):
+    """A converged result is a function of the input alone: the same target and seed give the
+    same q to the last bit (the box-only steps use no ProxSuite, whose dense solver returns
+    results differing in the last bits for identical inputs on fresh objects, measured)."""
+    for t in _fk_targets(kuka, 4, seed=5):
+        a, b = solve_ik(kuka, t, seed=3), solve_ik(kuka, t, seed=3)
+        assert a.success and b.success
+        assert a.restarts == b.restarts and a.iterations == b.iterations
+        np.testing.assert_array_equal(a.q, b.q)
+        assert a.virtual_angle == b.virtual_angle
 
 
 def test_panda_allegro_four_fingers(allegro):
@@ -200,3 +202,22 @@ def test_bad_input_names_the_field(kuka):
     with pytest.raises(InputError, match=r"targets\.normals\[0\]"):
         solve_ik(kuka, {"points": t.points.tolist(), "normals": [[0, 0, 0]] * 3})
     assert "qp" in available_methods()
+
+
+def test_evaluate_statistics_match_the_solves(kuka):
+    """armhand.ik.evaluate: the figures are those of the per-target solves it reports, on the
+    same forward-kinematics targets as a direct solve_ik loop."""
+    from armhand.ik.evaluate import evaluate, fk_targets
+
+    stats = evaluate(kuka, n=4, seed=9, max_restarts=0, keep_results=True)
+    targets = fk_targets(kuka, 4, 9)
+    assert stats.n == 4 and sum(stats.statuses.values()) == 4
+    assert stats.success_rate == np.mean([r.success for r in stats.results])
+    assert stats.time_median_s == np.median(stats.times_s)
+    assert stats.time_p95_s == np.percentile(stats.times_s, 95)
+    assert all(r.restarts == 0 for r in stats.results)
+    for t, r in zip(targets, stats.results):
+        direct = solve_ik(kuka, t, max_restarts=0)
+        np.testing.assert_array_equal(direct.q, r.q)  # same targets, deterministic solves
+    with pytest.raises(InputError, match="^n:"):
+        evaluate(kuka, n=0)

@@ -187,3 +187,20 @@ def test_bad_input_names_the_field(kuka):
         c.integrate(np.zeros(2))
     with pytest.raises(InputError, match="^frame:"):
         c.frame_pose("nope")
+
+
+def test_arrays_are_read_only_snapshots_of_their_pass():
+    """Accessors hand out the pass's arrays without copying: read-only, and an update builds
+    new ones, so an array taken before the update keeps the old values."""
+    robot = robots.load("kuka_barrett")
+    c = Configuration(robot, robot.q_home)
+    P, J, q = c.positions, c.position_jacobians, c.q
+    for a in (P, J, q, c.normals, c.normal_jacobians, c.palm_pose, c.palm_jacobian):
+        assert not a.flags.writeable
+    with pytest.raises(ValueError):
+        P[0, 0] = 1.0
+    before = P.copy()
+    c.update(robot.q_home + 0.1)
+    np.testing.assert_array_equal(P, before)
+    assert not np.array_equal(c.positions, before)
+    np.testing.assert_allclose(c.positions, robot.forward_kinematics(robot.q_home + 0.1).positions)

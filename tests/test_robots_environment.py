@@ -164,3 +164,24 @@ def test_bad_input_names_the_field():
         Obstacle.from_object(_cube("c", np.zeros(3), 0.1), np.ones((4, 4)))
     with pytest.raises(InputError, match=r"table size\[2\]"):
         Table(size=(1.0, 1.0, 0.0)).to_obstacle()
+
+
+def test_broad_phase_keeps_exactly_the_pairs_within_max_distance():
+    """distances(c, max_distance) with the bounding-sphere broad phase returns the same pairs
+    and values as coal on every pair filtered afterwards (random configurations, a table and
+    a box near the hand)."""
+    from armhand.objects import ObjectModel
+
+    robot = robots.load("kuka_barrett")
+    rng = np.random.default_rng(8)
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)])
+    for _ in range(5):
+        q = robot.random_configuration(rng)
+        c = Configuration(robot, q)
+        box = ObjectModel("box", c.positions.mean(axis=0) + 0.03 * corners)
+        env = Environment(Table(), [Obstacle.from_object(box)])
+        everything = env.distances(c)
+        for cut in (0.0, 0.05, 0.2):
+            got = {(d.geometry, d.obstacle): d.distance for d in env.distances(c, cut)}
+            want = {(d.geometry, d.obstacle): d.distance for d in everything if d.distance <= cut}
+            assert got == want

@@ -24,6 +24,12 @@ level adds ``damping ||x||^2`` (on the whole step, so that the limit is the mini
 lexicographic solution), which makes every QP strictly convex. A level whose unconstrained
 minimiser ``-H^{-1} g`` satisfies every limit takes it directly (0 QP iterations).
 
+**Box only.** :meth:`Hierarchy.solve_box` solves the same stack under the box alone by a primal
+active set per level (compiled, :mod:`armhand.ik._box_kernel`; no QP solver, so bit-identical
+results for identical inputs, which ProxSuite's dense solver does not give, measured);
+:meth:`Hierarchy.solve` runs it first and calls ProxSuite only when a row ``l <= C x <= u``
+would be broken.
+
 """
 
 from __future__ import annotations
@@ -239,6 +245,18 @@ class Hierarchy:
         bs = [as_array(f"levels[{k}].b", lv.b, (a.shape[0],)) for k, (lv, a) in
               enumerate(zip(levels, As))]  # fmt: skip
 
+        # The box alone first (active set, no QP): when every level's point also meets the
+        # rows, it is the lexicographic optimum with them too (each level's optimum over a
+        # larger set that lies in the smaller one), so ProxSuite runs only for binding rows.
+        xb, st_b, it_b, xs = self._box_stack(As, bs, lb, ub)
+        finite = np.isfinite(lo) | np.isfinite(hi)
+        if not np.any(finite) or all(
+            np.all(Cm[finite] @ xk >= lo[finite] - FEASIBILITY_TOL)
+            and np.all(Cm[finite] @ xk <= hi[finite] + FEASIBILITY_TOL)
+            for xk in xs
+        ):
+            residuals = tuple(float(np.linalg.norm(A @ xb - b)) for A, b in zip(As, bs))
+            return HierarchyStep(xb, residuals, st_b, it_b, time.perf_counter() - t0)
         x = np.zeros(n)
         Z = np.eye(n)
         mu = self.damping
@@ -270,6 +288,74 @@ class Hierarchy:
             x, residuals, tuple(statuses), tuple(iterations), time.perf_counter() - t0
         )
 
+    def solve_box(
+        self,
+        levels: Sequence[Level],
+        lower: ArrayLike,
+        upper: ArrayLike,
+        max_active_set_iterations: int | None = None,
+    ) -> HierarchyStep:
+        r"""The stack under the box ``lower <= x <= upper`` alone, by a primal active set per
+        level (no QP solver; exact, up to round-off, whenever the active bounds' rows of ``Z``
+        are independent, which is the generic case).
+
+        Level k minimises ``f(x) = ||A x - b||^2 + mu ||x||^2`` over ``x = x_{k-1} + Z y``
+        (the higher levels held, module docstring) and the box. With ``W`` the working set of
+        variables held at a bound, the free directions are ``N = Z null(Z_W)`` (``Z_W`` the
+        rows ``W`` of ``Z``), and the face's minimiser from ``x`` is ``x + N w``,
+        ``w = -(N^T A^T A N + mu I)^-1 N^T grad/2``. The step to it is cut at the first bound
+        it meets (that variable joins ``W``); at the face's minimiser the bound multipliers
+        ``sigma`` solve ``Z_W^T sigma = Z^T grad`` (stationarity on the held affine set:
+        ``grad = E^T nu + sum_W sigma_j e_j``, and ``Z^T E^T = 0``); a held lower bound needs
+        ``sigma_j >= 0``, an upper one ``sigma_j <= 0`` (KKT); the most violating one leaves
+        ``W``, else the level is optimal. Each level starts from the previous level's
+        ``x`` (feasible) with ``W`` the variables it left at a bound; level 1 starts from
+        ``clip(0, lower, upper)``. A level whose loop reaches the cap (``2 n + 4`` changes,
+        against cycling on degenerate faces) keeps its last feasible point, status
+        ``"max_iterations"``. ``iterations`` counts working-set changes.
+
+        With no bound active this is :meth:`solve_free` (the same formula per level).
+        """
+        t0 = time.perf_counter()
+        n = self.n
+        lb, ub = _bounds("lower", lower, n), _bounds("upper", upper, n)
+        if np.any(lb > ub):
+            k = int(np.flatnonzero(lb > ub)[0])
+            raise InputError(f"lower[{k}]", f"exceeds upper[{k}] ({lb[k]} > {ub[k]})")
+        As = [as_array(f"levels[{k}].A", lv.A, (None, n)) for k, lv in enumerate(levels)]
+        bs = [as_array(f"levels[{k}].b", lv.b, (a.shape[0],)) for k, (lv, a) in
+              enumerate(zip(levels, As))]  # fmt: skip
+        x, statuses, iterations, _ = self._box_stack(As, bs, lb, ub, max_active_set_iterations)
+        residuals = tuple(float(np.linalg.norm(A @ x - b)) for A, b in zip(As, bs))
+        return HierarchyStep(x, residuals, statuses, iterations, time.perf_counter() - t0)
+
+    def _box_stack(
+        self,
+        As: Sequence[FloatArray],
+        bs: Sequence[FloatArray],
+        lb: FloatArray,
+        ub: FloatArray,
+        max_active_set_iterations: int | None = None,
+    ) -> tuple[FloatArray, tuple[str, ...], tuple[int, ...], list[FloatArray]]:
+        """:meth:`solve_box` on validated arrays (the compiled kernel,
+        :mod:`armhand.ik._box_kernel`); also returns each level's ``x_k``."""
+        from armhand.ik._box_kernel import box_stack
+
+        n = self.n
+        cap = 2 * n + 4 if max_active_set_iterations is None else int(max_active_set_iterations)
+        sizes = [a.shape[0] for a in As]
+        starts = np.zeros(len(As) + 1, dtype=np.int64)
+        starts[1:] = np.cumsum(sizes)
+        A = np.ascontiguousarray(np.vstack(As), dtype=float) if As else np.zeros((0, n))
+        b = np.ascontiguousarray(np.concatenate(bs), dtype=float) if bs else np.zeros(0)
+        x, st, ch, xs = box_stack(
+            A, b, starts, np.ascontiguousarray(lb, dtype=float),
+            np.ascontiguousarray(ub, dtype=float), float(self.damping),
+            float(self.rank_tolerance), cap,
+        )  # fmt: skip
+        names = tuple("solved" if v == 0 else "max_iterations" for v in st)
+        return x, names, tuple(int(v) for v in ch), list(xs)
+
     def solve_free(self, levels: Sequence[Level]) -> HierarchyStep:
         """The lexicographic solution without limits, in closed form (no QP).
 
@@ -283,27 +369,10 @@ class Hierarchy:
         """
         t0 = time.perf_counter()
         n = self.n
-        mu = self.damping
-        x = np.zeros(n)
-        Z = np.eye(n)
-        As = [np.asarray(lv.A, dtype=float) for lv in levels]
-        bs = [np.asarray(lv.b, dtype=float) for lv in levels]
-        for A, b in zip(As, bs):
-            if Z.shape[1] == 0 or A.shape[0] == 0:
-                continue
-            AZ = A @ Z
-            U, sv, Vt = np.linalg.svd(AZ, full_matrices=True)
-            r = b - A @ x
-            k = sv.size
-            rhs = -mu * (Vt @ (Z.T @ x))
-            rhs[:k] += sv * (U[:, :k].T @ r)
-            denom = np.full(Vt.shape[0], mu)
-            denom[:k] += sv**2
-            rank = int(np.sum(sv > self.rank_tolerance * max(float(sv[0]), 1.0))) if k else 0
-            if mu == 0.0:  # undamped: the pseudo-inverse, cut at the rank
-                denom[rank:] = np.inf
-            x = x + Z @ (Vt.T @ (rhs / denom))
-            Z = Z @ Vt[rank:].T
+        As = [np.asarray(lv.A, dtype=float).reshape(-1, n) for lv in levels]
+        bs = [np.asarray(lv.b, dtype=float).reshape(-1) for lv in levels]
+        inf = np.full(n, np.inf)
+        x, _, _, _ = self._box_stack(As, bs, -inf, inf)
         residuals = tuple(float(np.linalg.norm(A @ x - b)) for A, b in zip(As, bs))
         K = len(As)
         return HierarchyStep(x, residuals, ("solved",) * K, (0,) * K, time.perf_counter() - t0)

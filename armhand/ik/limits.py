@@ -143,7 +143,9 @@ class DistanceLimits:
 
     def satisfied(self, configuration: Configuration, tol: float = 1e-9) -> bool:
         """True when every checked pair is at least ``d_min - tol`` apart (coal)."""
-        return all(d.distance >= self.d_min - tol for d in self.distances(configuration))
+        # pairs the broad phase puts beyond d_min are farther than d_min (no coal call needed)
+        near = self.environment.distances(configuration, self.d_min)
+        return all(d.distance >= self.d_min - tol for d in near)
 
     def min_distances(self, configuration: Configuration) -> dict[str, float]:
         """Obstacle name -> the smallest distance of any checked robot geometry to it."""

@@ -25,7 +25,7 @@ if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
     from robots.environment import Environment
 
-__all__ = ["IKProblem", "IKMethod", "METHODS", "register_method", "reach_bounds"]
+__all__ = ["IKProblem", "IKMethod", "METHODS", "PREPARE", "register_method", "reach_bounds"]
 
 FloatArray = NDArray[np.float64]
 
@@ -35,11 +35,24 @@ IKMethod = Callable[["IKProblem"], IKResult]
 METHODS: dict[str, IKMethod] = {}
 
 
-def register_method(name: str) -> Callable[[IKMethod], IKMethod]:
-    """Decorator: register ``method`` under ``name`` for :func:`armhand.ik.solve.solve_ik`."""
+#: name -> a one-off preparation run before a method's first solve's clock starts (e.g.
+#: loading compiled kernels); filled by :func:`register_method`'s ``prepare``
+PREPARE: dict[str, Callable[[], None]] = {}
+
+
+def register_method(
+    name: str, prepare: Callable[[], None] | None = None
+) -> Callable[[IKMethod], IKMethod]:
+    """Decorator: register ``method`` under ``name`` for :func:`armhand.ik.solve.solve_ik`.
+
+    ``prepare`` (optional) runs before every solve's time budget starts; it should return at
+    once after its first call (a one-off load, such as a compiled kernel's).
+    """
 
     def deco(fn: IKMethod) -> IKMethod:
         METHODS[name] = fn
+        if prepare is not None:
+            PREPARE[name] = prepare
         return fn
 
     return deco

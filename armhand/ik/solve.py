@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from armhand.errors import InputError
-from armhand.ik.problem import METHODS, IKProblem
+from armhand.ik.problem import METHODS, PREPARE, IKProblem
 from armhand.ik.result import IKResult
 from armhand.ik.targets import GraspTarget
 from armhand.validation import as_choice, as_nonnegative, as_positive
@@ -76,9 +76,11 @@ def solve_ik(
         InputError: a bad input, naming the field (the wrong number of fingers, NaN, a zero or
             non-unit normal, an unknown method, a ``q0`` of the wrong shape, ...).
     """
-    t0 = time.perf_counter()
     names = available_methods()
     name = as_choice("method", method, names)
+    if name in PREPARE:  # one-off loads (compiled kernels) are not charged to the budget
+        PREPARE[name]()
+    t0 = time.perf_counter()
     if isinstance(targets, GraspTarget):
         target = targets
     else:

@@ -2,10 +2,13 @@ r"""The ``qp`` method: the Thumb-First strategy and the arm-thumb closed chain a
 lexicographic hierarchies of QPs (:class:`armhand.ik.hierarchy.Hierarchy`), one per iteration.
 
 Each iteration linearises the tasks at ``q`` (:mod:`armhand.ik.tasks`), solves the stack for
-the step ``dq`` under the limits (:mod:`armhand.ik.limits`: joint boxes with a step cap, and the
-distance rows ``d + J_d dq >= d_min + margin``) and moves to ``q + dq``: a Gauss-Newton step on
-the lexicographic problem, where level ``k`` minimises its own linearised error while every
-higher level stays at its optimum.
+the step ``dq`` under the limits (joint boxes intersected with a per-joint trust radius, and
+the distance rows ``d + J_d dq >= d_min + margin`` of :mod:`armhand.ik.limits`) and moves to
+``q + dq``: a Gauss-Newton step on the lexicographic problem, where level ``k`` minimises its
+own linearised error while every higher level stays at its optimum. Box-only steps are exact
+active sets (:meth:`Hierarchy.solve_box`, compiled, no QP solver, bit-reproducible); ProxSuite
+runs only when a distance row binds. The trust radius adapts (doubling after full steps,
+shrinking to the accepted length after a backtracking line search on the phase's errors).
 
 **Phase 1, Thumb-First** (Alg. 4.1 with HIK-ArmHand's priorities, Table 4.1), physical model:
 
@@ -42,7 +45,7 @@ left.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -50,7 +53,7 @@ from numpy.typing import NDArray
 from armhand.errors import InputError
 from armhand.frames import rotation_about
 from armhand.ik.hierarchy import Hierarchy, Level
-from armhand.ik.limits import DistanceLimits, JointLimits
+from armhand.ik.limits import DistanceLimits
 from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult, PhaseTrace
 from armhand.ik.tasks import (
@@ -76,7 +79,10 @@ class QPSettings:
     """Settings of the ``qp`` method (``IKProblem.options`` entries override them by name).
 
     Attributes:
-        max_step: cap on each joint's step per iteration (rad), the trust region.
+        max_step: the initial trust radius: cap on each joint's step per iteration (rad).
+        max_step_limit: the largest trust radius the line search may grow it to (rad).
+        min_step: the smallest trust radius it may shrink it to (rad).
+        line_search_steps: trials of the backtracking line search per iteration.
         phase1_fraction: phase 1 ends once the thumb is within this fraction of the tolerances.
         phase1_max_iterations: cap on phase 1's iterations (of ``max_iterations``).
         stall_iterations: an attempt stalls after this many iterations without 1 % progress.
@@ -92,9 +98,12 @@ class QPSettings:
     """
 
     max_step: float = 0.3
+    max_step_limit: float = 1.0
+    min_step: float = 0.02
+    line_search_steps: int = 4
     phase1_fraction: float = 0.5
     phase1_max_iterations: int = 40
-    stall_iterations: int = 8
+    stall_iterations: int = 5
     hold_fraction: float = 0.5
     hold_corrections: int = 4
     posture_weight: float = 0.1
@@ -116,18 +125,31 @@ class Attempt:
     trace: list[PhaseTrace]
 
 
-def _score(problem: IKProblem, c: Configuration, fingers: range | list[int]) -> float:
-    """``max_i max(e_p,i / tol_p, e_n,i / tol_n)`` over ``fingers`` (<= 1: within tolerance)."""
+def _errors(
+    problem: IKProblem, c: Configuration, fingers: list[int]
+) -> tuple[FloatArray, FloatArray]:
+    """Normalised position and normal errors ``e_p,i / tol_p``, ``e_n,i / tol_n`` of ``fingers``
+    (the angle by (4.17), vectorised)."""
     t = problem.targets
-    P, N = c.positions, c.normals
-    worst = 0.0
-    for i in fingers:
-        worst = max(
-            worst,
-            float(np.linalg.norm(P[i] - t.points[i])) / problem.tol_position,
-            normal_angle(N[i], t.normals[i]) / problem.tol_normal,
-        )
-    return worst
+    P = c.positions[fingers]
+    N = c.normals[fingers]
+    Pt = t.points[fingers]
+    Nt = t.normals[fingers]
+    na = np.sqrt(np.einsum("ij,ij->i", N, N))[:, None]
+    U = N - na * Nt
+    V = N + na * Nt
+    ang = 2.0 * np.arctan2(
+        np.sqrt(np.einsum("ij,ij->i", U, U)), np.sqrt(np.einsum("ij,ij->i", V, V))
+    )
+    d = P - Pt
+    pos = np.sqrt(np.einsum("ij,ij->i", d, d))
+    return pos / problem.tol_position, ang / problem.tol_normal
+
+
+def _score(problem: IKProblem, c: Configuration, fingers: list[int]) -> float:
+    """``max_i max(e_p,i / tol_p, e_n,i / tol_n)`` over ``fingers`` (<= 1: within tolerance)."""
+    ep, en = _errors(problem, c, fingers)
+    return float(max(np.max(ep), np.max(en)))
 
 
 class _Stepper:
@@ -137,25 +159,34 @@ class _Stepper:
         self,
         problem: IKProblem,
         settings: QPSettings,
-        n: int,
+        model: Any,
         distances: DistanceLimits | None,
     ) -> None:
         self.problem = problem
         self.settings = settings
+        n = int(model.nv)
         self.hierarchy = Hierarchy(
             n, damping=settings.damping, eps_abs=settings.qp_eps, max_qp_iterations=200
         )
+        self.q_lo: FloatArray = np.asarray(model.lowerPositionLimit, dtype=np.float64)
+        self.q_hi: FloatArray = np.asarray(model.upperPositionLimit, dtype=np.float64)
         self.qp_steps = 0
-        self.joints = JointLimits(settings.max_step)
         self.distances = distances
 
-    def step(self, c: Configuration, tasks: list[list[Task]]) -> bool:
-        """One iteration in place on ``c``; False when the stack yielded no usable step.
+    def direction(
+        self, c: Configuration, tasks: list[list[Task]], radius: float
+    ) -> tuple[FloatArray, bool]:
+        """The lexicographic step of ``tasks`` at ``c`` under the limits and the trust radius,
+        and whether the line search may shorten it.
 
-        The free lexicographic step (closed form, :meth:`Hierarchy.solve_free`) is scaled into
-        the step cap (a damped Gauss-Newton step along the same direction); when it then keeps
-        every joint within its limits and every distance row, it is taken; otherwise the stack
-        is solved as QPs under the limits (:meth:`Hierarchy.solve`).
+        The box is the joint limits intersected with ``[-radius, radius]`` per joint (the
+        trust region). Without active distance rows the stack is the box-only active set
+        (:meth:`Hierarchy.solve_box`, compiled, no QP); ``0`` is feasible and the box convex,
+        so every ``t x``, ``0 <= t <= 1``, stays within the limits. With active distance rows
+        (a pair within ``activation_distance``, by the environment's broad phase) the stack
+        with the rows (:meth:`Hierarchy.solve`: the box alone first, ProxSuite only when a
+        row binds); that step is taken whole (a row's bound need not hold at ``0`` once
+        inside ``margin``, so a shortened step could break it).
         """
         levels = []
         for group in tasks:
@@ -167,30 +198,26 @@ class _Stepper:
                     Level(np.vstack([p.A for p in parts]), np.concatenate([p.b for p in parts]))
                 )
         q = c.q
-        cap = self.settings.max_step
-        x = self.hierarchy.solve_free(levels).x
-        biggest = float(np.max(np.abs(x), initial=0.0))
-        if biggest > cap:
-            x = x * (cap / biggest)
-        lo = np.asarray(c.model.lowerPositionLimit) - q
-        hi = np.asarray(c.model.upperPositionLimit) - q
+        lo = np.minimum(self.q_lo - q, 0.0)
+        hi = np.maximum(self.q_hi - q, 0.0)
         rows = None if self.distances is None else self.distances.rows(c)
-        free_ok = bool(np.all(x >= np.minimum(lo, 0.0)) and np.all(x <= np.maximum(hi, 0.0)))
-        if free_ok and rows is not None:
-            free_ok = bool(np.all(rows.C @ x >= rows.lower - 1e-12))
-        if not free_ok:
-            self.qp_steps += 1
-            lower, upper = self.joints.bounds(c)
-            if rows is not None:
-                step = self.hierarchy.solve(levels, lower, upper, rows.C, rows.lower, rows.upper)
-            else:
-                step = self.hierarchy.solve(levels, lower, upper)
-            x = step.x
-        if not np.any(x):
-            return False
-        # the QPs meet their bounds to their tolerance (~1e-7 rad): land exactly inside
-        c.update(np.clip(q + x, np.minimum(q, q + lo), np.maximum(q, q + hi)))
-        return True
+        lower, upper = np.maximum(lo, -radius), np.minimum(hi, radius)
+        if rows is None or not np.any(rows.active):
+            x = self.hierarchy._box_stack(
+                [lv.A for lv in levels], [lv.b for lv in levels], lower, upper
+            )[0]
+            return x, True
+        self.qp_steps += 1
+        act = rows.active
+        step = self.hierarchy.solve(
+            levels, lower, upper, rows.C[act], rows.lower[act], rows.upper[act]
+        )
+        return step.x, False
+
+    def move(self, c: Configuration, x: FloatArray) -> None:
+        """``c <- q + x``, landing exactly inside the limits (QPs meet bounds to ~1e-7)."""
+        q = c.q
+        c.update(np.clip(q + x, np.minimum(q, self.q_lo), np.maximum(q, self.q_hi)))
 
     def distances_ok(self, c: Configuration) -> bool:
         return self.distances is None or self.distances.satisfied(c)
@@ -201,24 +228,41 @@ def _run_phase(
     stepper: _Stepper,
     c: Configuration,
     tasks: list[list[Task]],
-    fingers: range | list[int],
+    fingers: list[int],
     target: float,
     cap: int,
     name: str,
     attempt: int,
     hold: list[Task] | None = None,
 ) -> tuple[str, int, PhaseTrace | None]:
-    """Iterate one phase until ``_score(fingers) <= target`` and the distances hold; with
-    ``hold``, each step is followed by steps of ``hold`` alone until the thumb is back within
-    ``hold_fraction`` of its tolerances (at most ``hold_corrections``)."""
+    """Iterate one phase until ``_score(fingers) <= target`` and the distances hold.
+
+    Each iteration: the lexicographic step ``x`` within the trust radius ``r``
+    (:meth:`_Stepper.direction`: every joint's step in ``[-r, r]``), then a backtracking line
+    search on the phase's merit ``sum_i (e_p,i / tol_p)^2 + (e_n,i / tol_n)^2`` (the errors
+    in units of their tolerances): the step is halved until the merit drops (at most
+    ``line_search_steps`` times; the last trial is taken anyway). A whole step that used the
+    radius doubles ``r`` (up to ``max_step_limit``); a shortened one sets ``r`` to the
+    accepted length (at least ``min_step``): the adaptive step length of a trust-region
+    Gauss-Newton method on the max-norm (Levenberg-Marquardt's idea, with the hierarchy's
+    fixed small damping).
+    With ``hold``, each step is followed by steps of ``hold`` alone until the thumb is back
+    within ``hold_fraction`` of its tolerances (at most ``hold_corrections``).
+
+    Stall: ``local_minimum`` once the score has not dropped by 1 % in ``stall_iterations``
+    iterations, or a step has shrunk below ``1e-9`` rad.
+    """
     s = stepper.settings
     trace_q = [c.physical_q] if problem.trace else []
     trace_v = [c.virtual_angle] if problem.trace else []
     best, best_at = np.inf, 0
     status = "max_iterations"
+    radius = s.max_step
     k = 0
+    ep, en = _errors(problem, c, fingers)
     while True:
-        score = _score(problem, c, fingers)
+        score = float(max(np.max(ep), np.max(en)))
+        merit = float(ep @ ep + en @ en)
         if score <= target and stepper.distances_ok(c):
             status = "converged"
             break
@@ -233,15 +277,45 @@ def _run_phase(
         if problem.out_of_time():
             status = "max_time"
             break
-        if not stepper.step(c, tasks):
+        x, scalable = stepper.direction(c, tasks, radius)
+        biggest = float(np.max(np.abs(x), initial=0.0))
+        if biggest <= 1e-9:
             status = "local_minimum"
             break
+        q = c.q
+        if scalable:
+            t = 1.0
+            for trial in range(s.line_search_steps + 1):
+                stepper.move(c, t * x)
+                ep, en = _errors(problem, c, fingers)
+                if float(ep @ ep + en @ en) < merit or trial == s.line_search_steps:
+                    break
+                t *= 0.5
+                c.update(q)
+            radius = (
+                min(2.0 * radius, s.max_step_limit)
+                if t == 1.0 and biggest >= 0.99 * radius
+                else max(t * biggest, s.min_step)
+                if t < 1.0
+                else radius
+            )
+        else:
+            stepper.move(c, x)
+            ep, en = _errors(problem, c, fingers)
         k += 1
         if hold is not None:  # project back onto the held contact (Newton on level 1 alone)
+            held = False
             for _ in range(s.hold_corrections):
-                if _score(problem, c, [0]) <= s.hold_fraction or not stepper.step(c, [hold]):
+                if _score(problem, c, [0]) <= s.hold_fraction:
                     break
+                xh, _ = stepper.direction(c, [hold], s.max_step)
+                if float(np.max(np.abs(xh), initial=0.0)) <= 1e-12:
+                    break
+                stepper.move(c, xh)
+                held = True
                 k += 1
+            if held:
+                ep, en = _errors(problem, c, fingers)
         if problem.trace:
             trace_q.append(c.physical_q)
             trace_v.append(c.virtual_angle)
@@ -298,8 +372,8 @@ def run_attempt(
     if tr1 is not None:
         traces.append(tr1)
     if st1 == "max_time":
-        return Attempt(c.q, 0.0, st1, k1, _score(problem, c, range(F)), traces)
-    q1 = c.q
+        return Attempt(c.physical_q, 0.0, st1, k1, _score(problem, c, list(range(F))), traces)
+    q1 = c.physical_q
     cv = Configuration(robot, robot.to_virtual(q1, 0.0), virtual=True)
     others = list(range(1, F))
     phase2: list[list[Task]] = [
@@ -310,13 +384,13 @@ def run_attempt(
     ]
     cap2 = max(problem.max_iterations - k1, 0)
     st2, k2, tr2 = _run_phase(
-        problem, steppers[1], cv, phase2, range(F), 1.0, cap2, "closed_chain", attempt,
+        problem, steppers[1], cv, phase2, list(range(F)), 1.0, cap2, "closed_chain", attempt,
         hold=phase2[0],
     )  # fmt: skip
     if tr2 is not None:
         traces.append(tr2)
     return Attempt(
-        cv.physical_q, cv.virtual_angle, st2, k1 + k2, _score(problem, cv, range(F)), traces
+        cv.physical_q, cv.virtual_angle, st2, k1 + k2, _score(problem, cv, list(range(F))), traces
     )
 
 
@@ -329,7 +403,13 @@ def _settings(problem: IKProblem) -> QPSettings:
     return QPSettings(**opts)
 
 
-@register_method("qp")
+def _prepare() -> None:
+    from armhand.ik._box_kernel import warm
+
+    warm()
+
+
+@register_method("qp", prepare=_prepare)
 def solve_qp(problem: IKProblem) -> IKResult:
     """The ``qp`` method (module docstring): attempts from ``q0``, then seeded random restarts."""
     settings = _settings(problem)
@@ -345,8 +425,8 @@ def solve_qp(problem: IKProblem) -> IKResult:
         )
     )
     steppers = (
-        _Stepper(problem, settings, robot.model.nv, distances),
-        _Stepper(problem, settings, robot.virtual_model.nv, distances),
+        _Stepper(problem, settings, robot.model, distances),
+        _Stepper(problem, settings, robot.virtual_model, distances),
     )
     rng = np.random.default_rng(problem.seed)
     best: Attempt | None = None
