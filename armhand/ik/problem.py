@@ -131,8 +131,9 @@ class IKProblem:
         if self.environment is not None:
             for d in self.environment.distances(c):
                 min_d[d.obstacle] = min(min_d.get(d.obstacle, np.inf), d.distance)
+        inside = self.robot.within_limits(q, 1e-9)
         if require_limits:
-            ok = ok and self.robot.within_limits(q, 1e-9)
+            ok = ok and inside
             ok = ok and all(v >= self.d_min - 1e-9 for v in min_d.values())
         if status == "converged" and not ok:
             status = "local_minimum"
@@ -150,6 +151,7 @@ class IKProblem:
             min_distances=min_d,
             trace=trace,
             message=message,
+            within_limits=inside,
         )
 
 

@@ -76,6 +76,9 @@ class IKResult:
             geometry to it at ``q`` (m; empty without an environment).
         trace: the phases' configurations (empty unless the trace was requested).
         message: a line on what happened (e.g. why a target is infeasible).
+        within_limits: whether ``q`` lies within every physical joint limit (``qp`` requires it
+            for ``success``; the thesis' solvers ignore joint limits, as the thesis does, and
+            report it here).
     """
 
     success: bool
@@ -91,6 +94,7 @@ class IKResult:
     min_distances: dict[str, float] = field(default_factory=dict)
     trace: tuple[PhaseTrace, ...] = ()
     message: str = ""
+    within_limits: bool = True
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -114,7 +118,7 @@ class IKResult:
     def to_json(self, trace: bool = False) -> dict[str, Any]:
         """The JSON record: ``success``, ``status``, ``q``, ``virtual_angle``,
         ``position_errors_m``, ``normal_errors_rad``, ``iterations``, ``restarts``, ``time_s``,
-        ``method``, ``min_distances``, ``message`` (and ``trace`` when asked)."""
+        ``method``, ``min_distances``, ``message``, ``within_limits`` (and ``trace`` when asked)."""
         out: dict[str, Any] = {
             "success": bool(self.success),
             "status": self.status,
@@ -128,6 +132,7 @@ class IKResult:
             "method": self.method,
             "min_distances": {k: float(v) for k, v in self.min_distances.items()},
             "message": self.message,
+            "within_limits": bool(self.within_limits),
         }
         if trace:
             out["trace"] = [t.to_json() for t in self.trace]
