@@ -1,0 +1,243 @@
+r"""What the thesis' solvers share (Chapter 4): task rows in the thesis' conventions, the
+settings parser, the iteration/time budget and the result.
+
+**Task rows** (error ``e`` in the thesis' sign, desired minus current, so a step solves
+``J dq ~ e``; errors and Jacobians come from :mod:`armhand.ik.tasks` and
+:class:`robots.configuration.Configuration`, one home each):
+
+* fingertip position (4.16): ``e_ip = s (p_id - p_ic)``, ``J = s J_p,i`` with ``s`` the length
+  scale (:data:`THESIS_LENGTH_SCALE`: the thesis' kinematic model and errors are in
+  millimetres, Appendix B and Section 4.7, and its damping factors 1 and 150 and EDLM's weights
+  are sized for millimetres; a null-space projector does not depend on it);
+* contact normal (4.16)-(4.17): ``e_io = phi (n_ic x n_id) / ||n_ic x n_id||``
+  (:func:`armhand.ik.tasks.thesis_normal_error`), the rotation vector that turns ``n_ic`` onto
+  ``n_id``, with ``J = J_w,i`` the fingertip's angular-velocity Jacobian (``J_w dq = e_io``
+  turns the normal by ``e_io``: ``dn = e_io x n_ic``, of length ``phi`` towards ``n_id``);
+* palm orientation: the angle-axis error that Section 4.4.2 offers as the alternative to the
+  Euler differences (4.15) (thesis erratum 4: no representation singularity),
+  :class:`armhand.ik.tasks.PalmOrientationTask`'s ``e = -log(R_d^T R)`` with its Jacobian
+  ``Jlog3(R_d^T R) R^T J_w,palm``, the desired palm estimated from the contact points
+  (4.13)-(4.14) (:meth:`PalmOrientationTask.from_contacts`, mapped onto the model's palm frame
+  at the start ``q0``).
+
+**Success** is the thesis' test (Alg. 4.1 line 5, 4.3 line 6, 4.4 line 6): every finger's
+``||p_id - p_i|| <= eps_p`` and ``phi_i <= eps_o``. The thesis ignores joint limits and so do
+these solvers; :attr:`armhand.ik.result.IKResult.within_limits` says whether the final ``q``
+happens to be inside them. No restarts: every run starts at ``q0`` (the thesis' fixed start).
+
+**Caps.** ``max_iterations`` counts every linearisation (every DLS step of every phase, inner
+Thumb-Reaching runs included), capped by the smaller of the method's setting (10,000 in the
+thesis, Section 4.7) and :attr:`IKProblem.max_iterations`; the time cap is the problem's
+``time_budget_s``. A run ends ``converged``, ``max_iterations`` or ``max_time``, never hangs.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import fields
+from typing import TYPE_CHECKING, TypeVar
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armhand.errors import InputError
+from armhand.ik.problem import IKProblem
+from armhand.ik.result import IKResult, PhaseTrace
+from armhand.ik.tasks import PalmOrientationTask, estimate_palm_rotation, thesis_normal_error
+
+if TYPE_CHECKING:
+    from robots.configuration import Configuration
+
+__all__ = [
+    "THESIS_LENGTH_SCALE",
+    "position_rows",
+    "normal_rows",
+    "palm_rows",
+    "stacked_rows",
+    "palm_task",
+    "finger_base_points",
+    "PALM_ESTIMATES",
+    "within_tolerance",
+    "Budget",
+    "parse_settings",
+    "Tracer",
+    "finish",
+]
+
+FloatArray = NDArray[np.float64]
+S = TypeVar("S")
+
+#: the thesis' length unit: millimetres per metre (module docstring)
+THESIS_LENGTH_SCALE = 1000.0
+
+
+def position_rows(
+    c: Configuration, finger: int, target: FloatArray, scale: float = THESIS_LENGTH_SCALE
+) -> tuple[FloatArray, FloatArray]:
+    """``(e_ip, J_ip) = (s (p_id - p_i), s J_p,i)`` (4.16)."""
+    e = scale * (np.asarray(target) - c.positions[finger])
+    return np.asarray(e), np.asarray(scale * c.position_jacobians[finger])
+
+
+def normal_rows(c: Configuration, finger: int, target: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """``(e_io, J_w,i)`` (4.16)-(4.17), three rows."""
+    e = thesis_normal_error(c.normals[finger], target)
+    return e, np.asarray(c.angular_jacobians[finger])
+
+
+def stacked_rows(
+    problem: IKProblem, c: Configuration, scale: float = THESIS_LENGTH_SCALE
+) -> tuple[FloatArray, FloatArray]:
+    """Every finger's position and normal rows stacked, finger by finger (``6F`` rows):
+    ``[e_1p; e_1o; e_2p; e_2o; ...]`` and the matching Jacobian (Original DLS and EDLM)."""
+    t = problem.targets
+    es, Js = [], []
+    for i in range(t.n_fingers):
+        for e, J in (position_rows(c, i, t.points[i], scale), normal_rows(c, i, t.normals[i])):
+            es.append(e)
+            Js.append(J)
+    return np.concatenate(es), np.vstack(Js)
+
+
+def palm_rows(c: Configuration, task: PalmOrientationTask) -> tuple[FloatArray, FloatArray]:
+    """``(-log(R_d^T R), Jlog3(R_d^T R) R^T J_w,palm)`` (angle-axis form of (4.15))."""
+    return -task.error(c), task.jacobian(c)
+
+
+#: how the desired palm orientation is estimated (:func:`palm_task`)
+PALM_ESTIMATES = ("base_points", "fingertips", "none")
+
+
+def finger_base_points(c: Configuration) -> FloatArray:
+    """``(F, 3)`` each finger's base point: the origin of its first joint (Fig. 4.5(a))."""
+    m = c.model
+    return np.array(
+        [c.data.oMi[int(m.getJointId(f.joints[0]))].translation for f in c.robot.fingers]
+    )
+
+
+def palm_task(
+    problem: IKProblem, c0: Configuration, estimate: str = "base_points"
+) -> PalmOrientationTask | None:
+    """The palm orientation task, its target estimated by (4.13)-(4.14) from the desired
+    contact points "as the reflection of the fingers' base points" (Section 4.4.1).
+
+    ``R_est(points)`` is the frame of Fig. 4.5(a) built from three points. The model's palm
+    frame need not have Fig. 4.5's axes; the fixed offset between them is measured at ``c0``:
+
+    * ``"base_points"`` (the thesis' reading): ``R_d = R_est(p_d) R_est(b(q0))^T R_palm(q0)``
+      with ``b`` the finger base points, so that ``R_est(p_d)`` stands for the desired palm
+      frame of Fig. 4.5 exactly as the thesis assumes (the contact triangle parallel to the
+      base triangle);
+    * ``"fingertips"``: :meth:`PalmOrientationTask.from_contacts` (``R_est(p(q0))`` in place of
+      ``R_est(b(q0))``: exact when the target's hand posture is ``q0``'s);
+    * ``"none"``: no palm task.
+
+    Returns ``None`` for ``"none"`` or when the points are collinear (no palm plane).
+    """
+    if estimate not in PALM_ESTIMATES:
+        raise InputError(
+            "options.palm_estimate", f"expected one of {PALM_ESTIMATES}, got {estimate!r}"
+        )
+    if estimate == "none":
+        return None
+    try:
+        if estimate == "fingertips":
+            return PalmOrientationTask.from_contacts(problem.targets.points, c0)
+        R_t = estimate_palm_rotation(problem.targets.points, "targets.points")
+        R_b = estimate_palm_rotation(finger_base_points(c0), "finger base points")
+        return PalmOrientationTask(R_t @ R_b.T @ c0.palm_pose[:3, :3])
+    except InputError:
+        return None
+
+
+def within_tolerance(problem: IKProblem, c: Configuration, fingers: range | list[int]) -> bool:
+    """The thesis' termination test over ``fingers`` (module docstring)."""
+    P, N = c.positions, c.normals
+    t = problem.targets
+    for i in fingers:
+        if float(np.linalg.norm(t.points[i] - P[i])) > problem.tol_position:
+            return False
+        if float(np.linalg.norm(thesis_normal_error(N[i], t.normals[i]))) > problem.tol_normal:
+            return False
+    return True
+
+
+class Budget:
+    """The iteration and time caps of one run (module docstring)."""
+
+    def __init__(self, problem: IKProblem, max_iterations: int) -> None:
+        self.problem = problem
+        self.cap = int(min(max_iterations, problem.max_iterations))
+        self.iterations = 0
+
+    def exhausted(self) -> str:
+        """``"max_iterations"``/``"max_time"`` once a cap is reached, else ``""``."""
+        if self.iterations >= self.cap:
+            return "max_iterations"
+        if time.perf_counter() >= self.problem.deadline:
+            return "max_time"
+        return ""
+
+    def tick(self) -> None:
+        """Count one linearisation."""
+        self.iterations += 1
+
+
+def parse_settings(problem: IKProblem, cls: type[S], method: str) -> S:
+    """``cls(**problem.options)``, naming unknown options."""
+    opts = dict(problem.options or {})
+    known = {f.name for f in fields(cls)}  # type: ignore[arg-type]
+    unknown = sorted(set(opts) - known)
+    if unknown:
+        raise InputError(
+            "options", f"unknown {method} option(s) {unknown}; expected {sorted(known)}"
+        )
+    return cls(**opts)
+
+
+class Tracer:
+    """Records each phase's configurations when ``problem.trace`` is set."""
+
+    def __init__(self, problem: IKProblem) -> None:
+        self.on = bool(problem.trace)
+        self.phases: list[PhaseTrace] = []
+        self._name = ""
+        self._q: list[FloatArray] = []
+        self._v: list[float] = []
+
+    def start(self, name: str, c: Configuration) -> None:
+        """Close the current phase and open ``name`` at ``c``."""
+        self.close()
+        self._name = name
+        self.add(c)
+
+    def add(self, c: Configuration) -> None:
+        """Record ``c`` in the open phase."""
+        if self.on and self._name:
+            self._q.append(c.physical_q)
+            self._v.append(c.virtual_angle)
+
+    def close(self) -> None:
+        """Close the open phase."""
+        if self.on and self._name and self._q:
+            self.phases.append(PhaseTrace(self._name, np.array(self._q), np.array(self._v)))
+        self._name, self._q, self._v = "", [], []
+
+
+def finish(
+    problem: IKProblem,
+    method: str,
+    q: FloatArray,
+    virtual_angle: float,
+    status: str,
+    budget: Budget,
+    tracer: Tracer,
+    message: str = "",
+) -> IKResult:
+    """The :class:`IKResult` at physical ``q`` (limits reported, not required)."""
+    tracer.close()
+    return problem.result(
+        method, q, virtual_angle, status, budget.iterations, 0, tuple(tracer.phases), message,
+        require_limits=False,
+    )  # fmt: skip

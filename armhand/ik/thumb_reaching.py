@@ -1,0 +1,109 @@
+r"""Alg. 4.1, the Thumb-Reaching phase of HIK-ArmHand and IK-TFCC (Section 4.4).
+
+Each iteration (Alg. 4.1 lines 3-13) at ``q``:
+
+1. the errors of the three tasks (:mod:`armhand.ik.thesis`): thumb position
+   ``e_tp = p_td - p_t`` (4.16), thumb normal ``e_to`` (4.16)-(4.17) and palm orientation
+   ``e_hpo`` (the angle-axis form of (4.15)); return once ``||e_tp|| <= eps_p`` and
+   ``||e_to|| <= eps_o`` (line 5);
+2. each task's joint motion by the classic DLS [34], ``dq_m = J_m^T (J_m J_m^T + lambda^2 I)^-1
+   e_m`` with ``lambda = 1`` (Section 4.7; :func:`armhand.ik.dls_step.damped_step`);
+3. the projectors ``N_m = I - J_m^+ J_m`` (line 10);
+4. the total motion by successive null-space projection (4.1), in the order of Table 4.1:
+
+       HIK-ArmHand (line 11):  dq = dq_tp + N_tp dq_to + N_tp N_to dq_hpo
+       IK-TFCC     (line 12):  dq = dq_hpo + N_hpo dq_tp + N_hpo N_tp dq_to
+       thumb only  (Alg. 4.4 line 18, "without the palm orientation IK task"):
+                               dq = dq_tp + N_tp dq_to
+
+5. ``q <- q + dq`` (line 13).
+
+Only the arm-thumb serial chain moves: the other fingers' columns of every Jacobian here are
+zero, so their joints keep their values.
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armhand.ik.dls_step import damped_step, null_space_projector
+from armhand.ik.problem import IKProblem
+from armhand.ik.tasks import PalmOrientationTask
+from armhand.ik.thesis import (
+    THESIS_LENGTH_SCALE,
+    Budget,
+    Tracer,
+    normal_rows,
+    palm_rows,
+    position_rows,
+    within_tolerance,
+)
+
+if TYPE_CHECKING:
+    from robots.configuration import Configuration
+
+__all__ = ["ORDERS", "thumb_reaching_step", "thumb_reaching"]
+
+FloatArray = NDArray[np.float64]
+
+#: the priority orders of Table 4.1 (and IK-TFCC's Step 3 without the palm)
+ORDERS = ("hik", "tfcc", "thumb")
+
+
+def thumb_reaching_step(
+    problem: IKProblem,
+    c: Configuration,
+    order: str,
+    palm: PalmOrientationTask | None,
+    damping: float = 1.0,
+    scale: float = THESIS_LENGTH_SCALE,
+) -> FloatArray:
+    """One step ``dq`` of Alg. 4.1 (lines 8-12) at ``c`` (module docstring).
+
+    ``palm=None`` (or ``order="thumb"``) drops the palm orientation task.
+    """
+    if order not in ORDERS:
+        raise ValueError(f"order must be one of {ORDERS}, got {order!r}")
+    t = problem.targets
+    e_tp, J_tp = position_rows(c, 0, t.points[0], scale)
+    e_to, J_to = normal_rows(c, 0, t.normals[0])
+    dq_tp = damped_step(J_tp, e_tp, damping)
+    dq_to = damped_step(J_to, e_to, damping)
+    N_tp = null_space_projector(J_tp)
+    if order == "thumb" or palm is None:
+        return np.asarray(dq_tp + N_tp @ dq_to)
+    e_hp, J_hp = palm_rows(c, palm)
+    dq_hp = damped_step(J_hp, e_hp, damping)
+    if order == "hik":
+        N_to = null_space_projector(J_to)
+        return np.asarray(dq_tp + N_tp @ dq_to + N_tp @ N_to @ dq_hp)
+    N_hp = null_space_projector(J_hp)
+    return np.asarray(dq_hp + N_hp @ dq_tp + N_hp @ N_tp @ dq_to)
+
+
+def thumb_reaching(
+    problem: IKProblem,
+    c: Configuration,
+    budget: Budget,
+    order: str,
+    palm: PalmOrientationTask | None,
+    damping: float = 1.0,
+    scale: float = THESIS_LENGTH_SCALE,
+    tracer: Tracer | None = None,
+) -> str:
+    """Alg. 4.1 in place on ``c`` until the thumb is within tolerance (``"converged"``) or a
+    cap of ``budget`` is reached (its status)."""
+    while True:
+        if within_tolerance(problem, c, [0]):
+            return "converged"
+        spent = budget.exhausted()
+        if spent:
+            return spent
+        dq = thumb_reaching_step(problem, c, order, palm, damping, scale)
+        c.update(c.integrate(dq))
+        budget.tick()
+        if tracer is not None:
+            tracer.add(c)
