@@ -433,6 +433,9 @@ def solve_tfcc(problem: IKProblem) -> IKResult:
         if within_tolerance(problem, cv, fingers):
             status = "converged"
             break
+        status = budget.exhausted()
+        if status:
+            break
         dq, _ = closed_chain_step(problem, cv, s)  # Step 2
         cv.update(cv.integrate(dq))
         budget.tick()
