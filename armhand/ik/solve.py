@@ -25,6 +25,7 @@ __all__ = ["solve_ik", "available_methods"]
 def available_methods() -> list[str]:
     """The registered method names (``qp`` and whatever else has been imported)."""
     import armhand.ik.thumb_first  # noqa: F401  (registers "qp")
+    from armhand.ik import dls, edlm, hik_armhand, tfcc  # noqa: F401  (the thesis' solvers)
 
     return sorted(METHODS)
 
