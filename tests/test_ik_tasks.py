@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import robots
@@ -179,6 +179,9 @@ def test_closed_chain_jacobian_and_free_virtual_column(robot, u, v):
     x = _q(robot, u, True)
     target = robot.virtual_frame_pose(_q(robot, v, True), robot.contact_frame)
     task = ClosedChainContactTask(target)
+    # the log map is discontinuous at a half turn and its derivative grows like 1/(pi - angle):
+    # central differences there measure rounding, not the Jacobian
+    assume(np.linalg.norm(task.error(Configuration(robot, x, True))[3:]) < np.pi - 0.1)
     _check(task, robot, x, True)
     # holding the contact pose leaves the turn about the normal free: at the target itself,
     # turning the virtual joint and the thumb tip together keeps the error zero to first order

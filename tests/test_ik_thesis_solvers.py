@@ -14,7 +14,7 @@ import armhand.ik.edlm  # noqa: F401
 import armhand.ik.hik_armhand  # noqa: F401
 import armhand.ik.tfcc  # noqa: F401
 import robots
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 from armhand.ik import METHODS, STATUSES, GraspTarget
 from armhand.ik.solve import solve_ik
 

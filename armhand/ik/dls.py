@@ -21,6 +21,7 @@ from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult
 from armhand.ik.thesis import (
     THESIS_LENGTH_SCALE,
+    THESIS_TIME_BUDGET_S,
     Budget,
     Tracer,
     finish,
@@ -47,7 +48,7 @@ class DLSSettings:
     length_scale: float = THESIS_LENGTH_SCALE
 
 
-@register_method("dls")
+@register_method("dls", max_iterations=10_000, time_budget_s=THESIS_TIME_BUDGET_S)
 def solve_dls(problem: IKProblem) -> IKResult:
     """The Original DLS from ``problem.q0`` (module docstring)."""
     from robots.configuration import Configuration

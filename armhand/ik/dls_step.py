@@ -28,7 +28,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 
 __all__ = ["damped_step", "null_space_projector"]
 

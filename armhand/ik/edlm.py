@@ -17,12 +17,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 from armhand.ik.dls_step import damped_step
 from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult
 from armhand.ik.thesis import (
     THESIS_LENGTH_SCALE,
+    THESIS_TIME_BUDGET_S,
     Budget,
     Tracer,
     finish,
@@ -62,7 +63,7 @@ class EDLMSettings:
         ).astype(float)
 
 
-@register_method("edlm")
+@register_method("edlm", max_iterations=10_000, time_budget_s=THESIS_TIME_BUDGET_S)
 def solve_edlm(problem: IKProblem) -> IKResult:
     """EDLM from ``problem.q0`` (module docstring)."""
     from robots.configuration import Configuration

@@ -55,13 +55,14 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.frames import orthonormal_frame, rotation_about
+from armhand.core.frames import orthonormal_frame, rotation_about
 from armhand.ik.dls_step import damped_step, null_space_projector
 from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult
 from armhand.ik.tasks import PalmOrientationTask, normal_angle
 from armhand.ik.thesis import (
     THESIS_LENGTH_SCALE,
+    THESIS_TIME_BUDGET_S,
     Budget,
     Tracer,
     finish,
@@ -164,7 +165,7 @@ def hand_alignment_step(
     return np.asarray(dq)
 
 
-@register_method("hik")
+@register_method("hik", max_iterations=10_000, time_budget_s=THESIS_TIME_BUDGET_S)
 def solve_hik(problem: IKProblem) -> IKResult:
     """HIK-ArmHand from ``problem.q0`` (module docstring)."""
     from robots.configuration import Configuration

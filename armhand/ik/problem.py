@@ -39,18 +39,28 @@ METHODS: dict[str, IKMethod] = {}
 #: loading compiled kernels); filled by :func:`register_method`'s ``prepare``
 PREPARE: dict[str, Callable[[], None]] = {}
 
+#: name -> the method's own caps ``(max_iterations, time_budget_s)``, used where
+#: :func:`armhand.ik.solve.solve_ik` is given none; filled by :func:`register_method`
+CAPS: dict[str, tuple[int, float]] = {}
+
 
 def register_method(
-    name: str, prepare: Callable[[], None] | None = None
+    name: str,
+    prepare: Callable[[], None] | None = None,
+    max_iterations: int = 200,
+    time_budget_s: float = 1.0,
 ) -> Callable[[IKMethod], IKMethod]:
     """Decorator: register ``method`` under ``name`` for :func:`armhand.ik.solve.solve_ik`.
 
     ``prepare`` (optional) runs before every solve's time budget starts; it should return at
     once after its first call (a one-off load, such as a compiled kernel's).
+    ``max_iterations`` and ``time_budget_s`` are the method's own caps (the thesis' solvers:
+    10,000 iterations, Section 4.7), used when the caller gives none.
     """
 
     def deco(fn: IKMethod) -> IKMethod:
         METHODS[name] = fn
+        CAPS[name] = (int(max_iterations), float(time_budget_s))
         if prepare is not None:
             PREPARE[name] = prepare
         return fn

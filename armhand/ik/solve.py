@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike
 
 from armhand.core.errors import InputError
 from armhand.core.validation import as_choice, as_nonnegative, as_positive
-from armhand.ik.problem import METHODS, PREPARE, IKProblem
+from armhand.ik.problem import CAPS, METHODS, PREPARE, IKProblem
 from armhand.ik.result import IKResult
 from armhand.ik.targets import GraspTarget
 
@@ -39,8 +39,8 @@ def solve_ik(
     tol_position: float = 0.005,
     tol_normal: float = float(np.deg2rad(3.0)),
     seed: int = 0,
-    time_budget_s: float = 1.0,
-    max_iterations: int = 200,
+    time_budget_s: float | None = None,
+    max_iterations: int | None = None,
     max_restarts: int = 50,
     d_min: float = 0.005,
     trace: bool = False,
@@ -61,8 +61,10 @@ def solve_ik(
         tol_position: success tolerance per finger (m; the thesis' 5 mm).
         tol_normal: success tolerance on each normal's angle (rad; the thesis' 0.0524 = 3 deg).
         seed: seed of the random restarts (fixed default: deterministic results).
-        time_budget_s: wall-time budget, restarts included (s).
-        max_iterations: iteration cap of one attempt.
+        time_budget_s: wall-time budget, restarts included (s; ``None``: the method's own,
+            :data:`armhand.ik.problem.CAPS`: 1 s for ``qp``, 30 s for the thesis' solvers).
+        max_iterations: iteration cap of one attempt (``None``: the method's own: 200 for
+            ``qp``, 10,000 for the thesis' solvers, Section 4.7).
         max_restarts: random restarts after the first attempt (0: the start ``q0`` only).
         d_min: smallest allowed distance between a checked robot geometry and an obstacle (m;
             the fingertip pads are not checked against objects, see
@@ -88,6 +90,9 @@ def solve_ik(
         target = GraspTarget.from_dict(targets)
     target.check_robot(robot)
     start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
+    own_iterations, own_budget = CAPS.get(name, (200, 1.0))
+    max_iterations = own_iterations if max_iterations is None else max_iterations
+    time_budget_s = own_budget if time_budget_s is None else time_budget_s
     if int(max_iterations) < 1:
         raise InputError("max_iterations", f"must be >= 1, got {max_iterations}")
     if int(max_restarts) < 0:

@@ -79,14 +79,15 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
-from armhand.frames import project_to_rotation, rotation_about, se3_log, so3_log
+from armhand.core.errors import InputError
+from armhand.core.frames import project_to_rotation, rotation_about, se3_log, so3_log
 from armhand.ik.dls_step import damped_step, null_space_projector
 from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult
 from armhand.ik.tasks import normal_angle
 from armhand.ik.thesis import (
     THESIS_LENGTH_SCALE,
+    THESIS_TIME_BUDGET_S,
     Budget,
     Tracer,
     finish,
@@ -292,7 +293,7 @@ def other_fingers_ik(
     """Step 1 of Alg. 4.4, (4.20)-(4.21): the new joint vector of ``c``'s model with the other
     fingers' joints solved, the palm fixed (module docstring)."""
     t = problem.targets
-    q = c.q
+    q = c.q.copy()  # Configuration arrays are read-only snapshots
     lo = np.asarray(c.model.lowerPositionLimit)
     hi = np.asarray(c.model.upperPositionLimit)
     fingers = list(range(1, t.n_fingers))
@@ -405,7 +406,7 @@ def _on_interval(x: float, L: float, U: float) -> float:
 
 
 # ------------------------------------------------------------------------------ the solver
-@register_method("tfcc")
+@register_method("tfcc", max_iterations=10_000, time_budget_s=THESIS_TIME_BUDGET_S)
 def solve_tfcc(problem: IKProblem) -> IKResult:
     """IK-TFCC from ``problem.q0`` (module docstring)."""
     from robots.configuration import Configuration

@@ -40,10 +40,14 @@ from typing import TYPE_CHECKING, TypeVar
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.errors import InputError
+from armhand.core.errors import InputError
 from armhand.ik.problem import IKProblem
 from armhand.ik.result import IKResult, PhaseTrace
 from armhand.ik.tasks import PalmOrientationTask, estimate_palm_rotation, thesis_normal_error
+
+#: The thesis' solvers' own wall-time cap (s): 10,000 iterations at about 1 ms each (IK-TFCC,
+#: measured here) fit; the thesis reports no cap (its runs took 0.21-0.61 s, Table 4.2).
+THESIS_TIME_BUDGET_S = 30.0
 
 if TYPE_CHECKING:
     from robots.configuration import Configuration
