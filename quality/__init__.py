@@ -15,9 +15,10 @@ no torque scaling. Q is in newtons per unit normal force.
 * :func:`cbf_quality`, :func:`cbf_terms`: the thesis' Algorithm 3.1 (an upper bound on Q);
 * :func:`qhull_quality`: the Qhull-m baseline, inscribed and circumscribed;
 * :func:`batch_quality`: many grasps at once (process pool);
-* shapes for tests and benchmarks: :class:`Box`, :class:`Sphere`, :class:`Cylinder`,
-  :class:`Ellipsoid`, :class:`MeshObject`, :func:`random_grasp`,
-  :func:`random_force_closure_grasps`.
+* random grasps for tests and benchmarks: :func:`random_grasp`,
+  :func:`random_force_closure_grasps` on any :class:`armhand.core.objects.ObjectModel` (meshes
+  from :func:`armhand.core.objects.load_object`); the built-in shapes :class:`Box`,
+  :class:`Sphere`, :class:`Cylinder`, :class:`Ellipsoid` are re-exported from there.
 """
 
 from quality.batch import batch_quality
@@ -48,7 +49,6 @@ from quality.shapes import (
     Box,
     Cylinder,
     Ellipsoid,
-    MeshObject,
     Shape,
     Sphere,
     random_force_closure_grasps,
@@ -69,7 +69,6 @@ __all__ = [
     "Grasp",
     "KernelLoad",
     "METRICS",
-    "MeshObject",
     "Metric",
     "Q_UNITS",
     "QualityResult",

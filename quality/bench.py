@@ -111,7 +111,7 @@ _TABLE_OF = {
 
 
 def _stand_in(name: str) -> Any:
-    from quality.shapes import Box, Cylinder, Ellipsoid
+    from armhand.core.objects import Box, Cylinder, Ellipsoid
 
     return {
         "banana": Ellipsoid(0.09, 0.02, 0.018),
@@ -195,10 +195,11 @@ def run(quick: bool = False) -> dict[str, Any]:
     """Run the benchmark (``quick``: 4 grasps per object, 2 for Qhull-m, small budgets)."""
     from tqdm import tqdm
 
+    from armhand.core.objects import load_object
     from quality.cbf import cbf_quality
     from quality.kernel import warm_up
     from quality.qhull import qhull_cost_s, qhull_quality
-    from quality.shapes import MeshObject, random_force_closure_grasps
+    from quality.shapes import random_force_closure_grasps
 
     n_grasps = 4 if quick else 100
     n_qhull = 2 if quick else 3
@@ -210,7 +211,7 @@ def run(quick: bool = False) -> dict[str, Any]:
     for name, fname, contact, nc in OBJECTS:
         path = ycb / fname
         if path.is_file():
-            shape: Any = MeshObject.load(path)
+            shape: Any = load_object(path)
             source = f"YCB {fname}"
         else:
             shape = _stand_in(name)

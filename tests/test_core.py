@@ -1,4 +1,5 @@
-"""Shared core: input validation, frame maths, CLI argument handling, objects, bench runner."""
+"""Shared core: input validation, frame maths, CLI argument handling, bench runner (objects:
+tests/test_core_objects.py)."""
 
 from __future__ import annotations
 
@@ -107,66 +108,6 @@ def test_parse_floats():
         parse_floats("x", "1,2", 3)
     with pytest.raises(InputError, match=r"x\[1\]: 'inf' is not a finite number"):
         parse_floats("x", "1,inf")
-
-
-# ---------------------------------------------------------------------------------- objects
-def test_load_object_mesh_and_cloud(tmp_path):
-    import trimesh
-
-    from armhand.core.objects import load_object
-
-    box = trimesh.creation.box(extents=[0.1, 0.2, 0.3])
-    box.export(tmp_path / "box.ply")
-    obj = load_object(tmp_path / "box.ply")
-    lo, hi = obj.bounds
-    np.testing.assert_allclose(hi - lo, [0.1, 0.2, 0.3], atol=1e-9)
-    moved = obj.resting_at(np.array([0.5, 0.0]), 0.0)
-    assert moved.bounds[0][2] == pytest.approx(0.0)
-    np.testing.assert_allclose((moved.bounds[0] + moved.bounds[1])[:2] / 2, [0.5, 0.0])
-    np.savetxt(tmp_path / "c.xyz", np.random.default_rng(0).normal(size=(20, 3)))
-    assert load_object(tmp_path / "c.xyz").faces is None
-    (tmp_path / "bad.xyz").write_text("1 2\n3 4\n")
-    with pytest.raises(InputError, match="object: .*expected N x 3"):
-        load_object(tmp_path / "bad.xyz")
-    (tmp_path / "x.foo").write_text("")
-    with pytest.raises(InputError, match="unsupported file type '.foo'"):
-        load_object(tmp_path / "x.foo")
-
-
-def _closed_and_outward(faces: np.ndarray) -> bool:
-    """Every directed edge once and its reverse once: closed, consistently oriented."""
-    directed = [(int(f[i]), int(f[(i + 1) % 3])) for f in faces for i in range(3)]
-    return len(set(directed)) == len(directed) and set(directed) == {(b, a) for a, b in directed}
-
-
-def test_packaged_mug_is_the_generated_closed_mesh():
-    from armhand.core.examples import example_path
-    from armhand.core.objects import load_object, mug
-
-    m, f = mug(), load_object(example_path("mug", "object"))
-    np.testing.assert_allclose(f.points, m.points, atol=5e-7)  # 6 decimals in the PLY
-    np.testing.assert_array_equal(f.faces, m.faces)
-    # two closed components (body, handle), each outward: positive divergence-theorem volume
-    in_body = m.faces.max(axis=1) < 2 + 4 * 32  # the body's vertices: 2 on the axis, 4 rings
-    body, handle = m.faces[in_body], m.faces[~in_body]
-    assert handle.min() >= 2 + 4 * 32  # no triangle joins the two
-    assert _closed_and_outward(body) and _closed_and_outward(handle)
-
-    def volume(tris: np.ndarray) -> float:
-        a, b, c = (m.points[tris[:, k]] for k in range(3))
-        return float(np.einsum("ij,ij->i", a, np.cross(b, c)).sum() / 6)
-
-    n, R, H, w = 32, 0.04, 0.095, 0.004  # a polygonal cylinder minus its polygonal cavity
-    assert volume(body) == pytest.approx(
-        n / 2 * np.sin(2 * np.pi / n) * (R**2 * H - (R - w) ** 2 * (H - w)), rel=1e-12
-    )
-    # Pappus: the tube's 12-gon section area x its centre line's length (an arc inside the wall)
-    t0 = np.arccos((0.01 - w / 2) / 0.03)
-    section = 12 / 2 * np.sin(2 * np.pi / 12) * 0.006**2
-    assert volume(handle) == pytest.approx(section * 0.03 * 2 * t0, rel=0.01)
-    lo, hi = m.bounds
-    np.testing.assert_allclose(lo[2], 0.0, atol=1e-15)
-    np.testing.assert_allclose(hi[2], H)
 
 
 # ------------------------------------------------------------------------------ bench runner

@@ -1,7 +1,11 @@
+"""quality's sampling on the one object type: built-in shapes, meshes and clouds give surface
+points with INWARD unit normals (the push direction) and random grasps about the centroid."""
+
 import numpy as np
 import pytest
 
-from quality.shapes import Box, Cylinder, Ellipsoid, MeshObject, Sphere
+from armhand.core.objects import ObjectModel, load_object
+from quality.shapes import Box, Cylinder, Ellipsoid, Sphere, random_grasp
 
 
 @pytest.mark.parametrize(
@@ -28,38 +32,31 @@ def _implicit(shape):  # type: ignore[no-untyped-def]
     return lambda x: np.maximum(np.hypot(x[:, 0], x[:, 1]) - shape.r, np.abs(x[:, 2]) - shape.h)
 
 
-def test_mesh_object_normals_point_inwards_on_a_cube_mesh() -> None:
-    v = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float) * 0.05
-    f = np.array(
-        [
-            [0, 1, 3],
-            [0, 3, 2],
-            [4, 6, 7],
-            [4, 7, 5],
-            [0, 4, 5],
-            [0, 5, 1],
-            [2, 3, 7],
-            [2, 7, 6],
-            [0, 2, 6],
-            [0, 6, 4],
-            [1, 5, 7],
-            [1, 7, 3],
-        ]
-    )
-    for faces in (f, f[:, ::-1]):  # either winding: the signed volume fixes the orientation
+def test_mesh_normals_point_inwards_on_a_cube_mesh() -> None:
+    cube = Box(0.05, 0.05, 0.05)
+    for faces in (cube.faces, cube.faces[:, ::-1]):  # either winding: the signed volume decides
         for orient in ("winding", "centroid"):
-            m = MeshObject(v, faces, orient=orient)
+            m = ObjectModel("cube", cube.points, faces, orient=orient)
             p, n = m.sample(300, np.random.default_rng(1))
             assert np.all(np.max(np.abs(p), axis=1) == pytest.approx(0.05))
-            assert np.all(np.sum(n * (m.center - p), axis=1) > 0)
+            assert np.all(np.sum(n * (m.centroid - p), axis=1) > 0)
+
+
+def test_random_grasp_on_a_mesh_and_a_cloud_is_about_the_centroid() -> None:
+    sphere = Sphere(0.05).translated([0.3, 0.1, 0.2])
+    mesh = ObjectModel("mesh", sphere.points, sphere.faces)
+    cloud = ObjectModel("cloud", sphere.sample(400, np.random.default_rng(2))[0])
+    for obj in (sphere, mesh, cloud):
+        g = random_grasp(obj, 4, np.random.default_rng(3))
+        np.testing.assert_allclose(g.c, obj.centroid)
+        radial = (g.points - [0.3, 0.1, 0.2]) / 0.05
+        assert np.all(np.sum(g.normals * radial, axis=1) < -0.9)  # inward on the sphere
 
 
 @pytest.mark.shared
 def test_ycb_meshes_load(shared_data) -> None:  # type: ignore[no-untyped-def]
-    m = MeshObject.load(shared_data / "objects" / "ycb" / "banana.ply")
+    m = load_object(shared_data / "objects" / "ycb" / "banana.ply")
     p, n = m.sample(100, np.random.default_rng(0))
     assert p.shape == (100, 3) and np.allclose(np.linalg.norm(n, axis=1), 1.0)
-    assert np.ptp(m.vertices, axis=0).max() < 0.3  # metres
-    # inward: stepping 1 mm along the normal from a sampled point enters the closed-ish scan,
-    # i.e. the ray from there against the normal leaves through the sampled face's side
-    assert np.mean(np.sum(n * (m.center - p), axis=1) > 0) > 0.7  # mostly towards the middle
+    assert np.ptp(m.points, axis=0).max() < 0.3  # metres
+    assert np.mean(np.sum(n * (m.centroid - p), axis=1) > 0) > 0.7  # mostly towards the middle

@@ -1,0 +1,49 @@
+"""Objects to grasp: ONE type, :class:`ObjectModel`, for meshes, point clouds and built-in shapes.
+
+Design (one home per concept). Everything that handles an object (quality's grasp sampling,
+``robots.Environment``'s coal geometry, the viewer, the planner) takes an :class:`ObjectModel`:
+
+* :mod:`.model`: :class:`ObjectModel` (points, faces or none, outward normals, the mesh's outward
+  side, area-weighted surface sampling, coal geometry, pose ``object_in_base`` and placements:
+  ``transformed``, ``translated``, ``resting_at``, ``placed(x, y, yaw)`` upright on the table);
+* :mod:`.shapes`: the built-in shapes, :class:`Box`, :class:`Sphere`, :class:`Cylinder` (a can),
+  :class:`Ellipsoid`, as SUBCLASSES of :class:`ObjectModel` (so they are the one type: a mesh
+  for coal and the viewer, plus exact surface sampling with exact normals), and :func:`mug`;
+  ``quality.Box`` etc. are these classes (re-exported), not twins;
+* :mod:`.normals`: PCA normals of raw clouds over k nearest neighbours, oriented outward by
+  propagation over the neighbour graph (Hoppe et al. 1992);
+* :mod:`.io`: :func:`load_object` (PLY, OBJ, STL, ... via trimesh; clouds from PLY, NPY, XYZ/TXT/
+  CSV) and :func:`write_ply`; :mod:`.meshing`: the built-in meshes.
+
+Normal convention: normals stored on an object point OUT; :meth:`ObjectModel.sample` returns the
+CONTACT normal, INTO the object (the finger's push direction, as quality and the IK take it).
+"""
+
+from armhand.core.objects.io import (
+    CLOUD_SUFFIXES,
+    MESH_SUFFIXES,
+    MIN_CLOUD_POINTS,
+    load_object,
+    write_ply,
+)
+from armhand.core.objects.model import MESH_ORIENTATIONS, ObjectModel
+from armhand.core.objects.normals import ORIENTATIONS, estimate_normals
+from armhand.core.objects.shapes import Box, Cylinder, Ellipsoid, Primitive, Sphere, mug
+
+__all__ = [
+    "ObjectModel",
+    "Primitive",
+    "Box",
+    "Sphere",
+    "Cylinder",
+    "Ellipsoid",
+    "mug",
+    "load_object",
+    "write_ply",
+    "estimate_normals",
+    "MESH_SUFFIXES",
+    "CLOUD_SUFFIXES",
+    "MIN_CLOUD_POINTS",
+    "MESH_ORIENTATIONS",
+    "ORIENTATIONS",
+]

@@ -1,0 +1,343 @@
+"""The one object type: :class:`ObjectModel`, a triangle mesh or a point cloud, placed in the base.
+
+Conventions:
+
+* ``points`` are in the frame the caller works in (the robot base for a scene); ``object_in_base``
+  (4x4, :mod:`armhand.core.frames`' ``X_in_Y``) is where the object's own model frame (the frame
+  of its file, or a built-in shape's centre) sits, so ``points = object_in_base @ model_points``.
+  Every placement (:meth:`ObjectModel.transformed`, :meth:`~ObjectModel.translated`,
+  :meth:`~ObjectModel.resting_at`, :meth:`~ObjectModel.placed`) returns a moved copy and composes
+  that pose.
+* **Normals.** Surface normals stored on or computed by the object (``outward_normals``,
+  ``face_normals``, a cloud's ``normals``) point OUT of the object. What :meth:`ObjectModel.sample`
+  returns is the project's CONTACT normal, the direction a finger pushes: INTO the object
+  (``-outward``), as :mod:`quality` (thesis erratum 7), the IK targets and the planner take it.
+* A mesh's outward side (``orient``): ``"winding"`` takes each connected component's face order
+  as given and flips the component when its signed volume ``V = (1/6) sum_f a_f . (b_f x c_f)``
+  (divergence theorem) is negative (right for consistently wound meshes, closed or nearly so: the
+  YCB scans); ``"centroid"`` turns each face normal away from the centroid (for inconsistently
+  wound meshes; wrong on concave parts).
+* A cloud's normals: given (``normals=``, outward), else estimated on first use by PCA over the
+  ``k`` nearest neighbours, oriented by propagation (:mod:`armhand.core.objects.normals`).
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from armhand.core.errors import InputError
+from armhand.core.frames import invert_transform, make_transform, rotation_about
+from armhand.core.validation import (
+    as_array,
+    as_choice,
+    as_points,
+    as_transform,
+    as_unit_vectors,
+    as_vector,
+)
+
+__all__ = ["ObjectModel", "MESH_ORIENTATIONS"]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+MESH_ORIENTATIONS = ("winding", "centroid")
+
+
+@dataclass(eq=False, repr=False)
+class ObjectModel:
+    """An object: ``points`` (N, 3) and, for a mesh, ``faces`` (M, 3) indices into them.
+
+    Args:
+        name: label (errors, viewer, obstacles).
+        points: vertices of a mesh or the points of a cloud (metres, at least 4, not all on a
+            line).
+        faces: ``(M, 3)`` vertex indices (``None``: a point cloud).
+        normals: a cloud's outward unit normals, one per point (``None``: estimated on use).
+        orient: a mesh's outward side, ``"winding"`` or ``"centroid"`` (module docstring).
+        k: neighbours for a cloud's normal estimation (itself included).
+        object_in_base: the pose of the model frame (module docstring); identity by default.
+    """
+
+    name: str
+    points: FloatArray
+    faces: IntArray | None = None
+    normals: FloatArray | None = None
+    orient: str = "winding"
+    k: int = 12
+    object_in_base: FloatArray = field(default_factory=lambda: np.eye(4))
+    _cache: dict[str, Any] = field(default_factory=dict, init=False, compare=False)
+
+    def __post_init__(self) -> None:
+        label = f"object '{self.name}'"
+        self.points = as_points(f"{label} points", self.points, 4)
+        spread = np.linalg.eigvalsh(np.cov(self.points.T))
+        if spread[1] <= 1e-12 * max(spread[2], 1e-300):
+            raise InputError(f"{label} points", "all lie on one line (or one point)")
+        if self.faces is not None:
+            f = np.asarray(self.faces)
+            if f.ndim != 2 or f.shape[1] != 3 or f.shape[0] < 1 or f.dtype.kind not in "iu":
+                raise InputError(
+                    f"{label} faces", f"expected (M, 3) integer indices, got {f.dtype} {f.shape}"
+                )
+            bad = np.flatnonzero((f < 0).any(axis=1) | (f >= len(self.points)).any(axis=1))
+            if bad.size:
+                raise InputError(
+                    f"{label} faces[{bad[0]}]",
+                    f"index out of range for {len(self.points)} points: {f[bad[0]].tolist()}",
+                )
+            self.faces = f.astype(np.int64)
+        if self.normals is not None:
+            self.normals = as_unit_vectors(f"{label} normals", self.normals, normalize=True)
+            if len(self.normals) != len(self.points):
+                raise InputError(
+                    f"{label} normals",
+                    f"expected one per point ({len(self.points)}), got {len(self.normals)}",
+                )
+        self.orient = as_choice(f"{label} orient", self.orient, MESH_ORIENTATIONS)
+        if not isinstance(self.k, (int, np.integer)) or self.k < 3:
+            raise InputError(f"{label} k", f"expected an integer >= 3, got {self.k!r}")
+        self.object_in_base = as_transform(f"{label} object_in_base", self.object_in_base)
+
+    def __repr__(self) -> str:
+        kind = f"{len(self.faces)} faces" if self.faces is not None else "cloud"
+        return f"{type(self).__name__}({self.name!r}, {len(self.points)} points, {kind})"
+
+    # ------------------------------------------------------------------ cached derived data
+    def _cached(self, key: str, compute: Any) -> Any:
+        """``compute()`` once per state of ``points``/``faces``/``normals``/``orient``."""
+        state = (id(self.points), id(self.faces), id(self.normals), self.orient, self.k)
+        if self._cache.get("_state") != state:
+            self._cache.clear()
+            self._cache["_state"] = state
+        if key not in self._cache:
+            self._cache[key] = compute()
+        return self._cache[key]
+
+    @property
+    def is_mesh(self) -> bool:
+        """Whether the object has faces."""
+        return self.faces is not None
+
+    @property
+    def centroid(self) -> FloatArray:
+        """Mean of the points (the thesis' centre-of-mass estimate, erratum 7)."""
+        return np.asarray(self.points.mean(axis=0))
+
+    @property
+    def bounds(self) -> tuple[FloatArray, FloatArray]:
+        """Axis-aligned (min, max) corners."""
+        return self.points.min(axis=0), self.points.max(axis=0)
+
+    @property
+    def model_points(self) -> FloatArray:
+        """The points in the model frame: ``object_in_base^-1 @ points``."""
+        T = invert_transform(self.object_in_base)
+        return np.asarray(self.points @ T[:3, :3].T + T[:3, 3])
+
+    def _mesh(self, what: str) -> IntArray:
+        if self.faces is None:
+            raise InputError(f"object '{self.name}'", f"{what} needs a mesh, got a point cloud")
+        return self.faces
+
+    def _face_geometry(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Triangles ``(M, 3, 3)``, doubled areas ``|e1 x e2|`` and OUTWARD unit normals (zero
+        for degenerate faces)."""
+
+        def compute() -> tuple[FloatArray, FloatArray, FloatArray]:
+            faces = self._mesh("face geometry")
+            tri = self.points[faces]
+            cr = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+            area2 = np.linalg.norm(cr, axis=1)
+            unit = np.zeros_like(cr)
+            ok = area2 > 1e-14
+            unit[ok] = cr[ok] / area2[ok, None]
+            return tri, area2, unit * self._face_signs(tri)[:, None]
+
+        result: tuple[FloatArray, FloatArray, FloatArray] = self._cached("faces", compute)
+        return result
+
+    def _face_signs(self, tri: FloatArray) -> FloatArray:
+        """+1 where a face's counter-clockwise normal points out, -1 where it points in."""
+        faces = self._mesh("orientation")
+        if self.orient == "centroid":
+            cr = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+            return np.where(
+                np.einsum("ij,ij->i", cr, tri.mean(axis=1) - self.centroid) < 0, -1.0, 1.0
+            )
+        labels = _components(faces, len(self.points))
+        c = self.centroid  # any origin: each closed component's signed volume is the same
+        a, b, d = tri[:, 0] - c, tri[:, 1] - c, tri[:, 2] - c
+        vol = np.bincount(labels, np.einsum("ij,ij->i", a, np.cross(b, d)))
+        return np.where(vol[labels] < 0, -1.0, 1.0)
+
+    @property
+    def face_normals(self) -> FloatArray:
+        """Outward unit normal of each face (``(M, 3)``; zero for a degenerate face)."""
+        return self._face_geometry()[2]
+
+    @property
+    def face_areas(self) -> FloatArray:
+        """Area of each face (``(M,)``, m^2)."""
+        return 0.5 * self._face_geometry()[1]
+
+    @property
+    def area(self) -> float:
+        """Surface area of the mesh (m^2)."""
+        return float(self.face_areas.sum())
+
+    @property
+    def volume(self) -> float:
+        """Enclosed volume of the mesh with its faces oriented outward (divergence theorem, m^3;
+        exact for a closed mesh)."""
+        tri, area2, unit = self._face_geometry()
+        c = self.centroid
+        # V = (1/3) sum_f A_f n_f . (x_f - c), x_f any vertex of the face
+        return float(np.sum(0.5 * area2 * np.einsum("ij,ij->i", unit, tri[:, 0] - c)) / 3.0)
+
+    @property
+    def outward_normals(self) -> FloatArray:
+        """Outward unit normal at each point ``(N, 3)``: a cloud's given or estimated normals;
+        a mesh's vertex normals (the area-weighted mean of the adjacent faces' normals)."""
+
+        def compute() -> FloatArray:
+            if self.faces is not None:
+                _, area2, unit = self._face_geometry()
+                acc = np.zeros_like(self.points)
+                for j in range(3):
+                    np.add.at(acc, self.faces[:, j], area2[:, None] * unit)
+                norm = np.linalg.norm(acc, axis=1, keepdims=True)
+                return np.asarray(acc / np.where(norm > 0, norm, 1.0))
+            if self.normals is not None:
+                return self.normals
+            from armhand.core.objects.normals import estimate_normals
+
+            return estimate_normals(
+                self.points, min(self.k, len(self.points)), name=f"object '{self.name}' points"
+            )
+
+        result: FloatArray = self._cached("outward_normals", compute)
+        return result
+
+    # ------------------------------------------------------------------ sampling
+    def sample(self, n: int, rng: np.random.Generator) -> tuple[FloatArray, FloatArray]:
+        """``n`` random surface points and their INWARD unit normals (contact normals).
+
+        A mesh: area-weighted, uniform on the surface: face ``f`` with probability
+        ``A_f / sum A``, then the point ``(1 - sqrt(r1)) a + sqrt(r1)(1 - r2) b + sqrt(r1) r2 c``
+        (uniform on the triangle for uniform ``r1, r2``; Osada et al. 2002, Sec. 4.2), its normal
+        minus the face's outward normal. A cloud: points drawn uniformly from the cloud (with
+        replacement only when ``n`` exceeds its size), minus their outward normals. Built-in
+        shapes sample their exact surface (:mod:`armhand.core.objects.shapes`).
+        """
+        if not isinstance(n, (int, np.integer)) or n < 1:
+            raise InputError("n", f"expected a positive number of samples, got {n!r}")
+        if self.faces is None:
+            idx = rng.choice(len(self.points), size=n, replace=n > len(self.points))
+            return self.points[idx].copy(), -self.outward_normals[idx]
+        tri, area2, unit = self._face_geometry()
+        ok = area2 > 1e-14
+        if not ok.any():
+            raise InputError(f"object '{self.name}' faces", "every face is degenerate")
+        tri, area2, unit = tri[ok], area2[ok], unit[ok]
+        k = rng.choice(len(area2), size=n, p=area2 / area2.sum())
+        r1, r2 = rng.uniform(size=(2, n))
+        s = np.sqrt(r1)
+        t = tri[k]
+        w0, w1, w2 = 1 - s, s * (1 - r2), s * r2
+        p = w0[:, None] * t[:, 0] + w1[:, None] * t[:, 1] + w2[:, None] * t[:, 2]
+        return p, -unit[k]
+
+    # ------------------------------------------------------------------ collision geometry
+    def to_coal(self) -> Any:
+        """A coal geometry in the points' frame: the triangle mesh (BVH) or, for a point cloud,
+        its convex hull."""
+        if self.faces is not None:
+            return _bvh(self.points, self.faces)
+        from scipy.spatial import ConvexHull, QhullError
+
+        try:
+            hull = ConvexHull(self.points)
+        except QhullError:
+            raise InputError(
+                f"object '{self.name}' points", "are coplanar: no convex hull to collide with"
+            ) from None
+        index = {int(v): k for k, v in enumerate(hull.vertices)}
+        tris = np.array([[index[int(i)] for i in f] for f in hull.simplices], dtype=np.int64)
+        return _bvh(self.points[hull.vertices], tris)
+
+    # ------------------------------------------------------------------ placement
+    def transformed(self, transform: ArrayLike) -> ObjectModel:
+        """A copy moved by the rigid ``transform`` (4x4): points, normals and ``object_in_base``
+        (``T @ object_in_base``); built-in shapes stay exact."""
+        T = as_transform("transform", transform)
+        R, t = T[:3, :3], T[:3, 3]
+        new = copy.copy(self)
+        new._cache = {}
+        new.points = self.points @ R.T + t
+        if self.normals is not None:
+            new.normals = self.normals @ R.T
+        if self.faces is None and "outward_normals" in self._cache and self.normals is None:
+            new.normals = self._cache["outward_normals"] @ R.T  # estimated: keep, don't redo
+        new.object_in_base = T @ self.object_in_base
+        return new
+
+    def translated(self, offset: ArrayLike) -> ObjectModel:
+        """A copy moved by ``offset`` (3,)."""
+        return self.transformed(make_transform(t=as_vector("offset", offset, 3)))
+
+    def resting_at(self, xy: ArrayLike, z: float = 0.0) -> ObjectModel:
+        """A copy translated so that its lowest point lies on the plane ``z`` with its bounding
+        box's centre above ``xy`` (orientation unchanged)."""
+        xy = as_vector("xy", xy, 2)
+        z = float(as_array("z", z, ()))
+        lo, hi = self.bounds
+        centre = (lo + hi) / 2
+        return self.translated(np.array([xy[0] - centre[0], xy[1] - centre[1], z - lo[2]]))
+
+    def placed(self, x: float, y: float, yaw: float = 0.0, z: float = 0.0) -> ObjectModel:
+        """A copy upright on the table at ``(x, y)``, turned by ``yaw`` (rad).
+
+        Its model frame's z points up, turned by ``yaw`` about the vertical, the centre of its
+        model-frame bounding box above ``(x, y)`` and its lowest point on the plane ``z`` (the
+        table top). Absolute: the result does not depend on where the object was before. Its
+        ``object_in_base`` is ``T(x, y, z) Rz(yaw) T(-c_x, -c_y, -lo_z)``, with ``c`` the
+        model-frame box centre and ``lo_z`` the lowest model-frame z.
+        """
+        x, y, z = (float(as_array(k, v, ())) for k, v in (("x", x), ("y", y), ("z", z)))
+        yaw = float(as_array("yaw", yaw, ()))
+        model = self.model_points
+        lo, hi = model.min(axis=0), model.max(axis=0)
+        c = (lo + hi) / 2
+        pose = make_transform(rotation_about([0.0, 0.0, 1.0], yaw), [x, y, z]) @ make_transform(
+            t=[-c[0], -c[1], -lo[2]]
+        )
+        return self.transformed(pose @ invert_transform(self.object_in_base))
+
+
+def _components(faces: IntArray, n_points: int) -> IntArray:
+    """Connected-component label of each face (faces sharing a vertex are connected)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    rows = faces[:, [0, 1, 2]].ravel()
+    cols = faces[:, [1, 2, 0]].ravel()
+    graph = coo_matrix((np.ones(len(rows)), (rows, cols)), shape=(n_points, n_points))
+    _, labels = connected_components(graph, directed=False)
+    return np.asarray(labels[faces[:, 0]], dtype=np.int64)
+
+
+def _bvh(vertices: FloatArray, triangles: IntArray) -> Any:
+    import coal
+
+    bvh = coal.BVHModelOBBRSS()
+    bvh.beginModel(len(triangles), len(vertices))
+    bvh.addVertices(vertices)
+    bvh.addTriangles(triangles)
+    bvh.endModel()
+    return bvh

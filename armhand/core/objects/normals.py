@@ -1,0 +1,135 @@
+"""Normals of raw point clouds: PCA over the k nearest neighbours, oriented outward.
+
+**Estimation** (Hoppe et al. 1992, "Surface reconstruction from unorganized points", Sec. 3.2):
+for each point ``p_i`` with neighbours ``N_i`` (its ``k`` nearest, itself included), the
+covariance ``C_i = sum_{j in N_i} (p_j - m_i)(p_j - m_i)^T`` with ``m_i`` their mean; the normal
+is the eigenvector of ``C_i``'s smallest eigenvalue ``l_0`` (the direction of least spread, the
+normal of the least-squares plane). ``l_0 / (l_0 + l_1 + l_2)`` (the "surface variation",
+0 on a plane, at most 1/3) is returned as well: it measures how flat the neighbourhood is.
+
+**Orientation.** PCA gives an axis, not a sign. Two rules:
+
+* ``"propagate"`` (the default; Hoppe et al. Sec. 3.3): build the k-nearest-neighbour graph with
+  edge cost ``1 - |n_i . n_j|``, take its minimum spanning tree (so that signs travel across
+  nearly parallel normals first and sharp edges last), fix the sign at one point per connected
+  component, and walk the tree flipping each normal to agree with its parent (``n_i . n_j > 0``).
+  The fixed point is the component's point farthest from the cloud's centroid ``c``: a closed
+  surface lies inside the ball of that radius about ``c`` and touches it there, so its outward
+  normal is ``(p - c) / |p - c|``. Right on concave objects (a mug's inner wall, the inner ring
+  of a torus), as long as the sampling is dense compared with wall thickness.
+* ``"centroid"``: each normal turned away from the centroid, ``n . (p - c) >= 0``. Right on
+  star-shaped objects only (wrong on the inner wall of a cup); kept as the simple baseline.
+
+Rigid motions commute with both steps (the neighbour graph, the tree and the farthest point are
+invariant), so ``estimate(R P + t) = R estimate(P)``: a property test checks this.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armhand.core.errors import InputError
+from armhand.core.validation import as_choice, as_points
+
+__all__ = ["estimate_normals", "pca_normals", "orient_normals", "ORIENTATIONS"]
+
+FloatArray = NDArray[np.float64]
+IntArray = NDArray[np.int64]
+
+ORIENTATIONS = ("propagate", "centroid")
+
+
+def pca_normals(points: FloatArray, k: int) -> tuple[FloatArray, FloatArray, IntArray]:
+    """Unoriented PCA normals, surface variation and the neighbour indices ``(N, k)``.
+
+    Args:
+        points: ``(N, 3)``.
+        k: neighbours per point, the point itself included (``2 < k <= N``).
+    """
+    from scipy.spatial import cKDTree
+
+    _, idx = cKDTree(points).query(points, k=k)
+    idx = np.asarray(idx, dtype=np.int64)
+    nb = points[idx]  # (N, k, 3)
+    d = nb - nb.mean(axis=1, keepdims=True)
+    cov = np.einsum("nki,nkj->nij", d, d)
+    w, v = np.linalg.eigh(cov)  # ascending eigenvalues
+    total = w.sum(axis=1)
+    variation = np.where(total > 0, w[:, 0] / np.where(total > 0, total, 1.0), 0.0)
+    return np.ascontiguousarray(v[:, :, 0]), variation, idx
+
+
+def orient_normals(
+    points: FloatArray, normals: FloatArray, neighbours: IntArray, method: str = "propagate"
+) -> FloatArray:
+    """Signs of ``normals`` chosen outward by ``method`` (see the module docstring)."""
+    as_choice("orient", method, ORIENTATIONS)
+    c = points.mean(axis=0)
+    out = normals.copy()
+    if method == "centroid":
+        flip = np.einsum("ij,ij->i", out, points - c) < 0
+        out[flip] *= -1
+        return out
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import (
+        breadth_first_order,
+        connected_components,
+        minimum_spanning_tree,
+    )
+
+    n = len(points)
+    rows = np.repeat(np.arange(n), neighbours.shape[1])
+    cols = neighbours.ravel()
+    keep = rows != cols
+    rows, cols = rows[keep], cols[keep]
+    # cost 1 - |n_i . n_j| (Hoppe) + the edge's slope off the tangent planes (|n . e|, e the
+    # unit edge): an edge across a thin wall joins antiparallel normals (Hoppe's cost 0) but
+    # runs along them; + a tiny floor (csgraph treats a zero weight as no edge)
+    e = points[cols] - points[rows]
+    e /= np.maximum(np.linalg.norm(e, axis=1, keepdims=True), 1e-300)
+    ni, nj = out[rows], out[cols]
+    cost = (
+        1.0
+        - np.abs(np.einsum("ij,ij->i", ni, nj))
+        + 0.5 * (np.abs(np.einsum("ij,ij->i", ni, e)) + np.abs(np.einsum("ij,ij->i", nj, e)))
+        + 1e-9
+    )
+    graph = coo_matrix((cost, (rows, cols)), shape=(n, n)).tocsr()
+    graph = graph.maximum(graph.T)  # undirected
+    tree = minimum_spanning_tree(graph)
+    n_comp, labels = connected_components(tree, directed=False)
+    support = np.abs(np.einsum("ij,ij->i", out, points - c))
+    for comp in range(n_comp):
+        members = np.flatnonzero(labels == comp)
+        root = int(members[np.argmax(support[members])])
+        if np.dot(out[root], points[root] - c) < 0:
+            out[root] *= -1
+        order, pred = breadth_first_order(tree, root, directed=False, return_predecessors=True)
+        for i in order[1:]:
+            if np.dot(out[i], out[pred[i]]) < 0:
+                out[i] *= -1
+    return out
+
+
+def estimate_normals(
+    points: object, k: int = 12, orient: str = "propagate", name: str = "points"
+) -> FloatArray:
+    """Outward unit normals ``(N, 3)`` of a raw point cloud (see the module docstring).
+
+    Args:
+        points: ``(N, 3)`` metres, at least ``k`` of them.
+        k: neighbours per point, itself included (``k >= 3``).
+        orient: ``"propagate"`` or ``"centroid"``.
+        name: the field named in errors.
+    """
+    as_choice("orient", orient, ORIENTATIONS)
+    if not isinstance(k, (int, np.integer)) or k < 3:
+        raise InputError("k", f"expected an integer >= 3 (neighbours per point), got {k!r}")
+    pts = as_points(name, points, 1)
+    if len(pts) < k:
+        raise InputError(
+            name, f"normal estimation over k = {k} neighbours needs >= {k} points, got {len(pts)}"
+        )
+    normals, _, idx = pca_normals(pts, int(k))
+    return orient_normals(pts, normals, idx, orient)
