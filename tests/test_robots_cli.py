@@ -156,14 +156,19 @@ def test_fk_text_has_no_rounding_noise(capsys):
 
 
 def test_the_demo_page_is_ignored_by_git():
-    import shutil
+    """``.gitignore`` covers the page ``armhand demo`` writes (read as git does for a file name
+    at the root: a pattern without a slash matches the name; CI's copy has no .git to ask)."""
+    import fnmatch
     from pathlib import Path
 
     root = Path(__file__).resolve().parents[1]
-    if shutil.which("git") is None or not (root / ".git").exists():
-        pytest.skip("not a git checkout")
-    r = subprocess.run(["git", "check-ignore", "-q", "armhand_demo.html"], cwd=root, timeout=30)
-    assert r.returncode == 0
+    patterns = [
+        line.strip().lstrip("/")
+        for line in (root / ".gitignore").read_text(encoding="utf-8").splitlines()
+        if line.strip() and not line.startswith("#") and not line.strip().endswith("/")
+    ]
+    assert any(fnmatch.fnmatch("armhand_demo.html", p) for p in patterns)
+    assert not any(fnmatch.fnmatch("README.md", p) for p in patterns)
 
 
 def _children(pid):
