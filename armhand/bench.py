@@ -44,6 +44,7 @@ BENCHMARKS: dict[str, str] = {
     "robots": "robots.bench",
     "quality": "quality.bench",
     "calib": "calib.bench",
+    "ik": "armhand.ik.bench",
 }
 
 _HEADER = """# Benchmarks
@@ -66,17 +67,30 @@ def _machine_line(info: dict[str, Any]) -> str:
 
 
 def run_benchmark(
-    name: str, out_dir: str | Path, quick: bool = False, command: str | None = None
+    name: str,
+    out_dir: str | Path,
+    quick: bool = False,
+    command: str | None = None,
+    options: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """Run benchmark ``name``, save ``out_dir/NAME.json`` and return the result.
 
     ``command`` is the command line recorded in the result (default ``armhand bench NAME
-    [--quick]``).
+    [--quick]``). ``options`` are further keyword arguments of the module's ``run`` (the
+    ``ik`` benchmark's ``scheduler``, ``workers``, ``n``); one that its ``run`` does not take
+    is an :class:`InputError` naming the option.
     """
+    import inspect
+
     name = as_choice("benchmark", name, sorted(BENCHMARKS))
     mod = importlib.import_module(BENCHMARKS[name])
+    opts = {k: v for k, v in (options or {}).items() if v is not None}
+    takes = inspect.signature(mod.run).parameters
+    for key in opts:
+        if key not in takes:
+            raise InputError(f"--{key}", f"the {name} benchmark takes no --{key}")
     t0 = time.perf_counter()
-    result = mod.run(quick=quick)
+    result = mod.run(quick=quick, **opts)
     result["_meta"] = {
         "benchmark": name,
         "command": command or (f"armhand bench {name}" + (" --quick" if quick else "")),
@@ -167,9 +181,18 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         out_dir = Path(args.out) if args.out is not None else fresh_out_dir()
         markdown = out_dir / "benchmarks.md"
     flags = (" --quick" if args.quick else "") + (" --update-docs" if args.update_docs else "")
+    options = {"scheduler": args.scheduler, "workers": args.workers, "n": args.n}
+    given = {k: v for k, v in options.items() if v is not None}
+    if given and (args.name == "all" or args.update_docs):
+        raise InputError(
+            f"--{next(iter(given))}", "applies to one benchmark's run (not all, not --update-docs)"
+        )
+    flags += "".join(f" --{k} {v}" for k, v in given.items())
     if not args.render_only:
         for name in names:
-            run_benchmark(name, out_dir, args.quick, command=f"armhand bench {name}{flags}")
+            run_benchmark(
+                name, out_dir, args.quick, command=f"armhand bench {name}{flags}", options=given
+            )
     how = "--update-docs" if args.update_docs else "--out DIR"
     text = render_markdown(out_dir, f"armhand bench NAME {how}")
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -193,7 +216,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser(
         "bench",
         help="run a benchmark; results go to --out DIR (docs/ only with --update-docs)",
-        description="Run a benchmark (robots, quality, calib, or all) and write NAME.json and "
+        description="Run a benchmark (robots, quality, calib, ik, or all) and write NAME.json and "
         "a Markdown report benchmarks.md (the tables beside the thesis' numbers, with the "
         "machine) into --out DIR, by default a fresh folder armhand-bench-YYYYMMDD-HHMMSS in "
         "the working directory. Tracked files are only written with --update-docs, which "
@@ -222,6 +245,26 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--render-only",
         action="store_true",
         help="run nothing; re-render benchmarks.md from the JSON in --out DIR (or the docs)",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        default=None,
+        help="ik: run the solves on the Dask distributed scheduler at ADDRESS, e.g. "
+        "tcp://host:8786 (pip install 'armhand[scale]'; default: a local process pool)",
+    )
+    p.add_argument(
+        "--workers",
+        type=int,
+        default=None,
+        help="ik: processes of the local pool (default: one per core)",
+    )
+    p.add_argument(
+        "--n",
+        type=int,
+        default=None,
+        help="ik: arm configurations per hand configuration (default: 15, --quick 1; the "
+        "thesis: 10,000)",
     )
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.set_defaults(func=_cmd_bench)

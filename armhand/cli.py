@@ -44,6 +44,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "armhand.view",
     "quality.cli",
     "calib.cli",
+    "armhand.ik_command",
     "armhand.bench",
     "armhand.demo",
 )
@@ -197,8 +198,8 @@ def _register_examples(sub: argparse._SubParsersAction) -> None:  # type: ignore
         "examples",
         help="list the packaged example files (names the file options accept)",
         description="The packaged example files. Every option that reads a file (--object, "
-        "--camera, --base, --poses, --grasp) also takes the name of an example of its kind; an "
-        "existing file of the same name wins.",
+        "--camera, --base, --poses, --grasp, --targets) also takes the name of an example of "
+        "its kind; an existing file of the same name wins.",
         epilog='--json prints {"examples": [{"name", "kind", "path", "description"}, ...]}',
     )
     p.add_argument("--json", action="store_true", help="print JSON")

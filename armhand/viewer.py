@@ -16,7 +16,7 @@ import atexit
 import base64
 import html as _html
 import os
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -444,15 +444,30 @@ class Scene:
             self._grow(_box_corners(obj.geometry) @ M[:3, :3].T + M[:3, 3])
 
     def animate_robot(
-        self, name: str, configurations: Sequence[ArrayLike], fps: float = 10.0, loop: bool = True
+        self,
+        name: str,
+        configurations: Sequence[ArrayLike],
+        fps: float = 10.0,
+        loop: bool = True,
+        shown: Mapping[str, Sequence[bool]] | None = None,
     ) -> None:
-        """Play a sequence of configurations of robot ``name`` as a meshcat animation."""
+        """Play a sequence of configurations of robot ``name`` as a meshcat animation.
+
+        ``shown`` maps paths of other drawn items (e.g. ``"targets/t0"``) to one flag per
+        frame: the item is in place where its flag is true and moved 1000 km away (out of
+        view) elsewhere, so one animation can show, e.g., each target's contacts in turn.
+        """
         import meshcat.animation as ma
         import pinocchio as pin
 
         model, gmodel, data = self._robots[name]
         anim = ma.Animation(default_framerate=fps)
         gdata = pin.GeometryData(gmodel)
+        away = make_transform(t=[1e6, 1e6, 1e6])
+        flags = {path: list(v) for path, v in (shown or {}).items()}
+        for path, v in flags.items():
+            if len(v) != len(configurations):
+                raise InputError(f"shown[{path!r}]", f"expected {len(configurations)} flags")
         for i, q in enumerate(configurations):
             qv = as_array(f"configurations[{i}]", q, (model.nq,))
             pin.forwardKinematics(model, data, qv)
@@ -460,6 +475,8 @@ class Scene:
             with anim.at_frame(self.vis, i) as frame:
                 for k, obj in enumerate(gmodel.geometryObjects):
                     frame[name][f"{k:03d}_{obj.name}"].set_transform(gdata.oMg[k].homogeneous)
+                for path, v in flags.items():
+                    frame[path].set_transform(np.eye(4) if v[i] else away)
         self.vis.set_animation(anim, play=True, repetitions=0 if loop else 1)
 
     # ---------------------------------------------------------------------------------- camera

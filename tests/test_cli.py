@@ -180,6 +180,7 @@ JSON_RUNS = {
     ],  # fmt: skip
     ("calib", "axxb"): ["calib", "axxb", "--poses", "poses", "--json"],
     ("examples",): ["examples", "--json"],
+    ("ik",): ["ik", "--targets", "kuka_barrett_targets", "--json"],
     ("demo",): ["demo", "--html", "", "--json"],
     ("bench",): ["bench", "robots", "--quick", "--out", "{tmp}", "--json"],
 }

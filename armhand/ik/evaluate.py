@@ -30,7 +30,7 @@ if TYPE_CHECKING:
     from armhand.ik.result import IKResult
     from robots.arm_hand import ArmHand
 
-__all__ = ["EvaluationStats", "evaluate", "fk_targets"]
+__all__ = ["EvaluationStats", "evaluate", "fk_targets", "statistics"]
 
 FloatArray = NDArray[np.float64]
 
@@ -102,6 +102,42 @@ class EvaluationStats:
         }
 
 
+def statistics(
+    times_s: ArrayLike,
+    successes: ArrayLike,
+    iterations: ArrayLike,
+    restarts: ArrayLike,
+    statuses: list[str],
+) -> dict[str, Any]:
+    """The figures of a set of solves, one entry per solve in each argument.
+
+    All solves count in ``time_*`` and ``iterations_*`` (a failure is charged its time, the
+    whole budget when it ran out); ``solved_time_mean_s`` and ``solved_iterations_mean`` are
+    over the solved cases only, as Table 4.2 averages them (``nan`` when none was solved).
+    p95 is numpy's linear-interpolation percentile.
+    """
+    T = np.asarray(times_s, dtype=float)
+    ok = np.asarray(successes, dtype=bool)
+    its = np.asarray(iterations, dtype=float)
+    if T.size == 0:
+        raise InputError("times_s", "expected at least one solve")
+    nan = float("nan")
+    return {
+        "n": int(T.size),
+        "success_rate": float(ok.mean()),
+        "time_mean_s": float(T.mean()),
+        "time_median_s": float(np.median(T)),
+        "time_p95_s": float(np.percentile(T, 95)),
+        "time_max_s": float(T.max()),
+        "iterations_mean": float(its.mean()),
+        "iterations_median": float(np.median(its)),
+        "restarts_mean": float(np.mean(np.asarray(restarts, dtype=float))),
+        "solved_time_mean_s": float(T[ok].mean()) if ok.any() else nan,
+        "solved_iterations_mean": float(its[ok].mean()) if ok.any() else nan,
+        "statuses": dict(sorted(Counter(statuses).items())),
+    }
+
+
 def _jsonable(v: Any) -> bool:
     return v is None or isinstance(v, (bool, int, float, str, dict))
 
@@ -164,20 +200,21 @@ def evaluate(
         if progress is not None:
             progress(k, res)
     T = np.array(times)
+    figures = statistics(T, ok, its, restarts, list(statuses.elements()))
     return EvaluationStats(
         robot=arm.name,
         method=method,
         n=int(n),
         seed=int(seed),
-        success_rate=float(np.mean(ok)),
-        time_mean_s=float(T.mean()),
-        time_median_s=float(np.median(T)),
-        time_p95_s=float(np.percentile(T, 95)),
-        time_max_s=float(T.max()),
-        iterations_mean=float(np.mean(its)),
-        iterations_median=float(np.median(its)),
-        restarts_mean=float(np.mean(restarts)),
-        statuses=dict(statuses),
+        success_rate=figures["success_rate"],
+        time_mean_s=figures["time_mean_s"],
+        time_median_s=figures["time_median_s"],
+        time_p95_s=figures["time_p95_s"],
+        time_max_s=figures["time_max_s"],
+        iterations_mean=figures["iterations_mean"],
+        iterations_median=figures["iterations_median"],
+        restarts_mean=figures["restarts_mean"],
+        statuses=figures["statuses"],
         times_s=T,
         successes=np.array(ok, dtype=bool),
         iterations=np.array(its, dtype=np.int64),

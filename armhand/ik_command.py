@@ -1,0 +1,294 @@
+"""``armhand ik``: solve the arm-hand IK for the fingertip targets of a file, optionally with an
+object and the table as constraints, and write a meshcat animation of the solve's phases.
+
+Where it lives: the command draws with :mod:`armhand.viewer` (``--html``), so it belongs to the
+shell (layer 3); what it reads and builds without drawing (target files, the environment) is in
+the IK's own layer, :mod:`armhand.ik.files`, for any caller. :func:`ik_scene` (the animation) is
+here, beside its command, and the notebooks use it too.
+
+Streaming a solve live (``Scene(live=True)`` updated while the solver iterates) is not offered:
+the solvers record their trace and the page replays it.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from armhand.ik.result import IKResult
+    from armhand.ik.targets import GraspTarget
+    from armhand.viewer import Scene
+    from robots.environment import Environment
+
+__all__ = ["register", "ik_scene", "JSON_SHAPE", "RESULT_KEYS"]
+
+#: keys of each ``results`` record of ``--json`` (IKResult.to_json less its ``method``)
+RESULT_KEYS = (
+    "success",
+    "status",
+    "q",
+    "virtual_angle",
+    "position_errors_m",
+    "normal_errors_rad",
+    "iterations",
+    "restarts",
+    "time_s",
+    "within_limits",
+    "min_distances",
+    "message",
+)
+
+JSON_SHAPE = (
+    '--json prints {"robot", "method", "results": [{'
+    + ", ".join(f'"{k}"' for k in RESULT_KEYS)
+    + "}, ...]}: one record per target, in file order. q: the physical joint values (radians, "
+    "the robot's joint order; the best attempt's when the target failed); virtual_angle: the "
+    "virtual thumb joint (rad); position_errors_m and normal_errors_rad: per finger, thumb "
+    "first; iterations over all phases and attempts; restarts: attempts after the first; "
+    "time_s: the solve's wall time; within_limits: q inside every joint limit (the thesis' "
+    "solvers ignore limits); min_distances: obstacle name -> the smallest signed distance (m) "
+    "of a checked robot geometry to it ({} without table and object); message: why a target "
+    "failed (empty otherwise)."
+)
+
+_FRAMES_PER_PHASE = 40
+_HOLD_FRAMES = 10
+
+
+def _subsample(configurations: np.ndarray, k: int) -> np.ndarray:
+    """At most ``k`` rows, evenly spaced, first and last kept."""
+    if len(configurations) <= k:
+        return configurations
+    idx = np.unique(np.round(np.linspace(0, len(configurations) - 1, k)).astype(int))
+    return configurations[idx]
+
+
+def ik_scene(
+    robot: Any,
+    results: Sequence[IKResult],
+    targets: Sequence[GraspTarget],
+    environment: Environment | None = None,
+    object_model: Any = None,
+    object_pose: np.ndarray | None = None,
+    mu: float | None = None,
+    fps: float = 10.0,
+) -> Scene:
+    """A :class:`armhand.viewer.Scene` that replays each solve in turn.
+
+    Per target: its contacts (points and push directions, friction cones with ``mu``), then the
+    phases of the solve's last attempt (``results[i].trace``: Thumb-First, then the closed
+    chain; at most 40 frames each), then the final ``q`` held for a second. Only the current
+    target's contacts are shown. The object (at ``object_pose``) and the table (a ground plane
+    at its height) are drawn when given.
+    """
+    from armhand.viewer import Scene
+
+    if len(results) != len(targets):
+        raise ValueError("results and targets differ in length")
+    scene = Scene()
+    q_first = results[0].trace[0].configurations[0] if results[0].trace else robot.q_home
+    scene.add_robot("robot", robot.model, robot.visual_model, q_first)
+    frames: list[np.ndarray] = []
+    owner: list[int] = []
+    for i, (res, tgt) in enumerate(zip(results, targets)):
+        scene.add_contacts(f"targets/t{i}", tgt.points, tgt.normals, mu=mu, length=0.04)
+        last = max((p.attempt for p in res.trace), default=0)
+        for phase in (p for p in res.trace if p.attempt == last):
+            rows = _subsample(np.asarray(phase.configurations, dtype=float), _FRAMES_PER_PHASE)
+            frames += list(rows)
+            owner += [i] * len(rows)
+        frames += [np.asarray(res.q, dtype=float)] * _HOLD_FRAMES
+        owner += [i] * _HOLD_FRAMES
+    if object_model is not None:
+        T = np.eye(4) if object_pose is None else np.asarray(object_pose, dtype=float)
+        pts = object_model.points @ T[:3, :3].T + T[:3, 3]
+        if object_model.faces is not None:
+            scene.add_mesh("object", pts, object_model.faces, color=0x3070D0)
+        else:
+            scene.add_points("object", pts, color=(0.2, 0.45, 0.85))
+    table = None
+    if environment is not None:
+        table = next((o for o in environment.obstacles if o.is_table), None)
+    if table is not None:
+        import coal
+
+        geo = table.geometry
+        height = float(geo.d) if isinstance(geo, coal.Halfspace) else float(table.pose[2, 3])
+        if not isinstance(geo, coal.Halfspace):
+            height += float(np.asarray(geo.halfSide)[2])
+        scene.add_ground(z=height)
+    shown = {f"targets/t{i}": [o == i for o in owner] for i in range(len(targets))}
+    scene.animate_robot("robot", frames, fps=fps, shown=shown)
+    scene.set_camera()
+    return scene
+
+
+def _text_line(k: int, res: IKResult) -> str:
+    pos = " ".join(f"{1e3 * v:.2f}" for v in res.position_errors_m)
+    ang = " ".join(f"{np.degrees(v):.2f}" for v in res.normal_errors_rad)
+    dist = ", ".join(f"{name} {d:.3f} m" for name, d in res.min_distances.items())
+    return (
+        f"target {k}: {res.status}{' (solved)' if res.success else ' (failed)'}, "
+        f"{res.iterations} iterations, {res.restarts} restarts, {1e3 * res.time_s:.1f} ms; "
+        f"position errors {pos} mm; normal errors {ang} deg; "
+        f"{'within' if res.within_limits else 'outside'} the joint limits"
+        + (f"; min distances: {dist}" if dist else "")
+        + (f"; {res.message}" if res.message and not res.success else "")
+    )
+
+
+def _cmd_ik(args: argparse.Namespace) -> int:
+    import json
+
+    from armhand.core.errors import InputError
+    from armhand.core.output import parse_floats
+    from armhand.core.validation import as_choice, as_nonnegative, as_positive
+    from armhand.ik import available_methods, solve_ik
+    from armhand.ik.files import environment, load_targets, object_pose
+    from robots.cli import load_robot
+
+    method = as_choice("--method", args.method, available_methods())
+    if args.html:
+        from armhand.viewer import html_output_path
+
+        html_output_path("--html", args.html)  # a missing folder fails now, not after solving
+    robot = load_robot(args.robot)
+    targets = load_targets(args.targets)
+    for t in targets:
+        t.check_robot(robot)
+    q0 = None
+    if args.q0 is not None:
+        q0 = robot.check_q(np.array(parse_floats("--q0", args.q0)), "--q0")
+    if args.object_pose is not None and args.object is None:
+        raise InputError("--object-pose", "given without --object")
+    pose = None
+    if args.object is not None:
+        if args.object_pose is None:
+            raise InputError("--object-pose", "required with --object: X,Y,Z,YAW (m, rad)")
+        pose = object_pose(parse_floats("--object-pose", args.object_pose, 4))
+    height = None if args.no_table else float(args.table_height)
+    env = environment(args.object, pose, height)
+    kwargs: dict[str, Any] = {
+        "tol_position": as_positive("--tol-position", args.tol_position),
+        "tol_normal": float(np.radians(as_positive("--tol-normal-deg", args.tol_normal_deg))),
+        "seed": int(args.seed),
+        "max_restarts": int(args.max_restarts),
+        "d_min": as_nonnegative("--d-min", args.d_min),
+        "trace": bool(args.html),
+    }
+    if args.time_budget is not None:
+        kwargs["time_budget_s"] = as_positive("--time-budget", args.time_budget)
+    if kwargs["max_restarts"] < 0:
+        raise InputError("--max-restarts", f"must be >= 0, got {args.max_restarts}")
+    results = [solve_ik(robot, t, method=method, q0=q0, environment=env, **kwargs) for t in targets]
+    if args.html:
+        from armhand.core.objects import load_object
+
+        obj = load_object(args.object) if args.object is not None else None
+        mu = None if args.mu is None else as_nonnegative("--mu", args.mu)
+        scene = ik_scene(robot, results, targets, env, obj, pose, mu=mu)
+        path = scene.to_html(args.html)
+        print(f"armhand: wrote {path}", file=__import__("sys").stderr)
+    if args.json:
+        records = []
+        for r in results:
+            full = r.to_json()
+            records.append({k: full[k] for k in RESULT_KEYS})
+        print(json.dumps({"robot": robot.name, "method": method, "results": records}))
+    else:
+        for k, r in enumerate(results):
+            print(_text_line(k, r))
+    return 0 if all(r.success for r in results) else 1
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``ik``."""
+    from robots.cli import add_robot_argument
+
+    p = sub.add_parser(
+        "ik",
+        help="arm-hand IK: a configuration putting every fingertip on its target contact",
+        description="Solve the arm-hand inverse kinematics for each target of FILE: one "
+        "configuration putting every fingertip on its contact point with its contact normal "
+        "aligned (within --tol-position and --tol-normal-deg), within the joint limits and "
+        "at least --d-min from the table and the object (method qp; the thesis' tfcc, hik, "
+        "dls and edlm ignore limits and obstacles, as the thesis does). Exit status 0 when "
+        "every target is solved, 1 when some target failed (its record says why), 2 on bad "
+        "input.",
+        epilog='FILE is JSON: {"targets": [{"points": [[x, y, z], ...], "normals": '
+        "[[nx, ny, nz], ...]}, ...]} or one such target object; one point and one unit push "
+        "direction (the inward object normal) per finger, thumb first, metres, robot base "
+        "frame. Any other key is an error. --targets also takes a packaged example: "
+        "kuka_barrett_targets (see armhand examples).\n\n"
+        "--html writes a meshcat page replaying each solve: the target contacts, then the "
+        "phases of the last attempt (Thumb-First, then the closed chain), then the result; "
+        "with the object and the table.\n\n" + JSON_SHAPE,
+    )
+    add_robot_argument(p)
+    p.add_argument(
+        "--targets",
+        required=True,
+        metavar="FILE",
+        help="target JSON file (or a packaged example name: kuka_barrett_targets)",
+    )
+    p.add_argument(
+        "--method", default="qp", help="qp (ours, default), tfcc, hik, dls or edlm (the thesis')"
+    )
+    p.add_argument(
+        "--tol-position", type=float, default=0.005, help="success tolerance per finger, m"
+    )
+    p.add_argument(
+        "--tol-normal-deg", type=float, default=3.0, help="success tolerance per normal, degrees"
+    )
+    p.add_argument(
+        "--q0", default=None, help="start configuration, comma-separated radians (default: home)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="seed of the random restarts")
+    p.add_argument(
+        "--time-budget",
+        type=float,
+        default=None,
+        help="seconds per target, restarts included (default: the method's own: qp 1, the "
+        "thesis' solvers 30)",
+    )
+    p.add_argument(
+        "--max-restarts", type=int, default=50, help="random restarts after the first attempt"
+    )
+    p.add_argument(
+        "--object",
+        default=None,
+        help="mesh (.ply/.stl/.obj) or point cloud file of an obstacle, or a packaged example "
+        "(mug); its convex hull is kept --d-min away (default: none)",
+    )
+    p.add_argument(
+        "--object-pose",
+        default=None,
+        help="X,Y,Z,YAW: the object's own coordinates turned by YAW (rad) about z and moved "
+        "to X,Y,Z (m, base frame); required with --object (default: none)",
+    )
+    group = p.add_mutually_exclusive_group()
+    group.add_argument(
+        "--table-height",
+        type=float,
+        default=0.0,
+        help="z of the table top, a constraint for every robot geometry but the base, m",
+    )
+    group.add_argument("--no-table", action="store_true", help="no table constraint")
+    p.add_argument(
+        "--d-min", type=float, default=0.005, help="smallest allowed robot-obstacle distance, m"
+    )
+    p.add_argument(
+        "--html",
+        default=None,
+        help="write a meshcat page replaying the solves here (default: none)",
+    )
+    p.add_argument(
+        "--mu", type=float, default=None, help="--html: friction cones of this coefficient "
+        "at the target contacts (default: none)",
+    )  # fmt: skip
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_ik)
