@@ -26,6 +26,12 @@ the cap keeps the failures, which run all 10,000 iterations, affordable here); a
 pink (:mod:`armhand.ik.pink_peer`, when ``pin-pink`` is installed) with the same budget and
 restarts as ``qp`` (``pink``) and from the fixed start (``pink_fixed``).
 
+The result (``ik.json``) holds :data:`JSON_KEYS`; ``methods`` maps each label to
+:data:`METHOD_KEYS`: the figures of :func:`armhand.ik.evaluate.statistics` plus
+``solved_within_limits`` and ``hand_success_rates`` (one per hand configuration), and
+``per_target``, the records in target order (:data:`TARGET_KEYS`, one list each), from which
+every figure can be recomputed.
+
 Work is shipped in batches of ``BATCH`` targets of one method to a process pool (``workers``,
 default: every core) or, with ``scheduler``, to a Dask distributed cluster at that address
 (``pip install armhand[scale]``); times are each solve's own clock
@@ -48,6 +54,9 @@ from armhand.ik.evaluate import statistics
 
 __all__ = [
     "METHODS",
+    "JSON_KEYS",
+    "METHOD_KEYS",
+    "TARGET_KEYS",
     "MethodSpec",
     "methods",
     "measure",
@@ -69,6 +78,20 @@ ARMS, QUICK_ARMS = 15, 1
 THESIS_BUDGET_S, QUICK_THESIS_BUDGET_S = 2.0, 0.5
 #: targets per shipped batch
 BATCH = 4
+
+#: top-level keys of the result
+JSON_KEYS = ("robot", "hands", "arms_per_hand", "n_targets", "seed", "hand_configurations",
+             "tol_position_m", "tol_normal_deg", "thesis_budget_s", "executor", "workers",
+             "skipped", "methods")  # fmt: skip
+#: keys of each method's entry
+METHOD_KEYS = ("method", "settings", "note", "n", "success_rate", "time_mean_s",
+               "time_median_s", "time_p95_s", "time_max_s", "iterations_mean",
+               "iterations_median", "restarts_mean", "solved_time_mean_s",
+               "solved_iterations_mean", "statuses", "solved_within_limits",
+               "hand_success_rates", "per_target")  # fmt: skip
+#: per-target records (``per_target``'s lists)
+TARGET_KEYS = ("success", "status", "time_s", "iterations", "restarts", "within_limits",
+               "position_error_m", "normal_error_rad")  # fmt: skip
 
 
 @dataclass(frozen=True)

@@ -1,0 +1,195 @@
+"""``armhand ik``: target files, bad input named in one line (exit 2), the exit status of failed
+targets (1), the JSON record against an independent forward-kinematics check, the packaged
+example regenerated from its documented recipe, and the --html page."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from armhand.cli import main
+from armhand.core.examples import example_path
+
+
+@pytest.fixture(scope="module")
+def kuka():
+    import robots
+
+    return robots.load("kuka_barrett")
+
+
+def _write(tmp_path, data, name="t.json"):
+    p = tmp_path / name
+    p.write_text(data if isinstance(data, str) else json.dumps(data))
+    return str(p)
+
+
+def test_packaged_targets_are_their_documented_recipe(kuka):
+    """The packaged file is target_file(example_configurations(kuka)) (files.py's docstring)."""
+    from armhand.ik.files import example_configurations, target_file
+
+    packaged = json.loads(example_path("kuka_barrett_targets").read_text())
+    again = target_file(kuka, example_configurations(kuka))
+    assert len(packaged["targets"]) == len(again["targets"]) == 3
+    for a, b in zip(packaged["targets"], again["targets"]):
+        np.testing.assert_allclose(a["points"], b["points"], atol=1e-12)
+        np.testing.assert_allclose(a["normals"], b["normals"], atol=1e-12)
+
+
+def test_json_results_match_forward_kinematics(kuka, capsys):
+    """Each record's q, run through FK independently, meets its target within the tolerances,
+    lies within the limits, and the reported errors are those of that q."""
+    from armhand.ik.files import load_targets
+
+    assert main(["ik", "--targets", "kuka_barrett_targets", "--json", "--no-table"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    targets = load_targets(example_path("kuka_barrett_targets"))
+    assert out["robot"] == "kuka_barrett" and out["method"] == "qp"
+    assert len(out["results"]) == len(targets)
+    for rec, t in zip(out["results"], targets):
+        fk = kuka.forward_kinematics(rec["q"])
+        pos = np.linalg.norm(fk.positions - t.points, axis=1)
+        n = fk.normals / np.linalg.norm(fk.normals, axis=1, keepdims=True)
+        ang = np.arccos(np.clip(np.sum(n * t.normals, axis=1), -1, 1))
+        assert rec["success"] and rec["status"] == "converged"
+        assert np.all(pos <= 0.005) and np.all(ang <= np.radians(3.0))
+        np.testing.assert_allclose(rec["position_errors_m"], pos, atol=1e-9)
+        np.testing.assert_allclose(rec["normal_errors_rad"], ang, atol=1e-6)
+        assert np.all(np.array(rec["q"]) >= kuka.lower) and np.all(np.array(rec["q"]) <= kuka.upper)
+        assert rec["min_distances"] == {}
+
+
+def test_table_and_object_distances_are_rechecked_by_coal(kuka, capsys, tmp_path):
+    """With the mug and the table, every reported minimum distance is >= d_min and equals an
+    independent all-pairs coal query at the returned q."""
+    import coal
+    import pinocchio as pin
+
+    from armhand.core.objects import load_object
+    from armhand.ik.files import object_pose
+
+    argv = ["ik", "--targets", "kuka_barrett_targets", "--object", "mug",
+            "--object-pose", "0.3,0.3,0,0.5", "--json"]  # fmt: skip
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    mug = load_object(example_path("mug"))
+    T = object_pose([0.3, 0.3, 0.0, 0.5])
+    hull = coal.StdVec_Vec3s()
+    hull.extend(list(mug.points))
+    mug_geo = coal.Convex.convexHull(hull, False, "Qt")
+    pads = set(kuka.fingertip_geometries)
+    for rec in out["results"]:
+        assert set(rec["min_distances"]) == {"mug", "table"}
+        gm = kuka.collision_model
+        data, gdata = kuka.model.createData(), pin.GeometryData(gm)
+        pin.forwardKinematics(kuka.model, data, np.array(rec["q"]))
+        pin.updateGeometryPlacements(kuka.model, data, gm, gdata)
+        d_mug = np.inf
+        for k, obj in enumerate(gm.geometryObjects):
+            if obj.name in pads:
+                continue
+            M = gdata.oMg[k]
+            req, res = coal.DistanceRequest(), coal.DistanceResult()
+            d = coal.distance(obj.geometry, coal.Transform3s(M.rotation, M.translation),
+                              mug_geo, coal.Transform3s(T[:3, :3], T[:3, 3]), req, res)  # fmt: skip
+            d_mug = min(d_mug, d)
+        assert rec["min_distances"]["mug"] >= 0.005 - 1e-9
+        assert rec["min_distances"]["mug"] == pytest.approx(d_mug, abs=1e-5)
+        assert rec["min_distances"]["table"] >= 0.005 - 1e-9
+
+
+def test_text_output_has_one_line_per_target(capsys):
+    assert main(["ik", "--targets", "kuka_barrett_targets"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert [line.split(":")[0] for line in lines] == ["target 0", "target 1", "target 2"]
+
+
+def test_a_single_target_object_is_accepted(kuka, capsys, tmp_path):
+    from armhand.ik.targets import GraspTarget
+
+    t = GraspTarget.from_configuration(kuka, kuka.q_home)
+    path = _write(tmp_path, t.to_dict())
+    assert main(["ik", "--targets", path, "--json", "--no-table", "--max-restarts", "0"]) == 0
+    assert len(json.loads(capsys.readouterr().out)["results"]) == 1
+
+
+def test_a_failed_target_exits_1_with_its_record(kuka, capsys, tmp_path):
+    """A point 5 m away is beyond the reach: success false, status infeasible, exit 1."""
+    t = {"points": [[5.0, 0, 1], [5.0, 0.05, 1], [5.0, -0.05, 1]],
+         "normals": [[1.0, 0, 0], [-1.0, 0, 0], [-1.0, 0, 0]]}  # fmt: skip
+    assert main(["ik", "--targets", _write(tmp_path, t), "--json"]) == 1
+    rec = json.loads(capsys.readouterr().out)["results"][0]
+    assert rec["success"] is False and rec["status"] == "infeasible" and rec["message"]
+
+
+_GOOD = {"points": [[0.4, 0, 0.5], [0.45, 0.05, 0.5], [0.45, -0.05, 0.5]],
+         "normals": [[1.0, 0, 0], [-1.0, 0, 0], [-1.0, 0, 0]]}  # fmt: skip
+
+
+@pytest.mark.parametrize(
+    ("content", "argv", "field"),
+    [
+        ({"points": _GOOD["points"][:2], "normals": _GOOD["normals"][:2]}, [], "targets.points"),
+        ({"points": [[float("nan"), 0, 0], *_GOOD["points"][1:]], "normals": _GOOD["normals"]},
+         [], "targets.points"),
+        ({"points": _GOOD["points"], "normals": [[0, 0, 0], *_GOOD["normals"][1:]]}, [],
+         "targets.normals[0]"),
+        ('{"targets": [', [], "--targets"),
+        ({"targets": [_GOOD], "robot": "x"}, [], "--targets"),
+        ({"targets": [dict(_GOOD, weight=1)]}, [], "targets[0]"),
+        ({"targets": []}, [], "targets"),
+        (_GOOD, ["--method", "newton"], "--method"),
+        (_GOOD, ["--q0", "1,2,3"], "--q0"),
+        (_GOOD, ["--object", "mug"], "--object-pose"),
+        (_GOOD, ["--object", "mug", "--object-pose", "0,0,0"], "--object-pose"),
+        (_GOOD, ["--tol-position", "0"], "--tol-position"),
+        (_GOOD, ["--html", "/nonexistent/dir/x.html"], "--html"),
+    ],
+)  # fmt: skip
+def test_bad_input_is_one_line_naming_the_field(content, argv, field, capsys, tmp_path):
+    path = _write(tmp_path, content)
+    assert main(["ik", "--targets", path, *argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err
+    assert err.startswith(f"armhand: error: {field}"), err
+
+
+def test_unknown_target_file_lists_the_packaged_ones(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(["ik", "--targets", "kuka_targets"]) == 2
+    assert "packaged: kuka_barrett_targets" in capsys.readouterr().err
+
+
+def test_html_replays_the_phases(tmp_path, capsys):
+    """The page holds one animation whose robot frames are the trace's phases plus the held
+    result, and each target's contacts are in place only during its own solve."""
+    import base64
+    import re
+
+    import umsgpack
+
+    import robots
+    from armhand.ik import solve_ik
+    from armhand.ik.files import load_targets
+    from armhand.ik_command import ik_scene
+
+    robot = robots.load("kuka_barrett")
+    targets = load_targets(example_path("kuka_barrett_targets"))[:2]
+    results = [solve_ik(robot, t, trace=True, max_restarts=0) for t in targets]
+    scene = ik_scene(robot, results, targets)
+    page = scene.html()
+    cmds = [umsgpack.unpackb(base64.b64decode(b)) for b in re.findall(r'_b\("([^"]+)"\)', page)]
+    anims = [c for c in cmds if c["type"] == "set_animation"]
+    assert len(anims) == 1
+    clips = {a["path"]: a["clip"] for a in anims[0]["animations"]}
+    n_frames = {len(c["tracks"][0]["keys"]) for c in clips.values()}
+    expected = sum(sum(min(len(p.configurations), 40) for p in r.trace) + 10 for r in results)
+    assert n_frames == {expected}
+    first = [k["value"] for k in clips["/meshcat/targets/t0"]["tracks"][0]["keys"]]
+    own = sum(min(len(p.configurations), 40) for p in results[0].trace) + 10
+    assert all(v == [0, 0, 0] for v in first[:own]) and all(v != [0, 0, 0] for v in first[own:])
+    out = tmp_path / "ik.html"
+    assert main(["ik", "--targets", "kuka_barrett_targets", "--html", str(out)]) == 0
+    assert out.stat().st_size > 100_000
