@@ -19,7 +19,7 @@ Kinematic quantities, all in the robot base (world) frame, metres:
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -116,6 +116,9 @@ class ArmHand:
             which hand-object collision checks exclude.
         description: one line for ``armhand robots``.
         urdf: the URDF text this system was built from, if it came from one.
+        disabled_collision_pairs: the self-collision pairs not checked, ``(a, b, reason)``
+            (``None``: found at construction by :func:`robots.collision.configure_self_collision`;
+            the virtual model then gets the physical model's active pairs).
     """
 
     name: str
@@ -131,7 +134,7 @@ class ArmHand:
     fingertip_geometries: tuple[str, ...] = ()
     description: str = ""
     urdf: str | None = None
-    disabled_collision_pairs: list[tuple[str, str, str]] = field(default_factory=list)
+    disabled_collision_pairs: list[tuple[str, str, str]] | None = None
 
     def __post_init__(self) -> None:
         import pinocchio as pin
@@ -146,6 +149,15 @@ class ArmHand:
             [self.virtual_joint_id],
             pin.neutral(vm),
         )
+        # Self-collision pairs are part of the description: configured here, once, on the
+        # physical model, and the virtual model checks exactly the same pairs (by name).
+        from robots.collision import configure_self_collision, copy_collision_pairs
+
+        if self.disabled_collision_pairs is None:
+            self.disabled_collision_pairs = configure_self_collision(
+                self.model, self.collision_model
+            )
+        copy_collision_pairs(self.collision_model, self.virtual_collision_model)
         self.data = self.model.createData()
         self.virtual_data = vm.createData()
         self.q_home = self.check_q(self.q_home, "q_home")

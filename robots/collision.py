@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["configure_self_collision"]
+__all__ = ["configure_self_collision", "copy_collision_pairs"]
 
 
 def configure_self_collision(
@@ -68,3 +68,23 @@ def _set_pairs(geom_model: Any, pairs: list[tuple[int, int]]) -> None:
     geom_model.removeAllCollisionPairs()
     for a, b in pairs:
         geom_model.addCollisionPair(pin.CollisionPair(a, b))
+
+
+def copy_collision_pairs(source: Any, target: Any) -> int:
+    """Give ``target`` (a geometry model) exactly the active pairs of ``source``, matched by
+    geometry name (e.g. the physical model's pairs onto the virtual model's geometry, whose
+    object indices may differ). Returns the number of pairs set.
+
+    Raises:
+        ValueError: a geometry of an active pair of ``source`` is missing from ``target``.
+    """
+    objs = source.geometryObjects
+    index = {o.name: k for k, o in enumerate(target.geometryObjects)}
+    pairs = []
+    for cp in source.collisionPairs:
+        a, b = objs[cp.first].name, objs[cp.second].name
+        if a not in index or b not in index:
+            raise ValueError(f"geometry '{a if a not in index else b}' is not in the target model")
+        pairs.append((index[a], index[b]))
+    _set_pairs(target, pairs)
+    return len(pairs)

@@ -21,7 +21,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from robots.arm_hand import ArmHand, Finger
-from robots.collision import configure_self_collision
 from robots.urdf_writer import fmt, origin_xml
 
 __all__ = ["FingerSpec", "CompositionSpec", "compose", "composed_urdf", "erd_urdf_path"]
@@ -163,7 +162,6 @@ def compose(spec: CompositionSpec) -> ArmHand:
         fingertip_geometries=tuple(f.pad_geometry for f in spec.fingers if f.pad_geometry),
         description=spec.description,
     )
-    robot.disabled_collision_pairs = configure_self_collision(robot.model, robot.collision_model)
     return robot
 
 

@@ -35,7 +35,6 @@ from pathlib import Path
 import numpy as np
 
 from robots.arm_hand import ArmHand, Finger
-from robots.collision import configure_self_collision
 from robots.dh import DHRow, dh_matrix, rot_z
 from robots.urdf_writer import fmt, origin_xml
 
@@ -282,7 +281,6 @@ def load() -> ArmHand:
         description="KUKA LWR 4+ with a Barrett BH8-282 hand, 14 DoF (thesis Tables B.1-B.4)",
         urdf=urdf,
     )
-    robot.disabled_collision_pairs = configure_self_collision(robot.model, robot.collision_model)
     return robot
 
 

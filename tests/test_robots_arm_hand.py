@@ -371,3 +371,37 @@ def test_virtual_contact_jacobian_matches_finite_differences(robot):
     n = robot.fingertip_normals(robot.from_virtual(x)[0])[0]
     np.testing.assert_allclose(J[3:, k], n, atol=1e-12)  # virtual joint turns about the normal
     np.testing.assert_allclose(J[:3, k], 0.0, atol=1e-12)  # and does not move the contact
+
+
+def _pair_names(geom_model):
+    objs = geom_model.geometryObjects
+    return {frozenset((objs[p.first].name, objs[p.second].name)) for p in geom_model.collisionPairs}
+
+
+def test_the_virtual_model_checks_the_physical_models_collision_pairs(robot):
+    """Pairs are configured at construction; the virtual model gets the same ones by name, and
+    both models then report the same self-collision distances at the same physical pose."""
+    import pinocchio as pin
+
+    phys, virt = _pair_names(robot.collision_model), _pair_names(robot.virtual_collision_model)
+    assert phys and phys == virt
+    disabled = {frozenset(p[:2]) for p in robot.disabled_collision_pairs}
+    assert not (disabled & phys)
+    q = robot.q_home
+    dists = []
+    for model, gm, qq in (
+        (robot.model, robot.collision_model, q),
+        (robot.virtual_model, robot.virtual_collision_model, robot.to_virtual(q, 0.7)),
+    ):
+        data, gdata = model.createData(), pin.GeometryData(gm)
+        pin.computeDistances(model, data, gm, gdata, qq)
+        objs = gm.geometryObjects
+        dists.append(
+            {
+                frozenset((objs[p.first].name, objs[p.second].name)): r.min_distance
+                for p, r in zip(gm.collisionPairs, gdata.distanceResults)
+            }
+        )
+    assert dists[0].keys() == dists[1].keys()
+    for k, d in dists[0].items():
+        assert dists[1][k] == pytest.approx(d, abs=1e-9), sorted(k)
