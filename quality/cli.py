@@ -135,7 +135,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         default="auto",
         metavar="auto|epa|qhull",
         help="exact method's polytope engine: auto (compiled kernel, Qhull fallback; default), "
-        "epa (kernel only) or qhull (scipy's incremental Qhull)",
+        "epa (kernel only) or qhull (scipy's Qhull, rebuilt each iteration)",
     )
     p.add_argument(
         "--max-time-s",

@@ -103,7 +103,7 @@ def exact_quality(
     max_iterations: int = 2000,
     max_time_s: float = 5.0,
     batch: int = 1,
-    incremental: bool = True,
+    incremental: bool = False,
     engine: str = "auto",
 ) -> QualityResult:
     """Exact Q-distance of ``grasp`` with a certified bracket ``lower <= Q <= upper``.
@@ -120,11 +120,14 @@ def exact_quality(
         max_time_s: time cap (s); the bracket found so far is returned with status
             ``"max_time"``.
         batch: facets refined per iteration (the nearest ones).
-        incremental: grow one Qhull hull point by point instead of rebuilding it (Qhull engine).
+        incremental: grow one Qhull hull point by point instead of rebuilding it (Qhull engine;
+            about 3x faster, but off by default: scipy's incremental Qhull can end the whole
+            process on a topology error, Qhull's exit code 7 with no exception, which a banana
+            L1 grasp of the quality benchmark hit).
         engine: ``"auto"`` (the compiled kernel of :mod:`quality.epa`, rerun with other seeds
             when its complex fails a consistency check (``details["attempts"]``), falling back to
             Qhull when that keeps failing or it does not converge), ``"epa"`` (the kernel only;
-            its last status is returned as is) or ``"qhull"`` (scipy's incremental Qhull only).
+            its last status is returned as is) or ``"qhull"`` (scipy's Qhull only).
 
     Returns:
         A :class:`QualityResult` (``method="exact"``); ``q`` is the bracket's midpoint, or 0 when

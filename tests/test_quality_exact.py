@@ -169,8 +169,8 @@ def test_caps_are_respected() -> None:
 
 def test_rebuild_and_incremental_hulls_agree() -> None:
     for g in fc_grasps("cylinder", 3, "soft"):
-        a = exact_quality(g, engine="qhull")
-        b = exact_quality(g, engine="qhull", incremental=False)
+        a = exact_quality(g, engine="qhull", incremental=True)
+        b = exact_quality(g, engine="qhull")  # the default: rebuilt
         assert b.lower <= a.upper * (1 + 1e-9) and a.lower <= b.upper * (1 + 1e-9)
 
 
@@ -430,3 +430,29 @@ def test_qhull_engine_says_converged_only_when_the_gap_holds() -> None:
     tol = 1e-6 * res.upper + 1e-12  # (the default atol is 1e-12 times an arm below 1 m)
     assert res.status != "converged" or res.upper - res.lower <= tol
     assert res.lower <= exact_quality(g).upper and exact_quality(g).lower <= res.upper
+
+
+def test_the_qhull_engine_survives_a_grasp_where_incremental_qhull_ends_the_process(
+    shared_data,  # type: ignore[no-untyped-def]
+) -> None:
+    """Banana grasp 84 of the quality benchmark (L1): scipy's incremental Qhull ends the process
+    with Qhull's exit code 7 (a topology error, no exception); the default engine rebuilds the
+    hull and returns a bracket. Run in a child process, so a regression cannot take the tests
+    down with it."""
+    import subprocess
+    import sys
+
+    code = f"""
+import numpy as np
+from armhand.core.objects import load_object
+from quality.exact import exact_quality
+from quality.shapes import random_force_closure_grasps
+shape = load_object({str(shared_data / "objects" / "ycb" / "banana.ply")!r})
+g = random_force_closure_grasps(shape, 3, 85, np.random.default_rng(2021), 0.3, 0.2, "hard")[84]
+r = exact_quality(g, "l1", engine="qhull")
+print(r.status, r.lower, r.upper)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, (out.returncode, out.stderr[-2000:])
+    status, lower, upper = out.stdout.split()
+    assert status == "converged" and 0 < float(lower) <= float(upper)
