@@ -3,17 +3,36 @@ lexicographic stack of damped least-squares levels under a box, one primal activ
 
 Level k minimises ``||A_k x - b_k||^2 + mu ||x||^2`` over ``x = x_{k-1} + Z y`` (``Z`` an
 orthonormal basis of the null space of the levels above) and ``lower <= x <= upper``. With
-``W`` the variables held at a bound, the free directions are ``N = Z null(Z_W)``; with
-``A N = U S V^T`` and ``r = b - A x`` the face's minimiser is ``x + N w``,
+``W`` the variables held at a bound, the free directions are ``N = Z null(Z_W)``; the face's
+minimiser is ``x + N w``,
 
-    w = V (S^2 + mu)^-1 (S U^T r - mu V^T N^T x)
+    w = argmin ||A N w - r||^2 + mu ||N^T x + w||^2,    r = b - A x
 
-(undamped, ``mu = 0``: the pseudo-inverse cut at the rank). The step to it stops at the first
-bound it meets (that variable joins ``W``); at the face's minimiser the bound multipliers
-``sigma`` solve ``Z_W^T sigma = Z^T grad`` (``grad = A^T (A x - b) + mu x``), and a held lower
-bound needs ``sigma_j >= 0``, an upper one ``sigma_j <= 0`` (KKT); the most violating one leaves
-``W`` (a variable with ``lower = upper`` never does). Then ``Z <- Z null(A Z)``. See
-:mod:`armhand.ik.hierarchy` for why holding ``A_j x`` is the strict hierarchy.
+(undamped, ``mu = 0``: the minimum-norm solution, the pseudo-inverse cut at the rank). The step
+to it stops at the first bound it meets (that variable joins ``W``); at the face's minimiser
+the bound multipliers ``sigma`` solve ``Z_W^T sigma = Z^T grad`` (``grad = A^T (A x - b) + mu
+x``), and a held lower bound needs ``sigma_j >= 0``, an upper one ``sigma_j <= 0`` (KKT); the
+most violating one leaves ``W`` (a variable with ``lower = upper`` never does). Then
+``Z <- Z null(A Z)``. See :mod:`armhand.ik.hierarchy` for why holding ``A_j x`` is the strict
+hierarchy.
+
+**Factorisations.** Every null space, solve and multiplier comes from one rank-revealing
+Householder QR with column pivoting (:func:`qr_pivoted`, written out here: the matrices are at
+most ``nv x nv``, where LAPACK's call overhead through numba, 15-90 us per SVD measured,
+dominated the step). For ``M^T P = Q R`` (``M`` of ``p`` rows over ``r`` coordinates, ``P`` the
+column permutation, ``rho`` the numerical rank: the ``|R_jj|`` above the cut-off):
+
+* ``null(M) = Q[:, rho:]`` (orthonormal), and ``row(M) = Q[:, :rho]``;
+* ``M = P G Q_1^T`` with ``G = R[:rho]^T`` (``p x rho``, lower trapezoidal, full column rank),
+  so with ``alpha = Q_1^T w`` the face problem splits into
+  ``min ||G alpha - P^T r||^2 + mu ||alpha + Q_1^T u||^2`` (``u = N^T x``; solved by a
+  Householder QR of ``[G; sqrt(mu) I]``, no normal equations) and, along ``null(A N)``, the
+  damping alone: ``w_2 = -Q_2 Q_2^T u`` (``mu > 0``; 0 when ``mu = 0``: the minimum norm);
+* the multipliers (``M = Z_W``): the basic solution ``sigma = P R_11^{-1} (Q^T Z^T grad)[:rho]``
+  (the least-squares solution when ``Z_W`` has full row rank, the generic case).
+
+Everything is plain loops: no BLAS or LAPACK call, so identical inputs give bit-identical
+results.
 """
 
 from __future__ import annotations
@@ -23,20 +42,237 @@ from numba import njit
 
 #: a variable within this of a bound counts as at it
 AT_BOUND = 1e-12
+#: rows of ``Z_W`` (unit-norm rows of an orthonormal basis) count as dependent below this
+BOUND_RANK_TOL = 1e-10
 
 
 @njit(cache=True)
-def _null_update(Z, A, rtol):  # type: ignore[no-untyped-def]
-    AZ = np.ascontiguousarray(A) @ Z
-    if AZ.shape[0] == 0 or Z.shape[1] == 0:
-        return Z
-    _, s, Vt = np.linalg.svd(AZ)
-    top = max(s[0], 1.0) if s.size else 1.0
+def qr_pivoted(M, tol_rel, tol_floor):  # type: ignore[no-untyped-def]
+    """Householder QR with column pivoting of ``M`` (``r x p``): ``M[:, perm] = Q R``.
+
+    Returns ``(F, beta, perm, rank)``: ``F`` holds ``R`` on and above the diagonal and the
+    Householder vectors below it (``v_j = [1, F[j+1:, j]]``, ``H_j = I - beta_j v_j v_j^T``,
+    ``Q = H_0 ... H_{rank-1}``); the factorisation stops at the first pivot column whose
+    remaining norm is ``<= tol_rel * max(|R_00|, tol_floor)`` (its value is the numerical
+    rank). Column norms are recomputed at each step (no downdating: exact, and cheap here).
+    """
+    r, p = M.shape
+    F = M.copy()
+    perm = np.arange(p)
+    beta = np.zeros(min(r, p))
     rank = 0
-    for v in s:
-        if v > rtol * top:
-            rank += 1
-    return np.ascontiguousarray(Z @ np.ascontiguousarray(Vt[rank:].T))
+    cut = -1.0
+    for j in range(min(r, p)):
+        best, bn = j, -1.0
+        for c in range(j, p):
+            s = 0.0
+            for i in range(j, r):
+                s += F[i, c] * F[i, c]
+            if s > bn:
+                bn, best = s, c
+        if best != j:
+            for i in range(r):
+                F[i, j], F[i, best] = F[i, best], F[i, j]
+            perm[j], perm[best] = perm[best], perm[j]
+        norm = np.sqrt(bn)
+        if j == 0:
+            cut = tol_rel * max(norm, tol_floor)
+        if norm <= cut:
+            break
+        rank += 1
+        x0 = F[j, j]
+        alpha = -norm if x0 >= 0.0 else norm
+        v0 = x0 - alpha
+        # v = [v0, F[j+1:, j]] scaled to v[0] = 1; beta = 2 / (v^T v)
+        vv = 1.0
+        for i in range(j + 1, r):
+            F[i, j] /= v0
+            vv += F[i, j] * F[i, j]
+        b = 2.0 / vv
+        beta[j] = b
+        for c in range(j + 1, p):
+            s = F[j, c]
+            for i in range(j + 1, r):
+                s += F[i, j] * F[i, c]
+            s *= b
+            F[j, c] -= s
+            for i in range(j + 1, r):
+                F[i, c] -= s * F[i, j]
+        F[j, j] = alpha
+    return F, beta, perm, rank
+
+
+@njit(cache=True)
+def _apply_qt(F, beta, rank, y):  # type: ignore[no-untyped-def]
+    """``Q^T y`` (a new vector) for the factors of :func:`qr_pivoted`."""
+    out = y.copy()
+    r = F.shape[0]
+    for j in range(rank):
+        s = out[j]
+        for i in range(j + 1, r):
+            s += F[i, j] * out[i]
+        s *= beta[j]
+        out[j] -= s
+        for i in range(j + 1, r):
+            out[i] -= s * F[i, j]
+    return out
+
+
+@njit(cache=True)
+def _apply_q(F, beta, rank, y):  # type: ignore[no-untyped-def]
+    """``Q y`` (a new vector) for the factors of :func:`qr_pivoted`."""
+    out = y.copy()
+    r = F.shape[0]
+    for j in range(rank - 1, -1, -1):
+        s = out[j]
+        for i in range(j + 1, r):
+            s += F[i, j] * out[i]
+        s *= beta[j]
+        out[j] -= s
+        for i in range(j + 1, r):
+            out[i] -= s * F[i, j]
+    return out
+
+
+@njit(cache=True)
+def _times_q_tail(Z, F, beta, rank):  # type: ignore[no-untyped-def]
+    """``Z Q[:, rank:]`` (``Z`` ``n x r``): the basis ``Z`` restricted to ``null(M)``."""
+    n, r = Z.shape
+    B = Z.copy()
+    for j in range(rank):  # B <- B H_j, in order (Q = H_0 ... H_{rank-1})
+        for row in range(n):
+            s = B[row, j]
+            for i in range(j + 1, r):
+                s += B[row, i] * F[i, j]
+            s *= beta[j]
+            B[row, j] -= s
+            for i in range(j + 1, r):
+                B[row, i] -= s * F[i, j]
+    return np.ascontiguousarray(B[:, rank:])
+
+
+@njit(cache=True)
+def null_basis(Z, M, tol_rel, tol_floor):  # type: ignore[no-untyped-def]
+    """``Z null(M)``: ``M`` (``p x r``) in the coordinates of ``Z`` (``n x r``), rank by
+    :func:`qr_pivoted` of ``M^T``."""
+    if M.shape[0] == 0 or Z.shape[1] == 0:
+        return Z.copy()
+    F, beta, _, rank = qr_pivoted(np.ascontiguousarray(M.T), tol_rel, tol_floor)
+    return _times_q_tail(Z, F, beta, rank)
+
+
+@njit(cache=True)
+def _matmul(A, B):  # type: ignore[no-untyped-def]
+    m, k = A.shape
+    n = B.shape[1]
+    C = np.zeros((m, n))
+    for i in range(m):
+        for t in range(k):
+            a = A[i, t]
+            if a != 0.0:
+                for j in range(n):
+                    C[i, j] += a * B[t, j]
+    return C
+
+
+@njit(cache=True)
+def _matvec(A, x):  # type: ignore[no-untyped-def]
+    m, k = A.shape
+    y = np.zeros(m)
+    for i in range(m):
+        s = 0.0
+        for t in range(k):
+            s += A[i, t] * x[t]
+        y[i] = s
+    return y
+
+
+@njit(cache=True)
+def _tmatvec(A, x):  # type: ignore[no-untyped-def]
+    """``A^T x``."""
+    m, k = A.shape
+    y = np.zeros(k)
+    for i in range(m):
+        xi = x[i]
+        if xi != 0.0:
+            for t in range(k):
+                y[t] += A[i, t] * xi
+    return y
+
+
+@njit(cache=True)
+def face_step(A, res, N, u, mu, rtol):  # type: ignore[no-untyped-def]
+    """``w = argmin ||A N w - res||^2 + mu ||u + w||^2`` (minimum norm when ``mu = 0``; module
+    docstring), ``N`` with orthonormal columns, ``u = N^T x``."""
+    M = _matmul(A, N)  # p x r
+    p, r = M.shape
+    # Damped, every direction has curvature: no cut-off (only exact zeros end the QR).
+    F, beta, perm, rho = qr_pivoted(np.ascontiguousarray(M.T), rtol if mu == 0.0 else 0.0, 1.0)
+    c = _apply_qt(F, beta, rho, u)  # [Q_1^T u; Q_2^T u]
+    z = np.zeros(r)
+    if mu > 0.0:
+        for i in range(rho, r):
+            z[i] = -c[i]  # w_2 = -Q_2 Q_2^T u
+    if rho > 0:
+        # T = [G; sqrt(mu) I], G = R[:rho]^T (p x rho), rhs = [P^T res; -sqrt(mu) c_1]
+        sm = np.sqrt(mu)
+        rows = p + rho if mu > 0.0 else p
+        T = np.zeros((rows, rho))
+        h = np.zeros(rows)
+        for i in range(p):
+            h[i] = res[perm[i]]
+            for j in range(min(i + 1, rho)):
+                T[i, j] = F[j, i]  # G[i, j] = R[j, i], zero for j > i
+        if mu > 0.0:
+            for j in range(rho):
+                T[p + j, j] = sm
+                h[p + j] = -sm * c[j]
+        G, gb, _, _ = _qr_plain(T)
+        hq = _apply_qt(G, gb, rho, h)
+        alpha = np.zeros(rho)
+        for i in range(rho - 1, -1, -1):
+            s = hq[i]
+            for j in range(i + 1, rho):
+                s -= G[i, j] * alpha[j]
+            alpha[i] = s / G[i, i]
+        for i in range(rho):
+            z[i] = alpha[i]
+    return _apply_q(F, beta, rho, z)
+
+
+@njit(cache=True)
+def _qr_plain(T):  # type: ignore[no-untyped-def]
+    """Householder QR without pivoting of a full-column-rank ``T`` (same storage as
+    :func:`qr_pivoted`)."""
+    r, p = T.shape
+    F = T.copy()
+    beta = np.zeros(p)
+    for j in range(p):
+        s = 0.0
+        for i in range(j, r):
+            s += F[i, j] * F[i, j]
+        norm = np.sqrt(s)
+        x0 = F[j, j]
+        alpha = -norm if x0 >= 0.0 else norm
+        v0 = x0 - alpha
+        if v0 == 0.0:  # the column is zero below the diagonal and F[j, j] = alpha = 0
+            continue
+        vv = 1.0
+        for i in range(j + 1, r):
+            F[i, j] /= v0
+            vv += F[i, j] * F[i, j]
+        b = 2.0 / vv
+        beta[j] = b
+        for c in range(j + 1, p):
+            t = F[j, c]
+            for i in range(j + 1, r):
+                t += F[i, j] * F[i, c]
+            t *= b
+            F[j, c] -= t
+            for i in range(j + 1, r):
+                F[i, c] -= t * F[i, j]
+        F[j, j] = alpha
+    return F, beta, np.arange(p), p
 
 
 @njit(cache=True)
@@ -55,7 +291,8 @@ def box_stack(A, b, starts, lb, ub, mu, rtol, cap):  # type: ignore[no-untyped-d
     for k in range(K):
         Ak = np.ascontiguousarray(A[starts[k] : starts[k + 1]])
         bk = b[starts[k] : starts[k + 1]]
-        if Z.shape[1] == 0 or Ak.shape[0] == 0:
+        r = Z.shape[1]
+        if r == 0 or Ak.shape[0] == 0:
             xs[k] = x
             continue
         W = np.zeros(n, np.bool_)
@@ -63,35 +300,21 @@ def box_stack(A, b, starts, lb, ub, mu, rtol, cap):  # type: ignore[no-untyped-d
             W[j] = x[j] <= lb[j] + AT_BOUND or x[j] >= ub[j] - AT_BOUND
         while True:
             idx = np.flatnonzero(W)
-            if idx.size:
-                ZW = np.ascontiguousarray(Z[idx])
-                _, sw, Vw = np.linalg.svd(ZW)
-                rw = 0
-                for v in sw:
-                    if v > 1e-10:
-                        rw += 1
-                N = np.ascontiguousarray(Z @ np.ascontiguousarray(Vw[rw:].T))
+            nw = idx.size
+            if nw:
+                ZWt = np.zeros((r, nw))
+                for i in range(nw):
+                    for c in range(r):
+                        ZWt[c, i] = Z[idx[i], c]
+                FW, bW, pW, rW = qr_pivoted(ZWt, BOUND_RANK_TOL, 1.0)
+                N = _times_q_tail(Z, FW, bW, rW)
             else:
                 N = Z
             p = np.zeros(n)
             if N.shape[1]:
-                AN = Ak @ N
-                U, s, Vt = np.linalg.svd(AN)
-                res = bk - Ak @ x
-                rhs = -mu * (Vt @ (np.ascontiguousarray(N.T) @ x))
-                ks = s.size
-                top = max(s[0], 1.0) if ks else 1.0
-                ur = np.ascontiguousarray(U[:, :ks].T) @ res
-                denom = np.full(Vt.shape[0], mu)
-                for i in range(ks):
-                    rhs[i] += s[i] * ur[i]
-                    denom[i] += s[i] * s[i]
-                if mu == 0.0:
-                    for i in range(Vt.shape[0]):
-                        if i >= ks or s[i] <= rtol * top:
-                            denom[i] = np.inf
-                w = np.ascontiguousarray(Vt.T) @ (rhs / denom)
-                p = N @ w
+                res = bk - _matvec(Ak, x)
+                w = face_step(Ak, res, N, _tmatvec(N, x), mu, rtol)
+                p = _matvec(N, w)
                 for j in idx:
                     p[j] = 0.0
             # ratio test
@@ -119,17 +342,25 @@ def box_stack(A, b, starts, lb, ub, mu, rtol, cap):  # type: ignore[no-untyped-d
                     status[k] = 1
                     break
                 continue
-            if idx.size == 0:
+            if nw == 0:
                 break
-            grad = Ak.T @ (Ak @ x - bk) + mu * x
-            ZWt = np.ascontiguousarray(Z[idx].T)
-            sigma = np.linalg.lstsq(ZWt, np.ascontiguousarray(Z.T) @ grad)[0]
+            grad = _tmatvec(Ak, _matvec(Ak, x) - bk) + mu * x
+            g = _apply_qt(FW, bW, rW, _tmatvec(Z, grad))
+            tau = np.zeros(nw)
+            for i in range(rW - 1, -1, -1):
+                s = g[i]
+                for j in range(i + 1, rW):
+                    s -= FW[i, j] * tau[j]
+                tau[i] = s / FW[i, i]
+            sigma = np.zeros(nw)
+            for i in range(nw):
+                sigma[pW[i]] = tau[i]
             worst = 0.0
             kw = -1
             scale = 1.0
             for j in range(n):
                 scale = max(scale, abs(grad[j]))
-            for i in range(idx.size):
+            for i in range(nw):
                 j = idx[i]
                 if ub[j] - lb[j] <= AT_BOUND:
                     continue  # a fixed variable never leaves
@@ -145,7 +376,7 @@ def box_stack(A, b, starts, lb, ub, mu, rtol, cap):  # type: ignore[no-untyped-d
                 status[k] = 1
                 break
         xs[k] = x
-        Z = _null_update(Z, Ak, rtol)
+        Z = null_basis(Z, _matmul(Ak, Z), rtol, 1.0)
     return x, status, changes, xs
 
 
