@@ -209,10 +209,10 @@ class ArmHand:
         number, NaN or infinity raises an :class:`InputError` naming ``field_name``, the expected
         and the given shape and the joints in order.
         """
-        names = self.virtual_joint_names if virtual else self.joint_names
         n = int(self.virtual_model.nq if virtual else self.model.nq)
         arr = as_array(field_name, q)  # numbers only (names the field otherwise)
         if arr.shape != (n,):
+            names = self.virtual_joint_names if virtual else self.joint_names
             model = f"{self.name}'s virtual-joint model" if virtual else self.name
             raise InputError(
                 field_name,
@@ -225,11 +225,11 @@ class ArmHand:
         """The joints of ``q`` outside their limits (by more than ``tol``), in joint order."""
         qv = self.check_q(q)
         lo, hi = self.lower, self.upper
-        return [
-            LimitViolation(name, float(qv[k]), float(lo[k]), float(hi[k]))
-            for k, name in enumerate(self.joint_names)
-            if qv[k] < lo[k] - tol or qv[k] > hi[k] + tol
-        ]
+        outside = np.flatnonzero((qv < lo - tol) | (qv > hi + tol))
+        if outside.size == 0:
+            return []
+        names = self.joint_names
+        return [LimitViolation(names[k], float(qv[k]), float(lo[k]), float(hi[k])) for k in outside]
 
     def within_limits(self, q: ArrayLike, tol: float = 1e-9) -> bool:
         """True when every joint value lies within its limits (inclusive, up to ``tol``)."""

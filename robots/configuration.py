@@ -24,9 +24,12 @@ and, in the virtual model, to the virtual joint (read from the model, never assu
 
 from __future__ import annotations
 
+import weakref
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.errors import InputError
@@ -36,7 +39,7 @@ from armhand.core.validation import as_array
 if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
 
-__all__ = ["Configuration"]
+__all__ = ["Configuration", "warm_up"]
 
 FloatArray = NDArray[np.float64]
 
@@ -49,6 +52,88 @@ def _joint_columns(model: Any, name: str) -> tuple[int, ...]:
     if joint.nv > 0:
         return tuple(range(joint.idx_v, joint.idx_v + joint.nv))
     return (int(joint.idx_v),)
+
+
+@njit(cache=True)
+def _normal_jacobians(N, J6):  # type: ignore[no-untyped-def]
+    """``J_n,i = -[n_i]x J_w,i``: column ``c`` is ``J_w,i[:, c] x n_i`` (``J6`` the tips'
+    6 x nv Jacobians, angular rows last)."""
+    F, _, nv = J6.shape
+    Jn = np.empty((F, 3, nv))
+    for f in range(F):
+        n0, n1, n2 = N[f, 0], N[f, 1], N[f, 2]
+        for c in range(nv):
+            w0, w1, w2 = J6[f, 3, c], J6[f, 4, c], J6[f, 5, c]
+            Jn[f, 0, c] = w1 * n2 - w2 * n1
+            Jn[f, 1, c] = w2 * n0 - w0 * n2
+            Jn[f, 2, c] = w0 * n1 - w1 * n0
+    return Jn
+
+
+def warm_up() -> None:
+    """Load the compiled helper for the argument types a pass gives it (numba compiles per
+    type: the normals are read-only), so that no solve's clock pays for it."""
+    N = np.zeros((1, 3))
+    N.setflags(write=False)
+    _normal_jacobians(N, np.zeros((1, 6, 1)))
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """What a model's configurations share: frame ids, column maps, sizes (read once)."""
+
+    nq: int
+    tip_ids: tuple[int, ...]
+    normals0: FloatArray
+    palm_id: int
+    finger_columns: tuple[tuple[int, ...], ...]
+    arm_columns: tuple[int, ...]
+    virtual_column: int | None
+    virtual_q_index: int
+    frame_ids: dict[str, int]
+
+
+#: (id(robot), virtual) -> (a weak reference to the robot, its layout)
+_LAYOUTS: dict[tuple[int, bool], tuple[weakref.ref[Any], _Layout]] = {}
+
+
+def _layout(robot: ArmHand, virtual: bool) -> _Layout:
+    """The layout of ``robot``'s physical or virtual model, built on first use (``ArmHand``
+    is an immutable description, so it stays valid while the robot lives)."""
+    key = (id(robot), virtual)
+    entry = _LAYOUTS.get(key)
+    if entry is not None and entry[0]() is robot:
+        return entry[1]
+    model = robot.virtual_model if virtual else robot.model
+
+    def fid(name: str) -> int:
+        if not model.existFrame(name):
+            raise InputError("frame", f"the model has no frame '{name}'")
+        return int(model.getFrameId(name))
+
+    virtual_column: int | None = None
+    virtual_q_index = -1
+    if virtual:
+        (virtual_column,) = _joint_columns(model, robot.virtual_joint)
+        virtual_q_index = int(model.joints[int(model.getJointId(robot.virtual_joint))].idx_q)
+    normals0 = np.array([f.normal_axis for f in robot.fingers], dtype=float)
+    normals0.setflags(write=False)
+    lay = _Layout(
+        nq=int(model.nq),
+        tip_ids=tuple(fid(f.tip_frame) for f in robot.fingers),
+        normals0=normals0,
+        palm_id=fid(robot.palm_frame),
+        finger_columns=tuple(
+            tuple(sorted({c for j in f.joints for c in _joint_columns(model, j)}))
+            for f in robot.fingers
+        ),
+        arm_columns=tuple(c for j in robot.arm_joints for c in _joint_columns(model, j)),
+        virtual_column=virtual_column,
+        virtual_q_index=virtual_q_index,
+        frame_ids={},
+    )
+    _LAYOUTS[key] = (weakref.ref(robot), lay)
+    return lay
 
 
 class Configuration:
@@ -72,63 +157,84 @@ class Configuration:
         self.virtual = bool(virtual)
         self.model = robot.virtual_model if self.virtual else robot.model
         self.data = self.model.createData()
-        self._frame_ids: dict[str, int] = {}
-        self._tip_ids = [self.frame_id(f.tip_frame) for f in robot.fingers]
-        self._normals0 = np.array([f.normal_axis for f in robot.fingers], dtype=float)
-        self._palm_id = self.frame_id(robot.palm_frame)
-        self._finger_columns = tuple(
-            tuple(sorted({c for j in f.joints for c in _joint_columns(self.model, j)}))
-            for f in robot.fingers
-        )
-        self._arm_columns = tuple(
-            c for j in robot.arm_joints for c in _joint_columns(self.model, j)
-        )
-        self._virtual_column: int | None = None
-        self._virtual_q_index = -1
-        if self.virtual:
-            (self._virtual_column,) = _joint_columns(self.model, robot.virtual_joint)
-            jid = int(self.model.getJointId(robot.virtual_joint))
-            self._virtual_q_index = int(self.model.joints[jid].idx_q)
+        lay = _layout(robot, self.virtual)
+        self._layout = lay
+        self._frame_ids = lay.frame_ids
+        self._tip_ids = lay.tip_ids
+        self._normals0 = lay.normals0
+        self._palm_id = lay.palm_id
+        self._finger_columns = lay.finger_columns
+        self._arm_columns = lay.arm_columns
+        self._virtual_column = lay.virtual_column
+        self._virtual_q_index = lay.virtual_q_index
         self._gdata: Any = None
         self.update(q)
 
     # ---------------------------------------------------------------------------- the pass
     def update(self, q: ArrayLike) -> None:
-        """Set ``q`` and recompute everything (one kinematics pass; raises on a bad ``q``).
+        """Set ``q`` and recompute the pass (raises on a bad ``q``).
+
+        The forward kinematics and the frame placements run at once (positions, rotations,
+        normals, poses); the joint Jacobians (``computeJointJacobians``) on the first access
+        to any Jacobian of this pass, so that a configuration whose Jacobians are never asked
+        for (a line-search trial) does not pay for them. The values are the same either way.
 
         Every array this configuration hands out is a **read-only** array of the current
         pass (no copy): an update builds new arrays, so one taken before stays as it was.
         """
         import pinocchio as pin
 
-        field = "q_virtual" if self.virtual else "q"
-        qv = as_array(field, q, (self.model.nq,)).copy()
+        lay = self._layout
+        if (
+            type(q) is np.ndarray
+            and q.dtype == np.float64
+            and q.shape == (lay.nq,)
+            and np.isfinite(q).all()
+        ):
+            qv = q.copy()
+        else:
+            field = "q_virtual" if self.virtual else "q"
+            qv = as_array(field, q, (lay.nq,)).copy()
         qv.setflags(write=False)
-        pin.computeJointJacobians(self.model, self.data, qv)
+        pin.forwardKinematics(self.model, self.data, qv)
         pin.updateFramePlacements(self.model, self.data)
         self._q = qv
         oMf = self.data.oMf
-        P = np.empty((len(self._tip_ids), 3))
-        R = np.empty((len(self._tip_ids), 3, 3))
-        J6 = np.empty((len(self._tip_ids), 6, self.model.nv))
-        lwa = pin.LOCAL_WORLD_ALIGNED
-        for k, i in enumerate(self._tip_ids):
+        F = len(lay.tip_ids)
+        P = np.empty((F, 3))
+        R = np.empty((F, 3, 3))
+        for k, i in enumerate(lay.tip_ids):
             M = oMf[i]
             P[k] = M.translation
             R[k] = M.rotation
-            J6[k] = pin.getFrameJacobian(self.model, self.data, i, lwa)
-        N = np.einsum("fij,fj->fi", R, self._normals0)
-        Jw = J6[:, 3:, :]
-        # J_n = -[n]x J_w: column c is J_w[:, c] x n (written out: np.cross is slow here)
-        n0, n1, n2 = N[:, 0, None], N[:, 1, None], N[:, 2, None]
-        w0, w1, w2 = Jw[:, 0, :], Jw[:, 1, :], Jw[:, 2, :]
-        Jn = np.stack([w1 * n2 - w2 * n1, w2 * n0 - w0 * n2, w0 * n1 - w1 * n0], axis=1)
-        self._positions, self._rotations, self._normals = P, R, N
-        self._jp, self._jw, self._jn = J6[:, :3, :], Jw, Jn
-        for a in (P, R, N, J6, Jn, self._jp, self._jw):
+        N = R @ lay.normals0[:, :, None]
+        N = N.reshape(F, 3)
+        for a in (P, R, N):
             a.setflags(write=False)
+        self._positions, self._rotations, self._normals = P, R, N
+        self._jacobians_done = False
         self._frames: dict[int, tuple[FloatArray, FloatArray | None]] = {}
         self._gdata = None
+
+    def _jacobians(self) -> None:
+        """The joint Jacobians of this pass and the fingertips' (once per pass)."""
+        import pinocchio as pin
+
+        if self._jacobians_done:
+            return
+        model, data = self.model, self.data
+        pin.computeJointJacobians(model, data, self._q)
+        F = len(self._tip_ids)
+        J6 = np.empty((F, 6, model.nv))
+        lwa = pin.LOCAL_WORLD_ALIGNED
+        for k, i in enumerate(self._tip_ids):
+            J6[k] = pin.getFrameJacobian(model, data, i, lwa)
+        Jw = J6[:, 3:, :]
+        Jn = _normal_jacobians(self._normals, J6)
+        self._jp, self._jw, self._jn = J6[:, :3, :], Jw, Jn
+        for a in (J6, Jn, self._jp, self._jw):
+            a.setflags(write=False)
+        self._jacobians_done = True
 
     # ----------------------------------------------------------------------------- basics
     @property
@@ -198,16 +304,19 @@ class Configuration:
     @property
     def position_jacobians(self) -> FloatArray:
         """``(F, 3, nv)`` ``J_p,i = dp_i/dq`` (read-only)."""
+        self._jacobians()
         return self._jp
 
     @property
     def angular_jacobians(self) -> FloatArray:
         """``(F, 3, nv)`` angular-velocity Jacobians ``J_w,i`` of the tip frames (read-only)."""
+        self._jacobians()
         return self._jw
 
     @property
     def normal_jacobians(self) -> FloatArray:
         """``(F, 3, nv)`` ``J_n,i = dn_i/dq = -[n_i]x J_w,i`` (read-only)."""
+        self._jacobians()
         return self._jn
 
     # ------------------------------------------------------------------ palm and frames
@@ -239,6 +348,7 @@ class Configuration:
             T.setflags(write=False)
             J = None
             if jacobian:
+                self._jacobians()
                 J = np.array(
                     pin.getFrameJacobian(self.model, self.data, fid, pin.LOCAL_WORLD_ALIGNED)
                 )
@@ -262,6 +372,7 @@ class Configuration:
         x = np.asarray(point, dtype=float)
         if joint_id == 0:
             return np.zeros((3, self.nv))
+        self._jacobians()
         J = pin.getJointJacobian(self.model, self.data, joint_id, pin.LOCAL_WORLD_ALIGNED)
         origin = self.data.oMi[joint_id].translation
         return np.asarray(J[:3] - skew(x - origin) @ J[3:])

@@ -276,6 +276,53 @@ def _qr_plain(T):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
+def _rows_t(Z, idx):  # type: ignore[no-untyped-def]
+    """``Z[idx].T`` (contiguous)."""
+    r = Z.shape[1]
+    out = np.empty((r, idx.size))
+    for i in range(idx.size):
+        for c in range(r):
+            out[c, i] = Z[idx[i], c]
+    return out
+
+
+@njit(cache=True)
+def _restrict(Z, W):  # type: ignore[no-untyped-def]
+    """``N = Z null(Z_W)``: the directions of ``Z`` that leave the variables ``W`` alone."""
+    idx = np.flatnonzero(W)
+    if idx.size == 0 or Z.shape[1] == 0:
+        return Z.copy()
+    F, beta, _, rank = qr_pivoted(_rows_t(Z, idx), BOUND_RANK_TOL, 1.0)
+    return _times_q_tail(Z, F, beta, rank)
+
+
+@njit(cache=True)
+def _drop_row(N, j):  # type: ignore[no-untyped-def]
+    """``N null(N_j)``: one more variable held (one Householder reflection of ``N``'s
+    columns that puts row ``j`` into the first column, which is dropped)."""
+    n, r = N.shape
+    if r == 0:
+        return N.copy()
+    v = N[j].copy()
+    norm = np.sqrt(np.sum(v * v))
+    if norm <= BOUND_RANK_TOL:  # the variable is already fixed within N
+        return N.copy()
+    alpha = -norm if v[0] >= 0.0 else norm
+    v[0] -= alpha
+    b = 2.0 / np.sum(v * v)
+    out = np.empty((n, r - 1))
+    for row in range(n):
+        s = 0.0
+        for c in range(r):
+            s += N[row, c] * v[c]
+        s *= b
+        for c in range(1, r):
+            out[row, c - 1] = N[row, c] - s * v[c]
+    out[j, :] = 0.0  # exactly: the row is now (alpha, 0, ..., 0) up to round-off
+    return out
+
+
+@njit(cache=True)
 def box_stack(A, b, starts, lb, ub, mu, rtol, cap):  # type: ignore[no-untyped-def]
     """The stack (module docstring). ``A`` holds every level's rows, level ``k`` being rows
     ``starts[k]:starts[k+1]``. Returns ``x``, per level: status (0 solved, 1 the cap on
@@ -298,18 +345,10 @@ def box_stack(A, b, starts, lb, ub, mu, rtol, cap):  # type: ignore[no-untyped-d
         W = np.zeros(n, np.bool_)
         for j in range(n):
             W[j] = x[j] <= lb[j] + AT_BOUND or x[j] >= ub[j] - AT_BOUND
+        N = _restrict(Z, W)
         while True:
             idx = np.flatnonzero(W)
             nw = idx.size
-            if nw:
-                ZWt = np.zeros((r, nw))
-                for i in range(nw):
-                    for c in range(r):
-                        ZWt[c, i] = Z[idx[i], c]
-                FW, bW, pW, rW = qr_pivoted(ZWt, BOUND_RANK_TOL, 1.0)
-                N = _times_q_tail(Z, FW, bW, rW)
-            else:
-                N = Z
             p = np.zeros(n)
             if N.shape[1]:
                 res = bk - _matvec(Ak, x)
@@ -336,6 +375,7 @@ def box_stack(A, b, starts, lb, ub, mu, rtol, cap):  # type: ignore[no-untyped-d
             if block >= 0:
                 x[block] = ub[block] if p[block] > 0.0 else lb[block]
                 W[block] = True
+                N = _drop_row(N, block)
                 changes[k] += 1
                 if changes[k] >= cap:
                     x = np.minimum(np.maximum(x, lb), ub)
@@ -345,6 +385,7 @@ def box_stack(A, b, starts, lb, ub, mu, rtol, cap):  # type: ignore[no-untyped-d
             if nw == 0:
                 break
             grad = _tmatvec(Ak, _matvec(Ak, x) - bk) + mu * x
+            FW, bW, pW, rW = qr_pivoted(_rows_t(Z, idx), BOUND_RANK_TOL, 1.0)
             g = _apply_qt(FW, bW, rW, _tmatvec(Z, grad))
             tau = np.zeros(nw)
             for i in range(rW - 1, -1, -1):
@@ -371,6 +412,7 @@ def box_stack(A, b, starts, lb, ub, mu, rtol, cap):  # type: ignore[no-untyped-d
             if kw < 0 or worst <= 1e-10 * scale:
                 break
             W[kw] = False
+            N = _restrict(Z, W)
             changes[k] += 1
             if changes[k] >= cap:
                 status[k] = 1

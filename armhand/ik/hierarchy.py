@@ -356,6 +356,25 @@ class Hierarchy:
         names = tuple("solved" if v == 0 else "max_iterations" for v in st)
         return x, names, tuple(int(v) for v in ch), list(xs)
 
+    def box_stack_arrays(
+        self,
+        A: FloatArray,
+        b: FloatArray,
+        starts: NDArray[np.int64],
+        lower: FloatArray,
+        upper: FloatArray,
+    ) -> FloatArray:
+        """:meth:`solve_box`'s ``x`` on trusted arrays (the IK's inner loop: no validation, no
+        step record): level ``k`` is rows ``starts[k]:starts[k+1]`` of ``A`` and ``b``; the
+        cap on working-set changes is ``2 n + 4`` per level."""
+        from armhand.ik._box_kernel import box_stack
+
+        x = box_stack(
+            A, b, starts, lower, upper, float(self.damping), float(self.rank_tolerance),
+            2 * self.n + 4,
+        )[0]  # fmt: skip
+        return np.asarray(x)
+
     def solve_free(self, levels: Sequence[Level]) -> HierarchyStep:
         """The lexicographic solution without limits, in closed form (no QP).
 

@@ -10,6 +10,7 @@ register themselves the same way.
 from __future__ import annotations
 
 import time
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
@@ -178,7 +179,24 @@ class IKProblem:
         )
 
 
+#: id(robot) -> (a weak reference to the robot, its reach bounds)
+_REACH: dict[int, tuple[weakref.ref[Any], tuple[FloatArray, FloatArray]]] = {}
+
+
 def reach_bounds(robot: ArmHand) -> tuple[FloatArray, FloatArray]:
+    """:func:`_reach_bounds`, computed once per robot (an immutable description; read-only
+    arrays)."""
+    entry = _REACH.get(id(robot))
+    if entry is not None and entry[0]() is robot:
+        return entry[1]
+    roots, bounds = _reach_bounds(robot)
+    roots.setflags(write=False)
+    bounds.setflags(write=False)
+    _REACH[id(robot)] = (weakref.ref(robot), (roots, bounds))
+    return roots, bounds
+
+
+def _reach_bounds(robot: ArmHand) -> tuple[FloatArray, FloatArray]:
     """Per finger: the fixed origin of its chain's first joint and an upper bound on the
     distance from it to the contact point over **all** configurations.
 

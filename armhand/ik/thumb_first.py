@@ -63,7 +63,9 @@ from armhand.ik.tasks import (
     PalmOrientationTask,
     PostureTask,
     Task,
+    estimate_palm_rotation,
     normal_angle,
+    normal_angles,
 )
 
 if TYPE_CHECKING:
@@ -125,31 +127,24 @@ class Attempt:
     trace: list[PhaseTrace]
 
 
-def _errors(
-    problem: IKProblem, c: Configuration, fingers: list[int]
-) -> tuple[FloatArray, FloatArray]:
+def _errors(problem: IKProblem, c: Configuration, fingers: slice) -> tuple[FloatArray, FloatArray]:
     """Normalised position and normal errors ``e_p,i / tol_p``, ``e_n,i / tol_n`` of ``fingers``
-    (the angle by (4.17), vectorised)."""
+    (the angle by (4.17), :func:`armhand.ik.tasks.normal_angles`)."""
     t = problem.targets
-    P = c.positions[fingers]
-    N = c.normals[fingers]
-    Pt = t.points[fingers]
-    Nt = t.normals[fingers]
-    na = np.sqrt(np.einsum("ij,ij->i", N, N))[:, None]
-    U = N - na * Nt
-    V = N + na * Nt
-    ang = 2.0 * np.arctan2(
-        np.sqrt(np.einsum("ij,ij->i", U, U)), np.sqrt(np.einsum("ij,ij->i", V, V))
-    )
-    d = P - Pt
-    pos = np.sqrt(np.einsum("ij,ij->i", d, d))
+    d = c.positions[fingers] - t.points[fingers]
+    pos = np.sqrt((d * d).sum(axis=1))
+    ang = normal_angles(c.normals[fingers], t.normals[fingers])
     return pos / problem.tol_position, ang / problem.tol_normal
 
 
-def _score(problem: IKProblem, c: Configuration, fingers: list[int]) -> float:
+def _score(problem: IKProblem, c: Configuration, fingers: slice) -> float:
     """``max_i max(e_p,i / tol_p, e_n,i / tol_n)`` over ``fingers`` (<= 1: within tolerance)."""
     ep, en = _errors(problem, c, fingers)
-    return float(max(np.max(ep), np.max(en)))
+    return float(max(ep.max(), en.max()))
+
+
+#: the thumb alone, every finger (the fingers a phase's errors cover)
+THUMB, ALL = slice(0, 1), slice(None)
 
 
 class _Stepper:
@@ -188,31 +183,33 @@ class _Stepper:
         row binds); that step is taken whole (a row's bound need not hold at ``0`` once
         inside ``margin``, so a shortened step could break it).
         """
-        levels = []
-        for group in tasks:
-            parts = [t.level(c) for t in group]
-            if len(parts) == 1:
-                levels.append(parts[0])
-            else:
-                levels.append(
-                    Level(np.vstack([p.A for p in parts]), np.concatenate([p.b for p in parts]))
-                )
+        parts = [t.level(c) for group in tasks for t in group]
+        A = np.concatenate([p.A for p in parts])
+        b = np.concatenate([p.b for p in parts])
+        starts = self._starts(tasks, parts)
         q = c.q
-        lo = np.minimum(self.q_lo - q, 0.0)
-        hi = np.maximum(self.q_hi - q, 0.0)
+        lower = np.maximum(np.minimum(self.q_lo - q, 0.0), -radius)
+        upper = np.minimum(np.maximum(self.q_hi - q, 0.0), radius)
         rows = None if self.distances is None else self.distances.rows(c)
-        lower, upper = np.maximum(lo, -radius), np.minimum(hi, radius)
         if rows is None or not np.any(rows.active):
-            x = self.hierarchy._box_stack(
-                [lv.A for lv in levels], [lv.b for lv in levels], lower, upper
-            )[0]
-            return x, True
+            return self.hierarchy.box_stack_arrays(A, b, starts, lower, upper), True
         self.qp_steps += 1
         act = rows.active
+        levels = [Level(A[i:j], b[i:j]) for i, j in zip(starts[:-1], starts[1:])]
         step = self.hierarchy.solve(
             levels, lower, upper, rows.C[act], rows.lower[act], rows.upper[act]
         )
         return step.x, False
+
+    @staticmethod
+    def _starts(tasks: list[list[Task]], parts: list[Level]) -> NDArray[np.int64]:
+        """First row of each group (and the total) in the stacked ``A``."""
+        starts = np.zeros(len(tasks) + 1, dtype=np.int64)
+        k = 0
+        for g, group in enumerate(tasks):
+            starts[g + 1] = starts[g] + sum(p.A.shape[0] for p in parts[k : k + len(group)])
+            k += len(group)
+        return starts
 
     def move(self, c: Configuration, x: FloatArray) -> None:
         """``c <- q + x``, landing exactly inside the limits (QPs meet bounds to ~1e-7)."""
@@ -228,7 +225,7 @@ def _run_phase(
     stepper: _Stepper,
     c: Configuration,
     tasks: list[list[Task]],
-    fingers: list[int],
+    fingers: slice,
     target: float,
     cap: int,
     name: str,
@@ -306,7 +303,7 @@ def _run_phase(
         if hold is not None:  # project back onto the held contact (Newton on level 1 alone)
             held = False
             for _ in range(s.hold_corrections):
-                if _score(problem, c, [0]) <= s.hold_fraction:
+                if _score(problem, c, THUMB) <= s.hold_fraction:
                     break
                 xh, _ = stepper.direction(c, [hold], s.max_step)
                 if float(np.max(np.abs(xh), initial=0.0)) <= 1e-12:
@@ -337,61 +334,87 @@ def _contact_target(c: Configuration, point: FloatArray, normal: FloatArray) -> 
     return out
 
 
+@dataclass
+class _Solve:
+    """What every attempt of one solve shares: the target tasks (built once: they depend on
+    the targets alone), the estimated palm plane of the targets, one configuration per model
+    (updated in place from each attempt's start) and one stepper per model."""
+
+    positions: list[Task]
+    normals: list[Task]
+    palm_rotation: FloatArray | None
+    physical: Configuration
+    virtual: Configuration
+    steppers: tuple[_Stepper, _Stepper]
+
+    @classmethod
+    def build(cls, problem: IKProblem, steppers: tuple[_Stepper, _Stepper]) -> _Solve:
+        from robots.configuration import Configuration
+
+        robot, t = problem.robot, problem.targets
+        w_n = problem.tol_position / problem.tol_normal  # errors in units of their tolerances
+        F = len(robot.fingers)
+        positions: list[Task] = [FingertipPositionTask(i, t.points[i]) for i in range(F)]
+        normals: list[Task] = [ContactNormalTask(i, t.normals[i], weight=w_n) for i in range(F)]
+        try:
+            palm_rotation: FloatArray | None = estimate_palm_rotation(t.points, "targets.points")
+        except InputError:  # collinear contacts: no palm plane to aim at
+            palm_rotation = None
+        c = Configuration(robot, problem.q0)
+        cv = Configuration(robot, robot.to_virtual(problem.q0, 0.0), virtual=True)
+        return cls(positions, normals, palm_rotation, c, cv, steppers)
+
+
 def run_attempt(
     problem: IKProblem,
     settings: QPSettings,
     q_start: FloatArray,
     attempt: int,
-    steppers: tuple[_Stepper, _Stepper],
+    shared: _Solve,
 ) -> Attempt:
     """Phase 1 then phase 2 from ``q_start`` (module docstring)."""
-    from robots.configuration import Configuration
-
-    robot, t = problem.robot, problem.targets
+    robot = problem.robot
     F = len(robot.fingers)
-    c = Configuration(robot, q_start)
-    w_n = problem.tol_position / problem.tol_normal  # errors in units of their tolerances
+    c = shared.physical
+    c.update(q_start)
     palm: list[Task] = []
-    try:
-        palm = [PalmOrientationTask.from_contacts(t.points, c)]
-    except InputError:  # collinear contacts: no palm plane to aim at
-        palm = []
-    phase1: list[list[Task]] = [
-        [FingertipPositionTask(0, t.points[0])],
-        [ContactNormalTask(0, t.normals[0], weight=w_n)],
-    ]
+    if shared.palm_rotation is not None:
+        try:
+            palm = [PalmOrientationTask.from_estimate(shared.palm_rotation, c)]
+        except InputError:  # the start's fingertips collinear: no reference palm plane
+            palm = []
+    phase1: list[list[Task]] = [[shared.positions[0]], [shared.normals[0]]]
     if palm:
         phase1.append(palm)
     phase1.append([PostureTask(q_start, weight=settings.posture_weight)])
     traces: list[PhaseTrace] = []
     cap1 = min(settings.phase1_max_iterations, problem.max_iterations)
     st1, k1, tr1 = _run_phase(
-        problem, steppers[0], c, phase1, [0], settings.phase1_fraction, cap1, "thumb_first",
-        attempt,
+        problem, shared.steppers[0], c, phase1, THUMB, settings.phase1_fraction, cap1,
+        "thumb_first", attempt,
     )  # fmt: skip
     if tr1 is not None:
         traces.append(tr1)
     if st1 == "max_time":
-        return Attempt(c.physical_q, 0.0, st1, k1, _score(problem, c, list(range(F))), traces)
+        return Attempt(c.physical_q, 0.0, st1, k1, _score(problem, c, ALL), traces)
     q1 = c.physical_q
-    cv = Configuration(robot, robot.to_virtual(q1, 0.0), virtual=True)
+    cv = shared.virtual
+    cv.update(robot.to_virtual(q1, 0.0))
+    t = problem.targets
     others = list(range(1, F))
     phase2: list[list[Task]] = [
         [ClosedChainContactTask(_contact_target(cv, t.points[0], t.normals[0]))],
-        [FingertipPositionTask(i, t.points[i]) for i in others]
-        + [ContactNormalTask(i, t.normals[i], weight=w_n) for i in others],
+        [shared.positions[i] for i in others] + [shared.normals[i] for i in others],
         [PostureTask(q1, weight=settings.posture_weight)],
     ]
     cap2 = max(problem.max_iterations - k1, 0)
     st2, k2, tr2 = _run_phase(
-        problem, steppers[1], cv, phase2, list(range(F)), 1.0, cap2, "closed_chain", attempt,
-        hold=phase2[0],
+        problem, shared.steppers[1], cv, phase2, ALL, 1.0, cap2, "closed_chain",
+        attempt, hold=phase2[0],
     )  # fmt: skip
     if tr2 is not None:
         traces.append(tr2)
-    return Attempt(
-        cv.physical_q, cv.virtual_angle, st2, k1 + k2, _score(problem, cv, list(range(F))), traces
-    )
+    return Attempt(cv.physical_q, cv.virtual_angle, st2, k1 + k2, _score(problem, cv, ALL), traces)
 
 
 def _settings(problem: IKProblem) -> QPSettings:
@@ -404,9 +427,14 @@ def _settings(problem: IKProblem) -> QPSettings:
 
 
 def _prepare() -> None:
+    """Load every compiled kernel a solve uses (outside the solve's clock)."""
     from armhand.ik._box_kernel import warm
+    from armhand.ik.tasks import normal
+    from robots import configuration
 
     warm()
+    normal.warm_up()
+    configuration.warm_up()
 
 
 @register_method("qp", prepare=_prepare)
@@ -424,9 +452,12 @@ def solve_qp(problem: IKProblem) -> IKResult:
             problem.environment, problem.d_min, settings.margin, settings.activation_distance
         )
     )
-    steppers = (
-        _Stepper(problem, settings, robot.model, distances),
-        _Stepper(problem, settings, robot.virtual_model, distances),
+    shared = _Solve.build(
+        problem,
+        (
+            _Stepper(problem, settings, robot.model, distances),
+            _Stepper(problem, settings, robot.virtual_model, distances),
+        ),
     )
     rng = np.random.default_rng(problem.seed)
     best: Attempt | None = None
@@ -435,7 +466,7 @@ def solve_qp(problem: IKProblem) -> IKResult:
     restarts = 0
     q_start = problem.q0
     while True:
-        a = run_attempt(problem, settings, q_start, restarts, steppers)
+        a = run_attempt(problem, settings, q_start, restarts, shared)
         iterations += a.iterations
         traces += a.trace
         if best is None or a.score < best.score or a.status == "converged":

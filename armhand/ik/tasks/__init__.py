@@ -16,6 +16,7 @@ from armhand.ik.tasks.closed_chain import ClosedChainContactTask
 from armhand.ik.tasks.normal import (
     ContactNormalTask,
     normal_angle,
+    normal_angles,
     sphere_log,
     thesis_normal_error,
 )
@@ -33,6 +34,7 @@ __all__ = [
     "PostureTask",
     "estimate_palm_rotation",
     "normal_angle",
+    "normal_angles",
     "sphere_log",
     "thesis_normal_error",
 ]

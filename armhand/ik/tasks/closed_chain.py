@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.errors import InputError
 from armhand.core.validation import as_transform
+from armhand.ik.hierarchy import Level
 from armhand.ik.tasks.task import Task
 
 if TYPE_CHECKING:
@@ -84,10 +85,18 @@ class ClosedChainContactTask(Task):
 
     def jacobian(self, configuration: Configuration) -> FloatArray:
         """``Jlog6(T_d^-1 T_c) J_c^body`` (6 x nv)."""
+        return self._error_jacobian(configuration)[1]
+
+    def _error_jacobian(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
         import pinocchio as pin
 
         E, T = self._relative(configuration)
         J = configuration.frame_jacobian(configuration.robot.contact_frame)
         Rt = T[:3, :3].T
         Jb = np.vstack([Rt @ J[:3], Rt @ J[3:]])
-        return np.asarray(pin.Jlog6(E) @ Jb)
+        return np.asarray(pin.log6(E).vector), np.asarray(pin.Jlog6(E) @ Jb)
+
+    def level(self, configuration: Configuration) -> Level:
+        """:meth:`Task.level`, the relative pose computed once."""
+        e, J = self._error_jacobian(configuration)
+        return self._level(e, J)

@@ -51,6 +51,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
+from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.frames import orthonormal_frame
@@ -60,7 +61,13 @@ from armhand.ik.tasks.task import Task
 if TYPE_CHECKING:
     from robots.configuration import Configuration
 
-__all__ = ["ContactNormalTask", "normal_angle", "thesis_normal_error", "sphere_log"]
+__all__ = [
+    "ContactNormalTask",
+    "normal_angle",
+    "normal_angles",
+    "thesis_normal_error",
+    "sphere_log",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -72,12 +79,28 @@ def normal_angle(n_current: ArrayLike, n_desired: ArrayLike) -> float:
 
     Accurate near 0 and pi, where ``arccos`` of the dot product is not.
     """
-    a = np.asarray(n_current, dtype=float)
-    b = np.asarray(n_desired, dtype=float)
-    na, nb = float(np.linalg.norm(a)), float(np.linalg.norm(b))
-    U = nb * a - na * b
-    V = nb * a + na * b
-    return float(2.0 * np.arctan2(np.linalg.norm(U), np.linalg.norm(V)))
+    a = np.array(n_current, dtype=float).reshape(1, 3)  # copies: one compiled signature
+    b = np.array(n_desired, dtype=float).reshape(1, 3)
+    return float(normal_angles(a, b)[0])
+
+
+@njit(cache=True)
+def normal_angles(Nc, Nd):  # type: ignore[no-untyped-def]
+    """Row-wise :func:`normal_angle` of two ``(k, 3)`` arrays (the one home of (4.17))."""
+    k = Nc.shape[0]
+    out = np.empty(k)
+    for i in range(k):
+        na = np.sqrt(Nc[i, 0] ** 2 + Nc[i, 1] ** 2 + Nc[i, 2] ** 2)
+        nb = np.sqrt(Nd[i, 0] ** 2 + Nd[i, 1] ** 2 + Nd[i, 2] ** 2)
+        u = 0.0
+        v = 0.0
+        for j in range(3):
+            uj = nb * Nc[i, j] - na * Nd[i, j]
+            vj = nb * Nc[i, j] + na * Nd[i, j]
+            u += uj * uj
+            v += vj * vj
+        out[i] = 2.0 * np.arctan2(np.sqrt(u), np.sqrt(v))
+    return out
 
 
 def thesis_normal_error(n_current: ArrayLike, n_desired: ArrayLike) -> FloatArray:
@@ -108,15 +131,73 @@ def sphere_log(n: ArrayLike, n_desired: ArrayLike, basis: ArrayLike | None = Non
         basis: ``B`` (3 x 2), an orthonormal basis of the plane perpendicular to ``n_d``
             (default: the first two columns of ``orthonormal_frame(n_d)``).
     """
-    nd = np.asarray(n_desired, dtype=float)
+    nd = np.ascontiguousarray(n_desired, dtype=float)
     B = orthonormal_frame(nd)[:, :2] if basis is None else np.asarray(basis, dtype=float)
-    nn = np.asarray(n, dtype=float)
-    v = B.T @ nn
-    s = float(np.linalg.norm(v))
-    c = float(nn @ nd)
+    nn = np.ascontiguousarray(n, dtype=float)
+    return _log_map(nn, np.ascontiguousarray(B), nd)
+
+
+@njit(cache=True)
+def _log_map(n, B, nd):  # type: ignore[no-untyped-def]
+    """``B^T Log_{n_d}(n)`` (module docstring; the one home of the formula)."""
+    v0 = B[0, 0] * n[0] + B[1, 0] * n[1] + B[2, 0] * n[2]
+    v1 = B[0, 1] * n[0] + B[1, 1] * n[1] + B[2, 1] * n[2]
+    s = np.sqrt(v0 * v0 + v1 * v1)
+    c = n[0] * nd[0] + n[1] * nd[1] + n[2] * nd[2]
+    out = np.empty(2)
     if s < _SMALL:
-        return np.asarray(v) if c > 0 else np.array([np.pi, 0.0])
-    return np.asarray(np.arctan2(s, c) / s * v)
+        if c > 0:
+            out[0], out[1] = v0, v1
+        else:
+            out[0], out[1] = np.pi, 0.0
+        return out
+    r = np.arctan2(s, c) / s
+    out[0], out[1] = r * v0, r * v1
+    return out
+
+
+@njit(cache=True)
+def _log_map_jacobian(n, Jn, B, nd):  # type: ignore[no-untyped-def]
+    """``(de/dn) J_n`` (2 x nv; module docstring), ``Jn`` the normal's Jacobian."""
+    v0 = B[0, 0] * n[0] + B[1, 0] * n[1] + B[2, 0] * n[2]
+    v1 = B[0, 1] * n[0] + B[1, 1] * n[1] + B[2, 1] * n[2]
+    s = np.sqrt(v0 * v0 + v1 * v1)
+    D = np.empty((2, 3))  # de/dn
+    if s < _SMALL:
+        for i in range(3):
+            D[0, i], D[1, i] = B[i, 0], B[i, 1]
+    else:
+        c = n[0] * nd[0] + n[1] * nd[1] + n[2] * nd[2]
+        phi = np.arctan2(s, c)
+        r = phi / s
+        f = c / (s * s) - phi / (s * s * s)
+        for i in range(3):
+            dr = f * (v0 * B[i, 0] + v1 * B[i, 1]) - nd[i]  # d(phi/s)/dn
+            D[0, i] = r * B[i, 0] + v0 * dr
+            D[1, i] = r * B[i, 1] + v1 * dr
+    nv = Jn.shape[1]
+    J = np.zeros((2, nv))
+    for a in range(2):
+        for i in range(3):
+            d = D[a, i]
+            for k in range(nv):
+                J[a, k] += d * Jn[i, k]
+    return J
+
+
+def warm_up() -> None:
+    """Load the compiled helpers for the argument types the tasks give them (numba compiles
+    per type: a configuration's arrays are read-only, a task's own are not)."""
+    ro1, ro2 = np.zeros(3), np.zeros((3, 1))
+    ro1.setflags(write=False)
+    ro2.setflags(write=False)
+    B, nd = np.zeros((3, 2)), np.array([0.0, 0.0, 1.0])
+    _log_map(ro1, B, nd)
+    _log_map_jacobian(ro1, ro2, B, nd)
+    N = np.zeros((1, 3))
+    normal_angles(N, N)
+    N.setflags(write=False)
+    normal_angles(N, np.zeros((1, 3)))
 
 
 class ContactNormalTask(Task):
@@ -141,7 +222,7 @@ class ContactNormalTask(Task):
         super().__init__(weight, gain, name or f"normal[{finger}]")
         self.finger = int(finger)
         self.target: FloatArray = as_unit_vectors("target", [target])[0].copy()
-        self.basis: FloatArray = orthonormal_frame(self.target)[:, :2].copy()
+        self.basis: FloatArray = np.ascontiguousarray(orthonormal_frame(self.target)[:, :2])
 
     def angle(self, configuration: Configuration) -> float:
         """The angle between the current and the desired normal (rad), ``||error||``."""
@@ -149,20 +230,10 @@ class ContactNormalTask(Task):
 
     def error(self, configuration: Configuration) -> FloatArray:
         """``B^T Log_{n_d}(n_i(q))`` (2,)."""
-        return sphere_log(configuration.normals[self.finger], self.target, self.basis)
+        return np.asarray(_log_map(configuration.normals[self.finger], self.basis, self.target))
 
     def jacobian(self, configuration: Configuration) -> FloatArray:
         """``(de/dn) J_n,i`` (2 x nv; module docstring)."""
         n = configuration.normals[self.finger]
         Jn = configuration.normal_jacobians[self.finger]
-        B, nd = self.basis, self.target
-        v = B.T @ n
-        s = float(np.linalg.norm(v))
-        if s < _SMALL:
-            return np.asarray(B.T @ Jn)
-        c = float(n @ nd)
-        phi = float(np.arctan2(s, c))
-        r = phi / s
-        dr = (c / s**2 - phi / s**3) * (v @ B.T) - nd  # d(phi/s)/dn, (3,)
-        de_dn = r * B.T + np.outer(v, dr)
-        return np.asarray(de_dn @ Jn)
+        return np.asarray(_log_map_jacobian(n, Jn, self.basis, self.target))

@@ -38,6 +38,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.errors import InputError
 from armhand.core.validation import as_points, as_rotation
+from armhand.ik.hierarchy import Level
 from armhand.ik.tasks.task import Task
 
 if TYPE_CHECKING:
@@ -94,9 +95,22 @@ class PalmOrientationTask(Task):
         """The target estimated from the desired contact ``points`` (4.13)-(4.14), mapped onto
         the model's palm frame through ``reference`` (module docstring)."""
         R_targets = estimate_palm_rotation(points, "targets.points")
+        return cls.from_estimate(R_targets, reference, weight, gain, name)
+
+    @classmethod
+    def from_estimate(
+        cls,
+        rotation: ArrayLike,
+        reference: Configuration,
+        weight: ArrayLike = 1.0,
+        gain: float = 1.0,
+        name: str = "palm",
+    ) -> PalmOrientationTask:
+        """:meth:`from_contacts` with the targets' estimate ``R_est(targets)`` already made
+        (``rotation``, by :func:`estimate_palm_rotation`): the same target rotation."""
         R_ref = estimate_palm_rotation(reference.positions, "reference fingertips")
         R_palm = reference.palm_pose[:3, :3]
-        return cls(R_targets @ R_ref.T @ R_palm, weight, gain, name)
+        return cls(np.asarray(rotation) @ R_ref.T @ R_palm, weight, gain, name)
 
     def _relative(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
         R = configuration.palm_pose[:3, :3]
@@ -111,8 +125,16 @@ class PalmOrientationTask(Task):
 
     def jacobian(self, configuration: Configuration) -> FloatArray:
         """``Jlog3(R_d^T R) R^T J_w,palm`` (3 x nv)."""
+        return self._error_jacobian(configuration)[1]
+
+    def _error_jacobian(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
         import pinocchio as pin
 
         E, R = self._relative(configuration)
         Jw = configuration.palm_jacobian[3:]
-        return np.asarray(pin.Jlog3(E) @ R.T @ Jw)
+        return np.asarray(pin.log3(E)), np.asarray((pin.Jlog3(E) @ R.T) @ Jw)
+
+    def level(self, configuration: Configuration) -> Level:
+        """:meth:`Task.level`, the relative rotation computed once."""
+        e, J = self._error_jacobian(configuration)
+        return self._level(e, J)

@@ -72,12 +72,12 @@ class Task(ABC):
 
     def level(self, configuration: Configuration) -> Level:
         """The least-squares level ``A = diag(w) J``, ``b = -gain diag(w) e`` (module docstring)."""
-        w = self.weight[:, None]
-        return Level(
-            w * self.jacobian(configuration),
-            -self.gain * self.weight * self.error(configuration),
-            self.name,
-        )
+        return self._level(self.error(configuration), self.jacobian(configuration))
+
+    def _level(self, error: FloatArray, jacobian: FloatArray) -> Level:
+        """The level of an error and its Jacobian (for tasks that compute both at once)."""
+        w = self.weight
+        return Level(w[:, None] * jacobian, (-self.gain * w) * error, self.name)
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, gain={self.gain})"
