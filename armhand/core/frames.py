@@ -125,11 +125,19 @@ def orthonormal_frame(n: ArrayLike) -> FloatArray:
     """
     nu = np.asarray(n, dtype=float)
     nu = nu / np.linalg.norm(nu)
-    helper = np.eye(3)[int(np.argmin(np.abs(nu)))]
-    t1 = helper - np.dot(helper, nu) * nu
+    k = int(np.argmin(np.abs(nu)))
+    t1 = -nu[k] * nu  # e_k - (e_k . nu) nu
+    t1[k] += 1.0
     t1 /= np.linalg.norm(t1)
-    t2 = np.cross(nu, t1)
-    return np.column_stack([t1, t2, nu])
+    R = np.empty((3, 3))
+    R[:, 0] = t1
+    R[:, 1] = (  # nu x t1, written out (np.cross's general machinery costs ~10 us)
+        nu[1] * t1[2] - nu[2] * t1[1],
+        nu[2] * t1[0] - nu[0] * t1[2],
+        nu[0] * t1[1] - nu[1] * t1[0],
+    )
+    R[:, 2] = nu
+    return R
 
 
 # ------------------------------------------------------------------------------------------------

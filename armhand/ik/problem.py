@@ -24,6 +24,7 @@ from armhand.ik.targets import GraspTarget
 
 if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
+    from robots.configuration import Configuration
     from robots.environment import Environment
 
 __all__ = ["IKProblem", "IKMethod", "METHODS", "PREPARE", "register_method", "reach_bounds"]
@@ -139,16 +140,23 @@ class IKProblem:
         trace: tuple[PhaseTrace, ...] = (),
         message: str = "",
         require_limits: bool = True,
+        configuration: Configuration | None = None,
     ) -> IKResult:
         """The :class:`IKResult` at physical ``q``: errors and distances measured here.
 
         ``success`` is true when every finger is within tolerance and (``require_limits``)
         ``q`` lies within the joint limits and every checked pair is ``>= d_min`` apart;
         a ``"converged"`` status that fails this check becomes ``"local_minimum"``.
+        ``configuration``: a physical :class:`Configuration` of the robot that may be reused
+        for the measurement (it is moved to ``q``); default a new one.
         """
         from robots.configuration import Configuration
 
-        c = Configuration(self.robot, q)
+        if configuration is None:
+            c = Configuration(self.robot, q)
+        else:  # a physical configuration of the method's to reuse (moved to q)
+            c = configuration
+            c.update(q)
         pos, ang = self.targets.errors(c.positions, c.normals)
         ok = bool(np.all(pos <= self.tol_position) and np.all(ang <= self.tol_normal))
         min_d: dict[str, float] = {}

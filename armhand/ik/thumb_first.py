@@ -44,6 +44,7 @@ left.
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -69,6 +70,7 @@ from armhand.ik.tasks import (
 )
 
 if TYPE_CHECKING:
+    from robots.arm_hand import ArmHand
     from robots.configuration import Configuration
 
 __all__ = ["QPSettings", "solve_qp", "Attempt"]
@@ -349,8 +351,6 @@ class _Solve:
 
     @classmethod
     def build(cls, problem: IKProblem, steppers: tuple[_Stepper, _Stepper]) -> _Solve:
-        from robots.configuration import Configuration
-
         robot, t = problem.robot, problem.targets
         w_n = problem.tol_position / problem.tol_normal  # errors in units of their tolerances
         F = len(robot.fingers)
@@ -360,9 +360,32 @@ class _Solve:
             palm_rotation: FloatArray | None = estimate_palm_rotation(t.points, "targets.points")
         except InputError:  # collinear contacts: no palm plane to aim at
             palm_rotation = None
-        c = Configuration(robot, problem.q0)
-        cv = Configuration(robot, robot.to_virtual(problem.q0, 0.0), virtual=True)
+        c, cv = _configurations(robot)
         return cls(positions, normals, palm_rotation, c, cv, steppers)
+
+
+#: per thread: id(robot) -> (robot, physical, virtual configuration), at most 4 robots
+_CONFIGURATIONS = threading.local()
+
+
+def _configurations(robot: ArmHand) -> tuple[Configuration, Configuration]:
+    """A physical and a virtual :class:`Configuration` of ``robot`` for this thread's solves,
+    reused from one solve to the next (each attempt moves them to its own start; creating
+    Pinocchio's ``Data`` costs ~60 us each). A solve never keeps them: results copy ``q``."""
+    from robots.configuration import Configuration
+
+    cache: dict[int, tuple[ArmHand, Configuration, Configuration]] = (
+        _CONFIGURATIONS.__dict__.setdefault("pairs", {})
+    )
+    entry = cache.get(id(robot))
+    if entry is not None and entry[0] is robot:
+        return entry[1], entry[2]
+    if len(cache) >= 4:
+        cache.pop(next(iter(cache)))
+    q = robot.q_home
+    pair = (Configuration(robot, q), Configuration(robot, robot.to_virtual(q, 0.0), virtual=True))
+    cache[id(robot)] = (robot, *pair)
+    return pair
 
 
 def run_attempt(
@@ -483,5 +506,6 @@ def solve_qp(problem: IKProblem) -> IKResult:
     if best.status != "converged" and problem.out_of_time():
         status = "max_time"
     return problem.result(
-        "qp", best.q, best.virtual_angle, status, iterations, restarts, tuple(traces)
-    )
+        "qp", best.q, best.virtual_angle, status, iterations, restarts, tuple(traces),
+        configuration=shared.physical,
+    )  # fmt: skip

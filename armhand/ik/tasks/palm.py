@@ -58,13 +58,23 @@ def estimate_palm_rotation(points: ArrayLike, field: str = "points") -> FloatArr
     P = as_points(field, points, min_count=3)
     X = P[1] - P[-1]
     Y = P[0] - P[1:].mean(axis=0)
-    Z = np.cross(X, Y)
-    scale = max(float(np.linalg.norm(X) * np.linalg.norm(Y)), 1e-300)
-    if float(np.linalg.norm(Z)) < 1e-9 * scale or float(np.linalg.norm(X)) < 1e-12:
+    Z = _cross(X, Y)
+    nx, ny, nz = (float(np.sqrt(v @ v)) for v in (X, Y, Z))
+    if nz < 1e-9 * max(nx * ny, 1e-300) or nx < 1e-12:
         raise InputError(field, "the contact points are collinear: no palm plane (4.13)-(4.14)")
-    X = np.cross(Y, Z)
-    R = np.column_stack([v / np.linalg.norm(v) for v in (X, Y, Z)])
-    return np.asarray(R)
+    X = _cross(Y, Z)
+    R = np.empty((3, 3))
+    R[:, 0] = X / np.sqrt(X @ X)
+    R[:, 1] = Y / ny
+    R[:, 2] = Z / nz
+    return R
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``a x b`` of two 3-vectors (``np.cross``'s general machinery costs ~10 us here)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 class PalmOrientationTask(Task):

@@ -50,6 +50,16 @@ class Task(ABC):
     dimension: int = 0
 
     def __init__(self, weight: ArrayLike = 1.0, gain: float = 1.0, name: str = "") -> None:
+        if (
+            type(weight) is float
+            and type(gain) is float
+            and 0.0 <= weight < np.inf
+            and 0.0 <= gain <= 1.0
+        ):  # the common case, already valid: skip the array checks (same values)
+            self.weight = np.full(self.dimension, weight)
+            self.gain = gain
+            self.name = name or type(self).__name__
+            return
         w = as_array("weight", weight)
         if w.ndim > 1 or (w.ndim == 1 and w.shape[0] != self.dimension):
             raise InputError("weight", f"expected a scalar or {self.dimension} values")
