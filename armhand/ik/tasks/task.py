@@ -50,6 +50,9 @@ class Task(ABC):
     dimension: int = 0
 
     def __init__(self, weight: ArrayLike = 1.0, gain: float = 1.0, name: str = "") -> None:
+        self.weight: FloatArray
+        self.gain: float
+        self.name: str = name or type(self).__name__
         if (
             type(weight) is float
             and type(gain) is float
@@ -58,19 +61,17 @@ class Task(ABC):
         ):  # the common case, already valid: skip the array checks (same values)
             self.weight = np.full(self.dimension, weight)
             self.gain = gain
-            self.name = name or type(self).__name__
             return
         w = as_array("weight", weight)
         if w.ndim > 1 or (w.ndim == 1 and w.shape[0] != self.dimension):
             raise InputError("weight", f"expected a scalar or {self.dimension} values")
         if np.any(w < 0):
             raise InputError("weight", "must be >= 0")
-        self.weight: FloatArray = np.broadcast_to(w, (self.dimension,)).astype(float)
+        self.weight = np.broadcast_to(w, (self.dimension,)).astype(float)
         g = as_nonnegative("gain", gain)
         if g > 1.0:
             raise InputError("gain", f"must lie in [0, 1], got {g}")
         self.gain = g
-        self.name = name or type(self).__name__
 
     @abstractmethod
     def error(self, configuration: Configuration) -> FloatArray:
