@@ -263,3 +263,90 @@ def test_solve_box_is_bit_identical_across_calls():
     b = Hierarchy(8, damping=1e-4).solve_box([Level(lv.A.copy(), lv.b.copy()) for lv in levels],
                                              lo.copy(), hi.copy())  # fmt: skip
     np.testing.assert_array_equal(a.x, b.x)
+
+
+# ------------------------------------------------------------------ the kernel's factorisations
+# (armhand.ik._box_kernel replaces LAPACK's SVD by a pivoted Householder QR written out; each
+# primitive is checked against numpy's SVD / least squares, an independent implementation.)
+
+
+def _rank_deficient(rng, m, n, rank):
+    return rng.normal(size=(m, rank)) @ rng.normal(size=(rank, n))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 100_000), m=st.integers(1, 8), n=st.integers(1, 16))
+def test_pivoted_qr_null_space_equals_the_svd_null_space(seed, m, n):
+    from armhand.ik._box_kernel import null_basis
+
+    rng = np.random.default_rng(seed)
+    rank = int(rng.integers(0, min(m, n) + 1))
+    M = _rank_deficient(rng, m, n, rank) if rank else np.zeros((m, n))
+    N = null_basis(np.eye(n), M, 1e-9, 1.0)
+    s = np.linalg.svd(M, compute_uv=False)
+    expected = n - int(np.sum(s > 1e-9 * max(s.max(initial=0.0), 1.0)))
+    assert N.shape == (n, expected)
+    np.testing.assert_allclose(N.T @ N, np.eye(expected), atol=1e-12)
+    np.testing.assert_allclose(M @ N, 0.0, atol=1e-9 * max(1.0, np.abs(M).max()))
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=st.integers(0, 100_000), p=st.integers(1, 8), r=st.integers(1, 12),
+       mu=st.sampled_from([0.0, 1e-4, 1e-2]), deficient=st.booleans())  # fmt: skip
+def test_face_step_equals_numpy_damped_least_squares(seed, p, r, mu, deficient):
+    """w = argmin ||A N w - res||^2 + mu ||u + w||^2 (minimum norm when mu = 0)."""
+    from armhand.ik._box_kernel import face_step
+
+    rng = np.random.default_rng(seed)
+    n = r + int(rng.integers(0, 4))
+    N = np.linalg.qr(rng.normal(size=(n, n)))[0][:, :r].copy()
+    A = _rank_deficient(rng, p, n, max(1, min(p, r) - 1)) if deficient else rng.normal(size=(p, n))
+    res, u = rng.normal(size=p), rng.normal(size=r)
+    w = face_step(A, res, N, u, mu, 1e-9)
+    M = A @ N
+    if mu > 0:
+        ref = np.linalg.solve(M.T @ M + mu * np.eye(r), M.T @ res - mu * u)
+    else:
+        ref = np.linalg.lstsq(M, res, rcond=1e-9)[0]  # the minimum-norm solution
+    np.testing.assert_allclose(w, ref, atol=1e-8 * max(1.0, np.abs(ref).max()))
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 100_000), n=st.integers(2, 16))
+def test_one_more_held_variable_by_one_reflection_equals_a_fresh_basis(seed, n):
+    """_drop_row (one Householder reflection) spans the same subspace as the basis computed
+    from scratch for the enlarged working set."""
+    from armhand.ik._box_kernel import _drop_row, _restrict
+
+    rng = np.random.default_rng(seed)
+    Z = np.linalg.qr(rng.normal(size=(n, n)))[0][:, : int(rng.integers(1, n + 1))].copy()
+    W = rng.random(n) < 0.3
+    free = np.flatnonzero(~W)
+    if free.size == 0:
+        return
+    j = int(rng.choice(free))
+    N = _restrict(Z, W)
+    W2 = W.copy()
+    W2[j] = True
+    a, b = _drop_row(N, j), _restrict(Z, W2)
+    assert a.shape == b.shape
+    np.testing.assert_allclose(a @ a.T, b @ b.T, atol=1e-10)  # the same orthogonal projector
+    np.testing.assert_allclose(a[W2], 0.0, atol=1e-12)
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 100_000), n=st.sampled_from([14, 15, 23, 24]))
+def test_solve_box_at_the_ik_sizes_equals_a_tight_qp_reference(seed, n):
+    """Stacks shaped like the IK's (3-, 2-, 3-row task levels over nv = 14..24 variables, then a
+    weighted posture level with one row per variable) under a trust box that binds, against
+    Clarabel's held-equality solution."""
+    rng = np.random.default_rng(seed)
+    levels = _stack(rng, n, [3, 2, 3])
+    levels.append(Level(0.1 * np.eye(n), 0.1 * rng.normal(scale=0.1, size=n)))
+    r = rng.uniform(0.05, 0.3)
+    lower = np.maximum(-rng.uniform(0.0, 1.0, n), -r)
+    upper = np.minimum(rng.uniform(0.0, 1.0, n), r)
+    step = Hierarchy(n, damping=1e-4).solve_box(levels, lower, upper)
+    assert step.statuses == ("solved",) * len(levels)
+    assert np.all(step.x >= lower) and np.all(step.x <= upper)
+    np.testing.assert_allclose(step.x, _damped_reference(levels, n, lower, upper, 1e-4), atol=2e-6)

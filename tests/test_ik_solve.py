@@ -117,6 +117,26 @@ def test_seeded_results_are_bit_identical(kuka):
         assert a.virtual_angle == b.virtual_angle
 
 
+def test_results_do_not_depend_on_earlier_solves(kuka, allegro):
+    """The qp method reuses one configuration pair per robot and thread from solve to solve:
+    a solve after others (other targets, another robot) equals, to the last bit, the same
+    solve in a fresh thread (fresh configurations)."""
+    import threading
+
+    t = _fk_targets(kuka, 1, seed=21)[0]
+    for other in _fk_targets(kuka, 2, seed=22):
+        solve_ik(kuka, other, seed=1)
+    solve_ik(allegro, _fk_targets(allegro, 1, seed=23)[0], max_restarts=0)
+    after = solve_ik(kuka, t, seed=3)
+    out = {}
+    th = threading.Thread(target=lambda: out.setdefault("r", solve_ik(kuka, t, seed=3)))
+    th.start()
+    th.join()
+    fresh = out["r"]
+    assert after.iterations == fresh.iterations and after.restarts == fresh.restarts
+    np.testing.assert_array_equal(after.q, fresh.q)
+
+
 def test_panda_allegro_four_fingers(allegro):
     targets = _fk_targets(allegro, 8, seed=1)
     results = [solve_ik(allegro, t, time_budget_s=2.0) for t in targets]

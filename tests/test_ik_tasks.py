@@ -129,6 +129,24 @@ def test_normal_errors_against_closed_forms(a, b):
         np.testing.assert_allclose(B @ sphere_log(na, nb), np.cross(nb, e), atol=1e-9)
 
 
+@settings(max_examples=30)
+@given(seed=st.integers(0, 10_000), k=st.integers(1, 5))
+def test_row_wise_normal_angles_against_arccos(seed, k):
+    """normal_angles (compiled, (4.17) row by row) against arccos of the unit vectors' dot
+    product, away from 0 and pi where arccos is accurate."""
+    from armhand.ik.tasks import normal_angles
+
+    rng = np.random.default_rng(seed)
+    A, B = rng.normal(size=(k, 3)), rng.normal(size=(k, 3)) * rng.uniform(0.1, 10, (k, 1))
+    ua = A / np.linalg.norm(A, axis=1, keepdims=True)
+    ub = B / np.linalg.norm(B, axis=1, keepdims=True)
+    ref = np.arccos(np.clip(np.sum(ua * ub, axis=1), -1, 1))
+    got = normal_angles(A, B)
+    far = (ref > 1e-3) & (ref < np.pi - 1e-3)
+    np.testing.assert_allclose(got[far], ref[far], atol=1e-9)
+    assert [normal_angle(a, b) for a, b in zip(A, B)] == list(got)
+
+
 @settings(max_examples=4)
 @given(u=qs, v=qs, virtual=st.booleans())
 def test_palm_orientation_jacobian(robot, u, v, virtual):

@@ -204,3 +204,26 @@ def test_arrays_are_read_only_snapshots_of_their_pass():
     np.testing.assert_array_equal(P, before)
     assert not np.array_equal(c.positions, before)
     np.testing.assert_allclose(c.positions, robot.forward_kinematics(robot.q_home + 0.1).positions)
+
+
+def test_a_reused_configuration_equals_a_fresh_pass(robot):
+    """Jacobians are computed on first access to a pass (lazily): a configuration moved through
+    passes whose Jacobians were never asked for, or were, gives at its last q exactly the
+    values of a fresh configuration there, and ArmHand's per-frame accessors."""
+    rng = np.random.default_rng(11)
+    qs = [robot.random_configuration(rng) for _ in range(4)]
+    c = Configuration(robot, qs[0])
+    assert c.position_jacobians.shape[0] == len(robot.fingers)  # this pass: Jacobians
+    c.update(qs[1])  # this one's never
+    c.update(qs[2])
+    assert c.palm_pose.shape == (4, 4)
+    c.update(qs[3])
+    fresh = Configuration(robot, qs[3])
+    for name in ("positions", "normals", "position_jacobians", "normal_jacobians",
+                 "angular_jacobians", "palm_pose", "palm_jacobian"):  # fmt: skip
+        np.testing.assert_array_equal(getattr(c, name), getattr(fresh, name), err_msg=name)
+    np.testing.assert_allclose(c.position_jacobians, robot.fingertip_jacobians(qs[3]), atol=1e-12)
+    for f in robot.fingers:
+        np.testing.assert_allclose(
+            c.frame_jacobian(f.tip_frame), robot.frame_jacobian(qs[3], f.tip_frame), atol=1e-12
+        )

@@ -418,7 +418,8 @@ def box_stack(A, b, starts, lb, ub, mu, rtol, cap):  # type: ignore[no-untyped-d
                 status[k] = 1
                 break
         xs[k] = x
-        Z = null_basis(Z, _matmul(Ak, Z), rtol, 1.0)
+        if k + 1 < K:  # (the last level's null space is never used)
+            Z = null_basis(Z, _matmul(Ak, Z), rtol, 1.0)
     return x, status, changes, xs
 
 
