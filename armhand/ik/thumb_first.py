@@ -49,6 +49,7 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from numba import njit
 from numpy.typing import NDArray
 
 from armhand.core.errors import InputError
@@ -129,20 +130,37 @@ class Attempt:
     trace: list[PhaseTrace]
 
 
-def _errors(problem: IKProblem, c: Configuration, fingers: slice) -> tuple[FloatArray, FloatArray]:
-    """Normalised position and normal errors ``e_p,i / tol_p``, ``e_n,i / tol_n`` of ``fingers``
-    (the angle by (4.17), :func:`armhand.ik.tasks.normal_angles`)."""
+def _errors(problem: IKProblem, c: Configuration, fingers: slice) -> tuple[float, float]:
+    """The phase's score ``max_i max(e_p,i / tol_p, e_n,i / tol_n)`` over ``fingers`` (<= 1:
+    within tolerance) and merit ``sum_i (e_p,i / tol_p)^2 + (e_n,i / tol_n)^2`` (the angle by
+    (4.17), :func:`armhand.ik.tasks.normal_angles`)."""
     t = problem.targets
-    d = c.positions[fingers] - t.points[fingers]
-    pos = np.sqrt((d * d).sum(axis=1))
-    ang = normal_angles(c.normals[fingers], t.normals[fingers])
-    return pos / problem.tol_position, ang / problem.tol_normal
+    score, merit = _score_merit(
+        c.positions[fingers], c.normals[fingers], t.points[fingers], t.normals[fingers],
+        problem.tol_position, problem.tol_normal,
+    )  # fmt: skip
+    return float(score), float(merit)
+
+
+@njit(cache=True)
+def _score_merit(P, N, Pt, Nt, tol_p, tol_n):  # type: ignore[no-untyped-def]
+    ang = normal_angles(N, Nt)
+    score = 0.0
+    merit = 0.0
+    for i in range(P.shape[0]):
+        d = 0.0
+        for j in range(3):
+            d += (P[i, j] - Pt[i, j]) ** 2
+        ep = np.sqrt(d) / tol_p
+        en = ang[i] / tol_n
+        score = max(score, ep, en)
+        merit += ep * ep + en * en
+    return score, merit
 
 
 def _score(problem: IKProblem, c: Configuration, fingers: slice) -> float:
-    """``max_i max(e_p,i / tol_p, e_n,i / tol_n)`` over ``fingers`` (<= 1: within tolerance)."""
-    ep, en = _errors(problem, c, fingers)
-    return float(max(ep.max(), en.max()))
+    """The score of :func:`_errors`."""
+    return _errors(problem, c, fingers)[0]
 
 
 #: the thumb alone, every finger (the fingers a phase's errors cover)
@@ -213,9 +231,10 @@ class _Stepper:
             k += len(group)
         return starts
 
-    def move(self, c: Configuration, x: FloatArray) -> None:
-        """``c <- q + x``, landing exactly inside the limits (QPs meet bounds to ~1e-7)."""
-        q = c.q
+    def move(self, c: Configuration, x: FloatArray, q: FloatArray | None = None) -> None:
+        """``c <- q + x`` (``q`` default ``c.q``), landing exactly inside the limits (QPs meet
+        bounds to ~1e-7)."""
+        q = c.q if q is None else q
         c.update(np.clip(q + x, np.minimum(q, self.q_lo), np.maximum(q, self.q_hi)))
 
     def distances_ok(self, c: Configuration) -> bool:
@@ -258,10 +277,8 @@ def _run_phase(
     status = "max_iterations"
     radius = s.max_step
     k = 0
-    ep, en = _errors(problem, c, fingers)
+    score, merit = _errors(problem, c, fingers)
     while True:
-        score = float(max(np.max(ep), np.max(en)))
-        merit = float(ep @ ep + en @ en)
         if score <= target and stepper.distances_ok(c):
             status = "converged"
             break
@@ -285,12 +302,11 @@ def _run_phase(
         if scalable:
             t = 1.0
             for trial in range(s.line_search_steps + 1):
-                stepper.move(c, t * x)
-                ep, en = _errors(problem, c, fingers)
-                if float(ep @ ep + en @ en) < merit or trial == s.line_search_steps:
+                stepper.move(c, t * x, q)
+                score_t, merit_t = _errors(problem, c, fingers)
+                if merit_t < merit or trial == s.line_search_steps:
                     break
                 t *= 0.5
-                c.update(q)
             radius = (
                 min(2.0 * radius, s.max_step_limit)
                 if t == 1.0 and biggest >= 0.99 * radius
@@ -300,7 +316,8 @@ def _run_phase(
             )
         else:
             stepper.move(c, x)
-            ep, en = _errors(problem, c, fingers)
+            score_t, merit_t = _errors(problem, c, fingers)
+        score, merit = score_t, merit_t
         k += 1
         if hold is not None:  # project back onto the held contact (Newton on level 1 alone)
             held = False
@@ -314,7 +331,7 @@ def _run_phase(
                 held = True
                 k += 1
             if held:
-                ep, en = _errors(problem, c, fingers)
+                score, merit = _errors(problem, c, fingers)
         if problem.trace:
             trace_q.append(c.physical_q)
             trace_v.append(c.virtual_angle)
@@ -458,6 +475,9 @@ def _prepare() -> None:
     warm()
     normal.warm_up()
     configuration.warm_up()
+    ro = np.zeros((1, 3))
+    ro.setflags(write=False)  # a configuration's arrays; the targets' are writable
+    _score_merit(ro, ro, np.zeros((1, 3)), np.ones((1, 3)), 1.0, 1.0)
 
 
 @register_method("qp", prepare=_prepare)
