@@ -2,9 +2,11 @@
 
 A :class:`Configuration` holds a robot, a joint vector ``q`` of either its physical model or its
 virtual model (the model with the revolute joint at the thumb tip, Section 4.5), and its own
-Pinocchio ``Data``. :meth:`Configuration.update` runs ``computeJointJacobians`` (which includes the
-forward kinematics) and ``updateFramePlacements`` once; every quantity below is then read from that
-data without recomputing the kinematics (the shape of pink's ``Configuration``).
+Pinocchio ``Data``. :meth:`Configuration.update` runs the forward kinematics and
+``updateFramePlacements`` once, and ``computeJointJacobians`` once on the first request for any
+Jacobian of that pass; every quantity below is then read from that data without recomputing the
+kinematics (the shape of pink's ``Configuration``). What the configurations of one model share
+(frame ids, column maps) is read from the model once per robot.
 
 All quantities are in the robot base (world) frame, metres, and every Jacobian is taken in
 Pinocchio's ``LOCAL_WORLD_ALIGNED`` convention (linear rows = velocity of the frame origin, angular

@@ -25,8 +25,10 @@ lexicographic solution), which makes every QP strictly convex. A level whose unc
 minimiser ``-H^{-1} g`` satisfies every limit takes it directly (0 QP iterations).
 
 **Box only.** :meth:`Hierarchy.solve_box` solves the same stack under the box alone by a primal
-active set per level (compiled, :mod:`armhand.ik._box_kernel`; no QP solver, so bit-identical
-results for identical inputs, which ProxSuite's dense solver does not give, measured);
+active set per level (compiled, :mod:`armhand.ik._box_kernel`: pivoted Householder QR written
+out, no QP solver, no BLAS/LAPACK call, so bit-identical results for identical inputs, which
+ProxSuite's dense solver does not give, measured; :meth:`Hierarchy.box_stack_arrays` is its
+unvalidated entry for the IK's inner loop);
 :meth:`Hierarchy.solve` runs it first and calls ProxSuite only when a row ``l <= C x <= u``
 would be broken.
 
