@@ -203,9 +203,9 @@ class _Stepper:
         row binds); that step is taken whole (a row's bound need not hold at ``0`` once
         inside ``margin``, so a shortened step could break it).
         """
-        parts = [t.level(c) for group in tasks for t in group]
-        A = np.concatenate([p.A for p in parts])
-        b = np.concatenate([p.b for p in parts])
+        parts = [t.rows(c) for group in tasks for t in group]
+        A = np.concatenate([p[0] for p in parts])
+        b = np.concatenate([p[1] for p in parts])
         starts = self._starts(tasks, parts)
         q = c.q
         lower = np.maximum(np.minimum(self.q_lo - q, 0.0), -radius)
@@ -222,12 +222,14 @@ class _Stepper:
         return step.x, False
 
     @staticmethod
-    def _starts(tasks: list[list[Task]], parts: list[Level]) -> NDArray[np.int64]:
+    def _starts(
+        tasks: list[list[Task]], parts: list[tuple[FloatArray, FloatArray]]
+    ) -> NDArray[np.int64]:
         """First row of each group (and the total) in the stacked ``A``."""
         starts = np.zeros(len(tasks) + 1, dtype=np.int64)
         k = 0
         for g, group in enumerate(tasks):
-            starts[g + 1] = starts[g] + sum(p.A.shape[0] for p in parts[k : k + len(group)])
+            starts[g + 1] = starts[g] + sum(p[0].shape[0] for p in parts[k : k + len(group)])
             k += len(group)
         return starts
 

@@ -28,7 +28,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.errors import InputError
 from armhand.core.validation import as_transform
-from armhand.ik.hierarchy import Level
 from armhand.ik.tasks.task import Task
 
 if TYPE_CHECKING:
@@ -96,7 +95,7 @@ class ClosedChainContactTask(Task):
         Jb = np.vstack([Rt @ J[:3], Rt @ J[3:]])
         return np.asarray(pin.log6(E).vector), np.asarray(pin.Jlog6(E) @ Jb)
 
-    def level(self, configuration: Configuration) -> Level:
-        """:meth:`Task.level`, the relative pose computed once."""
+    def rows(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
+        """:meth:`Task.rows`, the relative pose computed once."""
         e, J = self._error_jacobian(configuration)
-        return self._level(e, J)
+        return self._rows(e, J)

@@ -38,7 +38,6 @@ from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.errors import InputError
 from armhand.core.validation import as_points, as_rotation
-from armhand.ik.hierarchy import Level
 from armhand.ik.tasks.task import Task
 
 if TYPE_CHECKING:
@@ -144,7 +143,7 @@ class PalmOrientationTask(Task):
         Jw = configuration.palm_jacobian[3:]
         return np.asarray(pin.log3(E)), np.asarray((pin.Jlog3(E) @ R.T) @ Jw)
 
-    def level(self, configuration: Configuration) -> Level:
-        """:meth:`Task.level`, the relative rotation computed once."""
+    def rows(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
+        """:meth:`Task.rows`, the relative rotation computed once."""
         e, J = self._error_jacobian(configuration)
-        return self._level(e, J)
+        return self._rows(e, J)

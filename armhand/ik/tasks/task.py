@@ -83,12 +83,17 @@ class Task(ABC):
 
     def level(self, configuration: Configuration) -> Level:
         """The least-squares level ``A = diag(w) J``, ``b = -gain diag(w) e`` (module docstring)."""
-        return self._level(self.error(configuration), self.jacobian(configuration))
+        A, b = self.rows(configuration)
+        return Level(A, b, self.name)
 
-    def _level(self, error: FloatArray, jacobian: FloatArray) -> Level:
-        """The level of an error and its Jacobian (for tasks that compute both at once)."""
+    def rows(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
+        """:meth:`level`'s ``(A, b)`` without the :class:`Level` (the IK's inner loop)."""
+        return self._rows(self.error(configuration), self.jacobian(configuration))
+
+    def _rows(self, error: FloatArray, jacobian: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``(A, b)`` of an error and its Jacobian (for tasks that compute both at once)."""
         w = self.weight
-        return Level(w[:, None] * jacobian, (-self.gain * w) * error, self.name)
+        return w[:, None] * jacobian, (-self.gain * w) * error
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, gain={self.gain})"
