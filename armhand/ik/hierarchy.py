@@ -25,8 +25,10 @@ lexicographic solution), which makes every QP strictly convex. A level whose unc
 minimiser ``-H^{-1} g`` satisfies every limit takes it directly (0 QP iterations).
 
 **Box only.** :meth:`Hierarchy.solve_box` solves the same stack under the box alone by a primal
-active set per level (compiled, :mod:`armhand.ik._box_kernel`; no QP solver, so bit-identical
-results for identical inputs, which ProxSuite's dense solver does not give, measured);
+active set per level (compiled, :mod:`armhand.ik._box_kernel`: pivoted Householder QR written
+out, no QP solver, no BLAS/LAPACK call, so bit-identical results for identical inputs, which
+ProxSuite's dense solver does not give, measured; :meth:`Hierarchy.box_stack_arrays` is its
+unvalidated entry for the IK's inner loop);
 :meth:`Hierarchy.solve` runs it first and calls ProxSuite only when a row ``l <= C x <= u``
 would be broken.
 
@@ -355,6 +357,25 @@ class Hierarchy:
         )  # fmt: skip
         names = tuple("solved" if v == 0 else "max_iterations" for v in st)
         return x, names, tuple(int(v) for v in ch), list(xs)
+
+    def box_stack_arrays(
+        self,
+        A: FloatArray,
+        b: FloatArray,
+        starts: NDArray[np.int64],
+        lower: FloatArray,
+        upper: FloatArray,
+    ) -> FloatArray:
+        """:meth:`solve_box`'s ``x`` on trusted arrays (the IK's inner loop: no validation, no
+        step record): level ``k`` is rows ``starts[k]:starts[k+1]`` of ``A`` and ``b``; the
+        cap on working-set changes is ``2 n + 4`` per level."""
+        from armhand.ik._box_kernel import box_stack
+
+        x = box_stack(
+            A, b, starts, lower, upper, float(self.damping), float(self.rank_tolerance),
+            2 * self.n + 4,
+        )[0]  # fmt: skip
+        return np.asarray(x)
 
     def solve_free(self, levels: Sequence[Level]) -> HierarchyStep:
         """The lexicographic solution without limits, in closed form (no QP).

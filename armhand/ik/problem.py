@@ -10,6 +10,7 @@ register themselves the same way.
 from __future__ import annotations
 
 import time
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cached_property
@@ -23,6 +24,7 @@ from armhand.ik.targets import GraspTarget
 
 if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
+    from robots.configuration import Configuration
     from robots.environment import Environment
 
 __all__ = ["IKProblem", "IKMethod", "METHODS", "PREPARE", "register_method", "reach_bounds"]
@@ -138,16 +140,23 @@ class IKProblem:
         trace: tuple[PhaseTrace, ...] = (),
         message: str = "",
         require_limits: bool = True,
+        configuration: Configuration | None = None,
     ) -> IKResult:
         """The :class:`IKResult` at physical ``q``: errors and distances measured here.
 
         ``success`` is true when every finger is within tolerance and (``require_limits``)
         ``q`` lies within the joint limits and every checked pair is ``>= d_min`` apart;
         a ``"converged"`` status that fails this check becomes ``"local_minimum"``.
+        ``configuration``: a physical :class:`Configuration` of the robot that may be reused
+        for the measurement (it is moved to ``q``); default a new one.
         """
         from robots.configuration import Configuration
 
-        c = Configuration(self.robot, q)
+        if configuration is None:
+            c = Configuration(self.robot, q)
+        else:  # a physical configuration of the method's to reuse (moved to q)
+            c = configuration
+            c.update(q)
         pos, ang = self.targets.errors(c.positions, c.normals)
         ok = bool(np.all(pos <= self.tol_position) and np.all(ang <= self.tol_normal))
         min_d: dict[str, float] = {}
@@ -178,7 +187,24 @@ class IKProblem:
         )
 
 
+#: id(robot) -> (a weak reference to the robot, its reach bounds)
+_REACH: dict[int, tuple[weakref.ref[Any], tuple[FloatArray, FloatArray]]] = {}
+
+
 def reach_bounds(robot: ArmHand) -> tuple[FloatArray, FloatArray]:
+    """:func:`_reach_bounds`, computed once per robot (an immutable description; read-only
+    arrays)."""
+    entry = _REACH.get(id(robot))
+    if entry is not None and entry[0]() is robot:
+        return entry[1]
+    roots, bounds = _reach_bounds(robot)
+    roots.setflags(write=False)
+    bounds.setflags(write=False)
+    _REACH[id(robot)] = (weakref.ref(robot), (roots, bounds))
+    return roots, bounds
+
+
+def _reach_bounds(robot: ArmHand) -> tuple[FloatArray, FloatArray]:
     """Per finger: the fixed origin of its chain's first joint and an upper bound on the
     distance from it to the contact point over **all** configurations.
 

@@ -84,10 +84,18 @@ class ClosedChainContactTask(Task):
 
     def jacobian(self, configuration: Configuration) -> FloatArray:
         """``Jlog6(T_d^-1 T_c) J_c^body`` (6 x nv)."""
+        return self._error_jacobian(configuration)[1]
+
+    def _error_jacobian(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
         import pinocchio as pin
 
         E, T = self._relative(configuration)
         J = configuration.frame_jacobian(configuration.robot.contact_frame)
         Rt = T[:3, :3].T
         Jb = np.vstack([Rt @ J[:3], Rt @ J[3:]])
-        return np.asarray(pin.Jlog6(E) @ Jb)
+        return np.asarray(pin.log6(E).vector), np.asarray(pin.Jlog6(E) @ Jb)
+
+    def rows(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
+        """:meth:`Task.rows`, the relative pose computed once."""
+        e, J = self._error_jacobian(configuration)
+        return self._rows(e, J)

@@ -57,13 +57,23 @@ def estimate_palm_rotation(points: ArrayLike, field: str = "points") -> FloatArr
     P = as_points(field, points, min_count=3)
     X = P[1] - P[-1]
     Y = P[0] - P[1:].mean(axis=0)
-    Z = np.cross(X, Y)
-    scale = max(float(np.linalg.norm(X) * np.linalg.norm(Y)), 1e-300)
-    if float(np.linalg.norm(Z)) < 1e-9 * scale or float(np.linalg.norm(X)) < 1e-12:
+    Z = _cross(X, Y)
+    nx, ny, nz = (float(np.sqrt(v @ v)) for v in (X, Y, Z))
+    if nz < 1e-9 * max(nx * ny, 1e-300) or nx < 1e-12:
         raise InputError(field, "the contact points are collinear: no palm plane (4.13)-(4.14)")
-    X = np.cross(Y, Z)
-    R = np.column_stack([v / np.linalg.norm(v) for v in (X, Y, Z)])
-    return np.asarray(R)
+    X = _cross(Y, Z)
+    R = np.empty((3, 3))
+    R[:, 0] = X / np.sqrt(X @ X)
+    R[:, 1] = Y / ny
+    R[:, 2] = Z / nz
+    return R
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``a x b`` of two 3-vectors (``np.cross``'s general machinery costs ~10 us here)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
 
 
 class PalmOrientationTask(Task):
@@ -94,9 +104,22 @@ class PalmOrientationTask(Task):
         """The target estimated from the desired contact ``points`` (4.13)-(4.14), mapped onto
         the model's palm frame through ``reference`` (module docstring)."""
         R_targets = estimate_palm_rotation(points, "targets.points")
+        return cls.from_estimate(R_targets, reference, weight, gain, name)
+
+    @classmethod
+    def from_estimate(
+        cls,
+        rotation: ArrayLike,
+        reference: Configuration,
+        weight: ArrayLike = 1.0,
+        gain: float = 1.0,
+        name: str = "palm",
+    ) -> PalmOrientationTask:
+        """:meth:`from_contacts` with the targets' estimate ``R_est(targets)`` already made
+        (``rotation``, by :func:`estimate_palm_rotation`): the same target rotation."""
         R_ref = estimate_palm_rotation(reference.positions, "reference fingertips")
         R_palm = reference.palm_pose[:3, :3]
-        return cls(R_targets @ R_ref.T @ R_palm, weight, gain, name)
+        return cls(np.asarray(rotation) @ R_ref.T @ R_palm, weight, gain, name)
 
     def _relative(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
         R = configuration.palm_pose[:3, :3]
@@ -111,8 +134,16 @@ class PalmOrientationTask(Task):
 
     def jacobian(self, configuration: Configuration) -> FloatArray:
         """``Jlog3(R_d^T R) R^T J_w,palm`` (3 x nv)."""
+        return self._error_jacobian(configuration)[1]
+
+    def _error_jacobian(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
         import pinocchio as pin
 
         E, R = self._relative(configuration)
         Jw = configuration.palm_jacobian[3:]
-        return np.asarray(pin.Jlog3(E) @ R.T @ Jw)
+        return np.asarray(pin.log3(E)), np.asarray((pin.Jlog3(E) @ R.T) @ Jw)
+
+    def rows(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
+        """:meth:`Task.rows`, the relative rotation computed once."""
+        e, J = self._error_jacobian(configuration)
+        return self._rows(e, J)

@@ -50,17 +50,28 @@ class Task(ABC):
     dimension: int = 0
 
     def __init__(self, weight: ArrayLike = 1.0, gain: float = 1.0, name: str = "") -> None:
+        self.weight: FloatArray
+        self.gain: float
+        self.name: str = name or type(self).__name__
+        if (
+            type(weight) is float
+            and type(gain) is float
+            and 0.0 <= weight < np.inf
+            and 0.0 <= gain <= 1.0
+        ):  # the common case, already valid: skip the array checks (same values)
+            self.weight = np.full(self.dimension, weight)
+            self.gain = gain
+            return
         w = as_array("weight", weight)
         if w.ndim > 1 or (w.ndim == 1 and w.shape[0] != self.dimension):
             raise InputError("weight", f"expected a scalar or {self.dimension} values")
         if np.any(w < 0):
             raise InputError("weight", "must be >= 0")
-        self.weight: FloatArray = np.broadcast_to(w, (self.dimension,)).astype(float)
+        self.weight = np.broadcast_to(w, (self.dimension,)).astype(float)
         g = as_nonnegative("gain", gain)
         if g > 1.0:
             raise InputError("gain", f"must lie in [0, 1], got {g}")
         self.gain = g
-        self.name = name or type(self).__name__
 
     @abstractmethod
     def error(self, configuration: Configuration) -> FloatArray:
@@ -72,12 +83,17 @@ class Task(ABC):
 
     def level(self, configuration: Configuration) -> Level:
         """The least-squares level ``A = diag(w) J``, ``b = -gain diag(w) e`` (module docstring)."""
-        w = self.weight[:, None]
-        return Level(
-            w * self.jacobian(configuration),
-            -self.gain * self.weight * self.error(configuration),
-            self.name,
-        )
+        A, b = self.rows(configuration)
+        return Level(A, b, self.name)
+
+    def rows(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
+        """:meth:`level`'s ``(A, b)`` without the :class:`Level` (the IK's inner loop)."""
+        return self._rows(self.error(configuration), self.jacobian(configuration))
+
+    def _rows(self, error: FloatArray, jacobian: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """``(A, b)`` of an error and its Jacobian (for tasks that compute both at once)."""
+        w = self.weight
+        return w[:, None] * jacobian, (-self.gain * w) * error
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, gain={self.gain})"
