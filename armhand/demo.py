@@ -2,12 +2,15 @@
 
 1. ``robots``: both arm-hand systems; FK, Jacobians against finite differences, self-collision.
 2. ``calib``: point-set registration and AX=XB on the packaged synthetic examples.
-3. ``quality``: exact Q (certified bracket), Qhull-8 and the thesis' method on packaged grasps.
-4. A meshcat scene of the KUKA-Barrett at home, written as a self-contained HTML page.
+3. ``quality``: exact Q (certified bracket), Qhull-m (m by the cost estimate) and the thesis'
+   method on packaged grasps.
+4. ``ik``: the packaged KUKA-Barrett targets solved by the default ``qp`` method, the table as
+   a constraint.
+5. A meshcat scene of the KUKA-Barrett at home, written as a self-contained HTML page.
 
 Each step is a package's ``demo_step() -> dict`` (listed in :data:`DEMO_STEPS`). The result has
 one shape whatever the options: ``{"robots": {...}, "calib": {...}, "quality": {...},
-"scene_html": path or None}``, each step's summary with its ``time_s``.
+"ik": {...}, "scene_html": path or None}``, each step's summary with its ``time_s``.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from typing import Any
 __all__ = ["register", "run_demo", "DEMO_STEPS"]
 
 #: Modules providing ``demo_step() -> dict`` (a summary printed by the demo), in order.
-DEMO_STEPS: tuple[str, ...] = ("robots.demo", "calib.demo", "quality.demo")
+DEMO_STEPS: tuple[str, ...] = ("robots.demo", "calib.demo", "quality.demo", "armhand.ik.demo")
 
 
 def run_demo(html: str | None) -> dict[str, Any]:
@@ -33,7 +36,7 @@ def run_demo(html: str | None) -> dict[str, Any]:
         t0 = time.perf_counter()
         summary = importlib.import_module(mod).demo_step()
         summary["time_s"] = round(time.perf_counter() - t0, 3)
-        out[mod.split(".")[0]] = summary
+        out[mod.split(".")[-2]] = summary  # the package: robots, calib, quality, ik
     out["scene_html"] = None
     if html:
         from armhand.viewer import build_scene
@@ -69,9 +72,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "both arm-hand systems (FK, Jacobians against finite differences, self-collision at "
         "home), hand-eye calibration on the packaged synthetic data (closed form, HI-SO(3)R3, "
         "AX=XB), grasp quality of the packaged box_grasp (exact Q, Qhull-m, the thesis' "
-        "method), and a meshcat scene of the KUKA-Barrett written as a self-contained HTML page.",
+        "method), arm-hand IK of the packaged kuka_barrett_targets above the table (qp), and a "
+        "meshcat scene of the KUKA-Barrett written as a self-contained HTML page.",
         epilog='--json prints {"robots": {"kuka_barrett": {...}, "panda_allegro": {...}, '
-        '"time_s"}, "calib": {..., "time_s"}, "quality": {..., "time_s"}, "scene_html"}; '
+        '"time_s"}, "calib": {..., "time_s"}, "quality": {..., "time_s"}, "ik": {..., '
+        '"time_s"}, "scene_html"}; '
         "scene_html is the page's absolute path, or null with --html ''.",
     )
     p.add_argument(

@@ -12,7 +12,12 @@ def test_demo_runs_and_is_consistent(capsys, tmp_path):
     assert main(["demo", "--json", "--html", str(html)]) == 0
     out = json.loads(capsys.readouterr().out)
     assert html.stat().st_size > 100_000 and out["scene_html"] == str(html.resolve())
-    assert set(out) == {"robots", "calib", "quality", "scene_html"}
+    assert set(out) == {"robots", "calib", "quality", "ik", "scene_html"}
+    ik = out["ik"]
+    assert ik["targets"] == len(ik["results"]) == 3 and ik["solved"] == 3
+    for row in ik["results"]:  # solved within the thesis' tolerances (5 mm, 3 degrees)
+        assert row["status"] == "converged"
+        assert row["max_position_error_m"] <= 0.005 and row["max_normal_error_rad"] <= 0.0524
     for name in ("kuka_barrett", "panda_allegro"):
         r = out["robots"][name]
         assert r["home_self_collisions"] == 0 and r["jacobian_vs_finite_difference"] < 1e-7
