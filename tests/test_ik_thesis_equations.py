@@ -11,7 +11,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 import scipy.linalg
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import robots
@@ -198,3 +198,58 @@ def test_palm_motion_of_a_pure_translation(kuka):
     e_o, e_p = palm_motion(_problem(kuka, t), c)
     np.testing.assert_allclose(e_o, 0, atol=1e-7)
     np.testing.assert_allclose(e_p, 1000 * c.palm_pose[:3, :3].T @ d, atol=1e-6)
+
+
+def _dh_origin(alpha: float, a: float, theta: float, d: float) -> np.ndarray:
+    """The origin of the standard DH transform (erratum 3): ``(a cos theta, a sin theta, d)``."""
+    return np.array([a * np.cos(theta), a * np.sin(theta), d])
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_finger_base_points_are_the_knuckles_of_tables_b2_b4(kuka, seed):
+    """Fig. 4.5(a)'s base points are each finger's first joint after the palm: by the first
+    rows of Tables B.2-B.4, (0, 50, 0), (25, 0, 0) and (-25, 0, 0) mm in the palm frame at any
+    configuration (finger 3's knuckle is its own, not the shared spread joint's)."""
+    from armhand.ik.thesis import finger_base_points
+
+    rng = np.random.default_rng(seed)
+    q = kuka.random_configuration(rng)
+    c = Configuration(kuka, q)
+    T = c.palm_pose
+    local = (finger_base_points(c) - T[:3, 3]) @ T[:3, :3]
+    ref = np.array([
+        _dh_origin(np.pi / 2, 0.050, np.pi / 2, 0.0),  # Table B.2 row 1
+        _dh_origin(0.0, 0.025, 0.0, 0.0),  # Table B.3 row 1
+        _dh_origin(np.pi, -0.025, 0.0, 0.0),  # Table B.4 row 1
+    ])  # fmt: skip
+    np.testing.assert_allclose(local, ref, atol=1e-12)
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    st.integers(0, 2**31 - 1),
+    st.floats(0.0, np.pi),
+    st.floats(0.3, 2.0),
+    st.floats(0.0, 0.84),
+)
+def test_palm_estimate_is_the_true_palm_for_equal_flexions(seed, spread, proximal, distal):
+    """(4.13)-(4.14) from the desired contacts, mapped to the model's palm frame through the
+    base points (palm_task's thesis reading), is the palm's true orientation (forward
+    kinematics) whenever the three fingers are flexed alike: the mirror symmetry about the
+    palm's y-z plane keeps the contact triangle parallel to the base triangle, as long as the
+    tips have not curled past the palm's centre: with the links of Tables B.2-B.4 (50, 70,
+    58 mm), the thumb tip's palm y is 50 + L and finger 2's is -(50 + L) cos(ab), L = 70 cos
+    th + 58 cos(th + d), so Y of (4.13) keeps its direction iff L > -50 mm. (Before the
+    base-point fix, palm_task found the base points collinear and returned no palm task.)"""
+    from armhand.ik.thesis import palm_task
+
+    assume(70 * np.cos(proximal) + 58 * np.cos(proximal + distal) > -50 + 1.0)
+
+    kuka = robots.load("kuka_barrett")
+    q = kuka.random_configuration(np.random.default_rng(seed))
+    q[7:] = [proximal, distal, spread, proximal, distal, proximal, distal]
+    target = GraspTarget.from_configuration(kuka, q)
+    task = palm_task(_problem(kuka, target), Configuration(kuka, kuka.q_home))
+    assert task is not None
+    R_true = kuka.forward_kinematics(q).palm[:3, :3]
+    assert np.linalg.norm(scipy.linalg.logm(task.target.T @ R_true)) < 1e-6

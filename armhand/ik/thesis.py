@@ -43,6 +43,7 @@ from numpy.typing import NDArray
 from armhand.core.errors import InputError
 from armhand.ik.problem import IKProblem
 from armhand.ik.result import IKResult, PhaseTrace
+from armhand.ik.targets import GraspTarget
 from armhand.ik.tasks import PalmOrientationTask, estimate_palm_rotation, thesis_normal_error
 
 #: The thesis' solvers' own wall-time cap (s): 10,000 iterations at about 1 ms each (IK-TFCC,
@@ -50,6 +51,7 @@ from armhand.ik.tasks import PalmOrientationTask, estimate_palm_rotation, thesis
 THESIS_TIME_BUDGET_S = 30.0
 
 if TYPE_CHECKING:
+    from robots.arm_hand import ArmHand
     from robots.configuration import Configuration
 
 __all__ = [
@@ -66,6 +68,9 @@ __all__ = [
     "parse_settings",
     "Tracer",
     "finish",
+    "thesis_hand_configurations",
+    "thesis_protocol_configurations",
+    "thesis_protocol_targets",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -113,11 +118,27 @@ PALM_ESTIMATES = ("base_points", "fingertips", "none")
 
 
 def finger_base_points(c: Configuration) -> FloatArray:
-    """``(F, 3)`` each finger's base point: the origin of its first joint (Fig. 4.5(a))."""
+    """``(F, 3)`` each finger's base point (Fig. 4.5(a)): the origin of the first joint on the
+    kinematic path from the palm to its tip.
+
+    The path is walked in the model (tip frame's joint, then its parents, up to the joint that
+    carries the palm frame), not read from :attr:`Finger.joints`: on the Barrett hand fingers 2
+    and 3 share the spread ``ab`` as their first *actuated* joint, while finger 3's own knuckle
+    (the mimic joint ``ab_f3``, Table B.4) sits on the other side of the palm. Using ``ab`` for
+    both made the base points collinear and (4.13)-(4.14) undefined, which silently removed the
+    palm orientation task from HIK-ArmHand and IK-TFCC.
+    """
     m = c.model
-    return np.array(
-        [c.data.oMi[int(m.getJointId(f.joints[0]))].translation for f in c.robot.fingers]
-    )
+    palm_joint = int(m.frames[int(m.getFrameId(c.robot.palm_frame))].parentJoint)
+    out = []
+    for f in c.robot.fingers:
+        j = int(m.frames[int(m.getFrameId(f.tip_frame))].parentJoint)
+        while int(m.parents[j]) != palm_joint:
+            if j == 0:
+                raise InputError("robot", f"{f.name}'s tip does not hang below the palm frame")
+            j = int(m.parents[j])
+        out.append(np.asarray(c.data.oMi[j].translation, dtype=float))
+    return np.array(out)
 
 
 def palm_task(
@@ -245,3 +266,97 @@ def finish(
         method, q, virtual_angle, status, budget.iterations, 0, tuple(tracer.phases), message,
         require_limits=False,
     )  # fmt: skip
+
+
+# ------------------------------------------------------------------ Table 4.2's protocol
+#: Barrett joint names of each finger's (proximal, distal) flexion and the shared spread
+_BARRETT_FLEXION = (("f11", "f12"), ("f22", "f23"), ("f32", "f33"))
+_BARRETT_SPREAD = "ab"
+#: the BH8-282's distal/proximal coupling ratio used to close a finger (erratum 6)
+BARRETT_DISTAL_RATIO = 1.0 / 3.0
+#: Coulomb friction of the acceptance test (Table 5.1's mu)
+PROTOCOL_MU = 0.5
+
+
+def thesis_hand_configurations(robot: ArmHand, n_hands: int = 12, seed: int = 0) -> FloatArray:
+    """``(n_hands, 7)`` Barrett hand configurations standing in for Fig. 4.8's grasps
+    (Section 4.7 step 2: "the hand configurations for grasping 12 different objects").
+
+    The thesis shows its 12 grasps only as pictures, so they are drawn (seeded) as grasps the
+    real hand makes: the Barrett closes every finger with one motor command, the distal joint
+    following the proximal one at the fixed ratio :data:`BARRETT_DISTAL_RATIO`, so each grasp
+    is a spread ``ab ~ U(0, pi/2)`` (from the fingers parallel, opposing the thumb, to the
+    T-shape) and one proximal angle ``theta ~ U(0, 2.44)`` shared by the three fingers, kept
+    only when it grasps: every fingertip lies in front of the palm (positive palm ``z``) and
+    the three contacts with their push directions are force closure with hard fingers and
+    ``mu =`` :data:`PROTOCOL_MU` (:func:`quality.force_closure.is_force_closure`, the planner's
+    QT.2). Accepted grasps have ``theta`` within about 0.75-1.55 rad.
+
+    This matters: with equal flexions the contact triangle is parallel to the palm's base
+    triangle, so the desired palm orientation (4.13)-(4.14) estimated from the contacts is the
+    palm's true orientation, the premise of the Thumb-Reaching phase (Section 4.4.1). Hand
+    configurations drawn uniformly within the limits instead give a median estimate error of
+    47 degrees (measured, 600 draws), and IK-TFCC fails on most of them.
+
+    Raises:
+        InputError: ``robot`` is not the thesis' KUKA-Barrett system, or ``n_hands < 1``.
+    """
+    from quality.force_closure import is_force_closure
+    from quality.grasp import Grasp
+
+    names = list(robot.joint_names)
+    needed = {_BARRETT_SPREAD, *(j for pair in _BARRETT_FLEXION for j in pair)}
+    if robot.nq != 14 or not needed <= set(names):
+        raise InputError(
+            "robot", f"Table 4.2's protocol is defined for kuka_barrett, got {robot.name}"
+        )
+    if int(n_hands) < 1:
+        raise InputError("n_hands", f"expected a positive count, got {n_hands}")
+    col = {n: i for i, n in enumerate(names)}
+    lo, hi = robot.lower, robot.upper
+    rng = np.random.default_rng(seed)
+    q = np.asarray(robot.q_home, dtype=float).copy()
+    hands: list[FloatArray] = []
+    while len(hands) < int(n_hands):
+        spread = rng.uniform(0.0, np.pi / 2)
+        theta = rng.uniform(lo[col["f11"]], hi[col["f11"]])
+        q[col[_BARRETT_SPREAD]] = spread
+        for prox, dist in _BARRETT_FLEXION:
+            q[col[prox]] = theta
+            q[col[dist]] = min(BARRETT_DISTAL_RATIO * theta, hi[col[dist]])
+        fk = robot.forward_kinematics(q)
+        local = (fk.positions - fk.palm[:3, 3]) @ fk.palm[:3, :3]
+        if np.all(local[:, 2] > 0) and is_force_closure(
+            Grasp(fk.positions, fk.normals, mu=PROTOCOL_MU, contact="hard")
+        ):
+            hands.append(q[7:].copy())
+    return np.array(hands)
+
+
+def thesis_protocol_configurations(
+    robot: ArmHand, n_hands: int = 12, n_arms: int = 100, seed: int = 0
+) -> FloatArray:
+    """``(n_hands * n_arms, 14)`` configurations of Table 4.2's protocol (Section 4.7 steps
+    2-3), hand by hand: :func:`thesis_hand_configurations`, then for each hand ``n_arms`` arm
+    configurations drawn uniformly within the arm's joint limits (one seeded generator, the
+    hands' seed ``seed``, the arms' ``seed + 1``)."""
+    if int(n_arms) < 1:
+        raise InputError("n_arms", f"expected a positive count, got {n_arms}")
+    hands = thesis_hand_configurations(robot, n_hands, seed)
+    rng = np.random.default_rng(seed + 1)
+    lo, hi = robot.lower[:7], robot.upper[:7]
+    out = np.empty((len(hands) * int(n_arms), robot.nq))
+    for k, h in enumerate(hands):
+        for j in range(int(n_arms)):
+            out[k * int(n_arms) + j] = np.concatenate([rng.uniform(lo, hi), h])
+    return out
+
+
+def thesis_protocol_targets(
+    robot: ArmHand, n_hands: int = 12, n_arms: int = 100, seed: int = 0
+) -> list[GraspTarget]:
+    """Table 4.2's targets (Section 4.7 step 4): the forward kinematics of
+    :func:`thesis_protocol_configurations` (contact points and push directions), hand by hand.
+    Solve each from ``robot.q_home`` (step 1's fixed start) with 5 mm / 0.0524 rad."""
+    qs = thesis_protocol_configurations(robot, n_hands, n_arms, seed)
+    return [GraspTarget.from_configuration(robot, q) for q in qs]
