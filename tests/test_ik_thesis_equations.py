@@ -228,7 +228,7 @@ def test_finger_base_points_are_the_knuckles_of_tables_b2_b4(kuka, seed):
 @settings(max_examples=25, deadline=None)
 @given(
     st.integers(0, 2**31 - 1),
-    st.floats(0.0, np.pi),
+    st.floats(0.0, 3.0),  # at ab = pi fingers 2 and 3 join the thumb's side: Y = 0
     st.floats(0.3, 2.0),
     st.floats(0.0, 0.84),
 )
@@ -239,8 +239,9 @@ def test_palm_estimate_is_the_true_palm_for_equal_flexions(seed, spread, proxima
     palm's y-z plane keeps the contact triangle parallel to the base triangle, as long as the
     tips have not curled past the palm's centre: with the links of Tables B.2-B.4 (50, 70,
     58 mm), the thumb tip's palm y is 50 + L and finger 2's is -(50 + L) cos(ab), L = 70 cos
-    th + 58 cos(th + d), so Y of (4.13) keeps its direction iff L > -50 mm. (Before the
-    base-point fix, palm_task found the base points collinear and returned no palm task.)"""
+    th + 58 cos(th + d), so Y of (4.13), (50 + L)(1 + cos ab) along the palm's y, keeps its
+    direction iff L > -50 mm and ab < pi. (Before the base-point fix, palm_task found the base
+    points collinear and returned no palm task.)"""
     from armhand.ik.thesis import palm_task
 
     assume(70 * np.cos(proximal) + 58 * np.cos(proximal + distal) > -50 + 1.0)

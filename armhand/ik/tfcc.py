@@ -195,9 +195,17 @@ def closed_chain_jacobian(
     return ClosedChain(active, passive, H, M, np.asarray(Jb @ M[arm, :]))
 
 
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    """``a x b`` of two 3-vectors (np.cross's axis handling costs ~50 us a call; this solver
+    makes ~40 per iteration)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
 def _turn(a: FloatArray, b: FloatArray) -> FloatArray:
     """(4.27): the smallest rotation taking direction ``a`` onto ``b`` (Rodrigues)."""
-    axis = np.cross(a, b)
+    axis = _cross(a, b)
     angle = normal_angle(a, b)
     if float(np.linalg.norm(axis)) < 1e-12:
         return np.eye(3)
@@ -222,7 +230,7 @@ def palm_motion(
         xi = se3_log(np.block([[R_c, (R_F.T @ d_palm)[:, None]], [np.zeros((1, 3)), 1.0]]))
         e_o, e_p = R_F @ xi[:3], scale * (R_F @ xi[3:])  # (4.30), back in the palm frame
         t_F = scale * (R_hp.T @ (P[i] - p_hp))
-        trans.append(e_p - np.cross(e_o, t_F))  # (4.29)
+        trans.append(e_p - _cross(e_o, t_F))  # (4.29)
     A = np.vstack([np.eye(3)] * len(blocks))
     B = np.vstack(blocks)
     R_ls = np.linalg.solve(A.T @ A, A.T @ B)  # least squares of (4.28)
@@ -253,7 +261,7 @@ def _axis_line(c: Configuration, finger: int, col: int) -> tuple[FloatArray, Flo
     if nw < 1e-9:
         raise InputError("robot", f"joint column {col} does not move finger {finger}")
     w = w / nw
-    return w, c.positions[finger] + np.cross(w, v / nw)
+    return w, c.positions[finger] + _cross(w, v / nw)
 
 
 def _rot(w: FloatArray, angle: float | FloatArray) -> FloatArray:
@@ -275,7 +283,7 @@ def _finger_structure(c: Configuration, i: int) -> tuple[int, int, int]:
         )
     w1 = c.angular_jacobians[i][:, cols[1]]
     w2 = c.angular_jacobians[i][:, cols[2]]
-    if float(np.linalg.norm(np.cross(w1, w2))) > 1e-9:
+    if float(np.linalg.norm(_cross(w1, w2))) > 1e-9:
         raise InputError("robot", f"{robot.fingers[i].name}'s flexion axes are not parallel")
     return cols[0], cols[1], cols[2]
 
@@ -284,7 +292,7 @@ def _best_turn(w: FloatArray, a: FloatArray, b: FloatArray) -> float:
     """The angle about ``w`` that brings ``a`` closest to ``b``."""
     u = a - w * (w @ a)
     v = b - w * (w @ b)
-    return float(np.arctan2(w @ np.cross(u, v), u @ v))
+    return float(np.arctan2(w @ _cross(u, v), u @ v))
 
 
 def other_fingers_ik(
@@ -311,7 +319,7 @@ def other_fingers_ik(
                 nd = t.normals[i]
                 k = (ws @ wf) * (ws @ nd)
                 beta = float(np.arccos(np.clip(wf @ c.normals[i], -1, 1)))
-                terms.append((wf @ nd - k, np.cross(ws, wf) @ nd, k, beta))
+                terms.append((wf @ nd - k, _cross(ws, wf) @ nd, k, beta))
 
         def cost(
             x: FloatArray, terms: list[tuple[float, float, float, float]] = terms
