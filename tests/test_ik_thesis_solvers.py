@@ -103,3 +103,23 @@ def test_trace_records_the_phases(kuka):
     assert names[0] == "thumb_reaching"
     assert all(p.configurations.shape[1] == kuka.nq for p in res.trace)
     np.testing.assert_allclose(res.trace[0].configurations[0], kuka.q_home)
+
+
+def test_tfcc_thumb_reaching_reaches_the_grasps_palm(kuka):
+    """Alg. 4.1 with IK-TFCC's priorities puts the palm orientation first; on Table 4.2's
+    grasps its target (4.13)-(4.14) is the palm of the configuration that made the contacts,
+    so the Thumb-Reaching phase ends with that palm (forward kinematics, independent of the
+    estimate). Before the base-point fix there was no palm task and the palm ended 1-3 rad
+    away."""
+    from armhand.core.frames import so3_log
+    from armhand.ik.thesis import thesis_protocol_configurations
+
+    qs = thesis_protocol_configurations(kuka, n_hands=3, n_arms=1, seed=5)
+    for q in qs:
+        t = GraspTarget.from_configuration(kuka, q)
+        res = solve_ik(kuka, t, method="tfcc", max_iterations=400, time_budget_s=20, trace=True)
+        assert res.trace[0].name == "thumb_reaching"
+        q1 = res.trace[0].configurations[-1]
+        R1 = kuka.forward_kinematics(q1).palm[:3, :3]
+        R = kuka.forward_kinematics(q).palm[:3, :3]
+        assert np.linalg.norm(so3_log(R.T @ R1)) < 0.02

@@ -10,9 +10,11 @@ Protocols:
 * ``random``: every joint, hand included, uniform within its limits (the earlier protocol; the
   palm estimate (4.13)-(4.14) is then far off and IK-TFCC fails on most targets).
 
-Every solve starts at ``q_home`` (the thesis' fixed start), 5 mm / 0.0524 rad, the method's own
-caps (10,000 iterations, 30 s) unless ``--max-iterations`` / ``--time-budget`` say otherwise.
-Rates come with 95 % Wilson intervals.
+Every solve starts at ``q_home`` (the stand-in for Fig. 4.4(a)'s fixed start, which the thesis
+shows only as a picture), 5 mm / 0.0524 rad, the method's own caps (10,000 iterations, 30 s)
+unless ``--max-iterations`` / ``--time-budget`` say otherwise. ``--start-hand`` replaces the
+start's 7 hand joints (the start's hand posture decides on which thumb branch Thumb-Reaching
+lands; see the report in the commit log). Rates come with 95 % Wilson intervals.
 """
 
 from __future__ import annotations
@@ -65,14 +67,18 @@ def main() -> None:
     ap.add_argument("--max-iterations", type=int, default=None)
     ap.add_argument("--time-budget", type=float, default=None)
     ap.add_argument("--options", default="{}", help="a Python dict literal of method options")
+    ap.add_argument("--start-hand", default="", help="7 comma-separated hand joints of the start")
     a = ap.parse_args()
     robot = robots.load("kuka_barrett")
+    q0 = robot.q_home.copy()
+    if a.start_hand:
+        q0[7:] = [float(x) for x in a.start_hand.split(",")]
     ts = targets(robot, a.protocol, a.hands, a.arms, a.seed)
     n = len(ts)
     for m in a.methods.split(","):
         t0 = time.perf_counter()
         rs = [
-            solve_ik(robot, t, method=m, max_iterations=a.max_iterations,
+            solve_ik(robot, t, method=m, q0=q0, max_iterations=a.max_iterations,
                      time_budget_s=a.time_budget, options=ast.literal_eval(a.options) or None)
             for t in ts
         ]  # fmt: skip
