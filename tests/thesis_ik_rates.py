@@ -44,7 +44,7 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
     p = k / n
     c = (p + z * z / (2 * n)) / (1 + z * z / n)
     h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
-    return c - h, c + h
+    return max(0.0, c - h), min(1.0, c + h)
 
 
 def targets(robot, protocol: str, hands: int, arms: int, seed: int) -> list[GraspTarget]:

@@ -296,7 +296,12 @@ def thesis_hand_configurations(robot: ArmHand, n_hands: int = 12, seed: int = 0)
     triangle, so the desired palm orientation (4.13)-(4.14) estimated from the contacts is the
     palm's true orientation, the premise of the Thumb-Reaching phase (Section 4.4.1). Hand
     configurations drawn uniformly within the limits instead give a median estimate error of
-    47 degrees (measured, 600 draws), and IK-TFCC fails on most of them.
+    47 degrees (measured, 600 draws), and IK-TFCC fails on most of them. The rates are this
+    sensitive even to small asymmetries: each finger's proximal angle moved by U(-0.15, 0.15)
+    rad (estimate errors 0.3-11 degrees) took IK-TFCC from 51/60 to 26/60 and HIK-ArmHand from
+    54/60 to 24/60 (12 hands x 5 arms, seed 1, 2000 iterations): the closed chain's palm
+    rotation (4.25)-(4.28) comes from the other fingers' normal errors, which Step 1 (4.20)
+    has already zeroed, so a misestimated palm orientation is hardly corrected.
 
     Raises:
         InputError: ``robot`` is not the thesis' KUKA-Barrett system, or ``n_hands < 1``.
