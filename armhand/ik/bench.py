@@ -4,10 +4,12 @@ forward-kinematics targets of KUKA-Barrett.
 Protocol (Section 4.7, steps 1-6, at a size that fits this machine):
 
 1. the fixed start ``q_home`` (Fig. 4.4(a)) for every solve's first attempt;
-2. ``HANDS`` = 12 hand configurations. The thesis used the hand shapes of 12 YCB grasps
-   (Fig. 4.8), which it does not list; here they are drawn uniformly within the hand's joint
-   limits by ``numpy.random.default_rng(SEED)`` (the hand part of
-   :meth:`robots.arm_hand.ArmHand.random_configuration`), the same 12 for every size;
+2. ``HANDS`` = 12 hand configurations. The thesis used the hand shapes of 12 grasps
+   (Fig. 4.8), which it shows only as pictures; here they are seeded Barrett closing grasps
+   (:func:`armhand.ik.thesis.thesis_hand_configurations`: one spread, one proximal angle shared
+   by the fingers, the distal following it, kept when force closure), the same 12 for every
+   size. (Hands drawn uniformly within the limits break the thesis' palm estimate (4.13)-(4.14):
+   its median error is 47 degrees there, and IK-TFCC and HIK-ArmHand then fail almost always);
 3. per hand configuration, ``arms`` arm configurations uniform within the arm's limits, from the
    generator ``default_rng([SEED, h])`` of hand ``h`` (so a smaller run's targets are a prefix of
    a larger run's, per hand); the thesis: 10,000 per hand;
@@ -157,9 +159,10 @@ THESIS: dict[str, dict[str, tuple[float, float, float]]] = {
 def table42_configurations(robot: Any, arms: int, hands: int = HANDS, seed: int = SEED) -> Any:
     """``(hands * arms, nq)`` configurations, hand-major: row ``h * arms + k`` is arm ``k`` of
     hand configuration ``h`` (module docstring, steps 2-3)."""
+    from armhand.ik.thesis import thesis_hand_configurations
+
     n_arm = robot.nq - len(_hand_columns(robot))
-    hand_rng = np.random.default_rng(seed)
-    hand_qs = [robot.random_configuration(hand_rng)[n_arm:] for _ in range(hands)]
+    hand_qs = list(thesis_hand_configurations(robot, hands, seed))
     rows = []
     for h, hand in enumerate(hand_qs):
         arm_rng = np.random.default_rng([seed, h])
