@@ -417,8 +417,9 @@ def render(result: dict[str, Any]) -> str:
     lines = [
         "## Arm-hand IK on forward-kinematics targets (Table 4.2's protocol)",
         "",
-        f"KUKA-Barrett, {hands} hand configurations (uniform within the hand's limits, seed "
-        f"{result['seed']}; the thesis' are 12 YCB grasps, not listed) x {arms} arm "
+        f"KUKA-Barrett, {hands} hand configurations (seeded Barrett closing grasps, force "
+        f"closure, seed {result['seed']}: armhand.ik.thesis.thesis_hand_configurations; the "
+        f"thesis' are 12 object grasps shown only as pictures) x {arms} arm "
         f"configurations each (uniform within the arm's limits; the thesis: 10,000) = {n} "
         "targets by forward kinematics, every solve starting at q_home, 5 mm / 3 degrees. "
         "Time and iterations over **all** solves (a failure is charged its time) and, as "
