@@ -51,7 +51,8 @@ JSON_SHAPE = (
     "first; iterations over all phases and attempts; restarts: attempts after the first; "
     "time_s: the solve's wall time; within_limits: q inside every joint limit (the thesis' "
     "solvers ignore limits); min_distances: obstacle name -> the smallest signed distance (m) "
-    "of a checked robot geometry to it ({} without table and object); message: why a target "
+    "of a checked robot geometry to it, and self -> the smallest over the robot's own "
+    "collision pairs ({} without table and object); message: why a target "
     "failed (empty otherwise)."
 )
 

@@ -63,7 +63,8 @@ def test_json_results_match_forward_kinematics(kuka, capsys):
 
 def test_table_and_object_distances_are_rechecked_by_coal(kuka, capsys, tmp_path):
     """With the mug and the table, every reported minimum distance is >= d_min and equals an
-    independent all-pairs coal query at the returned q."""
+    independent all-pairs coal query at the returned q (the robot's own pairs by
+    ``pin.computeDistances``)."""
     import coal
     import pinocchio as pin
 
@@ -81,7 +82,7 @@ def test_table_and_object_distances_are_rechecked_by_coal(kuka, capsys, tmp_path
     mug_geo = coal.Convex.convexHull(hull, False, "Qt")
     pads = set(kuka.fingertip_geometries)
     for rec in out["results"]:
-        assert set(rec["min_distances"]) == {"mug", "table"}
+        assert set(rec["min_distances"]) == {"mug", "table", "self"}
         gm = kuka.collision_model
         data, gdata = kuka.model.createData(), pin.GeometryData(gm)
         pin.forwardKinematics(kuka.model, data, np.array(rec["q"]))
@@ -98,6 +99,11 @@ def test_table_and_object_distances_are_rechecked_by_coal(kuka, capsys, tmp_path
         assert rec["min_distances"]["mug"] >= 0.005 - 1e-9
         assert rec["min_distances"]["mug"] == pytest.approx(d_mug, abs=1e-5)
         assert rec["min_distances"]["table"] >= 0.005 - 1e-9
+        pin.computeDistances(kuka.model, data, gm, gdata, np.array(rec["q"]))
+        d_self = min(r.min_distance for r in gdata.distanceResults)
+        assert rec["min_distances"]["self"] == pytest.approx(d_self, abs=1e-5)
+        if rec["success"]:
+            assert d_self >= 0.005 - 1e-5
 
 
 def test_text_output_has_one_line_per_target(capsys):

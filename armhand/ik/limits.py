@@ -19,6 +19,8 @@ the first-order distance after the step stays above ``d_min``:
     d + J_d dq >= d_min + margin       i.e.   J_d dq >= d_min + margin - d.
 
 ``margin`` absorbs the linearisation error of one step (the IK re-checks the true distances).
+With ``self_collision`` the robot's active self-collision pairs add rows of the same form, with
+``J_d = n^T (J_p(b) - J_p(a))`` (:mod:`robots.self_distance`), after the environment's rows.
 The rows have a fixed count (one per checked pair, for persistent QPs of fixed size): a pair
 farther than ``activation_distance`` is an inactive row, a zero row with the lower bound
 ``-inf``.
@@ -37,10 +39,14 @@ from armhand.core.validation import as_nonnegative, as_positive
 if TYPE_CHECKING:
     from robots.configuration import Configuration
     from robots.environment import Distance, Environment
+    from robots.self_distance import SelfDistance
 
 __all__ = ["JointLimits", "DistanceLimits", "DistanceRows"]
 
 FloatArray = NDArray[np.float64]
+
+#: prefix of a self pair's second name in :meth:`DistanceLimits.keys`
+SELF = "self:"
 
 
 @dataclass(frozen=True)
@@ -93,9 +99,11 @@ class DistanceLimits:
         d_min: the smallest distance allowed between a checked robot geometry and an obstacle.
         margin: added to ``d_min`` in the linearised rows (module docstring).
         activation_distance: pairs farther than this do not constrain the step.
+        self_collision: add the robot's active self-collision pairs as rows (keys
+            ``(geometry_a, "self:" + geometry_b)``) and to :meth:`satisfied`.
 
-    The row order (one per checked pair: ``keys``) is fixed on the first call for each model
-    (physical, virtual).
+    The row order (one per checked pair: ``keys``; the environment's pairs, then the self
+    pairs) is fixed on the first call for each model (physical, virtual).
     """
 
     def __init__(
@@ -104,19 +112,25 @@ class DistanceLimits:
         d_min: float = 0.005,
         margin: float = 0.002,
         activation_distance: float = 0.10,
+        self_collision: bool = False,
     ) -> None:
         self.environment = environment
         self.d_min = as_nonnegative("d_min", d_min)
         self.margin = as_nonnegative("margin", margin)
         self.activation_distance = as_positive("activation_distance", activation_distance)
+        self.self_collision = bool(self_collision)
         self._keys: dict[bool, dict[tuple[str, str], int]] = {}
 
     def keys(self, configuration: Configuration) -> dict[tuple[str, str], int]:
         """``(geometry, obstacle) -> row`` for the configuration's model."""
         v = configuration.virtual
         if v not in self._keys:
-            pairs = self.environment.distances(configuration)
-            self._keys[v] = {(d.geometry, d.obstacle): k for k, d in enumerate(pairs)}
+            from robots.self_distance import self_pairs
+
+            keys = [(d.geometry, d.obstacle) for d in self.environment.distances(configuration)]
+            if self.self_collision:
+                keys += [(a, SELF + b) for a, b in self_pairs(configuration)]
+            self._keys[v] = {key: k for k, key in enumerate(keys)}
         return self._keys[v]
 
     def n_rows(self, configuration: Configuration) -> int:
@@ -139,17 +153,41 @@ class DistanceLimits:
             C[k] = d.jacobian
             lower[k] = self.d_min + self.margin - d.distance
             dist[k] = d.distance
+        if self.self_collision:
+            for e in self._self(configuration, self.activation_distance):
+                k = keys[(e.geometry_a, SELF + e.geometry_b)]
+                C[k] = e.jacobian
+                lower[k] = self.d_min + self.margin - e.distance
+                dist[k] = e.distance
         return DistanceRows(C, lower, np.full(m, np.inf), dist, np.isfinite(lower))
 
     def satisfied(self, configuration: Configuration, tol: float = 1e-9) -> bool:
         """True when every checked pair is at least ``d_min - tol`` apart (coal)."""
         # pairs the broad phase puts beyond d_min are farther than d_min (no coal call needed)
         near = self.environment.distances(configuration, self.d_min)
-        return all(d.distance >= self.d_min - tol for d in near)
+        if not all(d.distance >= self.d_min - tol for d in near):
+            return False
+        return not self.self_collision or self.self_satisfied(configuration, tol)
+
+    def self_satisfied(self, configuration: Configuration, tol: float = 1e-9) -> bool:
+        """True when every active self-collision pair is at least ``d_min - tol`` apart (coal;
+        whether or not ``self_collision`` makes them rows)."""
+        own = self._self(configuration, self.d_min)
+        return all(e.distance >= self.d_min - tol for e in own)
+
+    def _self(self, configuration: Configuration, max_distance: float) -> list[SelfDistance]:
+        from robots.self_distance import self_distances
+
+        return self_distances(configuration, max_distance, self.environment.tolerance)
 
     def min_distances(self, configuration: Configuration) -> dict[str, float]:
-        """Obstacle name -> the smallest distance of any checked robot geometry to it."""
+        """Obstacle name -> the smallest distance of any checked robot geometry to it, and
+        (``self_collision``) ``"self"`` -> the smallest distance of any active self pair."""
         out: dict[str, float] = {}
         for d in self.distances(configuration):
             out[d.obstacle] = min(out.get(d.obstacle, np.inf), d.distance)
+        if self.self_collision:
+            out["self"] = min(
+                (e.distance for e in self._self(configuration, np.inf)), default=np.inf
+            )
         return out

@@ -145,7 +145,9 @@ class IKProblem:
         """The :class:`IKResult` at physical ``q``: errors and distances measured here.
 
         ``success`` is true when every finger is within tolerance and (``require_limits``)
-        ``q`` lies within the joint limits and every checked pair is ``>= d_min`` apart;
+        ``q`` lies within the joint limits and every checked pair is ``>= d_min`` apart (with an
+        environment: every robot-obstacle pair and every active self-collision pair,
+        ``min_distances["self"]``);
         a ``"converged"`` status that fails this check becomes ``"local_minimum"``.
         ``configuration``: a physical :class:`Configuration` of the robot that may be reused
         for the measurement (it is moved to ``q``); default a new one.
@@ -161,8 +163,12 @@ class IKProblem:
         ok = bool(np.all(pos <= self.tol_position) and np.all(ang <= self.tol_normal))
         min_d: dict[str, float] = {}
         if self.environment is not None:
+            from robots.self_distance import self_distances
+
             for d in self.environment.distances(c):
                 min_d[d.obstacle] = min(min_d.get(d.obstacle, np.inf), d.distance)
+            own = self_distances(c, tolerance=self.environment.tolerance)
+            min_d["self"] = min((e.distance for e in own), default=np.inf)
         inside = self.robot.within_limits(q, 1e-9)
         if require_limits:
             ok = ok and inside

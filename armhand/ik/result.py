@@ -76,7 +76,8 @@ class IKResult:
         time_s: wall time of the whole solve.
         method: the method's registry name.
         min_distances: obstacle name -> the smallest signed distance of any checked robot
-            geometry to it at ``q`` (m; empty without an environment).
+            geometry to it at ``q``, and ``"self"`` -> the smallest over the robot's active
+            self-collision pairs (m; empty without an environment).
         trace: the phases' configurations (empty unless the trace was requested).
         message: a line on what happened (e.g. why a target is infeasible).
         within_limits: whether ``q`` lies within every physical joint limit (``qp`` requires it

@@ -35,7 +35,9 @@ IK-TFCC's "palm as the end effector of the closed chain" with the palm's motion 
 left implicit, since the other fingers' own tasks act on the chain directly.
 
 An attempt ends ``converged`` (every finger within tolerance, every joint within its limits,
-every distance >= ``d_min`` by coal), ``local_minimum`` (the worst normalised error
+every robot-obstacle distance and, with an environment, every active self-collision pair's
+distance >= ``d_min`` by coal; the self pairs are also distance rows with the ``self_collision``
+option), ``local_minimum`` (the worst normalised error
 ``max_i max(e_p,i / tol_p, e_n,i / tol_n)`` has not dropped by 1 % in ``stall_iterations``
 iterations), ``max_iterations`` or ``max_time``; the solve restarts from random
 configurations within the limits (a generator seeded by ``seed``) while attempts and time are
@@ -100,6 +102,12 @@ class QPSettings:
         damping: the hierarchy's Tikhonov weight on the step (each level's damped least
             squares: singular values well below ``sqrt(damping)`` are damped).
         qp_eps: ProxSuite's absolute tolerance where a step needs the QPs.
+        self_collision: with an environment, the robot's active self-collision pairs are
+            distance rows too (:class:`armhand.ik.limits.DistanceLimits`). Off (the default:
+            the rows bind at most steps and cost success and time, measured in the report of
+            the commit that added them), an attempt still converges only with every self pair
+            >= ``d_min`` (else it stalls and the solve restarts), and the result's success
+            check requires them either way.
     """
 
     max_step: float = 0.3
@@ -116,6 +124,7 @@ class QPSettings:
     activation_distance: float = 0.05
     damping: float = 1e-4
     qp_eps: float = 1e-7
+    self_collision: bool = False
 
 
 @dataclass
@@ -240,7 +249,10 @@ class _Stepper:
         c.update(np.clip(q + x, np.minimum(q, self.q_lo), np.maximum(q, self.q_hi)))
 
     def distances_ok(self, c: Configuration) -> bool:
-        return self.distances is None or self.distances.satisfied(c)
+        """Every checked pair (the environment's, and the robot's own self-collision pairs
+        whether or not they are rows) at least ``d_min`` apart, by coal."""
+        d = self.distances
+        return d is None or (d.satisfied(c) and (d.self_collision or d.self_satisfied(c)))
 
 
 def _run_phase(
@@ -494,7 +506,11 @@ def solve_qp(problem: IKProblem) -> IKResult:
         None
         if problem.environment is None
         else DistanceLimits(
-            problem.environment, problem.d_min, settings.margin, settings.activation_distance
+            problem.environment,
+            problem.d_min,
+            settings.margin,
+            settings.activation_distance,
+            self_collision=settings.self_collision,
         )
     )
     shared = _Solve.build(

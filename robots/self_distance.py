@@ -1,0 +1,150 @@
+r"""Self-collision distances of an arm-hand model, with their Jacobian rows.
+
+For every **active** self-collision pair ``(A, B)`` of the configuration's collision model (the
+pairs configured at construction, :func:`robots.collision.configure_self_collision`; the
+virtual model carries the same pairs), :func:`self_distances` returns a
+:class:`SelfDistance`:
+
+* the signed distance ``d`` (negative: penetration depth), from coal, with the GJK/EPA
+  tolerance that :class:`robots.environment.Environment` uses (``1e-10`` by default);
+* the witness points ``a`` on ``A`` and ``b`` on ``B`` and the unit normal ``n`` from ``A``
+  towards ``B``, so that ``d = n^T (b - a)``;
+* the distance's Jacobian row ``J_d = dd/dq = n^T (J_p(b) - J_p(a))``, with ``J_p(x)`` the
+  Jacobian of the world point ``x`` as a point fixed to its own body (both bodies move). To
+  first order ``d(q + dq) = d + J_d dq`` (exact wherever the closest features do not switch,
+  by the envelope theorem: the witness points' sliding along the surfaces is orthogonal to
+  ``n``), the row pink and mink build for their self-collision limits.
+
+**Broad phase.** Each geometry has a bounding sphere (centre and radius of its local AABB's
+circumscribed sphere, from coal); ``|c_A - c_B| - r_A - r_B`` is a lower bound on the pair's
+distance, so with a finite ``max_distance`` the pairs whose bound exceeds it are skipped
+before coal runs (the same pairs are returned as without the broad phase).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from armhand.core.validation import as_positive
+
+if TYPE_CHECKING:
+    from robots.configuration import Configuration
+
+__all__ = ["SelfDistance", "self_distances", "self_pairs", "DEFAULT_TOLERANCE"]
+
+FloatArray = NDArray[np.float64]
+
+#: coal's GJK/EPA tolerance, as :class:`robots.environment.Environment`'s default
+DEFAULT_TOLERANCE = 1e-10
+
+
+@dataclass(frozen=True)
+class SelfDistance:
+    """The signed distance between two collision objects of the robot, with its Jacobian.
+
+    Attributes:
+        geometry_a, geometry_b: the pair's collision object names (the pair's order).
+        distance: signed distance (m; negative: penetration depth).
+        point_a, point_b: witness points on ``A`` and ``B`` (world frame).
+        normal: unit normal from ``A`` towards ``B`` (``d = n^T (b - a)``).
+        jacobian: ``dd/dq = n^T (J_p(b) - J_p(a))`` (length nv of the configuration's model).
+    """
+
+    geometry_a: str
+    geometry_b: str
+    distance: float
+    point_a: FloatArray
+    point_b: FloatArray
+    normal: FloatArray
+    jacobian: FloatArray
+
+
+#: id(collision model) -> (model, pairs (a, b), per geometry (local centre, radius))
+_CACHE: dict[int, tuple[Any, list[tuple[int, int]], list[tuple[FloatArray, float]]]] = {}
+
+
+def _cached(gm: Any) -> tuple[list[tuple[int, int]], list[tuple[FloatArray, float]]]:
+    entry = _CACHE.get(id(gm))
+    if entry is not None and entry[0] is gm:
+        return entry[1], entry[2]
+    pairs = [(int(cp.first), int(cp.second)) for cp in gm.collisionPairs]
+    spheres = []
+    for obj in gm.geometryObjects:
+        geo = obj.geometry
+        geo.computeLocalAABB()
+        spheres.append((np.array(geo.aabb_center, dtype=float), float(geo.aabb_radius)))
+    if len(_CACHE) >= 16:
+        _CACHE.pop(next(iter(_CACHE)))
+    _CACHE[id(gm)] = (gm, pairs, spheres)
+    return pairs, spheres
+
+
+def self_pairs(configuration: Configuration) -> list[tuple[str, str]]:
+    """The active self-collision pairs of the configuration's model, by name, in row order."""
+    gm = configuration.collision_model
+    objs = gm.geometryObjects
+    return [(str(objs[a].name), str(objs[b].name)) for a, b in _cached(gm)[0]]
+
+
+def self_distances(
+    configuration: Configuration,
+    max_distance: float = np.inf,
+    tolerance: float = DEFAULT_TOLERANCE,
+) -> list[SelfDistance]:
+    """Every active self-collision pair's :class:`SelfDistance` at ``configuration`` (module
+    docstring), in :func:`self_pairs` order.
+
+    Args:
+        configuration: the robot's configuration (physical or virtual model).
+        max_distance: leave out pairs farther apart than this; the default keeps them all.
+        tolerance: coal's GJK/EPA tolerance (m).
+    """
+    import coal
+
+    tol = as_positive("tolerance", tolerance)
+    gm = configuration.collision_model
+    pairs, spheres = _cached(gm)
+    placements = configuration.geometry_data.oMg
+    objs = gm.geometryObjects
+    finite = bool(np.isfinite(max_distance))
+    if finite:
+        centres = np.array(
+            [M.rotation @ s[0] + M.translation for M, s in zip(placements, spheres)]
+        ).reshape(-1, 3)
+        radii = np.array([s[1] for s in spheres])
+    request = coal.DistanceRequest()
+    request.gjk_tolerance = tol
+    request.epa_tolerance = tol
+    request.gjk_max_iterations = 1000
+    request.epa_max_iterations = 1000
+    out = []
+    for ia, ib in pairs:
+        if finite:
+            bound = float(np.linalg.norm(centres[ia] - centres[ib])) - radii[ia] - radii[ib]
+            if bound > max_distance:
+                continue  # the broad phase's bound already exceeds max_distance
+        Ma, Mb = placements[ia], placements[ib]
+        result = coal.DistanceResult()
+        d = float(
+            coal.distance(
+                objs[ia].geometry,
+                coal.Transform3s(Ma.rotation, Ma.translation),
+                objs[ib].geometry,
+                coal.Transform3s(Mb.rotation, Mb.translation),
+                request,
+                result,
+            )
+        )
+        if d > max_distance:
+            continue
+        a = np.array(result.getNearestPoint1())
+        b = np.array(result.getNearestPoint2())
+        n = np.array(result.normal)
+        Ja = configuration.point_jacobian(int(objs[ia].parentJoint), a)
+        Jb = configuration.point_jacobian(int(objs[ib].parentJoint), b)
+        out.append(SelfDistance(str(objs[ia].name), str(objs[ib].name), d, a, b, n, n @ (Jb - Ja)))
+    return out
