@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from armhand.ik.dls_step import damped_step
+from armhand.ik.dls_step import FloatArray, damped_step
 from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult
 from armhand.ik.thesis import (
@@ -25,9 +25,9 @@ from armhand.ik.thesis import (
     Budget,
     Tracer,
     finish,
+    iterate,
     parse_settings,
     stacked_rows,
-    within_tolerance,
 )
 
 __all__ = ["DLSSettings", "solve_dls"]
@@ -57,16 +57,10 @@ def solve_dls(problem: IKProblem) -> IKResult:
     c = Configuration(problem.robot, problem.q0)
     budget, tracer = Budget(problem, s.max_iterations), Tracer(problem)
     tracer.start("dls", c)
-    fingers = range(problem.targets.n_fingers)
-    while True:
-        if within_tolerance(problem, c, fingers):
-            status = "converged"
-            break
-        status = budget.exhausted()
-        if status:
-            break
+
+    def step(c: Configuration) -> FloatArray:
         e, J = stacked_rows(problem, c, s.length_scale)
-        c.update(c.integrate(damped_step(J, e, s.damping)))
-        budget.tick()
-        tracer.add(c)
+        return damped_step(J, e, s.damping)
+
+    status = iterate(problem, c, range(problem.targets.n_fingers), budget, step, tracer)
     return finish(problem, "dls", c.q, 0.0, status, budget, tracer)

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armhand.core.errors import InputError
-from armhand.ik.dls_step import damped_step
+from armhand.ik.dls_step import FloatArray, damped_step
 from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult
 from armhand.ik.thesis import (
@@ -27,9 +27,9 @@ from armhand.ik.thesis import (
     Budget,
     Tracer,
     finish,
+    iterate,
     parse_settings,
     stacked_rows,
-    within_tolerance,
 )
 
 __all__ = ["EDLMSettings", "solve_edlm"]
@@ -75,17 +75,11 @@ def solve_edlm(problem: IKProblem) -> IKResult:
     budget, tracer = Budget(problem, s.max_iterations), Tracer(problem)
     tracer.start("edlm", c)
     bias = s.bias * np.ones(c.nv)
-    while True:
-        if within_tolerance(problem, c, range(F)):
-            status = "converged"
-            break
-        status = budget.exhausted()
-        if status:
-            break
+
+    def step(c: Configuration) -> FloatArray:
         e, J = stacked_rows(problem, c, s.length_scale)
         E = 0.5 * float(e @ (w_e * e))
-        dq = damped_step(J, e, damping=0.0, error_weights=w_e, extra=E + bias)
-        c.update(c.integrate(dq))
-        budget.tick()
-        tracer.add(c)
+        return damped_step(J, e, damping=0.0, error_weights=w_e, extra=E + bias)
+
+    status = iterate(problem, c, range(F), budget, step, tracer)
     return finish(problem, "edlm", c.q, 0.0, status, budget, tracer)

@@ -66,12 +66,12 @@ from armhand.ik.thesis import (
     Budget,
     Tracer,
     finish,
+    iterate,
     normal_rows,
     palm_rows,
     palm_task,
     parse_settings,
     position_rows,
-    within_tolerance,
 )
 from armhand.ik.thumb_reaching import thumb_reaching
 
@@ -181,16 +181,9 @@ def solve_hik(problem: IKProblem) -> IKResult:
                       "Thumb-Reaching (Alg. 4.1) did not reach the thumb's target")  # fmt: skip
     R_new = new_reference_frame(c, problem.targets.normals[0]) if s.enlarge else None
     tracer.start("hand_alignment", c)
-    fingers = range(problem.targets.n_fingers)
-    while True:
-        if within_tolerance(problem, c, fingers):
-            status = "converged"
-            break
-        status = budget.exhausted()
-        if status:
-            break
-        dq = hand_alignment_step(problem, c, R_new, palm, s.damping, s.length_scale)
-        c.update(c.integrate(dq))
-        budget.tick()
-        tracer.add(c)
+    status = iterate(
+        problem, c, range(problem.targets.n_fingers), budget,
+        lambda c: hand_alignment_step(problem, c, R_new, palm, s.damping, s.length_scale),
+        tracer,
+    )  # fmt: skip
     return finish(problem, "hik", c.q, 0.0, status, budget, tracer)

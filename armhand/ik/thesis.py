@@ -34,6 +34,7 @@ thesis, Section 4.7) and :attr:`IKProblem.max_iterations`; the time cap is the p
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import fields
 from typing import TYPE_CHECKING, TypeVar
 
@@ -64,6 +65,7 @@ __all__ = [
     "finger_base_points",
     "PALM_ESTIMATES",
     "within_tolerance",
+    "iterate",
     "Budget",
     "parse_settings",
     "Tracer",
@@ -248,6 +250,29 @@ class Tracer:
         if self.on and self._name and self._q:
             self.phases.append(PhaseTrace(self._name, np.array(self._q), np.array(self._v)))
         self._name, self._q, self._v = "", [], []
+
+
+def iterate(
+    problem: IKProblem,
+    c: Configuration,
+    fingers: range | list[int],
+    budget: Budget,
+    step: Callable[[Configuration], FloatArray],
+    tracer: Tracer | None = None,
+) -> str:
+    """The thesis' iteration, in place on ``c``: until every finger of ``fingers`` is within
+    tolerance (:func:`within_tolerance`: ``"converged"``) or a cap of ``budget`` is reached
+    (its status), move ``c`` by ``step(c)`` (a joint step), count it, and record it."""
+    while True:
+        if within_tolerance(problem, c, fingers):
+            return "converged"
+        spent = budget.exhausted()
+        if spent:
+            return spent
+        c.update(c.integrate(step(c)))
+        budget.tick()
+        if tracer is not None:
+            tracer.add(c)
 
 
 def finish(

@@ -36,10 +36,10 @@ from armhand.ik.thesis import (
     THESIS_LENGTH_SCALE,
     Budget,
     Tracer,
+    iterate,
     normal_rows,
     palm_rows,
     position_rows,
-    within_tolerance,
 )
 
 if TYPE_CHECKING:
@@ -96,14 +96,8 @@ def thumb_reaching(
 ) -> str:
     """Alg. 4.1 in place on ``c`` until the thumb is within tolerance (``"converged"``) or a
     cap of ``budget`` is reached (its status)."""
-    while True:
-        if within_tolerance(problem, c, [0]):
-            return "converged"
-        spent = budget.exhausted()
-        if spent:
-            return spent
-        dq = thumb_reaching_step(problem, c, order, palm, damping, scale)
-        c.update(c.integrate(dq))
-        budget.tick()
-        if tracer is not None:
-            tracer.add(c)
+    return iterate(
+        problem, c, [0], budget,
+        lambda c: thumb_reaching_step(problem, c, order, palm, damping, scale),
+        tracer,
+    )  # fmt: skip
