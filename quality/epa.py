@@ -511,6 +511,64 @@ def _insert(
 
 
 @njit(cache=True)
+def _insert_growing(
+    ip: int, jf: int, pts: FloatArray, c: FloatArray,
+    F: IntArray, NB: IntArray, NU: FloatArray, BPL: FloatArray, BMIN: FloatArray,
+    state: NDArray[np.int8], HGT: FloatArray, vis: IntArray, touched: IntArray,
+    hor_f: IntArray, hor_r: IntArray, hor_g: IntArray, free: IntArray,
+    HK: IntArray, HV: IntArray, HU: NDArray[np.bool_], work: FloatArray, A: FloatArray,
+    quad: IntArray, top: int, n_free: int, tols: FloatArray, max_facets: int,
+) -> tuple:  # type: ignore[type-arg]  # fmt: skip
+    """:func:`_insert`, retried after doubling the facet arrays (up to ``max_facets``) and the
+    sub-ridge table (up to 16 x that) for as long as it reports ``CAPACITY`` and can grow (a
+    ``CAPACITY`` step leaves the complex unchanged).
+
+    Returns:
+        ``(status, top, n_free, dn)`` of the last :func:`_insert`, then the (possibly
+        reallocated) arrays ``F, NB, NU, BPL, BMIN, state, HGT, free, vis, touched, hor_f,
+        hor_r, hor_g, HK, HV, HU``.
+    """
+    while True:
+        code, top, n_free, dn = _insert(
+            ip, jf, pts, c, F, NB, NU, BPL, BMIN, state, HGT, vis, touched, hor_f, hor_r,
+            hor_g, free, HK, HV, HU, work, A, quad, top, n_free, tols,
+        )  # fmt: skip
+        if code != CAPACITY or (F.shape[0] >= max_facets and HK.shape[0] >= 16 * max_facets):
+            break
+        if F.shape[0] < max_facets:  # grow (the step left the complex unchanged)
+            n = min(2 * F.shape[0], max_facets)
+            F, NB, NU, BPL, BMIN = (
+                _grow2(F, n),
+                _grow2(NB, n),
+                _grow2(NU, n),
+                _grow(BPL, n),
+                _grow(BMIN, n),
+            )
+            state, HGT, free, vis = (
+                _grow(state, n),
+                _grow(HGT, n),
+                _grow(free, n),
+                _grow(vis, n),
+            )
+            touched, hor_f, hor_r, hor_g = (
+                _grow(touched, n),
+                _grow(hor_f, n),
+                _grow(hor_r, n),
+                _grow(hor_g, n),
+            )
+        if HK.shape[0] < 16 * max_facets:
+            HK, HV, HU = (
+                _grow(HK, 2 * HK.shape[0]),
+                _grow(HV, 2 * HK.shape[0]),
+                _grow(HU, 2 * HK.shape[0]),
+            )
+    return (
+        code, top, n_free, dn, F, NB, NU, BPL, BMIN, state, HGT, free, vis, touched, hor_f,
+        hor_r, hor_g, HK, HV, HU,
+    )  # fmt: skip
+
+
+@njit(cache=True)
 def run_epa(
     Gf: FloatArray, n_contacts: int, k: int, mu: float, gamma: float, linf: bool,
     S: FloatArray, seed_pull: float, pull: float, rng_seed: int,
@@ -628,40 +686,13 @@ def run_epa(
         if jf < 0:
             continue
         HGT[jf] = hmax
-        while True:
-            code, top, n_free, dn = _insert(
-                ip, jf, pts, c, F, NB, NU, BPL, BMIN, state, HGT, vis, touched, hor_f, hor_r,
-                hor_g, free, HK, HV, HU, work, A, quad, top, n_free, tols,
-            )  # fmt: skip
-            if code != CAPACITY or (F.shape[0] >= max_facets and HK.shape[0] >= 16 * max_facets):
-                break
-            if F.shape[0] < max_facets:  # grow (the step left the complex unchanged)
-                n = min(2 * F.shape[0], max_facets)
-                F, NB, NU, BPL, BMIN = (
-                    _grow2(F, n),
-                    _grow2(NB, n),
-                    _grow2(NU, n),
-                    _grow(BPL, n),
-                    _grow(BMIN, n),
-                )
-                state, HGT, free, vis = (
-                    _grow(state, n),
-                    _grow(HGT, n),
-                    _grow(free, n),
-                    _grow(vis, n),
-                )
-                touched, hor_f, hor_r, hor_g = (
-                    _grow(touched, n),
-                    _grow(hor_f, n),
-                    _grow(hor_r, n),
-                    _grow(hor_g, n),
-                )
-            if HK.shape[0] < 16 * max_facets:
-                HK, HV, HU = (
-                    _grow(HK, 2 * HK.shape[0]),
-                    _grow(HV, 2 * HK.shape[0]),
-                    _grow(HU, 2 * HK.shape[0]),
-                )
+        (
+            code, top, n_free, dn, F, NB, NU, BPL, BMIN, state, HGT, free, vis, touched, hor_f,
+            hor_r, hor_g, HK, HV, HU,
+        ) = _insert_growing(
+            ip, jf, pts, c, F, NB, NU, BPL, BMIN, state, HGT, vis, touched, hor_f, hor_r,
+            hor_g, free, HK, HV, HU, work, A, quad, top, n_free, tols, max_facets,
+        )  # fmt: skip
         if code >= 0:
             return code, 0.0, upper0, 0, n0, n_alive, best_u
         n_alive += dn
@@ -693,40 +724,13 @@ def run_epa(
             status = CONVERGED if _closed(lower, upper, rtol, atol) else STALLED
             return status, lower, upper, it, n_pts, n_alive, best_u
         n_pts += 1
-        while True:
-            code, top, n_free, dn = _insert(
-                ip, jf, pts, c, F, NB, NU, BPL, BMIN, state, HGT, vis, touched, hor_f, hor_r,
-                hor_g, free, HK, HV, HU, work, A, quad, top, n_free, tols,
-            )  # fmt: skip
-            if code != CAPACITY or (F.shape[0] >= max_facets and HK.shape[0] >= 16 * max_facets):
-                break
-            if F.shape[0] < max_facets:  # grow (the step left the complex unchanged)
-                n = min(2 * F.shape[0], max_facets)
-                F, NB, NU, BPL, BMIN = (
-                    _grow2(F, n),
-                    _grow2(NB, n),
-                    _grow2(NU, n),
-                    _grow(BPL, n),
-                    _grow(BMIN, n),
-                )
-                state, HGT, free, vis = (
-                    _grow(state, n),
-                    _grow(HGT, n),
-                    _grow(free, n),
-                    _grow(vis, n),
-                )
-                touched, hor_f, hor_r, hor_g = (
-                    _grow(touched, n),
-                    _grow(hor_f, n),
-                    _grow(hor_r, n),
-                    _grow(hor_g, n),
-                )
-            if HK.shape[0] < 16 * max_facets:
-                HK, HV, HU = (
-                    _grow(HK, 2 * HK.shape[0]),
-                    _grow(HV, 2 * HK.shape[0]),
-                    _grow(HU, 2 * HK.shape[0]),
-                )
+        (
+            code, top, n_free, dn, F, NB, NU, BPL, BMIN, state, HGT, free, vis, touched, hor_f,
+            hor_r, hor_g, HK, HV, HU,
+        ) = _insert_growing(
+            ip, jf, pts, c, F, NB, NU, BPL, BMIN, state, HGT, vis, touched, hor_f, hor_r,
+            hor_g, free, HK, HV, HU, work, A, quad, top, n_free, tols, max_facets,
+        )  # fmt: skip
         if code >= 0:
             return code, lower, upper, it, n_pts, n_alive, best_u
         n_alive += dn
