@@ -24,7 +24,13 @@ exceeds it are skipped before coal runs: the same pairs are returned as without 
 
 Pairs left out: the fingertip pads (``robot.fingertip_geometries``, the intended contacts) against
 objects, but not against the table; and robot geometry fixed to the world (the base, which stands
-on the table) against the table.
+on the table) against the table. The other geometries of a fingertip's link (the distal link's
+body, which carries the pad: on KUKA-Barrett its capsule lies 8 mm behind the contact point) are
+checked against objects but flagged ``contact_link``: a fingertip grasp brings them close to the
+object by construction, so the IK holds them to their own, smaller bound
+(:class:`armhand.ik.limits.DistanceLimits` ``contact_d_min``, -1 mm by default: touching, and
+entering by at most the planner's penetration tolerance) instead of the clearance ``d_min`` of
+the rest of the robot.
 """
 
 from __future__ import annotations
@@ -138,6 +144,8 @@ class Distance:
         point_obstacle: witness point ``b`` on the obstacle.
         normal: unit normal from the robot towards the obstacle (``d = n^T (b - a)``).
         jacobian: ``dd/dq = -n^T J_p(a)`` (length nv of the configuration's model).
+        contact_link: the geometry belongs to a fingertip's link (not its pad) and the obstacle
+            is an object (module docstring).
     """
 
     geometry: str
@@ -147,6 +155,7 @@ class Distance:
     point_obstacle: FloatArray
     normal: FloatArray
     jacobian: FloatArray
+    contact_link: bool = False
 
 
 _DEFAULT_TABLE = Table()
@@ -180,6 +189,7 @@ class Environment:
                 raise InputError(f"objects[{k}]", "expected an Obstacle or an ObjectModel")
         self.obstacles: tuple[Obstacle, ...] = tuple(obstacles)
         self._pair_cache: dict[int, tuple[Any, list[tuple[int, int]], list[Any]]] = {}
+        self._contact_pairs: dict[int, set[tuple[int, int]]] = {}
         self._bounds: list[tuple[str, FloatArray, float]] | None = None
 
     def _pairs(self, configuration: Configuration) -> list[tuple[int, int]]:
@@ -191,6 +201,8 @@ class Environment:
         if cached is not None and cached[0] is gm:
             return cached[1]
         pads = set(configuration.robot.fingertip_geometries)
+        pad_joints = {int(o.parentJoint) for o in gm.geometryObjects if o.name in pads}
+        contact = set()
         pairs = []
         for g, obj in enumerate(gm.geometryObjects):
             for o, obstacle in enumerate(self.obstacles):
@@ -198,6 +210,8 @@ class Environment:
                     continue  # the base stands on the table
                 if not obstacle.is_table and obj.name in pads:
                     continue  # the intended contacts
+                if not obstacle.is_table and int(obj.parentJoint) in pad_joints:
+                    contact.add((g, o))  # the link that carries a pad
                 pairs.append((g, o))
         spheres = []
         for obj in gm.geometryObjects:
@@ -205,6 +219,7 @@ class Environment:
             geo.computeLocalAABB()
             spheres.append((np.array(geo.aabb_center, dtype=float), float(geo.aabb_radius)))
         self._pair_cache[key] = (gm, pairs, spheres)
+        self._contact_pairs[key] = contact
         return pairs
 
     def _obstacle_bounds(self) -> list[tuple[str, FloatArray, float]]:
@@ -269,6 +284,7 @@ class Environment:
         request.epa_max_iterations = 1000
         out = []
         pairs = self._pairs(configuration)
+        contact = self._contact_pairs[id(gm)]
         near = (
             np.ones(len(pairs), dtype=bool)
             if not np.isfinite(max_distance)
@@ -296,7 +312,9 @@ class Environment:
             b = np.array(result.getNearestPoint2())
             n = np.array(result.normal)
             jacobian = -n @ configuration.point_jacobian(int(obj.parentJoint), a)
-            out.append(Distance(str(obj.name), obstacle.name, d, a, b, n, jacobian))
+            out.append(
+                Distance(str(obj.name), obstacle.name, d, a, b, n, jacobian, (g, o) in contact)
+            )
         return out
 
     def min_distance(self, configuration: Configuration) -> float:

@@ -77,7 +77,14 @@ def test_distance_rows_are_first_order_distances(robot):
     assert not np.any(rows.active & far)
     act = rows.active
     assert act.sum() > 3
-    np.testing.assert_allclose(rows.lower[act], 0.005 - rows.distances[act])
+    # a fingertip link's body against an object is held to contact_d_min (-1 mm), the rest to
+    # d_min
+    bounds = np.full(m, 0.005)
+    for d in env.distances(c):
+        if d.contact_link:
+            bounds[limits.keys(c)[(d.geometry, d.obstacle)]] = -0.001
+            assert d.obstacle != "table" and d.geometry not in robot.fingertip_geometries
+    np.testing.assert_allclose(rows.lower[act], bounds[act] - rows.distances[act])
     rng = np.random.default_rng(0)
     keys = limits.keys(c)
     for scale in (1e-3, 1e-4):

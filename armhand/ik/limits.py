@@ -34,7 +34,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.core.validation import as_nonnegative, as_positive
+from armhand.core.errors import InputError
+from armhand.core.validation import as_array, as_nonnegative, as_positive
 
 if TYPE_CHECKING:
     from robots.configuration import Configuration
@@ -101,6 +102,11 @@ class DistanceLimits:
         activation_distance: pairs farther than this do not constrain the step.
         self_collision: add the robot's active self-collision pairs as rows (keys
             ``(geometry_a, "self:" + geometry_b)``) and to :meth:`satisfied`.
+        contact_d_min: the bound of the pairs flagged ``contact_link`` (a fingertip link's
+            body against an object, :class:`robots.environment.Environment`; no ``margin`` is
+            added to their rows): the default -1 mm lets it touch the object it grasps, entering
+            it by at most the planner's penetration tolerance, where ``d_min`` would keep the
+            fingertip itself off the surface.
 
     The row order (one per checked pair: ``keys``; the environment's pairs, then the self
     pairs) is fixed on the first call for each model (physical, virtual).
@@ -113,9 +119,15 @@ class DistanceLimits:
         margin: float = 0.002,
         activation_distance: float = 0.10,
         self_collision: bool = False,
+        contact_d_min: float = -0.001,
     ) -> None:
         self.environment = environment
         self.d_min = as_nonnegative("d_min", d_min)
+        self.contact_d_min = float(as_array("contact_d_min", contact_d_min, ()))
+        if not -0.01 <= self.contact_d_min <= self.d_min:
+            raise InputError(
+                "contact_d_min", f"expected a value in [-0.01, d_min] (m), got {contact_d_min!r}"
+            )
         self.margin = as_nonnegative("margin", margin)
         self.activation_distance = as_positive("activation_distance", activation_distance)
         self.self_collision = bool(self_collision)
@@ -151,7 +163,7 @@ class DistanceLimits:
         for d in self.environment.distances(configuration, self.activation_distance):
             k = keys[(d.geometry, d.obstacle)]
             C[k] = d.jacobian
-            lower[k] = self.d_min + self.margin - d.distance
+            lower[k] = self.bound(d) + (0.0 if d.contact_link else self.margin) - d.distance
             dist[k] = d.distance
         if self.self_collision:
             for e in self._self(configuration, self.activation_distance):
@@ -161,11 +173,16 @@ class DistanceLimits:
                 dist[k] = e.distance
         return DistanceRows(C, lower, np.full(m, np.inf), dist, np.isfinite(lower))
 
+    def bound(self, distance: Distance) -> float:
+        """The smallest distance allowed for this pair: ``contact_d_min`` for a fingertip
+        link against an object, else ``d_min``."""
+        return self.contact_d_min if distance.contact_link else self.d_min
+
     def satisfied(self, configuration: Configuration, tol: float = 1e-9) -> bool:
         """True when every checked pair is at least ``d_min - tol`` apart (coal)."""
         # pairs the broad phase puts beyond d_min are farther than d_min (no coal call needed)
         near = self.environment.distances(configuration, self.d_min)
-        if not all(d.distance >= self.d_min - tol for d in near):
+        if not all(d.distance >= self.bound(d) - tol for d in near):
             return False
         return not self.self_collision or self.self_satisfied(configuration, tol)
 
@@ -185,6 +202,8 @@ class DistanceLimits:
         (``self_collision``) ``"self"`` -> the smallest distance of any active self pair."""
         out: dict[str, float] = {}
         for d in self.distances(configuration):
+            if d.contact_link:
+                continue  # held to its own bound, like the pads (class docstring)
             out[d.obstacle] = min(out.get(d.obstacle, np.inf), d.distance)
         if self.self_collision:
             out["self"] = min(
