@@ -13,12 +13,22 @@ Design (one home per concept). Everything that handles an object (quality's gras
 * :mod:`.normals`: PCA normals of raw clouds over k nearest neighbours, oriented outward by
   propagation over the neighbour graph (Hoppe et al. 1992);
 * :mod:`.io`: :func:`load_object` (PLY, OBJ, STL, ... via trimesh; clouds from PLY, NPY, XYZ/TXT/
-  CSV) and :func:`write_ply`; :mod:`.meshing`: the built-in meshes.
+  CSV) and :func:`write_ply`; :mod:`.meshing`: the built-in meshes;
+* :mod:`.catalogue`: the named objects: :data:`BUILTIN_OBJECTS` (the thesis' apple, speaker,
+  bottle and cup of Fig. 5.7, and box, can, sphere, ellipsoid, mug), :func:`builtin_object`,
+  :func:`resolve_object` (a built-in, a YCB scan of the shared data, or a file) and
+  :func:`describe_objects` (a listing).
 
 Normal convention: normals stored on an object point OUT; :meth:`ObjectModel.sample` returns the
 CONTACT normal, INTO the object (the finger's push direction, as quality and the IK take it).
 """
 
+from armhand.core.objects.catalogue import (
+    BUILTIN_OBJECTS,
+    builtin_object,
+    describe_objects,
+    resolve_object,
+)
 from armhand.core.objects.io import (
     CLOUD_SUFFIXES,
     MESH_SUFFIXES,
@@ -38,6 +48,10 @@ __all__ = [
     "Cylinder",
     "Ellipsoid",
     "mug",
+    "BUILTIN_OBJECTS",
+    "builtin_object",
+    "resolve_object",
+    "describe_objects",
     "load_object",
     "write_ply",
     "estimate_normals",

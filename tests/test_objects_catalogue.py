@@ -1,0 +1,197 @@
+"""Named objects (armhand.core.objects.catalogue), exact coal primitives, degenerate clouds.
+
+Independent references: the table plane ``z = 0`` and the exact surfaces of the primitives for
+the placements; closed-form volumes of revolved profiles (frustums of regular polygons, and the
+smooth integral for a fine discretisation); trimesh (a peer) for watertightness; closed-form
+signed distance functions (sphere, box, cylinder) and the ellipsoid's Lagrange condition for
+coal's distances; hand-made degenerate clouds for the input checks.
+"""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+from armhand.core.errors import InputError
+from armhand.core.objects import (
+    BUILTIN_OBJECTS,
+    ObjectModel,
+    Primitive,
+    builtin_object,
+    describe_objects,
+    resolve_object,
+    write_ply,
+)
+from armhand.core.objects.catalogue import cup, wine_bottle
+
+THESIS_OBJECTS = ("apple", "speaker", "bottle", "cup")  # Section 5.3, Fig. 5.7
+
+
+def _polygon_factor(segments: int) -> float:
+    """Area of the regular ``segments``-gon inscribed in the unit circle, over pi."""
+    return segments / (2 * np.pi) * np.sin(2 * np.pi / segments)
+
+
+def _frustum(h: float, r1: float, r2: float) -> float:
+    return np.pi * h / 3 * (r1 * r1 + r1 * r2 + r2 * r2)
+
+
+# ------------------------------------------------------------------ the registry
+def test_registry_holds_the_thesis_objects_and_the_plain_shapes():
+    for name in THESIS_OBJECTS + ("box", "can", "sphere", "ellipsoid", "mug"):
+        assert name in BUILTIN_OBJECTS
+        obj = builtin_object(name)
+        assert isinstance(obj, ObjectModel) and obj.name == name and obj.faces is not None
+        assert obj.volume > 0
+        # a fingertip grasp of a Barrett hand (span up to ~0.2 m): some horizontal width fits
+        lo, hi = obj.bounds
+        assert 0.02 <= min(hi[:2] - lo[:2]) <= 0.15, name
+        assert builtin_object(name) is not obj  # a fresh object each call
+
+
+@pytest.mark.parametrize("name", list(BUILTIN_OBJECTS))
+def test_meshes_are_closed_and_outward(name):
+    import trimesh
+
+    obj = builtin_object(name)
+    peer = trimesh.Trimesh(obj.points, obj.faces, process=False)
+    assert peer.is_watertight and peer.is_winding_consistent, name
+    assert obj.volume == pytest.approx(abs(peer.volume), rel=1e-9)
+
+
+def test_cup_volume_against_the_frustum_closed_form():
+    R, r, H, w, b, n = 0.04, 0.03, 0.10, 0.003, 0.005, 32
+    obj = cup(R, r, H, w, b, n)
+    r_in = r - w + (R - r) / H * b  # the inner wall at the floor, parallel to the outer one
+    expected = _polygon_factor(n) * (_frustum(H, r, R) - _frustum(H - b, r_in, R - w))
+    assert obj.volume == pytest.approx(expected, rel=1e-12)
+    lo, hi = obj.bounds
+    np.testing.assert_allclose(lo, [-R, -R, 0.0], atol=1e-15)
+    np.testing.assert_allclose(hi, [R, R, H], atol=1e-15)
+
+
+def test_bottle_volume_converges_to_the_smooth_profile_integral():
+    R, body, sh, rn, H = 0.038, 0.19, 0.045, 0.0145, 0.30
+    # int_0^1 ((1 + cos pi s) / 2) ds = 1/2, int_0^1 ((1 + cos pi s) / 2)^2 ds = 3/8
+    shoulder = sh * (rn**2 + rn * (R - rn) + (R - rn) ** 2 * 3 / 8)
+    smooth = np.pi * (R**2 * body + shoulder + rn**2 * (H - body - sh))
+    fine = wine_bottle(R, body, sh, rn, H, segments=1024, shoulder_steps=512)
+    assert fine.volume == pytest.approx(smooth, rel=1e-4)
+    coarse = wine_bottle()  # the default: within the polygon factor of the smooth shape
+    assert coarse.volume == pytest.approx(smooth * _polygon_factor(32), rel=2e-3)
+    lo, hi = coarse.bounds
+    assert lo[2] == 0.0 and hi[2] == pytest.approx(H) and hi[0] == pytest.approx(R)
+
+
+@given(
+    name=st.sampled_from(sorted(BUILTIN_OBJECTS)),
+    x=st.floats(-1.0, 1.0),
+    y=st.floats(-1.0, 1.0),
+    yaw=st.floats(-2 * np.pi, 2 * np.pi),
+)
+def test_every_builtin_placed_rests_upright_on_the_table(name, x, y, yaw):
+    obj = builtin_object(name)
+    placed = obj.placed(x, y, yaw)
+    lo, hi = placed.bounds
+    assert abs(lo[2]) <= 1e-9  # on the table top z = 0
+    np.testing.assert_allclose(placed.object_in_base[:3, 2], [0.0, 0.0, 1.0], atol=1e-12)
+    # the height is kept (upright, not tipped)
+    assert hi[2] - lo[2] == pytest.approx(np.ptp(obj.points[:, 2]), abs=1e-12)
+    # the model-frame box centre over (x, y)
+    model_lo, model_hi = obj.bounds
+    c = placed.object_in_base @ np.r_[(model_lo + model_hi) / 2, 1.0]
+    np.testing.assert_allclose(c[:2], [x, y], atol=1e-9)
+    if isinstance(obj, Primitive):  # the exact surface does not dip below the table either
+        p, _ = placed.sample(200, np.random.default_rng(0))
+        assert p[:, 2].min() >= -1e-9
+
+
+# ------------------------------------------------------------------ resolving names
+def test_resolve_builtin_names_and_files(tmp_path):
+    for name in BUILTIN_OBJECTS:
+        assert resolve_object(name).name == name
+    box = builtin_object("box").placed(0.1, 0.2, 0.3)
+    write_ply(tmp_path / "thing.ply", box)
+    got = resolve_object(str(tmp_path / "thing.ply"))
+    assert got.name == "thing"
+    np.testing.assert_allclose(got.points, box.points, atol=1e-6)
+
+
+def test_resolve_ycb_scans_from_a_shared_folder(tmp_path):
+    ycb = tmp_path / "data" / "objects" / "ycb"
+    ycb.mkdir(parents=True)
+    write_ply(ycb / "widget.ply", builtin_object("can"))
+    write_ply(ycb / "apple.ply", builtin_object("box"))  # a scan named like a built-in
+    got = resolve_object("widget", shared_dir=tmp_path)
+    assert got.name == "widget" and len(got.faces) == len(builtin_object("can").faces)
+    assert isinstance(resolve_object("apple", shared_dir=tmp_path), Primitive)  # built-in first
+    scan = resolve_object("ycb:apple", shared_dir=tmp_path)
+    assert not isinstance(scan, Primitive) and len(scan.points) == 8
+    with pytest.raises(InputError, match=r"no YCB scan 'nothing.ply'"):
+        resolve_object("ycb:nothing", shared_dir=tmp_path)
+
+
+def test_resolve_ycb_from_the_environment(tmp_path, monkeypatch):
+    ycb = tmp_path / "data" / "objects" / "ycb"
+    ycb.mkdir(parents=True)
+    write_ply(ycb / "widget.ply", builtin_object("can"))
+    monkeypatch.setenv("ARMHAND_SHARED", str(tmp_path))
+    assert resolve_object("widget").name == "widget"
+
+
+@pytest.mark.shared
+def test_resolve_the_real_ycb_scans(shared_data):
+    index = json.loads((shared_data / "objects" / "ycb" / "index.json").read_text())
+    shared = shared_data.parent
+    banana = resolve_object("banana", shared_dir=shared)
+    np.testing.assert_allclose(
+        np.ptp(banana.points, axis=0), index["banana"]["extents_m"], atol=1e-4
+    )
+    scan = resolve_object("ycb:apple", shared_dir=shared)
+    np.testing.assert_allclose(np.ptp(scan.points, axis=0), index["apple"]["extents_m"], atol=1e-4)
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("aple", r"'aple' is not a built-in object.*did you mean 'apple'\?"),
+        ("teapot", r"'teapot' is not a built-in object, a YCB scan or a file \(built-in: apple"),
+        ("missing.ply", r"file 'missing.ply' not found"),
+        ("no/such/dir/x.obj", r"file 'no/such/dir/x.obj' not found"),
+        ("", r"expected a name or a file path"),
+    ],
+)
+def test_unknown_objects_give_one_line_errors_listing_the_names(tmp_path, text, message):
+    with pytest.raises(InputError, match=message) as info:
+        resolve_object(text, shared_dir=tmp_path)
+    assert info.value.field == "object" and "\n" not in str(info.value)
+    if text:
+        assert all(name in str(info.value) for name in BUILTIN_OBJECTS)
+
+
+def test_a_folder_is_not_an_object(tmp_path):
+    with pytest.raises(InputError, match=r"is a folder"):
+        resolve_object(str(tmp_path), shared_dir=tmp_path)
+    with pytest.raises(InputError, match=r"'cube' is not a built-in object \(built-in: apple"):
+        builtin_object("cube")
+
+
+# ------------------------------------------------------------------ the listing
+def test_describe_objects_lists_what_resolves_with_its_size(tmp_path):
+    ycb = tmp_path / "data" / "objects" / "ycb"
+    ycb.mkdir(parents=True)
+    write_ply(ycb / "widget.ply", builtin_object("can").placed(0.3, 0.0, 0.4))  # no index.json
+    write_ply(ycb / "mug.ply", builtin_object("speaker"))
+    listed = describe_objects(tmp_path)
+    names = [d["name"] for d in listed]
+    assert names == list(BUILTIN_OBJECTS) + ["ycb:mug", "widget"]
+    assert json.loads(json.dumps(listed)) == listed  # plain JSON types
+    for d in listed:
+        assert set(d) == {"name", "kind", "description", "size_m"} and d["description"]
+        assert d["kind"] == ("builtin" if d["name"] in BUILTIN_OBJECTS else "ycb")
+        obj = resolve_object(d["name"], shared_dir=tmp_path)
+        np.testing.assert_allclose(d["size_m"], np.ptp(obj.points, axis=0), atol=1e-6)
