@@ -43,7 +43,7 @@ if TYPE_CHECKING:
     from armhand.core.objects import ObjectModel
     from robots.configuration import Configuration
 
-__all__ = ["Table", "Obstacle", "Distance", "Environment"]
+__all__ = ["Table", "Obstacle", "Distance", "Environment", "distance_request", "EPA_TOLERANCE"]
 
 FloatArray = NDArray[np.float64]
 
@@ -107,23 +107,21 @@ class Obstacle:
     ) -> Obstacle:
         """An obstacle from an :class:`~armhand.core.objects.ObjectModel` (vertices in its frame).
 
+        The geometry is :meth:`~armhand.core.objects.ObjectModel.coal_geometry`'s: a built-in
+        primitive (box, sphere, cylinder, ellipsoid) is coal's EXACT shape at the object's
+        ``object_in_base``; a mesh or a cloud is the convex hull of its points or its mesh.
+
         Args:
             obj: the object.
-            pose: where it stands (identity: its points are in base coordinates already).
-            convex: use the convex hull of its points (signed distances inside the object, as
-                the distance constraints need; conservative for a concave object) rather than
-                its triangle mesh (exact surface, but no penetration depth).
+            pose: where it stands (identity: its points are in base coordinates already); the
+                obstacle's pose is ``pose @ (the geometry's pose in the points' frame)``.
+            convex: for a mesh or a cloud, use the convex hull of its points (signed distances
+                inside the object, as the distance constraints need; conservative for a concave
+                object) rather than its triangle mesh (exact surface, but no penetration depth).
         """
-        import coal
-
         T = np.eye(4) if pose is None else as_transform("pose", pose)
-        if convex:
-            points = coal.StdVec_Vec3s()
-            points.extend(list(np.asarray(obj.points, dtype=float)))
-            geometry = coal.Convex.convexHull(points, False, "Qt")
-        else:
-            geometry = obj.to_coal()
-        return cls(obj.name, geometry, T)
+        geometry, local = obj.coal_geometry(convex)
+        return cls(obj.name, geometry, T @ local)
 
 
 @dataclass(frozen=True)
@@ -150,6 +148,28 @@ class Distance:
 
 
 _DEFAULT_TABLE = Table()
+
+#: The tightest EPA tolerance (m) used. Below it coal 3.0's EPA now and then ends on a wrong face
+#: of curved shapes and returns a wrong depth (measured on points inside a ``coal.Cylinder`` or
+#: ``coal.Ellipsoid`` against a point query: at 1e-10, errors of centimetres and -DBL_MAX; at
+#: 1e-7, 1 failure in 6,000 points (an error of 6 mm); at 3e-7, none in 60,000 points, every
+#: error <= 3.1e-7 m). tests/test_objects_catalogue.py checks 1e-6 against closed forms.
+EPA_TOLERANCE = 3e-7
+
+
+def distance_request(tolerance: float = 1e-10) -> Any:
+    """The coal request for signed distances: GJK at ``tolerance`` (its default 1e-6 leaves the
+    normal of curved shapes off by ~1e-4, and the Jacobian rows need it tighter), EPA (the
+    penetration depth) at ``max(tolerance, EPA_TOLERANCE)``, 1000 iterations each."""
+    import coal
+
+    tol = as_positive("tolerance", tolerance)
+    request = coal.DistanceRequest()
+    request.gjk_tolerance = tol
+    request.epa_tolerance = max(tol, EPA_TOLERANCE)
+    request.gjk_max_iterations = 1000
+    request.epa_max_iterations = 1000
+    return request
 
 
 class Environment:
@@ -260,13 +280,7 @@ class Environment:
 
         gm = configuration.collision_model
         placements = configuration.geometry_data.oMg
-        request = coal.DistanceRequest()
-        # GJK/EPA stop at 1e-6 by default, which leaves the normal of curved shapes (cylinders)
-        # off by ~1e-4; the Jacobian rows need it tighter.
-        request.gjk_tolerance = self.tolerance
-        request.epa_tolerance = self.tolerance
-        request.gjk_max_iterations = 1000
-        request.epa_max_iterations = 1000
+        request = distance_request(self.tolerance)
         out = []
         pairs = self._pairs(configuration)
         near = (

@@ -19,8 +19,12 @@ from hypothesis import strategies as st
 from armhand.core.errors import InputError
 from armhand.core.objects import (
     BUILTIN_OBJECTS,
+    Box,
+    Cylinder,
+    Ellipsoid,
     ObjectModel,
     Primitive,
+    Sphere,
     builtin_object,
     describe_objects,
     resolve_object,
@@ -195,3 +199,93 @@ def test_describe_objects_lists_what_resolves_with_its_size(tmp_path):
         assert d["kind"] == ("builtin" if d["name"] in BUILTIN_OBJECTS else "ycb")
         obj = resolve_object(d["name"], shared_dir=tmp_path)
         np.testing.assert_allclose(d["size_m"], np.ptp(obj.points, axis=0), atol=1e-6)
+
+
+# ------------------------------------------------------------------ exact coal primitives
+def _sdf_box(p: np.ndarray, half: np.ndarray) -> np.ndarray:
+    q = np.abs(p) - half
+    return np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
+
+
+def _sdf_cylinder(p: np.ndarray, r: float, h: float) -> np.ndarray:
+    dr, dz = np.hypot(p[:, 0], p[:, 1]) - r, np.abs(p[:, 2]) - h
+    return np.hypot(np.maximum(dr, 0), np.maximum(dz, 0)) + np.minimum(np.maximum(dr, dz), 0)
+
+
+def _sdf_ellipsoid(p: np.ndarray, axes: np.ndarray) -> np.ndarray:
+    """The closest point ``x = a^2 p / (t + a^2)`` (Lagrange), ``t`` the one root of the
+    decreasing ``F(t) = sum (a_i p_i / (t + a_i^2))^2 - 1`` on ``(-min a^2, inf)``, by bisection."""
+    out = np.empty(len(p))
+    a2 = axes**2
+    for k, q in enumerate(p):
+        lo, hi = -a2.min(), 1.0
+        for _ in range(200):
+            t = 0.5 * (lo + hi)
+            lo, hi = (t, hi) if np.sum((axes * q / (t + a2)) ** 2) > 1 else (lo, t)
+        x = a2 * q / (0.5 * (lo + hi) + a2)
+        out[k] = np.linalg.norm(q - x) * (1 if np.sum((q / axes) ** 2) > 1 else -1)
+    return out
+
+
+_PRIMITIVES = {
+    "sphere": lambda d: (Sphere(d[0]), lambda p: np.linalg.norm(p, axis=1) - d[0], d[0]),
+    "box": lambda d: (Box(*d), lambda p: _sdf_box(p, np.asarray(d)), d[2]),
+    "cylinder": lambda d: (Cylinder(d[0], d[1]), lambda p: _sdf_cylinder(p, d[0], d[1]), d[1]),
+    "ellipsoid": lambda d: (Ellipsoid(*d), lambda p: _sdf_ellipsoid(p, np.asarray(d)), d[2]),
+}
+
+
+def _point_distances(obstacle, points: np.ndarray, query) -> np.ndarray:
+    import coal
+
+    from robots.environment import distance_request
+
+    request = distance_request()
+    out = []
+    for p in points:
+        result = coal.DistanceResult()
+        tf = coal.Transform3s(np.eye(3), p)
+        out.append(
+            coal.distance(query, tf, obstacle.geometry, obstacle._transform, request, result)
+        )
+    return np.array(out)
+
+
+@given(
+    kind=st.sampled_from(sorted(_PRIMITIVES)),
+    dims=st.tuples(*[st.floats(0.01, 0.08)] * 3),
+    x=st.floats(-0.8, 0.8),
+    y=st.floats(-0.8, 0.8),
+    yaw=st.floats(-np.pi, np.pi),
+    seed=st.integers(0, 2**16),
+)
+def test_obstacles_of_primitives_have_the_exact_signed_distance(kind, dims, x, y, yaw, seed):
+    """A point (coal's zero capsule, run by GJK/EPA like the robot's capsules) against the
+    obstacle of a placed primitive: coal's signed distance equals the closed form in the frame
+    of the placement ``(x, y, half height)``, turned by ``yaw``, inside points included."""
+    import coal
+
+    from robots.environment import Obstacle
+
+    obj, sdf, half_height = _PRIMITIVES[kind](dims)
+    placed = obj.placed(x, y, yaw)
+    rng = np.random.default_rng(seed)
+    half = np.ptp(obj.points, axis=0) / 2  # the shape's half extents
+    local = rng.uniform(-1.6, 1.6, size=(40, 3)) * half
+    local[:20] *= 0.4  # inside (or mostly, for the round shapes)
+    Rz = np.array([[np.cos(yaw), -np.sin(yaw), 0], [np.sin(yaw), np.cos(yaw), 0], [0, 0, 1]])
+    centre = np.array([x, y, half_height])
+    points = local @ Rz.T + centre
+    expected = sdf(local)
+    assert (expected < 0).any()
+    by_pose = Obstacle.from_object(obj, placed.object_in_base)
+    for obstacle in (
+        Obstacle.from_object(placed),
+        by_pose,
+        Obstacle.from_object(placed, None, False),
+    ):
+        got = _point_distances(obstacle, points, coal.Capsule(0.0, 0.0))
+        np.testing.assert_allclose(got, expected, atol=1e-6)
+    if kind != "cylinder":  # coal 3.0: a sphere centre inside a cylinder (Cylinder.coal_shape)
+        got = _point_distances(by_pose, points, coal.Sphere(0.0))
+        np.testing.assert_allclose(got, expected, atol=1e-6)

@@ -254,9 +254,27 @@ class ObjectModel:
         return p, -unit[k]
 
     # ------------------------------------------------------------------ collision geometry
+    def coal_geometry(self, convex: bool = True) -> tuple[Any, FloatArray]:
+        """The coal collision geometry and its pose (4x4) in the points' frame.
+
+        A mesh or a cloud: ``convex`` gives the convex hull of the points (``coal.Convex``:
+        signed distances inside, as distance constraints need; conservative for a concave
+        object), else :meth:`to_coal` (the triangle mesh, or a cloud's hull, as a BVH: exact
+        surface, no penetration depth); the pose is the identity (the geometry's vertices are
+        the points). The built-in shapes override this with their EXACT coal shape at
+        ``object_in_base`` (:mod:`armhand.core.objects.shapes`), whatever ``convex``.
+        """
+        if not convex:
+            return self.to_coal(), np.eye(4)
+        import coal
+
+        points = coal.StdVec_Vec3s()
+        points.extend(list(np.asarray(self.points, dtype=float)))
+        return coal.Convex.convexHull(points, False, "Qt"), np.eye(4)
+
     def to_coal(self) -> Any:
         """A coal geometry in the points' frame: the triangle mesh (BVH) or, for a point cloud,
-        its convex hull."""
+        its convex hull (for the built-in shapes' exact geometry, use :meth:`coal_geometry`)."""
         if self.faces is not None:
             return _bvh(self.points, self.faces)
         from scipy.spatial import ConvexHull, QhullError

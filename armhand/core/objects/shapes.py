@@ -22,6 +22,8 @@ Exact sampling (all area-uniform), INWARD normals (the contact convention):
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -36,10 +38,21 @@ FloatArray = NDArray[np.float64]
 
 
 class Primitive(ObjectModel):
-    """An analytic shape centred on its model frame: a mesh plus exact surface sampling."""
+    """An analytic shape centred on its model frame: a mesh plus exact surface sampling and an
+    exact coal shape."""
 
     def _sample_model(self, n: int, rng: np.random.Generator) -> tuple[FloatArray, FloatArray]:
         raise NotImplementedError
+
+    def coal_shape(self) -> Any:
+        """The exact coal shape, centred on the model frame (coal's shapes are centred, with a
+        cylinder's axis on z, as ours)."""
+        raise NotImplementedError
+
+    def coal_geometry(self, convex: bool = True) -> tuple[Any, FloatArray]:
+        """The exact coal shape (:meth:`coal_shape`) at ``object_in_base``; convex already, so
+        ``convex`` changes nothing (exact surface and exact penetration depth either way)."""
+        return self.coal_shape(), self.object_in_base.copy()
 
     def sample(self, n: int, rng: np.random.Generator) -> tuple[FloatArray, FloatArray]:
         """``n`` points of the exact surface, uniform by area, and their INWARD unit normals."""
@@ -70,6 +83,12 @@ class Sphere(Primitive):
         v /= np.linalg.norm(v, axis=1, keepdims=True)
         return self.r * v, -v
 
+    def coal_shape(self) -> Any:
+        """``coal.Sphere(r)``."""
+        import coal
+
+        return coal.Sphere(self.r)
+
 
 class Box(Primitive):
     """Axis-aligned box with half extents ``a, b, c`` (mesh: exact, 12 triangles)."""
@@ -92,6 +111,12 @@ class Box(Primitive):
         nrm = np.zeros((n, 3))
         nrm[np.arange(n), axis] = -sign
         return p, nrm
+
+    def coal_shape(self) -> Any:
+        """``coal.Box`` with sides ``2a, 2b, 2c``."""
+        import coal
+
+        return coal.Box(*(2.0 * self.half))
 
 
 class Cylinder(Primitive):
@@ -124,6 +149,16 @@ class Cylinder(Primitive):
             p[s] = np.column_stack([rad * np.cos(t[s]), rad * np.sin(t[s]), np.full(s.sum(), z)])
             nrm[s] = np.array([0.0, 0.0, -np.sign(z)])
         return p, nrm
+
+    def coal_shape(self) -> Any:
+        """``coal.Cylinder(r, 2h)`` (axis z). coal 3.0's specialised sphere-cylinder distance
+        ignores the caps when the sphere's CENTRE is inside (it reports the radial depth; cf.
+        coal-library/coal#351): it overstates the depth of a penetration that is deeper than the
+        sphere's radius already; centres outside, and GJK/EPA pairs (capsules, convex meshes),
+        are exact (tests/test_objects_catalogue.py)."""
+        import coal
+
+        return coal.Cylinder(self.r, 2.0 * self.h)
 
 
 class Ellipsoid(Primitive):
@@ -159,6 +194,12 @@ class Ellipsoid(Primitive):
         p = np.vstack(out) * self.axes
         g = -p / self.axes**2
         return p, g / np.linalg.norm(g, axis=1, keepdims=True)
+
+    def coal_shape(self) -> Any:
+        """``coal.Ellipsoid(a, b, c)`` (semi-axes)."""
+        import coal
+
+        return coal.Ellipsoid(*self.axes)
 
 
 def mug(
