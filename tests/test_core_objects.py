@@ -177,11 +177,11 @@ def test_bad_fields_are_named():
         ObjectModel("c", cube.points, normals=np.eye(3)[:2])
     with pytest.raises(InputError, match=r"orient: expected 'winding' or 'centroid'"):
         ObjectModel("c", cube.points, cube.faces, orient="up")
-    flat = ObjectModel("flat", np.array([[x, y, 0.0] for x in range(3) for y in range(3)]))
-    with pytest.raises(InputError, match=r"coplanar"):
-        flat.to_coal()
+    flat = np.array([[x, y, 0.0] for x in range(3) for y in range(3)])
+    with pytest.raises(InputError, match=r"object 'flat' points: all lie in one plane"):
+        ObjectModel("flat", flat)
     with pytest.raises(InputError, match=r"k = 12 neighbours needs >= 12 points, got 9"):
-        estimate_normals(flat.points)
+        estimate_normals(flat)
 
 
 # ------------------------------------------------------------------ orientation, area, volume

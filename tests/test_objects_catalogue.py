@@ -27,6 +27,7 @@ from armhand.core.objects import (
     Sphere,
     builtin_object,
     describe_objects,
+    load_object,
     resolve_object,
     write_ply,
 )
@@ -289,3 +290,85 @@ def test_obstacles_of_primitives_have_the_exact_signed_distance(kind, dims, x, y
     if kind != "cylinder":  # coal 3.0: a sphere centre inside a cylinder (Cylinder.coal_shape)
         got = _point_distances(by_pose, points, coal.Sphere(0.0))
         np.testing.assert_allclose(got, expected, atol=1e-6)
+
+
+# ------------------------------------------------------------------ degenerate clouds
+def _tilted(points: np.ndarray) -> np.ndarray:
+    """Turned off the axes and moved, so that no check can rely on a zero coordinate."""
+    from armhand.core.frames import rotation_about
+
+    R = rotation_about(np.array([1.0, 2.0, 3.0]) / np.sqrt(14.0), 0.7)
+    return points @ R.T + np.array([0.4, -0.2, 0.1])
+
+
+_RNG = np.random.default_rng(5)
+_DEGENERATE = {
+    "same": (np.tile([0.1, 0.2, 0.3], (20, 1)), r"all 20 points are the same point"),
+    "line": (_tilted(np.outer(np.linspace(0, 0.1, 20), [1.0, 0.0, 0.0])), r"all lie on one line"),
+    "sheet": (
+        _tilted(np.column_stack([_RNG.uniform(0, 0.1, (50, 2)), np.zeros(50)])),
+        r"all lie in one plane \(a flat sheet",
+    ),
+    "tiny": (_RNG.uniform(0, 5e-4, (30, 3)), r"span only 0.000\d+ m \(< 0.001 m\): too small"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(_DEGENERATE))
+def test_degenerate_clouds_are_rejected_from_arrays_and_files(tmp_path, case):
+    points, message = _DEGENERATE[case]
+    with pytest.raises(InputError, match=message) as info:
+        ObjectModel("c", points)
+    assert info.value.field == "object 'c' points" and "\n" not in str(info.value)
+    for suffix in (".xyz", ".npy"):
+        path = tmp_path / f"{case}{suffix}"
+        np.save(path, points) if suffix == ".npy" else np.savetxt(path, points)
+        with pytest.raises(InputError, match=message) as info:
+            load_object(path)
+        assert info.value.field == "object" and f"{case}{suffix}" in str(info.value)
+        assert "\n" not in str(info.value)
+
+
+def test_a_flat_mesh_is_rejected_and_thin_objects_are_kept():
+    square = np.array([[0, 0, 0], [0.1, 0, 0], [0.1, 0.1, 0], [0, 0.1, 0]], float)
+    with pytest.raises(InputError, match=r"all lie in one plane"):
+        ObjectModel("sheet", _tilted(square), np.array([[0, 1, 2], [0, 2, 3]]))
+    card = Box(0.043, 0.027, 0.0004)  # a credit card, 0.8 mm thick: a real object
+    assert card.volume == pytest.approx(0.086 * 0.054 * 0.0008)
+    bead = ObjectModel("bead", Sphere(0.0006).sample(40, np.random.default_rng(0))[0])
+    assert bead.outward_normals.shape == (40, 3)  # 1.2 mm across: kept
+
+
+def test_non_finite_and_too_few_points(tmp_path):
+    pts = _RNG.normal(scale=0.05, size=(30, 3))
+    for bad in (np.nan, np.inf):
+        arr = pts.copy()
+        arr[7, 1] = bad
+        with pytest.raises(InputError, match=r"object 'c' points: contains NaN or infinite"):
+            ObjectModel("c", arr)
+        np.savetxt(tmp_path / "bad.xyz", arr)
+        with pytest.raises(InputError, match=r"bad.xyz': points\[7\] is not finite"):
+            load_object(tmp_path / "bad.xyz")
+    few = ObjectModel("few", pts[:6])  # a convex obstacle of 6 points is fine ...
+    assert few.coal_geometry()[0] is not None
+    with pytest.raises(InputError, match=r"needs >= 10 distinct points, got 6; give the normals"):
+        few.sample(5, np.random.default_rng(0))  # ... but its normals cannot be estimated
+    given_normals = ObjectModel("few", pts[:6], normals=pts[:6])
+    assert given_normals.sample(3, np.random.default_rng(0))[0].shape == (3, 3)
+    repeated = np.repeat(pts[:5], 6, axis=0)  # 30 points, 5 distinct
+    with pytest.raises(InputError, match=r"needs >= 10 distinct points, got 5"):
+        ObjectModel("rep", repeated).sample(5, np.random.default_rng(0))
+    np.savetxt(tmp_path / "rep.xyz", repeated)
+    with pytest.raises(InputError, match=r"rep.xyz': .*>= 10 distinct points, got 5 \(30 in all\)"):
+        load_object(tmp_path / "rep.xyz")
+
+
+def test_repeated_points_get_the_normals_of_the_distinct_cloud():
+    """Each point repeated 12 times (k = 12) used to fill its neighbourhood with copies of
+    itself (zero scatter, arbitrary normals: a mean error of 62 degrees measured); now the
+    estimate runs on the distinct points, whose normals are the sphere's radial ones."""
+    p, _ = Sphere(0.05).sample(200, np.random.default_rng(0))
+    single = ObjectModel("s", p).outward_normals
+    repeated = ObjectModel("r", np.repeat(p, 12, axis=0)).outward_normals
+    np.testing.assert_allclose(repeated, np.repeat(single, 12, axis=0), atol=1e-12)
+    radial = p / np.linalg.norm(p, axis=1, keepdims=True)
+    assert np.degrees(np.arccos(np.clip(np.sum(single * radial, 1), -1, 1))).mean() < 6.0

@@ -32,11 +32,17 @@ from armhand.core.objects.catalogue import (
 from armhand.core.objects.io import (
     CLOUD_SUFFIXES,
     MESH_SUFFIXES,
-    MIN_CLOUD_POINTS,
     load_object,
     write_ply,
 )
-from armhand.core.objects.model import MESH_ORIENTATIONS, ObjectModel
+from armhand.core.objects.model import (
+    FLAT_TOLERANCE,
+    MESH_ORIENTATIONS,
+    MIN_CLOUD_POINTS,
+    MIN_OBJECT_SIZE,
+    ObjectModel,
+    check_spread,
+)
 from armhand.core.objects.normals import ORIENTATIONS, estimate_normals
 from armhand.core.objects.shapes import Box, Cylinder, Ellipsoid, Primitive, Sphere, mug
 
@@ -58,6 +64,9 @@ __all__ = [
     "MESH_SUFFIXES",
     "CLOUD_SUFFIXES",
     "MIN_CLOUD_POINTS",
+    "MIN_OBJECT_SIZE",
+    "FLAT_TOLERANCE",
+    "check_spread",
     "MESH_ORIENTATIONS",
     "ORIENTATIONS",
 ]

@@ -6,7 +6,8 @@ clouds: a PLY or OBJ without faces, ``.npy`` (an ``(N, 3)`` or ``(N, 6)`` array)
 ``.txt``, ``.pts`` (whitespace) or ``.csv`` (commas) with 3 columns (x y z) or 6 (x y z nx ny nz,
 outward normals); a PLY's ``nx ny nz`` vertex properties are read too. Metres. Every problem is
 a one-line :class:`~armhand.core.errors.InputError` with the field ``object`` naming the file and
-what is wrong (missing, unknown type, unparsable, NaN, too few points, all on a line).
+what is wrong (missing, unknown type, unparsable, NaN, too few points, all the same point, on
+a line or in a plane, smaller than 1 mm: :func:`~armhand.core.objects.model.check_spread`).
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armhand.core.errors import InputError
-from armhand.core.objects.model import ObjectModel
+from armhand.core.objects.model import MIN_CLOUD_POINTS, ObjectModel
 
 __all__ = ["load_object", "write_ply", "MESH_SUFFIXES", "CLOUD_SUFFIXES", "MIN_CLOUD_POINTS"]
 
@@ -27,8 +28,6 @@ FloatArray = NDArray[np.float64]
 
 MESH_SUFFIXES = (".ply", ".stl", ".obj", ".off", ".glb", ".gltf")
 CLOUD_SUFFIXES = (".xyz", ".txt", ".csv", ".npy", ".pts")
-#: The fewest points a cloud file may hold (a normal estimate needs a neighbourhood).
-MIN_CLOUD_POINTS = 10
 
 
 def load_object(
@@ -134,6 +133,14 @@ def _cloud(p: str, name: str, pts: FloatArray, normals: FloatArray | None, k: in
         )
     if normals is not None:
         _check_finite(p, "normals", normals)
+    else:
+        distinct = len(np.unique(pts, axis=0))
+        if 1 < distinct < MIN_CLOUD_POINTS:  # one point: check_spread names it
+            raise InputError(
+                "object",
+                f"'{p}': normal estimation needs >= {MIN_CLOUD_POINTS} distinct points, got "
+                f"{distinct} ({len(pts)} in all)",
+            )
     try:
         return ObjectModel(name, pts, normals=normals, k=k)
     except InputError as exc:

@@ -41,12 +41,63 @@ from armhand.core.validation import (
     as_vector,
 )
 
-__all__ = ["ObjectModel", "MESH_ORIENTATIONS"]
+__all__ = [
+    "ObjectModel",
+    "MESH_ORIENTATIONS",
+    "MIN_CLOUD_POINTS",
+    "MIN_OBJECT_SIZE",
+    "FLAT_TOLERANCE",
+    "check_spread",
+]
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 MESH_ORIENTATIONS = ("winding", "centroid")
+#: The fewest distinct points of a cloud whose normals are estimated (a normal estimate needs a
+#: neighbourhood); a cloud file needs that many points.
+MIN_CLOUD_POINTS = 10
+#: The smallest object (m): its largest principal extent. Smaller is no object a hand grasps,
+#: and most likely coordinates in the wrong unit.
+MIN_OBJECT_SIZE = 1e-3
+#: Points whose second (third) principal extent is at most this fraction of the largest lie on
+#: one line (in one plane) up to rounding: no inside to grasp, no convex hull to collide with.
+FLAT_TOLERANCE = 1e-6
+
+
+def check_spread(name: str, points: FloatArray) -> FloatArray:
+    """Reject a degenerate set of points, one-line :class:`InputError` naming ``name``.
+
+    The principal extents ``e_1 >= e_2 >= e_3`` are the ranges of the centred points along the
+    eigenvectors of their scatter matrix ``sum (p - m)(p - m)^T`` (rotation invariant). Rejected:
+    all points the same (``e_1 = 0``); an object smaller than :data:`MIN_OBJECT_SIZE`
+    (``e_1 < 1 mm``); all on one line (``e_2 <= FLAT_TOLERANCE e_1``); all in one plane, a flat
+    sheet (``e_3 <= FLAT_TOLERANCE e_1``).
+
+    Returns:
+        ``(e_1, e_2, e_3)`` in metres.
+    """
+    d = points - points.mean(axis=0)
+    _, vecs = np.linalg.eigh(d.T @ d)
+    ext = np.sort(np.ptp(d @ vecs, axis=0))[::-1]
+    n = len(points)
+    if not np.ptp(points, axis=0).any():
+        raise InputError(name, f"all {n} points are the same point {points[0].tolist()}")
+    if ext[0] < MIN_OBJECT_SIZE:
+        raise InputError(
+            name,
+            f"span only {ext[0]:.3g} m (< {MIN_OBJECT_SIZE:g} m): too small to grasp "
+            "(coordinates are metres)",
+        )
+    if ext[1] <= FLAT_TOLERANCE * ext[0]:
+        raise InputError(name, f"all lie on one line ({n} points over {ext[0]:.3g} m)")
+    if ext[2] <= FLAT_TOLERANCE * ext[0]:
+        raise InputError(
+            name,
+            f"all lie in one plane (a flat sheet {ext[0]:.3g} x {ext[1]:.3g} m, "
+            f"{ext[2]:.2g} m thick): no inside to grasp or collide with",
+        )
+    return np.asarray(ext)
 
 
 @dataclass(eq=False, repr=False)
@@ -55,8 +106,9 @@ class ObjectModel:
 
     Args:
         name: label (errors, viewer, obstacles).
-        points: vertices of a mesh or the points of a cloud (metres, at least 4, not all on a
-            line).
+        points: vertices of a mesh or the points of a cloud (metres, at least 4, finite, not
+            degenerate: :func:`check_spread`; a cloud whose normals are estimated needs
+            :data:`MIN_CLOUD_POINTS` distinct points).
         faces: ``(M, 3)`` vertex indices (``None``: a point cloud).
         normals: a cloud's outward unit normals, one per point (``None``: estimated on use).
         orient: a mesh's outward side, ``"winding"`` or ``"centroid"`` (module docstring).
@@ -76,9 +128,7 @@ class ObjectModel:
     def __post_init__(self) -> None:
         label = f"object '{self.name}'"
         self.points = as_points(f"{label} points", self.points, 4)
-        spread = np.linalg.eigvalsh(np.cov(self.points.T))
-        if spread[1] <= 1e-12 * max(spread[2], 1e-300):
-            raise InputError(f"{label} points", "all lie on one line (or one point)")
+        check_spread(f"{label} points", self.points)
         if self.faces is not None:
             f = np.asarray(self.faces)
             if f.ndim != 2 or f.shape[1] != 3 or f.shape[0] < 1 or f.dtype.kind not in "iu":
@@ -217,8 +267,15 @@ class ObjectModel:
                 return self.normals
             from armhand.core.objects.normals import estimate_normals
 
+            distinct = len(np.unique(self.points, axis=0))
+            if distinct < MIN_CLOUD_POINTS:
+                raise InputError(
+                    f"object '{self.name}' points",
+                    f"normal estimation needs >= {MIN_CLOUD_POINTS} distinct points, got "
+                    f"{distinct}; give the normals (or faces)",
+                )
             return estimate_normals(
-                self.points, min(self.k, len(self.points)), name=f"object '{self.name}' points"
+                self.points, min(self.k, distinct), name=f"object '{self.name}' points"
             )
 
         result: FloatArray = self._cached("outward_normals", compute)

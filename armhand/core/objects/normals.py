@@ -117,8 +117,11 @@ def estimate_normals(
 ) -> FloatArray:
     """Outward unit normals ``(N, 3)`` of a raw point cloud (see the module docstring).
 
+    Repeated points get the normal of their one distinct point (the estimate runs on the
+    distinct points).
+
     Args:
-        points: ``(N, 3)`` metres, at least ``k`` of them.
+        points: ``(N, 3)`` metres, at least ``k`` distinct ones.
         k: neighbours per point, itself included (``k >= 3``).
         orient: ``"propagate"`` or ``"centroid"``.
         name: the field named in errors.
@@ -127,9 +130,16 @@ def estimate_normals(
     if not isinstance(k, (int, np.integer)) or k < 3:
         raise InputError("k", f"expected an integer >= 3 (neighbours per point), got {k!r}")
     pts = as_points(name, points, 1)
-    if len(pts) < k:
+    # repeated points (merged scans, clouds resampled with replacement) would fill a point's
+    # k neighbours with copies of itself, whose scatter is zero: estimate on the distinct points
+    unique, inverse = np.unique(pts, axis=0, return_inverse=True)
+    if len(unique) < k:
+        what = "points" if len(unique) == len(pts) else f"distinct points ({len(pts)} in all)"
         raise InputError(
-            name, f"normal estimation over k = {k} neighbours needs >= {k} points, got {len(pts)}"
+            name,
+            f"normal estimation over k = {k} neighbours needs >= {k} {what}, got {len(unique)}",
         )
-    normals, _, idx = pca_normals(pts, int(k))
-    return orient_normals(pts, normals, idx, orient)
+    if len(unique) == len(pts):
+        unique, inverse = pts, np.arange(len(pts))
+    normals, _, idx = pca_normals(unique, int(k))
+    return np.asarray(orient_normals(unique, normals, idx, orient)[np.ravel(inverse)])
