@@ -179,8 +179,8 @@ class Environment:
         table: the support surface (default: a half-space with its top at z = 0), or ``None``
             for none.
         objects: obstacles, or :class:`armhand.core.objects.ObjectModel` objects (placed as given,
-            convex hull).
-        tolerance: coal's GJK/EPA tolerance (m).
+            :meth:`Obstacle.from_object`: the convex hull, or a built-in primitive's exact shape).
+        tolerance: coal's GJK tolerance (m; EPA's: :func:`distance_request`).
     """
 
     def __init__(

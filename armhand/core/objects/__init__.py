@@ -4,8 +4,10 @@ Design (one home per concept). Everything that handles an object (quality's gras
 ``robots.Environment``'s coal geometry, the viewer, the planner) takes an :class:`ObjectModel`:
 
 * :mod:`.model`: :class:`ObjectModel` (points, faces or none, outward normals, the mesh's outward
-  side, area-weighted surface sampling, coal geometry, pose ``object_in_base`` and placements:
-  ``transformed``, ``translated``, ``resting_at``, ``placed(x, y, yaw)`` upright on the table);
+  side, area-weighted surface sampling, coal geometry (``coal_geometry``: the convex hull or
+  the mesh; the built-in shapes' exact ``coal.Box``/``Sphere``/``Cylinder``/``Ellipsoid``),
+  pose ``object_in_base`` and placements: ``transformed``, ``translated``, ``resting_at``,
+  ``placed(x, y, yaw)`` upright on the table);
 * :mod:`.shapes`: the built-in shapes, :class:`Box`, :class:`Sphere`, :class:`Cylinder` (a can),
   :class:`Ellipsoid`, as SUBCLASSES of :class:`ObjectModel` (so they are the one type: a mesh
   for coal and the viewer, plus exact surface sampling with exact normals), and :func:`mug`;
