@@ -23,8 +23,9 @@ lower bound on the pair's distance, so with a finite ``max_distance`` the pairs 
 exceeds it are skipped before coal runs: the same pairs are returned as without the broad phase.
 
 Pairs left out: the fingertip pads (``robot.fingertip_geometries``, the intended contacts) against
-objects, but not against the table; and robot geometry fixed to the world (the base, which stands
-on the table) against the table.
+objects, but not against the table (unless ``include_pads=True``: a pre-grasp or an approach
+path, where the pads must clear the object too); and robot geometry fixed to the world (the base,
+which stands on the table) against the table.
 """
 
 from __future__ import annotations
@@ -137,7 +138,8 @@ class Distance:
         point_robot: witness point ``a`` on the robot.
         point_obstacle: witness point ``b`` on the obstacle.
         normal: unit normal from the robot towards the obstacle (``d = n^T (b - a)``).
-        jacobian: ``dd/dq = -n^T J_p(a)`` (length nv of the configuration's model).
+        jacobian: ``dd/dq = -n^T J_p(a)`` (length nv of the configuration's model; empty when
+            asked for distances only).
     """
 
     geometry: str
@@ -150,6 +152,9 @@ class Distance:
 
 
 _DEFAULT_TABLE = Table()
+
+_NO_JACOBIAN = np.zeros(0)
+_NO_JACOBIAN.setflags(write=False)
 
 
 class Environment:
@@ -179,18 +184,18 @@ class Environment:
             else:
                 raise InputError(f"objects[{k}]", "expected an Obstacle or an ObjectModel")
         self.obstacles: tuple[Obstacle, ...] = tuple(obstacles)
-        self._pair_cache: dict[int, tuple[Any, list[tuple[int, int]], list[Any]]] = {}
-        self._bounds: list[tuple[str, FloatArray, float]] | None = None
+        self._pair_cache: dict[tuple[int, bool], tuple[Any, list[tuple[int, int]], Any]] = {}
+        self._bounds: tuple[FloatArray, FloatArray, FloatArray] | None = None
 
-    def _pairs(self, configuration: Configuration) -> list[tuple[int, int]]:
+    def _pairs(self, configuration: Configuration, include_pads: bool) -> list[tuple[int, int]]:
         """``(robot geometry index, obstacle index)`` pairs that are checked (cached per
-        collision model)."""
+        collision model; ``include_pads``: the fingertip pads against the objects too)."""
         gm = configuration.collision_model
-        key = id(gm)
+        key = (id(gm), bool(include_pads))
         cached = self._pair_cache.get(key)
         if cached is not None and cached[0] is gm:
             return cached[1]
-        pads = set(configuration.robot.fingertip_geometries)
+        pads = set() if include_pads else set(configuration.robot.fingertip_geometries)
         pairs = []
         for g, obj in enumerate(gm.geometryObjects):
             for o, obstacle in enumerate(self.obstacles):
@@ -199,55 +204,67 @@ class Environment:
                 if not obstacle.is_table and obj.name in pads:
                     continue  # the intended contacts
                 pairs.append((g, o))
-        spheres = []
+        centres, radii = [], []
         for obj in gm.geometryObjects:
             geo = obj.geometry
             geo.computeLocalAABB()
-            spheres.append((np.array(geo.aabb_center, dtype=float), float(geo.aabb_radius)))
+            centres.append(np.array(geo.aabb_center, dtype=float))
+            radii.append(float(geo.aabb_radius))
+        index = np.array(pairs, dtype=np.intp).reshape(-1, 2)
+        spheres = (index, np.array(centres).reshape(-1, 3), np.array(radii))
         self._pair_cache[key] = (gm, pairs, spheres)
         return pairs
 
-    def _obstacle_bounds(self) -> list[tuple[str, FloatArray, float]]:
-        """Per obstacle: ``("plane", n, h)`` for a half-space, ``("sphere", c, r)`` otherwise."""
+    def _obstacle_bounds(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Per obstacle: whether it is a half-space ``n^T x >= h``, and ``(n, h)`` for one or
+        its bounding sphere's ``(c, r)`` otherwise (as ``(is_plane, vectors, scalars)``)."""
         if self._bounds is None:
             import coal
 
-            out = []
+            planes, vectors, scalars = [], [], []
             for ob in self.obstacles:
                 geo = ob.geometry
                 if isinstance(geo, coal.Halfspace):
                     n = ob.pose[:3, :3] @ np.array(geo.n, dtype=float)
-                    h = float(geo.d) + float(n @ ob.pose[:3, 3])
-                    out.append(("plane", n, h))
+                    planes.append(True)
+                    vectors.append(n)
+                    scalars.append(float(geo.d) + float(n @ ob.pose[:3, 3]))
                 else:
                     geo.computeLocalAABB()
                     c = ob.pose[:3, :3] @ np.array(geo.aabb_center, dtype=float) + ob.pose[:3, 3]
-                    out.append(("sphere", c, float(geo.aabb_radius)))
-            self._bounds = out
+                    planes.append(False)
+                    vectors.append(c)
+                    scalars.append(float(geo.aabb_radius))
+            self._bounds = (
+                np.array(planes, dtype=bool),
+                np.array(vectors, dtype=float).reshape(-1, 3),
+                np.array(scalars, dtype=float),
+            )
         return self._bounds
 
-    def _lower_bounds(self, configuration: Configuration) -> FloatArray:
+    def _lower_bounds(self, configuration: Configuration, include_pads: bool) -> FloatArray:
         """Per checked pair, the broad phase's lower bound on its distance (module docstring)."""
-        pairs = self._pairs(configuration)
-        spheres = self._pair_cache[id(configuration.collision_model)][2]
-        placements = configuration.geometry_data.oMg
-        obs = self._obstacle_bounds()
-        centres: dict[int, FloatArray] = {}
-        out = np.empty(len(pairs))
-        for k, (g, o) in enumerate(pairs):
-            c = centres.get(g)
-            if c is None:
-                M = placements[g]
-                c = centres[g] = M.rotation @ spheres[g][0] + M.translation
-            kind, v, r = obs[o]
-            if kind == "plane":
-                out[k] = float(v @ c) - r - spheres[g][1]
-            else:
-                out[k] = float(np.linalg.norm(c - v)) - r - spheres[g][1]
-        return out
+        from robots.self_distance import sphere_centres
+
+        self._pairs(configuration, include_pads)
+        key = (id(configuration.collision_model), bool(include_pads))
+        index, local, radii = self._pair_cache[key][2]
+        if index.shape[0] == 0:
+            return np.zeros(0)
+        c = sphere_centres(configuration.geometry_data.oMg, local)
+        is_plane, vectors, scalars = self._obstacle_bounds()
+        g, o = index[:, 0], index[:, 1]
+        cg, v = c[g], vectors[o]
+        to_plane = np.einsum("ki,ki->k", v, cg) - scalars[o]
+        to_sphere = np.linalg.norm(cg - v, axis=1) - scalars[o]
+        return np.where(is_plane[o], to_plane, to_sphere) - radii[g]
 
     def distances(
-        self, configuration: Configuration, max_distance: float = np.inf
+        self,
+        configuration: Configuration,
+        max_distance: float = np.inf,
+        include_pads: bool = False,
+        jacobians: bool = True,
     ) -> list[Distance]:
         """Every checked pair's :class:`Distance` at ``configuration`` (see the module docstring).
 
@@ -255,6 +272,10 @@ class Environment:
             configuration: the robot's configuration (physical or virtual model).
             max_distance: leave out pairs farther apart than this (their constraints are
                 inactive); the infinite default keeps them all.
+            include_pads: check the fingertip pads against the objects too (by default they
+                are left out: they are the intended contacts).
+            jacobians: compute the Jacobian rows (``False``: distances only, each
+                ``jacobian`` an empty array; a validity check needs no more).
         """
         import coal
 
@@ -268,11 +289,11 @@ class Environment:
         request.gjk_max_iterations = 1000
         request.epa_max_iterations = 1000
         out = []
-        pairs = self._pairs(configuration)
+        pairs = self._pairs(configuration, include_pads)
         near = (
             np.ones(len(pairs), dtype=bool)
             if not np.isfinite(max_distance)
-            else self._lower_bounds(configuration) <= max_distance
+            else self._lower_bounds(configuration, include_pads) <= max_distance
         )
         for (g, o), keep in zip(pairs, near):
             if not keep:
@@ -295,14 +316,23 @@ class Environment:
             a = np.array(result.getNearestPoint1())
             b = np.array(result.getNearestPoint2())
             n = np.array(result.normal)
-            jacobian = -n @ configuration.point_jacobian(int(obj.parentJoint), a)
+            jacobian = (
+                -n @ configuration.point_jacobian(int(obj.parentJoint), a)
+                if jacobians
+                else _NO_JACOBIAN
+            )
             out.append(Distance(str(obj.name), obstacle.name, d, a, b, n, jacobian))
         return out
 
-    def min_distance(self, configuration: Configuration) -> float:
-        """The smallest signed distance over the checked pairs (``inf`` when there are none)."""
-        return min((d.distance for d in self.distances(configuration)), default=np.inf)
+    def min_distance(self, configuration: Configuration, include_pads: bool = False) -> float:
+        """The smallest signed distance over the checked pairs (``inf`` when there are none;
+        ``include_pads``: as in :meth:`distances`)."""
+        ds = self.distances(configuration, include_pads=include_pads)
+        return min((d.distance for d in ds), default=np.inf)
 
-    def in_collision(self, configuration: Configuration, margin: float = 0.0) -> bool:
-        """True when some checked pair is closer than ``margin`` (0: touching or penetrating)."""
-        return self.min_distance(configuration) <= margin
+    def in_collision(
+        self, configuration: Configuration, margin: float = 0.0, include_pads: bool = False
+    ) -> bool:
+        """True when some checked pair is closer than ``margin`` (0: touching or penetrating;
+        ``include_pads``: as in :meth:`distances`)."""
+        return self.min_distance(configuration, include_pads) <= margin

@@ -34,7 +34,7 @@ from armhand.core.validation import as_positive
 if TYPE_CHECKING:
     from robots.configuration import Configuration
 
-__all__ = ["SelfDistance", "self_distances", "self_pairs", "DEFAULT_TOLERANCE"]
+__all__ = ["SelfDistance", "self_distances", "self_pairs", "sphere_centres", "DEFAULT_TOLERANCE"]
 
 FloatArray = NDArray[np.float64]
 
@@ -51,7 +51,8 @@ class SelfDistance:
         distance: signed distance (m; negative: penetration depth).
         point_a, point_b: witness points on ``A`` and ``B`` (world frame).
         normal: unit normal from ``A`` towards ``B`` (``d = n^T (b - a)``).
-        jacobian: ``dd/dq = n^T (J_p(b) - J_p(a))`` (length nv of the configuration's model).
+        jacobian: ``dd/dq = n^T (J_p(b) - J_p(a))`` (length nv of the configuration's model;
+            empty when asked for distances only).
     """
 
     geometry_a: str
@@ -63,37 +64,64 @@ class SelfDistance:
     jacobian: FloatArray
 
 
-#: id(collision model) -> (model, pairs (a, b), per geometry (local centre, radius))
-_CACHE: dict[int, tuple[Any, list[tuple[int, int]], list[tuple[FloatArray, float]]]] = {}
+@dataclass(frozen=True)
+class _Pairs:
+    """A collision model's active pairs and its geometries' bounding spheres (read once)."""
+
+    pairs: list[tuple[int, int]]
+    first: NDArray[np.intp]
+    second: NDArray[np.intp]
+    centres: FloatArray  # (G, 3) local AABB centres
+    radii: FloatArray  # (G,)
 
 
-def _cached(gm: Any) -> tuple[list[tuple[int, int]], list[tuple[FloatArray, float]]]:
+#: id(collision model) -> (model, its pairs)
+_CACHE: dict[int, tuple[Any, _Pairs]] = {}
+
+_NO_JACOBIAN = np.zeros(0)
+_NO_JACOBIAN.setflags(write=False)
+
+
+def _cached(gm: Any) -> _Pairs:
     entry = _CACHE.get(id(gm))
     if entry is not None and entry[0] is gm:
-        return entry[1], entry[2]
+        return entry[1]
     pairs = [(int(cp.first), int(cp.second)) for cp in gm.collisionPairs]
-    spheres = []
+    centres, radii = [], []
     for obj in gm.geometryObjects:
         geo = obj.geometry
         geo.computeLocalAABB()
-        spheres.append((np.array(geo.aabb_center, dtype=float), float(geo.aabb_radius)))
+        centres.append(np.array(geo.aabb_center, dtype=float))
+        radii.append(float(geo.aabb_radius))
+    index = np.array(pairs, dtype=np.intp).reshape(-1, 2)
+    out = _Pairs(pairs, index[:, 0], index[:, 1], np.array(centres).reshape(-1, 3), np.array(radii))
     if len(_CACHE) >= 16:
         _CACHE.pop(next(iter(_CACHE)))
-    _CACHE[id(gm)] = (gm, pairs, spheres)
-    return pairs, spheres
+    _CACHE[id(gm)] = (gm, out)
+    return out
+
+
+def sphere_centres(placements: Any, local_centres: FloatArray) -> FloatArray:
+    """``(G, 3)`` world centres ``R_g c_g + t_g`` of the geometries' bounding spheres."""
+    if len(local_centres) == 0:
+        return np.zeros((0, 3))
+    R = np.array([M.rotation for M in placements])
+    t = np.array([M.translation for M in placements])
+    return np.einsum("gij,gj->gi", R, local_centres) + t
 
 
 def self_pairs(configuration: Configuration) -> list[tuple[str, str]]:
     """The active self-collision pairs of the configuration's model, by name, in row order."""
     gm = configuration.collision_model
     objs = gm.geometryObjects
-    return [(str(objs[a].name), str(objs[b].name)) for a, b in _cached(gm)[0]]
+    return [(str(objs[a].name), str(objs[b].name)) for a, b in _cached(gm).pairs]
 
 
 def self_distances(
     configuration: Configuration,
     max_distance: float = np.inf,
     tolerance: float = DEFAULT_TOLERANCE,
+    jacobians: bool = True,
 ) -> list[SelfDistance]:
     """Every active self-collision pair's :class:`SelfDistance` at ``configuration`` (module
     docstring), in :func:`self_pairs` order.
@@ -102,20 +130,24 @@ def self_distances(
         configuration: the robot's configuration (physical or virtual model).
         max_distance: leave out pairs farther apart than this; the default keeps them all.
         tolerance: coal's GJK/EPA tolerance (m).
+        jacobians: compute the Jacobian rows (``False``: distances only, each ``jacobian``
+            an empty array; a validity check needs no more).
     """
     import coal
 
     tol = as_positive("tolerance", tolerance)
     gm = configuration.collision_model
-    pairs, spheres = _cached(gm)
+    cache = _cached(gm)
     placements = configuration.geometry_data.oMg
     objs = gm.geometryObjects
-    finite = bool(np.isfinite(max_distance))
-    if finite:
-        centres = np.array(
-            [M.rotation @ s[0] + M.translation for M, s in zip(placements, spheres)]
-        ).reshape(-1, 3)
-        radii = np.array([s[1] for s in spheres])
+    if np.isfinite(max_distance):
+        c = sphere_centres(placements, cache.centres)
+        fa, fb = cache.first, cache.second
+        bound = np.linalg.norm(c[fa] - c[fb], axis=1) - cache.radii[fa] - cache.radii[fb]
+        # the broad phase: pairs whose bound already exceeds max_distance are not measured
+        pairs = [cache.pairs[k] for k in np.flatnonzero(bound <= max_distance)]
+    else:
+        pairs = cache.pairs
     request = coal.DistanceRequest()
     request.gjk_tolerance = tol
     request.epa_tolerance = tol
@@ -123,10 +155,6 @@ def self_distances(
     request.epa_max_iterations = 1000
     out = []
     for ia, ib in pairs:
-        if finite:
-            bound = float(np.linalg.norm(centres[ia] - centres[ib])) - radii[ia] - radii[ib]
-            if bound > max_distance:
-                continue  # the broad phase's bound already exceeds max_distance
         Ma, Mb = placements[ia], placements[ib]
         result = coal.DistanceResult()
         d = float(
@@ -144,7 +172,10 @@ def self_distances(
         a = np.array(result.getNearestPoint1())
         b = np.array(result.getNearestPoint2())
         n = np.array(result.normal)
-        Ja = configuration.point_jacobian(int(objs[ia].parentJoint), a)
-        Jb = configuration.point_jacobian(int(objs[ib].parentJoint), b)
-        out.append(SelfDistance(str(objs[ia].name), str(objs[ib].name), d, a, b, n, n @ (Jb - Ja)))
+        row = _NO_JACOBIAN
+        if jacobians:
+            Ja = configuration.point_jacobian(int(objs[ia].parentJoint), a)
+            Jb = configuration.point_jacobian(int(objs[ib].parentJoint), b)
+            row = n @ (Jb - Ja)
+        out.append(SelfDistance(str(objs[ia].name), str(objs[ib].name), d, a, b, n, row))
     return out

@@ -185,3 +185,38 @@ def test_broad_phase_keeps_exactly_the_pairs_within_max_distance():
             got = {(d.geometry, d.obstacle): d.distance for d in env.distances(c, cut)}
             want = {(d.geometry, d.obstacle): d.distance for d in everything if d.distance <= cut}
             assert got == want
+
+
+def test_include_pads_adds_exactly_the_pad_object_pairs_measured_by_coal(kuka):
+    """include_pads=True: the default pairs plus every pad against every object, each pad's
+    distance equal to a direct coal query on the pad's placement (independent of the pair
+    tables), and the broad phase keeps the same pairs with a finite max_distance."""
+    import coal
+    import pinocchio as pin
+
+    env = _environments(kuka)[1]
+    c = Configuration(kuka, kuka.q_home)
+    base = _index(env.distances(c))
+    withpads = _index(env.distances(c, include_pads=True))
+    pads = set(kuka.fingertip_geometries)
+    assert set(withpads) - set(base) == {(p, "cube") for p in pads}
+    for key in base:
+        assert withpads[key].distance == base[key].distance
+    gm = kuka.collision_model
+    gdata = pin.GeometryData(gm)
+    pin.updateGeometryPlacements(kuka.model, kuka.model.createData(), gm, gdata, kuka.q_home)
+    cube = next(o for o in env.obstacles if o.name == "cube")
+    for k, obj in enumerate(gm.geometryObjects):
+        if obj.name not in pads:
+            continue
+        M = gdata.oMg[k]
+        d = coal.distance(obj.geometry, coal.Transform3s(M.rotation, M.translation),
+                          cube.geometry, coal.Transform3s(cube.pose[:3, :3], cube.pose[:3, 3]),
+                          coal.DistanceRequest(), coal.DistanceResult())  # fmt: skip
+        assert withpads[(obj.name, "cube")].distance == pytest.approx(d, abs=1e-7)
+    cut = max(withpads[(p, "cube")].distance for p in pads) + 1e-6
+    near = {k for k, d in withpads.items() if d.distance <= cut}
+    assert set(_index(env.distances(c, cut, include_pads=True))) == near
+    expected = min(d.distance for d in withpads.values())
+    assert env.min_distance(c, include_pads=True) == pytest.approx(expected, abs=1e-12)
+    assert env.in_collision(c, margin=expected + 1e-9, include_pads=True)

@@ -1,0 +1,480 @@
+r"""The approach motion (issue 12, item 5; beyond the thesis, whose Section 5.3.4 leaves collision
+checking and motion planning as future work): a pre-grasp and a collision-free joint path from a
+start configuration to it and on into the grasp.
+
+**Pre-grasp.** The fingers opened back along the contact normals: with ``p_i`` the contacts and
+``n_i`` the unit push directions (inward object normals, thumb first), the pre-grasp puts each
+fingertip on ``p_i - d n_i`` with its normal along ``n_i``, solved by the ``qp`` IK
+(:func:`armhand.ik.solve.solve_ik`, started at the grasp ``q_grasp``, with the table and the
+objects as distance constraints; the normals within ``pregrasp_tol_normal``, 20 degrees by
+default, since they only matter at the grasp). It is accepted when every robot geometry, **the
+fingertip pads included**, clears the table and the objects by ``clearance``, every active
+self-collision pair is at least ``self_clearance`` apart, and the straight joint segment from
+it into the grasp (below) is valid; otherwise ``d`` is halved (``d, d/2, d/4``) before the
+approach is reported infeasible with each try's reason.
+
+**Validity.** A state ``q`` is valid for the free motion when it lies within the joint limits,
+every robot geometry (pads included) is at least ``clearance`` from the table and every object
+(:meth:`robots.environment.Environment.distances` with ``include_pads=True``; the base is not
+checked against the table it stands on) and every active self pair (:mod:`robots.self_distance`)
+is at least ``self_clearance`` apart. Some palm-finger pairs are near-permanent: at ``q_home``
+the Barrett palm is 6.1 mm from fingers 2 and 3's proximal links and the Allegro palm 6.1 mm
+from the thumb's, so the self test is the one the IK's success uses (every self pair
+``>= d_min``, 5 mm by default), not the obstacle clearance. On the last segment (pre-grasp to
+grasp) the pads are allowed to touch the object: they are left out against the objects (the
+Environment's default pairs), everything else must stay ``clearance`` away.
+
+**Path.** RRT-Connect (OMPL) in the joint space, bounded by the joint limits, from ``q_start`` to
+the pre-grasp; OMPL checks motions at a resolution of ``resolution_rad`` (its
+``StateValidityCheckingResolution`` is a fraction of the space's extent, set to
+``resolution_rad / extent``: OMPL's checked states are at most ``resolution_rad`` apart in the
+Euclidean norm, hence in every joint). The solution is simplified (shortcuts, with the same
+checks; a fixed number of OMPL's step-bounded ``reduceVertices`` rounds and one
+``partialShortcutPath``, not its timed ``simplify``, whose result depends on the clock), then
+interpolated linearly so that consecutive states differ by at most
+``resolution_rad`` in every joint: a segment ``a -> b`` gets ``k = ceil(max_j |b_j - a_j| /
+resolution_rad)`` steps. Every interpolated state is re-checked here (coal, full distances),
+independently of OMPL's own checks; the straight segment into the grasp is interpolated and
+checked the same way.
+
+**Determinism and caps.** OMPL's global seed is set from ``seed`` before every plan
+(``ompl.util.RNG.setSeed``), so a plan that finishes inside its time cap is the same path for
+the same seed. Every stage runs against one deadline (``time_budget_s``): the IK's budgets,
+``ss.solve(t)``, the simplification and the re-check loops; a run that reaches it says
+``max_time``. OMPL's objects live in a context that clears and frees them (no nanobind
+"leaked function" warnings at exit), and its log is silenced.
+"""
+
+from __future__ import annotations
+
+import gc
+import math
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from armhand.core.errors import InputError
+from armhand.core.status import CONVERGED, INFEASIBLE, MAX_TIME, check_status
+from armhand.core.validation import as_array, as_nonnegative, as_positive, as_unit_vectors
+
+if TYPE_CHECKING:
+    from robots.arm_hand import ArmHand
+    from robots.environment import Environment
+
+__all__ = ["ApproachResult", "plan_approach", "interpolate_path", "StateCheck", "check_state"]
+
+FloatArray = NDArray[np.float64]
+
+#: the approach's statuses (from :data:`armhand.core.status.STATUSES`)
+STATUSES = (CONVERGED, INFEASIBLE, MAX_TIME)
+
+#: the IK's default distance bound (m), the self-collision test of its success
+SELF_CLEARANCE = 0.005
+
+#: the pre-grasp IK's normal tolerance (rad): moving every tip back by ``d`` along its own
+#: normal while keeping the normal exact asks more of a three-finger hand than it has (the
+#: Barrett at d = 30 mm: 7 deg off at 3 deg, found at 20 deg), and the normals only matter at
+#: the grasp
+PREGRASP_TOL_NORMAL = float(np.deg2rad(20.0))
+
+#: rounds of OMPL's ``reduceVertices`` shortcutting (each bounded by the path's state count)
+SIMPLIFY_ROUNDS = 4
+
+
+@dataclass(frozen=True)
+class ApproachResult:
+    """A planned approach (module docstring).
+
+    Attributes:
+        success: a path was found and every interpolated state passed the re-check.
+        status: ``"converged"`` (success), ``"infeasible"`` (the start, the grasp or every
+            pre-grasp tried is invalid) or ``"max_time"`` (the time budget ran out).
+        reason: what went wrong (empty on success).
+        q_pregrasp: the pre-grasp (physical joint order; ``None`` when none was found).
+        pregrasp_distance: the ``d`` of the pre-grasp (m; ``nan`` when none).
+        path: ``(k, nq)`` physical joint vectors from ``q_start`` through ``q_pregrasp`` to
+            ``q_grasp`` (robot joint order; ``(0, nq)`` on failure).
+        pregrasp_index: the row of ``path`` that is ``q_pregrasp`` (``-1`` on failure).
+        resolution_rad: the largest joint change between consecutive states of ``path``.
+        clearance: the robot-obstacle distance bound (m).
+        self_clearance: the self-collision distance bound (m).
+        n_states_checked: states checked (OMPL's validity calls and the re-checks).
+        min_distances: along ``path``, obstacle name -> the smallest distance of any checked
+            geometry (pads included before the pre-grasp, not against the objects after it),
+            and ``"self"`` -> the smallest self-pair distance (m; empty on failure).
+        time_s: wall time per stage (``"pregrasp"``, ``"plan"``, ``"simplify"``, ``"check"``,
+            ``"total"``).
+    """
+
+    success: bool
+    status: str
+    reason: str
+    q_pregrasp: FloatArray | None
+    pregrasp_distance: float
+    path: FloatArray
+    pregrasp_index: int
+    resolution_rad: float
+    clearance: float
+    self_clearance: float
+    n_states_checked: int
+    min_distances: dict[str, float] = field(default_factory=dict)
+    time_s: dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        check_status(self.status, "ApproachResult.status")
+        if self.status not in STATUSES:
+            raise ValueError(f"approach status {self.status!r}; expected one of {STATUSES}")
+
+    @property
+    def min_clearance(self) -> float:
+        """The smallest robot-obstacle distance along the path (``inf`` if none)."""
+        return min((v for k, v in self.min_distances.items() if k != "self"), default=math.inf)
+
+
+# ---------------------------------------------------------------------------------- validity
+@dataclass(frozen=True)
+class StateCheck:
+    """One state's check: ``valid``, the closest pair's description, and (``full``) the
+    smallest distance per obstacle and ``"self"``."""
+
+    valid: bool
+    worst: str
+    min_distances: dict[str, float]
+
+
+def check_state(
+    robot: ArmHand,
+    environment: Environment,
+    configuration: Any,
+    q: FloatArray,
+    clearance: float,
+    self_clearance: float,
+    pads_on_objects: bool,
+    full: bool = False,
+) -> StateCheck:
+    """Whether ``q`` is valid (module docstring: limits, obstacles at ``clearance`` with or
+    without the pads against the objects, self pairs at ``self_clearance``).
+
+    ``configuration`` is a physical :class:`robots.configuration.Configuration` of ``robot``
+    that is moved to ``q``. Without ``full`` only the pairs the broad phases put within the
+    bounds are measured (the verdict is the same); with it every pair is, for the minima.
+    """
+    from robots.self_distance import self_distances
+
+    if not robot.within_limits(q, 1e-9):
+        bad = robot.limit_violations(q)[0]
+        return StateCheck(False, f"joint {bad}", {})
+    configuration.update(q)
+    cut_env = math.inf if full else clearance
+    cut_self = math.inf if full else self_clearance
+    mins: dict[str, float] = {}
+    worst, worst_gap = "", math.inf
+    for d in environment.distances(
+        configuration, cut_env, include_pads=pads_on_objects, jacobians=False
+    ):
+        mins[d.obstacle] = min(mins.get(d.obstacle, math.inf), d.distance)
+        gap = d.distance - clearance
+        if gap < worst_gap:
+            worst, worst_gap = f"{d.geometry} - {d.obstacle} at {d.distance * 1e3:.1f} mm", gap
+    own = self_distances(configuration, cut_self, environment.tolerance, jacobians=False)
+    mins["self"] = min((e.distance for e in own), default=math.inf)
+    for e in own:
+        gap = e.distance - self_clearance
+        if gap < worst_gap:
+            worst = f"{e.geometry_a} - {e.geometry_b} (self) at {e.distance * 1e3:.1f} mm"
+            worst_gap = gap
+    return StateCheck(worst_gap >= -1e-12, worst, mins)
+
+
+def interpolate_path(waypoints: ArrayLike, resolution: float) -> FloatArray:
+    """Waypoints joined by straight joint-space segments, each split into ``k = ceil(max_j
+    |b_j - a_j| / resolution)`` equal steps (consecutive states differ by at most
+    ``resolution`` in every joint; the waypoints are kept)."""
+    W = as_array("waypoints", waypoints, (None, None))
+    res = as_positive("resolution", resolution)
+    if W.shape[0] == 0:
+        return W.copy()
+    out = [W[:1]]
+    for a, b in zip(W[:-1], W[1:]):
+        k = max(1, math.ceil(float(np.max(np.abs(b - a))) / res - 1e-12))
+        t = np.arange(1, k + 1)[:, None] / k
+        seg = a + t * (b - a)
+        seg[-1] = b
+        out.append(seg)
+    return np.vstack(out)
+
+
+# ---------------------------------------------------------------------------------- OMPL
+@contextmanager
+def _ompl_setup(
+    lower: FloatArray, upper: FloatArray, valid: Callable[[Any], bool], resolution: float
+) -> Iterator[tuple[Any, Any]]:
+    """An OMPL ``SimpleSetup`` in the box ``[lower, upper]`` with validity ``valid`` and motion
+    checks every ``resolution`` (Euclidean), cleared and freed on exit."""
+    import ompl.base as ob
+    import ompl.geometric as og
+    import ompl.util as ou
+
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)
+    n = int(lower.size)
+    space = ob.RealVectorStateSpace(n)
+    bounds = ob.RealVectorBounds(n)
+    for i in range(n):
+        bounds.setLow(i, float(lower[i]))
+        bounds.setHigh(i, float(upper[i]))
+    space.setBounds(bounds)
+    ss = og.SimpleSetup(space)
+    try:
+        ss.setStateValidityChecker(valid)
+        si = ss.getSpaceInformation()
+        si.setStateValidityCheckingResolution(min(1.0, resolution / space.getMaximumExtent()))
+        ss.setPlanner(og.RRTConnect(si))
+        yield ss, space
+    finally:
+        ss.clear()
+        del ss
+        gc.collect()
+
+
+def _ompl_state(space: Any, q: FloatArray) -> Any:
+    s = space.allocState()
+    for i, v in enumerate(q):
+        s[i] = float(v)
+    return s
+
+
+def _rrt_connect(
+    lower: FloatArray,
+    upper: FloatArray,
+    valid: Callable[[FloatArray], bool],
+    q_start: FloatArray,
+    q_goal: FloatArray,
+    resolution: float,
+    seed: int,
+    deadline: float,
+    times: dict[str, float],
+) -> FloatArray | None:
+    """RRT-Connect from ``q_start`` to ``q_goal``, simplified; its waypoints, or ``None`` when
+    no exact solution was found before ``deadline``."""
+    import ompl.util as ou
+
+    n = int(lower.size)
+
+    def ompl_valid(s: Any) -> bool:
+        return bool(valid(np.fromiter((s[i] for i in range(n)), float, n)))
+
+    ou.RNG.setSeed(int(seed) % (2**31 - 1) + 1)  # OMPL rejects a zero seed
+    out: FloatArray | None = None
+    with _ompl_setup(lower, upper, ompl_valid, resolution) as (ss, space):
+        ss.setStartAndGoalStates(_ompl_state(space, q_start), _ompl_state(space, q_goal))
+        t0 = time.perf_counter()
+        ss.solve(max(1e-3, deadline - t0))
+        times["plan"] += time.perf_counter() - t0
+        if ss.haveExactSolutionPath():
+            t1 = time.perf_counter()
+            path = ss.getSolutionPath()
+            simplifier = ss.getPathSimplifier()
+            # step-bounded shortcuts (OMPL's timed simplify would make the path depend on
+            # the clock); each round checks its shortcuts like the planner's motions
+            for _ in range(SIMPLIFY_ROUNDS):
+                if time.perf_counter() > deadline or not simplifier.reduceVertices(path):
+                    break
+            if time.perf_counter() < deadline:
+                simplifier.partialShortcutPath(path)
+            out = np.array(
+                [[path.getState(k)[i] for i in range(n)] for k in range(path.getStateCount())]
+            )
+            times["simplify"] += time.perf_counter() - t1
+    if out is not None:  # OMPL's ends are copies of ours: make them bit-identical
+        out[0], out[-1] = q_start, q_goal
+    return out
+
+
+# --------------------------------------------------------------------------------- the plan
+def plan_approach(
+    robot: ArmHand,
+    environment: Environment,
+    q_start: ArrayLike,
+    q_grasp: ArrayLike,
+    points: ArrayLike,
+    normals: ArrayLike,
+    pregrasp_distance: float = 0.03,
+    pregrasp_tol_normal: float = PREGRASP_TOL_NORMAL,
+    resolution_rad: float = 0.02,
+    clearance: float = 0.005,
+    self_clearance: float = SELF_CLEARANCE,
+    time_budget_s: float = 2.0,
+    seed: int = 0,
+) -> ApproachResult:
+    """Plan the approach from ``q_start`` to the grasp ``q_grasp`` (module docstring).
+
+    Args:
+        robot: the arm-hand system.
+        environment: the table and the objects (the grasped object among them).
+        q_start: start configuration (physical model, robot joint order).
+        q_grasp: the grasp configuration (e.g. :func:`armhand.ik.solve.solve_ik`'s ``q``).
+        points: ``(F, 3)`` the grasp's contacts, thumb first (m, base frame).
+        normals: ``(F, 3)`` unit push directions (inward object normals), thumb first.
+        pregrasp_distance: ``d``, how far the fingertips open back along the normals (m).
+        pregrasp_tol_normal: the pre-grasp IK's tolerance on the fingertip normals (rad; the
+            position tolerance is the IK's 5 mm).
+        resolution_rad: the largest joint change between consecutive checked states (rad).
+        clearance: the smallest allowed robot-obstacle distance (m).
+        self_clearance: the smallest allowed self-pair distance (m; the IK's ``d_min``).
+        time_budget_s: wall-time cap of the whole plan (s).
+        seed: OMPL's seed (same seed, same path when the plan ends inside its cap).
+
+    Returns:
+        An :class:`ApproachResult`.
+
+    Raises:
+        InputError: a bad input, naming the field (shapes, NaN, non-unit normals, a
+            non-positive resolution or budget).
+    """
+    from armhand.ik.solve import solve_ik
+    from armhand.ik.targets import GraspTarget
+    from robots.configuration import Configuration
+
+    t_begin = time.perf_counter()
+    qs = robot.check_q(q_start, "q_start").copy()
+    qg = robot.check_q(q_grasp, "q_grasp").copy()
+    F = len(robot.fingers)
+    P = as_array("points", points, (F, 3))
+    N = as_unit_vectors("normals", normals)
+    if N.shape[0] != F:
+        raise InputError("normals", f"expected shape ({F}, 3), got {N.shape}")
+    d0 = as_positive("pregrasp_distance", pregrasp_distance)
+    tol_n = as_positive("pregrasp_tol_normal", pregrasp_tol_normal)
+    res = as_positive("resolution_rad", resolution_rad)
+    clr = as_nonnegative("clearance", clearance)
+    self_clr = as_nonnegative("self_clearance", self_clearance)
+    budget = as_positive("time_budget_s", time_budget_s)
+    if not hasattr(environment, "distances"):
+        raise InputError("environment", "expected a robots.environment.Environment")
+    deadline = t_begin + budget
+    times: dict[str, float] = {"pregrasp": 0.0, "plan": 0.0, "simplify": 0.0, "check": 0.0}
+    config = Configuration(robot, qs)
+    counter = [0]
+
+    def check(q: FloatArray, pads: bool, full: bool = False) -> StateCheck:
+        counter[0] += 1
+        return check_state(robot, environment, config, q, clr, self_clr, pads, full)
+
+    def done(status: str, reason: str, **kw: Any) -> ApproachResult:
+        times["total"] = time.perf_counter() - t_begin
+        base: dict[str, Any] = {
+            "q_pregrasp": None,
+            "pregrasp_distance": math.nan,
+            "path": np.zeros((0, robot.nq)),
+            "pregrasp_index": -1,
+            "min_distances": {},
+        }
+        base.update(kw)
+        return ApproachResult(
+            success=status == CONVERGED,
+            status=status,
+            reason=reason,
+            resolution_rad=res,
+            clearance=clr,
+            self_clearance=self_clr,
+            n_states_checked=counter[0],
+            time_s=dict(times),
+            **base,
+        )
+
+    start = check(qs, pads=True)
+    if not start.valid:
+        return done(INFEASIBLE, f"q_start is in collision: {start.worst}")
+    grasp = check(qg, pads=False)
+    if not grasp.valid:
+        return done(INFEASIBLE, f"q_grasp is in collision (pads excluded): {grasp.worst}")
+
+    # ---- pre-grasp and the straight segment into the grasp
+    t0 = time.perf_counter()
+    tries: list[str] = []
+    q_pre: FloatArray | None = None
+    final: FloatArray | None = None
+    d_used = math.nan
+    distances = (d0, d0 / 2, d0 / 4)
+    for n_try, d in enumerate(distances):
+        left = deadline - time.perf_counter()
+        if left <= 0:
+            times["pregrasp"] = time.perf_counter() - t0
+            return done(MAX_TIME, "time budget spent finding a pre-grasp: " + "; ".join(tries))
+        ik = solve_ik(
+            robot,
+            GraspTarget(P - d * N, N, "pregrasp"),
+            q0=qg,
+            environment=environment,
+            d_min=max(clr, self_clr),
+            tol_normal=tol_n,
+            time_budget_s=left / (len(distances) - n_try + 1),  # leave time to plan
+            seed=seed,
+        )
+        if not ik.success:
+            tries.append(f"d = {d * 1e3:.1f} mm: IK {ik.status}")
+            continue
+        pre = check(ik.q, pads=True)
+        if not pre.valid:
+            tries.append(f"d = {d * 1e3:.1f} mm: pre-grasp too close: {pre.worst}")
+            continue
+        segment = interpolate_path([ik.q, qg], res)
+        hit = ""
+        for q in segment[1:-1]:  # its ends are checked above
+            c = check(q, pads=False)
+            if not c.valid:
+                hit = c.worst
+                break
+        if hit:
+            tries.append(f"d = {d * 1e3:.1f} mm: the segment into the grasp hits {hit}")
+            continue
+        q_pre, final, d_used = ik.q.copy(), segment, d
+        break
+    times["pregrasp"] = time.perf_counter() - t0
+    if q_pre is None or final is None:
+        return done(INFEASIBLE, "no valid pre-grasp: " + "; ".join(tries))
+
+    # ---- RRT-Connect from the start to the pre-grasp; interpolate and re-check every state
+    def free(q: FloatArray) -> bool:
+        return check(q, pads=True).valid
+
+    found: dict[str, Any] = {"q_pregrasp": q_pre, "pregrasp_distance": d_used}
+    ompl_resolution = res
+    while True:
+        waypoints = _rrt_connect(
+            robot.lower, robot.upper, free, qs, q_pre, ompl_resolution, seed, deadline, times
+        )
+        if waypoints is None:
+            return done(
+                MAX_TIME,
+                f"RRT-Connect found no path to the pre-grasp within the budget ({budget:g} s)",
+                **found,
+            )
+        t0 = time.perf_counter()
+        approach = interpolate_path(waypoints, res)
+        path = np.vstack([approach, final[1:]])
+        k_pre = approach.shape[0] - 1
+        mins: dict[str, float] = {}
+        failed = ""
+        for k, q in enumerate(path):
+            if time.perf_counter() > deadline:
+                times["check"] += time.perf_counter() - t0
+                return done(
+                    MAX_TIME, f"time budget spent re-checking the path (state {k})", **found
+                )
+            c = check(q, pads=k <= k_pre, full=True)
+            if not c.valid:
+                failed = f"state {k} of {path.shape[0]}: {c.worst}"
+                break
+            for name, v in c.min_distances.items():
+                mins[name] = min(mins.get(name, math.inf), v)
+        times["check"] += time.perf_counter() - t0
+        if not failed:
+            return done(CONVERGED, "", path=path, pregrasp_index=k_pre, min_distances=mins, **found)
+        # a state between two of OMPL's checks failed: plan again with checks twice as dense
+        ompl_resolution /= 2
