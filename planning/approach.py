@@ -38,10 +38,13 @@ independently of OMPL's own checks; the straight segment into the grasp is inter
 checked the same way.
 
 **Determinism and caps.** OMPL's global seed is set from ``seed`` before every plan
-(``ompl.util.RNG.setSeed``), so a plan that finishes inside its time cap is the same path for
-the same seed. Every stage runs against one deadline (``time_budget_s``): the IK's budgets,
-``ss.solve(t)``, the simplification and the re-check loops; a run that reaches it says
-``max_time``. OMPL's objects live in a context that clears and frees them (no nanobind
+(``ompl.util.RNG.setSeed``; verified: two plans in one process with the same seed are bit-
+identical, another seed gives another path), so a plan that finishes inside its time cap is the
+same path for the same seed. The pre-grasp is rounded to :data:`PREGRASP_GRID` first: the IK's
+last bits vary between identical solves (ProxSuite), and RRT-Connect amplifies a one-ulp change
+of its goal into another path. Every stage runs against one deadline (``time_budget_s``): the
+IK's budgets, ``ss.solve(t)``, the simplification and the re-check loops; a run that reaches it
+says ``max_time``. OMPL's objects live in a context that clears and frees them (no nanobind
 "leaked function" warnings at exit), and its log is silenced.
 """
 
@@ -82,6 +85,15 @@ SELF_CLEARANCE = 0.005
 #: the grasp
 PREGRASP_TOL_NORMAL = float(np.deg2rad(20.0))
 
+#: the self pairs measured for the report are those within this of ``self_clearance`` (m)
+SELF_REPORT_DISTANCE = 0.02
+
+#: the pre-grasp is rounded to this grid (rad) before planning: the ``qp`` IK with distance
+#: rows returns results that differ in the last bits for identical inputs (ProxSuite's dense
+#: solver, measured in tests/test_ik_solve.py), and RRT-Connect's path from a goal one ulp
+#: away is another path; 1e-10 rad is far below every tolerance and far above that noise
+PREGRASP_GRID = 1e-10
+
 #: rounds of OMPL's ``reduceVertices`` shortcutting (each bounded by the path's state count)
 SIMPLIFY_ROUNDS = 4
 
@@ -106,7 +118,8 @@ class ApproachResult:
         n_states_checked: states checked (OMPL's validity calls and the re-checks).
         min_distances: along ``path``, obstacle name -> the smallest distance of any checked
             geometry (pads included before the pre-grasp, not against the objects after it),
-            and ``"self"`` -> the smallest self-pair distance (m; empty on failure).
+            and ``"self"`` -> the smallest self-pair distance, where it is below
+            ``self_clearance + SELF_REPORT_DISTANCE`` (m; empty on failure).
         time_s: wall time per stage (``"pregrasp"``, ``"plan"``, ``"simplify"``, ``"check"``,
             ``"total"``).
     """
@@ -162,7 +175,11 @@ def check_state(
 
     ``configuration`` is a physical :class:`robots.configuration.Configuration` of ``robot``
     that is moved to ``q``. Without ``full`` only the pairs the broad phases put within the
-    bounds are measured (the verdict is the same); with it every pair is, for the minima.
+    bounds are measured (the verdict is the same either way); with it every robot-obstacle
+    pair is, and the self pairs within ``self_clearance + SELF_REPORT_DISTANCE`` (a hand has
+    hundreds of self pairs, 13 ms a state for all of the Allegro's 369, measured), so
+    ``min_distances`` holds every obstacle's exact minimum and ``"self"`` where it is below
+    that bound.
     """
     from robots.self_distance import self_distances
 
@@ -171,7 +188,7 @@ def check_state(
         return StateCheck(False, f"joint {bad}", {})
     configuration.update(q)
     cut_env = math.inf if full else clearance
-    cut_self = math.inf if full else self_clearance
+    cut_self = self_clearance + (SELF_REPORT_DISTANCE if full else 0.0)
     mins: dict[str, float] = {}
     worst, worst_gap = "", math.inf
     for d in environment.distances(
@@ -182,7 +199,8 @@ def check_state(
         if gap < worst_gap:
             worst, worst_gap = f"{d.geometry} - {d.obstacle} at {d.distance * 1e3:.1f} mm", gap
     own = self_distances(configuration, cut_self, environment.tolerance, jacobians=False)
-    mins["self"] = min((e.distance for e in own), default=math.inf)
+    if own:
+        mins["self"] = min(e.distance for e in own)
     for e in own:
         gap = e.distance - self_clearance
         if gap < worst_gap:
@@ -419,11 +437,12 @@ def plan_approach(
         if not ik.success:
             tries.append(f"d = {d * 1e3:.1f} mm: IK {ik.status}")
             continue
-        pre = check(ik.q, pads=True)
+        q_ik = np.clip(np.round(ik.q / PREGRASP_GRID) * PREGRASP_GRID, robot.lower, robot.upper)
+        pre = check(q_ik, pads=True)
         if not pre.valid:
             tries.append(f"d = {d * 1e3:.1f} mm: pre-grasp too close: {pre.worst}")
             continue
-        segment = interpolate_path([ik.q, qg], res)
+        segment = interpolate_path([q_ik, qg], res)
         hit = ""
         for q in segment[1:-1]:  # its ends are checked above
             c = check(q, pads=False)
@@ -433,7 +452,7 @@ def plan_approach(
         if hit:
             tries.append(f"d = {d * 1e3:.1f} mm: the segment into the grasp hits {hit}")
             continue
-        q_pre, final, d_used = ik.q.copy(), segment, d
+        q_pre, final, d_used = q_ik, segment, d
         break
     times["pregrasp"] = time.perf_counter() - t0
     if q_pre is None or final is None:
