@@ -94,3 +94,30 @@ def test_virtual_model_has_the_physical_pairs():
     dp = [d.distance for d in self_distances(c)]
     dv = [d.distance for d in self_distances(cv)]
     np.testing.assert_allclose(dv, dp, atol=1e-9)  # virtual angle 0: the same placements
+
+
+def test_distances_only_match_the_full_rows():
+    """jacobians=False: the same pairs, distances, witnesses and normals as with the Jacobian
+    rows (random panda_allegro configurations, with and without the broad phase), and empty
+    rows; the Environment's option likewise."""
+    from robots.environment import Environment
+
+    robot = robots.load("panda_allegro")
+    rng = np.random.default_rng(5)
+    env = Environment()
+    for _ in range(3):
+        c = Configuration(robot, robot.random_configuration(rng))
+        for cut in (np.inf, 0.01):
+            full = self_distances(c, cut)
+            bare = self_distances(c, cut, jacobians=False)
+            assert [(e.geometry_a, e.geometry_b, e.distance) for e in bare] == [
+                (e.geometry_a, e.geometry_b, e.distance) for e in full
+            ]
+            for a, b in zip(bare, full):
+                assert np.array_equal(a.normal, b.normal) and a.jacobian.size == 0
+            envf = env.distances(c, cut, include_pads=True)
+            envb = env.distances(c, cut, include_pads=True, jacobians=False)
+            assert [(d.geometry, d.distance) for d in envb] == [
+                (d.geometry, d.distance) for d in envf
+            ]
+            assert all(d.jacobian.size == 0 for d in envb)
