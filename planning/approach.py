@@ -464,14 +464,17 @@ def plan_approach(
 
     found: dict[str, Any] = {"q_pregrasp": q_pre, "pregrasp_distance": d_used}
     ompl_resolution = res
+    failed = ""
     while True:
         waypoints = _rrt_connect(
             robot.lower, robot.upper, free, qs, q_pre, ompl_resolution, seed, deadline, times
         )
         if waypoints is None:
+            why = f"; the last path failed the re-check at {failed}" if failed else ""
             return done(
                 MAX_TIME,
-                f"RRT-Connect found no path to the pre-grasp within the budget ({budget:g} s)",
+                f"RRT-Connect found no path to the pre-grasp within the budget ({budget:g} s)"
+                + why,
                 **found,
             )
         t0 = time.perf_counter()
