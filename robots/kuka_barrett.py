@@ -73,26 +73,34 @@ ARM_DH: tuple[DHRow, ...] = (
 _F = 0.012  # finger capsule radius (Barrett fingers are about 25 mm wide)
 FINGERTIP_RADIUS = 0.010  # the fingertip pad sphere, centred r behind each tip frame (along -y)
 _TIP_GAP = 0.020  # the distal capsule stops this far before the tip: the pad is the contact
+#: The distal capsule's axis lies this far behind the contact plane (along -y of the tip frame):
+#: its front surface is 3 mm behind the plane through the contact point normal to the push
+#: direction, so the pad is the part of the finger that touches an object. (Centred on the DH
+#: link axis, which passes through the contact point, the capsule's front stood 12 mm proud of
+#: the contact along the push direction: no fingertip could touch a surface without the distal
+#: capsule entering the object.)
+_DISTAL_BACK = _F + 0.003
+_DISTAL = (((0.0, -_DISTAL_BACK, 0.0), (0.058 - _TIP_GAP, -_DISTAL_BACK, 0.0), _F),)
 
 #: Table B.2: palm to the tip of finger 1 (the thumb; no spread joint).
 FINGER1_DH: tuple[DHRow, ...] = (
     DHRow(PI / 2, 0.050, 0.0, theta_offset=PI / 2, segments=((_Z, (0.050, 0.0, 0.0), 0.015),)),
     DHRow(0.0, 0.070, 0.0, joint="f11", segments=((_Z, (0.070, 0.0, 0.0), _F),)),
-    DHRow(0.0, 0.058, 0.0, joint="f12", segments=((_Z, (0.058 - _TIP_GAP, 0.0, 0.0), _F),)),
+    DHRow(0.0, 0.058, 0.0, joint="f12", segments=_DISTAL),
 )
 #: Table B.3: palm to the tip of finger 2 (spread theta = ab - pi/2).
 FINGER2_DH: tuple[DHRow, ...] = (
     DHRow(0.0, 0.025, 0.0),
     DHRow(PI / 2, 0.050, 0.0, -PI / 2, "ab", segments=((_Z, (0.050, 0.0, 0.0), 0.015),)),
     DHRow(0.0, 0.070, 0.0, joint="f22", segments=((_Z, (0.070, 0.0, 0.0), _F),)),
-    DHRow(0.0, 0.058, 0.0, joint="f23", segments=((_Z, (0.058 - _TIP_GAP, 0.0, 0.0), _F),)),
+    DHRow(0.0, 0.058, 0.0, joint="f23", segments=_DISTAL),
 )
 #: Table B.4: palm to the tip of finger 3 (spread theta = ab + pi/2, mimicking finger 2's).
 FINGER3_DH: tuple[DHRow, ...] = (
     DHRow(PI, -0.025, 0.0),
     DHRow(-PI / 2, 0.050, 0.0, PI / 2, "ab_f3", mimic="ab", segments=((_Z, (0.05, 0, 0), 0.015),)),
     DHRow(0.0, 0.070, 0.0, joint="f32", segments=((_Z, (0.070, 0.0, 0.0), _F),)),
-    DHRow(0.0, 0.058, 0.0, joint="f33", segments=((_Z, (0.058 - _TIP_GAP, 0.0, 0.0), _F),)),
+    DHRow(0.0, 0.058, 0.0, joint="f33", segments=_DISTAL),
 )
 
 #: The 14 physical joints in the thesis' order.

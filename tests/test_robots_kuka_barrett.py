@@ -191,8 +191,8 @@ def test_self_collision_detects_folded_links(kb):
     q[1], q[3], q[5] = np.radians(120), np.radians(120), np.radians(120)  # wrist folds onto palm
     assert kb.self_collisions(q) == [("link_a5_0", "palm_0")]
     q = kb.q_home.copy()
-    q[7], q[8], q[10], q[11] = 2.44, 0.84, 2.44, 0.84  # thumb and finger 2 fully closed: they cross
-    assert ("f1_proximal_0", "f2_distal_0") in kb.self_collisions(q)
+    q[7], q[8], q[10], q[11] = 2.44, 0.21, 2.44, 0.21  # thumb and finger 2 closed: they cross
+    assert ("f1_distal_0", "f2_distal_0") in kb.self_collisions(q)
 
 
 def _segment_distance_brute(a0, a1, b0, b1, n=30):
