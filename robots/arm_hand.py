@@ -19,15 +19,17 @@ Kinematic quantities, all in the robot base (world) frame, metres:
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Any
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.errors import InputError
-from armhand.core.frames import skew
 from armhand.core.validation import as_array
+
+if TYPE_CHECKING:
+    from robots.configuration import Configuration
 
 __all__ = [
     "Finger",
@@ -95,11 +97,20 @@ class ForwardKinematics:
         }
 
 
-@dataclass
+@dataclass(frozen=True, eq=False)
 class ArmHand:
     """An integrated arm-hand system (see the module docstring for the maths).
 
     Build one with :func:`robots.load`; the constructor takes already-built Pinocchio objects.
+
+    An ``ArmHand`` is an **immutable description**: its fields cannot be reassigned, it holds
+    no Pinocchio ``Data`` (nor any other state that a computation changes), and its
+    self-collision pairs are configured once, at construction. Every kinematic accessor is a
+    thin wrapper over :class:`robots.configuration.Configuration` (a thread's own reusable
+    one, :func:`robots.configuration.scratch`), whose values it returns as fresh arrays, so
+    threads may share one ``ArmHand``. For several quantities at one ``q`` use a
+    ``Configuration`` directly (one pass for all of them). Two ``ArmHand`` objects are equal
+    only when they are the same object.
 
     Attributes:
         name: registry name, e.g. ``"kuka_barrett"``.
@@ -111,7 +122,7 @@ class ArmHand:
         arm_joints: the arm's joints, base to flange.
         virtual_joint: name of the virtual revolute joint at the thumb tip.
         contact_frame: the frame beyond the virtual joint (the thumb contact in the closed chain).
-        q_home: home configuration of the physical model.
+        q_home: home configuration of the physical model (read-only).
         fingertip_geometries: names of collision objects at the fingertips (the contact pads),
             which hand-object collision checks exclude.
         description: one line for ``armhand robots``.
@@ -119,6 +130,9 @@ class ArmHand:
         disabled_collision_pairs: the self-collision pairs not checked, ``(a, b, reason)``
             (``None``: found at construction by :func:`robots.collision.configure_self_collision`;
             the virtual model then gets the physical model's active pairs).
+        model, collision_model, visual_model: the physical model (virtual joint locked at 0)
+            and its geometry, built at construction.
+        virtual_joint_id: the virtual joint's id in ``virtual_model``.
     """
 
     name: str
@@ -134,36 +148,48 @@ class ArmHand:
     fingertip_geometries: tuple[str, ...] = ()
     description: str = ""
     urdf: str | None = None
-    disabled_collision_pairs: list[tuple[str, str, str]] | None = None
+    disabled_collision_pairs: tuple[tuple[str, str, str], ...] | None = None
+    model: Any = field(init=False, repr=False)
+    collision_model: Any = field(init=False, repr=False)
+    visual_model: Any = field(init=False, repr=False)
+    virtual_joint_id: int = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         import pinocchio as pin
 
+        def put(name: str, value: Any) -> None:  # frozen: set once, here
+            object.__setattr__(self, name, value)
+
         vm = self.virtual_model
-        self.virtual_joint_id = int(vm.getJointId(self.virtual_joint))
+        put("virtual_joint_id", int(vm.getJointId(self.virtual_joint)))
         if self.virtual_joint_id >= vm.njoints:
             raise InputError("virtual_joint", f"no joint named '{self.virtual_joint}'")
-        self.model, (self.collision_model, self.visual_model) = pin.buildReducedModel(
+        model, (collision_model, visual_model) = pin.buildReducedModel(
             vm,
             [self.virtual_collision_model, self.virtual_visual_model],
             [self.virtual_joint_id],
             pin.neutral(vm),
         )
+        put("model", model)
+        put("collision_model", collision_model)
+        put("visual_model", visual_model)
         # Self-collision pairs are part of the description: configured here, once, on the
         # physical model, and the virtual model checks exactly the same pairs (by name).
         from robots.collision import configure_self_collision, copy_collision_pairs
 
-        if self.disabled_collision_pairs is None:
-            self.disabled_collision_pairs = configure_self_collision(
-                self.model, self.collision_model
-            )
-        copy_collision_pairs(self.collision_model, self.virtual_collision_model)
-        self.data = self.model.createData()
-        self.virtual_data = vm.createData()
-        self.q_home = self.check_q(self.q_home, "q_home")
-        self._tip_ids = [self._frame_id(self.model, f.tip_frame) for f in self.fingers]
-        self._normals0 = np.array([f.normal_axis for f in self.fingers], dtype=float)
-        self._palm_id = self._frame_id(self.model, self.palm_frame)
+        disabled: Sequence[tuple[str, str, str]] = (
+            configure_self_collision(model, collision_model)
+            if self.disabled_collision_pairs is None
+            else self.disabled_collision_pairs
+        )
+        put("disabled_collision_pairs", tuple((str(a), str(b), str(r)) for a, b, r in disabled))
+        copy_collision_pairs(collision_model, self.virtual_collision_model)
+        q_home = self.check_q(self.q_home, "q_home").copy()
+        q_home.setflags(write=False)
+        put("q_home", q_home)
+        for f in self.fingers:
+            self._frame_id(model, f.tip_frame)
+        self._frame_id(model, self.palm_frame)
 
     # ------------------------------------------------------------------------------ basics
     @staticmethod
@@ -252,79 +278,57 @@ class ArmHand:
         return rng.uniform(self.lower, self.upper)
 
     # -------------------------------------------------------------------------- kinematics
-    def _update(self, q: FloatArray) -> None:
-        import pinocchio as pin
+    def _at(self, q: ArrayLike, field_name: str = "q", virtual: bool = False) -> Configuration:
+        """The calling thread's accessor :class:`Configuration`, moved to ``q`` (checked
+        first, so that a bad ``q`` names the joints)."""
+        from robots.configuration import scratch
 
-        pin.framesForwardKinematics(self.model, self.data, q)
+        c = scratch(self, virtual, "accessors")
+        c.update(self.check_q(q, field_name, virtual))
+        return c
 
     def forward_kinematics(self, q: ArrayLike) -> ForwardKinematics:
         """Palm pose, fingertip positions and contact normals at ``q``."""
-        qv = self.check_q(q)
-        self._update(qv)
-        Rs = [self.data.oMf[i].rotation for i in self._tip_ids]
+        c = self._at(q)
         return ForwardKinematics(
-            q=qv.copy(),
-            palm=self.data.oMf[self._palm_id].homogeneous.copy(),
-            positions=np.array([self.data.oMf[i].translation for i in self._tip_ids]),
-            normals=np.array([R @ n0 for R, n0 in zip(Rs, self._normals0)]),
+            q=np.array(c.q),
+            palm=np.array(c.palm_pose),
+            positions=np.array(c.positions),
+            normals=np.array(c.normals),
             finger_names=tuple(f.name for f in self.fingers),
         )
 
     def fingertip_positions(self, q: ArrayLike) -> FloatArray:
         """``(F, 3)`` fingertip positions, thumb first."""
-        return self.forward_kinematics(q).positions
+        return np.array(self._at(q).positions)
 
     def fingertip_normals(self, q: ArrayLike) -> FloatArray:
         """``(F, 3)`` unit contact normals (the push directions), thumb first."""
-        return self.forward_kinematics(q).normals
+        return np.array(self._at(q).normals)
 
     def palm_pose(self, q: ArrayLike) -> FloatArray:
         """4x4 palm pose in the base frame."""
-        return self.forward_kinematics(q).palm
+        return np.array(self._at(q).palm_pose)
 
     def frame_pose(self, q: ArrayLike, frame: str) -> FloatArray:
         """4x4 pose of any frame of the physical model."""
-        qv = self.check_q(q)
-        fid = self._frame_id(self.model, frame)
-        self._update(qv)
-        return self.data.oMf[fid].homogeneous.copy()
+        return np.array(self._at(q).frame_pose(frame))
 
     def frame_jacobian(self, q: ArrayLike, frame: str) -> FloatArray:
         """6 x nv Jacobian (linear rows, then angular) of ``frame`` in LOCAL_WORLD_ALIGNED."""
-        import pinocchio as pin
-
-        qv = self.check_q(q)
-        fid = self._frame_id(self.model, frame)
-        return np.array(
-            pin.computeFrameJacobian(self.model, self.data, qv, fid, pin.LOCAL_WORLD_ALIGNED)
-        )
-
-    def _tip_jacobians6(self, qv: FloatArray) -> FloatArray:
-        import pinocchio as pin
-
-        pin.computeJointJacobians(self.model, self.data, qv)
-        pin.updateFramePlacements(self.model, self.data)
-        return np.array(
-            [
-                pin.getFrameJacobian(self.model, self.data, i, pin.LOCAL_WORLD_ALIGNED)
-                for i in self._tip_ids
-            ]
-        )
+        return np.array(self._at(q).frame_jacobian(frame))
 
     def fingertip_jacobians(self, q: ArrayLike) -> FloatArray:
         """``(F, 3, nv)`` position Jacobians ``dp_i/dq`` of the fingertips."""
-        return self._tip_jacobians6(self.check_q(q))[:, :3, :]
+        return np.array(self._at(q).position_jacobians)
 
     def normal_jacobians(self, q: ArrayLike) -> FloatArray:
         """``(F, 3, nv)`` normal Jacobians ``dn_i/dq = -[n_i]x J_omega,i``."""
-        qv = self.check_q(q)
-        J = self._tip_jacobians6(qv)
-        normals = [self.data.oMf[i].rotation @ n0 for i, n0 in zip(self._tip_ids, self._normals0)]
-        return np.array([-skew(n) @ Ji[3:] for n, Ji in zip(normals, J)])
+        return np.array(self._at(q).normal_jacobians)
 
     def palm_jacobian(self, q: ArrayLike) -> FloatArray:
         """6 x nv palm Jacobian (LOCAL_WORLD_ALIGNED: linear velocity of the palm origin first)."""
-        return self.frame_jacobian(q, self.palm_frame)
+        return np.array(self._at(q).palm_jacobian)
 
     # ------------------------------------------------------------------- virtual-joint model
     def to_virtual(self, q: ArrayLike, virtual_angle: float = 0.0) -> FloatArray:
@@ -342,12 +346,7 @@ class ArmHand:
 
     def virtual_frame_pose(self, q_virtual: ArrayLike, frame: str) -> FloatArray:
         """4x4 pose of ``frame`` in ``virtual_model`` at ``q_virtual`` (nq + 1 values)."""
-        import pinocchio as pin
-
-        x = self.check_q(q_virtual, "q_virtual", virtual=True)
-        fid = self._frame_id(self.virtual_model, frame)
-        pin.framesForwardKinematics(self.virtual_model, self.virtual_data, x)
-        return self.virtual_data.oMf[fid].homogeneous.copy()
+        return np.array(self._at(q_virtual, "q_virtual", virtual=True).frame_pose(frame))
 
     def virtual_frame_jacobian(self, q_virtual: ArrayLike, frame: str) -> FloatArray:
         """6 x (nv + 1) LOCAL_WORLD_ALIGNED Jacobian of ``frame`` in ``virtual_model``.
@@ -356,29 +355,30 @@ class ArmHand:
         self.contact_frame``: its column of the virtual joint is the rotation about the thumb's
         contact normal.
         """
-        import pinocchio as pin
-
-        x = self.check_q(q_virtual, "q_virtual", virtual=True)
-        fid = self._frame_id(self.virtual_model, frame)
-        return np.array(
-            pin.computeFrameJacobian(
-                self.virtual_model, self.virtual_data, x, fid, pin.LOCAL_WORLD_ALIGNED
-            )
-        )
+        return np.array(self._at(q_virtual, "q_virtual", virtual=True).frame_jacobian(frame))
 
     # ---------------------------------------------------------------------------- collisions
+    def _placed_geometry(self, q: ArrayLike) -> Any:
+        """A new ``GeometryData`` with every collision object placed at ``q``."""
+        import pinocchio as pin
+
+        c = self._at(q)
+        gdata = pin.GeometryData(self.collision_model)
+        pin.updateGeometryPlacements(c.model, c.data, self.collision_model, gdata)
+        return gdata
+
     def self_collisions(self, q: ArrayLike) -> list[tuple[str, str]]:
         """Pairs of collision objects in contact at ``q`` (after the disabled pairs)."""
         import pinocchio as pin
 
-        qv = self.check_q(q)
-        gdata = pin.GeometryData(self.collision_model)
-        pin.computeCollisions(self.model, self.data, self.collision_model, gdata, qv, False)
+        gm = self.collision_model
+        gdata = self._placed_geometry(q)
+        pin.computeCollisions(gm, gdata, False)
         hits = []
-        for k, cp in enumerate(self.collision_model.collisionPairs):
+        for k, cp in enumerate(gm.collisionPairs):
             if gdata.collisionResults[k].isCollision():
-                a = self.collision_model.geometryObjects[cp.first].name
-                b = self.collision_model.geometryObjects[cp.second].name
+                a = gm.geometryObjects[cp.first].name
+                b = gm.geometryObjects[cp.second].name
                 hits.append((a, b))
         return hits
 
@@ -386,9 +386,8 @@ class ArmHand:
         """Smallest distance (m) between any active collision pair at ``q`` (< 0: penetration)."""
         import pinocchio as pin
 
-        qv = self.check_q(q)
-        gdata = pin.GeometryData(self.collision_model)
-        pin.computeDistances(self.model, self.data, self.collision_model, gdata, qv)
+        gdata = self._placed_geometry(q)
+        pin.computeDistances(self.collision_model, gdata)
         return float(min(r.min_distance for r in gdata.distanceResults))
 
     def object_distances(
@@ -403,12 +402,7 @@ class ArmHand:
 
     def geometry_placements(self, q: ArrayLike) -> list[FloatArray]:
         """World poses (4x4) of every collision object at ``q``."""
-        import pinocchio as pin
-
-        qv = self.check_q(q)
-        gdata = pin.GeometryData(self.collision_model)
-        pin.updateGeometryPlacements(self.model, self.data, self.collision_model, gdata, qv)
-        return [M.homogeneous.copy() for M in gdata.oMg]
+        return [M.homogeneous.copy() for M in self._placed_geometry(q).oMg]
 
 
 @dataclass

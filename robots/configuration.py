@@ -26,6 +26,7 @@ and, in the virtual model, to the virtual joint (read from the model, never assu
 
 from __future__ import annotations
 
+import threading
 import weakref
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -41,7 +42,7 @@ from armhand.core.validation import as_array
 if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
 
-__all__ = ["Configuration", "warm_up"]
+__all__ = ["Configuration", "scratch", "warm_up"]
 
 FloatArray = NDArray[np.float64]
 
@@ -407,3 +408,35 @@ class Configuration:
     def integrate_inplace(self, dq: ArrayLike) -> None:
         """``update(integrate(dq))``."""
         self.update(self.integrate(dq))
+
+
+#: per thread: (slot, id(robot), virtual) -> (robot, its configuration), at most _SCRATCH_SIZE
+_SCRATCH = threading.local()
+_SCRATCH_SIZE = 16
+
+
+def scratch(robot: ArmHand, virtual: bool = False, slot: str = "") -> Configuration:
+    """A :class:`Configuration` of ``robot``'s physical (or virtual) model that this thread
+    reuses from call to call, for a caller that :meth:`~Configuration.update` s it and reads
+    what it needs before handing control to anyone else (creating Pinocchio's ``Data`` costs
+    ~45-55 us, a pass ~12-16 us).
+
+    Each thread has its own, so two threads never share one; ``slot`` separates callers of the
+    same thread whose uses may interleave (:class:`robots.arm_hand.ArmHand`'s accessors use
+    ``"accessors"``, the ``qp`` solver ``"qp"``: an accessor called during a solve, e.g. from
+    a callback, cannot move the solve's configuration). Its ``q`` is whatever its last user
+    left (``robot.q_home`` at first): update it before reading.
+    """
+    cache: dict[tuple[str, int, bool], tuple[ArmHand, Configuration]] = (
+        _SCRATCH.__dict__.setdefault("entries", {})
+    )
+    key = (slot, id(robot), bool(virtual))
+    entry = cache.get(key)
+    if entry is not None and entry[0] is robot:
+        return entry[1]
+    if len(cache) >= _SCRATCH_SIZE:  # a bound on the robots kept alive by this cache
+        cache.pop(next(iter(cache)))
+    q = robot.to_virtual(robot.q_home, 0.0) if virtual else robot.q_home
+    c = Configuration(robot, q, virtual=bool(virtual))
+    cache[key] = (robot, c)
+    return c

@@ -108,9 +108,7 @@ SPEC = CompositionSpec(
 
 def load() -> ArmHand:
     """Build the Panda-Allegro system."""
-    robot = compose(SPEC)
-    robot.urdf = None  # generated on demand by :func:`urdf`
-    return robot
+    return compose(SPEC)  # no URDF text kept: :func:`urdf` generates it on demand
 
 
 def urdf() -> str:

@@ -207,9 +207,9 @@ def _visual_distance_and_normal(robot, q, finger_index, p):
     import trimesh
 
     tip = robot.model.frames[robot.model.getFrameId(robot.fingers[finger_index].tip_frame)]
-    vdata = pin.GeometryData(robot.visual_model)
-    pin.forwardKinematics(robot.model, robot.data, q)
-    pin.updateGeometryPlacements(robot.model, robot.data, robot.visual_model, vdata)
+    data, vdata = robot.model.createData(), pin.GeometryData(robot.visual_model)
+    pin.forwardKinematics(robot.model, data, q)
+    pin.updateGeometryPlacements(robot.model, data, robot.visual_model, vdata)
     best = (np.inf, np.zeros(3))
     for k, obj in enumerate(robot.visual_model.geometryObjects):
         if obj.parentJoint != tip.parentJoint:
@@ -260,6 +260,7 @@ def test_panda_allegro_composition_matches_its_merged_urdf():
     pa = robots.load("panda_allegro")
     m = pin.buildModelFromXML(urdf())
     d = m.createData()
+    vd = pa.virtual_model.createData()
     rng = np.random.default_rng(3)
     for _ in range(10):
         qv = pa.to_virtual(pa.random_configuration(rng), rng.uniform(-1, 1))
@@ -270,9 +271,9 @@ def test_panda_allegro_composition_matches_its_merged_urdf():
             name = vm.names[j]
             q_urdf[m.joints[m.getJointId(name)].idx_q] = qv[vm.joints[j].idx_q]
         pin.framesForwardKinematics(m, d, q_urdf)
-        pin.framesForwardKinematics(vm, pa.virtual_data, qv)
+        pin.framesForwardKinematics(vm, vd, qv)
         for frame in ("palm_link", "thumb_tip", "index_tip", "ring_tip", "thumb_contact"):
-            A = pa.virtual_data.oMf[vm.getFrameId(frame)].homogeneous
+            A = vd.oMf[vm.getFrameId(frame)].homogeneous
             B = d.oMf[m.getFrameId(frame)].homogeneous
             np.testing.assert_allclose(A, B, atol=1e-12)
 

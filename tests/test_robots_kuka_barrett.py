@@ -161,7 +161,8 @@ def test_virtual_joint_turns_about_the_thumb_normal(kb):
 
     q = kb.q_home
     fk = kb.forward_kinematics(q)
-    vm, vd = kb.virtual_model, kb.virtual_data
+    vm = kb.virtual_model
+    vd = vm.createData()
     fid = vm.getFrameId(kb.contact_frame)
     for angle in (-2.0, 0.0, 0.9):
         pin.framesForwardKinematics(vm, vd, kb.to_virtual(q, angle))
@@ -220,7 +221,7 @@ def test_capsule_distances_match_segment_geometry(kb, q):
     q = np.clip(q, kb.lower, kb.upper)
     gm = kb.collision_model
     gdata = pin.GeometryData(gm)
-    pin.computeDistances(kb.model, kb.data, gm, gdata, q)
+    pin.computeDistances(kb.model, kb.model.createData(), gm, gdata, q)
     placements = kb.geometry_placements(q)
     checked = 0
     for k, cp in enumerate(gm.collisionPairs):

@@ -46,7 +46,6 @@ left.
 
 from __future__ import annotations
 
-import threading
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -395,28 +394,14 @@ class _Solve:
         return cls(positions, normals, palm_rotation, c, cv, steppers)
 
 
-#: per thread: id(robot) -> (robot, physical, virtual configuration), at most 4 robots
-_CONFIGURATIONS = threading.local()
-
-
 def _configurations(robot: ArmHand) -> tuple[Configuration, Configuration]:
-    """A physical and a virtual :class:`Configuration` of ``robot`` for this thread's solves,
-    reused from one solve to the next (each attempt moves them to its own start; creating
-    Pinocchio's ``Data`` costs ~60 us each). A solve never keeps them: results copy ``q``."""
-    from robots.configuration import Configuration
+    """A physical and a virtual :class:`Configuration` of ``robot`` for this thread's solves
+    (:func:`robots.configuration.scratch`, slot ``"qp"``), reused from one solve to the next
+    (each attempt moves them to its own start; creating Pinocchio's ``Data`` costs ~50 us
+    each). A solve never keeps them: results copy ``q``."""
+    from robots.configuration import scratch
 
-    cache: dict[int, tuple[ArmHand, Configuration, Configuration]] = (
-        _CONFIGURATIONS.__dict__.setdefault("pairs", {})
-    )
-    entry = cache.get(id(robot))
-    if entry is not None and entry[0] is robot:
-        return entry[1], entry[2]
-    if len(cache) >= 4:
-        cache.pop(next(iter(cache)))
-    q = robot.q_home
-    pair = (Configuration(robot, q), Configuration(robot, robot.to_virtual(q, 0.0), virtual=True))
-    cache[id(robot)] = (robot, *pair)
-    return pair
+    return scratch(robot, False, "qp"), scratch(robot, True, "qp")
 
 
 def run_attempt(
