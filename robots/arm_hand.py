@@ -130,6 +130,10 @@ class ArmHand:
         disabled_collision_pairs: the self-collision pairs not checked, ``(a, b, reason)``
             (``None``: found at construction by :func:`robots.collision.configure_self_collision`;
             the virtual model then gets the physical model's active pairs).
+        collision_exclusions: self-collision pairs this robot never checks, ``(a, b, reason)``
+            (its collision primitives overlap where the real mechanism cannot touch; passed to
+            :func:`robots.collision.configure_self_collision`, listed again in
+            ``disabled_collision_pairs``).
         model, collision_model, visual_model: the physical model (virtual joint locked at 0)
             and its geometry, built at construction.
         virtual_joint_id: the virtual joint's id in ``virtual_model``.
@@ -149,6 +153,7 @@ class ArmHand:
     description: str = ""
     urdf: str | None = None
     disabled_collision_pairs: tuple[tuple[str, str, str], ...] | None = None
+    collision_exclusions: tuple[tuple[str, str, str], ...] = ()
     model: Any = field(init=False, repr=False)
     collision_model: Any = field(init=False, repr=False)
     visual_model: Any = field(init=False, repr=False)
@@ -178,7 +183,7 @@ class ArmHand:
         from robots.collision import configure_self_collision, copy_collision_pairs
 
         disabled: Sequence[tuple[str, str, str]] = (
-            configure_self_collision(model, collision_model)
+            configure_self_collision(model, collision_model, exclude=self.collision_exclusions)
             if self.disabled_collision_pairs is None
             else self.disabled_collision_pairs
         )

@@ -68,6 +68,8 @@ class CompositionSpec:
     arm_drop_links: tuple[str, ...] = ()
     #: ``(hand URDF joint name, name in the composed system)`` pairs.
     joint_names: tuple[tuple[str, str], ...] = ()
+    #: self-collision pairs never checked, ``(a, b, reason)`` (:attr:`ArmHand.collision_exclusions`)
+    collision_exclusions: tuple[tuple[str, str, str], ...] = ()
 
 
 def _loader(name: str) -> Any:
@@ -161,6 +163,7 @@ def compose(spec: CompositionSpec) -> ArmHand:
         q_home=np.asarray(spec.q_home, dtype=float),
         fingertip_geometries=tuple(f.pad_geometry for f in spec.fingers if f.pad_geometry),
         description=spec.description,
+        collision_exclusions=spec.collision_exclusions,
     )
     return robot
 

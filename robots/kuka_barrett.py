@@ -248,6 +248,18 @@ CYLINDER_LINKS = ("base", "palm")
 URDF_PATH = Path(__file__).parent / "data" / "kuka_barrett.urdf"
 
 
+#: Self-collision pairs never checked (:attr:`ArmHand.collision_exclusions`). Fingers 2 and 3's
+#: proximal capsules (on f22 / f32, two joints from the palm through the knuckle) overlap the
+#: palm cylinder by 1.1 mm at the spread's limits ab = 0 and ab = pi for every flexion (6.1 mm
+#: apart at home, 18 mm at ab = pi / 2; below 0 in 5 % of 2000 random in-limit
+#: configurations): the primitives meet at the knuckle, where the real finger is mounted above
+#: the palm. ab = 0 is the usual pinch (fingers 2 and 3 side by side, facing the thumb).
+COLLISION_EXCLUSIONS = (
+    ("palm_0", "f2_proximal_0", "structural: proximal capsule meets the palm at the knuckle"),
+    ("palm_0", "f3_proximal_0", "structural: proximal capsule meets the palm at the knuckle"),
+)
+
+
 def load() -> ArmHand:
     """Load the KUKA-Barrett system from the shipped URDF (``robots/data/kuka_barrett.urdf``)."""
     import coal
@@ -278,6 +290,7 @@ def load() -> ArmHand:
         contact_frame="thumb_contact",
         q_home=Q_HOME.copy(),
         fingertip_geometries=("thumb_tip_0", "finger2_tip_0", "finger3_tip_0"),
+        collision_exclusions=COLLISION_EXCLUSIONS,
         description="KUKA LWR 4+ with a Barrett BH8-282 hand, 14 DoF (thesis Tables B.1-B.4)",
         urdf=urdf,
     )

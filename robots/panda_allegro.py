@@ -103,6 +103,12 @@ SPEC = CompositionSpec(
     arm_lock_joints=("panda_finger_joint1", "panda_finger_joint2"),
     arm_drop_links=("panda_hand", "panda_leftfinger", "panda_rightfinger", "panda_hand_tcp"),
     joint_names=tuple(JOINT_NAMES.items()),
+    collision_exclusions=(
+        # The thumb's base link (on thumb_twist, two joints from the palm) and the palm box
+        # overlap in 69 % of 2000 random in-limit configurations (median -6.8 mm, at most
+        # +8.3 mm apart): the primitives meet where the real thumb base is mounted.
+        ("palm_link_0", "link_13.0_0", "structural: thumb base overlaps the palm box"),
+    ),
 )
 
 

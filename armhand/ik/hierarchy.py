@@ -123,6 +123,11 @@ class Hierarchy:
             count as zero when the null space is updated.
         eps_abs: ProxSuite's absolute tolerance.
         max_qp_iterations: ProxSuite's iteration cap per level.
+        max_qp_inner_iterations: ProxSuite's cap on the inner iterations of each of its
+            iterations (``None``: ProxSuite's own, 1500). ``max_qp_iterations`` alone does not
+            bound the work: an infeasible level (a distance row that the higher levels' null
+            space cannot meet) was measured at 7,541 inner iterations, 0.23 s, for one QP of
+            one variable.
     """
 
     def __init__(
@@ -132,6 +137,7 @@ class Hierarchy:
         rank_tolerance: float = 1e-9,
         eps_abs: float = 1e-9,
         max_qp_iterations: int = 1000,
+        max_qp_inner_iterations: int | None = None,
     ) -> None:
         if int(n) < 1:
             raise InputError("n", f"expected at least one variable, got {n}")
@@ -140,6 +146,9 @@ class Hierarchy:
         self.rank_tolerance = as_positive("rank_tolerance", rank_tolerance)
         self.eps_abs = as_positive("eps_abs", eps_abs)
         self.max_qp_iterations = int(max_qp_iterations)
+        self.max_qp_inner_iterations = (
+            None if max_qp_inner_iterations is None else int(max_qp_inner_iterations)
+        )
         self._qps: dict[int, tuple[tuple[int, int, bool], Any]] = {}
 
     def _solve_qp(
@@ -166,6 +175,8 @@ class Hierarchy:
             qp.settings.eps_abs = self.eps_abs
             qp.settings.eps_rel = 0.0
             qp.settings.max_iter = self.max_qp_iterations
+            if self.max_qp_inner_iterations is not None:
+                qp.settings.max_iter_in = self.max_qp_inner_iterations
             qp.settings.verbose = False
             qp.settings.eps_primal_inf = 1e-12
             qp.settings.eps_dual_inf = 1e-12

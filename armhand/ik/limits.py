@@ -20,7 +20,10 @@ the first-order distance after the step stays above ``d_min``:
 
 ``margin`` absorbs the linearisation error of one step (the IK re-checks the true distances).
 With ``self_collision`` the robot's active self-collision pairs add rows of the same form, with
-``J_d = n^T (J_p(b) - J_p(a))`` (:mod:`robots.self_distance`), after the environment's rows.
+``J_d = n^T (J_p(b) - J_p(a))`` (:mod:`robots.self_distance`), after the environment's rows, and
+their own smallest distance ``self_d_min`` (``d + J_d dq >= self_d_min + margin``): ``d_min``
+to an obstacle is a safety distance against errors in its pose and shape, while the robot's
+own geometry moves exactly with ``q``, so a pair needs only to stay apart.
 The rows have a fixed count (one per checked pair, for persistent QPs of fixed size): a pair
 farther than ``activation_distance`` is an inactive row, a zero row with the lower bound
 ``-inf``.
@@ -97,10 +100,13 @@ class DistanceLimits:
     Args:
         environment: the table and objects.
         d_min: the smallest distance allowed between a checked robot geometry and an obstacle.
-        margin: added to ``d_min`` in the linearised rows (module docstring).
+        margin: added to ``d_min`` (and ``self_d_min``) in the linearised rows (module
+            docstring).
         activation_distance: pairs farther than this do not constrain the step.
         self_collision: add the robot's active self-collision pairs as rows (keys
             ``(geometry_a, "self:" + geometry_b)``) and to :meth:`satisfied`.
+        self_d_min: the smallest distance allowed between the two objects of an active
+            self-collision pair.
 
     The row order (one per checked pair: ``keys``; the environment's pairs, then the self
     pairs) is fixed on the first call for each model (physical, virtual).
@@ -113,9 +119,11 @@ class DistanceLimits:
         margin: float = 0.002,
         activation_distance: float = 0.10,
         self_collision: bool = False,
+        self_d_min: float = 0.001,
     ) -> None:
         self.environment = environment
         self.d_min = as_nonnegative("d_min", d_min)
+        self.self_d_min = as_nonnegative("self_d_min", self_d_min)
         self.margin = as_nonnegative("margin", margin)
         self.activation_distance = as_positive("activation_distance", activation_distance)
         self.self_collision = bool(self_collision)
@@ -157,12 +165,13 @@ class DistanceLimits:
             for e in self._self(configuration, self.activation_distance):
                 k = keys[(e.geometry_a, SELF + e.geometry_b)]
                 C[k] = e.jacobian
-                lower[k] = self.d_min + self.margin - e.distance
+                lower[k] = self.self_d_min + self.margin - e.distance
                 dist[k] = e.distance
         return DistanceRows(C, lower, np.full(m, np.inf), dist, np.isfinite(lower))
 
     def satisfied(self, configuration: Configuration, tol: float = 1e-9) -> bool:
-        """True when every checked pair is at least ``d_min - tol`` apart (coal)."""
+        """True when every robot-obstacle pair is at least ``d_min - tol`` apart and (with
+        ``self_collision``) every self pair ``self_d_min - tol`` (coal)."""
         # pairs the broad phase puts beyond d_min are farther than d_min (no coal call needed)
         near = self.environment.distances(configuration, self.d_min)
         if not all(d.distance >= self.d_min - tol for d in near):
@@ -170,10 +179,10 @@ class DistanceLimits:
         return not self.self_collision or self.self_satisfied(configuration, tol)
 
     def self_satisfied(self, configuration: Configuration, tol: float = 1e-9) -> bool:
-        """True when every active self-collision pair is at least ``d_min - tol`` apart (coal;
-        whether or not ``self_collision`` makes them rows)."""
-        own = self._self(configuration, self.d_min)
-        return all(e.distance >= self.d_min - tol for e in own)
+        """True when every active self-collision pair is at least ``self_d_min - tol`` apart
+        (coal; whether or not ``self_collision`` makes them rows)."""
+        own = self._self(configuration, self.self_d_min)
+        return all(e.distance >= self.self_d_min - tol for e in own)
 
     def _self(self, configuration: Configuration, max_distance: float) -> list[SelfDistance]:
         from robots.self_distance import self_distances

@@ -86,6 +86,8 @@ class IKProblem:
         max_iterations: iteration cap of one attempt (all phases together).
         max_restarts: random restarts allowed after the first attempt (0: none).
         d_min: smallest allowed robot-obstacle distance (m; with an environment).
+        self_d_min: smallest allowed distance of an active self-collision pair (m; with an
+            environment).
         trace: record each phase's configurations.
         options: method-specific settings (e.g. the thesis' damping factors).
         t0: ``time.perf_counter()`` at the start of the solve.
@@ -102,6 +104,7 @@ class IKProblem:
     max_iterations: int = 200
     max_restarts: int = 50
     d_min: float = 0.005
+    self_d_min: float = 0.001
     trace: bool = False
     options: dict[str, Any] | None = None
     t0: float = 0.0
@@ -145,9 +148,9 @@ class IKProblem:
         """The :class:`IKResult` at physical ``q``: errors and distances measured here.
 
         ``success`` is true when every finger is within tolerance and (``require_limits``)
-        ``q`` lies within the joint limits and every checked pair is ``>= d_min`` apart (with an
-        environment: every robot-obstacle pair and every active self-collision pair,
-        ``min_distances["self"]``);
+        ``q`` lies within the joint limits and, with an environment, every robot-obstacle pair
+        is ``>= d_min`` apart and every active self-collision pair ``>= self_d_min``
+        (``min_distances["self"]``);
         a ``"converged"`` status that fails this check becomes ``"local_minimum"``.
         ``configuration``: a physical :class:`Configuration` of the robot that may be reused
         for the measurement (it is moved to ``q``); default a new one.
@@ -172,7 +175,10 @@ class IKProblem:
         inside = self.robot.within_limits(q, 1e-9)
         if require_limits:
             ok = ok and inside
-            ok = ok and all(v >= self.d_min - 1e-9 for v in min_d.values())
+            ok = ok and all(
+                v >= (self.self_d_min if k == "self" else self.d_min) - 1e-9
+                for k, v in min_d.items()
+            )
         if status == "converged" and not ok:
             status = "local_minimum"
         return IKResult(

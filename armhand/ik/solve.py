@@ -43,6 +43,7 @@ def solve_ik(
     max_iterations: int | None = None,
     max_restarts: int = 50,
     d_min: float = 0.005,
+    self_d_min: float = 0.001,
     trace: bool = False,
     options: dict[str, Any] | None = None,
 ) -> IKResult:
@@ -69,6 +70,9 @@ def solve_ik(
         d_min: smallest allowed distance between a checked robot geometry and an obstacle (m;
             the fingertip pads are not checked against objects, see
             :class:`robots.environment.Environment`).
+        self_d_min: smallest allowed distance between the two objects of an active
+            self-collision pair (m; checked with an environment: the robot's own geometry is
+            known exactly, so it needs no safety distance like ``d_min``'s).
         trace: record the phases' configurations in :attr:`IKResult.trace`.
         options: method-specific settings (``qp``: :class:`armhand.ik.thumb_first.QPSettings`).
 
@@ -109,6 +113,7 @@ def solve_ik(
         max_iterations=int(max_iterations),
         max_restarts=int(max_restarts),
         d_min=as_nonnegative("d_min", d_min),
+        self_d_min=as_nonnegative("self_d_min", self_d_min),
         trace=bool(trace),
         options=options,
         t0=t0,

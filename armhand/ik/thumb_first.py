@@ -101,12 +101,17 @@ class QPSettings:
         damping: the hierarchy's Tikhonov weight on the step (each level's damped least
             squares: singular values well below ``sqrt(damping)`` are damped).
         qp_eps: ProxSuite's absolute tolerance where a step needs the QPs.
+        qp_inner_iterations: ProxSuite's cap on its inner iterations per iteration
+            (:class:`armhand.ik.hierarchy.Hierarchy`'s ``max_qp_inner_iterations``; its own
+            1500 let single infeasible levels run for seconds, past the time budget).
         self_collision: with an environment, the robot's active self-collision pairs are
-            distance rows too (:class:`armhand.ik.limits.DistanceLimits`). Off (the default:
-            the rows bind at most steps and cost success and time, measured in the report of
-            the commit that added them), an attempt still converges only with every self pair
-            >= ``d_min`` (else it stalls and the solve restarts), and the result's success
-            check requires them either way.
+            distance rows too (:class:`armhand.ik.limits.DistanceLimits`). Off by default: on
+            60 FK targets whose own configurations are collision-free (table and self), with
+            a table, rows off solved 100 % (median 16 ms, p95 95 ms), rows on 92 % (median
+            46 ms, p95 1.06 s; the rows' extra QP levels turn infeasible in the higher levels'
+            null space and the attempts run out of time). Off, an attempt still converges
+            only with every self pair >= ``self_d_min`` (else it stalls and the solve
+            restarts), and the result's success check requires them either way.
     """
 
     max_step: float = 0.3
@@ -123,6 +128,7 @@ class QPSettings:
     activation_distance: float = 0.05
     damping: float = 1e-4
     qp_eps: float = 1e-7
+    qp_inner_iterations: int = 100
     self_collision: bool = False
 
 
@@ -189,7 +195,11 @@ class _Stepper:
         self.settings = settings
         n = int(model.nv)
         self.hierarchy = Hierarchy(
-            n, damping=settings.damping, eps_abs=settings.qp_eps, max_qp_iterations=200
+            n,
+            damping=settings.damping,
+            eps_abs=settings.qp_eps,
+            max_qp_iterations=200,
+            max_qp_inner_iterations=settings.qp_inner_iterations,
         )
         self.q_lo: FloatArray = np.asarray(model.lowerPositionLimit, dtype=np.float64)
         self.q_hi: FloatArray = np.asarray(model.upperPositionLimit, dtype=np.float64)
@@ -496,6 +506,7 @@ def solve_qp(problem: IKProblem) -> IKResult:
             settings.margin,
             settings.activation_distance,
             self_collision=settings.self_collision,
+            self_d_min=problem.self_d_min,
         )
     )
     shared = _Solve.build(
