@@ -5,6 +5,15 @@ self-contained HTML page (:meth:`Scene.to_html`, :meth:`Scene.html`) or shown in
 (:meth:`Scene.show`) **without** starting a meshcat server. With ``Scene(live=True)`` the same
 commands also go to a live meshcat server, whose URL is printed.
 
+**Streaming a solve.** A scene is a callback of :func:`armhand.ik.solve.solve_ik`: with
+``solve_ik(robot, target, callback=scene)`` it moves its robot to each configuration the
+solver reports (at most one per ``stream_interval_s``, plus the first of each phase), so a live
+scene shows the solve as it runs::
+
+    scene = Scene(live=True)                       # prints the URL to open
+    scene.add_robot("robot", robot.model, robot.visual_model, robot.q_home)
+    result = solve_ik(robot, target, callback=scene)
+
 Conventions: world frame z-up, metres. Contact normals are inward (the direction the finger
 pushes); a friction cone is drawn with its apex at the contact and its axis along ``-n`` (on the
 finger's side), half-angle ``atan(mu)``.
@@ -26,7 +35,13 @@ from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.errors import InputError
 from armhand.core.frames import make_transform
-from armhand.core.validation import as_array, as_points, as_positive, as_unit_vectors
+from armhand.core.validation import (
+    as_array,
+    as_nonnegative,
+    as_points,
+    as_positive,
+    as_unit_vectors,
+)
 
 if TYPE_CHECKING:  # pragma: no cover
     import pinocchio as pin
@@ -148,6 +163,8 @@ class Scene:
     Args:
         live: also start a meshcat server (prints its URL) and stream every command to it.
         zmq_url: connect to an existing meshcat server instead of starting one (implies live).
+        stream_interval_s: as a :func:`armhand.ik.solve.solve_ik` callback (:meth:`__call__`),
+            the shortest time between two frames of the same phase (s).
 
     Example:
         >>> scene = Scene()
@@ -155,8 +172,15 @@ class Scene:
         >>> scene.to_html("cloud.html")  # doctest: +SKIP
     """
 
-    def __init__(self, live: bool = False, zmq_url: str | None = None) -> None:
+    def __init__(
+        self, live: bool = False, zmq_url: str | None = None, stream_interval_s: float = 1 / 30
+    ) -> None:
         import meshcat
+
+        self.stream_interval_s = as_nonnegative("stream_interval_s", stream_interval_s)
+        #: frames sent by :meth:`__call__` so far
+        self.streamed = 0
+        self._stream_last: tuple[str, float] = ("", -np.inf)
 
         forward = None
         self._server_proc = None
@@ -442,6 +466,25 @@ class Scene:
             M = gdata.oMg[k].homogeneous
             self.vis[name][f"{k:03d}_{obj.name}"].set_transform(M)
             self._grow(_box_corners(obj.geometry) @ M[:3, :3].T + M[:3, 3])
+
+    def __call__(self, configuration: Any, phase: str) -> None:
+        """The :func:`armhand.ik.solve.solve_ik` callback: move the robot to
+        ``configuration.physical_q`` (the first robot added whose model has that many joints),
+        throttled to one frame per ``stream_interval_s`` within a phase (a new phase's first
+        configuration is always sent). Live scenes send it to the server at once."""
+        import time
+
+        now = time.perf_counter()
+        last_phase, last_time = self._stream_last
+        if phase == last_phase and now - last_time < self.stream_interval_s:
+            return
+        q = np.asarray(configuration.physical_q, dtype=float)
+        name = next((k for k, v in self._robots.items() if v[0].nq == q.shape[0]), None)
+        if name is None:
+            raise InputError("scene", f"no robot with {q.shape[0]} joints was added to stream")
+        self.set_robot_configuration(name, q)
+        self._stream_last = (phase, now)
+        self.streamed += 1
 
     def animate_robot(
         self,

@@ -89,6 +89,8 @@ class IKProblem:
         self_d_min: smallest allowed distance of an active self-collision pair (m; with an
             environment).
         trace: record each phase's configurations.
+        callback: called as ``callback(configuration, phase)`` at the start of each phase and
+            after each of its iterations (method ``qp``; see :func:`armhand.ik.solve.solve_ik`).
         options: method-specific settings (e.g. the thesis' damping factors).
         t0: ``time.perf_counter()`` at the start of the solve.
     """
@@ -108,6 +110,7 @@ class IKProblem:
     trace: bool = False
     options: dict[str, Any] | None = None
     t0: float = 0.0
+    callback: Callable[[Configuration, str], None] | None = None
 
     @property
     def deadline(self) -> float:

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -17,6 +18,7 @@ from armhand.ik.targets import GraspTarget
 
 if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
+    from robots.configuration import Configuration
     from robots.environment import Environment
 
 __all__ = ["solve_ik", "available_methods"]
@@ -46,6 +48,7 @@ def solve_ik(
     self_d_min: float = 0.001,
     trace: bool = False,
     options: dict[str, Any] | None = None,
+    callback: Callable[[Configuration, str], None] | None = None,
 ) -> IKResult:
     """Find a configuration that puts every fingertip on its point with its normal aligned.
 
@@ -75,6 +78,14 @@ def solve_ik(
             known exactly, so it needs no safety distance like ``d_min``'s).
         trace: record the phases' configurations in :attr:`IKResult.trace`.
         options: method-specific settings (``qp``: :class:`armhand.ik.thumb_first.QPSettings`).
+        callback: watch a solve as it runs (method ``qp``; the other methods ignore it):
+            called as ``callback(configuration, phase)`` at the start of each phase and after
+            each of its iterations, with the solver's own :class:`robots.Configuration` (read
+            it, copy what you keep, never update it; a virtual-model configuration in phase 2,
+            whose ``physical_q`` is the physical joint vector) and the phase's name
+            (``"thumb_first"`` or ``"closed_chain"``). Its time counts against the budget; a
+            :class:`armhand.viewer.Scene` is such a callback (it streams the robot to a live
+            meshcat server, throttled).
 
     Returns:
         An :class:`IKResult` (``success``, ``status``, ``q`` in the thesis' joint order, ...).
@@ -117,5 +128,6 @@ def solve_ik(
         trace=bool(trace),
         options=options,
         t0=t0,
+        callback=callback,
     )
     return METHODS[name](problem)

@@ -301,6 +301,9 @@ def _run_phase(
     radius = s.max_step
     k = 0
     score, merit = _errors(problem, c, fingers)
+    watch = problem.callback
+    if watch is not None:
+        watch(c, name)
     while True:
         if score <= target and stepper.distances_ok(c):
             status = "converged"
@@ -358,6 +361,8 @@ def _run_phase(
         if problem.trace:
             trace_q.append(c.physical_q)
             trace_v.append(c.virtual_angle)
+        if watch is not None:
+            watch(c, name)
     tr = PhaseTrace(name, np.array(trace_q), np.array(trace_v), attempt) if problem.trace else None
     return status, k, tr
 
