@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -17,6 +18,7 @@ from armhand.ik.targets import GraspTarget
 
 if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
+    from robots.configuration import Configuration
     from robots.environment import Environment
 
 __all__ = ["solve_ik", "available_methods"]
@@ -43,8 +45,10 @@ def solve_ik(
     max_iterations: int | None = None,
     max_restarts: int = 50,
     d_min: float = 0.005,
+    self_d_min: float = 0.001,
     trace: bool = False,
     options: dict[str, Any] | None = None,
+    callback: Callable[[Configuration, str], None] | None = None,
 ) -> IKResult:
     """Find a configuration that puts every fingertip on its point with its normal aligned.
 
@@ -69,8 +73,19 @@ def solve_ik(
         d_min: smallest allowed distance between a checked robot geometry and an obstacle (m;
             the fingertip pads are not checked against objects, see
             :class:`robots.environment.Environment`).
+        self_d_min: smallest allowed distance between the two objects of an active
+            self-collision pair (m; checked with an environment: the robot's own geometry is
+            known exactly, so it needs no safety distance like ``d_min``'s).
         trace: record the phases' configurations in :attr:`IKResult.trace`.
         options: method-specific settings (``qp``: :class:`armhand.ik.thumb_first.QPSettings`).
+        callback: watch a solve as it runs (method ``qp``; the other methods ignore it):
+            called as ``callback(configuration, phase)`` at the start of each phase and after
+            each of its iterations, with the solver's own :class:`robots.Configuration` (read
+            it, copy what you keep, never update it; a virtual-model configuration in phase 2,
+            whose ``physical_q`` is the physical joint vector) and the phase's name
+            (``"thumb_first"`` or ``"closed_chain"``). Its time counts against the budget; a
+            :class:`armhand.viewer.Scene` is such a callback (it streams the robot to a live
+            meshcat server, throttled).
 
     Returns:
         An :class:`IKResult` (``success``, ``status``, ``q`` in the thesis' joint order, ...).
@@ -109,8 +124,10 @@ def solve_ik(
         max_iterations=int(max_iterations),
         max_restarts=int(max_restarts),
         d_min=as_nonnegative("d_min", d_min),
+        self_d_min=as_nonnegative("self_d_min", self_d_min),
         trace=bool(trace),
         options=options,
         t0=t0,
+        callback=callback,
     )
     return METHODS[name](problem)

@@ -46,7 +46,6 @@ left.
 
 from __future__ import annotations
 
-import threading
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -102,12 +101,17 @@ class QPSettings:
         damping: the hierarchy's Tikhonov weight on the step (each level's damped least
             squares: singular values well below ``sqrt(damping)`` are damped).
         qp_eps: ProxSuite's absolute tolerance where a step needs the QPs.
+        qp_inner_iterations: ProxSuite's cap on its inner iterations per iteration
+            (:class:`armhand.ik.hierarchy.Hierarchy`'s ``max_qp_inner_iterations``; its own
+            1500 let single infeasible levels run for seconds, past the time budget).
         self_collision: with an environment, the robot's active self-collision pairs are
-            distance rows too (:class:`armhand.ik.limits.DistanceLimits`). Off (the default:
-            the rows bind at most steps and cost success and time, measured in the report of
-            the commit that added them), an attempt still converges only with every self pair
-            >= ``d_min`` (else it stalls and the solve restarts), and the result's success
-            check requires them either way.
+            distance rows too (:class:`armhand.ik.limits.DistanceLimits`). Off by default: on
+            60 FK targets whose own configurations are collision-free (table and self), with
+            a table, rows off solved 100 % (median 16 ms, p95 95 ms), rows on 92 % (median
+            46 ms, p95 1.06 s; the rows' extra QP levels turn infeasible in the higher levels'
+            null space and the attempts run out of time). Off, an attempt still converges
+            only with every self pair >= ``self_d_min`` (else it stalls and the solve
+            restarts), and the result's success check requires them either way.
     """
 
     max_step: float = 0.3
@@ -124,6 +128,7 @@ class QPSettings:
     activation_distance: float = 0.05
     damping: float = 1e-4
     qp_eps: float = 1e-7
+    qp_inner_iterations: int = 100
     self_collision: bool = False
 
 
@@ -190,7 +195,11 @@ class _Stepper:
         self.settings = settings
         n = int(model.nv)
         self.hierarchy = Hierarchy(
-            n, damping=settings.damping, eps_abs=settings.qp_eps, max_qp_iterations=200
+            n,
+            damping=settings.damping,
+            eps_abs=settings.qp_eps,
+            max_qp_iterations=200,
+            max_qp_inner_iterations=settings.qp_inner_iterations,
         )
         self.q_lo: FloatArray = np.asarray(model.lowerPositionLimit, dtype=np.float64)
         self.q_hi: FloatArray = np.asarray(model.upperPositionLimit, dtype=np.float64)
@@ -292,6 +301,9 @@ def _run_phase(
     radius = s.max_step
     k = 0
     score, merit = _errors(problem, c, fingers)
+    watch = problem.callback
+    if watch is not None:
+        watch(c, name)
     while True:
         if score <= target and stepper.distances_ok(c):
             status = "converged"
@@ -349,6 +361,8 @@ def _run_phase(
         if problem.trace:
             trace_q.append(c.physical_q)
             trace_v.append(c.virtual_angle)
+        if watch is not None:
+            watch(c, name)
     tr = PhaseTrace(name, np.array(trace_q), np.array(trace_v), attempt) if problem.trace else None
     return status, k, tr
 
@@ -395,28 +409,14 @@ class _Solve:
         return cls(positions, normals, palm_rotation, c, cv, steppers)
 
 
-#: per thread: id(robot) -> (robot, physical, virtual configuration), at most 4 robots
-_CONFIGURATIONS = threading.local()
-
-
 def _configurations(robot: ArmHand) -> tuple[Configuration, Configuration]:
-    """A physical and a virtual :class:`Configuration` of ``robot`` for this thread's solves,
-    reused from one solve to the next (each attempt moves them to its own start; creating
-    Pinocchio's ``Data`` costs ~60 us each). A solve never keeps them: results copy ``q``."""
-    from robots.configuration import Configuration
+    """A physical and a virtual :class:`Configuration` of ``robot`` for this thread's solves
+    (:func:`robots.configuration.scratch`, slot ``"qp"``), reused from one solve to the next
+    (each attempt moves them to its own start; creating Pinocchio's ``Data`` costs ~50 us
+    each). A solve never keeps them: results copy ``q``."""
+    from robots.configuration import scratch
 
-    cache: dict[int, tuple[ArmHand, Configuration, Configuration]] = (
-        _CONFIGURATIONS.__dict__.setdefault("pairs", {})
-    )
-    entry = cache.get(id(robot))
-    if entry is not None and entry[0] is robot:
-        return entry[1], entry[2]
-    if len(cache) >= 4:
-        cache.pop(next(iter(cache)))
-    q = robot.q_home
-    pair = (Configuration(robot, q), Configuration(robot, robot.to_virtual(q, 0.0), virtual=True))
-    cache[id(robot)] = (robot, *pair)
-    return pair
+    return scratch(robot, False, "qp"), scratch(robot, True, "qp")
 
 
 def run_attempt(
@@ -511,6 +511,7 @@ def solve_qp(problem: IKProblem) -> IKResult:
             settings.margin,
             settings.activation_distance,
             self_collision=settings.self_collision,
+            self_d_min=problem.self_d_min,
         )
     )
     shared = _Solve.build(
