@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.errors import InputError
 
-__all__ = ["damped_step", "null_space_projector"]
+__all__ = ["damped_step", "edlm_step", "null_space_projector"]
 
 FloatArray = NDArray[np.float64]
 
@@ -89,6 +89,34 @@ def damped_step(
         W_N = W_N + _weights("extra", extra, n)
     AtW = A.T @ W_E
     return np.asarray(np.linalg.solve(AtW @ A + W_N, AtW @ b))
+
+
+def edlm_step(
+    J: ArrayLike,
+    e: ArrayLike,
+    bias: float,
+    joint_weights: ArrayLike | None = None,
+    error_weights: ArrayLike | None = None,
+) -> FloatArray:
+    """Sugihara's EDLM step [3]: :func:`damped_step` with ``W_N = (E + b) W``,
+    ``E = e^T W_E e / 2``.
+
+    ``b`` is the bias (the diagonal of ``W_N_bar``, Table 5.1: 1e-6 in Thumb Reaching, 2e5 on
+    the closed chain) and ``W`` the joint weights (identity, or ``diag(10, 1, 1, 1)`` with the
+    virtual joint weighted 10, Table 5.1). A joint weight enters as the change of variables
+    ``dq = W^-1/2 dx`` of the weighted least-norm step [4] (``dq^T W dq = dx^T dx``), so it scales
+    the whole damping ``E I + W_N_bar``; with ``W = I`` this is the unweighted EDLM.
+    """
+    A = np.asarray(J, dtype=float)
+    b = np.asarray(e, dtype=float).reshape(-1)
+    if error_weights is None:
+        E = 0.5 * float(b @ b)
+    elif np.ndim(error_weights) <= 1:  # a scalar or the diagonal
+        E = 0.5 * float(b @ (np.asarray(error_weights, dtype=float) * b))
+    else:
+        E = 0.5 * float(b @ (_weights("error_weights", error_weights, b.shape[0]) @ b))
+    W = _weights("joint_weights", joint_weights, A.shape[1] if A.ndim == 2 else 0)
+    return damped_step(A, b, damping=0.0, error_weights=error_weights, extra=(E + float(bias)) * W)
 
 
 def null_space_projector(J: ArrayLike, n: int | None = None, rcond: float = 1e-10) -> FloatArray:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armhand.core.errors import InputError
-from armhand.ik.dls_step import FloatArray, damped_step
+from armhand.ik.dls_step import FloatArray, edlm_step
 from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult
 from armhand.ik.thesis import (
@@ -74,12 +74,10 @@ def solve_edlm(problem: IKProblem) -> IKResult:
     c = Configuration(problem.robot, problem.q0)
     budget, tracer = Budget(problem, s.max_iterations), Tracer(problem)
     tracer.start("edlm", c)
-    bias = s.bias * np.ones(c.nv)
 
     def step(c: Configuration) -> FloatArray:
         e, J = stacked_rows(problem, c, s.length_scale)
-        E = 0.5 * float(e @ (w_e * e))
-        return damped_step(J, e, damping=0.0, error_weights=w_e, extra=E + bias)
+        return edlm_step(J, e, s.bias, error_weights=w_e)
 
     status = iterate(problem, c, range(F), budget, step, tracer)
     return finish(problem, "edlm", c.q, 0.0, status, budget, tracer)

@@ -73,6 +73,7 @@ restarts.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -81,7 +82,7 @@ from numpy.typing import NDArray
 
 from armhand.core.errors import InputError
 from armhand.core.frames import project_to_rotation, rotation_about, se3_log, so3_log
-from armhand.ik.dls_step import damped_step, null_space_projector
+from armhand.ik.dls_step import damped_step, edlm_step, null_space_projector
 from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult
 from armhand.ik.tasks import normal_angle
@@ -95,7 +96,7 @@ from armhand.ik.thesis import (
     parse_settings,
     within_tolerance,
 )
-from armhand.ik.thumb_reaching import thumb_reaching
+from armhand.ik.thumb_reaching import TaskStep, thumb_reaching
 
 if TYPE_CHECKING:
     from robots.configuration import Configuration
@@ -106,7 +107,10 @@ __all__ = [
     "closed_chain_jacobian",
     "palm_motion",
     "closed_chain_step",
+    "palm_motion_from",
     "other_fingers_ik",
+    "axis_line",
+    "hand_alignment",
     "solve_tfcc",
 ]
 
@@ -128,6 +132,11 @@ class TFCCSettings:
             (:func:`armhand.ik.thesis.palm_task`; the thesis: ``"base_points"``).
         jcc_as_printed: (4.24) without the 7th arm joint (module docstring).
         finger_limits: keep (4.21)'s flexion bounds (the thesis does).
+        closed_chain_bias: ``None``: the closed chain's weighted DLS (Section 4.7); a number
+            ``b``: EDLM on it instead, ``W_N = (E + b) W`` (Chapter 5, Table 5.1: ``2e5``;
+            :func:`armhand.ik.dls_step.edlm_step`), ``closed_chain_damping`` then unused.
+        serial_bias: ``None``: the serial arm-thumb chain's DLS with ``damping``; a number:
+            EDLM with that bias on each of its tasks (Chapter 5's Thumb Reaching, ``1e-6``).
     """
 
     damping: float = 1.0
@@ -138,6 +147,15 @@ class TFCCSettings:
     palm_estimate: str = "base_points"
     jcc_as_printed: bool = False
     finger_limits: bool = True
+    closed_chain_bias: float | None = None
+    serial_bias: float | None = None
+
+    def serial_step(self) -> TaskStep | None:
+        """The serial chain's task step (``None``: the DLS with :attr:`damping`)."""
+        if self.serial_bias is None:
+            return None
+        bias = float(self.serial_bias)
+        return lambda J, e: edlm_step(J, e, bias)
 
 
 # ------------------------------------------------------------------------ the closed chain
@@ -215,21 +233,38 @@ def _turn(a: FloatArray, b: FloatArray) -> FloatArray:
 def palm_motion(
     problem: IKProblem, c: Configuration, scale: float = THESIS_LENGTH_SCALE
 ) -> tuple[FloatArray, FloatArray]:
-    """``(eps_hpo, eps_hpp)`` (4.25)-(4.30), in the palm frame (module docstring)."""
+    """``(eps_hpo, eps_hpp)`` (4.25)-(4.30), in the palm frame (module docstring), from the
+    other fingers' (``1..F-1``) errors to ``problem.targets``."""
     t = problem.targets
-    T = c.palm_pose
-    R_hp, p_hp = T[:3, :3], T[:3, 3]
     a0 = [np.asarray(f.normal_axis, dtype=float) for f in c.robot.fingers]
     Rtips, P = c.rotations, c.positions
+    tips = [(Rtips[i], a0[i], P[i], t.normals[i], t.points[i]) for i in range(1, t.n_fingers)]
+    return palm_motion_from(c, tips, scale)
+
+
+def palm_motion_from(
+    c: Configuration,
+    tips: list[tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]],
+    scale: float = THESIS_LENGTH_SCALE,
+) -> tuple[FloatArray, FloatArray]:
+    """(4.25)-(4.30) from given fingertips ``(R_tip, a0, p, n_d, p_d)``: the tip's rotation
+    (base frame), its contact normal in the tip frame (``n = R_tip a0``), its point, and its
+    desired normal and point.
+
+    Only ``n = R_tip a0`` and ``p`` matter (the result is unchanged by any rotation of the tip
+    frame about its normal: (4.27) is conjugated back by ``R_F``), so a fingertip that is not a
+    model frame (Chapter 5's virtual finger) may be given as ``(I, n, p, n_d, p_d)``."""
+    T = c.palm_pose
+    R_hp, p_hp = T[:3, :3], T[:3, 3]
     blocks, trans = [], []
-    for i in range(1, t.n_fingers):
-        R_F = R_hp.T @ Rtips[i]  # palm -> tip i
-        R_c = _turn(a0[i], Rtips[i].T @ t.normals[i])  # (4.27), in the finger's frame
+    for R_tip, a0, p, n_d, p_d in tips:
+        R_F = R_hp.T @ R_tip  # palm -> tip i
+        R_c = _turn(a0, R_tip.T @ n_d)  # (4.27), in the finger's frame
         blocks.append(R_F @ R_c @ R_F.T)  # a block of B in (4.28)
-        d_palm = R_hp.T @ (t.points[i] - P[i])  # p_id - p_ic in the palm frame
+        d_palm = R_hp.T @ (p_d - p)  # p_id - p_ic in the palm frame
         xi = se3_log(np.block([[R_c, (R_F.T @ d_palm)[:, None]], [np.zeros((1, 3)), 1.0]]))
         e_o, e_p = R_F @ xi[:3], scale * (R_F @ xi[3:])  # (4.30), back in the palm frame
-        t_F = scale * (R_hp.T @ (P[i] - p_hp))
+        t_F = scale * (R_hp.T @ (p - p_hp))
         trans.append(e_p - _cross(e_o, t_F))  # (4.29)
     A = np.vstack([np.eye(3)] * len(blocks))
     B = np.vstack(blocks)
@@ -238,21 +273,32 @@ def palm_motion(
 
 
 def closed_chain_step(
-    problem: IKProblem, c: Configuration, s: TFCCSettings
+    problem: IKProblem,
+    c: Configuration,
+    s: TFCCSettings,
+    motion: tuple[FloatArray, FloatArray] | None = None,
 ) -> tuple[FloatArray, ClosedChain]:
-    """Section 4.6.6: ``dq = M dq_a`` (whole virtual-model step) and the chain."""
+    """Section 4.6.6: ``dq = M dq_a`` (whole virtual-model step) and the chain.
+
+    ``motion``: the palm's desired ``(eps_hpo, eps_hpp)`` (default :func:`palm_motion` of the
+    problem's other fingers). With ``s.closed_chain_bias`` set each of the two steps is EDLM
+    (Table 5.1) instead of the weighted DLS."""
     chain = closed_chain_jacobian(c, s.length_scale, s.jcc_as_printed)
-    e_o, e_p = palm_motion(problem, c, s.length_scale)
+    e_o, e_p = palm_motion(problem, c, s.length_scale) if motion is None else motion
     W = np.array([s.virtual_weight, 1.0, 1.0, 1.0])
     J_o, J_p = chain.J[:3], chain.J[3:]
-    dq_ap = damped_step(J_p, e_p, s.closed_chain_damping, joint_weights=W)
-    dq_ao = damped_step(J_o, e_o, s.closed_chain_damping, joint_weights=W)
+    if s.closed_chain_bias is None:
+        dq_ap = damped_step(J_p, e_p, s.closed_chain_damping, joint_weights=W)
+        dq_ao = damped_step(J_o, e_o, s.closed_chain_damping, joint_weights=W)
+    else:
+        dq_ap = edlm_step(J_p, e_p, s.closed_chain_bias, joint_weights=W)
+        dq_ao = edlm_step(J_o, e_o, s.closed_chain_bias, joint_weights=W)
     dq_a = dq_ap + null_space_projector(J_p) @ dq_ao
     return np.asarray(chain.M @ dq_a), chain
 
 
 # -------------------------------------------------------------------- the other fingers
-def _axis_line(c: Configuration, finger: int, col: int) -> tuple[FloatArray, FloatArray]:
+def axis_line(c: Configuration, finger: int, col: int) -> tuple[FloatArray, FloatArray]:
     """Direction and a point of joint ``col``'s axis, from finger ``finger``'s tip Jacobian
     (``v = w x (p - o)`` gives the point ``p + w x v``; a mimic joint's own axis)."""
     w = c.angular_jacobians[finger][:, col]
@@ -314,8 +360,8 @@ def other_fingers_ik(
         terms = []
         for i in fingers:
             if struct[i][0] == col:
-                ws, _ = _axis_line(c, i, col)
-                wf, _ = _axis_line(c, i, struct[i][1])
+                ws, _ = axis_line(c, i, col)
+                wf, _ = axis_line(c, i, struct[i][1])
                 nd = t.normals[i]
                 k = (ws @ wf) * (ws @ nd)
                 beta = float(np.arccos(np.clip(wf @ c.normals[i], -1, 1)))
@@ -374,10 +420,10 @@ def _solve_finger(
     ``(e_p / tol_p)^2 + (e_o / tol_o)^2`` (product of exponentials about the current axes)."""
     t = problem.targets
     cs, c1, c2 = struct
-    ws, os_ = _axis_line(c, i, cs)
+    ws, os_ = axis_line(c, i, cs)
     Rs = _rot(ws, dspread)
-    w1, o1 = _axis_line(c, i, c1)
-    _, o2 = _axis_line(c, i, c2)
+    w1, o1 = axis_line(c, i, c1)
+    _, o2 = axis_line(c, i, c2)
     w = Rs @ w1
     o1r, o2r = os_ + Rs @ (o1 - os_), os_ + Rs @ (o2 - os_)
     pr = os_ + Rs @ (c.positions[i] - os_)
@@ -425,38 +471,65 @@ def solve_tfcc(problem: IKProblem) -> IKResult:
     budget, tracer = Budget(problem, s.max_iterations), Tracer(problem)
     palm = palm_task(problem, c, s.palm_estimate)
     tracer.start("thumb_reaching", c)
-    status = thumb_reaching(problem, c, budget, "tfcc", palm, s.damping, s.length_scale, tracer)
+    status = thumb_reaching(
+        problem, c, budget, "tfcc", palm, s.damping, s.length_scale, tracer, s.serial_step()
+    )
     if status != "converged":
         return finish(problem, "tfcc", c.q, 0.0, status, budget, tracer,
                       "Thumb-Reaching (Alg. 4.1) did not reach the thumb's target")  # fmt: skip
     cv = Configuration(robot, robot.to_virtual(c.q, 0.0), virtual=True)
     tracer.start("closed_chain", cv)
-    fingers = range(problem.targets.n_fingers)
+    status = hand_alignment(problem, cv, budget, s, tracer)
+    return finish(problem, "tfcc", cv.physical_q, cv.virtual_angle, status, budget, tracer)
+
+
+def hand_alignment(
+    problem: IKProblem,
+    cv: Configuration,
+    budget: Budget,
+    s: TFCCSettings,
+    tracer: Tracer | None = None,
+    fingers_ik: Callable[[Configuration], FloatArray] | None = None,
+    motion: Callable[[Configuration], tuple[FloatArray, FloatArray]] | None = None,
+    done: Callable[[Configuration], bool] | None = None,
+) -> str:
+    """Alg. 4.4's loop in place on the virtual configuration ``cv`` (module docstring: Step 1,
+    Step 2, Step 3, the success test after each) until ``"converged"`` or a cap of ``budget``.
+
+    The defaults are IK-TFCC's: ``fingers_ik`` :func:`other_fingers_ik` (the new joint vector),
+    ``motion`` :func:`palm_motion` (the palm's desired motion from the other fingers' errors),
+    ``done`` every finger of ``problem.targets`` within tolerance. Chapter 5's virtual-finger
+    grasp (Alg. 5.4) passes its own three. Step 3 restores the thumb to ``problem.targets``'
+    first point and normal (Alg. 4.1 without the palm task, ``s.serial_step()``)."""
+    if fingers_ik is None:
+        fingers_ik = lambda c: other_fingers_ik(problem, c, s.finger_limits)  # noqa: E731
+    if done is None:
+        fingers = range(problem.targets.n_fingers)
+        done = lambda c: within_tolerance(problem, c, fingers)  # noqa: E731
     while True:
         status = budget.exhausted()
         if status:
-            break
-        cv.update(other_fingers_ik(problem, cv, s.finger_limits))  # Step 1
+            return status
+        cv.update(fingers_ik(cv))  # Step 1
         budget.tick()
-        tracer.add(cv)
-        if within_tolerance(problem, cv, fingers):
-            status = "converged"
-            break
+        if tracer is not None:
+            tracer.add(cv)
+        if done(cv):
+            return "converged"
         status = budget.exhausted()
         if status:
-            break
-        dq, _ = closed_chain_step(problem, cv, s)  # Step 2
+            return status
+        dq, _ = closed_chain_step(problem, cv, s, None if motion is None else motion(cv))  # Step 2
         cv.update(cv.integrate(dq))
         budget.tick()
-        tracer.add(cv)
-        if within_tolerance(problem, cv, fingers):
-            status = "converged"
-            break
+        if tracer is not None:
+            tracer.add(cv)
+        if done(cv):
+            return "converged"
         status = thumb_reaching(  # Step 3
-            problem, cv, budget, "thumb", None, s.damping, s.length_scale, tracer
+            problem, cv, budget, "thumb", None, s.damping, s.length_scale, tracer, s.serial_step()
         )
         if status != "converged":
-            break
-        if within_tolerance(problem, cv, fingers):
-            break
-    return finish(problem, "tfcc", cv.physical_q, cv.virtual_angle, status, budget, tracer)
+            return status
+        if done(cv):
+            return "converged"

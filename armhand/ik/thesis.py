@@ -60,6 +60,7 @@ __all__ = [
     "position_rows",
     "normal_rows",
     "palm_rows",
+    "palm_direction_rows",
     "stacked_rows",
     "palm_task",
     "finger_base_points",
@@ -113,6 +114,21 @@ def stacked_rows(
 def palm_rows(c: Configuration, task: PalmOrientationTask) -> tuple[FloatArray, FloatArray]:
     """``(-log(R_d^T R), Jlog3(R_d^T R) R^T J_w,palm)`` (angle-axis form of (4.15))."""
     return -task.error(c), task.jacobian(c)
+
+
+def palm_direction_rows(
+    c: Configuration, axis: FloatArray, desired: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """A palm direction task in the thesis' form (5.2): the palm-frame unit ``axis``, turned into
+    the base frame, onto the unit direction ``desired``.
+
+    ``e = phi (n_c x n_d) / ||n_c x n_d||`` with ``n_c = R_palm axis`` and ``n_d = desired``
+    (:func:`armhand.ik.tasks.thesis_normal_error`), ``J = J_w,palm`` (the palm's angular rows):
+    ``J dq = e`` turns ``n_c`` by ``e`` towards ``n_d``, as :func:`normal_rows` does for a
+    fingertip normal. Chapter 5's ``hp_o`` (Alg. 5.3): the palm along the object's major axis.
+    """
+    n_c = c.palm_pose[:3, :3] @ np.asarray(axis, dtype=float)
+    return thesis_normal_error(n_c, desired), np.asarray(c.palm_jacobian[3:])
 
 
 #: how the desired palm orientation is estimated (:func:`palm_task`)

@@ -7,7 +7,9 @@ Each iteration (Alg. 4.1 lines 3-13) at ``q``:
    ``e_hpo`` (the angle-axis form of (4.15)); return once ``||e_tp|| <= eps_p`` and
    ``||e_to|| <= eps_o`` (line 5);
 2. each task's joint motion by the classic DLS [34], ``dq_m = J_m^T (J_m J_m^T + lambda^2 I)^-1
-   e_m`` with ``lambda = 1`` (Section 4.7; :func:`armhand.ik.dls_step.damped_step`);
+   e_m`` with ``lambda = 1`` (Section 4.7; :func:`armhand.ik.dls_step.damped_step`), or any
+   other task step given as ``step(J, e)`` (Chapter 5's Thumb Reaching, Alg. 5.3, uses EDLM:
+   :func:`armhand.ik.dls_step.edlm_step`);
 3. the projectors ``N_m = I - J_m^+ J_m`` (line 10);
 4. the total motion by successive null-space projection (4.1), in the order of Table 4.1:
 
@@ -18,12 +20,17 @@ Each iteration (Alg. 4.1 lines 3-13) at ``q``:
 
 5. ``q <- q + dq`` (line 13).
 
+The palm task is :class:`armhand.ik.tasks.PalmOrientationTask` (Chapter 4) or any callable
+``palm(c) -> (e, J)`` of thesis-sign rows (Chapter 5's palm direction along the object's major
+axis, :func:`armhand.ik.thesis.palm_direction_rows`).
+
 Only the arm-thumb serial chain moves: the other fingers' columns of every Jacobian here are
 zero, so their joints keep their values.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -45,9 +52,15 @@ from armhand.ik.thesis import (
 if TYPE_CHECKING:
     from robots.configuration import Configuration
 
-__all__ = ["ORDERS", "thumb_reaching_step", "thumb_reaching"]
+__all__ = ["ORDERS", "PalmRows", "TaskStep", "thumb_reaching_step", "thumb_reaching"]
 
 FloatArray = NDArray[np.float64]
+
+#: a task's joint step ``dq = step(J, e)`` ("Inverse Kinematics(e_j, J_j)", Alg. 4.1 / 5.3)
+TaskStep = Callable[[FloatArray, FloatArray], FloatArray]
+#: a palm task given as its rows ``(e, J)`` at a configuration
+PalmRows = Callable[["Configuration"], tuple[FloatArray, FloatArray]]
+PalmTask = PalmOrientationTask | PalmRows | None
 
 #: the priority orders of Table 4.1 (and IK-TFCC's Step 3 without the palm)
 ORDERS = ("hik", "tfcc", "thumb")
@@ -57,26 +70,33 @@ def thumb_reaching_step(
     problem: IKProblem,
     c: Configuration,
     order: str,
-    palm: PalmOrientationTask | None,
+    palm: PalmTask,
     damping: float = 1.0,
     scale: float = THESIS_LENGTH_SCALE,
+    step: TaskStep | None = None,
 ) -> FloatArray:
     """One step ``dq`` of Alg. 4.1 (lines 8-12) at ``c`` (module docstring).
 
-    ``palm=None`` (or ``order="thumb"``) drops the palm orientation task.
+    ``palm=None`` (or ``order="thumb"``) drops the palm orientation task. ``step`` replaces each
+    task's DLS step (``damping`` is then unused).
     """
     if order not in ORDERS:
         raise ValueError(f"order must be one of {ORDERS}, got {order!r}")
+    if step is None:
+
+        def step(J: FloatArray, e: FloatArray) -> FloatArray:
+            return damped_step(J, e, damping)
+
     t = problem.targets
     e_tp, J_tp = position_rows(c, 0, t.points[0], scale)
     e_to, J_to = normal_rows(c, 0, t.normals[0])
-    dq_tp = damped_step(J_tp, e_tp, damping)
-    dq_to = damped_step(J_to, e_to, damping)
+    dq_tp = step(J_tp, e_tp)
+    dq_to = step(J_to, e_to)
     N_tp = null_space_projector(J_tp)
     if order == "thumb" or palm is None:
         return np.asarray(dq_tp + N_tp @ dq_to)
-    e_hp, J_hp = palm_rows(c, palm)
-    dq_hp = damped_step(J_hp, e_hp, damping)
+    e_hp, J_hp = palm_rows(c, palm) if isinstance(palm, PalmOrientationTask) else palm(c)
+    dq_hp = step(J_hp, e_hp)
     if order == "hik":
         N_to = null_space_projector(J_to)
         return np.asarray(dq_tp + N_tp @ dq_to + N_tp @ N_to @ dq_hp)
@@ -89,15 +109,16 @@ def thumb_reaching(
     c: Configuration,
     budget: Budget,
     order: str,
-    palm: PalmOrientationTask | None,
+    palm: PalmTask,
     damping: float = 1.0,
     scale: float = THESIS_LENGTH_SCALE,
     tracer: Tracer | None = None,
+    step: TaskStep | None = None,
 ) -> str:
     """Alg. 4.1 in place on ``c`` until the thumb is within tolerance (``"converged"``) or a
-    cap of ``budget`` is reached (its status)."""
+    cap of ``budget`` is reached (its status); ``step``: see :func:`thumb_reaching_step`."""
     return iterate(
         problem, c, [0], budget,
-        lambda c: thumb_reaching_step(problem, c, order, palm, damping, scale),
+        lambda c: thumb_reaching_step(problem, c, order, palm, damping, scale, step),
         tracer,
     )  # fmt: skip
