@@ -177,7 +177,11 @@ def scaled_quality(
         eps_o: ``eps_o^Q`` (rad; 26.5 deg, Table 5.1).
     """
     ep = as_vector("position_errors", position_errors)
+    if len(ep) == 0:
+        raise InputError("position_errors", "expected one error per contact, got none")
     eo = as_vector("normal_errors", normal_errors, len(ep))
+    if not np.isfinite(q_unscaled):
+        raise InputError("q_unscaled", f"expected a finite quality, got {q_unscaled}")
     if (ep < 0).any() or (eo < 0).any():
         raise InputError("position_errors", "errors must be non-negative")
     eps_p, eps_o = as_positive("eps_p", eps_p), as_positive("eps_o", eps_o)

@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 import robots
 from armhand.core.errors import InputError
 from armhand.ik import GraspTarget
-from planning.quality_scaling import EPS_O_Q, EPS_P_Q, scaled_quality
+from planning.qualification import EPS_O_Q, EPS_P_Q, scaled_quality
 from planning.thesis_phases import (
     initial_grasp_phase,
     reachability_phase,
@@ -95,6 +95,7 @@ def test_scaled_quality_never_exceeds_unscaled(q, errs):
     ],
 )
 def test_scaled_quality_bad_input_names_the_field(args, field):
+    """No silent NaN: an empty error list or a NaN Q used to give NaN with a RuntimeWarning."""
     with pytest.raises(InputError, match=field):
         scaled_quality(*args)
 
