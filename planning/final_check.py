@@ -1,0 +1,74 @@
+r"""The independent coal check of a planned configuration (issue 12: "re-checked by coal").
+
+At the robot's physical ``q``, with the object (its convex hull, so that a penetration has a
+signed depth; conservative for a concave object) and the table (the half-space below
+``z = table_height``, the robot's base standing on it), :func:`check_configuration` reports
+the smallest signed distances (m):
+
+* ``"object"``: every robot collision geometry except the fingertip pads to the object;
+* ``"pads"``: the fingertip pads (the intended contacts) to the object, negative = penetration;
+* ``"table"``: every robot geometry not fixed to the world (pads included) to the table top;
+* ``"self"``: the robot's active self-collision pairs (:func:`robots.self_distance.self_distances`);
+
+and ``collision_free``: no pad deeper than ``pad_penetration`` (1 mm) in the object, no other
+geometry touching it (> 0), nothing below the table top (>= 0) and no self-collision (> 0).
+Distances from :class:`robots.environment.Environment` (coal, GJK/EPA at 1e-10 m).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from armhand.core.validation import as_nonnegative
+
+if TYPE_CHECKING:
+    from armhand.core.objects import ObjectModel
+    from robots.arm_hand import ArmHand
+
+__all__ = ["PAD_PENETRATION", "check_configuration"]
+
+#: the deepest a fingertip pad may sink into the object (m; issue 12)
+PAD_PENETRATION = 0.001
+
+
+def check_configuration(
+    robot: ArmHand,
+    q: ArrayLike,
+    obj: ObjectModel,
+    table_height: float = 0.0,
+    pad_penetration: float = PAD_PENETRATION,
+) -> tuple[dict[str, float], bool]:
+    """``(min_distances, collision_free)`` of ``q`` (module docstring); ``obj`` in the base
+    frame (e.g. :meth:`ObjectModel.placed`)."""
+    from robots.configuration import Configuration
+    from robots.environment import Environment, Obstacle, Table
+    from robots.self_distance import self_distances
+
+    tol = as_nonnegative("pad_penetration", pad_penetration)
+    c = Configuration(robot, robot.check_q(q, "q"))
+    hull = Obstacle.from_object(obj)
+    env = Environment(Table(float(table_height)), [hull])
+    out = {"object": np.inf, "pads": np.inf, "table": np.inf}
+    for d in env.distances(c):
+        key = "table" if d.obstacle == "table" else "object"
+        out[key] = min(out[key], d.distance)
+    import coal
+
+    pad_names = set(robot.fingertip_geometries)  # Environment leaves them out against objects
+
+    gm = c.collision_model
+    request = coal.DistanceRequest()
+    request.gjk_tolerance = request.epa_tolerance = env.tolerance
+    for g, M in zip(gm.geometryObjects, c.geometry_data.oMg):
+        if g.name not in pad_names:
+            continue
+        res = coal.DistanceResult()
+        dist = coal.distance(g.geometry, coal.Transform3s(M.rotation, M.translation),
+                             hull.geometry, hull._transform, request, res)  # fmt: skip
+        out["pads"] = min(out["pads"], float(dist))
+    out["self"] = min((s.distance for s in self_distances(c)), default=np.inf)
+    free = out["pads"] >= -tol and out["object"] > 0.0 and out["table"] >= 0.0 and out["self"] > 0.0
+    return {k: float(v) for k, v in out.items()}, bool(free)

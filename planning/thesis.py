@@ -1,0 +1,334 @@
+r"""The thesis' integrated grasp planner (Chapter 5, Alg. 5.1-5.5, Table 5.1), faithfully:
+:func:`plan_thesis`. KUKA-Barrett only (the virtual finger is the Barrett's fingers 2 and 3).
+
+Alg. 5.1, from the object's point cloud (a mesh is sampled, :func:`planning.candidates.
+surface_cloud`):
+
+1. **Contact Point Analysis** (Alg. 5.2, :func:`planning.candidates.contact_point_analysis`):
+   the candidates ``cp_i, cn_i`` ranked by (5.1); the major axis ``m`` of the cloud
+   (:func:`planning.candidates.major_axis`).
+2. for each candidate, best first, until a grasp is accepted or the time cap:
+
+   * **Thumb Reaching** (Alg. 5.3, :func:`planning.thesis_phases.thumb_reaching_phase`) from
+     the fixed start ``q0`` (Fig. 5.8; default ``robot.q_home``); unreachable: next candidate;
+   * **Initial Grasp Synthesis** (Alg. 5.4): the VF contact where the thumb's normal leaves
+     the object (:func:`planning.candidates.virtual_finger_contact`), ``cn_v = -cn_TR``, then
+     :func:`planning.thesis_phases.initial_grasp_phase`; unreachable: next candidate;
+   * **Grasp Optimization** (Alg. 5.5):
+
+     - *Initial Grasp Evaluation*: ``g_IG`` is the thumb's ``cp_TR, cn_TR`` and, for fingers 2
+       and 3, the points of the cloud closest to their fingertips at ``q_IG`` with those points'
+       normals; its Q (the exact Q, :func:`quality.exact.exact_quality`, the project's Q in
+       place of the thesis' Chapter-3 bound, erratum 1) scaled by (5.3) with ``q_IG``'s errors
+       to those contacts; ``Q_scaled >= t_Q`` returns it;
+     - *Neighbour Grasp Synthesis* (:func:`planning.candidates.neighbour_grasps`, ranked by
+       (5.4));
+     - per neighbour, *Grasp Qualification* QT.1-QT.4 (:func:`planning.qualification.qualify`,
+       each failure counted under its test's name), then the *Reachability Test*
+       (:func:`planning.thesis_phases.reachability_phase` from ``q_IG``) and (5.3) with its
+       errors: ``Q_scaled >= t_Q`` returns it.
+
+Table 5.1's parameters throughout (``mu = 0.5``, hard fingers, L-inf, ``t_Q = 2.5e-4``, the
+phases' caps and tolerances in :mod:`planning.thesis_phases`). **No collision checking inside**
+(faithful: Section 5.3.4); the returned configuration is then checked by coal
+(:func:`planning.final_check.check_configuration`) and the result says what it found
+(``min_distances``, ``collision_free``), which ``success`` does not require.
+
+``success``: a grasp was accepted by (5.3) **and** every fingertip is within Phase 4's 5 mm /
+5 deg of its contact (the thesis accepts on ``Q_scaled`` alone, which tolerates errors up to
+the (5.3) thresholds; such an acceptance is reported with status ``local_minimum`` and the
+errors in ``reason``; ``ThesisSettings(require_tolerance=False)`` counts it a success, as the
+thesis does). Either way the search ends at the first acceptance, as Alg. 5.1 does.
+``rejections``: ``thumb_reaching``, ``vf_contact`` (no far side),
+``initial_grasp``, ``initial_evaluation`` (``Q_scaled < t_Q`` of ``g_IG``), ``QT.1``-``QT.4``,
+``reachability`` (the IK's ``Q_scaled < t_Q``). ``phases``: wall time per phase (s).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from armhand.core.errors import InputError
+from armhand.core.status import CONVERGED, INFEASIBLE, LOCAL_MINIMUM, MAX_TIME
+from armhand.core.validation import as_positive
+from armhand.ik.result import IKResult
+from armhand.ik.targets import GraspTarget
+from armhand.ik.tasks import normal_angle
+from planning.candidates import (
+    ContactSet,
+    contact_point_analysis,
+    major_axis,
+    neighbour_grasps,
+    virtual_finger_contact,
+)
+from planning.final_check import check_configuration
+from planning.qualification import MU, T_Q, Rejections, qualify, scaled_quality
+from planning.result import PlannedGrasp, PlanResult
+from planning.thesis_phases import (
+    REACHABILITY,
+    check_thesis_robot,
+    initial_grasp_phase,
+    reachability_phase,
+    thumb_reaching_phase,
+)
+
+if TYPE_CHECKING:
+    from armhand.core.objects import ObjectModel
+    from robots.arm_hand import ArmHand
+
+__all__ = ["ThesisSettings", "THESIS_SETTINGS", "imprecise_acceptance", "plan_thesis"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ThesisSettings:
+    """The pipeline's settings (Table 5.1 where it gives them).
+
+    Attributes:
+        mu: friction coefficient (0.5).
+        t_q: quality threshold ``t_Q`` (2.5e-4).
+        contact: contact model of the Q (``"hard"``).
+        neighbours_k: candidate points per finger in the neighbour grasps (the thesis gives no
+            number; :func:`planning.candidates.neighbour_grasps`' default).
+        quality_time_s: time cap of each quality / force-closure solve (s).
+        table_height: the table top's z for the final coal check (m).
+        require_tolerance: ``success`` also needs every fingertip within Phase 4's 5 mm / 5 deg
+            (module docstring); ``False``: the thesis' own acceptance, ``Q_scaled >= t_Q``
+            alone (how Table 5.3 counts).
+    """
+
+    mu: float = MU
+    t_q: float = T_Q
+    contact: str = "hard"
+    neighbours_k: int = 8
+    quality_time_s: float = 1.0
+    table_height: float = 0.0
+    require_tolerance: bool = True
+
+
+#: the default settings (Table 5.1)
+THESIS_SETTINGS = ThesisSettings()
+
+
+def imprecise_acceptance(q_s: float, pos: FloatArray, ang: FloatArray) -> str:
+    """The reason of a grasp accepted by (5.3) whose fingertips are beyond 5 mm / 5 deg."""
+    return (
+        f"accepted by (5.3) (Q_scaled {q_s:.3g} >= t_Q) with fingertip errors "
+        f"{np.round(1e3 * pos, 1).tolist()} mm, {np.round(np.degrees(ang), 1).tolist()} deg, "
+        "beyond 5 mm / 5 deg"
+    )
+
+
+class _Clock:
+    """Per-phase wall time and the overall deadline."""
+
+    def __init__(self, budget_s: float) -> None:
+        self.t0 = time.perf_counter()
+        self.deadline = self.t0 + budget_s
+        self.phases: dict[str, float] = {}
+
+    def left(self) -> float:
+        return self.deadline - time.perf_counter()
+
+    def add(self, name: str, since: float) -> None:
+        self.phases[name] = self.phases.get(name, 0.0) + time.perf_counter() - since
+
+
+@dataclass
+class _Best:
+    """The best attempt so far (for a failure's result)."""
+
+    q_scaled: float = -np.inf
+    points: FloatArray | None = None
+    normals: FloatArray | None = None
+    q: FloatArray | None = None
+    q_unscaled: float | None = None
+    pos: FloatArray | None = None
+    ang: FloatArray | None = None
+
+    def offer(
+        self, q_s: float, P: FloatArray, N: FloatArray, q: FloatArray, q_u: float,
+        pos: FloatArray, ang: FloatArray,
+    ) -> None:  # fmt: skip
+        if q_s > self.q_scaled:
+            self.q_scaled, self.points, self.normals = q_s, P, N
+            self.q, self.q_unscaled, self.pos, self.ang = q, q_u, pos, ang
+
+
+def _initial_grasp(
+    robot: ArmHand, contacts: ContactSet, ig: IKResult, cp: FloatArray, cn: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """``g_IG`` (module docstring) and ``q_IG``'s errors to it: points, normals, position and
+    normal errors (thumb first)."""
+    fk = robot.forward_kinematics(ig.q)
+    P, N = [cp], [cn]
+    for tip in fk.positions[1:]:
+        k = int(np.argmin(np.linalg.norm(contacts.cloud - tip, axis=1)))
+        P.append(contacts.cloud[k])
+        N.append(contacts.cloud_normals[k])
+    Pa, Na = np.array(P), np.array(N)
+    pos = np.linalg.norm(fk.positions - Pa, axis=1)
+    ang = np.array([normal_angle(a, b) for a, b in zip(fk.normals, Na)])
+    return Pa, Na, pos, ang
+
+
+def plan_thesis(
+    robot: ArmHand,
+    obj: ObjectModel,
+    q0: ArrayLike | None = None,
+    seed: int = 0,
+    time_budget_s: float = 600.0,
+    settings: ThesisSettings = THESIS_SETTINGS,
+) -> PlanResult:
+    """Alg. 5.1 on ``obj`` (in the base frame, e.g. :meth:`ObjectModel.placed`) from ``q0``
+    (module docstring). ``seed``: the surface sampling of a mesh. ``time_budget_s``: the cap.
+
+    Raises:
+        InputError: not KUKA-Barrett; a bad ``q0``; an object too small for candidates.
+    """
+    check_thesis_robot(robot)
+    budget = as_positive("time_budget_s", time_budget_s)
+    start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
+    s = settings
+    clock = _Clock(budget)
+    rej = Rejections()
+    counts = {"contacts": 0, "thumb_reached": 0, "initial_grasps": 0, "neighbours": 0,
+              "qualified": 0}  # fmt: skip
+    solves = 0
+    best = _Best()
+    names = tuple(f.name for f in robot.fingers)
+
+    t = time.perf_counter()
+    contacts = contact_point_analysis(obj, seed=seed)
+    m = major_axis(contacts.cloud)
+    clock.add("contact_analysis", t)
+    counts["contacts"] = len(contacts)
+
+    def result(success: bool, status: str, reason: str) -> PlanResult:
+        grasp = q = None
+        md: dict[str, float] = {}
+        free = False
+        if best.points is not None and best.normals is not None and best.q is not None:
+            grasp = PlannedGrasp(best.points, best.normals, names)
+            q = best.q
+            t = time.perf_counter()
+            md, free = check_configuration(robot, q, obj, s.table_height)
+            clock.add("collision_check", t)
+        return PlanResult(
+            success=success,
+            status=status,
+            reason=reason,
+            method="thesis",
+            robot=robot.name,
+            object_name=obj.name,
+            object_pose=np.asarray(obj.object_in_base, dtype=float).copy(),
+            grasp=grasp,
+            q=q,
+            q_unscaled=best.q_unscaled,
+            q_scaled=None if best.points is None else float(best.q_scaled),
+            position_errors_m=best.pos,
+            normal_errors_rad=best.ang,
+            min_distances=md,
+            collision_free=free,
+            phases=dict(clock.phases),
+            rejections=rej.to_json(),
+            candidates=dict(counts),
+            iterations=solves,
+            time_s=time.perf_counter() - clock.t0,
+            seed=int(seed),
+        )
+
+    def accepted(q_s: float) -> PlanResult:
+        assert best.pos is not None and best.ang is not None
+        tol_p, tol_o = REACHABILITY.tol_position, REACHABILITY.tol_normal
+        if not s.require_tolerance or (np.all(best.pos <= tol_p) and np.all(best.ang <= tol_o)):
+            return result(True, CONVERGED, "")
+        return result(False, LOCAL_MINIMUM, imprecise_acceptance(q_s, best.pos, best.ang))
+
+    def out_of_time() -> PlanResult:
+        return result(False, MAX_TIME, f"time cap of {budget:g} s reached")
+
+    def cap(default: float) -> float:
+        return max(1e-3, min(default, clock.left()))
+
+    for i in range(len(contacts)):
+        if clock.left() <= 0:
+            return out_of_time()
+        cp, cn = contacts.points[i], contacts.normals[i]
+        # Phase 2: Thumb Reaching
+        t = time.perf_counter()
+        tr = thumb_reaching_phase(robot, start, cp, cn, m, time_budget_s=cap(5.0))
+        solves += 1
+        clock.add("thumb_reaching", t)
+        if not tr.success:
+            rej.add("thumb_reaching")
+            continue
+        counts["thumb_reached"] += 1
+        # Phase 3: Initial Grasp Synthesis
+        try:
+            cp_v, cn_v = virtual_finger_contact(contacts, cp, cn)
+        except InputError:
+            rej.add("vf_contact")
+            continue
+        t = time.perf_counter()
+        ig = initial_grasp_phase(robot, tr.q, cp, cn, cp_v, cn_v, time_budget_s=cap(10.0))
+        solves += 1
+        clock.add("initial_grasp", t)
+        if not ig.success:
+            rej.add("initial_grasp")
+            continue
+        counts["initial_grasps"] += 1
+        # Phase 4, stage 1: Initial Grasp Evaluation
+        t = time.perf_counter()
+        P, N, pos, ang = _initial_grasp(robot, contacts, ig, cp, cn)
+        ev = qualify(P, N, contacts.centroid, s.mu, s.t_q, ("QT.4",),
+                     max_time_s=s.quality_time_s, contact=s.contact)  # fmt: skip
+        q_s = scaled_quality(ev.q_unscaled, pos, ang)
+        best.offer(q_s, P, N, ig.q, ev.q_unscaled, pos, ang)
+        clock.add("initial_evaluation", t)
+        if q_s >= s.t_q:
+            best.q_scaled, best.points, best.normals = q_s, P, N
+            best.q, best.q_unscaled, best.pos, best.ang = ig.q, ev.q_unscaled, pos, ang
+            return accepted(q_s)
+        rej.add("initial_evaluation")
+        # stage 2: Neighbour Grasp Synthesis
+        t = time.perf_counter()
+        tips = robot.forward_kinematics(ig.q).positions[1:]
+        ranked = neighbour_grasps(contacts, cp, cn, tips, k=s.neighbours_k)
+        counts["neighbours"] += len(ranked)
+        clock.add("neighbours", t)
+        for idx in ranked:
+            if clock.left() <= 0:
+                return out_of_time()
+            P = np.vstack([cp, contacts.points[idx]])
+            N = np.vstack([cn, contacts.normals[idx]])
+            # stage 3: QT.1-QT.4
+            t = time.perf_counter()
+            qual = qualify(P, N, contacts.centroid, s.mu, s.t_q, rejections=rej,
+                           max_time_s=s.quality_time_s, contact=s.contact)  # fmt: skip
+            clock.add("qualification", t)
+            if not qual.passed:
+                continue
+            counts["qualified"] += 1
+            # stage 4: the Reachability Test
+            t = time.perf_counter()
+            res = reachability_phase(robot, ig.q, GraspTarget(P, N), time_budget_s=cap(10.0))
+            solves += 1
+            q_s = scaled_quality(qual.q_unscaled, res.position_errors_m, res.normal_errors_rad)
+            best.offer(q_s, P, N, res.q, qual.q_unscaled, res.position_errors_m,
+                       res.normal_errors_rad)  # fmt: skip
+            clock.add("reachability", t)
+            if q_s >= s.t_q:
+                best.q_scaled, best.points, best.normals = q_s, P, N
+                best.q, best.q_unscaled = res.q, qual.q_unscaled
+                best.pos, best.ang = res.position_errors_m, res.normal_errors_rad
+                return accepted(q_s)
+            rej.add("reachability")
+    return result(False, INFEASIBLE,
+                  f"no grasp accepted: all {len(contacts)} thumb contacts tried")  # fmt: skip
