@@ -23,8 +23,14 @@ lower bound on the pair's distance, so with a finite ``max_distance`` the pairs 
 exceeds it are skipped before coal runs: the same pairs are returned as without the broad phase.
 
 Pairs left out: the fingertip pads (``robot.fingertip_geometries``, the intended contacts) against
-objects, but not against the table; and robot geometry fixed to the world (the base, which stands
-on the table) against the table.
+objects, but not against the table (unless ``include_pads=True``: a pre-grasp or an approach
+path, where the pads must clear the object too); and robot geometry fixed to the world (the base,
+which stands on the table) against the table. The other geometries of a fingertip's link (the
+distal link's body, which carries the pad) are checked against objects but flagged
+``contact_link``: a fingertip grasp brings them close to the object by construction, so the IK
+holds them to their own, smaller bound (:class:`armhand.ik.limits.DistanceLimits`
+``contact_d_min``, -1 mm by default: touching, and entering by at most the planner's penetration
+tolerance) instead of the clearance ``d_min`` of the rest of the robot.
 """
 
 from __future__ import annotations
@@ -43,7 +49,7 @@ if TYPE_CHECKING:
     from armhand.core.objects import ObjectModel
     from robots.configuration import Configuration
 
-__all__ = ["Table", "Obstacle", "Distance", "Environment"]
+__all__ = ["Table", "Obstacle", "Distance", "Environment", "distance_request", "EPA_TOLERANCE"]
 
 FloatArray = NDArray[np.float64]
 
@@ -107,23 +113,21 @@ class Obstacle:
     ) -> Obstacle:
         """An obstacle from an :class:`~armhand.core.objects.ObjectModel` (vertices in its frame).
 
+        The geometry is :meth:`~armhand.core.objects.ObjectModel.coal_geometry`'s: a built-in
+        primitive (box, sphere, cylinder, ellipsoid) is coal's EXACT shape at the object's
+        ``object_in_base``; a mesh or a cloud is the convex hull of its points or its mesh.
+
         Args:
             obj: the object.
-            pose: where it stands (identity: its points are in base coordinates already).
-            convex: use the convex hull of its points (signed distances inside the object, as
-                the distance constraints need; conservative for a concave object) rather than
-                its triangle mesh (exact surface, but no penetration depth).
+            pose: where it stands (identity: its points are in base coordinates already); the
+                obstacle's pose is ``pose @ (the geometry's pose in the points' frame)``.
+            convex: for a mesh or a cloud, use the convex hull of its points (signed distances
+                inside the object, as the distance constraints need; conservative for a concave
+                object) rather than its triangle mesh (exact surface, but no penetration depth).
         """
-        import coal
-
         T = np.eye(4) if pose is None else as_transform("pose", pose)
-        if convex:
-            points = coal.StdVec_Vec3s()
-            points.extend(list(np.asarray(obj.points, dtype=float)))
-            geometry = coal.Convex.convexHull(points, False, "Qt")
-        else:
-            geometry = obj.to_coal()
-        return cls(obj.name, geometry, T)
+        geometry, local = obj.coal_geometry(convex)
+        return cls(obj.name, geometry, T @ local)
 
 
 @dataclass(frozen=True)
@@ -137,7 +141,10 @@ class Distance:
         point_robot: witness point ``a`` on the robot.
         point_obstacle: witness point ``b`` on the obstacle.
         normal: unit normal from the robot towards the obstacle (``d = n^T (b - a)``).
-        jacobian: ``dd/dq = -n^T J_p(a)`` (length nv of the configuration's model).
+        jacobian: ``dd/dq = -n^T J_p(a)`` (length nv of the configuration's model; empty when
+            asked for distances only).
+        contact_link: the geometry belongs to a fingertip's link (not its pad) and the obstacle
+            is an object (module docstring).
     """
 
     geometry: str
@@ -147,9 +154,36 @@ class Distance:
     point_obstacle: FloatArray
     normal: FloatArray
     jacobian: FloatArray
+    contact_link: bool = False
 
 
 _DEFAULT_TABLE = Table()
+
+#: The tightest EPA tolerance (m) used. Below it coal 3.0's EPA now and then ends on a wrong face
+#: of curved shapes and returns a wrong depth (measured on points inside a ``coal.Cylinder`` or
+#: ``coal.Ellipsoid`` against a point query: at 1e-10, errors of centimetres and -DBL_MAX; at
+#: 1e-7, 1 failure in 6,000 points (an error of 6 mm); at 3e-7, none in 60,000 points, every
+#: error <= 3.1e-7 m). tests/test_objects_catalogue.py checks 1e-6 against closed forms.
+EPA_TOLERANCE = 3e-7
+
+
+def distance_request(tolerance: float = 1e-10) -> Any:
+    """The coal request for signed distances: GJK at ``tolerance`` (its default 1e-6 leaves the
+    normal of curved shapes off by ~1e-4, and the Jacobian rows need it tighter), EPA (the
+    penetration depth) at ``max(tolerance, EPA_TOLERANCE)``, 1000 iterations each."""
+    import coal
+
+    tol = as_positive("tolerance", tolerance)
+    request = coal.DistanceRequest()
+    request.gjk_tolerance = tol
+    request.epa_tolerance = max(tol, EPA_TOLERANCE)
+    request.gjk_max_iterations = 1000
+    request.epa_max_iterations = 1000
+    return request
+
+
+_NO_JACOBIAN = np.zeros(0)
+_NO_JACOBIAN.setflags(write=False)
 
 
 class Environment:
@@ -159,8 +193,8 @@ class Environment:
         table: the support surface (default: a half-space with its top at z = 0), or ``None``
             for none.
         objects: obstacles, or :class:`armhand.core.objects.ObjectModel` objects (placed as given,
-            convex hull).
-        tolerance: coal's GJK/EPA tolerance (m).
+            :meth:`Obstacle.from_object`: the convex hull, or a built-in primitive's exact shape).
+        tolerance: coal's GJK tolerance (m; EPA's: :func:`distance_request`).
     """
 
     def __init__(
@@ -179,18 +213,22 @@ class Environment:
             else:
                 raise InputError(f"objects[{k}]", "expected an Obstacle or an ObjectModel")
         self.obstacles: tuple[Obstacle, ...] = tuple(obstacles)
-        self._pair_cache: dict[int, tuple[Any, list[tuple[int, int]], list[Any]]] = {}
-        self._bounds: list[tuple[str, FloatArray, float]] | None = None
+        self._pair_cache: dict[tuple[int, bool], tuple[Any, list[tuple[int, int]], Any]] = {}
+        self._contact_pairs: dict[tuple[int, bool], set[tuple[int, int]]] = {}
+        self._bounds: tuple[FloatArray, FloatArray, FloatArray] | None = None
 
-    def _pairs(self, configuration: Configuration) -> list[tuple[int, int]]:
+    def _pairs(self, configuration: Configuration, include_pads: bool) -> list[tuple[int, int]]:
         """``(robot geometry index, obstacle index)`` pairs that are checked (cached per
-        collision model)."""
+        collision model; ``include_pads``: the fingertip pads against the objects too)."""
         gm = configuration.collision_model
-        key = id(gm)
+        key = (id(gm), bool(include_pads))
         cached = self._pair_cache.get(key)
         if cached is not None and cached[0] is gm:
             return cached[1]
-        pads = set(configuration.robot.fingertip_geometries)
+        pad_names = set(configuration.robot.fingertip_geometries)
+        pad_joints = {int(o.parentJoint) for o in gm.geometryObjects if o.name in pad_names}
+        pads = set() if include_pads else pad_names
+        contact = set()
         pairs = []
         for g, obj in enumerate(gm.geometryObjects):
             for o, obstacle in enumerate(self.obstacles):
@@ -198,56 +236,75 @@ class Environment:
                     continue  # the base stands on the table
                 if not obstacle.is_table and obj.name in pads:
                     continue  # the intended contacts
+                if (
+                    not obstacle.is_table
+                    and obj.name not in pad_names
+                    and int(obj.parentJoint) in pad_joints
+                ):
+                    contact.add((g, o))  # the link that carries a pad
                 pairs.append((g, o))
-        spheres = []
+        centres, radii = [], []
         for obj in gm.geometryObjects:
             geo = obj.geometry
             geo.computeLocalAABB()
-            spheres.append((np.array(geo.aabb_center, dtype=float), float(geo.aabb_radius)))
+            centres.append(np.array(geo.aabb_center, dtype=float))
+            radii.append(float(geo.aabb_radius))
+        index = np.array(pairs, dtype=np.intp).reshape(-1, 2)
+        spheres = (index, np.array(centres).reshape(-1, 3), np.array(radii))
         self._pair_cache[key] = (gm, pairs, spheres)
+        self._contact_pairs[key] = contact
         return pairs
 
-    def _obstacle_bounds(self) -> list[tuple[str, FloatArray, float]]:
-        """Per obstacle: ``("plane", n, h)`` for a half-space, ``("sphere", c, r)`` otherwise."""
+    def _obstacle_bounds(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Per obstacle: whether it is a half-space ``n^T x >= h``, and ``(n, h)`` for one or
+        its bounding sphere's ``(c, r)`` otherwise (as ``(is_plane, vectors, scalars)``)."""
         if self._bounds is None:
             import coal
 
-            out = []
+            planes, vectors, scalars = [], [], []
             for ob in self.obstacles:
                 geo = ob.geometry
                 if isinstance(geo, coal.Halfspace):
                     n = ob.pose[:3, :3] @ np.array(geo.n, dtype=float)
-                    h = float(geo.d) + float(n @ ob.pose[:3, 3])
-                    out.append(("plane", n, h))
+                    planes.append(True)
+                    vectors.append(n)
+                    scalars.append(float(geo.d) + float(n @ ob.pose[:3, 3]))
                 else:
                     geo.computeLocalAABB()
                     c = ob.pose[:3, :3] @ np.array(geo.aabb_center, dtype=float) + ob.pose[:3, 3]
-                    out.append(("sphere", c, float(geo.aabb_radius)))
-            self._bounds = out
+                    planes.append(False)
+                    vectors.append(c)
+                    scalars.append(float(geo.aabb_radius))
+            self._bounds = (
+                np.array(planes, dtype=bool),
+                np.array(vectors, dtype=float).reshape(-1, 3),
+                np.array(scalars, dtype=float),
+            )
         return self._bounds
 
-    def _lower_bounds(self, configuration: Configuration) -> FloatArray:
+    def _lower_bounds(self, configuration: Configuration, include_pads: bool) -> FloatArray:
         """Per checked pair, the broad phase's lower bound on its distance (module docstring)."""
-        pairs = self._pairs(configuration)
-        spheres = self._pair_cache[id(configuration.collision_model)][2]
-        placements = configuration.geometry_data.oMg
-        obs = self._obstacle_bounds()
-        centres: dict[int, FloatArray] = {}
-        out = np.empty(len(pairs))
-        for k, (g, o) in enumerate(pairs):
-            c = centres.get(g)
-            if c is None:
-                M = placements[g]
-                c = centres[g] = M.rotation @ spheres[g][0] + M.translation
-            kind, v, r = obs[o]
-            if kind == "plane":
-                out[k] = float(v @ c) - r - spheres[g][1]
-            else:
-                out[k] = float(np.linalg.norm(c - v)) - r - spheres[g][1]
-        return out
+        from robots.self_distance import sphere_centres
+
+        self._pairs(configuration, include_pads)
+        key = (id(configuration.collision_model), bool(include_pads))
+        index, local, radii = self._pair_cache[key][2]
+        if index.shape[0] == 0:
+            return np.zeros(0)
+        c = sphere_centres(configuration.geometry_data.oMg, local)
+        is_plane, vectors, scalars = self._obstacle_bounds()
+        g, o = index[:, 0], index[:, 1]
+        cg, v = c[g], vectors[o]
+        to_plane = np.einsum("ki,ki->k", v, cg) - scalars[o]
+        to_sphere = np.linalg.norm(cg - v, axis=1) - scalars[o]
+        return np.where(is_plane[o], to_plane, to_sphere) - radii[g]
 
     def distances(
-        self, configuration: Configuration, max_distance: float = np.inf
+        self,
+        configuration: Configuration,
+        max_distance: float = np.inf,
+        include_pads: bool = False,
+        jacobians: bool = True,
     ) -> list[Distance]:
         """Every checked pair's :class:`Distance` at ``configuration`` (see the module docstring).
 
@@ -255,24 +312,23 @@ class Environment:
             configuration: the robot's configuration (physical or virtual model).
             max_distance: leave out pairs farther apart than this (their constraints are
                 inactive); the infinite default keeps them all.
+            include_pads: check the fingertip pads against the objects too (by default they
+                are left out: they are the intended contacts).
+            jacobians: compute the Jacobian rows (``False``: distances only, each
+                ``jacobian`` an empty array; a validity check needs no more).
         """
         import coal
 
         gm = configuration.collision_model
         placements = configuration.geometry_data.oMg
-        request = coal.DistanceRequest()
-        # GJK/EPA stop at 1e-6 by default, which leaves the normal of curved shapes (cylinders)
-        # off by ~1e-4; the Jacobian rows need it tighter.
-        request.gjk_tolerance = self.tolerance
-        request.epa_tolerance = self.tolerance
-        request.gjk_max_iterations = 1000
-        request.epa_max_iterations = 1000
+        request = distance_request(self.tolerance)
         out = []
-        pairs = self._pairs(configuration)
+        pairs = self._pairs(configuration, include_pads)
+        contact = self._contact_pairs[(id(gm), bool(include_pads))]
         near = (
             np.ones(len(pairs), dtype=bool)
             if not np.isfinite(max_distance)
-            else self._lower_bounds(configuration) <= max_distance
+            else self._lower_bounds(configuration, include_pads) <= max_distance
         )
         for (g, o), keep in zip(pairs, near):
             if not keep:
@@ -295,14 +351,25 @@ class Environment:
             a = np.array(result.getNearestPoint1())
             b = np.array(result.getNearestPoint2())
             n = np.array(result.normal)
-            jacobian = -n @ configuration.point_jacobian(int(obj.parentJoint), a)
-            out.append(Distance(str(obj.name), obstacle.name, d, a, b, n, jacobian))
+            jacobian = (
+                -n @ configuration.point_jacobian(int(obj.parentJoint), a)
+                if jacobians
+                else _NO_JACOBIAN
+            )
+            out.append(
+                Distance(str(obj.name), obstacle.name, d, a, b, n, jacobian, (g, o) in contact)
+            )
         return out
 
-    def min_distance(self, configuration: Configuration) -> float:
-        """The smallest signed distance over the checked pairs (``inf`` when there are none)."""
-        return min((d.distance for d in self.distances(configuration)), default=np.inf)
+    def min_distance(self, configuration: Configuration, include_pads: bool = False) -> float:
+        """The smallest signed distance over the checked pairs (``inf`` when there are none;
+        ``include_pads``: as in :meth:`distances`)."""
+        ds = self.distances(configuration, include_pads=include_pads)
+        return min((d.distance for d in ds), default=np.inf)
 
-    def in_collision(self, configuration: Configuration, margin: float = 0.0) -> bool:
-        """True when some checked pair is closer than ``margin`` (0: touching or penetrating)."""
-        return self.min_distance(configuration) <= margin
+    def in_collision(
+        self, configuration: Configuration, margin: float = 0.0, include_pads: bool = False
+    ) -> bool:
+        """True when some checked pair is closer than ``margin`` (0: touching or penetrating;
+        ``include_pads``: as in :meth:`distances`)."""
+        return self.min_distance(configuration, include_pads) <= margin
