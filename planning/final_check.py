@@ -1,7 +1,8 @@
 r"""The independent coal check of a planned configuration (issue 12: "re-checked by coal").
 
-At the robot's physical ``q``, with the object (its convex hull, so that a penetration has a
-signed depth; conservative for a concave object) and the table (the half-space below
+At the robot's physical ``q``, with the object (:meth:`robots.environment.Obstacle.from_object`:
+a built-in primitive's exact shape, else the convex hull, so that a penetration has a signed
+depth; conservative for a concave object) and the table (the half-space below
 ``z = table_height``, the robot's base standing on it), :func:`check_configuration` reports
 the smallest signed distances (m):
 
@@ -12,7 +13,7 @@ the smallest signed distances (m):
 
 and ``collision_free``: no pad deeper than ``pad_penetration`` (1 mm) in the object, no other
 geometry touching it (> 0), nothing below the table top (>= 0) and no self-collision (> 0).
-Distances from :class:`robots.environment.Environment` (coal, GJK/EPA at 1e-10 m).
+Distances from :class:`robots.environment.Environment` (coal; pads included).
 """
 
 from __future__ import annotations
@@ -44,31 +45,20 @@ def check_configuration(
     """``(min_distances, collision_free)`` of ``q`` (module docstring); ``obj`` in the base
     frame (e.g. :meth:`ObjectModel.placed`)."""
     from robots.configuration import Configuration
-    from robots.environment import Environment, Obstacle, Table
+    from robots.environment import Environment, Table
     from robots.self_distance import self_distances
 
     tol = as_nonnegative("pad_penetration", pad_penetration)
     c = Configuration(robot, robot.check_q(q, "q"))
-    hull = Obstacle.from_object(obj)
-    env = Environment(Table(float(table_height)), [hull])
+    env = Environment(Table(float(table_height)), [obj])
+    pads = set(robot.fingertip_geometries)
     out = {"object": np.inf, "pads": np.inf, "table": np.inf}
-    for d in env.distances(c):
-        key = "table" if d.obstacle == "table" else "object"
+    for d in env.distances(c, include_pads=True, jacobians=False):
+        if d.obstacle == "table":
+            key = "table"
+        else:
+            key = "pads" if d.geometry in pads else "object"
         out[key] = min(out[key], d.distance)
-    import coal
-
-    pad_names = set(robot.fingertip_geometries)  # Environment leaves them out against objects
-
-    gm = c.collision_model
-    request = coal.DistanceRequest()
-    request.gjk_tolerance = request.epa_tolerance = env.tolerance
-    for g, M in zip(gm.geometryObjects, c.geometry_data.oMg):
-        if g.name not in pad_names:
-            continue
-        res = coal.DistanceResult()
-        dist = coal.distance(g.geometry, coal.Transform3s(M.rotation, M.translation),
-                             hull.geometry, hull._transform, request, res)  # fmt: skip
-        out["pads"] = min(out["pads"], float(dist))
-    out["self"] = min((s.distance for s in self_distances(c)), default=np.inf)
+    out["self"] = min((e.distance for e in self_distances(c)), default=np.inf)
     free = out["pads"] >= -tol and out["object"] > 0.0 and out["table"] >= 0.0 and out["self"] > 0.0
     return {k: float(v) for k, v in out.items()}, bool(free)

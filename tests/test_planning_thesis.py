@@ -76,16 +76,16 @@ def test_thesis_acceptance_counts_as_success_without_the_tolerance(kuka, sphere_
 
 def test_final_check_matches_the_pads_closed_form(kuka, sphere_plan):
     """The pads are spheres of radius r centred r behind each tip along its normal: their
-    distance to the sphere is |centre - C| - r - R (the mesh's hull lies within 1.5 mm of it)."""
+    distance to the sphere (coal's exact sphere) is |centre - C| - r - R."""
     obj, res = sphere_plan
     md, free = check_configuration(kuka, res.q, obj)
     assert md == pytest.approx(res.min_distances)
     fk = kuka.forward_kinematics(res.q)
     centres = fk.positions - FINGERTIP_RADIUS * fk.normals
     closed = np.linalg.norm(centres - CENTRE, axis=1) - FINGERTIP_RADIUS - R_SPHERE
-    assert md["pads"] == pytest.approx(float(closed.min()), abs=1.5e-3)
-    if md["pads"] < -1.5e-3 or md["object"] <= 0:
-        assert not free
+    assert md["pads"] == pytest.approx(float(closed.min()), abs=1e-6)
+    assert free == (md["pads"] >= -1e-3 and md["object"] > 0 and md["table"] >= 0
+                    and md["self"] > 0)  # fmt: skip
 
 
 def test_unreachable_placement_fails_with_a_reason(kuka):
