@@ -6,8 +6,9 @@ depth; conservative for a concave object) and the table (the half-space below
 ``z = table_height``, the robot's base standing on it), :func:`check_configuration` reports
 the smallest signed distances (m):
 
-* ``"object"``: every robot collision geometry except the fingertip pads to the object;
-* ``"pads"``: the fingertip pads (the intended contacts) to the object, negative = penetration;
+* ``"object"``: every robot collision geometry except the fingertips (pads and the links that
+  carry them, ``Distance.contact_link``) to the object;
+* ``"pads"``: the fingertips (the intended contacts) to the object, negative = penetration;
 * ``"table"``: every robot geometry not fixed to the world (pads included) to the table top;
 * ``"self"``: the robot's active self-collision pairs (:func:`robots.self_distance.self_distances`);
 
@@ -57,7 +58,8 @@ def check_configuration(
         if d.obstacle == "table":
             key = "table"
         else:
-            key = "pads" if d.geometry in pads else "object"
+            # the pads and the fingertip links that carry them (Environment's contact_link)
+            key = "pads" if (d.geometry in pads or d.contact_link) else "object"
         out[key] = min(out[key], d.distance)
     out["self"] = min((e.distance for e in self_distances(c)), default=np.inf)
     free = out["pads"] >= -tol and out["object"] > 0.0 and out["table"] >= 0.0 and out["self"] > 0.0
