@@ -1,0 +1,364 @@
+r"""Our grasp planner (issue 12 item 4) and the one entry point :func:`plan_grasp`.
+
+The thesis' coarse-to-fine structure (Alg. 5.1), made collision-aware and exact:
+
+1. **Contact Point Analysis** (Alg. 5.2, :func:`planning.candidates.contact_point_analysis`),
+   then a cheap screen of single contacts: a pad must fit above the table (``z >= 2 r_pad``) and
+   a push direction must not point up out of the table (inward ``n_z <= 0.9``: the underside is
+   unreachable).
+2. For each thumb contact in ranked order, an **initial grasp** (Alg. 5.4's Virtual Finger
+   made concrete): the other fingers on the object's far side, around the point where the
+   thumb's normal leaves it (:func:`planning.candidates.virtual_finger_contact`), spaced
+   ``finger_spacing`` apart across the thumb's normal, solved by the ``qp`` IK with the object,
+   the table and self-collision as constraints, at the thesis' Phase-3 tolerance (10 mm,
+   10 deg). A thumb contact whose initial solve leaves the thumb short (its error above
+   ``thumb_reach_tol``) is **unreachable**: the whole group of grasps sharing it is skipped
+   (the thesis' reachability reuse, Section 5.3.3).
+3. **Neighbour grasps** (Alg. 5.5 stage 2, :func:`planning.candidates.neighbour_grasps`) around
+   the fingertips the initial solve reached, ranked by how far the candidate normals are from the
+   fingertip normals there (the IK's own prediction of what it can reach), then by (5.4).
+4. **Qualification** QT.1, QT.2 and the exact Q (QT.4: :func:`planning.qualification.qualify`);
+   the thesis' upper bound QT.3 is skipped, the exact Q costs less than it.
+5. **Reachability**: the ``qp`` IK from the initial grasp's configuration at the final
+   tolerances (``tol_position``, ``tol_normal``) with every distance constraint; the first grasp
+   reached is re-checked by coal (:func:`planning.final_check.check_configuration`) and, when
+   asked, given an approach motion (:func:`planning.approach.plan_approach`).
+
+Success: the IK converged (every fingertip within ``tol_position`` and ``tol_normal`` of its
+contact, every joint within limits, every obstacle distance and self pair within bounds), the
+exact Q is at least ``t_Q`` (so is ``Q_scaled`` (5.3), which is computed from the final errors)
+and the independent coal check finds no collision. Deterministic for a seed (the surface
+sampling and the IK's restarts are seeded; the IK's last-bit ProxSuite noise aside).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from armhand.core.errors import InputError
+from armhand.core.status import CONVERGED, INFEASIBLE, MAX_TIME
+from armhand.core.validation import as_choice, as_positive
+from planning.candidates import (
+    ContactSet,
+    contact_point_analysis,
+    neighbour_grasps,
+    virtual_finger_contact,
+)
+from planning.final_check import check_configuration
+from planning.qualification import MU, T_Q, Rejections, qualify, scaled_quality
+from planning.result import PlannedGrasp, PlanResult
+
+if TYPE_CHECKING:
+    from armhand.core.objects import ObjectModel
+    from robots.arm_hand import ArmHand
+
+__all__ = ["PlannerSettings", "plan_ours", "plan_grasp", "PLAN_METHODS"]
+
+#: The planners by name: ours, the thesis' pipeline (Alg. 5.1-5.5), the brute force (Alg. 5.6).
+PLAN_METHODS = ("ours", "thesis", "brute")
+
+
+@dataclass(frozen=True)
+class PlannerSettings:
+    """Settings of :func:`plan_ours` (defaults: Table 5.1 where the thesis has one).
+
+    Attributes:
+        fingertip_size: ``r_f`` of the contact analysis (m).
+        mu: friction coefficient of the Q (0.5, Table 5.1).
+        t_q: quality threshold ``t_Q``.
+        tol_position: final IK tolerance per fingertip (m).
+        tol_normal: final IK tolerance per normal (rad; Table 5.1's Phase-4 5 deg).
+        initial_tol_position: the initial grasp's tolerance (m; Phase 3's 10 mm).
+        initial_tol_normal: its normal tolerance (rad; Phase 3's 10 deg).
+        thumb_reach_tol: an initial solve leaving the thumb farther than this from its contact
+            marks the thumb contact unreachable (m).
+        finger_spacing: the spacing of the other fingers across the thumb's normal in the
+            initial grasp (m).
+        neighbours: candidate points per finger in the neighbour grasps.
+        grasps_per_thumb: neighbour grasps tried (IK) per thumb contact.
+        thumbs: thumb contacts tried at most.
+        d_min: the robot's clearance from the object and the table (m; the fingertips: see
+            :class:`armhand.ik.limits.DistanceLimits`).
+        initial_time_s: the initial solve's budget (s, restarts included).
+        grasp_time_s: each neighbour solve's budget (s).
+        restarts: random restarts of the initial solve.
+    """
+
+    fingertip_size: float = 0.020
+    mu: float = MU
+    t_q: float = T_Q
+    tol_position: float = 0.005
+    tol_normal: float = float(np.deg2rad(5.0))
+    initial_tol_position: float = 0.010
+    initial_tol_normal: float = float(np.deg2rad(10.0))
+    thumb_reach_tol: float = 0.010
+    finger_spacing: float = 0.05
+    neighbours: int = 4
+    grasps_per_thumb: int = 6
+    thumbs: int = 24
+    d_min: float = 0.002
+    initial_time_s: float = 0.5
+    grasp_time_s: float = 0.3
+    restarts: int = 4
+
+
+def _screen(contacts: ContactSet, pad_radius: float, table_height: float) -> np.ndarray:
+    """Single contacts a pad can touch: above the table by a pad diameter, not from below."""
+    above = contacts.points[:, 2] >= table_height + 2.0 * pad_radius
+    not_under = contacts.normals[:, 2] <= 0.9
+    return np.asarray(above & not_under)
+
+
+def _pad_radius(robot: ArmHand) -> float:
+    radii = []
+    for g in robot.collision_model.geometryObjects:
+        if g.name in robot.fingertip_geometries and hasattr(g.geometry, "radius"):
+            radii.append(float(g.geometry.radius))
+    return max(radii, default=0.01)
+
+
+def _initial_targets(
+    contacts: ContactSet, thumb: int, n_fingers: int, spacing: float
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The initial grasp: the thumb's contact and the other fingers around the VF contact."""
+    from scipy.spatial import cKDTree
+
+    pt, nt = contacts.points[thumb], contacts.normals[thumb]
+    try:
+        p_vf, _ = virtual_finger_contact(contacts, pt, nt)
+    except InputError:
+        return None
+    side = np.cross(nt, [0.0, 0.0, 1.0])
+    if np.linalg.norm(side) < 1e-6:
+        side = np.cross(nt, [1.0, 0.0, 0.0])
+    side /= np.linalg.norm(side)
+    k = n_fingers - 1
+    offsets = np.linspace(-spacing / 2, spacing / 2, k) if k > 1 else np.zeros(1)
+    tree = cKDTree(contacts.cloud)
+    _, idx = tree.query(p_vf + offsets[:, None] * side)
+    P = np.vstack([pt, contacts.cloud[idx]])
+    N = np.vstack([nt, contacts.cloud_normals[idx]])
+    return P, N
+
+
+def plan_ours(
+    robot: ArmHand,
+    obj: ObjectModel,
+    q0: ArrayLike | None = None,
+    seed: int = 0,
+    time_budget_s: float = 30.0,
+    approach: bool = True,
+    table_height: float = 0.0,
+    settings: PlannerSettings | None = None,
+) -> PlanResult:
+    """Plan a fingertip grasp of ``obj`` (in the base frame, e.g. ``builtin_object("can")
+    .placed(0.6, 0.0)``) with the arm-hand ``robot`` (module docstring).
+
+    Args:
+        robot: the arm-hand system.
+        obj: the object, placed on the table.
+        q0: the start configuration (default ``robot.q_home``); the approach starts here.
+        seed: seeds the surface sampling and the IK's restarts.
+        time_budget_s: the planner's wall-time cap (s), the approach included.
+        approach: plan the approach motion of the grasp found.
+        table_height: z of the table top (m).
+        settings: :class:`PlannerSettings`.
+    """
+    from armhand.ik.solve import solve_ik
+    from robots.environment import Environment, Table
+
+    s = settings or PlannerSettings()
+    budget = as_positive("time_budget_s", time_budget_s)
+    start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
+    t0 = time.perf_counter()
+    deadline = t0 + budget
+    phases: dict[str, float] = {}
+    rej = Rejections()
+    counts = {"contacts": 0, "thumbs": 0, "initial_grasps": 0, "neighbours": 0, "qualified": 0}
+    solves = 0
+    names = tuple(f.name for f in robot.fingers)
+    F = len(names)
+
+    def tick(name: str, since: float) -> float:
+        now = time.perf_counter()
+        phases[name] = phases.get(name, 0.0) + now - since
+        return now
+
+    t = time.perf_counter()
+    contacts = contact_point_analysis(obj, fingertip_size=s.fingertip_size, seed=seed)
+    ok = _screen(contacts, _pad_radius(robot), table_height)
+    counts["contacts"] = len(contacts)
+    rej.add("table", int((~ok).sum()))
+    env = Environment(Table(float(table_height)), [obj])
+    t = tick("contact_analysis", t)
+
+    ik_args: dict[str, Any] = {"environment": env, "d_min": s.d_min, "seed": seed}
+    found = None
+    best_reason = "no thumb contact passed the table screen"
+    for thumb in np.flatnonzero(ok)[: s.thumbs]:
+        if time.perf_counter() >= deadline:
+            break
+        counts["thumbs"] += 1
+        init = _initial_targets(contacts, int(thumb), F, s.finger_spacing)
+        if init is None:
+            rej.add("no_far_side")
+            continue
+        t = time.perf_counter()
+        left = deadline - time.perf_counter()
+        ig = solve_ik(
+            robot,
+            {"points": init[0], "normals": init[1]},
+            q0=start,
+            tol_position=s.initial_tol_position,
+            tol_normal=s.initial_tol_normal,
+            time_budget_s=max(1e-3, min(s.initial_time_s, left)),
+            max_restarts=s.restarts,
+            **ik_args,
+        )
+        solves += 1
+        t = tick("initial_grasp", t)
+        if ig.position_errors_m[0] > s.thumb_reach_tol:
+            rej.add("thumb_unreachable")
+            best_reason = "no thumb contact was reachable without collisions"
+            continue
+        counts["initial_grasps"] += 1
+        tips = robot.fingertip_positions(ig.q)[1:]
+        tip_normals = robot.fingertip_normals(ig.q)[1:]
+        grasps = neighbour_grasps(
+            contacts, contacts.points[thumb], contacts.normals[thumb], tips, k=s.neighbours
+        )
+        if ig.success:  # the initial grasp itself is a candidate (Alg. 5.5 stage 1)
+            grasps = [np.array([-1])] + grasps
+        mismatch = [
+            0.0
+            if g[0] < 0
+            else float(
+                np.sum(np.arccos(np.clip(np.sum(contacts.normals[g] * tip_normals, 1), -1, 1)))
+            )
+            for g in grasps
+        ]
+        order = np.argsort(mismatch, kind="stable")
+        counts["neighbours"] += len(grasps)
+        tried = 0
+        for gi in order:
+            if tried >= s.grasps_per_thumb or time.perf_counter() >= deadline:
+                break
+            g = grasps[gi]
+            if g[0] < 0:
+                P, N = init
+            else:
+                if not ok[g].all():
+                    rej.add("table")
+                    continue
+                P = np.vstack([contacts.points[thumb], contacts.points[g]])
+                N = np.vstack([contacts.normals[thumb], contacts.normals[g]])
+            t = time.perf_counter()
+            qual = qualify(
+                P, N, contacts.centroid, mu=s.mu, t_q=s.t_q, tests=("QT.1", "QT.2", "QT.4"),
+                rejections=rej,
+            )  # fmt: skip
+            t = tick("qualification", t)
+            if not qual.passed:
+                continue
+            counts["qualified"] += 1
+            tried += 1
+            left = deadline - time.perf_counter()
+            ik = solve_ik(
+                robot,
+                {"points": P, "normals": N},
+                q0=ig.q,
+                tol_position=s.tol_position,
+                tol_normal=s.tol_normal,
+                time_budget_s=max(1e-3, min(s.grasp_time_s, left)),
+                max_restarts=1,
+                **ik_args,
+            )
+            solves += 1
+            t = tick("reachability", t)
+            if not ik.success:
+                rej.add("ik")
+                best_reason = "no qualified grasp was reached by the IK within the budget"
+                continue
+            md, free = check_configuration(robot, ik.q, obj, table_height)
+            t = tick("final_check", t)
+            if not free:
+                rej.add("collision")
+                best_reason = "the grasps reached failed the coal re-check"
+                continue
+            found = (P, N, qual.q_unscaled, ik, md)
+            break
+        if found is not None:
+            break
+
+    def result(success: bool, status: str, reason: str, **kw: Any) -> PlanResult:
+        return PlanResult(
+            success, status, reason, "ours", robot.name, obj.name, obj.object_in_base.copy(),
+            phases=phases, rejections=rej.to_json(), candidates=counts, iterations=solves,
+            time_s=time.perf_counter() - t0, seed=int(seed), **kw,
+        )  # fmt: skip
+
+    if found is None:
+        timed_out = time.perf_counter() >= deadline
+        reason = best_reason + (f" (time budget {budget:g} s spent)" if timed_out else "")
+        return result(False, MAX_TIME if timed_out else INFEASIBLE, reason)
+    P, N, q_un, ik, md = found
+    q_sc = scaled_quality(q_un, ik.position_errors_m, ik.normal_errors_rad)
+    approach_result = None
+    if approach:
+        from planning.approach import plan_approach
+
+        t = time.perf_counter()
+        left = max(0.5, deadline - time.perf_counter())
+        approach_result = plan_approach(
+            robot, env, start, ik.q, P, N, time_budget_s=min(left, 10.0), seed=seed
+        )
+        tick("approach", t)
+    plan = result(
+        True,
+        CONVERGED,
+        "",
+        grasp=PlannedGrasp(P, N, names),
+        q=ik.q.copy(),
+        q_unscaled=q_un,
+        q_scaled=q_sc,
+        position_errors_m=ik.position_errors_m.copy(),
+        normal_errors_rad=ik.normal_errors_rad.copy(),
+        min_distances=md,
+        collision_free=True,
+        approach=approach_result,
+    )
+    if approach_result is not None and not approach_result.success:
+        plan = replace(plan, reason=f"grasp found; approach failed: {approach_result.reason}")
+    return plan
+
+
+def plan_grasp(
+    robot: ArmHand,
+    obj: ObjectModel,
+    method: str = "ours",
+    q0: ArrayLike | None = None,
+    seed: int = 0,
+    time_budget_s: float | None = None,
+    approach: bool = True,
+) -> PlanResult:
+    """Plan a grasp of ``obj`` (base frame) by ``method``: ``"ours"`` (:func:`plan_ours`),
+    ``"thesis"`` (:func:`planning.thesis.plan_thesis`, Alg. 5.1-5.5) or ``"brute"``
+    (:func:`planning.brute_force.plan_brute_force`, Alg. 5.6). ``time_budget_s`` ``None``: 30 s
+    for ours, 600 s for the thesis' two."""
+    m = as_choice("method", method, PLAN_METHODS)
+    if m == "ours":
+        return plan_ours(robot, obj, q0, seed, 30.0 if time_budget_s is None else time_budget_s,
+                         approach)  # fmt: skip
+    budget = 600.0 if time_budget_s is None else time_budget_s
+    if m == "thesis":
+        from planning.thesis import plan_thesis
+
+        return plan_thesis(robot, obj, q0, seed, budget)
+    from planning.brute_force import plan_brute_force
+
+    return plan_brute_force(robot, obj, q0, seed, budget)
