@@ -1,0 +1,128 @@
+"""Our planner (planning.planner): its grasps re-checked independently of it.
+
+The checks do not use the planner's code: the contacts against the can's closed-form surface,
+the fingertips by the robot's forward kinematics, the exact Q recomputed from the grasp, and
+the collisions by coal queries built here from Pinocchio's placements.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+import robots
+from armhand.core.errors import InputError
+from armhand.core.objects.catalogue import builtin_object
+from planning.planner import PlannerSettings, plan_grasp, plan_ours
+from quality.exact import exact_quality
+from quality.grasp import Grasp
+
+X, Y = 0.6, 0.0
+
+
+@pytest.fixture(scope="module")
+def kb():  # type: ignore[no-untyped-def]
+    return robots.load("kuka_barrett")
+
+
+@pytest.fixture(scope="module")
+def can_plan(kb):  # type: ignore[no-untyped-def]
+    can = builtin_object("can").placed(X, Y, 0.0)
+    return can, plan_ours(kb, can, seed=0, time_budget_s=30.0, approach=False)
+
+
+def _can_surface_distance(can, p: np.ndarray) -> float:  # type: ignore[no-untyped-def]
+    """Distance of p to the can's surface (closed form of a cylinder of radius r, height 2h)."""
+    local = np.linalg.inv(can.object_in_base) @ np.append(p, 1.0)
+    x, y, z = local[:3]
+    rho = np.hypot(x, y)
+    dr, dz = rho - can.r, abs(z) - can.h
+    if dr <= 0 and dz <= 0:
+        return float(-min(-dr, -dz))
+    return float(np.hypot(max(dr, 0.0), max(dz, 0.0)))
+
+
+def test_the_planned_grasp_holds_up_to_independent_checks(kb, can_plan) -> None:  # type: ignore[no-untyped-def]
+    can, plan = can_plan
+    assert plan.success, plan.reason
+    g = plan.grasp
+    assert g is not None and plan.q is not None
+    # contacts on the can's surface (sampled from its exact surface: < 1 mm)
+    for p in g.points:
+        assert abs(_can_surface_distance(can, p)) < 1e-3
+    # fingertips where the grasp says, by forward kinematics
+    P = kb.fingertip_positions(plan.q)
+    N = kb.fingertip_normals(plan.q)
+    assert np.max(np.linalg.norm(P - g.points, axis=1)) <= 0.005 + 1e-9
+    ang = np.arccos(np.clip(np.sum(N * g.normals, axis=1), -1, 1))
+    assert np.max(ang) <= np.deg2rad(5.0) + 1e-9
+    assert kb.within_limits(plan.q)
+    # force closure by the exact Q, recomputed about the can's centre
+    centre = can.object_in_base[:3, 3] + can.object_in_base[:3, :3] @ np.zeros(3)
+    q = exact_quality(Grasp.create(g.points, g.normals, mu=0.5, center=centre))
+    assert q.lower >= 2.5e-4
+    assert plan.q_unscaled is not None and plan.q_scaled is not None
+    assert plan.q_scaled <= plan.q_unscaled
+
+
+def test_the_planned_configuration_is_collision_free_by_coal(kb, can_plan) -> None:  # type: ignore[no-untyped-def]
+    import coal
+
+    can, plan = can_plan
+    model, gm = kb.model, kb.collision_model
+    data, gd = model.createData(), pin.GeometryData(gm)
+    pin.framesForwardKinematics(model, data, plan.q)
+    pin.updateGeometryPlacements(model, data, gm, gd)
+    T = can.object_in_base
+    can_geo = coal.Cylinder(can.r, 2 * can.h)
+    can_tf = coal.Transform3s(T[:3, :3], T[:3, 3])
+    table = coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)
+    tips = {int(g.parentJoint) for g in gm.geometryObjects if g.name in kb.fingertip_geometries}
+    for k, g in enumerate(gm.geometryObjects):
+        M = gd.oMg[k]
+        tf = coal.Transform3s(M.rotation, M.translation)
+        req, res = coal.DistanceRequest(), coal.DistanceResult()
+        d_obj = coal.distance(g.geometry, tf, can_geo, can_tf, req, res)
+        if int(g.parentJoint) in tips:
+            assert d_obj >= -0.001 - 1e-6, g.name  # fingertips: touching, <= 1 mm deep
+        else:
+            assert d_obj > 0.0, g.name
+        if g.parentJoint != 0:  # the base stands on the table
+            res = coal.DistanceResult()
+            assert coal.distance(g.geometry, tf, table, coal.Transform3s(), req, res) >= -1e-9
+    # no self-collision among the active pairs
+    pin.computeCollisions(model, data, gm, gd, plan.q, False)
+    assert not any(r.isCollision() for r in gd.collisionResults)
+
+
+def test_the_same_seed_gives_the_same_grasp(kb, can_plan) -> None:  # type: ignore[no-untyped-def]
+    """The same grasp (bit for bit) and a configuration that reaches it. The configuration itself
+    is not bit-reproducible: ProxSuite's last-bit noise (about 1e-15) is amplified over the IK's
+    iterations into another solution of the same grasp."""
+    can, plan = can_plan
+    again = plan_ours(kb, can, seed=0, time_budget_s=30.0, approach=False)
+    assert again.success == plan.success
+    np.testing.assert_array_equal(again.grasp.points, plan.grasp.points)
+    np.testing.assert_array_equal(again.grasp.normals, plan.grasp.normals)
+    P = kb.fingertip_positions(again.q)
+    assert np.max(np.linalg.norm(P - plan.grasp.points, axis=1)) <= 0.005 + 1e-9
+
+
+def test_an_unreachable_placement_fails_with_a_reason(kb) -> None:  # type: ignore[no-untyped-def]
+    far = builtin_object("can").placed(2.5, 0.0, 0.0)
+    s = PlannerSettings(thumbs=3, restarts=1)
+    plan = plan_ours(kb, far, time_budget_s=10.0, approach=False, settings=s)
+    assert not plan.success and plan.reason
+    assert plan.status in ("infeasible", "max_time")
+    assert plan.rejections.get("thumb_unreachable", 0) >= 1
+
+
+def test_bad_input_names_the_field(kb) -> None:  # type: ignore[no-untyped-def]
+    can = builtin_object("can").placed(X, Y, 0.0)
+    with pytest.raises(InputError, match="method"):
+        plan_grasp(kb, can, method="fastest")
+    with pytest.raises(InputError, match="time_budget_s"):
+        plan_grasp(kb, can, time_budget_s=-1.0)
+    with pytest.raises(InputError, match="q0"):
+        plan_grasp(kb, can, q0=np.full(14, np.nan))
