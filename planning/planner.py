@@ -77,8 +77,12 @@ class PlannerSettings:
         initial_tol_normal: its normal tolerance (rad; Phase 3's 10 deg).
         thumb_reach_tol: an initial solve leaving the thumb farther than this from its contact
             marks the thumb contact unreachable (m).
-        finger_spacing: the spacing of the other fingers across the thumb's normal in the
-            initial grasp (m).
+        finger_spacing: the spacing of adjacent non-thumb fingers across the thumb's normal in
+            the initial grasp (m; ``None``: their fingertips' spacing at ``robot.q_home``,
+            clipped to [30, 60] mm).
+        retargets: rounds of contact re-targeting after a neighbour solve that fell short
+            (:func:`retarget_contacts`).
+        retarget_radius: how far from a fingertip a re-targeted contact may lie (m).
         neighbours: candidate points per finger in the neighbour grasps.
         grasps_per_thumb: neighbour grasps tried (IK) per thumb contact.
         thumbs: thumb contacts tried at most.
@@ -97,7 +101,9 @@ class PlannerSettings:
     initial_tol_position: float = 0.010
     initial_tol_normal: float = float(np.deg2rad(10.0))
     thumb_reach_tol: float = 0.010
-    finger_spacing: float = 0.05
+    finger_spacing: float | None = None
+    retargets: int = 3
+    retarget_radius: float = 0.03
     neighbours: int = 4
     grasps_per_thumb: int = 6
     thumbs: int = 24
@@ -107,11 +113,18 @@ class PlannerSettings:
     restarts: int = 4
 
 
-def _screen(contacts: ContactSet, pad_radius: float, table_height: float) -> np.ndarray:
-    """Single contacts a pad can touch: above the table by a pad diameter, not from below."""
-    above = contacts.points[:, 2] >= table_height + 2.0 * pad_radius
-    not_under = contacts.normals[:, 2] <= 0.9
+def _screen_points(
+    points: np.ndarray, normals: np.ndarray, pad_radius: float, table_height: float
+) -> np.ndarray:
+    """Contacts a pad can touch: above the table by a pad diameter, not from below."""
+    above = points[:, 2] >= table_height + 2.0 * pad_radius
+    not_under = normals[:, 2] <= 0.9
     return np.asarray(above & not_under)
+
+
+def _screen(contacts: ContactSet, pad_radius: float, table_height: float) -> np.ndarray:
+    """:func:`_screen_points` of every candidate."""
+    return _screen_points(contacts.points, contacts.normals, pad_radius, table_height)
 
 
 def _pad_radius(robot: ArmHand) -> float:
@@ -138,12 +151,52 @@ def _initial_targets(
         side = np.cross(nt, [1.0, 0.0, 0.0])
     side /= np.linalg.norm(side)
     k = n_fingers - 1
-    offsets = np.linspace(-spacing / 2, spacing / 2, k) if k > 1 else np.zeros(1)
+    half = spacing * (k - 1) / 2
+    offsets = np.linspace(-half, half, k) if k > 1 else np.zeros(1)
     tree = cKDTree(contacts.cloud)
     _, idx = tree.query(p_vf + offsets[:, None] * side)
     P = np.vstack([pt, contacts.cloud[idx]])
     N = np.vstack([nt, contacts.cloud_normals[idx]])
     return P, N
+
+
+def _finger_spacing(robot: ArmHand) -> float:
+    """The non-thumb fingertips' mean adjacent spacing at ``q_home``, clipped to [30, 60] mm."""
+    P = robot.fingertip_positions(robot.q_home)[1:]
+    if len(P) < 2:
+        return 0.05
+    return float(np.clip(np.mean(np.linalg.norm(np.diff(P, axis=0), axis=1)), 0.03, 0.06))
+
+
+def retarget_contacts(
+    contacts: ContactSet,
+    tips: np.ndarray,
+    tip_normals: np.ndarray,
+    radius: float,
+    tol_position: float,
+    tol_normal: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """New contacts for fingers that fell short of theirs: for each fingertip, the cloud point
+    within ``radius`` minimising ``|p - tip| / tol_position + angle(n_p, n_tip) / tol_normal``
+    (with its inward normal): the nearby point whose surface normal the finger already nearly
+    matches, so the next solve starts almost within tolerance. Our addition to the thesis: its
+    neighbour grasps are fixed points of the 20 mm grid; these slide on the full cloud."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(contacts.cloud)
+    P, N = [], []
+    for tip, n in zip(tips, tip_normals):
+        idx = np.asarray(tree.query_ball_point(tip, radius), dtype=np.int64)
+        if idx.size == 0:
+            idx = np.array([int(tree.query(tip)[1])])
+        cost = (
+            np.linalg.norm(contacts.cloud[idx] - tip, axis=1) / tol_position
+            + np.arccos(np.clip(contacts.cloud_normals[idx] @ n, -1.0, 1.0)) / tol_normal
+        )
+        j = int(idx[int(np.argmin(cost))])
+        P.append(contacts.cloud[j])
+        N.append(contacts.cloud_normals[j])
+    return np.array(P), np.array(N)
 
 
 def plan_ours(
@@ -179,7 +232,8 @@ def plan_ours(
     deadline = t0 + budget
     phases: dict[str, float] = {}
     rej = Rejections()
-    counts = {"contacts": 0, "thumbs": 0, "initial_grasps": 0, "neighbours": 0, "qualified": 0}
+    counts = {"contacts": 0, "thumbs": 0, "initial_grasps": 0, "neighbours": 0, "qualified": 0,
+              "retargeted": 0}  # fmt: skip
     solves = 0
     names = tuple(f.name for f in robot.fingers)
     F = len(names)
@@ -191,10 +245,12 @@ def plan_ours(
 
     t = time.perf_counter()
     contacts = contact_point_analysis(obj, fingertip_size=s.fingertip_size, seed=seed)
-    ok = _screen(contacts, _pad_radius(robot), table_height)
+    pad = _pad_radius(robot)
+    ok = _screen(contacts, pad, table_height)
     counts["contacts"] = len(contacts)
     rej.add("table", int((~ok).sum()))
     env = Environment(Table(float(table_height)), [obj])
+    spacing = _finger_spacing(robot) if s.finger_spacing is None else s.finger_spacing
     t = tick("contact_analysis", t)
 
     ik_args: dict[str, Any] = {"environment": env, "d_min": s.d_min, "seed": seed}
@@ -204,7 +260,7 @@ def plan_ours(
         if time.perf_counter() >= deadline:
             break
         counts["thumbs"] += 1
-        init = _initial_targets(contacts, int(thumb), F, s.finger_spacing)
+        init = _initial_targets(contacts, int(thumb), F, spacing)
         if init is None:
             rej.add("no_far_side")
             continue
@@ -267,19 +323,44 @@ def plan_ours(
                 continue
             counts["qualified"] += 1
             tried += 1
-            left = deadline - time.perf_counter()
-            ik = solve_ik(
-                robot,
-                {"points": P, "normals": N},
-                q0=ig.q,
-                tol_position=s.tol_position,
-                tol_normal=s.tol_normal,
-                time_budget_s=max(1e-3, min(s.grasp_time_s, left)),
-                max_restarts=1,
-                **ik_args,
-            )
-            solves += 1
-            t = tick("reachability", t)
+            q_from = ig.q
+            for round_ in range(s.retargets + 1):
+                left = deadline - time.perf_counter()
+                if left <= 0:
+                    break
+                ik = solve_ik(
+                    robot,
+                    {"points": P, "normals": N},
+                    q0=q_from,
+                    tol_position=s.tol_position,
+                    tol_normal=s.tol_normal,
+                    time_budget_s=max(1e-3, min(s.grasp_time_s, left)),
+                    max_restarts=0,
+                    **ik_args,
+                )
+                solves += 1
+                t = tick("reachability", t)
+                if ik.success or round_ == s.retargets:
+                    break
+                # slide the other fingers' contacts to where the fingers nearly are
+                P23, N23 = retarget_contacts(
+                    contacts, robot.fingertip_positions(ik.q)[1:],
+                    robot.fingertip_normals(ik.q)[1:], s.retarget_radius, s.tol_position,
+                    s.tol_normal,
+                )  # fmt: skip
+                P2, N2 = np.vstack([P[:1], P23]), np.vstack([N[:1], N23])
+                if not _screen_points(P2, N2, pad, table_height) or len({tuple(p) for p in P2}) < F:
+                    rej.add("retarget")
+                    break
+                qual = qualify(
+                    P2, N2, contacts.centroid, mu=s.mu, t_q=s.t_q,
+                    tests=("QT.1", "QT.2", "QT.4"), rejections=rej,
+                )  # fmt: skip
+                t = tick("qualification", t)
+                if not qual.passed:
+                    break
+                P, N, q_from = P2, N2, ik.q
+                counts["retargeted"] = counts.get("retargeted", 0) + 1
             if not ik.success:
                 rej.add("ik")
                 best_reason = "no qualified grasp was reached by the IK within the budget"
@@ -315,8 +396,9 @@ def plan_ours(
         t = time.perf_counter()
         left = max(0.5, deadline - time.perf_counter())
         approach_result = plan_approach(
-            robot, env, start, ik.q, P, N, time_budget_s=min(left, 10.0), seed=seed
-        )
+            robot, env, start, ik.q, P, N, clearance=s.d_min, self_clearance=0.001,
+            time_budget_s=min(left, 10.0), seed=seed,
+        )  # fmt: skip
         tick("approach", t)
     plan = result(
         True,
