@@ -181,6 +181,18 @@ JSON_RUNS = {
     ("calib", "axxb"): ["calib", "axxb", "--poses", "poses", "--json"],
     ("examples",): ["examples", "--json"],
     ("ik",): ["ik", "--targets", "kuka_barrett_targets", "--json"],
+    ("plan",): [
+        "plan",
+        "--object",
+        "can",
+        "--position",
+        "0.6,0",
+        "--method",
+        "thesis",
+        "--time-budget",
+        "10",
+        "--json",
+    ],  # fmt: skip
     ("demo",): ["demo", "--html", "", "--json"],
     ("bench",): ["bench", "robots", "--quick", "--out", "{tmp}", "--json"],
 }
@@ -218,7 +230,21 @@ def test_file_options_are_the_resolved_ones():
     }
     assert set(FILE_OPTIONS) <= set(dests)
     reads_file = {d for d, h in dests.items() if re.search(r"\bfile\b(?!'s)", h)}
-    assert reads_file <= set(FILE_OPTIONS), "an option reads a file without the resolver"
+    assert reads_file <= set(FILE_OPTIONS) | OBJECT_OPTIONS, "an option reads a file unresolved"
+
+
+#: Options read by armhand.core.objects.resolve_object (a built-in, a YCB name or a file) rather
+#: than the file resolver: ``armhand plan --object``.
+OBJECT_OPTIONS = {"object_text"}
+
+
+def test_object_options_take_the_packaged_objects():
+    """resolve_object takes every packaged object example by name (the resolver's promise)."""
+    from armhand.core.objects import resolve_object
+
+    for e in EXAMPLES.values():
+        if e.kind == "object":
+            assert len(resolve_object(e.name).points) > 0
 
 
 def test_example_table_lists_every_packaged_file():

@@ -1,0 +1,221 @@
+"""``armhand plan``: plan a fingertip grasp of an object placed on the table before a robot
+(issue 12, item 7), print its :class:`planning.result.PlanResult`, and draw it in meshcat.
+
+Where it lives: ``--html`` draws with :mod:`armhand.viewer`, so the command belongs to the shell
+(layer 3), like ``armhand ik`` (:mod:`armhand.ik_command`); the planning itself is
+:func:`planning.plan_grasp` and the objects :func:`armhand.core.objects.resolve_object`.
+:func:`plan_scene` (the page) is here, beside its command, for the demo and the notebooks.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from armhand.core.objects import ObjectModel
+    from armhand.viewer import Scene
+    from planning.result import PlanResult
+
+__all__ = ["register", "plan_scene", "JSON_SHAPE", "MAX_FRAMES"]
+
+#: The approach animation keeps at most this many states (evenly spaced, first and last kept).
+MAX_FRAMES = 300
+
+JSON_SHAPE = (
+    '--json prints {"success", "status", "reason", "method", "robot", "object", "q", "grasp":'
+    ' {"points", "normals", "fingers"}, "q_unscaled", "q_scaled", "position_errors_m", '
+    '"normal_errors_rad", "object_pose", "collision_free", "min_distance_m", "min_distances",'
+    ' "approach", "time_s", "phases", "rejections", "candidates", "iterations", "seed"} '
+    "(PlanResult.to_json()). q: the physical joint values (radians, the robot's joint order: "
+    "the thesis' for kuka_barrett; null without a grasp); grasp: one contact per finger, "
+    "thumb first (m, base frame; normals are the inward push directions); q_unscaled: the "
+    "grasp's exact Q; q_scaled: (5.3) from the IK's errors; object_pose: 4x4, the object's "
+    "model frame in the base frame; min_distance_m: the smallest clearance (object, table, "
+    "self; m) by an independent coal check of q; approach: the approach motion's record (null"
+    " with --no-approach); phases: phase name -> wall time (s); reason: why it failed (empty "
+    "on success)."
+)
+
+
+def _subsample(configurations: np.ndarray, k: int) -> np.ndarray:
+    """At most ``k`` rows, evenly spaced, first and last kept."""
+    if len(configurations) <= k:
+        return configurations
+    idx = np.unique(np.round(np.linspace(0, len(configurations) - 1, k)).astype(int))
+    return configurations[idx]
+
+
+def plan_scene(
+    robot: Any,
+    result: PlanResult,
+    obj: ObjectModel,
+    q_start: np.ndarray | None = None,
+    mu: float | None = None,
+    table_height: float = 0.0,
+) -> Scene:
+    """A :class:`armhand.viewer.Scene` of a plan: the object (base frame), the table (a ground
+    plane at ``table_height``), the grasp's contacts with friction cones of ``mu`` (default:
+    the planner's, Table 5.1), and the robot at ``result.q`` (at ``q_start``, default home,
+    when no grasp was found). With an approach path the robot replays it once at 30 fps,
+    from the start through the pre-grasp into the grasp (at most :data:`MAX_FRAMES` states)."""
+    from armhand.viewer import Scene
+    from planning.qualification import MU
+
+    scene = Scene()
+    start = robot.q_home if q_start is None else np.asarray(q_start, dtype=float)
+    path = None
+    appr = result.approach
+    if appr is not None and getattr(appr, "success", False) and len(appr.path):
+        path = _subsample(np.asarray(appr.path, dtype=float), MAX_FRAMES)
+    q_shown = start if result.q is None else np.asarray(result.q, dtype=float)
+    scene.add_robot("robot", robot.model, robot.visual_model, q_shown if path is None else path[0])
+    if obj.faces is not None:
+        scene.add_mesh("object", obj.points, obj.faces, color=0x3070D0)
+    else:
+        scene.add_points("object", obj.points, color=(0.2, 0.45, 0.85))
+    if result.grasp is not None:
+        scene.add_contacts(
+            "grasp", result.grasp.points, result.grasp.normals, mu=MU if mu is None else mu
+        )
+    scene.add_ground(z=float(table_height))
+    if path is not None:
+        scene.animate_robot("robot", list(path), fps=30, loop=False)
+    scene.set_camera()
+    return scene
+
+
+def _summary(res: PlanResult) -> str:
+    """The human-readable lines: outcome, status, reason, Q, clearance, times."""
+
+    def num(x: float | None, fmt: str) -> str:
+        return "-" if x is None else format(x, fmt)
+
+    lines = [
+        f"{res.method} plan of {res.object_name} with {res.robot}: "
+        f"{'success' if res.success else 'failed'} ({res.status})",
+    ]
+    if res.reason:
+        lines.append(f"reason: {res.reason}")
+    lines.append(f"Q unscaled {num(res.q_unscaled, '.3g')}, Q scaled {num(res.q_scaled, '.3g')}")
+    if res.q is not None:
+        lines.append(
+            f"collision free: {'yes' if res.collision_free else 'no'}; "
+            f"min distance {1e3 * res.min_distance_m:.1f} mm"
+        )
+    if res.approach is not None:
+        a = res.approach
+        what = f"{len(a.path)} states" if a.success else f"failed: {a.reason}"
+        lines.append(f"approach: {what}")
+    phases = ", ".join(f"{k} {v:.2f} s" for k, v in res.phases.items())
+    lines.append(f"time {res.time_s:.2f} s" + (f" ({phases})" if phases else ""))
+    return "\n".join(lines)
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    import json
+
+    from armhand.core.errors import InputError
+    from armhand.core.objects import resolve_object
+    from armhand.core.output import parse_floats
+    from armhand.core.validation import as_array, as_choice, as_positive
+    from planning.planner import PLAN_METHODS, plan_grasp
+    from robots.cli import load_robot
+
+    method = as_choice("--method", args.method, PLAN_METHODS)
+    x, y = parse_floats("--position", args.position, 2)
+    yaw = float(np.radians(float(as_array("--yaw", args.yaw, ()))))
+    budget = None if args.time_budget is None else as_positive("--time-budget", args.time_budget)
+    if args.html:
+        from armhand.viewer import html_output_path
+
+        html_output_path("--html", args.html)  # a missing folder fails now, not after planning
+    robot = load_robot(args.robot)
+    q0 = None
+    if args.q0 is not None:
+        q0 = robot.check_q(np.array(parse_floats("--q0", args.q0)), "--q0")
+    try:
+        obj = resolve_object(args.object_text)
+    except InputError as exc:
+        raise InputError("--object", exc.problem if exc.field == "object" else str(exc)) from None
+    obj = obj.placed(x, y, yaw)
+    res = plan_grasp(
+        robot,
+        obj,
+        method=method,
+        q0=q0,
+        seed=int(args.seed),
+        time_budget_s=budget,
+        approach=not args.no_approach,
+    )
+    if args.html:
+        page = plan_scene(robot, res, obj, q_start=q0).to_html(args.html)
+        print(f"armhand: wrote {page}", file=sys.stderr)
+    if args.json:
+        print(json.dumps(res.to_json()))
+    else:
+        print(_summary(res))
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``plan``."""
+    from robots.cli import add_robot_argument
+
+    p = sub.add_parser(
+        "plan",
+        help="plan a fingertip grasp of an object on the table: contacts, configuration, approach",
+        description="Place the object upright on the table (z = 0) at --position, turned by "
+        "--yaw about the vertical, and plan a force-closure fingertip grasp of it with the "
+        "arm-hand system: the contacts, a configuration reaching them within the limits and "
+        "clear of the object, the table and itself (re-checked by coal), and an approach "
+        "motion from the start configuration. Methods: ours (the thesis' structure with "
+        "collision constraints in the IK, the exact Q), thesis (Alg. 5.1-5.5 as published) "
+        "and brute (Alg. 5.6); the thesis' two plan no approach. Exit status 0 when the "
+        "planner ran (whether or not it found a grasp: see success and reason), 2 on bad "
+        "input.",
+        epilog="--object takes a built-in shape (box, can, sphere, ...; see armhand.core.objects"
+        ".BUILTIN_OBJECTS), a YCB scan name from $ARMHAND_SHARED/data/objects/ycb (ycb:NAME "
+        "where a built-in has the same name) or a mesh (.ply/.obj/.stl) or point-cloud "
+        "(.ply/.npy/.xyz) file.\n\n"
+        "--html writes a meshcat page: the table, the object, the contacts with friction "
+        "cones, and the robot at the grasp (at the start when none was found), replaying the "
+        "approach when there is one.\n\n" + JSON_SHAPE,
+    )
+    add_robot_argument(p)
+    p.add_argument(
+        "--object",
+        dest="object_text",
+        required=True,
+        metavar="NAME|PATH",
+        help="a built-in object, a YCB scan name or a mesh/point-cloud file",
+    )
+    p.add_argument(
+        "--position",
+        required=True,
+        metavar="X,Y",
+        help="where the object stands on the table, m (base frame)",
+    )
+    p.add_argument("--yaw", default="0", metavar="DEG", help="the object's turn about z, degrees")
+    p.add_argument("--method", default="ours", help="ours, thesis or brute")
+    p.add_argument(
+        "--q0", default=None, help="start configuration, comma-separated radians (default: home)"
+    )
+    p.add_argument("--seed", type=int, default=0, help="seeds the sampling and the IK restarts")
+    p.add_argument(
+        "--time-budget",
+        default=None,
+        metavar="S",
+        help="the planner's wall-time cap, s (default: ours 30, thesis and brute 600)",
+    )
+    p.add_argument(
+        "--no-approach", action="store_true", help="skip the approach motion (method ours)"
+    )
+    p.add_argument(
+        "--html", default=None, help="write a meshcat page of the plan here (default: none)"
+    )
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_plan)
