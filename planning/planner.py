@@ -3,9 +3,10 @@ r"""Our grasp planner (issue 12 item 4) and the one entry point :func:`plan_gras
 The thesis' coarse-to-fine structure (Alg. 5.1), made collision-aware and exact:
 
 1. **Contact Point Analysis** (Alg. 5.2, :func:`planning.candidates.contact_point_analysis`),
-   then a cheap screen of single contacts: a pad must fit above the table (``z >= 2 r_pad``) and
-   a push direction must not point up out of the table (inward ``n_z <= 0.9``: the underside is
-   unreachable).
+   then a cheap screen of single contacts: a pad must fit above the table (``z >= 2 r_pad``), a
+   push direction must not point up out of the table (inward ``n_z <= 0.9``: the underside is
+   unreachable), and the line the fingertip comes in along must be free of the object for 6 cm
+   (a cup's inner wall is not).
 2. For each thumb contact in ranked order, an **initial grasp** (Alg. 5.4's Virtual Finger
    made concrete): the other fingers on the object's far side, around the point where the
    thumb's normal leaves it (:func:`planning.candidates.virtual_finger_contact`), spaced
@@ -122,9 +123,24 @@ def _screen_points(
     return np.asarray(above & not_under)
 
 
+def _accessible(contacts: ContactSet, pad_radius: float, length: float = 0.06) -> np.ndarray:
+    """Contacts a fingertip can come to from outside: no cloud point within a pad radius of the
+    line it comes in along (``p - s n`` for ``s`` from a pad diameter to ``length``); this drops
+    a cup's inner wall, whose line crosses the cavity to the opposite wall."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(contacts.cloud)
+    s = np.arange(2.0 * pad_radius, length + 1e-12, pad_radius / 2)
+    probes = contacts.points[:, None, :] - s[None, :, None] * contacts.normals[:, None, :]
+    hits = tree.query_ball_point(probes.reshape(-1, 3), pad_radius, return_length=True)
+    return np.asarray(hits.reshape(len(contacts), -1).sum(axis=1) == 0)
+
+
 def _screen(contacts: ContactSet, pad_radius: float, table_height: float) -> np.ndarray:
-    """:func:`_screen_points` of every candidate."""
-    return _screen_points(contacts.points, contacts.normals, pad_radius, table_height)
+    """:func:`_screen_points` and :func:`_accessible` of every candidate."""
+    return _screen_points(
+        contacts.points, contacts.normals, pad_radius, table_height
+    ) & _accessible(contacts, pad_radius)
 
 
 def _pad_radius(robot: ArmHand) -> float:
@@ -349,7 +365,10 @@ def plan_ours(
                     s.tol_normal,
                 )  # fmt: skip
                 P2, N2 = np.vstack([P[:1], P23]), np.vstack([N[:1], N23])
-                if not _screen_points(P2, N2, pad, table_height) or len({tuple(p) for p in P2}) < F:
+                if (
+                    not _screen_points(P2, N2, pad, table_height).all()
+                    or len({tuple(p) for p in P2}) < F
+                ):
                     rej.add("retarget")
                     break
                 qual = qualify(
