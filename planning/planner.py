@@ -390,7 +390,7 @@ def plan_ours(
                 rej.add("collision")
                 best_reason = "the grasps reached failed the coal re-check"
                 continue
-            found = (P, N, qual.q_unscaled, ik, md)
+            found = (P, N, qual.q_unscaled, ik, md, ig.q.copy())
             break
         if found is not None:
             break
@@ -406,7 +406,7 @@ def plan_ours(
         timed_out = time.perf_counter() >= deadline
         reason = best_reason + (f" (time budget {budget:g} s spent)" if timed_out else "")
         return result(False, MAX_TIME if timed_out else INFEASIBLE, reason)
-    P, N, q_un, ik, md = found
+    P, N, q_un, ik, md, q_ig = found
     q_sc = scaled_quality(q_un, ik.position_errors_m, ik.normal_errors_rad)
     approach_result = None
     if approach:
@@ -431,6 +431,7 @@ def plan_ours(
         normal_errors_rad=ik.normal_errors_rad.copy(),
         min_distances=md,
         collision_free=True,
+        stages={"initial_grasp": q_ig, "grasp": ik.q.copy()},
         approach=approach_result,
     )
     if approach_result is not None and not approach_result.success:

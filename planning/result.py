@@ -66,6 +66,9 @@ class PlanResult:
         collision_free: no pad penetrates the object beyond 1 mm, no other geometry touches it,
             nothing below the table top, no self-collision (the same check).
         approach: the approach motion's result (:mod:`planning.approach`) or ``None``.
+        stages: stage name -> the configuration it ended in (physical q), for the viewer:
+            ours records ``"initial_grasp"`` (the Virtual-Finger grasp of the thumb contact that
+            led to the grasp) and ``"grasp"``.
         phases: phase name -> wall time (s).
         rejections: test name -> how many candidates it rejected.
         candidates: how many candidate grasps were generated / reached an IK solve.
@@ -90,6 +93,7 @@ class PlanResult:
     min_distances: dict[str, float] = field(default_factory=dict)
     collision_free: bool = False
     approach: Any = None
+    stages: dict[str, FloatArray] = field(default_factory=dict)
     phases: dict[str, float] = field(default_factory=dict)
     rejections: dict[str, int] = field(default_factory=dict)
     candidates: dict[str, int] = field(default_factory=dict)
@@ -137,6 +141,7 @@ class PlanResult:
             "approach": approach,
             "time_s": float(self.time_s),
             "phases": {k: float(v) for k, v in self.phases.items()},
+            "stages": {k: arr(v) for k, v in self.stages.items()},
             "rejections": dict(self.rejections),
             "candidates": dict(self.candidates),
             "iterations": int(self.iterations),
