@@ -89,8 +89,11 @@ class PlannerSettings:
         thumbs: thumb contacts tried at most.
         d_min: the robot's clearance from the object and the table (m; the fingertips: see
             :class:`armhand.ik.limits.DistanceLimits`).
-        initial_time_s: the initial solve's budget (s, restarts included).
-        grasp_time_s: each neighbour solve's budget (s).
+        initial_time_s: the initial solve's safety cap (s, restarts included): solves end by
+            their iteration caps, not by time, so that a plan does not depend on the machine's
+            speed (only the planner's own ``time_budget_s``, checked between solves, does).
+        grasp_time_s: each neighbour solve's safety cap (s).
+        max_iterations: iteration cap of each IK attempt.
         restarts: random restarts of the initial solve.
     """
 
@@ -109,8 +112,9 @@ class PlannerSettings:
     grasps_per_thumb: int = 6
     thumbs: int = 24
     d_min: float = 0.002
-    initial_time_s: float = 0.5
-    grasp_time_s: float = 0.3
+    initial_time_s: float = 5.0
+    grasp_time_s: float = 3.0
+    max_iterations: int = 100
     restarts: int = 4
 
 
@@ -290,6 +294,7 @@ def plan_ours(
             tol_normal=s.initial_tol_normal,
             time_budget_s=max(1e-3, min(s.initial_time_s, left)),
             max_restarts=s.restarts,
+            max_iterations=s.max_iterations,
             **ik_args,
         )
         solves += 1
@@ -352,6 +357,7 @@ def plan_ours(
                     tol_normal=s.tol_normal,
                     time_budget_s=max(1e-3, min(s.grasp_time_s, left)),
                     max_restarts=0,
+                    max_iterations=s.max_iterations,
                     **ik_args,
                 )
                 solves += 1
