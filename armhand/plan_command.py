@@ -29,14 +29,16 @@ JSON_SHAPE = (
     '--json prints {"success", "status", "reason", "method", "robot", "object", "q", "grasp":'
     ' {"points", "normals", "fingers"}, "q_unscaled", "q_scaled", "position_errors_m", '
     '"normal_errors_rad", "object_pose", "collision_free", "min_distance_m", "min_distances",'
-    ' "approach", "time_s", "phases", "rejections", "candidates", "iterations", "seed"} '
+    ' "approach", "time_s", "phases", "stages", "rejections", "candidates", "iterations",'
+    ' "seed"} '
     "(PlanResult.to_json()). q: the physical joint values (radians, the robot's joint order: "
     "the thesis' for kuka_barrett; null without a grasp); grasp: one contact per finger, "
     "thumb first (m, base frame; normals are the inward push directions); q_unscaled: the "
     "grasp's exact Q; q_scaled: (5.3) from the IK's errors; object_pose: 4x4, the object's "
     "model frame in the base frame; min_distance_m: the smallest clearance (object, table, "
     "self; m) by an independent coal check of q; approach: the approach motion's record (null"
-    " with --no-approach); phases: phase name -> wall time (s); reason: why it failed (empty "
+    " with --no-approach); phases: phase name -> wall time (s); stages: stage name -> its "
+    "configuration (ours: initial_grasp, grasp); reason: why it failed (empty "
     "on success)."
 )
 

@@ -143,6 +143,24 @@ class ApproachResult:
         if self.status not in STATUSES:
             raise ValueError(f"approach status {self.status!r}; expected one of {STATUSES}")
 
+    def to_json(self) -> dict[str, Any]:
+        """The record: every field as plain values (``path`` as a list of joint vectors)."""
+        return {
+            "success": bool(self.success),
+            "status": self.status,
+            "reason": self.reason,
+            "q_pregrasp": None if self.q_pregrasp is None else np.asarray(self.q_pregrasp).tolist(),
+            "pregrasp_distance": float(self.pregrasp_distance),
+            "path": np.asarray(self.path, dtype=float).tolist(),
+            "pregrasp_index": int(self.pregrasp_index),
+            "resolution_rad": float(self.resolution_rad),
+            "clearance": float(self.clearance),
+            "self_clearance": float(self.self_clearance),
+            "n_states_checked": int(self.n_states_checked),
+            "min_distances": {k: float(v) for k, v in self.min_distances.items()},
+            "time_s": {k: float(v) for k, v in self.time_s.items()},
+        }
+
     @property
     def min_clearance(self) -> float:
         """The smallest robot-obstacle distance along the path (``inf`` if none)."""

@@ -12,7 +12,11 @@ def test_demo_runs_and_is_consistent(capsys, tmp_path):
     assert main(["demo", "--json", "--html", str(html)]) == 0
     out = json.loads(capsys.readouterr().out)
     assert html.stat().st_size > 100_000 and out["scene_html"] == str(html.resolve())
-    assert set(out) == {"robots", "calib", "quality", "ik", "scene_html"}
+    assert set(out) == {"robots", "calib", "quality", "ik", "plan", "scene_html"}
+    plan = out["plan"]  # the planned grasp of the can, collision free, with its approach
+    assert plan["success"] and plan["collision_free"] and plan["status"] == "converged"
+    assert plan["q_unscaled"] >= 2.5e-4 and plan["min_distance_m"] > 0
+    assert plan["approach"]["success"] and plan["approach"]["states"] > 2
     ik = out["ik"]
     assert ik["targets"] == len(ik["results"]) == 3 and ik["solved"] == 3
     for row in ik["results"]:  # solved within the thesis' tolerances (5 mm, 3 degrees)

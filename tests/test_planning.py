@@ -126,3 +126,17 @@ def test_bad_input_names_the_field(kb) -> None:  # type: ignore[no-untyped-def]
         plan_grasp(kb, can, time_budget_s=-1.0)
     with pytest.raises(InputError, match="q0"):
         plan_grasp(kb, can, q0=np.full(14, np.nan))
+
+
+def test_a_plan_with_its_approach_serialises_and_ends_in_the_grasp(kb) -> None:  # type: ignore[no-untyped-def]
+    import json
+
+    can = builtin_object("can").placed(X, Y, 0.0)
+    plan = plan_ours(kb, can, seed=0, time_budget_s=30.0, approach=True)
+    assert plan.success and plan.approach is not None and plan.approach.success
+    path = np.asarray(plan.approach.path)
+    np.testing.assert_allclose(path[0], kb.q_home, atol=1e-9)
+    np.testing.assert_allclose(path[-1], plan.q, atol=1e-9)
+    assert np.max(np.abs(np.diff(path, axis=0))) <= plan.approach.resolution_rad + 1e-9
+    record = json.loads(json.dumps(plan.to_json()))
+    assert record["approach"]["success"] and len(record["approach"]["path"]) == len(path)
