@@ -10,7 +10,8 @@ The thesis' coarse-to-fine structure (Alg. 5.1), made collision-aware and exact:
 2. For each thumb contact in ranked order, an **initial grasp** (Alg. 5.4's Virtual Finger
    made concrete): the other fingers on the object's far side, around the point where the
    thumb's normal leaves it (:func:`planning.candidates.virtual_finger_contact`), spaced
-   ``finger_spacing`` apart across the thumb's normal, solved by the ``qp`` IK with the object,
+   ``finger_spacing`` apart along the object's major axis (across the thumb's normal; at most
+   70 % of the object's extent that way), solved by the ``qp`` IK with the object,
    the table and self-collision as constraints, at the thesis' Phase-3 tolerance (10 mm,
    10 deg). A thumb contact whose initial solve leaves the thumb short (its error above
    ``thumb_reach_tol``) is **unreachable**: the whole group of grasps sharing it is skipped
@@ -47,6 +48,7 @@ from armhand.core.validation import as_choice, as_positive
 from planning.candidates import (
     ContactSet,
     contact_point_analysis,
+    major_axis,
     neighbour_grasps,
     virtual_finger_contact,
 )
@@ -166,12 +168,18 @@ def _initial_targets(
         p_vf, _ = virtual_finger_contact(contacts, pt, nt)
     except InputError:
         return None
-    side = np.cross(nt, [0.0, 0.0, 1.0])
-    if np.linalg.norm(side) < 1e-6:
-        side = np.cross(nt, [1.0, 0.0, 0.0])
+    # the fingers side by side along the object's major axis (across the thumb's normal), as a
+    # hand holds a can or a bottle; across it horizontally when the axis runs along the normal
+    m = major_axis(contacts.cloud)
+    side = m - (m @ nt) * nt
+    if np.linalg.norm(side) < 0.3:
+        side = np.cross(nt, [0.0, 0.0, 1.0])
+        if np.linalg.norm(side) < 1e-6:
+            side = np.cross(nt, [1.0, 0.0, 0.0])
     side /= np.linalg.norm(side)
     k = n_fingers - 1
-    half = spacing * (k - 1) / 2
+    extent = float(np.ptp(contacts.cloud @ side))
+    half = min(spacing * (k - 1) / 2, 0.35 * extent)
     offsets = np.linspace(-half, half, k) if k > 1 else np.zeros(1)
     tree = cKDTree(contacts.cloud)
     _, idx = tree.query(p_vf + offsets[:, None] * side)
@@ -275,7 +283,11 @@ def plan_ours(
 
     ik_args: dict[str, Any] = {"environment": env, "d_min": s.d_min, "seed": seed}
     found = None
-    best_reason = "no thumb contact passed the table screen"
+    best_reason = (
+        "no thumb contact passed the table and accessibility screens"
+        if not ok.any()
+        else "no thumb contact was judged"
+    )
     for thumb in np.flatnonzero(ok)[: s.thumbs]:
         if time.perf_counter() >= deadline:
             break
@@ -345,6 +357,7 @@ def plan_ours(
             counts["qualified"] += 1
             tried += 1
             q_from = ig.q
+            ik = None
             for round_ in range(s.retargets + 1):
                 left = deadline - time.perf_counter()
                 if left <= 0:
@@ -386,6 +399,8 @@ def plan_ours(
                     break
                 P, N, q_from = P2, N2, ik.q
                 counts["retargeted"] = counts.get("retargeted", 0) + 1
+            if ik is None:
+                break  # the budget ran out before the solve
             if not ik.success:
                 rej.add("ik")
                 best_reason = "no qualified grasp was reached by the IK within the budget"
