@@ -45,6 +45,7 @@ BENCHMARKS: dict[str, str] = {
     "quality": "quality.bench",
     "calib": "calib.bench",
     "ik": "armhand.ik.bench",
+    "plan": "planning.bench",
 }
 
 _HEADER = """# Benchmarks
@@ -77,8 +78,9 @@ def run_benchmark(
 
     ``command`` is the command line recorded in the result (default ``armhand bench NAME
     [--quick]``). ``options`` are further keyword arguments of the module's ``run`` (the
-    ``ik`` benchmark's ``scheduler``, ``workers``, ``n``); one that its ``run`` does not take
-    is an :class:`InputError` naming the option.
+    ``ik`` benchmark's ``scheduler``, ``workers``, ``n``; ``plan``'s ``scheduler``,
+    ``workers``); one that its ``run`` does not take is an :class:`InputError` naming the
+    option.
     """
     import inspect
 
@@ -216,13 +218,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser(
         "bench",
         help="run a benchmark; results go to --out DIR (docs/ only with --update-docs)",
-        description="Run a benchmark (robots, quality, calib, ik, or all) and write NAME.json and "
-        "a Markdown report benchmarks.md (the tables beside the thesis' numbers, with the "
-        "machine) into --out DIR, by default a fresh folder armhand-bench-YYYYMMDD-HHMMSS in "
-        "the working directory. Tracked files are only written with --update-docs, which "
-        "regenerates the source checkout's docs/bench/NAME.json and docs/benchmarks.md. "
-        "Timings are measured in this process; speed claims are ratios against a baseline run "
-        "in the same call. Full runs take minutes (all: the longest); --quick is a smoke test.",
+        description="Run a benchmark (robots, quality, calib, ik, plan, or all) and write "
+        "NAME.json and a Markdown report benchmarks.md (the tables beside the thesis' numbers, "
+        "with the machine) into --out DIR, by default a fresh folder "
+        "armhand-bench-YYYYMMDD-HHMMSS in the working directory. Tracked files are only written "
+        "with --update-docs, which regenerates the source checkout's docs/bench/NAME.json and "
+        "docs/benchmarks.md. Timings are measured in this process; speed claims are ratios "
+        "against a baseline run in the same call. Full runs take minutes (plan: about an hour "
+        "on 2 cores; all: the longest); --quick is a smoke test.",
         epilog='--json prints {"out_dir", "markdown", "results": {"NAME": {..., "_meta": '
         '{"benchmark", "command", "quick", "wall_s", "machine"}}}}',
     )
@@ -250,14 +253,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--scheduler",
         metavar="ADDRESS",
         default=None,
-        help="ik: run the solves on the Dask distributed scheduler at ADDRESS, e.g. "
+        help="ik, plan: run the work on the Dask distributed scheduler at ADDRESS, e.g. "
         "tcp://host:8786 (pip install 'armhand[scale]'; default: a local process pool)",
     )
     p.add_argument(
         "--workers",
         type=int,
         default=None,
-        help="ik: processes of the local pool (default: one per core)",
+        help="ik, plan: processes of the local pool (default: one per core)",
     )
     p.add_argument(
         "--n",
