@@ -11,7 +11,8 @@ The thesis' coarse-to-fine structure (Alg. 5.1), made collision-aware and exact:
    made concrete): the other fingers on the object's far side, around the point where the
    thumb's normal leaves it (:func:`planning.candidates.virtual_finger_contact`), spaced
    ``finger_spacing`` apart along the object's major axis (across the thumb's normal; at most
-   70 % of the object's extent that way), solved by the ``qp`` IK with the object,
+   70 % of the object's extent that way; a second pass over the thumb contacts spaces them
+   across it), solved by the ``qp`` IK with the object,
    the table and self-collision as constraints, at the thesis' Phase-3 tolerance (10 mm,
    10 deg). A thumb contact whose initial solve leaves the thumb short (its error above
    ``thumb_reach_tol``) is **unreachable**: the whole group of grasps sharing it is skipped
@@ -158,9 +159,10 @@ def _pad_radius(robot: ArmHand) -> float:
 
 
 def _initial_targets(
-    contacts: ContactSet, thumb: int, n_fingers: int, spacing: float
+    contacts: ContactSet, thumb: int, n_fingers: int, spacing: float, mode: str = "axis"
 ) -> tuple[np.ndarray, np.ndarray] | None:
-    """The initial grasp: the thumb's contact and the other fingers around the VF contact."""
+    """The initial grasp: the thumb's contact and the other fingers around the VF contact,
+    side by side along the object's major axis (``mode="axis"``) or across it (``"across"``)."""
     from scipy.spatial import cKDTree
 
     pt, nt = contacts.points[thumb], contacts.normals[thumb]
@@ -172,6 +174,8 @@ def _initial_targets(
     # hand holds a can or a bottle; across it horizontally when the axis runs along the normal
     m = major_axis(contacts.cloud)
     side = m - (m @ nt) * nt
+    if mode == "across":
+        side = np.cross(nt, side) if np.linalg.norm(side) >= 0.3 else side
     if np.linalg.norm(side) < 0.3:
         side = np.cross(nt, [0.0, 0.0, 1.0])
         if np.linalg.norm(side) < 1e-6:
@@ -288,11 +292,15 @@ def plan_ours(
         if not ok.any()
         else "no thumb contact was judged"
     )
-    for thumb in np.flatnonzero(ok)[: s.thumbs]:
+    unreachable: set[int] = set()
+    tries = [(int(t), m) for m in ("axis", "across") for t in np.flatnonzero(ok)[: s.thumbs]]
+    for thumb, mode in tries:
         if time.perf_counter() >= deadline:
             break
-        counts["thumbs"] += 1
-        init = _initial_targets(contacts, int(thumb), F, spacing)
+        if thumb in unreachable:
+            continue  # the thumb's reachability does not depend on the fingers' spacing
+        counts["thumbs"] += mode == "axis"
+        init = _initial_targets(contacts, thumb, F, spacing, mode)
         if init is None:
             rej.add("no_far_side")
             continue
@@ -312,6 +320,7 @@ def plan_ours(
         solves += 1
         t = tick("initial_grasp", t)
         if ig.position_errors_m[0] > s.thumb_reach_tol:
+            unreachable.add(thumb)
             rej.add("thumb_unreachable")
             best_reason = "no thumb contact was reachable without collisions"
             continue
