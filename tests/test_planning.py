@@ -96,17 +96,13 @@ def test_the_planned_configuration_is_collision_free_by_coal(kb, can_plan) -> No
     assert not any(r.isCollision() for r in gd.collisionResults)
 
 
-def test_a_repeated_plan_succeeds_again_with_a_valid_grasp(kb, can_plan) -> None:  # type: ignore[no-untyped-def]
-    """Repeated with the same seed, the plan succeeds again on the same thumb contact. It is not
-    bit-reproducible: ProxSuite 0.8 returns results that differ in the last bits between
-    identical solves (measured: 1.5e-14, once in three identical solve sequences), which the
-    IK's iterations with distance rows amplify into other solutions; see the issue note."""
+def test_the_same_seed_gives_the_same_plan(kb, can_plan) -> None:  # type: ignore[no-untyped-def]
     can, plan = can_plan
     again = plan_ours(kb, can, seed=0, time_budget_s=30.0, approach=False)
-    assert again.success
-    np.testing.assert_array_equal(again.grasp.points[0], plan.grasp.points[0])
-    P = kb.fingertip_positions(again.q)
-    assert np.max(np.linalg.norm(P - again.grasp.points, axis=1)) <= 0.005 + 1e-9
+    assert again.success == plan.success
+    np.testing.assert_array_equal(again.grasp.points, plan.grasp.points)
+    np.testing.assert_array_equal(again.grasp.normals, plan.grasp.normals)
+    np.testing.assert_array_equal(again.q, plan.q)
 
 
 def test_an_unreachable_placement_fails_with_a_reason(kb) -> None:  # type: ignore[no-untyped-def]

@@ -70,6 +70,76 @@ class Level:
     name: str = ""
 
 
+#: (primal tolerance, multiplier tolerance) pairs tried in turn to read ProxSuite's active set
+_FACE_TOLERANCES = ((1e-6, 1e-7), (1e-6, np.inf), (1e-8, 1e-9), (1e-5, 1e-6), (1e-4, np.inf))
+#: The grid a result is rounded to when no face reproduces it (2^-30 ~ 9.3e-10 rad).
+_FALLBACK_GRID = 2.0**-30
+
+
+def _violation(
+    C: FloatArray, l: FloatArray, u: FloatArray,  # noqa: E741
+    lb: FloatArray | None, ub: FloatArray | None, y: FloatArray,
+) -> float:  # fmt: skip
+    v = 0.0
+    if C.shape[0]:
+        v = max(v, float(np.max(C @ y - u, initial=0.0)), float(np.max(l - C @ y, initial=0.0)))
+    if lb is not None and ub is not None:
+        v = max(v, float(np.max(lb - y, initial=0.0)), float(np.max(y - ub, initial=0.0)))
+    return v
+
+
+def _reproducible(
+    H: FloatArray, g: FloatArray, C: FloatArray, l: FloatArray,  # noqa: E741
+    u: FloatArray, lb: FloatArray | None, ub: FloatArray | None, x: FloatArray, z: FloatArray,
+) -> FloatArray:  # fmt: skip
+    """ProxSuite's solution made reproducible: the exact optimum on its active face.
+
+    ProxSuite 0.8 does not return the same bits for the same problem: two identical sequences
+    of warm-started dense QPs differed by 1.5e-14, once in three (its SIMD reductions follow the
+    arrays' memory alignment), and an IK solve's iterations amplified that into different
+    solutions (up to 3.7 rad apart on planner targets, identical inputs to the first QP that
+    differed). So the face is read from ProxSuite's point and multipliers (rows within a primal
+    tolerance of a bound, or with a multiplier beyond a dual one; :data:`_FACE_TOLERANCES` in
+    turn) and the equality-constrained QP on it, ``min 1/2 y^T H y + g^T y`` s.t. ``A y = b``,
+    solved through its KKT system (a least-squares solve, for a degenerate face). ``y`` is kept
+    when it satisfies every row to :data:`FEASIBILITY_TOL` and is no worse than ProxSuite's point
+    (or within 1e-4 of it): the face read at tolerances 1e8 times the noise is the same on every
+    run, so equal inputs give equal steps. When no face passes (2 % of the QPs on planner
+    targets), ProxSuite's point is rounded to :data:`_FALLBACK_GRID`. Measured: 18 of 18 repeated
+    solves bit-identical on 6 planner targets (were 4 of 6 targets differing).
+    """
+    n = len(x)
+    fx = float(0.5 * x @ H @ x + g @ x)
+    mC = C.shape[0]
+    cx = C @ x if mC else np.zeros(0)
+    zc = z[:mC] if len(z) >= mC else np.zeros(mC)
+    zb = z[mC:] if len(z) >= mC + n else np.zeros(n)
+    for tol, ztol in _FACE_TOLERANCES:
+        rows, rhs = [], []
+        if mC:
+            lo = (np.abs(cx - l) <= tol) | (zc < -ztol)
+            hi = ((np.abs(cx - u) <= tol) | (zc > ztol)) & ~lo
+            rows += [C[lo], C[hi]]
+            rhs += [l[lo], u[hi]]
+        if lb is not None and ub is not None:
+            eye = np.eye(n)
+            blo = (np.abs(x - lb) <= tol) | (zb < -ztol)
+            bhi = ((np.abs(x - ub) <= tol) | (zb > ztol)) & ~blo
+            rows += [eye[blo], eye[bhi]]
+            rhs += [lb[blo], ub[bhi]]
+        A = np.vstack(rows) if rows else np.zeros((0, n))
+        b = np.concatenate(rhs) if rhs else np.zeros(0)
+        m = A.shape[0]
+        K = np.block([[H, A.T], [A, np.zeros((m, m))]])
+        y = np.asarray(np.linalg.lstsq(K, np.concatenate([-g, b]), rcond=None)[0][:n])
+        fy = float(0.5 * y @ H @ y + g @ y)
+        if _violation(C, l, u, lb, ub, y) <= FEASIBILITY_TOL and (
+            fy <= fx + 1e-12 * max(1.0, abs(fx)) or float(np.max(np.abs(y - x))) <= 1e-4
+        ):
+            return y
+    return np.asarray(np.round(x / _FALLBACK_GRID) * _FALLBACK_GRID)
+
+
 @dataclass(frozen=True)
 class HierarchyStep:
     """The lexicographic solution of one call.
@@ -203,6 +273,8 @@ class Hierarchy:
             qp.solve()
         status = _status(qp.results.info)
         x = np.array(qp.results.x)
+        if status == "solved":
+            x = _reproducible(H, g, C, l, u, lb, ub, x, np.array(qp.results.z))
         if status != "solved":
             # ProxSuite stops short on degenerate faces (its cap, or an infeasibility flag raised
             # next to a feasible point). A point that satisfies every row to FEASIBILITY_TOL is

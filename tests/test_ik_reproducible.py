@@ -1,0 +1,88 @@
+"""ProxSuite's results made reproducible (armhand.ik.hierarchy._reproducible): the exact optimum
+on ProxSuite's active face, checked against a brute force over every face of small QPs, and
+identical IK solves with an environment give identical bits."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+import robots
+from armhand.ik.hierarchy import _reproducible
+from armhand.ik.solve import solve_ik
+
+
+def _brute_force(H, g, C, l, u):  # type: ignore[no-untyped-def]
+    """The optimum of min 1/2 y'Hy + g'y s.t. l <= Cy <= u by enumerating every active face."""
+    m, n = C.shape
+    best, fbest = None, np.inf
+    for choice in itertools.product((None, "l", "u"), repeat=m):
+        rows = [C[i] for i, c in enumerate(choice) if c is not None]
+        rhs = [l[i] if c == "l" else u[i] for i, c in enumerate(choice) if c is not None]
+        if any(not np.isfinite(r) for r in rhs) or len(rows) > n:
+            continue
+        A = np.array(rows).reshape(-1, n)
+        K = np.block([[H, A.T], [A, np.zeros((len(rows), len(rows)))]])
+        try:
+            y = np.linalg.solve(K, np.concatenate([-g, rhs]))[:n]
+        except np.linalg.LinAlgError:
+            continue
+        if np.all(C @ y >= l - 1e-9) and np.all(C @ y <= u + 1e-9):
+            f = 0.5 * y @ H @ y + g @ y
+            if f < fbest:
+                best, fbest = y, f
+    return best
+
+
+@settings(deadline=None, max_examples=40)
+@given(st.integers(0, 2**31 - 1))
+def test_the_face_solution_is_the_exact_optimum(seed: int) -> None:
+    import proxsuite
+
+    rng = np.random.default_rng(seed)
+    n, m = 3, 4
+    M = rng.normal(size=(n, n))
+    H = M @ M.T + 0.1 * np.eye(n)
+    g = rng.normal(size=n)
+    C = rng.normal(size=(m, n))
+    l = -rng.uniform(0.0, 1.0, size=m)  # noqa: E741
+    u = np.where(rng.uniform(size=m) < 0.5, np.inf, rng.uniform(0.0, 1.0, size=m))
+    qp = proxsuite.proxqp.dense.QP(n, 0, m)
+    qp.settings.eps_abs = 1e-9
+    qp.settings.eps_rel = 0.0
+    qp.init(H, g, None, None, C, l, np.where(np.isfinite(u), u, 1e20))
+    qp.solve()
+    ref = _brute_force(H, g, C, l, u)
+    assert ref is not None  # x = 0 is feasible
+    y = _reproducible(
+        H, g, C, l, np.where(np.isfinite(u), u, 1e20), None, None, np.array(qp.results.x),
+        np.array(qp.results.z),
+    )  # fmt: skip
+    np.testing.assert_allclose(y, ref, atol=1e-7)
+
+
+def test_identical_solves_with_an_environment_give_identical_bits() -> None:
+    from armhand.core.objects.catalogue import builtin_object
+    from robots.environment import Environment, Table
+
+    kb = robots.load("kuka_barrett")
+    can = builtin_object("can").placed(0.6, 0.0)
+    # a grasp of the can: the thumb on its side, two fingers on the far side (binding rows)
+    c = can.object_in_base[:3, 3]
+    r = 0.033
+    points = np.array([c + [-r, 0, 0], c + [r, 0.02, 0.02], c + [r, -0.02, -0.02]])
+    normals = np.array([[1.0, 0, 0], [-1.0, 0, 0], [-1.0, 0, 0]])
+    qs = []
+    for _ in range(3):
+        res = solve_ik(
+            kb, {"points": points, "normals": normals},
+            environment=Environment(Table(0.0), [can]), d_min=0.002, max_restarts=4,
+            max_iterations=100, time_budget_s=10.0, tol_position=0.01,
+            tol_normal=np.deg2rad(10.0),
+        )  # fmt: skip
+        qs.append(res.q)
+    for q in qs[1:]:
+        np.testing.assert_array_equal(q, qs[0])
