@@ -52,6 +52,7 @@ from typing import Any
 
 import numpy as np
 
+from armhand.core.batches import run_batches
 from armhand.core.errors import InputError
 
 __all__ = [
@@ -293,47 +294,6 @@ def _batches(
     return out
 
 
-def _run_pool(batches: list[Batch], workers: int | None, tick: Callable[[int], None]) -> list[Any]:
-    import concurrent.futures as cf
-    import os
-
-    n = workers or os.cpu_count() or 1
-    results: list[Any] = [None] * len(batches)
-    with cf.ProcessPoolExecutor(max_workers=n) as pool:
-        futures = {pool.submit(plan_batch, b): k for k, b in enumerate(batches)}
-        for fut in cf.as_completed(futures):
-            results[futures[fut]] = fut.result()
-            tick(len(results[futures[fut]]))
-    return results
-
-
-def _run_dask(batches: list[Batch], scheduler: Any, tick: Callable[[int], None]) -> list[Any]:
-    try:
-        from distributed import Client, as_completed
-    except ImportError:
-        raise InputError(
-            "--scheduler", "needs Dask distributed: pip install 'armhand[scale]'"
-        ) from None
-    own = isinstance(scheduler, str)
-    try:
-        client = Client(scheduler, timeout="20s") if own else scheduler
-    except OSError as exc:
-        raise InputError(
-            "--scheduler", f"cannot reach a Dask scheduler at {scheduler}: {exc}"
-        ) from None
-    results: list[Any] = [None] * len(batches)
-    try:
-        futures = client.map(plan_batch, batches, pure=False)
-        index = {f.key: k for k, f in enumerate(futures)}
-        for fut in as_completed(futures):
-            results[index[fut.key]] = fut.result()
-            tick(len(results[index[fut.key]]))
-    finally:
-        if own:
-            client.close()
-    return results
-
-
 # ------------------------------------------------------------------------------------- figures
 def _nan_stat(fn: Callable[[Any], Any], x: Sequence[float]) -> float:
     return float(fn(np.asarray(x, dtype=float))) if len(x) else float("nan")
@@ -458,10 +418,7 @@ def measure(
     total = sum(len(b[2]) for b in batches)
     bar = tqdm(total=total, desc="bench plan", unit="plan", file=sys.stderr, disable=None)
     try:
-        if scheduler is None:
-            raw = _run_pool(batches, workers, bar.update)
-        else:
-            raw = _run_dask(batches, scheduler, bar.update)
+        raw = run_batches(plan_batch, batches, workers, scheduler, bar.update)
     finally:
         bar.close()
     per: dict[str, list[dict[str, Any]]] = {s.label: [] for s in specs}

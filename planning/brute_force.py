@@ -42,9 +42,8 @@ from armhand.core.validation import as_positive
 from armhand.ik.solve import solve_ik
 from armhand.ik.targets import GraspTarget
 from planning.candidates import contact_point_analysis
-from planning.final_check import check_configuration
-from planning.qualification import qualify, scaled_quality
-from planning.result import PlannedGrasp, PlanResult
+from planning.qualification import Rejections, qualify, scaled_quality
+from planning.result import PlanResult
 from planning.thesis import THESIS_SETTINGS, ThesisSettings, _Best, imprecise_acceptance
 from planning.thesis_phases import check_thesis_robot
 
@@ -103,46 +102,15 @@ def plan_brute_force(
     n = len(P_all)
     counts = {"contacts": n, "triples": n * (n - 1) * (n - 2), "examined": 0,
               "force_closure": 0, "q_above_threshold": 0, "ik_solves": 0}  # fmt: skip
-    rej: dict[str, int] = {}
-    names = tuple(f.name for f in robot.fingers)
+    rej = Rejections()
     best = _Best()
 
-    def bump(key: str) -> None:
-        rej[key] = rej.get(key, 0) + 1
-
     def result(success: bool, status: str, reason: str) -> PlanResult:
-        grasp = q = None
-        md: dict[str, float] = {}
-        free = False
-        if best.points is not None and best.normals is not None and best.q is not None:
-            grasp = PlannedGrasp(best.points, best.normals, names)
-            q = best.q
-            t = time.perf_counter()
-            md, free = check_configuration(robot, q, obj, s.table_height)
-            add("collision_check", t)
-        return PlanResult(
-            success=success,
-            status=status,
-            reason=reason,
-            method="brute",
-            robot=robot.name,
-            object_name=obj.name,
-            object_pose=np.asarray(obj.object_in_base, dtype=float).copy(),
-            grasp=grasp,
-            q=q,
-            q_unscaled=best.q_unscaled,
-            q_scaled=None if best.points is None else float(best.q_scaled),
-            position_errors_m=best.pos,
-            normal_errors_rad=best.ang,
-            min_distances=md,
-            collision_free=free,
-            phases=phases,
-            rejections=rej,
-            candidates=counts,
-            iterations=counts["ik_solves"],
-            time_s=time.perf_counter() - t0,
+        return best.plan_result(
+            robot, obj, "brute", success, status, reason, s.table_height, phases, t0,
+            rejections=rej.to_json(), candidates=counts, iterations=counts["ik_solves"],
             seed=int(seed),
-        )
+        )  # fmt: skip
 
     for triple in itertools.permutations(range(n), 3):
         if time.perf_counter() >= deadline:
@@ -158,11 +126,11 @@ def plan_brute_force(
                        max_time_s=s.quality_time_s, contact=s.contact)  # fmt: skip
         add("quality", t)
         if qual.failed == "QT.2":
-            bump("force_closure")
+            rej.add("force_closure")
             continue
         counts["force_closure"] += 1
         if qual.failed == "QT.4":
-            bump("q_threshold")
+            rej.add("q_threshold")
             continue
         counts["q_above_threshold"] += 1
         # Step 5: IK-TFCC
@@ -186,5 +154,5 @@ def plan_brute_force(
             if ok or not s.require_tolerance:
                 return result(True, CONVERGED, "")
             return result(False, LOCAL_MINIMUM, imprecise_acceptance(q_s, pos, ang))
-        bump("scaled_quality")
+        rej.add("scaled_quality")
     return result(False, INFEASIBLE, f"no grasp accepted among all {counts['triples']} grasps")

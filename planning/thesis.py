@@ -48,7 +48,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -160,6 +160,46 @@ class _Best:
             self.q_scaled, self.points, self.normals = q_s, P, N
             self.q, self.q_unscaled, self.pos, self.ang = q, q_u, pos, ang
 
+    def plan_result(
+        self, robot: ArmHand, obj: ObjectModel, method: str, success: bool, status: str,
+        reason: str, table_height: float, phases: dict[str, float], t0: float,
+        **fields: Any,
+    ) -> PlanResult:  # fmt: skip
+        """The :class:`PlanResult` of the thesis' pipeline or its brute force: this best attempt,
+        its configuration checked by coal (timed as the phase ``collision_check``); ``fields``:
+        ``rejections``, ``candidates``, ``iterations``, ``seed``; ``t0`` the run's start."""
+        grasp = q = None
+        md: dict[str, float] = {}
+        free = False
+        if self.points is not None and self.normals is not None and self.q is not None:
+            grasp = PlannedGrasp(self.points, self.normals, tuple(f.name for f in robot.fingers))
+            q = self.q
+            t = time.perf_counter()
+            md, free = check_configuration(robot, q, obj, table_height)
+            phases["collision_check"] = phases.get("collision_check", 0.0) + (
+                time.perf_counter() - t
+            )
+        return PlanResult(
+            success=success,
+            status=status,
+            reason=reason,
+            method=method,
+            robot=robot.name,
+            object_name=obj.name,
+            object_pose=np.asarray(obj.object_in_base, dtype=float).copy(),
+            grasp=grasp,
+            q=q,
+            q_unscaled=self.q_unscaled,
+            q_scaled=None if self.points is None else float(self.q_scaled),
+            position_errors_m=self.pos,
+            normal_errors_rad=self.ang,
+            min_distances=md,
+            collision_free=free,
+            phases=dict(phases),
+            time_s=time.perf_counter() - t0,
+            **fields,
+        )
+
 
 def _initial_grasp(
     robot: ArmHand, contacts: ContactSet, ig: IKResult, cp: FloatArray, cn: FloatArray
@@ -202,7 +242,6 @@ def plan_thesis(
               "qualified": 0}  # fmt: skip
     solves = 0
     best = _Best()
-    names = tuple(f.name for f in robot.fingers)
 
     t = time.perf_counter()
     contacts = contact_point_analysis(obj, seed=seed)
@@ -211,38 +250,11 @@ def plan_thesis(
     counts["contacts"] = len(contacts)
 
     def result(success: bool, status: str, reason: str) -> PlanResult:
-        grasp = q = None
-        md: dict[str, float] = {}
-        free = False
-        if best.points is not None and best.normals is not None and best.q is not None:
-            grasp = PlannedGrasp(best.points, best.normals, names)
-            q = best.q
-            t = time.perf_counter()
-            md, free = check_configuration(robot, q, obj, s.table_height)
-            clock.add("collision_check", t)
-        return PlanResult(
-            success=success,
-            status=status,
-            reason=reason,
-            method="thesis",
-            robot=robot.name,
-            object_name=obj.name,
-            object_pose=np.asarray(obj.object_in_base, dtype=float).copy(),
-            grasp=grasp,
-            q=q,
-            q_unscaled=best.q_unscaled,
-            q_scaled=None if best.points is None else float(best.q_scaled),
-            position_errors_m=best.pos,
-            normal_errors_rad=best.ang,
-            min_distances=md,
-            collision_free=free,
-            phases=dict(clock.phases),
-            rejections=rej.to_json(),
-            candidates=dict(counts),
-            iterations=solves,
-            time_s=time.perf_counter() - clock.t0,
+        return best.plan_result(
+            robot, obj, "thesis", success, status, reason, s.table_height, clock.phases,
+            clock.t0, rejections=rej.to_json(), candidates=dict(counts), iterations=solves,
             seed=int(seed),
-        )
+        )  # fmt: skip
 
     def accepted(q_s: float) -> PlanResult:
         assert best.pos is not None and best.ang is not None

@@ -45,12 +45,13 @@ same machines. Progress: a tqdm bar on stderr (on a terminal).
 from __future__ import annotations
 
 import sys
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from armhand.core.batches import run_batches
 from armhand.core.errors import InputError
 from armhand.ik.evaluate import statistics
 
@@ -238,47 +239,6 @@ def _batches(
     return [(ROBOT, spec, chunk) for chunk in chunks for spec in specs]
 
 
-def _run_pool(batches: list[Batch], workers: int | None, tick: Callable[[int], None]) -> list[Any]:
-    import concurrent.futures as cf
-    import os
-
-    n = workers or os.cpu_count() or 1
-    results: list[Any] = [None] * len(batches)
-    with cf.ProcessPoolExecutor(max_workers=n) as pool:
-        futures = {pool.submit(solve_batch, b): k for k, b in enumerate(batches)}
-        for fut in cf.as_completed(futures):
-            results[futures[fut]] = fut.result()
-            tick(len(results[futures[fut]]))
-    return results
-
-
-def _run_dask(batches: list[Batch], scheduler: Any, tick: Callable[[int], None]) -> list[Any]:
-    try:
-        from distributed import Client, as_completed
-    except ImportError:
-        raise InputError(
-            "--scheduler", "needs Dask distributed: pip install 'armhand[scale]'"
-        ) from None
-    own = isinstance(scheduler, str)
-    try:
-        client = Client(scheduler, timeout="20s") if own else scheduler
-    except OSError as exc:
-        raise InputError(
-            "--scheduler", f"cannot reach a Dask scheduler at {scheduler}: {exc}"
-        ) from None
-    results: list[Any] = [None] * len(batches)
-    try:
-        futures = client.map(solve_batch, batches, pure=False)
-        index = {f.key: k for k, f in enumerate(futures)}
-        for fut in as_completed(futures):
-            results[index[fut.key]] = fut.result()
-            tick(len(results[index[fut.key]]))
-    finally:
-        if own:
-            client.close()
-    return results
-
-
 def measure(
     arms: int,
     specs: Sequence[MethodSpec] | None = None,
@@ -323,10 +283,7 @@ def measure(
     bar = tqdm(total=len(targets) * len(specs), desc="bench ik", unit="solve", file=sys.stderr,
                disable=None)  # fmt: skip
     try:
-        if scheduler is None:
-            raw = _run_pool(batches, workers, bar.update)
-        else:
-            raw = _run_dask(batches, scheduler, bar.update)
+        raw = run_batches(solve_batch, batches, workers, scheduler, bar.update)
     finally:
         bar.close()
     per: dict[str, list[dict[str, Any]]] = {s.label: [] for s in specs}
