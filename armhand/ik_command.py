@@ -60,14 +60,6 @@ _FRAMES_PER_PHASE = 40
 _HOLD_FRAMES = 10
 
 
-def _subsample(configurations: np.ndarray, k: int) -> np.ndarray:
-    """At most ``k`` rows, evenly spaced, first and last kept."""
-    if len(configurations) <= k:
-        return configurations
-    idx = np.unique(np.round(np.linspace(0, len(configurations) - 1, k)).astype(int))
-    return configurations[idx]
-
-
 def ik_scene(
     robot: Any,
     results: Sequence[IKResult],
@@ -86,7 +78,7 @@ def ik_scene(
     target's contacts are shown. The object (at ``object_pose``) and the table (a ground plane
     at its height) are drawn when given.
     """
-    from armhand.viewer import Scene
+    from armhand.viewer import Scene, subsample_frames
 
     if len(results) != len(targets):
         raise ValueError("results and targets differ in length")
@@ -99,7 +91,9 @@ def ik_scene(
         scene.add_contacts(f"targets/t{i}", tgt.points, tgt.normals, mu=mu, length=0.04)
         last = max((p.attempt for p in res.trace), default=0)
         for phase in (p for p in res.trace if p.attempt == last):
-            rows = _subsample(np.asarray(phase.configurations, dtype=float), _FRAMES_PER_PHASE)
+            rows = subsample_frames(
+                np.asarray(phase.configurations, dtype=float), _FRAMES_PER_PHASE
+            )
             frames += list(rows)
             owner += [i] * len(rows)
         frames += [np.asarray(res.q, dtype=float)] * _HOLD_FRAMES

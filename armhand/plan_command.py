@@ -43,14 +43,6 @@ JSON_SHAPE = (
 )
 
 
-def _subsample(configurations: np.ndarray, k: int) -> np.ndarray:
-    """At most ``k`` rows, evenly spaced, first and last kept."""
-    if len(configurations) <= k:
-        return configurations
-    idx = np.unique(np.round(np.linspace(0, len(configurations) - 1, k)).astype(int))
-    return configurations[idx]
-
-
 def plan_scene(
     robot: Any,
     result: PlanResult,
@@ -64,7 +56,7 @@ def plan_scene(
     the planner's, Table 5.1), and the robot at ``result.q`` (at ``q_start``, default home,
     when no grasp was found). With an approach path the robot replays it once at 30 fps,
     from the start through the pre-grasp into the grasp (at most :data:`MAX_FRAMES` states)."""
-    from armhand.viewer import Scene
+    from armhand.viewer import Scene, subsample_frames
     from planning.qualification import MU
 
     scene = Scene()
@@ -72,7 +64,7 @@ def plan_scene(
     path = None
     appr = result.approach
     if appr is not None and getattr(appr, "success", False) and len(appr.path):
-        path = _subsample(np.asarray(appr.path, dtype=float), MAX_FRAMES)
+        path = subsample_frames(np.asarray(appr.path, dtype=float), MAX_FRAMES)
     q_shown = start if result.q is None else np.asarray(result.q, dtype=float)
     scene.add_robot("robot", robot.model, robot.visual_model, q_shown if path is None else path[0])
     if obj.faces is not None:

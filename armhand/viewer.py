@@ -46,7 +46,14 @@ from armhand.core.validation import (
 if TYPE_CHECKING:  # pragma: no cover
     import pinocchio as pin
 
-__all__ = ["CameraView", "Scene", "build_scene", "color_hex", "html_output_path"]
+__all__ = [
+    "CameraView",
+    "Scene",
+    "build_scene",
+    "color_hex",
+    "html_output_path",
+    "subsample_frames",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -699,6 +706,15 @@ def _corners(lo: FloatArray, hi: FloatArray) -> FloatArray:
     return np.array(
         [[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1]) for z in (lo[2], hi[2])]
     )
+
+
+def subsample_frames(configurations: FloatArray, k: int) -> FloatArray:
+    """At most ``k`` rows of an animation's configurations, evenly spaced, first and last
+    kept."""
+    if len(configurations) <= k:
+        return configurations
+    idx = np.unique(np.round(np.linspace(0, len(configurations) - 1, k)).astype(int))
+    return configurations[idx]
 
 
 def html_output_path(field: str, path: str | os.PathLike[str]) -> Path:

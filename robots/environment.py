@@ -243,14 +243,10 @@ class Environment:
                 ):
                     contact.add((g, o))  # the link that carries a pad
                 pairs.append((g, o))
-        centres, radii = [], []
-        for obj in gm.geometryObjects:
-            geo = obj.geometry
-            geo.computeLocalAABB()
-            centres.append(np.array(geo.aabb_center, dtype=float))
-            radii.append(float(geo.aabb_radius))
+        from robots.self_distance import local_bounding_spheres
+
         index = np.array(pairs, dtype=np.intp).reshape(-1, 2)
-        spheres = (index, np.array(centres).reshape(-1, 3), np.array(radii))
+        spheres = (index, *local_bounding_spheres(gm))
         self._pair_cache[key] = (gm, pairs, spheres)
         self._contact_pairs[key] = contact
         return pairs

@@ -87,18 +87,25 @@ def _cached(gm: Any) -> _Pairs:
     if entry is not None and entry[0] is gm:
         return entry[1]
     pairs = [(int(cp.first), int(cp.second)) for cp in gm.collisionPairs]
+    centres, radii = local_bounding_spheres(gm)
+    index = np.array(pairs, dtype=np.intp).reshape(-1, 2)
+    out = _Pairs(pairs, index[:, 0], index[:, 1], centres, radii)
+    if len(_CACHE) >= 16:
+        _CACHE.pop(next(iter(_CACHE)))
+    _CACHE[id(gm)] = (gm, out)
+    return out
+
+
+def local_bounding_spheres(gm: Any) -> tuple[FloatArray, FloatArray]:
+    """``(G, 3)`` centres (in each geometry's own frame) and ``(G,)`` radii of the spheres
+    circumscribing the collision geometries' local AABBs (coal), for the broad phases."""
     centres, radii = [], []
     for obj in gm.geometryObjects:
         geo = obj.geometry
         geo.computeLocalAABB()
         centres.append(np.array(geo.aabb_center, dtype=float))
         radii.append(float(geo.aabb_radius))
-    index = np.array(pairs, dtype=np.intp).reshape(-1, 2)
-    out = _Pairs(pairs, index[:, 0], index[:, 1], np.array(centres).reshape(-1, 3), np.array(radii))
-    if len(_CACHE) >= 16:
-        _CACHE.pop(next(iter(_CACHE)))
-    _CACHE[id(gm)] = (gm, out)
-    return out
+    return np.array(centres).reshape(-1, 3), np.array(radii)
 
 
 def sphere_centres(placements: Any, local_centres: FloatArray) -> FloatArray:
