@@ -29,8 +29,10 @@ best-fit plane), ``w_d = w_a = 1``.
 
 from __future__ import annotations
 
+import functools
 import itertools
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -93,6 +95,13 @@ class ContactSet:
 
     def __len__(self) -> int:
         return len(self.points)
+
+    @functools.cached_property
+    def cloud_tree(self) -> Any:
+        """A KD-tree of :attr:`cloud` (scipy ``cKDTree``), built once per contact set."""
+        from scipy.spatial import cKDTree
+
+        return cKDTree(self.cloud)
 
     def subset(self, keep: ArrayLike) -> ContactSet:
         """The candidates selected by a boolean mask or indices, in their ranked order."""

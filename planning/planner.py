@@ -134,9 +134,7 @@ def _accessible(contacts: ContactSet, pad_radius: float, length: float = 0.06) -
     """Contacts a fingertip can come to from outside: no cloud point within a pad radius of the
     line it comes in along (``p - s n`` for ``s`` from a pad diameter to ``length``); this drops
     a cup's inner wall, whose line crosses the cavity to the opposite wall."""
-    from scipy.spatial import cKDTree
-
-    tree = cKDTree(contacts.cloud)
+    tree = contacts.cloud_tree
     s = np.arange(2.0 * pad_radius, length + 1e-12, pad_radius / 2)
     probes = contacts.points[:, None, :] - s[None, :, None] * contacts.normals[:, None, :]
     hits = tree.query_ball_point(probes.reshape(-1, 3), pad_radius, return_length=True)
@@ -163,8 +161,6 @@ def _initial_targets(
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """The initial grasp: the thumb's contact and the other fingers around the VF contact,
     side by side along the object's major axis (``mode="axis"``) or across it (``"across"``)."""
-    from scipy.spatial import cKDTree
-
     pt, nt = contacts.points[thumb], contacts.normals[thumb]
     try:
         p_vf, _ = virtual_finger_contact(contacts, pt, nt)
@@ -185,7 +181,7 @@ def _initial_targets(
     extent = float(np.ptp(contacts.cloud @ side))
     half = min(spacing * (k - 1) / 2, 0.35 * extent)
     offsets = np.linspace(-half, half, k) if k > 1 else np.zeros(1)
-    tree = cKDTree(contacts.cloud)
+    tree = contacts.cloud_tree
     _, idx = tree.query(p_vf + offsets[:, None] * side)
     P = np.vstack([pt, contacts.cloud[idx]])
     N = np.vstack([nt, contacts.cloud_normals[idx]])
@@ -213,9 +209,7 @@ def retarget_contacts(
     (with its inward normal): the nearby point whose surface normal the finger already nearly
     matches, so the next solve starts almost within tolerance. Our addition to the thesis: its
     neighbour grasps are fixed points of the 20 mm grid; these slide on the full cloud."""
-    from scipy.spatial import cKDTree
-
-    tree = cKDTree(contacts.cloud)
+    tree = contacts.cloud_tree
     P, N = [], []
     for tip, n in zip(tips, tip_normals):
         idx = np.asarray(tree.query_ball_point(tip, radius), dtype=np.int64)
