@@ -80,12 +80,14 @@ def _violation(
     C: FloatArray, l: FloatArray, u: FloatArray,  # noqa: E741
     lb: FloatArray | None, ub: FloatArray | None, y: FloatArray,
 ) -> float:  # fmt: skip
-    v = 0.0
+    """The largest amount by which ``y`` breaks a row ``l <= C y <= u`` or a box bound (NaN
+    when ``y`` holds one: never "feasible")."""
+    parts = [0.0]
     if C.shape[0]:
-        v = max(v, float(np.max(C @ y - u, initial=0.0)), float(np.max(l - C @ y, initial=0.0)))
+        parts += [float(np.max(C @ y - u)), float(np.max(l - C @ y))]
     if lb is not None and ub is not None:
-        v = max(v, float(np.max(lb - y, initial=0.0)), float(np.max(y - ub, initial=0.0)))
-    return v
+        parts += [float(np.max(lb - y)), float(np.max(y - ub))]
+    return float(np.max(parts))
 
 
 def _reproducible(
@@ -279,13 +281,7 @@ class Hierarchy:
             # ProxSuite stops short on degenerate faces (its cap, or an infeasibility flag raised
             # next to a feasible point). A point that satisfies every row to FEASIBILITY_TOL is
             # still used, as "inaccurate"; anything else is not.
-            viol = max(
-                float(np.max(C @ x - u, initial=0.0)),
-                float(np.max(l - C @ x, initial=0.0)),
-                float(np.max(x - ub, initial=0.0)) if ub is not None else 0.0,
-                float(np.max(lb - x, initial=0.0)) if lb is not None else 0.0,
-            )
-            if viol <= FEASIBILITY_TOL:
+            if _violation(C, l, u, lb, ub, x) <= FEASIBILITY_TOL:
                 status = "inaccurate"
         usable = status in ("solved", "inaccurate")
         return (x if usable else None), status, int(qp.results.info.iter)
