@@ -30,12 +30,16 @@ JSON_SHAPE = (
     ' {"points", "normals", "fingers"}, "q_unscaled", "q_scaled", "position_errors_m", '
     '"normal_errors_rad", "object_pose", "collision_free", "min_distance_m", "min_distances",'
     ' "approach", "time_s", "phases", "stages", "rejections", "candidates", "iterations",'
-    ' "seed"} '
+    ' "seed", "contact_model": {"model", ...}} '
     "(PlanResult.to_json()). q: the physical joint values (radians, the robot's joint order: "
     "the thesis' for kuka_barrett; null without a grasp); grasp: one contact per finger, "
     "thumb first (m, base frame; normals are the inward push directions); q_unscaled: the "
     "grasp's exact Q; q_scaled: (5.3) from the IK's errors; object_pose: 4x4, the object's "
-    "model frame in the base frame; min_distance_m: the smallest clearance (object, table, "
+    "model frame in the base frame; contact_model: how q touches the grasp: "
+    '{"model": "pad", "pad_cone_rad", "pad_radii_m"} (rolling contacts on the fingertip '
+    "pads, the default: each pad sphere touches its contact with the contact normal as its "
+    'own, the tip normal within the cone of it) or {"model": "point"} (the thesis\' '
+    "tip points on the contacts); min_distance_m: the smallest clearance (object, table, "
     "self; m) by an independent coal check of q; approach: the approach motion's record (null"
     " with --no-approach); phases: phase name -> wall time (s); stages: stage name -> its "
     "configuration (ours: initial_grasp, grasp); reason: why it failed (empty "

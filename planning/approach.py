@@ -346,6 +346,7 @@ def plan_approach(
     self_clearance: float = SELF_CLEARANCE,
     time_budget_s: float = 2.0,
     seed: int = 0,
+    pad_cone: float | None = None,
 ) -> ApproachResult:
     """Plan the approach from ``q_start`` to the grasp ``q_grasp`` (module docstring).
 
@@ -364,6 +365,9 @@ def plan_approach(
         self_clearance: the smallest allowed self-pair distance (m; the IK's ``d_min``).
         time_budget_s: wall-time cap of the whole plan (s).
         seed: OMPL's seed (same seed, same path when the plan ends inside its cap).
+        pad_cone: the grasp's contact model (:func:`armhand.ik.solve.solve_ik`'s): ``None``
+            point contacts, an angle: rolling pad contacts, whose pads the pre-grasp backs off
+            along the normals.
 
     Returns:
         An :class:`ApproachResult`.
@@ -451,6 +455,7 @@ def plan_approach(
             tol_normal=tol_n,
             time_budget_s=left / (len(distances) - n_try + 1),  # leave time to plan
             seed=seed,
+            pad_cone=pad_cone,
         )
         if not ik.success:
             tries.append(f"d = {d * 1e3:.1f} mm: IK {ik.status}")

@@ -46,6 +46,7 @@ from numpy.typing import ArrayLike
 from armhand.core.errors import InputError
 from armhand.core.status import CONVERGED, INFEASIBLE, MAX_TIME
 from armhand.core.validation import as_choice, as_positive
+from armhand.ik.contact import PAD_CONE
 from planning.candidates import (
     ContactSet,
     contact_point_analysis,
@@ -98,6 +99,12 @@ class PlannerSettings:
         grasp_time_s: each neighbour solve's safety cap (s).
         max_iterations: iteration cap of each IK attempt.
         restarts: random restarts of the initial solve.
+        pad_cone: the fingertips' contact model: an angle ``alpha`` (rad; default 30 deg,
+            :data:`armhand.ik.contact.PAD_CONE`): rolling contacts on the fingertip pads
+            (:class:`armhand.ik.contact.PadContact`: each pad sphere touches its point with the
+            surface normal as its own, the finger's axis within ``alpha`` of it);
+            ``None``: the thesis' point contacts (the tip point on the contact, its normal
+            along the surface normal).
     """
 
     fingertip_size: float = 0.020
@@ -119,6 +126,7 @@ class PlannerSettings:
     grasp_time_s: float = 3.0
     max_iterations: int = 100
     restarts: int = 4
+    pad_cone: float | None = PAD_CONE
 
 
 def _screen_points(
@@ -203,21 +211,31 @@ def retarget_contacts(
     radius: float,
     tol_position: float,
     tol_normal: float,
+    pad_radii: np.ndarray | None = None,
+    pad_cone: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """New contacts for fingers that fell short of theirs: for each fingertip, the cloud point
-    within ``radius`` minimising ``|p - tip| / tol_position + angle(n_p, n_tip) / tol_normal``
-    (with its inward normal): the nearby point whose surface normal the finger already nearly
-    matches, so the next solve starts almost within tolerance. Our addition to the thesis: its
-    neighbour grasps are fixed points of the 20 mm grid; these slide on the full cloud."""
+    within ``radius`` minimising ``e_p / tol_position + e_n / tol_normal``, the errors the
+    finger would have there as it stands (point contacts: ``|p - tip|`` and
+    ``angle(n_p, n_tip)``; pad contacts of ``pad_radii`` and ``pad_cone``: the pad centre's
+    distance from ``p - r n_p`` and the angle beyond the cone, :class:`armhand.ik.contact.
+    PadContact`), with its inward normal: the nearby point whose surface normal the finger
+    already nearly matches, so the next solve starts almost within tolerance. Our addition to
+    the thesis: its neighbour grasps are fixed points of the 20 mm grid; these slide on the
+    full cloud."""
     tree = contacts.cloud_tree
     P, N = [], []
-    for tip, n in zip(tips, tip_normals):
+    for i, (tip, n) in enumerate(zip(tips, tip_normals)):
+        r = 0.0 if pad_radii is None else float(pad_radii[i])
+        centre = tip - r * n
         idx = np.asarray(tree.query_ball_point(tip, radius), dtype=np.int64)
         if idx.size == 0:
             idx = np.array([int(tree.query(tip)[1])])
+        Nc = contacts.cloud_normals[idx]
+        ang = np.arccos(np.clip(Nc @ n, -1.0, 1.0))
         cost = (
-            np.linalg.norm(contacts.cloud[idx] - tip, axis=1) / tol_position
-            + np.arccos(np.clip(contacts.cloud_normals[idx] @ n, -1.0, 1.0)) / tol_normal
+            np.linalg.norm(contacts.cloud[idx] - r * Nc - centre, axis=1) / tol_position
+            + np.maximum(ang - pad_cone, 0.0) / tol_normal
         )
         j = int(idx[int(np.argmin(cost))])
         P.append(contacts.cloud[j])
@@ -279,7 +297,11 @@ def plan_ours(
     spacing = _finger_spacing(robot) if s.finger_spacing is None else s.finger_spacing
     t = tick("contact_analysis", t)
 
-    ik_args: dict[str, Any] = {"environment": env, "d_min": s.d_min, "seed": seed}
+    ik_args: dict[str, Any] = {
+        "environment": env, "d_min": s.d_min, "seed": seed, "pad_cone": s.pad_cone
+    }  # fmt: skip
+    cone = 0.0 if s.pad_cone is None else float(s.pad_cone)
+    radii = None if s.pad_cone is None else np.array([f.pad_radius for f in robot.fingers[1:]])
     found = None
     best_reason = (
         "no thumb contact passed the table and accessibility screens"
@@ -330,7 +352,13 @@ def plan_ours(
             0.0
             if g[0] < 0
             else float(
-                np.sum(np.arccos(np.clip(np.sum(contacts.normals[g] * tip_normals, 1), -1, 1)))
+                np.sum(
+                    np.maximum(
+                        np.arccos(np.clip(np.sum(contacts.normals[g] * tip_normals, 1), -1, 1))
+                        - cone,
+                        0.0,
+                    )
+                )
             )
             for g in grasps
         ]
@@ -384,7 +412,7 @@ def plan_ours(
                 P23, N23 = retarget_contacts(
                     contacts, robot.fingertip_positions(ik.q)[1:],
                     robot.fingertip_normals(ik.q)[1:], s.retarget_radius, s.tol_position,
-                    s.tol_normal,
+                    s.tol_normal, radii, cone,
                 )  # fmt: skip
                 P2, N2 = np.vstack([P[:1], P23]), np.vstack([N[:1], N23])
                 if (
@@ -423,7 +451,9 @@ def plan_ours(
         return PlanResult(
             success, status, reason, "ours", robot.name, obj.name, obj.object_in_base.copy(),
             phases=phases, rejections=rej.to_json(), candidates=counts, iterations=solves,
-            time_s=time.perf_counter() - t0, seed=int(seed), **kw,
+            time_s=time.perf_counter() - t0, seed=int(seed), pad_cone_rad=s.pad_cone,
+            pad_radii_m=None if s.pad_cone is None else np.array([f.pad_radius for f in
+                                                                  robot.fingers]), **kw,
         )  # fmt: skip
 
     if found is None:
@@ -440,7 +470,7 @@ def plan_ours(
         left = max(0.5, deadline - time.perf_counter())
         approach_result = plan_approach(
             robot, env, start, ik.q, P, N, clearance=s.d_min, self_clearance=0.001,
-            time_budget_s=min(left, 10.0), seed=seed,
+            time_budget_s=min(left, 10.0), seed=seed, pad_cone=s.pad_cone,
         )  # fmt: skip
         tick("approach", t)
     plan = result(

@@ -75,6 +75,13 @@ class PlanResult:
         iterations: IK solves run.
         time_s: total wall time (s).
         seed: the seed used.
+        pad_cone_rad: the contact model ``q`` reaches the grasp with: ``None``, the thesis'
+            point contacts (each tip point on its contact, its normal along the contact
+            normal); an angle ``alpha``: rolling pad contacts (:class:`armhand.ik.contact.
+            PadContact`): each fingertip pad sphere (radius ``pad_radii_m``, centre
+            ``p_tip - r n_tip``) touches its contact with the contact normal as its own, the
+            tip normal within ``alpha`` of it.
+        pad_radii_m: the pads' radii (thumb first) with pad contacts, else ``None``.
     """
 
     success: bool
@@ -100,6 +107,8 @@ class PlanResult:
     iterations: int = 0
     time_s: float = 0.0
     seed: int = 0
+    pad_cone_rad: float | None = None
+    pad_radii_m: FloatArray | None = None
 
     def __post_init__(self) -> None:
         check_status(self.status, "PlanResult.status")
@@ -146,4 +155,13 @@ class PlanResult:
             "candidates": dict(self.candidates),
             "iterations": int(self.iterations),
             "seed": int(self.seed),
+            "contact_model": (
+                {"model": "point"}
+                if self.pad_cone_rad is None
+                else {
+                    "model": "pad",
+                    "pad_cone_rad": float(self.pad_cone_rad),
+                    "pad_radii_m": arr(self.pad_radii_m),
+                }
+            ),
         }

@@ -52,12 +52,18 @@ class Finger:
         tip_frame: the Pinocchio frame at the fingertip contact point.
         normal_axis: the contact normal (unit, pointing the way the finger pushes) in the tip frame.
         joints: the finger's own joints, base to tip (names in the physical model).
+        pad_radius: radius of the fingertip pad's sphere (m), whose surface passes through the
+            contact point with the contact normal as its outward normal there: its centre is
+            ``p_i - pad_radius n_i``. A rolling pad contact (:class:`armhand.ik.contact.
+            PadContact`) may touch an object anywhere on that sphere within a cone about
+            ``n_i``; 0: a point contact only.
     """
 
     name: str
     tip_frame: str
     normal_axis: tuple[float, float, float]
     joints: tuple[str, ...]
+    pad_radius: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -41,6 +41,7 @@ class FingerSpec:
             surface normal at the contact, which is the object's inward normal there.
         joints: the finger's joints, base to tip (names after ``joint_names`` renaming).
         pad_geometry: the collision object of the fingertip pad (excluded from object checks).
+        pad_radius: the pad sphere's radius (m; :attr:`robots.arm_hand.Finger.pad_radius`).
     """
 
     name: str
@@ -49,6 +50,7 @@ class FingerSpec:
     normal_axis: tuple[float, float, float]
     joints: tuple[str, ...]
     pad_geometry: str = ""
+    pad_radius: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -130,7 +132,7 @@ def compose(spec: CompositionSpec) -> ArmHand:
         model.addFrame(
             pin.Frame(f"{fs.name}_tip", parent.parentJoint, placement, pin.FrameType.OP_FRAME)
         )
-        fingers.append(Finger(fs.name, f"{fs.name}_tip", fs.normal_axis, fs.joints))
+        fingers.append(Finger(fs.name, f"{fs.name}_tip", fs.normal_axis, fs.joints, fs.pad_radius))
 
     # The virtual revolute joint at the thumb tip, about the thumb's contact normal.
     thumb = model.frames[model.getFrameId(f"{spec.fingers[0].name}_tip")]

@@ -55,6 +55,7 @@ __all__ = [
 
 PI = math.pi
 _Z = (0.0, 0.0, 0.0)
+_Y = (0.0, 1.0, 0.0)  # the tip frames' contact normal axis
 
 #: Table B.1: base to palm (mm in the thesis, metres here); d7 = d4 + d_ep = 78 + 79.5 mm.
 #: Link 1 carries the shoulder column from the base housing up to joint 2.
@@ -288,9 +289,9 @@ def load() -> ArmHand:
         virtual_collision_model=collision,
         virtual_visual_model=visual,
         fingers=(
-            Finger("thumb", "thumb_tip", (0.0, 1.0, 0.0), ("f11", "f12")),
-            Finger("finger2", "finger2_tip", (0.0, 1.0, 0.0), ("ab", "f22", "f23")),
-            Finger("finger3", "finger3_tip", (0.0, 1.0, 0.0), ("ab", "f32", "f33")),
+            Finger("thumb", "thumb_tip", _Y, ("f11", "f12"), FINGERTIP_RADIUS),
+            Finger("finger2", "finger2_tip", _Y, ("ab", "f22", "f23"), FINGERTIP_RADIUS),
+            Finger("finger3", "finger3_tip", _Y, ("ab", "f32", "f33"), FINGERTIP_RADIUS),
         ),
         palm_frame="palm",
         arm_joints=JOINT_NAMES[:7],

@@ -57,7 +57,7 @@ JOINT_NAMES: dict[str, str] = {
 def _finger(name: str, tip_link: str, joints: tuple[str, ...]) -> FingerSpec:
     """A finger whose contact is the pad sphere's palmar point ``r x`` in ``tip_link``."""
     return FingerSpec(name, tip_link, (_R, 0.0, 0.0), (1.0, 0.0, 0.0),
-                      tuple(JOINT_NAMES[j] for j in joints), f"{tip_link}_0")  # fmt: skip
+                      tuple(JOINT_NAMES[j] for j in joints), f"{tip_link}_0", _R)  # fmt: skip
 
 
 SPEC = CompositionSpec(

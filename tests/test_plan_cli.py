@@ -48,7 +48,7 @@ def _commands(page: str) -> list[dict]:
 
 def test_json_q_reaches_the_grasp_by_forward_kinematics(planned, kuka):
     """The record's q, run through the robot's own FK (not the planner), puts every fingertip
-    within 5 mm of its contact with its push direction within 5 deg of the contact normal,
+    pad within 5 mm of its contact with the tip normal within the pad cone + 5 deg of it,
     inside the joint limits; the record carries every field issue 12 names."""
     rc, rec, _ = planned
     assert rc == 0
@@ -61,11 +61,19 @@ def test_json_q_reaches_the_grasp_by_forward_kinematics(planned, kuka):
     assert np.all(q >= kuka.lower - 1e-9) and np.all(q <= kuka.upper + 1e-9)
     P, N = np.array(rec["grasp"]["points"]), np.array(rec["grasp"]["normals"])
     assert P.shape == N.shape == (len(kuka.fingers), 3)
-    err = np.linalg.norm(kuka.fingertip_positions(q) - P, axis=1)
-    assert np.all(err <= 0.005), err
+    # the record's contact model: rolling contacts on the pads (radius r, centre r behind the
+    # tip point along the tip normal); each pad's point with the contact normal as outward
+    # normal within 5 mm of the contact, the tip normal within the pad cone + 5 deg of it
+    cm = rec["contact_model"]
+    assert cm["model"] == "pad"
+    r = np.array(cm["pad_radii_m"])
     n = kuka.fingertip_normals(q)
+    touch = kuka.fingertip_positions(q) - r[:, None] * n + r[:, None] * N
+    err = np.linalg.norm(touch - P, axis=1)
+    assert np.all(err <= 0.005), err
     cos = np.sum(n * N, axis=1) / np.linalg.norm(n, axis=1) / np.linalg.norm(N, axis=1)
-    assert np.all(np.degrees(np.arccos(np.clip(cos, -1, 1))) <= 5.0 + 1e-6)
+    limit = np.degrees(cm["pad_cone_rad"]) + 5.0
+    assert np.all(np.degrees(np.arccos(np.clip(cos, -1, 1))) <= limit + 1e-6)
     pose = np.array(rec["object_pose"])
     assert pose.shape == (4, 4)
     np.testing.assert_allclose(pose[:2, 3], [0.6, 0.0], atol=1e-9)  # --position, yaw 0

@@ -51,12 +51,23 @@ def test_the_planned_grasp_holds_up_to_independent_checks(kb, can_plan) -> None:
     # contacts on the can's surface (sampled from its exact surface: < 1 mm)
     for p in g.points:
         assert abs(_can_surface_distance(can, p)) < 1e-3
-    # fingertips where the grasp says, by forward kinematics
+    # fingertips where the grasp says, by forward kinematics: each pad sphere (radius r,
+    # centred r behind the tip point along the tip normal) touches its contact, the pad's
+    # point with the contact normal as outward normal within 5 mm of it, inside the pad cone
+    assert plan.pad_cone_rad is not None and plan.pad_radii_m is not None
+    r = np.array([f.pad_radius for f in kb.fingers])
+    np.testing.assert_array_equal(plan.pad_radii_m, r)
     P = kb.fingertip_positions(plan.q)
     N = kb.fingertip_normals(plan.q)
-    assert np.max(np.linalg.norm(P - g.points, axis=1)) <= 0.005 + 1e-9
+    centres = P - r[:, None] * N
+    touch = centres + r[:, None] * g.normals
+    assert np.max(np.linalg.norm(touch - g.points, axis=1)) <= 0.005 + 1e-9
     ang = np.arccos(np.clip(np.sum(N * g.normals, axis=1), -1, 1))
-    assert np.max(ang) <= np.deg2rad(5.0) + 1e-9
+    assert np.max(ang) <= plan.pad_cone_rad + np.deg2rad(5.0) + 1e-9
+    # and the pads are on the can's exact surface (within 5 mm, at most 1 mm deep)
+    for c, rr in zip(centres, r):
+        gap = _can_surface_distance(can, c) - rr
+        assert -0.001 - 1e-9 <= gap <= 0.005, gap
     assert kb.within_limits(plan.q)
     # force closure by the exact Q, recomputed about the can's centre
     centre = can.object_in_base[:3, 3] + can.object_in_base[:3, :3] @ np.zeros(3)
@@ -94,6 +105,21 @@ def test_the_planned_configuration_is_collision_free_by_coal(kb, can_plan) -> No
     # no self-collision among the active pairs
     pin.computeCollisions(model, data, gm, gd, plan.q, False)
     assert not any(r.isCollision() for r in gd.collisionResults)
+
+
+def test_point_contacts_reach_the_tip_points(kb) -> None:  # type: ignore[no-untyped-def]
+    """With the thesis' point contacts (``pad_cone=None``) the tip points themselves lie on the
+    contacts and the tip normals along the contact normals, by forward kinematics."""
+    can = builtin_object("can").placed(X, Y, 0.0)
+    plan = plan_ours(kb, can, seed=0, time_budget_s=30.0, approach=False,
+                     settings=PlannerSettings(pad_cone=None))  # fmt: skip
+    assert plan.success, plan.reason
+    assert plan.pad_cone_rad is None and plan.to_json()["contact_model"] == {"model": "point"}
+    P = kb.fingertip_positions(plan.q)
+    N = kb.fingertip_normals(plan.q)
+    assert np.max(np.linalg.norm(P - plan.grasp.points, axis=1)) <= 0.005 + 1e-9
+    ang = np.arccos(np.clip(np.sum(N * plan.grasp.normals, axis=1), -1, 1))
+    assert np.max(ang) <= np.deg2rad(5.0) + 1e-9
 
 
 def test_the_same_seed_gives_the_same_plan(kb, can_plan) -> None:  # type: ignore[no-untyped-def]

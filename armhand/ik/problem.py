@@ -23,6 +23,7 @@ from armhand.ik.result import IKResult, PhaseTrace
 from armhand.ik.targets import GraspTarget
 
 if TYPE_CHECKING:
+    from armhand.ik.contact import PadContact
     from robots.arm_hand import ArmHand
     from robots.configuration import Configuration
     from robots.environment import Environment
@@ -92,6 +93,8 @@ class IKProblem:
         callback: called as ``callback(configuration, phase)`` at the start of each phase and
             after each of its iterations (method ``qp``; see :func:`armhand.ik.solve.solve_ik`).
         options: method-specific settings (e.g. the thesis' damping factors).
+        pad: rolling contacts on the fingertip pads (:class:`armhand.ik.contact.PadContact`;
+            method ``qp``); ``None``: the thesis' point contacts.
         t0: ``time.perf_counter()`` at the start of the solve.
     """
 
@@ -111,6 +114,19 @@ class IKProblem:
     options: dict[str, Any] | None = None
     t0: float = 0.0
     callback: Callable[[Configuration, str], None] | None = None
+    pad: PadContact | None = None
+
+    def contact_errors(
+        self, positions: FloatArray, normals: FloatArray
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Per finger: the position error (m) and the normal error (rad) that the tolerances
+        are on, and the angle between the fingertip normal and its push direction (rad).
+        Point contacts: ``||p_i - p_id||`` and the angle twice; pad contacts:
+        :meth:`armhand.ik.contact.PadContact.errors`."""
+        if self.pad is not None:
+            return self.pad.errors(self.targets, positions, normals)
+        pos, ang = self.targets.errors(positions, normals)
+        return pos, ang, ang
 
     @property
     def deadline(self) -> float:
@@ -165,7 +181,7 @@ class IKProblem:
         else:  # a physical configuration of the method's to reuse (moved to q)
             c = configuration
             c.update(q)
-        pos, ang = self.targets.errors(c.positions, c.normals)
+        pos, ang, raw = self.contact_errors(c.positions, c.normals)
         ok = bool(np.all(pos <= self.tol_position) and np.all(ang <= self.tol_normal))
         min_d: dict[str, float] = {}
         if self.environment is not None:
@@ -191,6 +207,8 @@ class IKProblem:
             virtual_angle=float(virtual_angle),
             position_errors_m=pos,
             normal_errors_rad=ang,
+            contact_angles_rad=raw,
+            pad_cone_rad=None if self.pad is None else self.pad.cone,
             iterations=int(iterations),
             restarts=int(restarts),
             time_s=time.perf_counter() - self.t0,

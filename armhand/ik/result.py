@@ -69,8 +69,10 @@ class IKResult:
         q: the physical joint vector found (``robot.nq`` values; KUKA-Barrett in the thesis' order
             a1..a7, f11, f12, ab, f22, f23, f32, f33); the best attempt's when none succeeded.
         virtual_angle: the virtual thumb joint's angle at the end (rad; 0 if never used).
-        position_errors_m: ``(F,)`` ``||p_i(q) - p_id||`` per finger, thumb first.
-        normal_errors_rad: ``(F,)`` angle between ``n_i(q)`` and ``n_id`` (4.17) per finger.
+        position_errors_m: ``(F,)`` ``||p_i(q) - p_id||`` per finger, thumb first (pad
+            contacts: the pad centre's error, :class:`armhand.ik.contact.PadContact`).
+        normal_errors_rad: ``(F,)`` angle between ``n_i(q)`` and ``n_id`` (4.17) per finger
+            (pad contacts: the angle beyond the pad cone).
         iterations: iterations over all phases and attempts.
         restarts: attempts after the first (random restarts).
         time_s: wall time of the whole solve.
@@ -83,6 +85,9 @@ class IKResult:
         within_limits: whether ``q`` lies within every physical joint limit (``qp`` requires it
             for ``success``; the thesis' solvers ignore joint limits, as the thesis does, and
             report it here).
+        contact_angles_rad: ``(F,)`` the angle between ``n_i(q)`` and ``n_id`` itself (equal
+            to ``normal_errors_rad`` for point contacts; ``None``: not recorded).
+        pad_cone_rad: the pad cone of rolling pad contacts (``None``: point contacts).
     """
 
     success: bool
@@ -99,6 +104,8 @@ class IKResult:
     trace: tuple[PhaseTrace, ...] = ()
     message: str = ""
     within_limits: bool = True
+    contact_angles_rad: FloatArray | None = None
+    pad_cone_rad: float | None = None
 
     def __post_init__(self) -> None:
         if self.status not in STATUSES:
@@ -122,7 +129,8 @@ class IKResult:
     def to_json(self, trace: bool = False) -> dict[str, Any]:
         """The JSON record: ``success``, ``status``, ``q``, ``virtual_angle``,
         ``position_errors_m``, ``normal_errors_rad``, ``iterations``, ``restarts``, ``time_s``,
-        ``method``, ``min_distances``, ``message``, ``within_limits`` (and ``trace`` when asked)."""
+        ``method``, ``min_distances``, ``message``, ``within_limits``, ``contact_angles_rad``,
+        ``pad_cone_rad`` (and ``trace`` when asked)."""
         out: dict[str, Any] = {
             "success": bool(self.success),
             "status": self.status,
@@ -137,6 +145,12 @@ class IKResult:
             "min_distances": {k: float(v) for k, v in self.min_distances.items()},
             "message": self.message,
             "within_limits": bool(self.within_limits),
+            "contact_angles_rad": (
+                None
+                if self.contact_angles_rad is None
+                else np.asarray(self.contact_angles_rad, dtype=float).tolist()
+            ),
+            "pad_cone_rad": None if self.pad_cone_rad is None else float(self.pad_cone_rad),
         }
         if trace:
             out["trace"] = [t.to_json() for t in self.trace]

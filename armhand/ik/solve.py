@@ -49,6 +49,7 @@ def solve_ik(
     trace: bool = False,
     options: dict[str, Any] | None = None,
     callback: Callable[[Configuration, str], None] | None = None,
+    pad_cone: float | None = None,
 ) -> IKResult:
     """Find a configuration that puts every fingertip on its point with its normal aligned.
 
@@ -86,6 +87,13 @@ def solve_ik(
             (``"thumb_first"`` or ``"closed_chain"``). Its time counts against the budget; a
             :class:`armhand.viewer.Scene` is such a callback (it streams the robot to a live
             meshcat server, throttled).
+        pad_cone: ``None`` (default): the thesis' point contacts, each fingertip on its
+            point with its normal along the push direction. An angle ``alpha`` (rad, in
+            ``[0, pi/2)``; method ``qp``): rolling contacts on the fingertip pads
+            (:class:`armhand.ik.contact.PadContact`): each pad sphere touches its point with
+            the push direction as its own normal there, its axis within ``alpha`` of it;
+            ``tol_position`` is then on the pad centre and ``tol_normal`` on the angle beyond
+            the cone.
 
     Returns:
         An :class:`IKResult` (``success``, ``status``, ``q`` in the thesis' joint order, ...).
@@ -112,6 +120,16 @@ def solve_ik(
         raise InputError("max_iterations", f"must be >= 1, got {max_iterations}")
     if int(max_restarts) < 0:
         raise InputError("max_restarts", f"must be >= 0, got {max_restarts}")
+    pad = None
+    if pad_cone is not None:
+        if name != "qp":
+            raise InputError(
+                "pad_cone", f"rolling pad contacts need method 'qp'; method '{name}' has "
+                "point contacts only (leave pad_cone None)",
+            )  # fmt: skip
+        from armhand.ik.contact import PadContact
+
+        pad = PadContact.of(robot, pad_cone)
     problem = IKProblem(
         robot=robot,
         targets=target,
@@ -129,5 +147,6 @@ def solve_ik(
         options=options,
         t0=t0,
         callback=callback,
+        pad=pad,
     )
     return METHODS[name](problem)

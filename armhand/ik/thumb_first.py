@@ -63,6 +63,8 @@ from armhand.ik.tasks import (
     ClosedChainContactTask,
     ContactNormalTask,
     FingertipPositionTask,
+    PadCentreTask,
+    PadConeTask,
     PalmOrientationTask,
     PostureTask,
     Task,
@@ -147,17 +149,22 @@ class Attempt:
 def _errors(problem: IKProblem, c: Configuration, fingers: slice) -> tuple[float, float]:
     """The phase's score ``max_i max(e_p,i / tol_p, e_n,i / tol_n)`` over ``fingers`` (<= 1:
     within tolerance) and merit ``sum_i (e_p,i / tol_p)^2 + (e_n,i / tol_n)^2`` (the angle by
-    (4.17), :func:`armhand.ik.tasks.normal_angles`)."""
+    (4.17), :func:`armhand.ik.tasks.normal_angles`; with pad contacts, the pad centres'
+    errors and the angles beyond the cone, :class:`armhand.ik.contact.PadContact`)."""
     t = problem.targets
-    score, merit = _score_merit(
-        c.positions[fingers], c.normals[fingers], t.points[fingers], t.normals[fingers],
-        problem.tol_position, problem.tol_normal,
-    )  # fmt: skip
+    pad = problem.pad
+    P, N = c.positions[fingers], c.normals[fingers]
+    Pt, Nt = t.points[fingers], t.normals[fingers]
+    cone = 0.0
+    if pad is not None:
+        r = pad.radii[fingers][:, None]
+        P, Pt, cone = P - r * N, Pt - r * Nt, pad.cone
+    score, merit = _score_merit(P, N, Pt, Nt, problem.tol_position, problem.tol_normal, cone)
     return float(score), float(merit)
 
 
 @njit(cache=True)
-def _score_merit(P, N, Pt, Nt, tol_p, tol_n):  # type: ignore[no-untyped-def]
+def _score_merit(P, N, Pt, Nt, tol_p, tol_n, cone):  # type: ignore[no-untyped-def]
     ang = normal_angles(N, Nt)
     score = 0.0
     merit = 0.0
@@ -166,7 +173,7 @@ def _score_merit(P, N, Pt, Nt, tol_p, tol_n):  # type: ignore[no-untyped-def]
         for j in range(3):
             d += (P[i, j] - Pt[i, j]) ** 2
         ep = np.sqrt(d) / tol_p
-        en = ang[i] / tol_n
+        en = max(ang[i] - cone, 0.0) / tol_n
         score = max(score, ep, en)
         merit += ep * ep + en * en
     return score, merit
@@ -367,17 +374,27 @@ def _run_phase(
     return status, k, tr
 
 
-def _contact_target(c: Configuration, point: FloatArray, normal: FloatArray) -> FloatArray:
-    """The contact frame's pose with its point moved onto ``point`` and its normal turned onto
-    ``normal`` by the smallest rotation (the phase-2 hold)."""
+def _contact_target(
+    c: Configuration, point: FloatArray, normal: FloatArray, problem: IKProblem
+) -> FloatArray:
+    """The contact frame's pose for the phase-2 hold. Point contacts: its point moved onto
+    ``point`` and its normal turned onto ``normal`` by the smallest rotation. Pad contacts: its
+    normal turned by the smallest rotation into the pad cone about ``normal`` (not at all when
+    already inside), its point placed so that the pad's centre is on ``point - r normal``."""
     T = c.frame_pose(c.robot.contact_frame)
     n = c.normals[0]
     axis = np.cross(n, normal)
     angle = normal_angle(n, normal)
-    R = rotation_about(axis, angle) if np.linalg.norm(axis) > 1e-12 else np.eye(3)
+    pad = problem.pad
+    turn = angle if pad is None else max(angle - pad.cone, 0.0)
+    R = rotation_about(axis, turn) if np.linalg.norm(axis) > 1e-12 and turn > 0 else np.eye(3)
     out = T.copy()
     out[:3, :3] = R @ T[:3, :3]
-    out[:3, 3] = point
+    if pad is None:
+        out[:3, 3] = point
+    else:
+        r = float(pad.radii[0])
+        out[:3, 3] = point - r * normal + r * (R @ n)
     return out
 
 
@@ -399,8 +416,16 @@ class _Solve:
         robot, t = problem.robot, problem.targets
         w_n = problem.tol_position / problem.tol_normal  # errors in units of their tolerances
         F = len(robot.fingers)
-        positions: list[Task] = [FingertipPositionTask(i, t.points[i]) for i in range(F)]
-        normals: list[Task] = [ContactNormalTask(i, t.normals[i], weight=w_n) for i in range(F)]
+        positions: list[Task]
+        normals: list[Task]
+        pad = problem.pad
+        if pad is None:  # point contacts, (4.16)-(4.17)
+            positions = [FingertipPositionTask(i, t.points[i]) for i in range(F)]
+            normals = [ContactNormalTask(i, t.normals[i], weight=w_n) for i in range(F)]
+        else:  # rolling pad contacts (armhand.ik.contact)
+            centres = pad.target_centres(t)
+            positions = [PadCentreTask(i, centres[i], pad.radii[i]) for i in range(F)]
+            normals = [PadConeTask(i, t.normals[i], pad.cone, weight=w_n) for i in range(F)]
         try:
             palm_rotation: FloatArray | None = estimate_palm_rotation(t.points, "targets.points")
         except InputError:  # collinear contacts: no palm plane to aim at
@@ -457,7 +482,7 @@ def run_attempt(
     t = problem.targets
     others = list(range(1, F))
     phase2: list[list[Task]] = [
-        [ClosedChainContactTask(_contact_target(cv, t.points[0], t.normals[0]))],
+        [ClosedChainContactTask(_contact_target(cv, t.points[0], t.normals[0], problem))],
         [shared.positions[i] for i in others] + [shared.normals[i] for i in others],
         [PostureTask(q1, weight=settings.posture_weight)],
     ]
@@ -491,7 +516,8 @@ def _prepare() -> None:
     configuration.warm_up()
     ro = np.zeros((1, 3))
     ro.setflags(write=False)  # a configuration's arrays; the targets' are writable
-    _score_merit(ro, ro, np.zeros((1, 3)), np.ones((1, 3)), 1.0, 1.0)
+    _score_merit(ro, ro, np.zeros((1, 3)), np.ones((1, 3)), 1.0, 1.0, 0.0)
+    _score_merit(np.zeros((1, 3)), ro, np.zeros((1, 3)), np.ones((1, 3)), 1.0, 1.0, 0.0)
 
 
 @register_method("qp", prepare=_prepare)

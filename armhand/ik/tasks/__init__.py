@@ -10,6 +10,8 @@
 * :class:`ClosedChainContactTask` (:mod:`.closed_chain`): the thumb contact's full pose beyond the
   virtual joint (Section 4.6.2), virtual model only.
 * :class:`PostureTask` (:mod:`.posture`): a reference posture.
+* :class:`PadCentreTask`, :class:`PadConeTask` (:mod:`.pad`): a rolling contact on a fingertip
+  pad (:class:`armhand.ik.contact.PadContact`): the pad's centre, and its axis within a cone.
 """
 
 from armhand.ik.tasks.closed_chain import ClosedChainContactTask
@@ -20,6 +22,7 @@ from armhand.ik.tasks.normal import (
     sphere_log,
     thesis_normal_error,
 )
+from armhand.ik.tasks.pad import PadCentreTask, PadConeTask
 from armhand.ik.tasks.palm import PalmOrientationTask, estimate_palm_rotation
 from armhand.ik.tasks.position import FingertipPositionTask
 from armhand.ik.tasks.posture import PostureTask
@@ -32,6 +35,8 @@ __all__ = [
     "PalmOrientationTask",
     "ClosedChainContactTask",
     "PostureTask",
+    "PadCentreTask",
+    "PadConeTask",
     "estimate_palm_rotation",
     "normal_angle",
     "normal_angles",
