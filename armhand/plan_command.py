@@ -120,7 +120,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from armhand.core.objects import resolve_object
     from armhand.core.output import parse_floats
     from armhand.core.validation import as_array, as_choice, as_positive
-    from planning.planner import PLAN_METHODS, plan_grasp
+    from planning.planner import PLAN_METHODS, PlannerSettings, plan_grasp
     from robots.cli import load_robot
 
     method = as_choice("--method", args.method, PLAN_METHODS)
@@ -131,6 +131,19 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         from armhand.viewer import html_output_path
 
         html_output_path("--html", args.html)  # a missing folder fails now, not after planning
+    settings = None
+    if args.point_contacts or args.pad_cone is not None:
+        if method != "ours":
+            flag = "--point-contacts" if args.point_contacts else "--pad-cone"
+            raise InputError(flag, f"is method ours's; method {method} has point contacts")
+        if args.point_contacts and args.pad_cone is not None:
+            raise InputError("--pad-cone", "expected either --pad-cone or --point-contacts")
+        cone = None
+        if args.pad_cone is not None:
+            cone = float(np.radians(float(as_array("--pad-cone", args.pad_cone, ()))))
+            if not 0.0 <= cone < np.pi / 2:
+                raise InputError("--pad-cone", f"expected degrees in [0, 90), got {args.pad_cone}")
+        settings = PlannerSettings(pad_cone=cone)
     robot = load_robot(args.robot)
     q0 = None
     if args.q0 is not None:
@@ -148,6 +161,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         seed=int(args.seed),
         time_budget_s=budget,
         approach=not args.no_approach,
+        settings=settings,
     )
     if args.html:
         page = plan_scene(robot, res, obj, q_start=q0).to_html(args.html)
@@ -211,6 +225,19 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     p.add_argument(
         "--no-approach", action="store_true", help="skip the approach motion (method ours)"
+    )
+    p.add_argument(
+        "--pad-cone",
+        default=None,
+        metavar="DEG",
+        help="method ours: the fingertips are rolling contacts on their pad spheres, each "
+        "pad axis within DEG of its contact normal (default 30)",
+    )
+    p.add_argument(
+        "--point-contacts",
+        action="store_true",
+        help="method ours: the thesis' point contacts instead (each tip point on its contact, "
+        "its normal along the contact normal)",
     )
     p.add_argument(
         "--html", default=None, help="write a meshcat page of the plan here (default: none)"

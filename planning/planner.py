@@ -3,7 +3,7 @@ r"""Our grasp planner (issue 12 item 4) and the one entry point :func:`plan_gras
 The thesis' coarse-to-fine structure (Alg. 5.1), made collision-aware and exact:
 
 1. **Contact Point Analysis** (Alg. 5.2, :func:`planning.candidates.contact_point_analysis`),
-   then a cheap screen of single contacts: a pad must fit above the table (``z >= 2 r_pad``), a
+   then a cheap screen of single contacts: a pad must fit above the table (``z >= 1.5 r_pad``), a
    push direction must not point up out of the table (inward ``n_z <= 0.9``: the underside is
    unreachable), and the line the fingertip comes in along must be free of the object for 6 cm
    (a cup's inner wall is not).
@@ -90,7 +90,8 @@ class PlannerSettings:
         retarget_radius: how far from a fingertip a re-targeted contact may lie (m).
         neighbours: candidate points per finger in the neighbour grasps.
         grasps_per_thumb: neighbour grasps tried (IK) per thumb contact.
-        thumbs: thumb contacts tried at most.
+        thumbs: thumb contacts given an initial solve at most, per pass (those without a
+            touchable far side are skipped without one).
         d_min: the robot's clearance from the object and the table (m; the fingertips: see
             :class:`armhand.ik.limits.DistanceLimits`).
         initial_time_s: the initial solve's safety cap (s, restarts included): solves end by
@@ -132,8 +133,9 @@ class PlannerSettings:
 def _screen_points(
     points: np.ndarray, normals: np.ndarray, pad_radius: float, table_height: float
 ) -> np.ndarray:
-    """Contacts a pad can touch: above the table by a pad diameter, not from below."""
-    above = points[:, 2] >= table_height + 2.0 * pad_radius
+    """Contacts a pad can touch: ``1.5 r_pad`` above the table (a pad touching a side there
+    clears the table by half a radius), not from below (inward ``n_z <= 0.9``)."""
+    above = points[:, 2] >= table_height + 1.5 * pad_radius
     not_under = normals[:, 2] <= 0.9
     return np.asarray(above & not_under)
 
@@ -157,18 +159,43 @@ def _screen(contacts: ContactSet, pad_radius: float, table_height: float) -> np.
 
 
 def _pad_radius(robot: ArmHand) -> float:
-    radii = []
-    for g in robot.collision_model.geometryObjects:
-        if g.name in robot.fingertip_geometries and hasattr(g.geometry, "radius"):
-            radii.append(float(g.geometry.radius))
-    return max(radii, default=0.01)
+    """The largest fingertip pad radius (:attr:`robots.arm_hand.Finger.pad_radius`; 10 mm for
+    a robot whose fingers have none)."""
+    return max((f.pad_radius for f in robot.fingers), default=0.0) or 0.01
+
+
+class _Touchable:
+    """The cloud points a pad can touch (:func:`_screen_points`), with their own KD-tree: where
+    the initial grasp puts the other fingers and the re-targeting slides them."""
+
+    def __init__(self, contacts: ContactSet, pad_radius: float, table_height: float) -> None:
+        from scipy.spatial import cKDTree
+
+        self.mask = _screen_points(contacts.cloud, contacts.cloud_normals, pad_radius,
+                                   table_height)  # fmt: skip
+        self.index = np.flatnonzero(self.mask)
+        self.tree = cKDTree(contacts.cloud[self.index]) if self.index.size else None
+
+    def nearest(self, points: np.ndarray) -> np.ndarray:
+        """Cloud indices of the touchable points nearest to ``points`` (k, 3)."""
+        assert self.tree is not None
+        _, j = self.tree.query(points)
+        return np.asarray(self.index[np.asarray(j)])
 
 
 def _initial_targets(
-    contacts: ContactSet, thumb: int, n_fingers: int, spacing: float, mode: str = "axis"
+    contacts: ContactSet,
+    thumb: int,
+    n_fingers: int,
+    spacing: float,
+    mode: str = "axis",
+    touchable: _Touchable | None = None,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """The initial grasp: the thumb's contact and the other fingers around the VF contact,
-    side by side along the object's major axis (``mode="axis"``) or across it (``"across"``)."""
+    side by side along the object's major axis (``mode="axis"``) or across it (``"across"``),
+    each on the nearest cloud point a pad can touch (``touchable``; default any cloud point).
+    ``None`` when the VF contact has no far side, or (``touchable``) one no pad can touch: a
+    thumb pushing down on a low object has its VF contact under it, on the table."""
     pt, nt = contacts.points[thumb], contacts.normals[thumb]
     try:
         p_vf, _ = virtual_finger_contact(contacts, pt, nt)
@@ -189,8 +216,14 @@ def _initial_targets(
     extent = float(np.ptp(contacts.cloud @ side))
     half = min(spacing * (k - 1) / 2, 0.35 * extent)
     offsets = np.linspace(-half, half, k) if k > 1 else np.zeros(1)
-    tree = contacts.cloud_tree
-    _, idx = tree.query(p_vf + offsets[:, None] * side)
+    wanted = p_vf + offsets[:, None] * side
+    if touchable is not None:
+        vf = int(contacts.cloud_tree.query(p_vf)[1])
+        if touchable.tree is None or not touchable.mask[vf]:
+            return None  # the far side is out of the pads' reach (under the object)
+        idx = touchable.nearest(wanted)
+    else:
+        _, idx = contacts.cloud_tree.query(wanted)
     P = np.vstack([pt, contacts.cloud[idx]])
     N = np.vstack([nt, contacts.cloud_normals[idx]])
     return P, N
@@ -213,6 +246,7 @@ def retarget_contacts(
     tol_normal: float,
     pad_radii: np.ndarray | None = None,
     pad_cone: float = 0.0,
+    allowed: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """New contacts for fingers that fell short of theirs: for each fingertip, the cloud point
     within ``radius`` minimising ``e_p / tol_position + e_n / tol_normal``, the errors the
@@ -220,7 +254,8 @@ def retarget_contacts(
     ``angle(n_p, n_tip)``; pad contacts of ``pad_radii`` and ``pad_cone``: the pad centre's
     distance from ``p - r n_p`` and the angle beyond the cone, :class:`armhand.ik.contact.
     PadContact`), with its inward normal: the nearby point whose surface normal the finger
-    already nearly matches, so the next solve starts almost within tolerance. Our addition to
+    already nearly matches, so the next solve starts almost within tolerance (among the cloud
+    points ``allowed``, a boolean mask, when given). Our addition to
     the thesis: its neighbour grasps are fixed points of the 20 mm grid; these slide on the
     full cloud."""
     tree = contacts.cloud_tree
@@ -229,6 +264,8 @@ def retarget_contacts(
         r = 0.0 if pad_radii is None else float(pad_radii[i])
         centre = tip - r * n
         idx = np.asarray(tree.query_ball_point(tip, radius), dtype=np.int64)
+        if allowed is not None:
+            idx = idx[allowed[idx]]
         if idx.size == 0:
             idx = np.array([int(tree.query(tip)[1])])
         Nc = contacts.cloud_normals[idx]
@@ -291,6 +328,7 @@ def plan_ours(
     contacts = contact_point_analysis(obj, fingertip_size=s.fingertip_size, seed=seed)
     pad = _pad_radius(robot)
     ok = _screen(contacts, pad, table_height)
+    touchable = _Touchable(contacts, pad, table_height)
     counts["contacts"] = len(contacts)
     rej.add("table", int((~ok).sum()))
     env = Environment(Table(float(table_height)), [obj])
@@ -309,17 +347,19 @@ def plan_ours(
         else "no thumb contact was judged"
     )
     unreachable: set[int] = set()
-    tries = [(int(t), m) for m in ("axis", "across") for t in np.flatnonzero(ok)[: s.thumbs]]
+    tries = [(int(t), m) for m in ("axis", "across") for t in np.flatnonzero(ok)]
+    judged = {"axis": 0, "across": 0}  # thumbs given an initial solve, per pass
     for thumb, mode in tries:
         if time.perf_counter() >= deadline:
             break
-        if thumb in unreachable:
+        if thumb in unreachable or judged[mode] >= s.thumbs:
             continue  # the thumb's reachability does not depend on the fingers' spacing
-        counts["thumbs"] += mode == "axis"
-        init = _initial_targets(contacts, thumb, F, spacing, mode)
+        init = _initial_targets(contacts, thumb, F, spacing, mode, touchable)
         if init is None:
             rej.add("no_far_side")
             continue
+        judged[mode] += 1
+        counts["thumbs"] += mode == "axis"
         t = time.perf_counter()
         left = deadline - time.perf_counter()
         ig = solve_ik(
@@ -412,7 +452,7 @@ def plan_ours(
                 P23, N23 = retarget_contacts(
                     contacts, robot.fingertip_positions(ik.q)[1:],
                     robot.fingertip_normals(ik.q)[1:], s.retarget_radius, s.tol_position,
-                    s.tol_normal, radii, cone,
+                    s.tol_normal, radii, cone, touchable.mask,
                 )  # fmt: skip
                 P2, N2 = np.vstack([P[:1], P23]), np.vstack([N[:1], N23])
                 if (
@@ -501,15 +541,20 @@ def plan_grasp(
     seed: int = 0,
     time_budget_s: float | None = None,
     approach: bool = True,
+    settings: PlannerSettings | None = None,
 ) -> PlanResult:
-    """Plan a grasp of ``obj`` (base frame) by ``method``: ``"ours"`` (:func:`plan_ours`),
-    ``"thesis"`` (:func:`planning.thesis.plan_thesis`, Alg. 5.1-5.5) or ``"brute"``
-    (:func:`planning.brute_force.plan_brute_force`, Alg. 5.6). ``time_budget_s`` ``None``: 30 s
-    for ours, 600 s for the thesis' two."""
+    """Plan a grasp of ``obj`` (base frame) by ``method``: ``"ours"`` (:func:`plan_ours`, with
+    ``settings``), ``"thesis"`` (:func:`planning.thesis.plan_thesis`, Alg. 5.1-5.5) or
+    ``"brute"`` (:func:`planning.brute_force.plan_brute_force`, Alg. 5.6). ``time_budget_s``
+    ``None``: 30 s for ours, 600 s for the thesis' two."""
     m = as_choice("method", method, PLAN_METHODS)
     if m == "ours":
         return plan_ours(robot, obj, q0, seed, 30.0 if time_budget_s is None else time_budget_s,
-                         approach)  # fmt: skip
+                         approach, settings=settings)  # fmt: skip
+    if settings is not None:
+        raise InputError(
+            "settings", f"PlannerSettings are method 'ours''s; method '{m}' has Table 5.1's"
+        )
     budget = 600.0 if time_budget_s is None else time_budget_s
     if m == "thesis":
         from planning.thesis import plan_thesis

@@ -30,7 +30,8 @@ distal link's body, which carries the pad) are checked against objects but flagg
 ``contact_link``: a fingertip grasp brings them close to the object by construction, so the IK
 holds them to their own, smaller bound (:class:`armhand.ik.limits.DistanceLimits`
 ``contact_d_min``, -1 mm by default: touching, and entering by at most the planner's penetration
-tolerance) instead of the clearance ``d_min`` of the rest of the robot.
+tolerance) instead of the clearance ``d_min`` of the rest of the robot. With ``include_pads`` the
+pads against objects are flagged ``contact_link`` too.
 """
 
 from __future__ import annotations
@@ -143,8 +144,8 @@ class Distance:
         normal: unit normal from the robot towards the obstacle (``d = n^T (b - a)``).
         jacobian: ``dd/dq = -n^T J_p(a)`` (length nv of the configuration's model; empty when
             asked for distances only).
-        contact_link: the geometry belongs to a fingertip's link (not its pad) and the obstacle
-            is an object (module docstring).
+        contact_link: the geometry belongs to a fingertip's link (its body, or its pad when
+            pads are included) and the obstacle is an object (module docstring).
     """
 
     geometry: str
@@ -236,12 +237,8 @@ class Environment:
                     continue  # the base stands on the table
                 if not obstacle.is_table and obj.name in pads:
                     continue  # the intended contacts
-                if (
-                    not obstacle.is_table
-                    and obj.name not in pad_names
-                    and int(obj.parentJoint) in pad_joints
-                ):
-                    contact.add((g, o))  # the link that carries a pad
+                if not obstacle.is_table and int(obj.parentJoint) in pad_joints:
+                    contact.add((g, o))  # a pad (include_pads) or the link that carries one
                 pairs.append((g, o))
         from robots.self_distance import local_bounding_spheres
 

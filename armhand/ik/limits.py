@@ -52,6 +52,9 @@ FloatArray = NDArray[np.float64]
 #: prefix of a self pair's second name in :meth:`DistanceLimits.keys`
 SELF = "self:"
 
+#: the default bound of a fingertip's contact pairs (m): touching, entering by at most 1 mm
+CONTACT_D_MIN = -0.001
+
 
 @dataclass(frozen=True)
 class JointLimits:
@@ -113,6 +116,10 @@ class DistanceLimits:
             fingertip itself off the surface.
         self_d_min: the smallest distance allowed between the two objects of an active
             self-collision pair.
+        include_pads: the fingertip pads against the objects are rows too, held to
+            ``contact_d_min`` (rolling pad contacts, :class:`armhand.ik.contact.PadContact`:
+            the pad is the contact, so it may touch but not enter the object; with point
+            contacts the pads are left out, the tip point being the contact).
 
     The row order (one per checked pair: ``keys``; the environment's pairs, then the self
     pairs) is fixed on the first call for each model (physical, virtual).
@@ -126,9 +133,11 @@ class DistanceLimits:
         activation_distance: float = 0.10,
         self_collision: bool = False,
         self_d_min: float = 0.001,
-        contact_d_min: float = -0.001,
+        contact_d_min: float = CONTACT_D_MIN,
+        include_pads: bool = False,
     ) -> None:
         self.environment = environment
+        self.include_pads = bool(include_pads)
         self.d_min = as_nonnegative("d_min", d_min)
         self.self_d_min = as_nonnegative("self_d_min", self_d_min)
         self.contact_d_min = float(as_array("contact_d_min", contact_d_min, ()))
@@ -147,7 +156,7 @@ class DistanceLimits:
         if v not in self._keys:
             from robots.self_distance import self_pairs
 
-            keys = [(d.geometry, d.obstacle) for d in self.environment.distances(configuration)]
+            keys = [(d.geometry, d.obstacle) for d in self.distances(configuration)]
             if self.self_collision:
                 keys += [(a, SELF + b) for a, b in self_pairs(configuration)]
             self._keys[v] = {key: k for k, key in enumerate(keys)}
@@ -159,7 +168,7 @@ class DistanceLimits:
 
     def distances(self, configuration: Configuration) -> list[Distance]:
         """Every checked pair's distance at ``configuration`` (coal, independent of the rows)."""
-        return self.environment.distances(configuration)
+        return self.environment.distances(configuration, include_pads=self.include_pads)
 
     def rows(self, configuration: Configuration) -> DistanceRows:
         """The step's rows at ``configuration`` (module docstring)."""
@@ -168,7 +177,8 @@ class DistanceLimits:
         C = np.zeros((m, nv))
         lower = np.full(m, -np.inf)
         dist = np.full(m, np.inf)
-        for d in self.environment.distances(configuration, self.activation_distance):
+        env = self.environment
+        for d in env.distances(configuration, self.activation_distance, self.include_pads):
             k = keys[(d.geometry, d.obstacle)]
             C[k] = d.jacobian
             lower[k] = self.bound(d) + (0.0 if d.contact_link else self.margin) - d.distance
@@ -190,7 +200,7 @@ class DistanceLimits:
         """True when every robot-obstacle pair is at least ``d_min - tol`` apart and (with
         ``self_collision``) every self pair ``self_d_min - tol`` (coal)."""
         # pairs the broad phase puts beyond d_min are farther than d_min (no coal call needed)
-        near = self.environment.distances(configuration, self.d_min)
+        near = self.environment.distances(configuration, self.d_min, self.include_pads)
         if not all(d.distance >= self.bound(d) - tol for d in near):
             return False
         return not self.self_collision or self.self_satisfied(configuration, tol)

@@ -168,8 +168,9 @@ class IKProblem:
 
         ``success`` is true when every finger is within tolerance and (``require_limits``)
         ``q`` lies within the joint limits and, with an environment, every robot-obstacle pair
-        is ``>= d_min`` apart and every active self-collision pair ``>= self_d_min``
-        (``min_distances["self"]``);
+        is ``>= d_min`` apart (a fingertip's contact pairs, the pads among them with pad
+        contacts: ``>= contact_d_min``, :class:`armhand.ik.limits.DistanceLimits`) and every
+        active self-collision pair ``>= self_d_min`` (``min_distances["self"]``);
         a ``"converged"`` status that fails this check becomes ``"local_minimum"``.
         ``configuration``: a physical :class:`Configuration` of the robot that may be reused
         for the measurement (it is moved to ``q``); default a new one.
@@ -184,20 +185,24 @@ class IKProblem:
         pos, ang, raw = self.contact_errors(c.positions, c.normals)
         ok = bool(np.all(pos <= self.tol_position) and np.all(ang <= self.tol_normal))
         min_d: dict[str, float] = {}
+        clear = True
         if self.environment is not None:
+            from armhand.ik.limits import DistanceLimits
             from robots.self_distance import self_distances
 
             for d in self.environment.distances(c):
                 min_d[d.obstacle] = min(min_d.get(d.obstacle, np.inf), d.distance)
             own = self_distances(c, tolerance=self.environment.tolerance)
             min_d["self"] = min((e.distance for e in own), default=np.inf)
+            # each pair against its own bound (d_min; a fingertip's contact pairs theirs)
+            limits = DistanceLimits(
+                self.environment, self.d_min, self_d_min=self.self_d_min,
+                include_pads=self.pad is not None,
+            )  # fmt: skip
+            clear = limits.satisfied(c) and limits.self_satisfied(c)
         inside = self.robot.within_limits(q, 1e-9)
         if require_limits:
-            ok = ok and inside
-            ok = ok and all(
-                v >= (self.self_d_min if k == "self" else self.d_min) - 1e-9
-                for k, v in min_d.items()
-            )
+            ok = ok and inside and clear
         if status == "converged" and not ok:
             status = "local_minimum"
         return IKResult(

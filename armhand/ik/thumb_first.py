@@ -538,6 +538,7 @@ def solve_qp(problem: IKProblem) -> IKResult:
             settings.activation_distance,
             self_collision=settings.self_collision,
             self_d_min=problem.self_d_min,
+            include_pads=problem.pad is not None,
         )
     )
     shared = _Solve.build(
