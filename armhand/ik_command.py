@@ -177,6 +177,13 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     }
     if args.time_budget is not None:
         kwargs["time_budget_s"] = as_positive("--time-budget", args.time_budget)
+    if args.pad_cone is not None:
+        cone = float(np.radians(float(args.pad_cone)))
+        if not 0.0 <= cone < np.pi / 2:
+            raise InputError("--pad-cone", f"expected degrees in [0, 90), got {args.pad_cone}")
+        if method != "qp":
+            raise InputError("--pad-cone", f"needs --method qp; {method} has point contacts")
+        kwargs["pad_cone"] = cone
     if kwargs["max_restarts"] < 0:
         raise InputError("--max-restarts", f"must be >= 0, got {args.max_restarts}")
     results = [solve_ik(robot, t, method=method, q0=q0, environment=env, **kwargs) for t in targets]
@@ -252,6 +259,15 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     p.add_argument(
         "--max-restarts", type=int, default=50, help="random restarts after the first attempt"
+    )
+    p.add_argument(
+        "--pad-cone",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="rolling contacts on the fingertip pads (qp): each pad sphere touches its point "
+        "with the push direction as its own normal, its axis within DEG of it; --tol-position "
+        "is then on the pad centre (default: the thesis' point contacts)",
     )
     p.add_argument(
         "--object",

@@ -64,6 +64,7 @@ from numpy.typing import ArrayLike, NDArray
 from armhand.core.errors import InputError
 from armhand.core.status import CONVERGED, INFEASIBLE, MAX_TIME, check_status
 from armhand.core.validation import as_array, as_nonnegative, as_positive, as_unit_vectors
+from armhand.ik.limits import CONTACT_D_MIN
 
 if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
@@ -189,7 +190,9 @@ def check_state(
     full: bool = False,
 ) -> StateCheck:
     """Whether ``q`` is valid (module docstring: limits, obstacles at ``clearance`` with or
-    without the pads against the objects, self pairs at ``self_clearance``).
+    without the pads against the objects, self pairs at ``self_clearance``; without the pads,
+    the fingertip links' bodies against the objects at the grasp's own bound,
+    :data:`armhand.ik.limits.CONTACT_D_MIN`).
 
     ``configuration`` is a physical :class:`robots.configuration.Configuration` of ``robot``
     that is moved to ``q``. Without ``full`` only the pairs the broad phases put within the
@@ -213,7 +216,10 @@ def check_state(
         configuration, cut_env, include_pads=pads_on_objects, jacobians=False
     ):
         mins[d.obstacle] = min(mins.get(d.obstacle, math.inf), d.distance)
-        gap = d.distance - clearance
+        # without the pads (the grasp and the segment into it) a fingertip link's body may
+        # touch the object as the grasp itself does (armhand.ik.limits.CONTACT_D_MIN)
+        bound = CONTACT_D_MIN if (d.contact_link and not pads_on_objects) else clearance
+        gap = d.distance - bound
         if gap < worst_gap:
             worst, worst_gap = f"{d.geometry} - {d.obstacle} at {d.distance * 1e3:.1f} mm", gap
     own = self_distances(configuration, cut_self, environment.tolerance, jacobians=False)

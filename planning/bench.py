@@ -13,12 +13,16 @@ Protocol:
    :data:`SEED`.
 2. **Methods** (:data:`METHODS`, :func:`methods`), through :func:`planning.planner.plan_grasp`:
    ``ours`` (time budget 20 s, with the approach motion), ``thesis`` (Alg. 5.1-5.5, capped at
-   60 s; the thesis has no cap) on every problem, and ``brute`` (Alg. 5.6, capped at 60 s;
-   the thesis' runs took 5,757-86,201 s) on the thesis' four objects at the first placement
-   only. ``quick``: two objects at one placement, every budget 10 s (a smoke run; its figures
-   are not the benchmark's).
+   60 s; the thesis has no cap) on every problem, ``ours (point contacts)`` (ours with the
+   thesis' point contacts, no approach, 20 s: the ablation of the pad contacts) on every
+   object at the first placement, and ``brute`` (Alg. 5.6, capped at 60 s; the thesis' runs
+   took 5,757-86,201 s) on the thesis' four objects at the first placement only. ``quick``:
+   two objects at one placement, every budget 10 s (a smoke run; its figures are not the
+   benchmark's).
 3. **Success** is each planner's own (:class:`planning.result.PlanResult`): ours needs the IK's
-   5 mm / 5 deg, ``Q >= t_Q`` and the coal re-check; the thesis' pipeline and the brute force
+   5 mm / 5 deg (rolling pad contacts: each pad within 5 mm of its contact, its axis within
+   the pad cone + 5 deg; the point-contact ablation: the tip points themselves), ``Q >= t_Q``
+   and the coal re-check; the thesis' pipeline and the brute force
    are recorded twice, strictly (``success``: accepted by (5.3) **and** within 5 mm / 5 deg)
    and as the thesis counts (``accepted_53``: accepted by (5.3) alone, i.e. ``success`` or the
    status ``local_minimum`` these planners give an imprecise acceptance). Neither checks
@@ -137,8 +141,10 @@ class Problem:
 @dataclass(frozen=True)
 class PlanSpec:
     """A benchmarked planner: its label, the :func:`planning.planner.plan_grasp` method, the
-    time budget (s), whether the approach is planned, and which problems it runs
-    (``"all"``, or ``"thesis4_first"``: the thesis' objects at the first placement)."""
+    time budget (s), whether the approach is planned, which problems it runs (``"all"``;
+    ``"first"``: every object at the first placement; ``"thesis4_first"``: the thesis' objects
+    at the first placement) and, for ours, whether it uses the thesis' point contacts instead
+    of the pads' rolling contacts (``PlannerSettings.pad_cone = None``: the ablation)."""
 
     label: str
     method: str
@@ -146,6 +152,7 @@ class PlanSpec:
     approach: bool = False
     problems: str = "all"
     note: str = ""
+    point_contacts: bool = False
 
 
 def methods(quick: bool = False) -> tuple[PlanSpec, ...]:
@@ -156,6 +163,9 @@ def methods(quick: bool = False) -> tuple[PlanSpec, ...]:
     return (
         PlanSpec("ours", "ours", b_ours, True, "all",
                  "ours: qp IK with collision constraints, exact Q, coal re-check, approach"),
+        PlanSpec("ours (point contacts)", "ours", b_ours, False, "first",
+                 "ours with the thesis' point contacts (the ablation of the pad contacts), no "
+                 "approach", point_contacts=True),
         PlanSpec("thesis", "thesis", b_thesis, False, "all",
                  "the thesis' pipeline, Alg. 5.1-5.5 (no collision checks inside)"),
         PlanSpec("brute", "brute", b_brute, False, "thesis4_first",
@@ -207,6 +217,9 @@ def _runs(spec: PlanSpec, probs: Sequence[Problem]) -> list[Problem]:
     """The problems ``spec`` runs (:class:`PlanSpec`)."""
     if spec.problems == "all":
         return list(probs)
+    if spec.problems == "first":
+        first = (probs[0].x, probs[0].y) if probs else None
+        return [p for p in probs if (p.x, p.y) == first]
     ours = [p for p in probs if p.group == "thesis4"]
     first = (ours[0].x, ours[0].y) if ours else None
     return [p for p in ours if (p.x, p.y) == first]
@@ -262,7 +275,7 @@ def plan_batch(batch: Batch) -> list[dict[str, Any]]:
     """Plan one batch ``(robot name, spec, problems, shared dir)`` in this process, after the
     one-off loads (the exact Q's kernel, the robot); one record per problem."""
     from armhand.core.objects.catalogue import resolve_object
-    from planning.planner import plan_grasp
+    from planning.planner import PlannerSettings, plan_grasp
     from quality.kernel import warm_up
 
     robot_name, spec, items, shared = batch
@@ -271,8 +284,10 @@ def plan_batch(batch: Batch) -> list[dict[str, Any]]:
     out = []
     for p in items:
         obj = resolve_object(p.object, shared).placed(p.x, p.y, p.yaw)
+        settings = PlannerSettings(pad_cone=None) if spec.point_contacts else None
         res = plan_grasp(robot, obj, method=spec.method, seed=SEED,
-                         time_budget_s=spec.time_budget_s, approach=spec.approach)  # fmt: skip
+                         time_budget_s=spec.time_budget_s, approach=spec.approach,
+                         settings=settings)  # fmt: skip
         out.append(_record(p, spec, res))
     return out
 
@@ -504,8 +519,11 @@ def render(result: dict[str, Any]) -> str:
             + (", with the approach" if m["approach"] else "")
             for k, m in ms.items()
         )
-        + ". Success is each planner's own (ours: 5 mm / 5 deg, Q >= t_Q and the coal "
-        "re-check; the thesis' and the brute force: accepted by (5.3) within 5 mm / 5 deg); "
+        + ". Success is each planner's own (ours: rolling pad contacts, each fingertip pad "
+        "within 5 mm of its contact and its axis within the 30 deg pad cone + 5 deg, Q >= t_Q "
+        "and the coal re-check; ours (point contacts): the same with the tip points within "
+        "5 mm / 5 deg, as the thesis; the thesis' and the brute force: accepted by (5.3) within"
+        " 5 mm / 5 deg); "
         '"(5.3) %" counts as the thesis does, Q_scaled >= t_Q alone. Times over **all** '
         "problems (a failure is charged its time, at most its budget) and over the successes. "
         "Collision-free: the share of the successes (of the (5.3) acceptances) whose "
@@ -529,16 +547,16 @@ def render(result: dict[str, Any]) -> str:
         "collision checks): successes / problems (in brackets: (5.3) acceptances) and the mean "
         "time of the successes (s).",
         "",
-        "| object | ours | thesis (ours) | Table 5.3 | brute (ours) | brute: grasps examined "
-        "| Table 5.4 |",
-        "|---|---|---|---|---|---|---|",
+        "| object | ours | ours (point contacts) | thesis (ours) | Table 5.3 | brute (ours) | "
+        "brute: grasps examined | Table 5.4 |",
+        "|---|---|---|---|---|---|---|---|",
     ]
 
     def cell(label: str, name: str) -> str:
         o = ms.get(label, {}).get("per_object", {}).get(name)
         if o is None:
             return "-"
-        acc = f" ({o['accepted_53']})" if label != "ours" else ""
+        acc = f" ({o['accepted_53']})" if not label.startswith("ours") else ""
         return f"{o['successes']}/{o['n']}{acc}, {_s(o['solved_time_mean_s'])}"
 
     for name in result["objects"]:
@@ -548,7 +566,8 @@ def render(result: dict[str, Any]) -> str:
         t53 = f"{th['thesis'][0]}/5, {th['thesis'][1]:.2f}" if th else "-"
         t54 = f"{th['brute'][0]}/5, {th['brute'][1]:.2f}" if th else "-"
         lines.append(
-            f"| {name} | {cell('ours', name)} | {cell('thesis', name)} | {t53} | "
+            f"| {name} | {cell('ours', name)} | {cell('ours (point contacts)', name)} | "
+            f"{cell('thesis', name)} | {t53} | "
             f"{cell('brute', name)} | {examined} | {t54} |"
         )
     sr = result["speed_ratio"]

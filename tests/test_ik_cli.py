@@ -199,3 +199,33 @@ def test_html_replays_the_phases(tmp_path, capsys):
     out = tmp_path / "ik.html"
     assert main(["ik", "--targets", "kuka_barrett_targets", "--html", str(out)]) == 0
     assert out.stat().st_size > 100_000
+
+
+def test_pad_cone_reaches_pad_targets_checked_by_forward_kinematics(kuka, tmp_path, capsys):
+    """--pad-cone: contacts that the pads of a known configuration touch with push directions
+    20 deg off the tip normals; each q, through FK, has every pad sphere's point along the push
+    direction within 5 mm of its contact and the tip normal within 30 + 3 deg."""
+    from armhand.core.frames import rotation_about
+
+    rng = np.random.default_rng(4)
+    r = np.array([f.pad_radius for f in kuka.fingers])
+    entries = []
+    for _ in range(2):
+        fk = kuka.forward_kinematics(kuka.random_configuration(rng))
+        U = np.array([rotation_about(np.cross(n, [0.3, -0.2, 0.9]), np.radians(20.0)) @ n
+                      for n in fk.normals])  # fmt: skip
+        P = fk.positions - r[:, None] * fk.normals + r[:, None] * U
+        entries.append({"points": P.tolist(), "normals": U.tolist()})
+    path = _write(tmp_path, {"targets": entries})
+    assert main(["ik", "--targets", path, "--pad-cone", "30", "--json", "--no-table"]) == 0
+    for rec, e in zip(json.loads(capsys.readouterr().out)["results"], entries):
+        fk = kuka.forward_kinematics(rec["q"])
+        U = np.array(e["normals"])
+        touch = fk.positions - r[:, None] * fk.normals + r[:, None] * U
+        assert np.all(np.linalg.norm(touch - np.array(e["points"]), axis=1) <= 0.005)
+        ang = np.degrees(np.arccos(np.clip(np.sum(fk.normals * U, axis=1), -1, 1)))
+        assert np.all(ang <= 33.0 + 1e-6)
+    for bad, method in (("95", "qp"), ("30", "tfcc")):
+        code = main(["ik", "--targets", path, "--pad-cone", bad, "--method", method])
+        err = capsys.readouterr().err
+        assert code == 2 and "--pad-cone" in err and "Traceback" not in err

@@ -159,9 +159,15 @@ def test_problems_follow_the_protocol(tmp_path):
         probs, note = bench.problems()
         assert len(probs) == (4 + len(scans)) * 5
         assert {p.object for p in probs if p.group == "ycb"} == {f"ycb:{s.stem}" for s in scans}
-    brute = bench._runs(bench.METHODS[2], probs)
+    spec = {s.label: s for s in bench.METHODS}
+    brute = bench._runs(spec["brute"], probs)
     assert [p.object for p in brute] == list(bench.THESIS_OBJECTS)
     assert {(p.x, p.y) for p in brute} == {bench.POSITIONS[0]}
+    # the point-contact ablation: every object once, at the first placement
+    point = bench._runs(spec["ours (point contacts)"], probs)
+    assert [p.object for p in point] == list(dict.fromkeys(p.object for p in probs))
+    assert {(p.x, p.y) for p in point} == {bench.POSITIONS[0]}
+    assert spec["ours (point contacts)"].point_contacts and not spec["ours"].point_contacts
 
 
 def test_bench_options_are_checked(tmp_path):
