@@ -3,15 +3,23 @@ checking and motion planning as future work): a pre-grasp and a collision-free j
 start configuration to it and on into the grasp.
 
 **Pre-grasp.** The fingers opened back along the contact normals: with ``p_i`` the contacts and
-``n_i`` the unit push directions (inward object normals, thumb first), the pre-grasp puts each
+``n_i`` the unit push directions (inward object normals, thumb first), first the hand alone
+opened from the grasp, the arm still (:func:`open_fingers`: each fingertip moved back by ``d``
+along ``n_i`` by the fingers' joints, as far as they allow), then, if that state or its segment
+into the grasp is not valid, the pre-grasp that puts each
 fingertip on ``p_i - d n_i`` with its normal along ``n_i``, solved by the ``qp`` IK
 (:func:`armhand.ik.solve.solve_ik`, started at the grasp ``q_grasp``, with the table and the
 objects as distance constraints; the normals within ``pregrasp_tol_normal``, 20 degrees by
 default, since they only matter at the grasp). It is accepted when every robot geometry, **the
 fingertip pads included**, clears the table and the objects by ``clearance``, every active
 self-collision pair is at least ``self_clearance`` apart, and the straight joint segment from
-it into the grasp (below) is valid; otherwise ``d`` is halved (``d, d/2, d/4``) before the
-approach is reported infeasible with each try's reason.
+it into the grasp (below) is valid; otherwise ``d`` is halved (``d, d/2, d/4``). The fingertips
+back off along ``-n_i`` with its downward part removed (:func:`backoff_directions`: a fingertip
+under an object backs off sideways, not into the table). A second candidate is the
+**preshape**: the arm at the grasp and the hand in its ``q_home`` posture (wide open), its
+segment into the grasp the fingers closing. RRT-Connect (below) runs to the first candidate
+and, if it finds no path within an even share of the time left, to the next; the approach is
+reported infeasible, with each try's reason, when no candidate is valid.
 
 **Validity.** A state ``q`` is valid for the free motion when it lies within the joint limits,
 every robot geometry (pads included) is at least ``clearance`` from the table and every object
@@ -70,7 +78,15 @@ if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
     from robots.environment import Environment
 
-__all__ = ["ApproachResult", "plan_approach", "interpolate_path", "StateCheck", "check_state"]
+__all__ = [
+    "ApproachResult",
+    "plan_approach",
+    "interpolate_path",
+    "StateCheck",
+    "check_state",
+    "open_fingers",
+    "backoff_directions",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -95,6 +111,11 @@ SELF_REPORT_DISTANCE = 0.02
 #: away is another path; 1e-10 rad is far below every tolerance and far above that noise
 PREGRASP_GRID = 1e-10
 
+#: the hand is opened from the grasp (:func:`open_fingers`, the preshape) only when its
+#: fingertips are this close to their contacts (m): backing off from elsewhere would not back
+#: off from them
+OPEN_FROM = 0.01
+
 #: rounds of OMPL's ``reduceVertices`` shortcutting (each bounded by the path's state count)
 SIMPLIFY_ROUNDS = 4
 
@@ -109,7 +130,12 @@ class ApproachResult:
             pre-grasp tried is invalid) or ``"max_time"`` (the time budget ran out).
         reason: what went wrong (empty on success).
         q_pregrasp: the pre-grasp (physical joint order; ``None`` when none was found).
-        pregrasp_distance: the ``d`` of the pre-grasp (m; ``nan`` when none).
+        pregrasp_distance: the ``d`` of the pre-grasp (m; ``nan`` when none, and for the
+            preshape).
+        pregrasp_kind: how the pre-grasp was made: ``"opened"`` (the hand opened back along
+            the normals, the arm still: :func:`open_fingers`), ``"ik"`` (the IK on the
+            backed-off contacts), ``"preshape"`` (the arm at the grasp, the hand in its
+            ``q_home`` posture); ``""`` when none.
         path: ``(k, nq)`` physical joint vectors from ``q_start`` through ``q_pregrasp`` to
             ``q_grasp`` (robot joint order; ``(0, nq)`` on failure).
         pregrasp_index: the row of ``path`` that is ``q_pregrasp`` (``-1`` on failure).
@@ -138,6 +164,7 @@ class ApproachResult:
     n_states_checked: int
     min_distances: dict[str, float] = field(default_factory=dict)
     time_s: dict[str, float] = field(default_factory=dict)
+    pregrasp_kind: str = ""
 
     def __post_init__(self) -> None:
         check_status(self.status, "ApproachResult.status")
@@ -152,6 +179,7 @@ class ApproachResult:
             "reason": self.reason,
             "q_pregrasp": None if self.q_pregrasp is None else np.asarray(self.q_pregrasp).tolist(),
             "pregrasp_distance": float(self.pregrasp_distance),
+            "pregrasp_kind": self.pregrasp_kind,
             "path": np.asarray(self.path, dtype=float).tolist(),
             "pregrasp_index": int(self.pregrasp_index),
             "resolution_rad": float(self.resolution_rad),
@@ -337,6 +365,56 @@ def _rrt_connect(
     return out
 
 
+# ----------------------------------------------------------------------------- pre-grasp
+def backoff_directions(normals: ArrayLike) -> FloatArray:
+    """The directions the fingertips open back along: ``-n_i`` without its downward part
+    (``z`` clipped at 0, renormalised; a fingertip pushing up from under an object backs off
+    sideways, not into the table), unit, ``(F, 3)``."""
+    B = -as_unit_vectors("normals", normals)
+    B[:, 2] = np.maximum(B[:, 2], 0.0)
+    norms = np.linalg.norm(B, axis=1)
+    flat = norms < 1e-9  # a push straight up: back off... straight down is the table; stay
+    B[flat] = 0.0
+    B[~flat] /= norms[~flat, None]
+    return B
+
+
+def open_fingers(
+    robot: ArmHand,
+    q_grasp: ArrayLike,
+    normals: ArrayLike,
+    distance: float,
+    iterations: int = 30,
+    max_step: float = 0.2,
+) -> FloatArray:
+    """The hand opened from ``q_grasp`` with the arm still: each fingertip moved back by
+    ``distance`` along its contact's push direction (``normals``), by the fingers' joints
+    alone (damped least squares on the stacked fingertip position Jacobians' hand columns,
+    ``iterations`` steps of at most ``max_step`` rad per joint, within the joint limits), along
+    :func:`backoff_directions`. A
+    finger with fewer joints than three moves as close as it can (least squares); the caller
+    checks the result."""
+    from robots.configuration import Configuration
+
+    c = Configuration(robot, robot.check_q(q_grasp, "q_grasp"))
+    F = len(robot.fingers)
+    B = backoff_directions(normals)
+    cols = sorted({k for i in range(F) for k in c.finger_columns(i)})
+    target = c.positions + float(distance) * B
+    lo, hi = robot.lower[cols], robot.upper[cols]
+    for _ in range(int(iterations)):
+        err = (target - c.positions).reshape(-1)
+        if float(np.max(np.abs(err))) < 1e-4:
+            break
+        J = c.position_jacobians.reshape(-1, c.nv)[:, cols]
+        dq = np.linalg.solve(J.T @ J + 1e-4 * np.eye(len(cols)), J.T @ err)
+        dq *= min(1.0, max_step / max(float(np.max(np.abs(dq))), 1e-12))
+        q = c.q.copy()
+        q[cols] = np.clip(q[cols] + dq, lo, hi)
+        c.update(q)
+    return np.asarray(c.q, dtype=float).copy()
+
+
 # --------------------------------------------------------------------------------- the plan
 def plan_approach(
     robot: ArmHand,
@@ -443,89 +521,134 @@ def plan_approach(
     # ---- pre-grasp and the straight segment into the grasp
     t0 = time.perf_counter()
     tries: list[str] = []
-    q_pre: FloatArray | None = None
-    final: FloatArray | None = None
-    d_used = math.nan
     distances = (d0, d0 / 2, d0 / 4)
-    for n_try, d in enumerate(distances):
-        left = deadline - time.perf_counter()
-        if left <= 0:
-            times["pregrasp"] = time.perf_counter() - t0
-            return done(MAX_TIME, "time budget spent finding a pre-grasp: " + "; ".join(tries))
-        ik = solve_ik(
-            robot,
-            GraspTarget(P - d * N, N, "pregrasp"),
-            q0=qg,
-            environment=environment,
-            d_min=max(clr, self_clr),
-            tol_normal=tol_n,
-            time_budget_s=left / (len(distances) - n_try + 1),  # leave time to plan
-            seed=seed,
-            pad_cone=pad_cone,
-        )
-        if not ik.success:
-            tries.append(f"d = {d * 1e3:.1f} mm: IK {ik.status}")
-            continue
-        q_ik = np.clip(np.round(ik.q / PREGRASP_GRID) * PREGRASP_GRID, robot.lower, robot.upper)
-        pre = check(q_ik, pads=True)
-        if not pre.valid:
-            tries.append(f"d = {d * 1e3:.1f} mm: pre-grasp too close: {pre.worst}")
-            continue
-        segment = interpolate_path([q_ik, qg], res)
-        hit = ""
-        for q in segment[1:-1]:  # its ends are checked above
+
+    def segment_into_grasp(q_pre: FloatArray) -> tuple[FloatArray | None, str]:
+        """The straight segment from a pre-grasp into the grasp, or ``None`` and what it hits."""
+        segment = interpolate_path([q_pre, qg], res)
+        for q in segment[1:-1]:  # its ends are checked by the caller
             c = check(q, pads=False)
             if not c.valid:
-                hit = c.worst
-                break
-        if hit:
-            tries.append(f"d = {d * 1e3:.1f} mm: the segment into the grasp hits {hit}")
+                return None, c.worst
+        return segment, ""
+
+    # Pre-grasp candidates: along the normals (each distance: the hand opened with the arm
+    # still, cheap, then the IK) until one is valid, then the preshape (the arm at the grasp,
+    # the hand in its q_home posture), the wider opening RRT-Connect falls back to.
+    candidates: list[tuple[FloatArray, FloatArray, float, str]] = []
+    # opening the hand backs off from the grasp's own fingertips: only where they are on the
+    # contacts (pad contacts: the pads' points along the normals)
+    fk = Configuration(robot, qg)
+    r = np.array([f.pad_radius for f in robot.fingers]) if pad_cone is not None else None
+    touch = fk.positions if r is None else fk.positions - r[:, None] * (fk.normals - N)
+    off = float(np.max(np.linalg.norm(touch - P, axis=1)))
+    trials = [(d, how) for d in distances for how in ("opened", "ik")]
+    n_ik = len(distances)
+    for d, how in trials:
+        left = deadline - time.perf_counter()
+        if left <= 0:
+            break
+        label = f"d = {d * 1e3:.1f} mm ({'hand opened' if how == 'opened' else 'IK'})"
+        if how == "opened":
+            if off > OPEN_FROM:
+                tries.append(f"{label}: the grasp's fingertips are {off * 1e3:.0f} mm from "
+                             "their contacts")  # fmt: skip
+                continue
+            q_try = open_fingers(robot, qg, N, d)
+        else:
+            ik = solve_ik(
+                robot,
+                GraspTarget(P + d * backoff_directions(N), N, "pregrasp"),
+                q0=qg,
+                environment=environment,
+                d_min=max(clr, self_clr),
+                tol_normal=tol_n,
+                time_budget_s=left / (n_ik + 1),  # leave time to plan
+                seed=seed,
+                pad_cone=pad_cone,
+            )
+            n_ik -= 1
+            if not ik.success:
+                tries.append(f"{label}: {ik.status}")
+                continue
+            q_try = ik.q
+        q_ik = np.clip(np.round(q_try / PREGRASP_GRID) * PREGRASP_GRID, robot.lower, robot.upper)
+        pre = check(q_ik, pads=True)
+        if not pre.valid:
+            tries.append(f"{label}: pre-grasp too close: {pre.worst}")
             continue
-        q_pre, final, d_used = q_ik, segment, d
+        segment, hit = segment_into_grasp(q_ik)
+        if segment is None:
+            tries.append(f"{label}: the segment into the grasp hits {hit}")
+            continue
+        candidates.append((q_ik, segment, d, how))
         break
+    hand = sorted({k for i in range(F) for k in config.finger_columns(i)})
+    q_shape = qg.copy()
+    q_shape[hand] = robot.q_home[hand]
+    if off > OPEN_FROM:
+        tries.append(f"preshape: the grasp's fingertips are {off * 1e3:.0f} mm from their contacts")
+    elif deadline > time.perf_counter() and not np.array_equal(q_shape, qg):
+        pre = check(q_shape, pads=True)
+        segment, hit = segment_into_grasp(q_shape) if pre.valid else (None, pre.worst)
+        if segment is None:
+            tries.append(f"preshape: {hit}")
+        else:
+            candidates.append((q_shape, segment, math.nan, "preshape"))
     times["pregrasp"] = time.perf_counter() - t0
-    if q_pre is None or final is None:
+    if not candidates:
+        if time.perf_counter() >= deadline:
+            return done(MAX_TIME, "time budget spent finding a pre-grasp: " + "; ".join(tries))
         return done(INFEASIBLE, "no valid pre-grasp: " + "; ".join(tries))
 
-    # ---- RRT-Connect from the start to the pre-grasp; interpolate and re-check every state
+    # ---- RRT-Connect from the start to a pre-grasp; interpolate and re-check every state
     def free(q: FloatArray) -> bool:
         return check(q, pads=True).valid
 
-    found: dict[str, Any] = {"q_pregrasp": q_pre, "pregrasp_distance": d_used}
-    ompl_resolution = res
-    failed = ""
-    while True:
-        waypoints = _rrt_connect(
-            robot.lower, robot.upper, free, qs, q_pre, ompl_resolution, seed, deadline, times
-        )
-        if waypoints is None:
-            why = f"; the last path failed the re-check at {failed}" if failed else ""
-            return done(
-                MAX_TIME,
-                f"RRT-Connect found no path to the pre-grasp within the budget ({budget:g} s)"
-                + why,
-                **found,
-            )
-        t0 = time.perf_counter()
-        approach = interpolate_path(waypoints, res)
-        path = np.vstack([approach, final[1:]])
-        k_pre = approach.shape[0] - 1
-        mins: dict[str, float] = {}
+    reasons: list[str] = []
+    found: dict[str, Any] = {}
+    for n_cand, (q_pre, final, d_used, kind) in enumerate(candidates):
+        found = {"q_pregrasp": q_pre, "pregrasp_distance": d_used, "pregrasp_kind": kind}
+        # each candidate gets an even share of what is left
+        share = time.perf_counter() + (deadline - time.perf_counter()) / (len(candidates) - n_cand)
+        ompl_resolution = res
         failed = ""
-        for k, q in enumerate(path):
-            if time.perf_counter() > deadline:
-                times["check"] += time.perf_counter() - t0
-                return done(
-                    MAX_TIME, f"time budget spent re-checking the path (state {k})", **found
-                )
-            c = check(q, pads=k <= k_pre, full=True)
-            if not c.valid:
-                failed = f"state {k} of {path.shape[0]}: {c.worst}"
+        while True:
+            waypoints = _rrt_connect(
+                robot.lower, robot.upper, free, qs, q_pre, ompl_resolution, seed, share, times
+            )
+            if waypoints is None:
+                why = f"; the last path failed the re-check at {failed}" if failed else ""
+                reasons.append(f"to the {kind} pre-grasp: none within its share{why}")
                 break
-            for name, v in c.min_distances.items():
-                mins[name] = min(mins.get(name, math.inf), v)
-        times["check"] += time.perf_counter() - t0
-        if not failed:
-            return done(CONVERGED, "", path=path, pregrasp_index=k_pre, min_distances=mins, **found)
-        # a state between two of OMPL's checks failed: plan again with checks twice as dense
-        ompl_resolution /= 2
+            t0 = time.perf_counter()
+            approach = interpolate_path(waypoints, res)
+            path = np.vstack([approach, final[1:]])
+            k_pre = approach.shape[0] - 1
+            mins: dict[str, float] = {}
+            failed = ""
+            for k, q in enumerate(path):
+                if time.perf_counter() > deadline:
+                    times["check"] += time.perf_counter() - t0
+                    return done(
+                        MAX_TIME, f"time budget spent re-checking the path (state {k})", **found
+                    )
+                c = check(q, pads=k <= k_pre, full=True)
+                if not c.valid:
+                    failed = f"state {k} of {path.shape[0]}: {c.worst}"
+                    break
+                for name, v in c.min_distances.items():
+                    mins[name] = min(mins.get(name, math.inf), v)
+            times["check"] += time.perf_counter() - t0
+            if not failed:
+                return done(
+                    CONVERGED, "", path=path, pregrasp_index=k_pre, min_distances=mins, **found
+                )
+            # a state between two of OMPL's checks failed: plan again with checks twice as
+            # dense
+            ompl_resolution /= 2
+    return done(
+        MAX_TIME,
+        f"RRT-Connect found no path within the budget ({budget:g} s): " + "; ".join(reasons),
+        **found,
+    )

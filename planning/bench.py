@@ -376,26 +376,35 @@ def _per_object(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 def _speed_ratio(per: dict[str, list[dict[str, Any]]], fast: str, slow: str) -> dict[str, Any]:
     """``slow / fast`` time per problem both ran; a capped (unsuccessful) slow run gives a
-    lower bound."""
+    lower bound. ``grasp_*``: the same with ``fast``'s time to its grasp (its approach
+    motion's time taken out: the brute force plans none), the like-for-like comparison."""
+    empty: dict[str, Any] = {"of": f"{slow}/{fast}", "problems": [], "ratios": [],
+                             "lower_bound": [], "median": float("nan"), "min": float("nan"),
+                             "grasp_ratios": [], "grasp_median": float("nan"),
+                             "grasp_min": float("nan")}  # fmt: skip
     if fast not in per or slow not in per:
-        return {"of": f"{slow}/{fast}", "problems": [], "ratios": [], "lower_bound": [],
-                "median": float("nan"), "min": float("nan")}  # fmt: skip
+        return empty
     by_index = {r["index"]: r for r in per[fast]}
-    idx, ratios, bound = [], [], []
+    idx, ratios, grasp, bound = [], [], [], []
     for r in per[slow]:
         f = by_index.get(r["index"])
         if f is None:
             continue
         idx.append(r["index"])
         ratios.append(r["time_s"] / max(f["time_s"], 1e-9))
+        to_grasp = f["time_s"] - f["phases"].get("approach", 0.0)
+        grasp.append(r["time_s"] / max(to_grasp, 1e-9))
         bound.append(not r["success"] and r["status"] == "max_time")
     return {
-        "of": f"{slow}/{fast}",
+        **empty,
         "problems": idx,
         "ratios": ratios,
         "lower_bound": bound,
         "median": _nan_stat(np.median, ratios),
         "min": _nan_stat(np.min, ratios),
+        "grasp_ratios": grasp,
+        "grasp_median": _nan_stat(np.median, grasp),
+        "grasp_min": _nan_stat(np.min, grasp),
     }
 
 
@@ -576,7 +585,10 @@ def render(result: dict[str, Any]) -> str:
         lines += [
             "",
             f"Speed ratio brute / ours on the {len(sr['ratios'])} problems both ran: median "
-            f"{sr['median']:.1f}x, smallest {sr['min']:.1f}x"
+            f"{sr['median']:.1f}x, smallest {sr['min']:.1f}x with our approach motion in our "
+            "time; to the grasp alone, like for like (the brute force plans no approach): "
+            f"median {sr.get('grasp_median', float('nan')):.1f}x, smallest "
+            f"{sr.get('grasp_min', float('nan')):.1f}x"
             + (
                 f" ({n_b} of them lower bounds: the brute force hit its "
                 f"{ms['brute']['time_budget_s']:g} s cap without a grasp)"

@@ -124,11 +124,23 @@ def test_ends_steps_and_pregrasp(scene, planned):
     assert np.max(np.abs(np.diff(res.path, axis=0))) <= RES + 1e-12
     assert np.all(res.path >= robot.lower) and np.all(res.path <= robot.upper)
     fk = robot.forward_kinematics(res.q_pregrasp)
-    target = points - res.pregrasp_distance * normals
-    assert np.all(np.linalg.norm(fk.positions - target, axis=1) <= 0.005 + 1e-9)
+    back = -normals.copy()
+    back[:, 2] = np.maximum(back[:, 2], 0.0)  # backing off never heads down into the table
+    back /= np.linalg.norm(back, axis=1, keepdims=True)
+    if res.pregrasp_kind == "ik":
+        target = points + res.pregrasp_distance * back
+        assert np.all(np.linalg.norm(fk.positions - target, axis=1) <= 0.005 + 1e-9)
+    elif res.pregrasp_kind == "opened":  # the arm still, each fingertip moved back
+        np.testing.assert_allclose(res.q_pregrasp[:7], q_grasp[:7], atol=1e-9)
+        moved = np.sum((fk.positions - robot.fingertip_positions(q_grasp)) * back, axis=1)
+        assert np.all(moved > 0.0), moved
+    else:  # the preshape: the arm at the grasp, the hand as at home
+        assert res.pregrasp_kind == "preshape"
+        np.testing.assert_allclose(res.q_pregrasp[7:], robot.q_home[7:], atol=1e-9)
     d = _direct_distances(robot, env, res.q_pregrasp, pads_on_objects=True)
     assert min(d[(p, "ball")] for p in robot.fingertip_geometries) >= CLEARANCE - 1e-9
-    assert res.pregrasp_distance == pytest.approx(0.03)
+    if res.pregrasp_kind != "preshape":
+        assert res.pregrasp_distance == pytest.approx(0.03)
 
 
 def test_the_same_seed_gives_the_same_path(scene, planned):

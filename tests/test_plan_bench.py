@@ -94,10 +94,13 @@ def test_figures_are_those_of_the_records(quick):
             assert f["rejections"] == summed
             assert sum(f["statuses"].values()) == len(rs)
         ratio = quick["speed_ratio"]
-        times = {r["index"]: r["time_s"] for r in quick["methods"]["ours"]["per_problem"]}
-        for i, x, b in zip(ratio["problems"], ratio["ratios"], ratio["lower_bound"]):
+        ours = {r["index"]: r for r in quick["methods"]["ours"]["per_problem"]}
+        for i, x, g, b in zip(ratio["problems"], ratio["ratios"], ratio["grasp_ratios"],
+                              ratio["lower_bound"]):  # fmt: skip
             rb = next(r for r in quick["methods"]["brute"]["per_problem"] if r["index"] == i)
-            assert x == pytest.approx(rb["time_s"] / times[i])
+            assert x == pytest.approx(rb["time_s"] / ours[i]["time_s"])
+            to_grasp = ours[i]["time_s"] - ours[i]["phases"].get("approach", 0.0)
+            assert g == pytest.approx(rb["time_s"] / to_grasp) and g >= x
             assert b == (not rb["success"] and rb["status"] == "max_time")
 
 

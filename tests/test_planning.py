@@ -162,3 +162,34 @@ def test_a_plan_with_its_approach_serialises_and_ends_in_the_grasp(kb) -> None: 
     assert np.max(np.abs(np.diff(path, axis=0))) <= plan.approach.resolution_rad + 1e-9
     record = json.loads(json.dumps(plan.to_json()))
     assert record["approach"]["success"] and len(record["approach"]["path"]) == len(path)
+
+
+@pytest.mark.shared
+def test_a_real_ycb_scan_is_grasped(kb, shared_data) -> None:  # type: ignore[no-untyped-def]
+    """A real scan (the YCB mustard bottle, as scanned, upright) at the placement ahead: a grasp
+    whose pads touch the scan's own triangles (coal distance of each pad sphere to the mesh,
+    not the hull the planner's check uses: at most 1 mm deep, within 5 mm of the surface),
+    force closure by the exact Q recomputed here, and nothing below the table."""
+    import coal
+
+    from armhand.core.objects.catalogue import resolve_object
+
+    obj = resolve_object("ycb:mustard_bottle", shared_dir=shared_data.parent).placed(0.6, 0.0)
+    plan = plan_ours(kb, obj, seed=0, time_budget_s=30.0, approach=False)
+    assert plan.success and plan.collision_free, plan.reason
+    r = np.array([f.pad_radius for f in kb.fingers])
+    centres = kb.fingertip_positions(plan.q) - r[:, None] * kb.fingertip_normals(plan.q)
+    mesh = coal.BVHModelOBBRSS()
+    mesh.beginModel(len(obj.faces), len(obj.points))
+    mesh.addVertices(np.asarray(obj.points, dtype=float))
+    mesh.addTriangles(np.asarray(obj.faces, dtype=np.int64))
+    mesh.endModel()
+    for c, rr in zip(centres, r):
+        req, res = coal.DistanceRequest(), coal.DistanceResult()
+        d = coal.distance(coal.Sphere(rr), coal.Transform3s(np.eye(3), c), mesh,
+                          coal.Transform3s(), req, res)  # fmt: skip
+        assert -0.001 - 1e-6 <= d <= 0.005, d
+    g = plan.grasp
+    q = exact_quality(Grasp.create(g.points, g.normals, mu=0.5, center=np.mean(obj.points, 0)))
+    assert q.lower > 0.0
+    assert plan.min_distances["table"] >= 0.0

@@ -106,32 +106,26 @@ class PadConeTask(Task):
         self.basis: FloatArray = np.ascontiguousarray(orthonormal_frame(self.target)[:, :2])
         self.cone = float(cone)
 
-    def _parts(self, configuration: Configuration) -> tuple[FloatArray, float]:
+    def _error_jacobian(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
+        """The row's error (1,) and Jacobian (1 x nv) from one evaluation of the log map."""
         v = _log_map(configuration.normals[self.finger], self.basis, self.target)
-        return np.asarray(v), float(np.hypot(v[0], v[1]))
+        phi = float(np.hypot(v[0], v[1]))
+        if phi <= self.cone or phi < 1e-12:
+            return np.zeros(1), np.zeros((1, configuration.nv))
+        n = configuration.normals[self.finger]
+        Jn = configuration.normal_jacobians[self.finger]
+        Jv = _log_map_jacobian(n, Jn, self.basis, self.target)
+        return np.array([phi - self.cone]), np.asarray(((v / phi) @ Jv)[None, :])
 
     def error(self, configuration: Configuration) -> FloatArray:
         """``[max(phi - alpha, 0)]``."""
-        _, phi = self._parts(configuration)
-        return np.array([max(phi - self.cone, 0.0)])
+        v = _log_map(configuration.normals[self.finger], self.basis, self.target)
+        return np.array([max(float(np.hypot(v[0], v[1])) - self.cone, 0.0)])
 
     def jacobian(self, configuration: Configuration) -> FloatArray:
         """``(v / phi)^T dv/dq`` outside the cone, zero inside (1 x nv)."""
-        v, phi = self._parts(configuration)
-        nv = configuration.nv
-        if phi <= self.cone or phi < 1e-12:
-            return np.zeros((1, nv))
-        n = configuration.normals[self.finger]
-        Jn = configuration.normal_jacobians[self.finger]
-        Jv = _log_map_jacobian(n, Jn, self.basis, self.target)
-        return np.asarray(((v / phi) @ Jv)[None, :])
+        return self._error_jacobian(configuration)[1]
 
     def rows(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
         """:meth:`Task.rows` from one evaluation of the log map."""
-        v, phi = self._parts(configuration)
-        if phi <= self.cone or phi < 1e-12:
-            return np.zeros((1, configuration.nv)), np.zeros(1)
-        n = configuration.normals[self.finger]
-        Jn = configuration.normal_jacobians[self.finger]
-        Jv = _log_map_jacobian(n, Jn, self.basis, self.target)
-        return self._rows(np.array([phi - self.cone]), ((v / phi) @ Jv)[None, :])
+        return self._rows(*self._error_jacobian(configuration))
