@@ -224,7 +224,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "armhand-bench-YYYYMMDD-HHMMSS in the working directory. Tracked files are only written "
         "with --update-docs, which regenerates the source checkout's docs/bench/NAME.json and "
         "docs/benchmarks.md. Timings are measured in this process; speed claims are ratios "
-        "against a baseline run in the same call. Full runs take minutes (plan: up to 70 "
+        "against a baseline run in the same call. Full runs take minutes (plan: up to 72 "
         "minutes on 2 cores; all: the longest); --quick is a smoke test.",
         epilog='--json prints {"out_dir", "markdown", "results": {"NAME": {..., "_meta": '
         '{"benchmark", "command", "quick", "wall_s", "machine"}}}}',

@@ -1,6 +1,10 @@
 r"""Our grasp planner (issue 12 item 4) and the one entry point :func:`plan_grasp`.
 
-The thesis' coarse-to-fine structure (Alg. 5.1), made collision-aware and exact:
+The thesis' coarse-to-fine structure (Alg. 5.1), made collision-aware and exact, with the
+fingertips as **rolling pad contacts** by default (:class:`armhand.ik.contact.PadContact`,
+``PlannerSettings.pad_cone``; ``None``: the thesis' point contacts). Every IK solve below
+reaches a contact with the pad sphere (centre on ``p - r n``, the tip normal within the pad
+cone of ``n``) and holds the pads against the object to at most 1 mm deep:
 
 1. **Contact Point Analysis** (Alg. 5.2, :func:`planning.candidates.contact_point_analysis`),
    then a cheap screen of single contacts: a pad must fit above the table (``z >= 1.5 r_pad``), a
@@ -12,11 +16,12 @@ The thesis' coarse-to-fine structure (Alg. 5.1), made collision-aware and exact:
    thumb's normal leaves it (:func:`planning.candidates.virtual_finger_contact`), spaced
    ``finger_spacing`` apart along the object's major axis (across the thumb's normal; at most
    70 % of the object's extent that way; a second pass over the thumb contacts spaces them
-   across it), solved by the ``qp`` IK with the object,
-   the table and self-collision as constraints, at the thesis' Phase-3 tolerance (10 mm,
-   10 deg). A thumb contact whose initial solve leaves the thumb short (its error above
-   ``thumb_reach_tol``) is **unreachable**: the whole group of grasps sharing it is skipped
-   (the thesis' reachability reuse, Section 5.3.3).
+   across it), each on the nearest cloud point a pad can touch (a thumb whose far side no pad
+   can touch, e.g. one pushing down on a low object, is skipped without a solve), solved by
+   the ``qp`` IK with the object, the table and self-collision as constraints, at the thesis'
+   Phase-3 tolerance (10 mm, 10 deg). A thumb contact whose initial solve leaves the thumb
+   short (its error above ``thumb_reach_tol``) is **unreachable**: the whole group of grasps
+   sharing it is skipped (the thesis' reachability reuse, Section 5.3.3).
 3. **Neighbour grasps** (Alg. 5.5 stage 2, :func:`planning.candidates.neighbour_grasps`) around
    the fingertips the initial solve reached, ranked by how far the candidate normals are from the
    fingertip normals there (the IK's own prediction of what it can reach), then by (5.4).
@@ -28,10 +33,12 @@ The thesis' coarse-to-fine structure (Alg. 5.1), made collision-aware and exact:
    asked, given an approach motion (:func:`planning.approach.plan_approach`).
 
 Success: the IK converged (every fingertip within ``tol_position`` and ``tol_normal`` of its
-contact, every joint within limits, every obstacle distance and self pair within bounds), the
-exact Q is at least ``t_Q`` (so is ``Q_scaled`` (5.3), which is computed from the final errors)
-and the independent coal check finds no collision. Deterministic for a seed (the surface
-sampling and the IK's restarts are seeded; the IK's last-bit ProxSuite noise aside).
+contact, pad contacts: its pad centre within ``tol_position`` of ``p - r n`` and its normal
+within the cone + ``tol_normal``, every joint within limits, every obstacle distance and
+self pair within bounds), the exact Q is at least ``t_Q`` (so is ``Q_scaled`` (5.3), which is
+computed from the final errors) and the independent coal check finds no collision.
+Deterministic for a seed (the surface sampling and the IK's restarts are seeded; the IK's QPs
+are made reproducible, :mod:`armhand.ik.hierarchy`).
 """
 
 from __future__ import annotations

@@ -86,3 +86,34 @@ def test_identical_solves_with_an_environment_give_identical_bits() -> None:
         qs.append(res.q)
     for q in qs[1:]:
         np.testing.assert_array_equal(q, qs[0])
+
+
+def test_identical_pad_contact_solves_give_identical_bits() -> None:
+    """Pad contacts with the object and the table (the planner's first initial grasp of the
+    built-in bottle): ProxSuite stops at its iteration cap ("inaccurate") on some of these QPs,
+    and those points carried its noise until they were made reproducible too; three identical
+    solves differed before (measured: 2 of 4 runs), none now."""
+    from armhand.core.objects.catalogue import builtin_object
+    from planning.candidates import contact_point_analysis
+    from planning.planner import _initial_targets
+    from robots.environment import Environment, Table
+
+    kb = robots.load("kuka_barrett")
+    bottle = builtin_object("bottle").placed(0.6, 0.0)
+    contacts = contact_point_analysis(bottle, seed=0)
+    init = None
+    for thumb in range(len(contacts)):
+        init = _initial_targets(contacts, thumb, 3, 0.05)
+        if init is not None:
+            break
+    assert init is not None
+    env = Environment(Table(0.0), [bottle])
+    runs = [
+        solve_ik(kb, {"points": init[0], "normals": init[1]}, environment=env, d_min=0.002,
+                 tol_position=0.01, tol_normal=np.radians(10.0), max_restarts=4,
+                 max_iterations=100, time_budget_s=30.0, pad_cone=np.radians(30.0))
+        for _ in range(3)
+    ]  # fmt: skip
+    for r in runs[1:]:
+        np.testing.assert_array_equal(r.q, runs[0].q)
+        assert r.iterations == runs[0].iterations

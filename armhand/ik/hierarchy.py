@@ -108,7 +108,10 @@ def _reproducible(
     (or within 1e-4 of it): the face read at tolerances 1e8 times the noise is the same on every
     run, so equal inputs give equal steps. When no face passes (2 % of the QPs on planner
     targets), ProxSuite's point is rounded to :data:`_FALLBACK_GRID`. Measured: 18 of 18 repeated
-    solves bit-identical on 6 planner targets (were 4 of 6 targets differing).
+    solves bit-identical on 6 planner targets (were 4 of 6 targets differing). ProxSuite's
+    "inaccurate" points (its iteration cap, a feasible point) go through the same: with rolling
+    pad contacts, identical inputs to such a QP gave different bits, and three identical solves
+    three different paths (``tests/test_ik_reproducible.py``).
     """
     n = len(x)
     fx = float(0.5 * x @ H @ x + g @ x)
@@ -275,14 +278,16 @@ class Hierarchy:
             qp.solve()
         status = _status(qp.results.info)
         x = np.array(qp.results.x)
-        if status == "solved":
-            x = _reproducible(H, g, C, l, u, lb, ub, x, np.array(qp.results.z))
         if status != "solved":
             # ProxSuite stops short on degenerate faces (its cap, or an infeasibility flag raised
             # next to a feasible point). A point that satisfies every row to FEASIBILITY_TOL is
             # still used, as "inaccurate"; anything else is not.
             if _violation(C, l, u, lb, ub, x) <= FEASIBILITY_TOL:
                 status = "inaccurate"
+        if status in ("solved", "inaccurate"):
+            # an inaccurate point carries ProxSuite's noise too (identical inputs gave different
+            # bits at its iteration cap, on pad contacts): made reproducible the same way
+            x = _reproducible(H, g, C, l, u, lb, ub, x, np.array(qp.results.z))
         usable = status in ("solved", "inaccurate")
         return (x if usable else None), status, int(qp.results.info.iter)
 
