@@ -40,6 +40,8 @@ RESULT_KEYS = (
     "within_limits",
     "min_distances",
     "message",
+    "contact_angles_rad",
+    "pad_cone_rad",
 )
 
 JSON_SHAPE = (
@@ -48,7 +50,10 @@ JSON_SHAPE = (
     + "}, ...]}: one record per target, in file order. q: the physical joint values (radians, "
     "the robot's joint order; the best attempt's when the target failed); virtual_angle: the "
     "virtual thumb joint (rad); position_errors_m and normal_errors_rad: per finger, thumb "
-    "first; iterations over all phases and attempts; restarts: attempts after the first; "
+    "first (with --pad-cone: the pad centre's error and the angle beyond the cone); "
+    "contact_angles_rad: per finger, the angle between the tip normal and its push direction; "
+    "pad_cone_rad: the pad cone (null: point contacts); iterations over all phases and "
+    "attempts; restarts: attempts after the first; "
     "time_s: the solve's wall time; within_limits: q inside every joint limit (the thesis' "
     "solvers ignore limits); min_distances: obstacle name -> the smallest signed distance (m) "
     "of a checked robot geometry to it, and self -> the smallest over the robot's own "
