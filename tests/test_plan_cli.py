@@ -152,6 +152,9 @@ def test_text_summary(capsys):
         ({"--robot": "no_robot"}, "robot"),  # robots.load names it so in every command
         ({"--q0": "1,2"}, "--q0"),
         ({"--html": "/nonexistent/dir/x.html"}, "--html"),
+        ({"--pad-cone": "95"}, "--pad-cone"),
+        ({"--pad-cone": "wide"}, "--pad-cone"),
+        ({"--method": "thesis", "--pad-cone": "30"}, "--pad-cone"),
     ],
 )
 def test_bad_input_is_one_line_naming_the_field(change, field, capsys):
@@ -176,3 +179,19 @@ def test_negative_position_is_read_as_a_value(capsys):
     """``--position -0.6,0`` is a value, not an option (the shell's negative-number rule)."""
     assert main([*_CAN[:5], "--position", "-0.6,nan"]) == 2
     assert capsys.readouterr().err.startswith("armhand: error: --position[1]")
+
+
+def test_point_contacts_flag_plans_with_the_tip_points(kuka, capsys):
+    """--point-contacts: the thesis' fingertip model; by FK the tip points themselves lie within
+    5 mm of the contacts with the tip normals within 5 deg; with --pad-cone too it is refused."""
+    assert main([*_CAN, *_FAST, "--point-contacts", "--json"]) == 0
+    rec = json.loads(capsys.readouterr().out)
+    assert rec["success"] and rec["contact_model"] == {"model": "point"}
+    q = np.array(rec["q"])
+    P, N = np.array(rec["grasp"]["points"]), np.array(rec["grasp"]["normals"])
+    assert np.all(np.linalg.norm(kuka.fingertip_positions(q) - P, axis=1) <= 0.005)
+    cos = np.sum(kuka.fingertip_normals(q) * N, axis=1)
+    assert np.all(np.degrees(np.arccos(np.clip(cos, -1, 1))) <= 5.0 + 1e-6)
+    assert main([*_CAN, "--point-contacts", "--pad-cone", "20"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("armhand: error: --pad-cone") and "Traceback" not in err
