@@ -183,12 +183,11 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     if args.time_budget is not None:
         kwargs["time_budget_s"] = as_positive("--time-budget", args.time_budget)
     if args.pad_cone is not None:
-        cone = float(np.radians(float(args.pad_cone)))
-        if not 0.0 <= cone < np.pi / 2:
-            raise InputError("--pad-cone", f"expected degrees in [0, 90), got {args.pad_cone}")
+        from armhand.ik.contact import pad_cone_degrees
+
+        kwargs["pad_cone"] = pad_cone_degrees(args.pad_cone, "--pad-cone")
         if method != "qp":
             raise InputError("--pad-cone", f"needs --method qp; {method} has point contacts")
-        kwargs["pad_cone"] = cone
     if kwargs["max_restarts"] < 0:
         raise InputError("--max-restarts", f"must be >= 0, got {args.max_restarts}")
     results = [solve_ik(robot, t, method=method, q0=q0, environment=env, **kwargs) for t in targets]

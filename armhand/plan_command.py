@@ -120,6 +120,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from armhand.core.objects import resolve_object
     from armhand.core.output import parse_floats
     from armhand.core.validation import as_array, as_choice, as_positive
+    from armhand.ik.contact import pad_cone_degrees
     from planning.planner import PLAN_METHODS, PlannerSettings, plan_grasp
     from robots.cli import load_robot
 
@@ -138,11 +139,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             raise InputError(flag, f"is method ours's; method {method} has point contacts")
         if args.point_contacts and args.pad_cone is not None:
             raise InputError("--pad-cone", "expected either --pad-cone or --point-contacts")
-        cone = None
-        if args.pad_cone is not None:
-            cone = float(np.radians(float(as_array("--pad-cone", args.pad_cone, ()))))
-            if not 0.0 <= cone < np.pi / 2:
-                raise InputError("--pad-cone", f"expected degrees in [0, 90), got {args.pad_cone}")
+        cone = None if args.pad_cone is None else pad_cone_degrees(args.pad_cone, "--pad-cone")
         settings = PlannerSettings(pad_cone=cone)
     robot = load_robot(args.robot)
     q0 = None

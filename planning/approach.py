@@ -397,9 +397,8 @@ def open_fingers(
     from robots.configuration import Configuration
 
     c = Configuration(robot, robot.check_q(q_grasp, "q_grasp"))
-    F = len(robot.fingers)
     B = backoff_directions(normals)
-    cols = sorted({k for i in range(F) for k in c.finger_columns(i)})
+    cols = list(c.hand_columns)
     target = c.positions + float(distance) * B
     lo, hi = robot.lower[cols], robot.upper[cols]
     for _ in range(int(iterations)):
@@ -460,6 +459,7 @@ def plan_approach(
         InputError: a bad input, naming the field (shapes, NaN, non-unit normals, a
             non-positive resolution or budget).
     """
+    from armhand.ik.contact import PadContact
     from armhand.ik.solve import solve_ik
     from armhand.ik.targets import GraspTarget
     from robots.configuration import Configuration
@@ -477,6 +477,7 @@ def plan_approach(
     res = as_positive("resolution_rad", resolution_rad)
     clr = as_nonnegative("clearance", clearance)
     self_clr = as_nonnegative("self_clearance", self_clearance)
+    pad = None if pad_cone is None else PadContact.of(robot, pad_cone)
     budget = as_positive("time_budget_s", time_budget_s)
     if not hasattr(environment, "distances"):
         raise InputError("environment", "expected a robots.environment.Environment")
@@ -539,10 +540,13 @@ def plan_approach(
     # opening the hand backs off from the grasp's own fingertips: only where they are on the
     # contacts (pad contacts: the pads' points along the normals)
     fk = Configuration(robot, qg)
-    r = np.array([f.pad_radius for f in robot.fingers]) if pad_cone is not None else None
-    touch = fk.positions if r is None else fk.positions - r[:, None] * (fk.normals - N)
+    touch = fk.positions if pad is None else pad.touch_points(fk.positions, fk.normals, N)
     off = float(np.max(np.linalg.norm(touch - P, axis=1)))
-    trials = [(d, how) for d in distances for how in ("opened", "ik")]
+    opens = off <= OPEN_FROM
+    if not opens:
+        tries.append(f"hand opened, preshape: the grasp's fingertips are {off * 1e3:.0f} mm "
+                     "from their contacts")  # fmt: skip
+    trials = [(d, how) for d in distances for how in (("opened", "ik") if opens else ("ik",))]
     n_ik = len(distances)
     for d, how in trials:
         left = deadline - time.perf_counter()
@@ -550,10 +554,6 @@ def plan_approach(
             break
         label = f"d = {d * 1e3:.1f} mm ({'hand opened' if how == 'opened' else 'IK'})"
         if how == "opened":
-            if off > OPEN_FROM:
-                tries.append(f"{label}: the grasp's fingertips are {off * 1e3:.0f} mm from "
-                             "their contacts")  # fmt: skip
-                continue
             q_try = open_fingers(robot, qg, N, d)
         else:
             ik = solve_ik(
@@ -583,12 +583,10 @@ def plan_approach(
             continue
         candidates.append((q_ik, segment, d, how))
         break
-    hand = sorted({k for i in range(F) for k in config.finger_columns(i)})
+    hand = list(config.hand_columns)
     q_shape = qg.copy()
     q_shape[hand] = robot.q_home[hand]
-    if off > OPEN_FROM:
-        tries.append(f"preshape: the grasp's fingertips are {off * 1e3:.0f} mm from their contacts")
-    elif deadline > time.perf_counter() and not np.array_equal(q_shape, qg):
+    if opens and deadline > time.perf_counter() and not np.array_equal(q_shape, qg):
         pre = check(q_shape, pads=True)
         segment, hit = segment_into_grasp(q_shape) if pre.valid else (None, pre.worst)
         if segment is None:

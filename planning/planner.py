@@ -53,7 +53,7 @@ from numpy.typing import ArrayLike
 from armhand.core.errors import InputError
 from armhand.core.status import CONVERGED, INFEASIBLE, MAX_TIME
 from armhand.core.validation import as_choice, as_positive
-from armhand.ik.contact import PAD_CONE
+from armhand.ik.contact import PAD_CONE, PadContact
 from planning.candidates import (
     ContactSet,
     contact_point_analysis,
@@ -345,8 +345,9 @@ def plan_ours(
     ik_args: dict[str, Any] = {
         "environment": env, "d_min": s.d_min, "seed": seed, "pad_cone": s.pad_cone
     }  # fmt: skip
-    cone = 0.0 if s.pad_cone is None else float(s.pad_cone)
-    radii = None if s.pad_cone is None else np.array([f.pad_radius for f in robot.fingers[1:]])
+    pads = None if s.pad_cone is None else PadContact.of(robot, s.pad_cone, "settings.pad_cone")
+    cone = 0.0 if pads is None else pads.cone
+    radii = None if pads is None else pads.radii[1:]
     found = None
     best_reason = (
         "no thumb contact passed the table and accessibility screens"
@@ -388,8 +389,8 @@ def plan_ours(
             best_reason = "no thumb contact was reachable without collisions"
             continue
         counts["initial_grasps"] += 1
-        tips = robot.fingertip_positions(ig.q)[1:]
-        tip_normals = robot.fingertip_normals(ig.q)[1:]
+        fk = robot.forward_kinematics(ig.q)
+        tips, tip_normals = fk.positions[1:], fk.normals[1:]
         grasps = neighbour_grasps(
             contacts, contacts.points[thumb], contacts.normals[thumb], tips, k=s.neighbours
         )
@@ -456,10 +457,10 @@ def plan_ours(
                 if ik.success or round_ == s.retargets:
                     break
                 # slide the other fingers' contacts to where the fingers nearly are
+                fk = robot.forward_kinematics(ik.q)
                 P23, N23 = retarget_contacts(
-                    contacts, robot.fingertip_positions(ik.q)[1:],
-                    robot.fingertip_normals(ik.q)[1:], s.retarget_radius, s.tol_position,
-                    s.tol_normal, radii, cone, touchable.mask,
+                    contacts, fk.positions[1:], fk.normals[1:], s.retarget_radius,
+                    s.tol_position, s.tol_normal, radii, cone, touchable.mask,
                 )  # fmt: skip
                 P2, N2 = np.vstack([P[:1], P23]), np.vstack([N[:1], N23])
                 if (
@@ -476,7 +477,7 @@ def plan_ours(
                 if not qual.passed:
                     break
                 P, N, q_from = P2, N2, ik.q
-                counts["retargeted"] = counts.get("retargeted", 0) + 1
+                counts["retargeted"] += 1
             if ik is None:
                 break  # the budget ran out before the solve
             if not ik.success:
@@ -499,8 +500,7 @@ def plan_ours(
             success, status, reason, "ours", robot.name, obj.name, obj.object_in_base.copy(),
             phases=phases, rejections=rej.to_json(), candidates=counts, iterations=solves,
             time_s=time.perf_counter() - t0, seed=int(seed), pad_cone_rad=s.pad_cone,
-            pad_radii_m=None if s.pad_cone is None else np.array([f.pad_radius for f in
-                                                                  robot.fingers]), **kw,
+            pad_radii_m=None if pads is None else pads.radii.copy(), **kw,
         )  # fmt: skip
 
     if found is None:

@@ -284,6 +284,11 @@ class Configuration:
         return self._arm_columns
 
     @property
+    def hand_columns(self) -> tuple[int, ...]:
+        """Columns of every finger's joints, sorted (a joint shared by fingers once)."""
+        return tuple(sorted({k for cols in self._finger_columns for k in cols}))
+
+    @property
     def virtual_column(self) -> int | None:
         """Column of the virtual thumb joint (``None`` in a physical configuration)."""
         return self._virtual_column

@@ -44,13 +44,24 @@ if TYPE_CHECKING:
     from armhand.ik.targets import GraspTarget
     from robots.arm_hand import ArmHand
 
-__all__ = ["PadContact", "PAD_CONE"]
+__all__ = ["PadContact", "PAD_CONE", "pad_cone_degrees"]
 
 FloatArray = NDArray[np.float64]
 
 #: The default pad cone ``alpha`` of our planner (rad): 30 degrees, the front of a 10 mm pad
 #: sphere that the KUKA-Barrett's distal capsules (3 mm behind the contact plane) leave free.
 PAD_CONE = float(np.deg2rad(30.0))
+
+
+def pad_cone_degrees(value: object, field: str) -> float:
+    """A pad cone given in degrees (a command line's), in radians; an :class:`InputError`
+    naming ``field`` for anything but a number in ``[0, 90)``."""
+    from armhand.core.validation import as_array
+
+    deg = float(as_array(field, value, ()))
+    if not 0.0 <= deg < 90.0:
+        raise InputError(field, f"expected degrees in [0, 90), got {value}")
+    return float(np.radians(deg))
 
 
 @dataclass(frozen=True)

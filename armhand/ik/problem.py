@@ -190,16 +190,20 @@ class IKProblem:
             from armhand.ik.limits import DistanceLimits
             from robots.self_distance import self_distances
 
-            for d in self.environment.distances(c):
-                min_d[d.obstacle] = min(min_d.get(d.obstacle, np.inf), d.distance)
-            own = self_distances(c, tolerance=self.environment.tolerance)
-            min_d["self"] = min((e.distance for e in own), default=np.inf)
-            # each pair against its own bound (d_min; a fingertip's contact pairs theirs)
+            # each pair against its own bound (d_min; a fingertip's contact pairs theirs, the
+            # pads among them with pad contacts), from one pass over the pairs
             limits = DistanceLimits(
                 self.environment, self.d_min, self_d_min=self.self_d_min,
                 include_pads=self.pad is not None,
             )  # fmt: skip
-            clear = limits.satisfied(c) and limits.self_satisfied(c)
+            pads = set(self.robot.fingertip_geometries)
+            for d in limits.distances(c):
+                clear = clear and d.distance >= limits.bound(d) - 1e-9
+                if not (d.contact_link and d.geometry in pads):  # a pad on an object: a contact
+                    min_d[d.obstacle] = min(min_d.get(d.obstacle, np.inf), d.distance)
+            own = self_distances(c, tolerance=self.environment.tolerance)
+            min_d["self"] = min((e.distance for e in own), default=np.inf)
+            clear = clear and min_d["self"] >= self.self_d_min - 1e-9
         inside = self.robot.within_limits(q, 1e-9)
         if require_limits:
             ok = ok and inside and clear
