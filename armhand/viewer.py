@@ -735,7 +735,9 @@ def _fit_distance(
 ) -> float:
     """The smallest camera distance along ``direction`` from ``target`` at which every corner is
     in front of the camera and projects inside ``[-fill, fill]^2`` (bisection, 60 steps); 1 m
-    for a scene of a single point (or nothing drawn)."""
+    for a scene of a single point (or nothing drawn). The camera comes no nearer than 1 % of
+    the scene's size to any corner: where the corners lie nearly along the line of sight, that
+    closest approach, not the border of ``fill``, is what binds."""
     size = float(np.linalg.norm(corners.max(axis=0) - corners.min(axis=0)))
     if size < 1e-9:
         return 1.0

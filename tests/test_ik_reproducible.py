@@ -117,3 +117,76 @@ def test_identical_pad_contact_solves_give_identical_bits() -> None:
     for r in runs[1:]:
         np.testing.assert_array_equal(r.q, runs[0].q)
         assert r.iterations == runs[0].iterations
+
+
+@settings(deadline=None, max_examples=30)
+@given(st.integers(0, 2**31 - 1))
+def test_a_qp_proxsuite_leaves_unsolved_is_solved_by_clarabel_to_the_same_bits(seed: int) -> None:
+    """ProxSuite capped at one iteration stops short; Clarabel's point, made canonical, must be
+    bit-identical to the canonical point of ProxSuite's full solve, and the brute-force optimum."""
+    from armhand.ik.hierarchy import CLARABEL, Hierarchy, Level
+
+    rng = np.random.default_rng(seed)
+    n, m = 3, 4
+    A = rng.normal(size=(n, n))
+    b = 3.0 * rng.normal(size=n)  # far enough that the rows bind
+    C = rng.normal(size=(m, n))
+    lo = -rng.uniform(0.1, 1.0, size=m)
+    hi = rng.uniform(0.1, 1.0, size=m)
+    box = 2.0
+    full = Hierarchy(n, damping=1e-4, eps_abs=1e-9).solve([Level(A, b)], -box, box, C, lo, hi)
+    capped = Hierarchy(n, damping=1e-4, eps_abs=1e-9, max_qp_iterations=1)
+    step = capped.solve([Level(A, b)], -box, box, C, lo, hi)
+    assert full.statuses[0] == "solved"
+    assert step.statuses[0] in (CLARABEL, "solved")
+    np.testing.assert_array_equal(step.x, full.x)
+    # the brute force over every face, the box as rows
+    H = A.T @ A + 1e-4 * np.eye(n)
+    g = -A.T @ b
+    Cb = np.vstack([C, np.eye(n)])
+    ref = _brute_force(H, g, Cb, np.concatenate([lo, -box * np.ones(n)]),
+                       np.concatenate([hi, box * np.ones(n)]))  # fmt: skip
+    np.testing.assert_allclose(full.x, ref, atol=1e-7)
+
+
+def test_a_planner_solve_gives_the_same_bits_whatever_the_heap() -> None:
+    """A neighbour-grasp solve of the planner on the built-in can (its targets and start as the
+    planner produced them): one of its level-2 QPs ran into ProxSuite's iteration cap or was
+    solved in 216 iterations depending on the heap's alignment (measured: 7 and 13 of 20
+    solves, between arrays of random sizes), which changed the plan a test compared. Now the
+    Clarabel fallback makes every solve identical."""
+    from armhand.core.objects.catalogue import builtin_object
+    from robots.environment import Environment, Table
+
+    kb = robots.load("kuka_barrett")
+    can = builtin_object("can").placed(0.6, 0.0, 0.0)
+    points = np.array([
+        [0.6293987280729981, -0.014990489908268954, 0.050479772421949995],
+        [0.5714030922137272, 0.016468663123138133, 0.03185602627463117],
+        [0.5733679559451216, 0.01948677062673593, 0.06987201915385054],
+    ])  # fmt: skip
+    normals = np.array([
+        [-0.8908705476666091, 0.45425726994754406, 0.0],
+        [0.866572963220388, -0.4990503976708525, 0.0],
+        [0.8070316380266169, -0.5905082008101797, 0.0],
+    ])  # fmt: skip
+    q0 = np.array([
+        7.0771396113988327e-01, -1.7038947800832422e00, -9.2644479249110423e-01,
+        7.2645851279376339e-01, -1.2846481708542887e-01, -1.9291427417356195e00,
+        2.1859991220537873e00, 1.1137711749491608e00, 0.0, 4.4271989733839189e-18,
+        2.2267877655042403e00, 0.0, 2.2489995626739510e00, 0.0,
+    ])  # fmt: skip
+    env = Environment(Table(0.0), [can])
+    rng = np.random.default_rng(0)
+    junk: list[np.ndarray] = []
+    qs = []
+    for _ in range(8):
+        junk += [np.empty(int(k)) for k in rng.integers(1, 200, 7)]  # move the heap along
+        res = solve_ik(
+            kb, {"points": points, "normals": normals}, q0=q0, environment=env, d_min=0.002,
+            tol_position=0.005, tol_normal=np.deg2rad(5.0), max_restarts=0, max_iterations=100,
+            time_budget_s=30.0, seed=0, pad_cone=np.deg2rad(30.0),
+        )  # fmt: skip
+        qs.append(res.q)
+    for q in qs[1:]:
+        np.testing.assert_array_equal(q, qs[0])

@@ -139,7 +139,7 @@ def test_results_do_not_depend_on_earlier_solves(kuka, allegro):
 
 def test_panda_allegro_four_fingers(allegro):
     targets = _fk_targets(allegro, 8, seed=1)
-    results = [solve_ik(allegro, t, time_budget_s=2.0) for t in targets]
+    results = [solve_ik(allegro, t, time_budget_s=30.0) for t in targets]  # iteration caps bind
     for t, r in zip(targets, results):
         _check_solution(allegro, t, r)
         assert r.position_errors_m.shape == (4,)
@@ -194,7 +194,7 @@ def test_environment_distances_hold(kuka):
         if min(d.distance for d in env.distances(__import__("robots.configuration",
                fromlist=["Configuration"]).Configuration(kuka, q))) < d_min:  # fmt: skip
             continue  # the generating configuration itself would violate d_min
-        res = solve_ik(kuka, t, environment=env, d_min=d_min, time_budget_s=2.0)
+        res = solve_ik(kuka, t, environment=env, d_min=d_min, time_budget_s=30.0)
         if not res.success:
             continue
         solved += 1

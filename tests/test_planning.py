@@ -123,7 +123,11 @@ def test_point_contacts_reach_the_tip_points(kb) -> None:  # type: ignore[no-unt
 
 
 def test_the_same_seed_gives_the_same_plan(kb, can_plan) -> None:  # type: ignore[no-untyped-def]
+    """Whatever ran before in the process: another plan in between once changed the can's plan
+    (ProxSuite's stopping depended on the heap's alignment; armhand.ik.hierarchy)."""
     can, plan = can_plan
+    plan_ours(kb, builtin_object("box").placed(X, Y + 0.1, 0.0), seed=1, time_budget_s=10.0,
+              approach=False)  # fmt: skip
     again = plan_ours(kb, can, seed=0, time_budget_s=30.0, approach=False)
     assert again.success == plan.success
     np.testing.assert_array_equal(again.grasp.points, plan.grasp.points)

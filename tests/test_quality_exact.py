@@ -24,6 +24,11 @@ from quality.shapes import (
 )
 from quality.wrench_set import WrenchSet
 
+# The Qhull engine is the tests' reference, not the thing timed: its time cap is set far above
+# what it needs (5.3 s for the symmetric grasp below on a 2-core Xeon, over the default 5 s cap
+# on a loaded machine), so that only its iteration cap can end a reference early.
+REFERENCE_CAP_S = 300.0
+
 SHAPES: dict[str, Shape] = {
     "box": Box(0.05, 0.03, 0.08),
     "cylinder": Cylinder(0.035, 0.06),
@@ -136,7 +141,7 @@ def test_antipodal_soft_pair_closed_form() -> None:
     assert res.q == pytest.approx(2 * gamma / np.sqrt(1 + gamma**2), rel=1e-6)
     # with torsion ample, one finger's friction edge is weakest: 2 mu r / sqrt(1 + r^2 + 4 mu^2 r^2)
     g = g.with_(gamma=0.2)
-    res = exact_quality(g, max_time_s=1.0)
+    res = exact_quality(g, max_time_s=REFERENCE_CAP_S)
     q = 2 * mu * r / np.sqrt(1 + r**2 + 4 * mu**2 * r**2)
     assert res.lower <= q <= res.upper * (1 + 1e-12)
     assert res.upper - res.lower <= 0.05 * q
@@ -169,8 +174,8 @@ def test_caps_are_respected() -> None:
 
 def test_rebuild_and_incremental_hulls_agree() -> None:
     for g in fc_grasps("cylinder", 3, "soft"):
-        a = exact_quality(g, engine="qhull", incremental=True)
-        b = exact_quality(g, engine="qhull")  # the default: rebuilt
+        a = exact_quality(g, engine="qhull", incremental=True, max_time_s=REFERENCE_CAP_S)
+        b = exact_quality(g, engine="qhull", max_time_s=REFERENCE_CAP_S)  # the default: rebuilt
         assert b.lower <= a.upper * (1 + 1e-9) and a.lower <= b.upper * (1 + 1e-9)
 
 
@@ -182,7 +187,7 @@ def test_compiled_kernel_and_qhull_engine_agree(shape: str, contact: str, metric
     for n in (3, 5):
         for g in fc_grasps(shape, n, contact):
             a = exact_quality(g, metric, engine="epa")
-            b = exact_quality(g, metric, engine="qhull")
+            b = exact_quality(g, metric, engine="qhull", max_time_s=REFERENCE_CAP_S)
             assert b.status == "converged"
             assert a.status in (
                 "converged",
@@ -229,7 +234,7 @@ def test_auto_engine_falls_back_to_qhull_when_the_kernel_fails(
     from quality.epa import INCONSISTENT
 
     g = fc_grasps("box", 4, "hard")[0]
-    ref = exact_quality(g, engine="qhull")
+    ref = exact_quality(g, engine="qhull", max_time_s=REFERENCE_CAP_S)
 
     def broken(*args: object) -> tuple[int, float, float, int, int, int, np.ndarray]:
         return INCONSISTENT, 0.0, float("inf"), 0, 12, 0, np.zeros(6)
@@ -310,7 +315,7 @@ def test_inconsistent_kernel_is_retried_before_falling_back(
     from quality.epa import INCONSISTENT
 
     g = fc_grasps("ellipsoid", 4, "soft")[0]
-    ref = exact_quality(g, engine="qhull")
+    ref = exact_quality(g, engine="qhull", max_time_s=REFERENCE_CAP_S)
     real = epa_module.run_epa
     calls: list[float] = []
 
@@ -337,7 +342,7 @@ def test_symmetric_four_finger_grasp_stays_on_the_kernel() -> None:
         center=[0, 0, 0],
     )
     a = exact_quality(g)
-    b = exact_quality(g, engine="qhull")
+    b = exact_quality(g, engine="qhull", max_time_s=REFERENCE_CAP_S)
     assert a.status == b.status == "converged"
     assert a.details["engine"] == "epa" and "fallback_from" not in a.details
     assert a.lower <= b.upper * (1 + 1e-9) and b.lower <= a.upper * (1 + 1e-9)
@@ -449,7 +454,7 @@ from quality.exact import exact_quality
 from quality.shapes import random_force_closure_grasps
 shape = load_object({str(shared_data / "objects" / "ycb" / "banana.ply")!r})
 g = random_force_closure_grasps(shape, 3, 85, np.random.default_rng(2021), 0.3, 0.2, "hard")[84]
-r = exact_quality(g, "l1", engine="qhull")
+r = exact_quality(g, "l1", engine="qhull", max_time_s=240.0)
 print(r.status, r.lower, r.upper)
 """
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
@@ -262,10 +262,15 @@ def test_the_rendered_robot_fills_the_middle_of_the_page(name, tmp_path):
     el=st.floats(-60, 80),
     fill=st.floats(0.3, 1.0),
 )  # fmt: skip
+@example(pts=np.array([[1.0, 1.0, 1.0]] * 12 + [[1.0, 1.0, 0.0]]), az=0.0, el=76.0, fill=0.5625)
 def test_default_camera_fits_everything_drawn_tightly(pts, az, el, fill):
     """For any drawn points and view direction, the default camera puts every point in front
     of it and inside ``fill`` of the view, and one point on that border (the nearest such
-    camera)."""
+    camera), or, where no camera puts one there (points nearly along the line of sight: seen
+    from just beside the near one, the far one still projects inside ``fill``; hypothesis found
+    12 points at (1, 1, 1) and one at (1, 1, 0) seen from 76 degrees up, whose extent cannot
+    exceed 0.32 of the view), the camera at its closest allowed approach, 1 % of the scene's
+    size from the nearest point."""
     from hypothesis import assume
 
     a, e = np.radians(az), np.radians(el)
@@ -278,4 +283,6 @@ def test_default_camera_fits_everything_drawn_tightly(pts, az, el, fill):
     ndc = cam.project(pts)
     assert np.all(cam.depths(pts) > 0)
     assert np.abs(ndc).max() <= fill + 1e-9
-    assert np.abs(ndc).max() >= fill * (1 - 1e-6)
+    size = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+    at_closest = cam.depths(pts).min() <= 0.01 * size * (1 + 1e-6)
+    assert np.abs(ndc).max() >= fill * (1 - 1e-6) or at_closest

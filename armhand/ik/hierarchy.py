@@ -32,6 +32,12 @@ unvalidated entry for the IK's inner loop);
 :meth:`Hierarchy.solve` runs it first and calls ProxSuite only when a row ``l <= C x <= u``
 would be broken.
 
+**Reproducibility.** ProxSuite's point is replaced by the exact optimum on the face it found
+(:func:`_reproducible`), so that equal inputs give equal bits. Where ProxSuite stops short (its
+iteration cap, or an infeasibility flag next to a feasible point), which happens or not for the
+same inputs depending on the heap's alignment, the level's QP is solved by Clarabel instead
+(:func:`_clarabel_qp`, status :data:`CLARABEL`) and its point made canonical the same way.
+
 """
 
 from __future__ import annotations
@@ -53,6 +59,12 @@ FloatArray = NDArray[np.float64]
 
 #: How far a QP result that ProxSuite did not mark solved may violate a row and still be used.
 FEASIBILITY_TOL = 1e-7
+#: A level's status when ProxSuite stopped short and Clarabel solved its QP.
+CLARABEL = "clarabel"
+#: The statuses whose point is used.
+USED = ("solved", CLARABEL, "inaccurate")
+#: Clarabel's iteration cap on a level's QP (an interior-point method: 10-20 are typical).
+CLARABEL_MAX_ITERATIONS = 100
 
 
 @dataclass(frozen=True)
@@ -145,6 +157,65 @@ def _reproducible(
     return np.asarray(np.round(x / _FALLBACK_GRID) * _FALLBACK_GRID)
 
 
+def _clarabel_qp(
+    H: FloatArray, g: FloatArray, C: FloatArray, l: FloatArray,  # noqa: E741
+    u: FloatArray, lb: FloatArray | None, ub: FloatArray | None,
+) -> tuple[FloatArray, FloatArray, int] | None:  # fmt: skip
+    """``min 1/2 x^T H x + g^T x`` s.t. ``l <= C x <= u``, ``lb <= x <= ub`` by Clarabel.
+
+    Every finite side becomes a row of ``A x + s = b``, ``s >= 0``. Returns ``(x, z, iterations)``
+    with ``z`` in ProxSuite's convention (one multiplier per row of ``C``, then per variable:
+    negative where the lower side binds, positive where the upper one does), or ``None`` when
+    Clarabel does not report the QP (almost) solved within :data:`CLARABEL_MAX_ITERATIONS` or
+    its point breaks a row by more than :data:`FEASIBILITY_TOL`. No time limit: it ends by its
+    iteration cap, so that it gives the same answer on any machine.
+    """
+    import clarabel
+    from scipy import sparse
+
+    n = len(g)
+    sides: list[tuple[FloatArray, FloatArray, FloatArray]] = [(C, l, u)]
+    if lb is not None and ub is not None:
+        sides.append((np.eye(n), lb, ub))
+    rows, rhs, picks = [], [], []
+    for M, lo, hi in sides:
+        up, down = np.isfinite(hi), np.isfinite(lo)
+        rows += [M[up], -M[down]]
+        rhs += [hi[up], -lo[down]]
+        picks.append((up, down))
+    A = np.vstack(rows) if rows else np.zeros((0, n))
+    b = np.concatenate(rhs) if rhs else np.zeros(0)
+    settings = clarabel.DefaultSettings()
+    settings.verbose = False
+    settings.max_iter = CLARABEL_MAX_ITERATIONS
+    settings.tol_gap_abs = settings.tol_gap_rel = settings.tol_feas = 1e-12
+    settings.tol_ktratio = 1e-10
+    cones = [clarabel.NonnegativeConeT(A.shape[0])] if A.shape[0] else []
+    try:
+        solver = clarabel.DefaultSolver(
+            sparse.csc_matrix(np.triu(H)), np.asarray(g, dtype=float),
+            sparse.csc_matrix(A), b, cones, settings,
+        )  # fmt: skip
+        res = solver.solve()
+    except Exception:  # noqa: BLE001 (a solver error is a failed fallback, not a crash)
+        return None
+    if str(res.status) not in ("Solved", "AlmostSolved"):
+        return None
+    x = np.array(res.x, dtype=float)
+    if not np.all(np.isfinite(x)) or _violation(C, l, u, lb, ub, x) > FEASIBILITY_TOL:
+        return None
+    z_all = np.array(res.z, dtype=float)
+    z, k = [], 0
+    for (M, _, _), (up, down) in zip(sides, picks):
+        zu, zl = np.zeros(M.shape[0]), np.zeros(M.shape[0])
+        zu[up] = z_all[k : k + int(up.sum())]
+        k += int(up.sum())
+        zl[down] = z_all[k : k + int(down.sum())]
+        k += int(down.sum())
+        z.append(zu - zl)
+    return x, np.concatenate(z), int(res.iterations)
+
+
 @dataclass(frozen=True)
 class HierarchyStep:
     """The lexicographic solution of one call.
@@ -152,11 +223,12 @@ class HierarchyStep:
     Attributes:
         x: the solution (the last level's QP solution).
         residuals: ``||A_k x - b_k||`` of every level at ``x``.
-        statuses: each level's QP status: ``"solved"``; ``"inaccurate"`` (ProxSuite stopped
-            short but its point satisfies every row to ``FEASIBILITY_TOL``, and is used);
-            ``"max_iterations"`` or ``"infeasible"`` (not used: ``x`` stays where the level above
-            put it).
-        iterations: ProxSuite iterations per level.
+        statuses: each level's QP status: ``"solved"`` (by ProxSuite); ``"clarabel"``
+            (ProxSuite stopped short, Clarabel solved it: :data:`CLARABEL`); ``"inaccurate"``
+            (neither converged but ProxSuite's point satisfies every row to
+            ``FEASIBILITY_TOL``, and is used); ``"max_iterations"`` or ``"infeasible"`` (not
+            used: ``x`` stays where the level above put it).
+        iterations: QP iterations per level (ProxSuite's, plus Clarabel's where it ran).
         time_s: wall time of the whole stack.
     """
 
@@ -168,8 +240,8 @@ class HierarchyStep:
 
     @property
     def solved(self) -> bool:
-        """True when every level's result was used (``"solved"`` or ``"inaccurate"``)."""
-        return all(s in ("solved", "inaccurate") for s in self.statuses)
+        """True when every level's result was used (a status in :data:`USED`)."""
+        return all(s in USED for s in self.statuses)
 
 
 def _status(info: Any) -> str:
@@ -277,19 +349,28 @@ class Hierarchy:
                 qp.update(H=H, g=g, C=Cq, l=lq, u=uq)
             qp.solve()
         status = _status(qp.results.info)
+        its = int(qp.results.info.iter)
         x = np.array(qp.results.x)
-        if status != "solved":
-            # ProxSuite stops short on degenerate faces (its cap, or an infeasibility flag raised
-            # next to a feasible point). A point that satisfies every row to FEASIBILITY_TOL is
-            # still used, as "inaccurate"; anything else is not.
-            if _violation(C, l, u, lb, ub, x) <= FEASIBILITY_TOL:
-                status = "inaccurate"
-        if status in ("solved", "inaccurate"):
-            # an inaccurate point carries ProxSuite's noise too (identical inputs gave different
-            # bits at its iteration cap, on pad contacts): made reproducible the same way
-            x = _reproducible(H, g, C, l, u, lb, ub, x, np.array(qp.results.z))
-        usable = status in ("solved", "inaccurate")
-        return (x if usable else None), status, int(qp.results.info.iter)
+        if status == "solved":
+            return _reproducible(H, g, C, l, u, lb, ub, x, np.array(qp.results.z)), status, its
+        # ProxSuite stopped short. Whether it does is itself not reproducible (the same
+        # warm-started sequence of QPs ran into its iteration cap in one process and was solved
+        # in 216 iterations in another, by the heap's alignment), so the QP is solved again by
+        # Clarabel (bit-reproducible) and that point made canonical the same way: both paths
+        # reach the same face and therefore the same bits.
+        fallback = _clarabel_qp(H, g, C, l, u, lb, ub)
+        if fallback is not None:
+            xc, zc, itc = fallback
+            return _reproducible(H, g, C, l, u, lb, ub, xc, zc), CLARABEL, its + itc
+        # Neither converged: a point that satisfies every row to FEASIBILITY_TOL is still
+        # used, as "inaccurate" (made canonical too); anything else is not.
+        if _violation(C, l, u, lb, ub, x) <= FEASIBILITY_TOL:
+            return (
+                _reproducible(H, g, C, l, u, lb, ub, x, np.array(qp.results.z)),
+                "inaccurate",
+                its,
+            )
+        return None, status, its
 
     def solve(
         self,
