@@ -192,9 +192,9 @@ def _cmd_ik(args: argparse.Namespace) -> int:
         raise InputError("--max-restarts", f"must be >= 0, got {args.max_restarts}")
     results = [solve_ik(robot, t, method=method, q0=q0, environment=env, **kwargs) for t in targets]
     if args.html:
-        from armhand.core.objects import load_object
+        from armhand.core.objects import resolve_object
 
-        obj = load_object(args.object) if args.object is not None else None
+        obj = resolve_object(args.object) if args.object is not None else None
         mu = None if args.mu is None else as_nonnegative("--mu", args.mu)
         scene = ik_scene(robot, results, targets, env, obj, pose, mu=mu)
         path = scene.to_html(args.html)
@@ -276,8 +276,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument(
         "--object",
         default=None,
-        help="mesh (.ply/.stl/.obj) or point cloud file of an obstacle, or a packaged example "
-        "(mug); its convex hull is kept --d-min away (default: none)",
+        help="mesh (.ply/.stl/.obj) or point cloud file of an obstacle, a packaged example "
+        "(mug), a built-in object (can, box, bottle, ...) or a YCB scan (ycb:NAME); its convex "
+        "hull is kept --d-min away (default: none)",
     )
     p.add_argument(
         "--object-pose",

@@ -74,8 +74,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--q", help=Q_HELP)
     p.add_argument(
         "--object",
-        help="mesh (.ply/.stl/.obj) or point cloud (.xyz/.txt/.npy) file, or a packaged example "
-        "(mug); default: no object",
+        help="mesh (.ply/.stl/.obj) or point cloud (.xyz/.txt/.npy) file, a packaged example "
+        "(mug), a built-in object (can, box, bottle, ...) or a YCB scan (ycb:NAME); default: "
+        "no object",
     )
     p.add_argument(
         "--object-at", help="x,y,z of the object's centroid (default: on z=0 under the palm)"

@@ -790,9 +790,9 @@ def build_scene(
     scene.add_frame("palm", fk.palm, scale=0.06)
     scene.add_frame("base", np.eye(4), scale=0.15)
     if object_path is not None:
-        from armhand.core.objects import load_object
+        from armhand.core.objects import resolve_object
 
-        obj = load_object(object_path)
+        obj = resolve_object(object_path)
         if object_at is None:
             home_palm = robot.palm_pose(robot.q_home)[:3, 3]
             obj = obj.resting_at(home_palm[:2], 0.0)

@@ -259,7 +259,7 @@ def test_example_table_lists_every_packaged_file():
     "argv, field, listed",
     [
         (["quality", "--grasp", "box"], "--grasp", "box_grasp"),
-        (["view", "--object", "cup", "--html", "x.html"], "--object", "mug"),
+        (["view", "--object", "cupp", "--html", "x.html"], "--object", "mug"),
         (
             ["calib", "points", "--camera", "cam.txt", "--base", "base_points"],
             "--camera",

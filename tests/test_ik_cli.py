@@ -106,6 +106,52 @@ def test_table_and_object_distances_are_rechecked_by_coal(kuka, capsys, tmp_path
             assert d_self >= 0.005 - 1e-5
 
 
+def test_a_built_in_object_is_an_obstacle_checked_by_its_closed_form(kuka, capsys):
+    """``--object can`` (a built-in, not a file): the reported distance to the can equals the
+    distance of every non-pad geometry to the can's closed-form cylinder (coal's own
+    ``Cylinder``, independent of the sampled hull the solver uses, within the hull's facets)."""
+    import coal
+    import pinocchio as pin
+
+    from armhand.core.objects import builtin_object
+
+    argv = ["ik", "--targets", "kuka_barrett_targets", "--object", "can",
+            "--object-pose", "0.3,0.3,0.0575,0", "--json"]  # fmt: skip
+    assert main(argv) == 0
+    out = json.loads(capsys.readouterr().out)
+    can = builtin_object("can")  # centred on its own origin: 66 mm across, 115 mm tall
+    lo, hi = can.points.min(axis=0), can.points.max(axis=0)
+    radius, height = 0.5 * float(hi[0] - lo[0]), float(hi[2] - lo[2])
+    centre = np.array([0.3, 0.3, 0.0575])
+    cyl = coal.Cylinder(radius, height)
+    pads = set(kuka.fingertip_geometries)
+    gm = kuka.collision_model
+    for rec in out["results"]:
+        assert set(rec["min_distances"]) == {"can", "table", "self"}
+        data, gdata = kuka.model.createData(), pin.GeometryData(gm)
+        pin.forwardKinematics(kuka.model, data, np.array(rec["q"]))
+        pin.updateGeometryPlacements(kuka.model, data, gm, gdata)
+        d = min(
+            coal.distance(o.geometry, coal.Transform3s(gdata.oMg[k].rotation,
+                          gdata.oMg[k].translation), cyl,
+                          coal.Transform3s(np.eye(3), centre), coal.DistanceRequest(),
+                          coal.DistanceResult())
+            for k, o in enumerate(gm.geometryObjects) if o.name not in pads
+        )  # fmt: skip
+        assert rec["min_distances"]["can"] >= 0.005 - 1e-9
+        assert rec["min_distances"]["can"] == pytest.approx(d, abs=2e-3)
+
+
+def test_an_unknown_object_name_lists_the_built_ins(capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    argv = ["ik", "--targets", "kuka_barrett_targets", "--object", "bottl", "--object-pose",
+            "0.3,0.3,0,0"]  # fmt: skip
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("armhand: error: --object")
+    assert "built-in object (apple" in err and "did you mean 'bottle'?" in err
+
+
 def test_text_output_has_one_line_per_target(capsys):
     assert main(["ik", "--targets", "kuka_barrett_targets"]) == 0
     lines = capsys.readouterr().out.strip().splitlines()

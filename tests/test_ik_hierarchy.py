@@ -245,7 +245,19 @@ def test_solve_box_active_set_equals_a_tight_qp_reference(seed, n, deficient, mu
     assert step.statuses == ("solved",) * len(levels)
     assert np.all(step.x >= lower) and np.all(step.x <= upper)
     ref = _damped_reference(levels, n, lower, upper, mu)
-    np.testing.assert_allclose(step.x, ref, atol=2e-6)
+    # lexicographically no worse than the reference: at the first level where the two differ
+    # beyond the reference's own accuracy (its tolerances 1e-12..1e-9, relative), ours is the
+    # lower
+    for lv in levels:
+        ours = float(np.sum((lv.A @ step.x - lv.b) ** 2) + mu * step.x @ step.x)
+        theirs = float(np.sum((lv.A @ ref - lv.b) ** 2) + mu * ref @ ref)
+        tol = 1e-8 * (1.0 + theirs)
+        assert ours <= theirs + tol
+        if ours < theirs - tol:
+            break
+    # and x itself close: along directions of curvature mu alone the interior-point reference
+    # sits a few 1e-6 off (hypothesis' seed 9834: 2.6e-6, ours the lower at both levels)
+    np.testing.assert_allclose(step.x, ref, atol=1e-5)
 
 
 def test_solve_box_from_a_start_outside_the_box_and_equal_bounds():

@@ -190,3 +190,40 @@ def test_a_planner_solve_gives_the_same_bits_whatever_the_heap() -> None:
         qs.append(res.q)
     for q in qs[1:]:
         np.testing.assert_array_equal(q, qs[0])
+
+
+@settings(deadline=None, max_examples=40)
+@given(st.integers(0, 2**31 - 1))
+def test_points_a_little_apart_give_the_same_bits(seed: int) -> None:
+    """The canonical point does not depend on where near the optimum the solver stopped. A QP
+    built around a known optimum ``y*`` with the hard cases of ProxSuite's noise: a row 1e-6
+    off its bound (the face tolerance: one run read it on the face, another off it, which once
+    gave two results 1e-7 apart) and an active row with a multiplier of 1e-7. Starts up to 1e-5
+    from ``y*`` (with and without multipliers) all give the same bits, and they are ``y*``."""
+    rng = np.random.default_rng(seed)
+    n, m = 4, 7
+    M = rng.normal(size=(n, n))
+    H = M @ M.T + 0.05 * np.eye(n)
+    C = rng.normal(size=(m, n))
+    y_star = rng.uniform(-0.5, 0.5, size=n)
+    r = C @ y_star
+    l = r - rng.uniform(0.1, 1.0, size=m)  # noqa: E741
+    u = np.where(rng.uniform(size=m) < 0.3, np.inf, r + rng.uniform(0.1, 1.0, size=m))
+    l[0], l[3] = r[0], r[3]  # active at their lower sides (multipliers <= 0)
+    u[1] = r[1]  # active at its upper side (multiplier >= 0)
+    l[2] = r[2] - 1e-6  # inactive, 1e-6 off its bound
+    mult = np.array([-0.5, 0.3, -1e-7])  # row 3 weakly active
+    g = -H @ y_star - C[[0, 1, 3]].T @ mult
+    u_big = np.where(np.isfinite(u), u, 1e20)
+    first = None
+    for k in range(10):
+        scale = 10.0 ** rng.uniform(-9, -5)
+        x = y_star + scale * rng.normal(size=n)
+        z = np.zeros(m)
+        if k % 2:
+            z[[0, 1, 3]] = mult + scale * rng.normal(size=3)
+        y = _reproducible(H, g, C, l, u_big, None, None, x, z)
+        if first is None:
+            first = y
+            np.testing.assert_allclose(y, y_star, atol=1e-9)
+        np.testing.assert_array_equal(y, first)

@@ -86,6 +86,22 @@ def test_view_writes_html(capsys, tmp_path):
     assert code == 2 and "object: " in err and "does not exist" in err
 
 
+def test_view_takes_a_built_in_object(capsys, tmp_path, monkeypatch):
+    """``--object cup`` names the built-in (no file needed): the page is written from an empty
+    folder and the scene holds the object's mesh, the built-in's own triangles."""
+    from armhand.core.objects import builtin_object
+    from armhand.viewer import build_scene
+
+    monkeypatch.chdir(tmp_path)
+    code, _, err = run(capsys, "view", "--object", "cup", "--html", "scene.html")
+    assert code == 0, err
+    assert (tmp_path / "scene.html").stat().st_size > 100_000
+    kb = __import__("robots").load("kuka_barrett")
+    scene = build_scene(kb, kb.q_home, "cup")
+    assert ("set_object", "/meshcat/object") in scene._window.entries
+    assert builtin_object("cup").faces is not None
+
+
 def _subcommands():
     import argparse
 

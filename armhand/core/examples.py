@@ -11,7 +11,9 @@ directory::
     armhand quality --grasp box_grasp
     armhand ik --targets kuka_barrett_targets
 
-An existing file always wins over an example of the same name. ``armhand examples`` lists them;
+An existing file always wins over an example of the same name. ``--object`` also takes the
+name of a built-in object or a YCB scan (:func:`armhand.core.objects.resolve_object`), which is
+left as it is for the command to resolve. ``armhand examples`` lists them;
 from Python, :func:`example_path` gives the installed path (e.g. for ``calib.load_points``).
 
 The files stay in the package that owns their format (``quality/examples``, ``calib/examples``,
@@ -167,7 +169,26 @@ def resolve_file(field: str, text: str, kind: str) -> Path:
 
 def resolve_file_options(args: argparse.Namespace) -> None:
     """Replace each file option's value in ``args`` by its resolved path (:func:`resolve_file`)."""
+    from armhand.core.objects.catalogue import is_object_name
+
     for dest, kind in FILE_OPTIONS.items():
         value = getattr(args, dest, None)
         if isinstance(value, str):
-            setattr(args, dest, str(resolve_file(f"--{dest.replace('_', '-')}", value, kind)))
+            field = f"--{dest.replace('_', '-')}"
+            if kind == "object" and value not in EXAMPLES and not Path(value).is_file():
+                if is_object_name(value):  # a built-in or a YCB scan: resolve_object reads it
+                    continue
+                try:
+                    resolve_file(field, value, kind)
+                except InputError as exc:
+                    import difflib
+
+                    from armhand.core.objects.catalogue import BUILTIN_OBJECTS
+
+                    names = ", ".join(BUILTIN_OBJECTS)
+                    near = difflib.get_close_matches(value, list(BUILTIN_OBJECTS), n=1, cutoff=0.6)
+                    hint = f"; did you mean {near[0]!r}?" if near else ""
+                    raise InputError(
+                        field, f"{exc.problem}; or a built-in object ({names}) or ycb:NAME{hint}"
+                    ) from None
+            setattr(args, dest, str(resolve_file(field, value, kind)))

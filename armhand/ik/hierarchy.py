@@ -112,49 +112,131 @@ def _reproducible(
     of warm-started dense QPs differed by 1.5e-14, once in three (its SIMD reductions follow the
     arrays' memory alignment), and an IK solve's iterations amplified that into different
     solutions (up to 3.7 rad apart on planner targets, identical inputs to the first QP that
-    differed). So the face is read from ProxSuite's point and multipliers (rows within a primal
+    differed). So a face is read from ProxSuite's point and multipliers (rows within a primal
     tolerance of a bound, or with a multiplier beyond a dual one; :data:`_FACE_TOLERANCES` in
-    turn) and the equality-constrained QP on it, ``min 1/2 y^T H y + g^T y`` s.t. ``A y = b``,
-    solved through its KKT system (a least-squares solve, for a degenerate face). ``y`` is kept
-    when it satisfies every row to :data:`FEASIBILITY_TOL` and is no worse than ProxSuite's point
-    (or within 1e-4 of it): the face read at tolerances 1e8 times the noise is the same on every
-    run, so equal inputs give equal steps. When no face passes (2 % of the QPs on planner
-    targets), ProxSuite's point is rounded to :data:`_FALLBACK_GRID`. Measured: 18 of 18 repeated
-    solves bit-identical on 6 planner targets (were 4 of 6 targets differing). ProxSuite's
-    "inaccurate" points (its iteration cap, a feasible point) go through the same: with rolling
-    pad contacts, identical inputs to such a QP gave different bits, and three identical solves
-    three different paths (``tests/test_ik_reproducible.py``).
+    turn) and polished into the QP's own strictly active set (:func:`_polish`: primal active-set
+    steps on the KKT system of ``min 1/2 y^T H y + g^T y`` s.t. ``A y = b``, until every row
+    holds and every multiplier has its sign, then the rows whose multipliers vanish dropped):
+    the certified optimum, on a face that does not depend on where the solver stopped, so equal
+    inputs give equal bits. (Reading the face alone was not enough: a row 7.5e-9 off its bound
+    in one run's point and on it in another's gave two faces, two results 1e-7 apart, and two
+    plans.) When no start polishes to a certified optimum, the face as read is used when its
+    point satisfies every row to :data:`FEASIBILITY_TOL` and is no worse than ProxSuite's (or
+    within 1e-4 of it), and failing that ProxSuite's point is rounded to
+    :data:`_FALLBACK_GRID` (``tests/test_ik_reproducible.py``).
     """
     n = len(x)
     fx = float(0.5 * x @ H @ x + g @ x)
     mC = C.shape[0]
-    cx = C @ x if mC else np.zeros(0)
-    zc = z[:mC] if len(z) >= mC else np.zeros(mC)
-    zb = z[mC:] if len(z) >= mC + n else np.zeros(n)
+    box = lb is not None and ub is not None
+    Cf = np.vstack([C, np.eye(n)]) if box else C
+    lf = np.concatenate([l, lb]) if box else l  # type: ignore[list-item]
+    uf = np.concatenate([u, ub]) if box else u  # type: ignore[list-item]
+    rf = Cf @ x
+    zf = np.zeros(Cf.shape[0])
+    zf[: min(len(z), len(zf))] = z[: len(zf)]
+    if len(z) < mC + (n if box else 0):
+        zf[mC:] = 0.0
+    faces = []
     for tol, ztol in _FACE_TOLERANCES:
-        rows, rhs = [], []
-        if mC:
-            lo = (np.abs(cx - l) <= tol) | (zc < -ztol)
-            hi = ((np.abs(cx - u) <= tol) | (zc > ztol)) & ~lo
-            rows += [C[lo], C[hi]]
-            rhs += [l[lo], u[hi]]
-        if lb is not None and ub is not None:
-            eye = np.eye(n)
-            blo = (np.abs(x - lb) <= tol) | (zb < -ztol)
-            bhi = ((np.abs(x - ub) <= tol) | (zb > ztol)) & ~blo
-            rows += [eye[blo], eye[bhi]]
-            rhs += [lb[blo], ub[bhi]]
-        A = np.vstack(rows) if rows else np.zeros((0, n))
-        b = np.concatenate(rhs) if rhs else np.zeros(0)
-        m = A.shape[0]
-        K = np.block([[H, A.T], [A, np.zeros((m, m))]])
-        y = np.asarray(np.linalg.lstsq(K, np.concatenate([-g, b]), rcond=None)[0][:n])
+        lo = (np.abs(rf - lf) <= tol) | (zf < -ztol)
+        hi = ((np.abs(rf - uf) <= tol) | (zf > ztol)) & ~lo
+        faces.append((lo, hi))
+        polished = _polish(H, g, Cf, lf, uf, lo, hi)
+        if polished is not None and _violation(C, l, u, lb, ub, polished) <= FEASIBILITY_TOL:
+            return polished
+    for lo, hi in faces:  # no start reached a certified optimum: the face as read
+        y = _face_solution(H, g, Cf, lf, uf, lo, hi)[0]
         fy = float(0.5 * y @ H @ y + g @ y)
         if _violation(C, l, u, lb, ub, y) <= FEASIBILITY_TOL and (
             fy <= fx + 1e-12 * max(1.0, abs(fx)) or float(np.max(np.abs(y - x))) <= 1e-4
         ):
             return y
     return np.asarray(np.round(x / _FALLBACK_GRID) * _FALLBACK_GRID)
+
+
+def _face_solution(
+    H: FloatArray, g: FloatArray, Cf: FloatArray, lf: FloatArray, uf: FloatArray,
+    lo: NDArray[np.bool_], hi: NDArray[np.bool_],
+) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
+    """The minimiser of ``1/2 y^T H y + g^T y`` with the rows ``lo`` at their lower sides and
+    ``hi`` at their upper ones, by its KKT system ``[[H, A^T], [A, 0]] [y; m] = [-g; b]`` (a
+    least-squares solve, for dependent rows), and the multipliers of the ``lo`` and ``hi`` rows
+    (optimal when ``m_lo <= 0 <= m_hi``)."""
+    n = len(g)
+    A = np.vstack([Cf[lo], Cf[hi]])
+    b = np.concatenate([lf[lo], uf[hi]])
+    m = A.shape[0]
+    K = np.block([[H, A.T], [A, np.zeros((m, m))]])
+    sol = np.asarray(np.linalg.lstsq(K, np.concatenate([-g, b]), rcond=None)[0])
+    k = int(lo.sum())
+    return sol[:n], sol[n : n + k], sol[n + k :]
+
+
+#: Cap on the active-set changes of :func:`_polish` (each one KKT solve).
+_POLISH_STEPS = 50
+
+
+def _polish(
+    H: FloatArray, g: FloatArray, Cf: FloatArray, lf: FloatArray, uf: FloatArray,
+    lo: NDArray[np.bool_], hi: NDArray[np.bool_],
+) -> FloatArray | None:  # fmt: skip
+    """The exact optimum of the QP from a face read off a solver's point, by primal active-set
+    steps on the KKT system (:func:`_face_solution`): while a row is broken, the most broken one
+    joins the face; while a multiplier has the wrong sign, the worst row leaves it; at the end,
+    the rows whose multipliers vanish leave it too. So the face returned is the QP's own
+    strictly active set, not the start's: two starts a little apart (ProxSuite's noisy points:
+    a row 7.5e-9 off its bound in one run, on it in the other, measured) end on the same face
+    and so give the same bits. ``None`` without a certified optimum in :data:`_POLISH_STEPS`."""
+    lo, hi = lo.copy(), hi.copy()
+    sides = np.abs(np.concatenate([lf, uf]))
+    sides = sides[sides < 1e9]  # not infinite, nor a solver's stand-in for it (1e20)
+    tol_p = 1e-12 * (1.0 + float(np.max(sides, initial=0.0)))
+    tol_d = 1e-12 * (1.0 + float(np.max(np.abs(g), initial=0.0)))
+    equal = lf == uf
+    for _ in range(_POLISH_STEPS):
+        y, m_lo, m_hi = _face_solution(H, g, Cf, lf, uf, lo, hi)
+        r = Cf @ y
+        with np.errstate(invalid="ignore"):
+            below = np.where(np.isfinite(lf) & ~lo & ~hi, lf - r, -np.inf)
+            above = np.where(np.isfinite(uf) & ~lo & ~hi, r - uf, -np.inf)
+        i_b, i_a = int(np.argmax(below)), int(np.argmax(above))
+        if max(below[i_b], above[i_a]) > tol_p:
+            if below[i_b] >= above[i_a]:
+                lo[i_b] = True
+            elif equal[i_a]:
+                lo[i_a] = True
+            else:
+                hi[i_a] = True
+            continue
+        rows_lo, rows_hi = np.flatnonzero(lo), np.flatnonzero(hi)
+        wrong_lo = np.where(equal[rows_lo], -np.inf, m_lo)  # equality rows take either sign
+        wrong = np.concatenate([wrong_lo, -m_hi])
+        if wrong.size and float(np.max(wrong)) > tol_d:
+            j = int(np.argmax(wrong))
+            if j < rows_lo.size:
+                lo[rows_lo[j]] = False
+            else:
+                hi[rows_hi[j - rows_lo.size]] = False
+            continue
+        # certified; the rows with vanishing multipliers leave the face (a degenerate row is on
+        # its bound either way), when the point without them still keeps every row
+        weak = np.concatenate([np.abs(m_lo), np.abs(m_hi)]) <= tol_d
+        if weak.any():
+            lo2, hi2 = lo.copy(), hi.copy()
+            lo2[rows_lo[weak[: rows_lo.size]]] = False
+            hi2[rows_hi[weak[rows_lo.size :]]] = False
+            y2 = _face_solution(H, g, Cf, lf, uf, lo2, hi2)[0]
+            r2 = Cf @ y2
+            with np.errstate(invalid="ignore"):
+                broken = max(float(np.max(np.where(np.isfinite(lf), lf - r2, -np.inf),
+                                          initial=-np.inf)),
+                             float(np.max(np.where(np.isfinite(uf), r2 - uf, -np.inf),
+                                          initial=-np.inf)))  # fmt: skip
+            if broken <= tol_p:
+                return y2
+        return y
+    return None
 
 
 def _clarabel_qp(

@@ -51,6 +51,7 @@ __all__ = [
     "BUILTIN_OBJECTS",
     "builtin_object",
     "resolve_object",
+    "is_object_name",
     "describe_objects",
     "shared_dir",
     "ycb_dir",
@@ -221,12 +222,25 @@ def _ycb_names(folder: Path) -> list[str]:
     return sorted(p.stem for p in folder.glob("*.ply")) if folder.is_dir() else []
 
 
-def resolve_object(text: str, shared_dir: str | os.PathLike[str] | None = None) -> ObjectModel:
+def is_object_name(text: str, shared_dir: str | os.PathLike[str] | None = None) -> bool:
+    """Whether ``text`` names an object rather than a file: a built-in, or a YCB scan
+    (``ycb:<name>``, or a scan's bare name present in the shared data). :func:`resolve_object`
+    resolves it (a ``ycb:`` name without the scan gives its one-line error there)."""
+    if text in BUILTIN_OBJECTS or text.startswith(YCB_PREFIX):
+        return True
+    if os.sep in text or "/" in text:
+        return False
+    return (ycb_dir(shared_dir) / f"{text}.ply").is_file()
+
+
+def resolve_object(
+    text: str | os.PathLike[str], shared_dir: str | os.PathLike[str] | None = None
+) -> ObjectModel:
     """The object named by ``text``: a built-in, a YCB scan or a file (module docstring).
 
     Args:
         text: a built-in name, a YCB name (``ycb:<name>`` to prefer the scan over a built-in of
-            the same name) or a path to a mesh or point-cloud file.
+            the same name) or a path (a string or a path object) to a mesh or point-cloud file.
         shared_dir: the shared data folder holding ``data/objects/ycb`` (default:
             :func:`shared_dir`).
 
@@ -234,6 +248,8 @@ def resolve_object(text: str, shared_dir: str | os.PathLike[str] | None = None) 
         InputError: ``object``, one line: what is wrong and the valid names; a file that does not
             parse gives :func:`~armhand.core.objects.io.load_object`'s error.
     """
+    if isinstance(text, os.PathLike):
+        text = os.fspath(text)
     if not isinstance(text, str) or not text:
         raise InputError("object", f"expected a name or a file path, got {text!r}")
     if text in BUILTIN_OBJECTS:
