@@ -106,7 +106,10 @@ class PlannerSettings:
             speed (only the planner's own ``time_budget_s``, checked between solves, does).
         grasp_time_s: each neighbour solve's safety cap (s).
         max_iterations: iteration cap of each IK attempt.
-        restarts: random restarts of the initial solve.
+        restarts: random restarts of the initial solve (default none: each thumb contact
+            judged is already a new start; on 60 problems of ``armhand bench plan`` (12
+            objects, 5 placements, no approach) 4 restarts took 2.7-3.2x the median time for
+            one success fewer, 1 restart 1.5-1.9x for one fewer).
         pad_cone: the fingertips' contact model: an angle ``alpha`` (rad; default 30 deg,
             :data:`armhand.ik.contact.PAD_CONE`): rolling contacts on the fingertip pads
             (:class:`armhand.ik.contact.PadContact`: each pad sphere touches its point with the
@@ -133,7 +136,7 @@ class PlannerSettings:
     initial_time_s: float = 5.0
     grasp_time_s: float = 3.0
     max_iterations: int = 100
-    restarts: int = 4
+    restarts: int = 0
     pad_cone: float | None = PAD_CONE
 
 
