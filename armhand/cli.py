@@ -45,6 +45,7 @@ COMMAND_MODULES: tuple[str, ...] = (
     "quality.cli",
     "calib.cli",
     "armhand.ik_command",
+    "armhand.ik.cli",
     "armhand.plan_command",
     "armhand.bench",
     "armhand.demo",

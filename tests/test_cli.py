@@ -181,6 +181,7 @@ JSON_RUNS = {
     ("calib", "axxb"): ["calib", "axxb", "--poses", "poses", "--json"],
     ("examples",): ["examples", "--json"],
     ("ik",): ["ik", "--targets", "kuka_barrett_targets", "--json"],
+    ("aperture",): ["aperture", "--starts", "1", "--json"],
     ("plan",): [
         "plan",
         "--object",

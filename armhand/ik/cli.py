@@ -1,0 +1,90 @@
+"""``armhand aperture``: the widths each pair of a robot's fingers can hold between facing pads
+(:func:`armhand.ik.aperture.opposition_widths`). The IK's own command, ``armhand ik``, draws
+with the viewer and so lives in the shell (:mod:`armhand.ik_command`); this one draws nothing."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from typing import Any
+
+__all__ = ["register", "JSON_SHAPE"]
+
+JSON_SHAPE = (
+    '--json prints {"robot", "pad_cone_rad", "starts", "seed", "pairs": [{"fingers", "min_m", '
+    '"max_m", "q_min", "q_max", "starts", "converged"}, ...]}: per pair of fingers the '
+    "narrowest and widest object width (m) between their facing pads, each pad's axis within "
+    "the cone of the line between the pads, the best of the seeded SLSQP starts (finger-palm "
+    "contacts not modelled); q_min/q_max: configurations reaching them (the arm at home); "
+    "converged: starts that converged inside the cone, for the min and the max (a pair with "
+    "none gets null widths)."
+)
+
+
+def _cmd(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from armhand.core.errors import InputError
+    from armhand.ik.aperture import opposition_widths
+    from armhand.ik.contact import pad_cone_degrees
+    from robots.cli import load_robot
+
+    cone = pad_cone_degrees(args.pad_cone, "--pad-cone")
+    if args.starts < 1:
+        raise InputError("--starts", f"expected at least 1, got {args.starts}")
+    robot = load_robot(args.robot)
+    if len(robot.fingers) < 2:
+        raise InputError("--robot", f"{robot.name} has fewer than two fingers")
+    try:
+        pairs = opposition_widths(robot, cone, starts=args.starts, seed=args.seed)
+    except InputError as exc:
+        if exc.field == "cone":
+            raise InputError("--robot", exc.problem) from None
+        raise
+    if args.json:
+        out: dict[str, Any] = {
+            "robot": robot.name,
+            "pad_cone_rad": cone,
+            "starts": int(args.starts),
+            "seed": int(args.seed),
+            "pairs": [
+                {k: (None if isinstance(v, float) and not np.isfinite(v) else v)
+                 for k, v in p.to_json().items()}
+                for p in pairs
+            ],
+        }  # fmt: skip
+        print(json.dumps(out))
+        return 0
+    for p in pairs:
+        a, b = p.fingers
+        print(
+            f"{a}-{b}: {1e3 * p.min_m:.1f} mm to {1e3 * p.max_m:.1f} mm "
+            f"({p.converged[0]}/{p.starts} and {p.converged[1]}/{p.starts} starts in the cone)"
+        )
+    return 0
+
+
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``aperture``."""
+    from robots.cli import add_robot_argument
+
+    p = sub.add_parser(
+        "aperture",
+        help="the object widths each pair of fingers holds between facing pads",
+        description="For each pair of the robot's fingers, the narrowest and the widest "
+        "object they can hold between their fingertip pads facing each other (rolling pad "
+        "contacts: each pad's axis within --pad-cone of the line between the pads), over the "
+        "hand's joints within their limits, by SLSQP from seeded random starts. Contacts "
+        "between the fingers and the palm are not modelled: an object narrower than a pair's "
+        "minimum cannot be held by that pair.",
+        epilog=JSON_SHAPE,
+    )
+    add_robot_argument(p)
+    p.add_argument(
+        "--pad-cone", type=float, default=30.0, metavar="DEG",
+        help="the pad cone, degrees in [0, 90) (default: 30.0, the planner's)",
+    )  # fmt: skip
+    p.add_argument("--starts", type=int, default=20, help="SLSQP starts per extreme (default 20)")
+    p.add_argument("--seed", type=int, default=0, help="seed of the starts (default 0)")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd)
