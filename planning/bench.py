@@ -117,7 +117,8 @@ FIGURE_KEYS = ("n", "success_rate", "accepted_53_rate", "time_median_s", "time_p
                "time_max_s", "solved_time_median_s", "solved_time_p95_s", "solved_time_mean_s",
                "q_unscaled_median", "rejections", "collision_free_rate",
                "accepted_53_collision_free_rate", "approach_success_rate", "statuses",
-               "examined_total")  # fmt: skip
+               "examined_total", "solved_grasp_time_median_s",
+               "solved_grasp_under_1s_rate")  # fmt: skip
 #: keys of one per-problem record
 RECORD_KEYS = ("index", "object", "group", "x", "y", "yaw", "success", "accepted_53", "status",
                "reason", "time_s", "q_unscaled", "q_scaled", "rejections", "candidates",
@@ -327,6 +328,8 @@ def figures(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
     ok = [r for r in records if r["success"]]
     acc = [r for r in records if r["accepted_53"]]
     solved = [r["time_s"] for r in ok]
+    # to the grasp: the time less the approach motion's phase (FRoGGeR's < 1 s is a grasp's)
+    to_grasp = [r["time_s"] - (r["phases"] or {}).get("approach", 0.0) for r in ok]
     rej: dict[str, int] = {}
     for r in records:
         for k, v in r["rejections"].items():
@@ -355,6 +358,8 @@ def figures(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "approach_success_rate": _rate(approached),
         "statuses": statuses,
         "examined_total": int(sum(examined)) if examined else None,
+        "solved_grasp_time_median_s": _nan_stat(np.median, to_grasp),
+        "solved_grasp_under_1s_rate": _rate([t < 1.0 for t in to_grasp]),
     }
 
 
@@ -505,7 +510,8 @@ def _row(label: str, f: dict[str, Any]) -> str:
     return (
         f"| {label} | {f['n']} | {_pct(f['success_rate'])} | {_pct(f['accepted_53_rate'])} | "
         f"{_s(f['time_median_s'])} | {_s(f['time_p95_s'])} | {_s(f['solved_time_median_s'])} | "
-        f"{_s(f['solved_time_p95_s'])} | {'-' if q != q else f'{q:.3g}'} | "
+        f"{_s(f['solved_time_p95_s'])} | {_s(f['solved_grasp_time_median_s'])} | "
+        f"{_pct(f['solved_grasp_under_1s_rate'])} | {'-' if q != q else f'{q:.3g}'} | "
         f"{_pct(f['collision_free_rate'])} | {_pct(f['accepted_53_collision_free_rate'])} | "
         f"{_pct(f['approach_success_rate'])} | {rej} |"
     )
@@ -534,16 +540,19 @@ def render(result: dict[str, Any]) -> str:
         "5 mm / 5 deg, as the thesis; the thesis' and the brute force: accepted by (5.3) within"
         " 5 mm / 5 deg); "
         '"(5.3) %" counts as the thesis does, Q_scaled >= t_Q alone. Times over **all** '
-        "problems (a failure is charged its time, at most its budget) and over the successes. "
+        "problems (a failure is charged its time, at most its budget) and over the successes; "
+        '"to the grasp": a success\'s time less its approach motion (the grasp and its '
+        "configuration alone, what FRoGGeR's published < 1 s measures). "
         "Collision-free: the share of the successes (of the (5.3) acceptances) whose "
         "configuration passes the coal check (no penetration beyond 1 mm, nothing below the "
         "table, no self-collision); the thesis' two planners check no collisions. Work ran on "
         f"a {result['executor'].replace('_', ' ')}.",
         "",
         "| planner | problems | success % | (5.3) % | median s | p95 s | solved: median s | "
-        "solved: p95 s | solved: median Q | collision-free % | (5.3): collision-free % | "
+        "solved: p95 s | solved: to the grasp, median s | solved: grasp < 1 s % | "
+        "solved: median Q | collision-free % | (5.3): collision-free % | "
         "approach % | rejections (summed) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for label, m in ms.items():
         lines.append(_row(label, m["figures"]))

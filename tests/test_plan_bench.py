@@ -87,6 +87,15 @@ def test_figures_are_those_of_the_records(quick):
             assert _same(
                 float("nan") if not solved else pystats.median(solved), f["solved_time_median_s"]
             )
+            to_grasp = [r["time_s"] - r["phases"].get("approach", 0.0) for r in ok]
+            assert _same(
+                float("nan") if not ok else pystats.median(to_grasp),
+                f["solved_grasp_time_median_s"],
+            )
+            assert _same(
+                float("nan") if not ok else sum(t < 1.0 for t in to_grasp) / len(ok),
+                f["solved_grasp_under_1s_rate"],
+            )
             summed: dict[str, int] = {}
             for r in rs:
                 for k, v in r["rejections"].items():
@@ -142,6 +151,13 @@ def test_figures_of_hand_made_records():
     assert f["accepted_53_collision_free_rate"] == pytest.approx(3 / 4)
     assert f["approach_success_rate"] == pytest.approx(2 / 3)
     assert f["statuses"] == {"converged": 3, "local_minimum": 1, "max_time": 1}
+    # to the grasp: no approach phases recorded here, so the successes' own times 1, 4, 2 s
+    assert f["solved_grasp_time_median_s"] == pytest.approx(2.0)
+    assert f["solved_grasp_under_1s_rate"] == pytest.approx(0.0)
+    recs[0]["phases"] = {"approach": 0.5}  # 1 s with 0.5 s of approach: 0.5 s to the grasp
+    g = bench.figures(recs)
+    assert g["solved_grasp_time_median_s"] == pytest.approx(2.0)
+    assert g["solved_grasp_under_1s_rate"] == pytest.approx(1 / 3)
     none = bench.figures([recs[3]])
     assert math.isnan(none["solved_time_median_s"]) and math.isnan(none["collision_free_rate"])
 
