@@ -15,9 +15,7 @@ Timings are single-process wall times on the machine recorded by the runner.
 
 from __future__ import annotations
 
-import os
 import time
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -123,11 +121,6 @@ def _stand_in(name: str) -> Any:
     }[name]
 
 
-def _ycb_dir() -> Path:
-    shared = Path(os.environ.get("ARMHAND_SHARED", Path(__file__).resolve().parents[2] / "shared"))
-    return shared / "data" / "objects" / "ycb"
-
-
 def _stats(q: list[float], t: list[float], q_ref: list[float] | None) -> dict[str, Any]:
     qa, ta = np.asarray(q), np.asarray(t)
     out: dict[str, Any] = {
@@ -206,7 +199,9 @@ def run(quick: bool = False) -> dict[str, Any]:
     budget = 2.0 if quick else 100.0  # estimated seconds of Qhull-m per object, all m together
     m_values = (3, 4, 5, 8) if quick else (3, 4, 5, 8, 9, 10, 13, 15, 17)
     rng = np.random.default_rng(2021)
-    ycb = _ycb_dir()
+    from armhand.core.objects.catalogue import ycb_dir
+
+    ycb = ycb_dir()
     objects: list[dict[str, Any]] = []
     for name, fname, contact, nc in OBJECTS:
         path = ycb / fname

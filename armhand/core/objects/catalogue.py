@@ -205,8 +205,8 @@ def builtin_object(name: str) -> ObjectModel:
 
 def shared_dir() -> Path:
     """The project's shared data folder: ``$ARMHAND_SHARED``, else ``../shared`` beside the
-    repository (the convention of ``tests/conftest.py`` and ``quality.bench``); it may not
-    exist (a user's clone)."""
+    repository (the convention of ``tests/conftest.py``; ``quality.bench`` and
+    ``planning.bench`` read it here); it may not exist (a user's clone)."""
     env = os.environ.get("ARMHAND_SHARED")
     return Path(env) if env else Path(__file__).resolve().parents[4] / "shared"
 
