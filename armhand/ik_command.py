@@ -166,12 +166,16 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     if args.object_pose is not None and args.object is None:
         raise InputError("--object-pose", "given without --object")
     pose = None
+    obj = None
     if args.object is not None:
         if args.object_pose is None:
             raise InputError("--object-pose", "required with --object: X,Y,Z,YAW (m, rad)")
         pose = object_pose(parse_floats("--object-pose", args.object_pose, 4))
+        from armhand.core.objects import resolve_object
+
+        obj = resolve_object(args.object, field="--object")  # read once: the solve's and the page's
     height = None if args.no_table else float(args.table_height)
-    env = environment(args.object, pose, height)
+    env = environment(obj, pose, height)
     kwargs: dict[str, Any] = {
         "tol_position": as_positive("--tol-position", args.tol_position),
         "tol_normal": float(np.radians(as_positive("--tol-normal-deg", args.tol_normal_deg))),
@@ -192,9 +196,6 @@ def _cmd_ik(args: argparse.Namespace) -> int:
         raise InputError("--max-restarts", f"must be >= 0, got {args.max_restarts}")
     results = [solve_ik(robot, t, method=method, q0=q0, environment=env, **kwargs) for t in targets]
     if args.html:
-        from armhand.core.objects import resolve_object
-
-        obj = resolve_object(args.object) if args.object is not None else None
         mu = None if args.mu is None else as_nonnegative("--mu", args.mu)
         scene = ik_scene(robot, results, targets, env, obj, pose, mu=mu)
         path = scene.to_html(args.html)

@@ -145,11 +145,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     q0 = None
     if args.q0 is not None:
         q0 = robot.check_q(np.array(parse_floats("--q0", args.q0)), "--q0")
-    try:
-        obj = resolve_object(args.object_text)
-    except InputError as exc:
-        raise InputError("--object", exc.problem if exc.field == "object" else str(exc)) from None
-    obj = obj.placed(x, y, yaw)
+    obj = resolve_object(args.object_text, field="--object").placed(x, y, yaw)
     res = plan_grasp(
         robot,
         obj,

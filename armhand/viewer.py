@@ -792,7 +792,7 @@ def build_scene(
     if object_path is not None:
         from armhand.core.objects import resolve_object
 
-        obj = resolve_object(object_path)
+        obj = resolve_object(object_path, field="--object")
         if object_at is None:
             home_palm = robot.palm_pose(robot.q_home)[:3, 3]
             obj = obj.resting_at(home_palm[:2], 0.0)

@@ -319,6 +319,12 @@ def _rate(flags: Sequence[bool]) -> float:
     return float(np.mean(np.asarray(flags, dtype=bool))) if len(flags) else float("nan")
 
 
+def _to_grasp(record: dict[str, Any]) -> float:
+    """A record's time to its grasp: its time less its approach motion's phase (FRoGGeR's
+    < 1 s is a grasp's, and the brute force plans no approach)."""
+    return float(record["time_s"] - (record["phases"] or {}).get("approach", 0.0))
+
+
 def figures(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """The figures (:data:`FIGURE_KEYS`) of per-problem records (module docstring, step 4).
 
@@ -328,8 +334,7 @@ def figures(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
     ok = [r for r in records if r["success"]]
     acc = [r for r in records if r["accepted_53"]]
     solved = [r["time_s"] for r in ok]
-    # to the grasp: the time less the approach motion's phase (FRoGGeR's < 1 s is a grasp's)
-    to_grasp = [r["time_s"] - (r["phases"] or {}).get("approach", 0.0) for r in ok]
+    to_grasp = [_to_grasp(r) for r in ok]
     rej: dict[str, int] = {}
     for r in records:
         for k, v in r["rejections"].items():
@@ -397,8 +402,7 @@ def _speed_ratio(per: dict[str, list[dict[str, Any]]], fast: str, slow: str) -> 
             continue
         idx.append(r["index"])
         ratios.append(r["time_s"] / max(f["time_s"], 1e-9))
-        to_grasp = f["time_s"] - f["phases"].get("approach", 0.0)
-        grasp.append(r["time_s"] / max(to_grasp, 1e-9))
+        grasp.append(r["time_s"] / max(_to_grasp(f), 1e-9))
         bound.append(not r["success"] and r["status"] == "max_time")
     return {
         **empty,

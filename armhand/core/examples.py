@@ -169,26 +169,31 @@ def resolve_file(field: str, text: str, kind: str) -> Path:
 
 def resolve_file_options(args: argparse.Namespace) -> None:
     """Replace each file option's value in ``args`` by its resolved path (:func:`resolve_file`)."""
-    from armhand.core.objects.catalogue import is_object_name
+    from armhand.core.objects.catalogue import BUILTIN_OBJECTS, is_object_name
 
     for dest, kind in FILE_OPTIONS.items():
         value = getattr(args, dest, None)
-        if isinstance(value, str):
-            field = f"--{dest.replace('_', '-')}"
-            if kind == "object" and value not in EXAMPLES and not Path(value).is_file():
-                if is_object_name(value):  # a built-in or a YCB scan: resolve_object reads it
-                    continue
-                try:
-                    resolve_file(field, value, kind)
-                except InputError as exc:
-                    import difflib
+        if not isinstance(value, str):
+            continue
+        field = f"--{dest.replace('_', '-')}"
+        if (
+            kind == "object"
+            and value not in EXAMPLES
+            and not Path(value).is_file()
+            and is_object_name(value)
+        ):
+            continue  # a built-in or a YCB scan: the command's resolve_object reads it
+        try:
+            path = resolve_file(field, value, kind)
+        except InputError as exc:
+            if kind != "object":
+                raise
+            import difflib
 
-                    from armhand.core.objects.catalogue import BUILTIN_OBJECTS
-
-                    names = ", ".join(BUILTIN_OBJECTS)
-                    near = difflib.get_close_matches(value, list(BUILTIN_OBJECTS), n=1, cutoff=0.6)
-                    hint = f"; did you mean {near[0]!r}?" if near else ""
-                    raise InputError(
-                        field, f"{exc.problem}; or a built-in object ({names}) or ycb:NAME{hint}"
-                    ) from None
-            setattr(args, dest, str(resolve_file(field, value, kind)))
+            names = ", ".join(BUILTIN_OBJECTS)
+            near = difflib.get_close_matches(value, list(BUILTIN_OBJECTS), n=1, cutoff=0.6)
+            hint = f"; did you mean {near[0]!r}?" if near else ""
+            raise InputError(
+                field, f"{exc.problem}; or a built-in object ({names}) or ycb:NAME{hint}"
+            ) from None
+        setattr(args, dest, str(path))

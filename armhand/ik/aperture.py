@@ -72,12 +72,12 @@ class OppositionWidth:
     converged: tuple[int, int]
 
     def to_json(self) -> dict[str, Any]:
-        """Plain JSON types: ``fingers``, ``min_m``, ``max_m``, ``q_min``, ``q_max``, ``starts``,
-        ``converged``."""
+        """Plain JSON types: ``fingers``, ``min_m``, ``max_m`` (``None`` where no start
+        converged), ``q_min``, ``q_max``, ``starts``, ``converged``."""
         return {
             "fingers": list(self.fingers),
-            "min_m": float(self.min_m),
-            "max_m": float(self.max_m),
+            "min_m": None if np.isnan(self.min_m) else float(self.min_m),
+            "max_m": None if np.isnan(self.max_m) else float(self.max_m),
             "q_min": [float(v) for v in self.q_min],
             "q_max": [float(v) for v in self.q_max],
             "starts": int(self.starts),
@@ -124,11 +124,24 @@ def _extreme(
         q[cols] = np.clip(x, lo, hi)
         return q
 
+    seen: dict[bytes, tuple[float, float, float]] = {}
+
+    def at(x: FloatArray) -> tuple[float, float, float]:
+        """:func:`pair_width` at ``x``, once per point: SLSQP asks the objective and the
+        constraints at the same points (an iterate and its finite-difference neighbours, one
+        per joint), so the last few dozen are kept."""
+        key = np.asarray(x, dtype=float).tobytes()
+        if key not in seen:
+            if len(seen) >= 4 * (len(cols) + 1):
+                seen.clear()
+            seen[key] = pair_width(robot, full(x), i, j, pads)
+        return seen[key]
+
     def objective(x: FloatArray) -> float:
-        return sign * pair_width(robot, full(x), i, j, pads)[0]
+        return sign * at(x)[0]
 
     def margins(x: FloatArray) -> FloatArray:  # both pads in the cone, not overlapping
-        return np.array(pair_width(robot, full(x), i, j, pads))
+        return np.array(at(x))
 
     best_w, best_q, ok = np.inf * sign, base, 0
     for _ in range(starts):

@@ -22,8 +22,6 @@ JSON_SHAPE = (
 
 
 def _cmd(args: argparse.Namespace) -> int:
-    import numpy as np
-
     from armhand.core.errors import InputError
     from armhand.ik.aperture import opposition_widths
     from armhand.ik.contact import pad_cone_degrees
@@ -47,12 +45,8 @@ def _cmd(args: argparse.Namespace) -> int:
             "pad_cone_rad": cone,
             "starts": int(args.starts),
             "seed": int(args.seed),
-            "pairs": [
-                {k: (None if isinstance(v, float) and not np.isfinite(v) else v)
-                 for k, v in p.to_json().items()}
-                for p in pairs
-            ],
-        }  # fmt: skip
+            "pairs": [p.to_json() for p in pairs],
+        }
         print(json.dumps(out))
         return 0
     for p in pairs:

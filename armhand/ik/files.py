@@ -29,6 +29,7 @@ from armhand.core.errors import InputError
 from armhand.ik.targets import GraspTarget
 
 if TYPE_CHECKING:
+    from armhand.core.objects import ObjectModel
     from robots.arm_hand import ArmHand
     from robots.environment import Environment
 
@@ -146,16 +147,16 @@ def object_pose(values: ArrayLike) -> NDArray[np.float64]:
 
 
 def environment(
-    object_path: str | os.PathLike[str] | None = None,
+    object_path: str | os.PathLike[str] | ObjectModel | None = None,
     pose: ArrayLike | None = None,
     table_height: float | None = 0.0,
 ) -> Environment | None:
     """The surroundings of a solve: a table with its top at ``table_height`` (``None``: no
-    table) and the object ``object_path`` (a file, a built-in or a YCB name:
-    :func:`armhand.core.objects.resolve_object`) placed at ``pose`` (:func:`object_pose`'s 4x4, or
-    the 4 values; the convex hull of its points is the obstacle). ``None`` when both are
-    absent."""
-    from armhand.core.objects import resolve_object
+    table) and the object ``object_path`` (an :class:`~armhand.core.objects.ObjectModel`, or a
+    file, a built-in or a YCB name: :func:`armhand.core.objects.resolve_object`) placed at
+    ``pose`` (:func:`object_pose`'s 4x4, or the 4 values; the convex hull of its points is the
+    obstacle). ``None`` when both are absent."""
+    from armhand.core.objects import ObjectModel, resolve_object
     from robots.environment import Environment, Obstacle, Table
 
     if object_path is None and table_height is None:
@@ -166,11 +167,11 @@ def environment(
             raise InputError("--object-pose", "required with --object: X,Y,Z,YAW (m, rad)")
         P = np.asarray(pose, dtype=float)
         T = object_pose(P) if P.size == 4 else P
-        try:
-            obj = resolve_object(object_path)
-        except InputError as exc:
-            problem = exc.problem if exc.field == "object" else str(exc)
-            raise InputError("--object", problem) from None
+        obj = (
+            object_path
+            if isinstance(object_path, ObjectModel)
+            else resolve_object(object_path, field="--object")
+        )
         objects.append(Obstacle.from_object(obj, T))
     table = None if table_height is None else Table(height=float(table_height))
     return Environment(table=table, objects=objects)

@@ -133,10 +133,11 @@ def _reproducible(
     lf = np.concatenate([l, lb]) if box else l  # type: ignore[list-item]
     uf = np.concatenate([u, ub]) if box else u  # type: ignore[list-item]
     rf = Cf @ x
-    zf = np.zeros(Cf.shape[0])
-    zf[: min(len(z), len(zf))] = z[: len(zf)]
-    if len(z) < mC + (n if box else 0):
-        zf[mC:] = 0.0
+    zf = np.zeros(Cf.shape[0])  # the multipliers z holds (none where it is short)
+    if len(z) >= mC:
+        zf[:mC] = z[:mC]
+    if box and len(z) >= mC + n:
+        zf[mC:] = z[mC : mC + n]
     faces = []
     for tol, ztol in _FACE_TOLERANCES:
         lo = (np.abs(rf - lf) <= tol) | (zf < -ztol)
@@ -227,13 +228,7 @@ def _polish(
             lo2[rows_lo[weak[: rows_lo.size]]] = False
             hi2[rows_hi[weak[rows_lo.size :]]] = False
             y2 = _face_solution(H, g, Cf, lf, uf, lo2, hi2)[0]
-            r2 = Cf @ y2
-            with np.errstate(invalid="ignore"):
-                broken = max(float(np.max(np.where(np.isfinite(lf), lf - r2, -np.inf),
-                                          initial=-np.inf)),
-                             float(np.max(np.where(np.isfinite(uf), r2 - uf, -np.inf),
-                                          initial=-np.inf)))  # fmt: skip
-            if broken <= tol_p:
+            if _violation(Cf, lf, uf, None, None, y2) <= tol_p:
                 return y2
         return y
     return None

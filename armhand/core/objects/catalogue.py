@@ -234,7 +234,9 @@ def is_object_name(text: str, shared_dir: str | os.PathLike[str] | None = None) 
 
 
 def resolve_object(
-    text: str | os.PathLike[str], shared_dir: str | os.PathLike[str] | None = None
+    text: str | os.PathLike[str],
+    shared_dir: str | os.PathLike[str] | None = None,
+    field: str = "object",
 ) -> ObjectModel:
     """The object named by ``text``: a built-in, a YCB scan or a file (module docstring).
 
@@ -243,11 +245,25 @@ def resolve_object(
             the same name) or a path (a string or a path object) to a mesh or point-cloud file.
         shared_dir: the shared data folder holding ``data/objects/ycb`` (default:
             :func:`shared_dir`).
+        field: the input's name in the errors (a command's ``--object``).
 
     Raises:
-        InputError: ``object``, one line: what is wrong and the valid names; a file that does not
-            parse gives :func:`~armhand.core.objects.io.load_object`'s error.
+        InputError: ``field``, one line: what is wrong and the valid names; a file that does not
+            parse gives :func:`~armhand.core.objects.io.load_object`'s error (its own field
+            kept in the message).
     """
+    try:
+        return _resolve_object(text, shared_dir)
+    except InputError as exc:
+        if field == "object":
+            raise
+        raise InputError(field, exc.problem if exc.field == "object" else str(exc)) from None
+
+
+def _resolve_object(
+    text: str | os.PathLike[str], shared_dir: str | os.PathLike[str] | None
+) -> ObjectModel:
+    """:func:`resolve_object` with its errors named ``object``."""
     if isinstance(text, os.PathLike):
         text = os.fspath(text)
     if not isinstance(text, str) or not text:
