@@ -108,8 +108,9 @@ class PlannerSettings:
         max_iterations: iteration cap of each IK attempt.
         restarts: random restarts of the initial solve (default none: each thumb contact
             judged is already a new start; on 60 problems of ``armhand bench plan`` (12
-            objects, 5 placements, no approach) 4 restarts took 2.7-3.2x the median time for
-            one success fewer, 1 restart 1.5-1.9x for one fewer).
+            objects, 5 placements, no approach; ``tests/planner_settings_runs.py``, two runs)
+            4 restarts took 2.1-3.2x the median time and found 1-3 successes fewer (55-57 of
+            60, against 58 without; one run of 1 restart: 1.5-1.9x, 57).
         pad_cone: the fingertips' contact model: an angle ``alpha`` (rad; default 30 deg,
             :data:`armhand.ik.contact.PAD_CONE`): rolling contacts on the fingertip pads
             (:class:`armhand.ik.contact.PadContact`: each pad sphere touches its point with the
