@@ -20,7 +20,8 @@ hand whose links collide there cannot do better), and SLSQP is a local method: t
 the best of the starts, reported with the configurations that reach them (their widths and cone
 conditions re-checked by forward kinematics). An object narrower than a pair's minimum cannot
 be held between that pair's pads, whatever the arm does: the planner's four flat YCB scans
-(``docs/benchmarks.md``) lie below the KUKA-Barrett's thumb-finger minimum.
+(``docs/benchmarks.md``) lie at or below the KUKA-Barrett's thumb-finger minimum (the banana
+at it, within a rough thickness measure; notebook 04).
 """
 
 from __future__ import annotations
