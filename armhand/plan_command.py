@@ -119,7 +119,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from armhand.core.errors import InputError
     from armhand.core.objects import resolve_object
     from armhand.core.output import parse_floats
-    from armhand.core.validation import as_array, as_choice, as_positive
+    from armhand.core.validation import as_array, as_choice, as_count, as_positive
     from armhand.ik.contact import pad_cone_degrees
     from planning.planner import PLAN_METHODS, PlannerSettings, plan_grasp
     from robots.cli import load_robot
@@ -141,6 +141,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             raise InputError("--pad-cone", "expected either --pad-cone or --point-contacts")
         cone = None if args.pad_cone is None else pad_cone_degrees(args.pad_cone, "--pad-cone")
         settings = PlannerSettings(pad_cone=cone)
+    workers = 1
+    if args.workers is not None:
+        if method != "ours":
+            raise InputError("--workers", f"is method ours's; method {method} runs in one process")
+        workers = as_count("--workers", args.workers)
     robot = load_robot(args.robot)
     q0 = None
     if args.q0 is not None:
@@ -155,6 +160,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         time_budget_s=budget,
         approach=not args.no_approach,
         settings=settings,
+        workers=workers,
     )
     if args.html:
         page = plan_scene(robot, res, obj, q_start=q0).to_html(args.html)
@@ -231,6 +237,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         action="store_true",
         help="method ours: the thesis' point contacts instead (each tip point on its contact, "
         "its normal along the contact normal)",
+    )
+    p.add_argument(
+        "--workers",
+        default=None,
+        metavar="N",
+        help="method ours: judge N thumb contacts side by side on a pool of N processes (the "
+        "same plan as 1, the default; the pool's start costs about a second)",
     )
     p.add_argument(
         "--html", default=None, help="write a meshcat page of the plan here (default: none)"

@@ -32,6 +32,13 @@ cone of ``n``) and holds the pads against the object to at most 1 mm deep:
    reached is re-checked by coal (:func:`planning.final_check.check_configuration`) and, when
    asked, given an approach motion (:func:`planning.approach.plan_approach`).
 
+**Batches of candidates on a process pool** (``workers > 1``, :mod:`planning.pool`): the
+thumb contacts of step 2 (each with its own steps 3-5) are judged ``workers`` at a time, one
+per process, and their outcomes are taken in the thumbs' ranked order: the first success wins,
+later thumbs of its batch are told to stop and their tallies are dropped, and a thumb found
+unreachable still skips its group. So the plan is the one judged in one process, bit for bit,
+for every ``workers`` (``tests/test_planning_pool.py``); only the wall time differs.
+
 Success: the IK converged (every fingertip within ``tol_position`` and ``tol_normal`` of its
 contact, pad contacts: its pad centre within ``tol_position`` of ``p - r n`` and its normal
 within the cone + ``tol_normal``, every joint within limits, every obstacle distance and
@@ -44,6 +51,7 @@ are made reproducible, :mod:`armhand.ik.hierarchy`).
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
@@ -52,7 +60,7 @@ from numpy.typing import ArrayLike
 
 from armhand.core.errors import InputError
 from armhand.core.status import CONVERGED, INFEASIBLE, MAX_TIME
-from armhand.core.validation import as_choice, as_positive
+from armhand.core.validation import as_choice, as_count, as_positive
 from armhand.ik.contact import PAD_CONE, PadContact
 from planning.candidates import (
     ContactSet,
@@ -291,6 +299,237 @@ def retarget_contacts(
     return np.array(P), np.array(N)
 
 
+@dataclass
+class _Scene:
+    """What every thumb contact's judgement reads: built once per plan (in each worker of a
+    pool from the same inputs, :func:`_build_scene`)."""
+
+    robot: ArmHand
+    obj: ObjectModel
+    contacts: ContactSet
+    settings: PlannerSettings
+    seed: int
+    start: np.ndarray
+    table_height: float
+    ok: np.ndarray
+    touchable: _Touchable
+    env: Any
+    spacing: float
+    pad: float
+    pads: PadContact | None
+
+    @classmethod
+    def build(
+        cls,
+        robot: ArmHand,
+        obj: ObjectModel,
+        contacts: ContactSet,
+        settings: PlannerSettings,
+        seed: int,
+        start: np.ndarray,
+        table_height: float,
+    ) -> _Scene:
+        """The screens, the touchable cloud, the environment and the pad model of a plan."""
+        from robots.environment import Environment, Table
+
+        s = settings
+        pad = _pad_radius(robot)
+        pads = None if s.pad_cone is None else PadContact.of(robot, s.pad_cone, "settings.pad_cone")
+        spacing = _finger_spacing(robot) if s.finger_spacing is None else s.finger_spacing
+        return cls(
+            robot, obj, contacts, s, int(seed), start, float(table_height),
+            _screen(contacts, pad, table_height), _Touchable(contacts, pad, table_height),
+            Environment(Table(float(table_height)), [obj]), spacing, pad, pads,
+        )  # fmt: skip
+
+    def ik_args(self) -> dict[str, Any]:
+        """The keyword arguments every solve of the plan shares."""
+        s = self.settings
+        return {"environment": self.env, "d_min": s.d_min, "seed": self.seed,
+                "pad_cone": s.pad_cone}  # fmt: skip
+
+
+def _build_scene(robot: ArmHand, payload: bytes) -> _Scene:
+    """A worker's :class:`_Scene` from the plan's pickled inputs (:mod:`planning.pool`)."""
+    import pickle
+
+    obj, contacts, settings, seed, start, table_height = pickle.loads(payload)
+    return _Scene.build(robot, obj, contacts, settings, seed, start, table_height)
+
+
+@dataclass
+class _Judgement:
+    """What judging one thumb contact found: its tallies (merged into the plan's in the
+    thumbs' ranked order), whether the thumb was unreachable, the last failure reason it
+    gave (``None``: none) and the grasp found (``None``: none)."""
+
+    rejections: Rejections
+    counts: dict[str, int]
+    solves: int
+    phases: dict[str, float]
+    reason: str | None = None
+    unreachable: bool = False
+    found: tuple[Any, ...] | None = None
+
+
+def _judge_thumb(
+    sc: _Scene,
+    thumb: int,
+    init: tuple[np.ndarray, np.ndarray],
+    left_s: float,
+    stop: Callable[[], bool] | None = None,
+) -> _Judgement:
+    """Steps 2-5 of the module docstring for one thumb contact: the initial solve (the thumb
+    unreachable: stop), the neighbour grasps ranked, qualified, solved (with re-targeting)
+    and re-checked by coal, until one succeeds; within ``left_s`` seconds, and (in a pool)
+    until ``stop()`` says an earlier thumb has already succeeded (the judgement is then
+    dropped)."""
+    from armhand.ik.solve import solve_ik
+
+    s, robot, contacts, touchable = sc.settings, sc.robot, sc.contacts, sc.touchable
+    t_start = time.perf_counter()
+    deadline = t_start + left_s
+    F = len(robot.fingers)
+    rej = Rejections()
+    counts = {"initial_grasps": 0, "neighbours": 0, "qualified": 0, "retargeted": 0}
+    phases: dict[str, float] = {}
+    j = _Judgement(rej, counts, 0, phases)
+    ik_args = sc.ik_args()
+    cone = 0.0 if sc.pads is None else sc.pads.cone
+    radii = None if sc.pads is None else sc.pads.radii[1:]
+
+    def tick(name: str, since: float) -> float:
+        now = time.perf_counter()
+        phases[name] = phases.get(name, 0.0) + now - since
+        return now
+
+    t = t_start
+    ig = solve_ik(
+        robot,
+        {"points": init[0], "normals": init[1]},
+        q0=sc.start,
+        tol_position=s.initial_tol_position,
+        tol_normal=s.initial_tol_normal,
+        time_budget_s=max(1e-3, min(s.initial_time_s, deadline - time.perf_counter())),
+        max_restarts=s.restarts,
+        max_iterations=s.max_iterations,
+        **ik_args,
+    )
+    j.solves += 1
+    t = tick("initial_grasp", t)
+    if ig.position_errors_m[0] > s.thumb_reach_tol:
+        rej.add("thumb_unreachable")
+        j.unreachable = True
+        j.reason = "no thumb contact was reachable without collisions"
+        return j
+    counts["initial_grasps"] += 1
+    fk = robot.forward_kinematics(ig.q)
+    tips, tip_normals = fk.positions[1:], fk.normals[1:]
+    grasps = neighbour_grasps(
+        contacts, contacts.points[thumb], contacts.normals[thumb], tips, k=s.neighbours
+    )
+    if ig.success:  # the initial grasp itself is a candidate (Alg. 5.5 stage 1)
+        grasps = [np.array([-1])] + grasps
+    mismatch = [
+        0.0
+        if g[0] < 0
+        else float(
+            np.sum(
+                np.maximum(
+                    np.arccos(np.clip(np.sum(contacts.normals[g] * tip_normals, 1), -1, 1)) - cone,
+                    0.0,
+                )
+            )
+        )
+        for g in grasps
+    ]
+    order = np.argsort(mismatch, kind="stable")
+    counts["neighbours"] += len(grasps)
+    tried = 0
+    for gi in order:
+        if tried >= s.grasps_per_thumb or time.perf_counter() >= deadline:
+            break
+        if stop is not None and stop():
+            break
+        g = grasps[gi]
+        if g[0] < 0:
+            P, N = init
+        else:
+            if not sc.ok[g].all():
+                rej.add("table")
+                continue
+            P = np.vstack([contacts.points[thumb], contacts.points[g]])
+            N = np.vstack([contacts.normals[thumb], contacts.normals[g]])
+        t = time.perf_counter()
+        qual = qualify(
+            P, N, contacts.centroid, mu=s.mu, t_q=s.t_q, tests=("QT.1", "QT.2", "QT.4"),
+            rejections=rej,
+        )  # fmt: skip
+        t = tick("qualification", t)
+        if not qual.passed:
+            continue
+        counts["qualified"] += 1
+        tried += 1
+        q_from = ig.q
+        ik = None
+        for round_ in range(s.retargets + 1):
+            left = deadline - time.perf_counter()
+            if left <= 0 or (stop is not None and stop()):
+                break
+            ik = solve_ik(
+                robot,
+                {"points": P, "normals": N},
+                q0=q_from,
+                tol_position=s.tol_position,
+                tol_normal=s.tol_normal,
+                time_budget_s=max(1e-3, min(s.grasp_time_s, left)),
+                max_restarts=0,
+                max_iterations=s.max_iterations,
+                **ik_args,
+            )
+            j.solves += 1
+            t = tick("reachability", t)
+            if ik.success or round_ == s.retargets:
+                break
+            # slide the other fingers' contacts to where the fingers nearly are
+            fk = robot.forward_kinematics(ik.q)
+            P23, N23 = retarget_contacts(
+                contacts, fk.positions[1:], fk.normals[1:], s.retarget_radius,
+                s.tol_position, s.tol_normal, radii, cone, touchable.mask,
+            )  # fmt: skip
+            P2, N2 = np.vstack([P[:1], P23]), np.vstack([N[:1], N23])
+            if (
+                not _screen_points(P2, N2, sc.pad, sc.table_height).all()
+                or len({tuple(p) for p in P2}) < F
+            ):
+                rej.add("retarget")
+                break
+            qual = qualify(
+                P2, N2, contacts.centroid, mu=s.mu, t_q=s.t_q,
+                tests=("QT.1", "QT.2", "QT.4"), rejections=rej,
+            )  # fmt: skip
+            t = tick("qualification", t)
+            if not qual.passed:
+                break
+            P, N, q_from = P2, N2, ik.q
+            counts["retargeted"] += 1
+        if ik is None:
+            break  # the budget ran out before the solve
+        if not ik.success:
+            rej.add("ik")
+            j.reason = "no qualified grasp was reached by the IK within the budget"
+            continue
+        md, free = check_configuration(robot, ik.q, sc.obj, sc.table_height)
+        t = tick("final_check", t)
+        if not free:
+            rej.add("collision")
+            j.reason = "the grasps reached failed the coal re-check"
+            continue
+        j.found = (P, N, qual.q_unscaled, ik, md, ig.q.copy())
+        break
+    return j
+
+
 def plan_ours(
     robot: ArmHand,
     obj: ObjectModel,
@@ -300,6 +539,7 @@ def plan_ours(
     approach: bool = True,
     table_height: float = 0.0,
     settings: PlannerSettings | None = None,
+    workers: int = 1,
 ) -> PlanResult:
     """Plan a fingertip grasp of ``obj`` (in the base frame, e.g. ``builtin_object("can")
     .placed(0.6, 0.0)``) with the arm-hand ``robot`` (module docstring).
@@ -313,12 +553,20 @@ def plan_ours(
         approach: plan the approach motion of the grasp found.
         table_height: z of the table top (m).
         settings: :class:`PlannerSettings`.
-    """
-    from armhand.ik.solve import solve_ik
-    from robots.environment import Environment, Table
+        workers: thumb contacts judged side by side: 1 (default) in this process, one after
+            another; ``n > 1``: in batches of ``n`` on a process pool of ``n`` workers
+            (:mod:`planning.pool`; the robot must load by its name, :func:`robots.load`).
+            The plan is the same for every ``workers`` (the first success in the thumbs'
+            ranked order wins, the tallies of the thumbs after it in its batch are dropped),
+            unless the time budget runs out, which is checked between batches.
 
+    Raises:
+        InputError: ``workers`` not a positive integer, or ``> 1`` for a robot that does not
+            load by its name.
+    """
     s = settings or PlannerSettings()
     budget = as_positive("time_budget_s", time_budget_s)
+    workers = as_count("workers", workers)
     start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
     t0 = time.perf_counter()
     deadline = t0 + budget
@@ -330,28 +578,29 @@ def plan_ours(
     names = tuple(f.name for f in robot.fingers)
     F = len(names)
 
-    def tick(name: str, since: float) -> float:
-        now = time.perf_counter()
-        phases[name] = phases.get(name, 0.0) + now - since
-        return now
-
     t = time.perf_counter()
     contacts = contact_point_analysis(obj, fingertip_size=s.fingertip_size, seed=seed)
-    pad = _pad_radius(robot)
-    ok = _screen(contacts, pad, table_height)
-    touchable = _Touchable(contacts, pad, table_height)
+    sc = _Scene.build(robot, obj, contacts, s, seed, start, table_height)
+    ok = sc.ok
     counts["contacts"] = len(contacts)
     rej.add("table", int((~ok).sum()))
-    env = Environment(Table(float(table_height)), [obj])
-    spacing = _finger_spacing(robot) if s.finger_spacing is None else s.finger_spacing
-    t = tick("contact_analysis", t)
+    phases["contact_analysis"] = time.perf_counter() - t
 
-    ik_args: dict[str, Any] = {
-        "environment": env, "d_min": s.d_min, "seed": seed, "pad_cone": s.pad_cone
-    }  # fmt: skip
-    pads = None if s.pad_cone is None else PadContact.of(robot, s.pad_cone, "settings.pad_cone")
-    cone = 0.0 if pads is None else pads.cone
-    radii = None if pads is None else pads.radii[1:]
+    executor = token = payload = None
+    if workers > 1:
+        import uuid
+
+        from planning import pool
+        from robots import available
+
+        if robot.name not in available():
+            raise InputError(
+                "workers", f"a pool needs a robot that loads by its name; '{robot.name}' does "
+                "not (use workers=1)",
+            )  # fmt: skip
+        executor = pool.pool(robot.name, int(workers))
+        token = uuid.uuid4().hex
+        payload = pool.dumps((obj, contacts, s, int(seed), start, float(table_height)))
     found = None
     best_reason = (
         "no thumb contact passed the table and accessibility screens"
@@ -359,143 +608,66 @@ def plan_ours(
         else "no thumb contact was judged"
     )
     unreachable: set[int] = set()
-    tries = [(int(t), m) for m in ("axis", "across") for t in np.flatnonzero(ok)]
-    judged = {"axis": 0, "across": 0}  # thumbs given an initial solve, per pass
-    for thumb, mode in tries:
-        if time.perf_counter() >= deadline:
-            break
-        if thumb in unreachable or judged[mode] >= s.thumbs:
-            continue  # the thumb's reachability does not depend on the fingers' spacing
-        init = _initial_targets(contacts, thumb, F, spacing, mode, touchable)
-        if init is None:
-            rej.add("no_far_side")
-            continue
-        judged[mode] += 1
-        counts["thumbs"] += mode == "axis"
-        t = time.perf_counter()
-        left = deadline - time.perf_counter()
-        ig = solve_ik(
-            robot,
-            {"points": init[0], "normals": init[1]},
-            q0=start,
-            tol_position=s.initial_tol_position,
-            tol_normal=s.initial_tol_normal,
-            time_budget_s=max(1e-3, min(s.initial_time_s, left)),
-            max_restarts=s.restarts,
-            max_iterations=s.max_iterations,
-            **ik_args,
-        )
-        solves += 1
-        t = tick("initial_grasp", t)
-        if ig.position_errors_m[0] > s.thumb_reach_tol:
-            unreachable.add(thumb)
-            rej.add("thumb_unreachable")
-            best_reason = "no thumb contact was reachable without collisions"
-            continue
-        counts["initial_grasps"] += 1
-        fk = robot.forward_kinematics(ig.q)
-        tips, tip_normals = fk.positions[1:], fk.normals[1:]
-        grasps = neighbour_grasps(
-            contacts, contacts.points[thumb], contacts.normals[thumb], tips, k=s.neighbours
-        )
-        if ig.success:  # the initial grasp itself is a candidate (Alg. 5.5 stage 1)
-            grasps = [np.array([-1])] + grasps
-        mismatch = [
-            0.0
-            if g[0] < 0
-            else float(
-                np.sum(
-                    np.maximum(
-                        np.arccos(np.clip(np.sum(contacts.normals[g] * tip_normals, 1), -1, 1))
-                        - cone,
-                        0.0,
-                    )
-                )
-            )
-            for g in grasps
-        ]
-        order = np.argsort(mismatch, kind="stable")
-        counts["neighbours"] += len(grasps)
-        tried = 0
-        for gi in order:
-            if tried >= s.grasps_per_thumb or time.perf_counter() >= deadline:
-                break
-            g = grasps[gi]
-            if g[0] < 0:
-                P, N = init
-            else:
-                if not ok[g].all():
-                    rej.add("table")
+    for mode in ("axis", "across"):
+        judged = 0  # thumbs given an initial solve in this pass
+        tries = iter(np.flatnonzero(ok).tolist())
+        exhausted = False
+        while found is None and not exhausted and time.perf_counter() < deadline:
+            # the next batch: up to `workers` thumbs to judge, with the skips before each
+            batch: list[tuple[int, tuple[np.ndarray, np.ndarray]] | None] = []
+            n_jobs = 0
+            while n_jobs < workers:
+                thumb = next(tries, None)
+                if thumb is None:
+                    exhausted = True
+                    break
+                if thumb in unreachable or judged >= s.thumbs:
+                    continue  # the thumb's reachability does not depend on the fingers' spacing
+                init = _initial_targets(contacts, thumb, F, sc.spacing, mode, sc.touchable)
+                if init is None:
+                    batch.append(None)  # no touchable far side: skipped without a solve
                     continue
-                P = np.vstack([contacts.points[thumb], contacts.points[g]])
-                N = np.vstack([contacts.normals[thumb], contacts.normals[g]])
-            t = time.perf_counter()
-            qual = qualify(
-                P, N, contacts.centroid, mu=s.mu, t_q=s.t_q, tests=("QT.1", "QT.2", "QT.4"),
-                rejections=rej,
-            )  # fmt: skip
-            t = tick("qualification", t)
-            if not qual.passed:
-                continue
-            counts["qualified"] += 1
-            tried += 1
-            q_from = ig.q
-            ik = None
-            for round_ in range(s.retargets + 1):
-                left = deadline - time.perf_counter()
-                if left <= 0:
+                judged += 1
+                n_jobs += 1
+                batch.append((thumb, init))
+            left = deadline - time.perf_counter()
+            if executor is not None and n_jobs > 1:
+                from planning import pool
+
+                number = pool.new_batch()
+                futures = [
+                    None if b is None else pool.submit(
+                        executor, _build_scene, _judge_thumb, str(token), bytes(payload or b""),
+                        number, b[0], b[1], left,
+                    )
+                    for b in batch
+                ]  # fmt: skip
+                results: list[_Judgement | None] = []
+                for f in futures:  # in ranked order: after a success the rest is not wanted
+                    results.append(None if f is None else f.result())
+                    if results[-1] is not None and results[-1].found is not None:
+                        pool.cancel(executor, number)
+                        break
+            else:
+                results = [None if b is None else _judge_thumb(sc, b[0], b[1], left) for b in batch]
+            for b, jd in zip(batch, results):
+                if b is None or jd is None:
+                    rej.add("no_far_side")
+                    continue
+                counts["thumbs"] += mode == "axis"
+                rej.merge(jd.rejections)
+                for k, v in jd.counts.items():
+                    counts[k] += v
+                for k, dt in jd.phases.items():
+                    phases[k] = phases.get(k, 0.0) + dt
+                solves += jd.solves
+                if jd.reason is not None:
+                    best_reason = jd.reason
+                if jd.unreachable:
+                    unreachable.add(b[0])
+                if jd.found is not None:
+                    found = jd.found
                     break
-                ik = solve_ik(
-                    robot,
-                    {"points": P, "normals": N},
-                    q0=q_from,
-                    tol_position=s.tol_position,
-                    tol_normal=s.tol_normal,
-                    time_budget_s=max(1e-3, min(s.grasp_time_s, left)),
-                    max_restarts=0,
-                    max_iterations=s.max_iterations,
-                    **ik_args,
-                )
-                solves += 1
-                t = tick("reachability", t)
-                if ik.success or round_ == s.retargets:
-                    break
-                # slide the other fingers' contacts to where the fingers nearly are
-                fk = robot.forward_kinematics(ik.q)
-                P23, N23 = retarget_contacts(
-                    contacts, fk.positions[1:], fk.normals[1:], s.retarget_radius,
-                    s.tol_position, s.tol_normal, radii, cone, touchable.mask,
-                )  # fmt: skip
-                P2, N2 = np.vstack([P[:1], P23]), np.vstack([N[:1], N23])
-                if (
-                    not _screen_points(P2, N2, pad, table_height).all()
-                    or len({tuple(p) for p in P2}) < F
-                ):
-                    rej.add("retarget")
-                    break
-                qual = qualify(
-                    P2, N2, contacts.centroid, mu=s.mu, t_q=s.t_q,
-                    tests=("QT.1", "QT.2", "QT.4"), rejections=rej,
-                )  # fmt: skip
-                t = tick("qualification", t)
-                if not qual.passed:
-                    break
-                P, N, q_from = P2, N2, ik.q
-                counts["retargeted"] += 1
-            if ik is None:
-                break  # the budget ran out before the solve
-            if not ik.success:
-                rej.add("ik")
-                best_reason = "no qualified grasp was reached by the IK within the budget"
-                continue
-            md, free = check_configuration(robot, ik.q, obj, table_height)
-            t = tick("final_check", t)
-            if not free:
-                rej.add("collision")
-                best_reason = "the grasps reached failed the coal re-check"
-                continue
-            found = (P, N, qual.q_unscaled, ik, md, ig.q.copy())
-            break
         if found is not None:
             break
 
@@ -504,7 +676,7 @@ def plan_ours(
             success, status, reason, "ours", robot.name, obj.name, obj.object_in_base.copy(),
             phases=phases, rejections=rej.to_json(), candidates=counts, iterations=solves,
             time_s=time.perf_counter() - t0, seed=int(seed), pad_cone_rad=s.pad_cone,
-            pad_radii_m=None if pads is None else pads.radii.copy(), **kw,
+            pad_radii_m=None if sc.pads is None else sc.pads.radii.copy(), **kw,
         )  # fmt: skip
 
     if found is None:
@@ -520,10 +692,10 @@ def plan_ours(
         t = time.perf_counter()
         left = max(0.5, deadline - time.perf_counter())
         approach_result = plan_approach(
-            robot, env, start, ik.q, P, N, clearance=s.d_min, self_clearance=0.001,
+            robot, sc.env, start, ik.q, P, N, clearance=s.d_min, self_clearance=0.001,
             time_budget_s=min(left, 10.0), seed=seed, pad_cone=s.pad_cone,
         )  # fmt: skip
-        tick("approach", t)
+        phases["approach"] = time.perf_counter() - t
     plan = result(
         True,
         CONVERGED,
@@ -553,19 +725,23 @@ def plan_grasp(
     time_budget_s: float | None = None,
     approach: bool = True,
     settings: PlannerSettings | None = None,
+    workers: int = 1,
 ) -> PlanResult:
     """Plan a grasp of ``obj`` (base frame) by ``method``: ``"ours"`` (:func:`plan_ours`, with
     ``settings``), ``"thesis"`` (:func:`planning.thesis.plan_thesis`, Alg. 5.1-5.5) or
     ``"brute"`` (:func:`planning.brute_force.plan_brute_force`, Alg. 5.6). ``time_budget_s``
-    ``None``: 30 s for ours, 600 s for the thesis' two."""
+    ``None``: 30 s for ours, 600 s for the thesis' two; ``workers``: ours' thumb contacts
+    judged side by side on a process pool (:func:`plan_ours`)."""
     m = as_choice("method", method, PLAN_METHODS)
     if m == "ours":
         return plan_ours(robot, obj, q0, seed, 30.0 if time_budget_s is None else time_budget_s,
-                         approach, settings=settings)  # fmt: skip
+                         approach, settings=settings, workers=workers)  # fmt: skip
     if settings is not None:
         raise InputError(
             "settings", f"PlannerSettings are method 'ours''s; method '{m}' has Table 5.1's"
         )
+    if workers != 1:
+        raise InputError("workers", f"is method 'ours''s; method '{m}' runs in one process")
     budget = 600.0 if time_budget_s is None else time_budget_s
     if m == "thesis":
         from planning.thesis import plan_thesis

@@ -155,6 +155,9 @@ def test_text_summary(capsys):
         ({"--pad-cone": "95"}, "--pad-cone"),
         ({"--pad-cone": "wide"}, "--pad-cone"),
         ({"--method": "thesis", "--pad-cone": "30"}, "--pad-cone"),
+        ({"--workers": "0"}, "--workers"),
+        ({"--workers": "two"}, "--workers"),
+        ({"--method": "brute", "--workers": "2"}, "--workers"),
     ],
 )
 def test_bad_input_is_one_line_naming_the_field(change, field, capsys):

@@ -24,6 +24,7 @@ __all__ = [
     "as_transform",
     "as_positive",
     "as_nonnegative",
+    "as_count",
     "as_choice",
 ]
 
@@ -124,6 +125,18 @@ def as_nonnegative(name: str, value: Any) -> float:
     if not x >= 0:
         raise InputError(name, f"must be >= 0, got {float(x)}")
     return float(x)
+
+
+def as_count(name: str, value: Any) -> int:
+    """Return ``value`` (an integer, or its decimal text) as an ``int >= 1``."""
+    if isinstance(value, str):
+        try:
+            value = int(value.strip())
+        except ValueError:
+            raise InputError(name, f"expected a positive integer, got {value!r}") from None
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise InputError(name, f"expected a positive integer, got {value!r}")
+    return int(value)
 
 
 def as_choice(name: str, value: Any, choices: Sequence[str]) -> str:

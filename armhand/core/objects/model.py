@@ -154,6 +154,13 @@ class ObjectModel:
             raise InputError(f"{label} k", f"expected an integer >= 3, got {self.k!r}")
         self.object_in_base = as_transform(f"{label} object_in_base", self.object_in_base)
 
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickled without the derived data (collision geometry, samplers): a copy in another
+        process (a planner's worker) rebuilds what it uses."""
+        state = dict(self.__dict__)
+        state["_cache"] = {}
+        return state
+
     def __repr__(self) -> str:
         kind = f"{len(self.faces)} faces" if self.faces is not None else "cloud"
         return f"{type(self).__name__}({self.name!r}, {len(self.points)} points, {kind})"
