@@ -32,6 +32,12 @@ cone of ``n``) and holds the pads against the object to at most 1 mm deep:
    reached is re-checked by coal (:func:`planning.final_check.check_configuration`) and, when
    asked, given an approach motion (:func:`planning.approach.plan_approach`).
 
+**Coarse to fine** (``PlannerSettings.fine_fingertip_size``): when steps 1-5 find no grasp on
+Table 5.1's 20 mm grid, they run again on a 10 mm grid with the budget left. The coarse grid
+suits the thesis' objects; on a flat one it leaves too few candidates where a pad can touch
+the sides (a 30 mm high box: none of them forms a force-closure grasp; the YCB claw hammer
+lying on the table: 0 of 5 placements, 5 of 5 with the second grid).
+
 **Batches of candidates on a process pool** (``workers > 1``, :mod:`planning.pool`): the
 thumb contacts of step 2 (each with its own steps 3-5) are judged ``workers`` at a time, one
 per process, and their outcomes are taken in the thumbs' ranked order: the first success wins,
@@ -51,6 +57,7 @@ are made reproducible, :mod:`armhand.ik.hierarchy`).
 from __future__ import annotations
 
 import time
+import uuid
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
@@ -89,6 +96,12 @@ class PlannerSettings:
 
     Attributes:
         fingertip_size: ``r_f`` of the contact analysis (m).
+        fine_fingertip_size: coarse to fine: when no grasp is found on the ``fingertip_size``
+            grid, the contact analysis is run again on this finer grid and the search repeated
+            on its candidates with the budget left (m; ``None``: one grid only). A 20 mm grid
+            leaves a flat object (a 30 mm high box, a hammer lying on the table) too few
+            candidates where a pad can touch its sides: none of the touchable ones form a
+            force-closure grasp; 10 mm gives four times as many.
         mu: friction coefficient of the Q (0.5, Table 5.1).
         t_q: quality threshold ``t_Q``.
         tol_position: final IK tolerance per fingertip (m).
@@ -128,6 +141,7 @@ class PlannerSettings:
     """
 
     fingertip_size: float = 0.020
+    fine_fingertip_size: float | None = 0.010
     mu: float = MU
     t_q: float = T_Q
     tol_position: float = 0.005
@@ -527,6 +541,8 @@ def _judge_thumb(
             continue
         j.found = (P, N, qual.q_unscaled, ik, md, ig.q.copy())
         break
+    if tried == 0 and j.reason is None:
+        j.reason = "no grasp around the reachable thumb contacts passed the qualification tests"
     return j
 
 
@@ -578,18 +594,8 @@ def plan_ours(
     names = tuple(f.name for f in robot.fingers)
     F = len(names)
 
-    t = time.perf_counter()
-    contacts = contact_point_analysis(obj, fingertip_size=s.fingertip_size, seed=seed)
-    sc = _Scene.build(robot, obj, contacts, s, seed, start, table_height)
-    ok = sc.ok
-    counts["contacts"] = len(contacts)
-    rej.add("table", int((~ok).sum()))
-    phases["contact_analysis"] = time.perf_counter() - t
-
     executor = token = payload = None
     if workers > 1:
-        import uuid
-
         from planning import pool
         from robots import available
 
@@ -599,77 +605,99 @@ def plan_ours(
                 "not (use workers=1)",
             )  # fmt: skip
         executor = pool.pool(robot.name, int(workers))
-        token = uuid.uuid4().hex
-        payload = pool.dumps((obj, contacts, s, int(seed), start, float(table_height)))
     found = None
-    best_reason = (
-        "no thumb contact passed the table and accessibility screens"
-        if not ok.any()
-        else "no thumb contact was judged"
-    )
-    unreachable: set[int] = set()
-    for mode in ("axis", "across"):
-        judged = 0  # thumbs given an initial solve in this pass
-        tries = iter(np.flatnonzero(ok).tolist())
-        exhausted = False
-        while found is None and not exhausted and time.perf_counter() < deadline:
-            # the next batch: up to `workers` thumbs to judge, with the skips before each
-            batch: list[tuple[int, tuple[np.ndarray, np.ndarray]] | None] = []
-            n_jobs = 0
-            while n_jobs < workers:
-                thumb = next(tries, None)
-                if thumb is None:
-                    exhausted = True
-                    break
-                if thumb in unreachable or judged >= s.thumbs:
-                    continue  # the thumb's reachability does not depend on the fingers' spacing
-                init = _initial_targets(contacts, thumb, F, sc.spacing, mode, sc.touchable)
-                if init is None:
-                    batch.append(None)  # no touchable far side: skipped without a solve
-                    continue
-                judged += 1
-                n_jobs += 1
-                batch.append((thumb, init))
-            left = deadline - time.perf_counter()
-            if executor is not None and n_jobs > 1:
-                from planning import pool
-
-                number = pool.new_batch()
-                futures = [
-                    None if b is None else pool.submit(
-                        executor, _build_scene, _judge_thumb, str(token), bytes(payload or b""),
-                        number, b[0], b[1], left,
-                    )
-                    for b in batch
-                ]  # fmt: skip
-                results: list[_Judgement | None] = []
-                for f in futures:  # in ranked order: after a success the rest is not wanted
-                    results.append(None if f is None else f.result())
-                    if results[-1] is not None and results[-1].found is not None:
-                        pool.cancel(executor, number)
-                        break
-            else:
-                results = [None if b is None else _judge_thumb(sc, b[0], b[1], left) for b in batch]
-            for b, jd in zip(batch, results):
-                if b is None or jd is None:
-                    rej.add("no_far_side")
-                    continue
-                counts["thumbs"] += mode == "axis"
-                rej.merge(jd.rejections)
-                for k, v in jd.counts.items():
-                    counts[k] += v
-                for k, dt in jd.phases.items():
-                    phases[k] = phases.get(k, 0.0) + dt
-                solves += jd.solves
-                if jd.reason is not None:
-                    best_reason = jd.reason
-                if jd.unreachable:
-                    unreachable.add(b[0])
-                if jd.found is not None:
-                    found = jd.found
-                    break
-        if found is not None:
+    best_reason = "no thumb contact passed the table and accessibility screens"
+    grids = [s.fingertip_size]
+    if s.fine_fingertip_size is not None and s.fine_fingertip_size < s.fingertip_size:
+        grids.append(s.fine_fingertip_size)
+    for grid in grids:
+        if found is not None or time.perf_counter() >= deadline:
             break
+        t = time.perf_counter()
+        try:
+            contacts = contact_point_analysis(obj, fingertip_size=grid, seed=seed)
+        except InputError:
+            if grid == grids[0]:
+                raise
+            break  # the finer grid cannot have fewer candidates; kept for safety
+        sc = _Scene.build(robot, obj, contacts, s, seed, start, table_height)
+        ok = sc.ok
+        counts["contacts"] += len(contacts)
+        counts["grids"] = counts.get("grids", 0) + 1
+        rej.add("table", int((~ok).sum()))
+        phases["contact_analysis"] = phases.get("contact_analysis", 0.0) + time.perf_counter() - t
+        if executor is not None:
+            from planning import pool
+
+            token = uuid.uuid4().hex
+            payload = pool.dumps((obj, contacts, s, int(seed), start, float(table_height)))
+        if ok.any() and best_reason.startswith("no thumb contact passed"):
+            best_reason = "no thumb contact was judged"
+        unreachable: set[int] = set()
+        for mode in ("axis", "across"):
+            judged = 0  # thumbs given an initial solve in this pass
+            tries = iter(np.flatnonzero(ok).tolist())
+            exhausted = False
+            while found is None and not exhausted and time.perf_counter() < deadline:
+                # the next batch: up to `workers` thumbs to judge, with the skips before each
+                batch: list[tuple[int, tuple[np.ndarray, np.ndarray]] | None] = []
+                n_jobs = 0
+                while n_jobs < workers:
+                    thumb = next(tries, None)
+                    if thumb is None:
+                        exhausted = True
+                        break
+                    if thumb in unreachable or judged >= s.thumbs:
+                        continue  # the thumb's reachability does not depend on the fingers' spacing
+                    init = _initial_targets(contacts, thumb, F, sc.spacing, mode, sc.touchable)
+                    if init is None:
+                        batch.append(None)  # no touchable far side: skipped without a solve
+                        continue
+                    judged += 1
+                    n_jobs += 1
+                    batch.append((thumb, init))
+                left = deadline - time.perf_counter()
+                if executor is not None and n_jobs > 1:
+                    from planning import pool
+
+                    number = pool.new_batch()
+                    futures = [
+                        None if b is None else pool.submit(
+                            executor, _build_scene, _judge_thumb, str(token), bytes(payload or b""),
+                            number, b[0], b[1], left,
+                        )
+                        for b in batch
+                    ]  # fmt: skip
+                    results: list[_Judgement | None] = []
+                    for f in futures:  # in ranked order: after a success the rest is not wanted
+                        results.append(None if f is None else f.result())
+                        if results[-1] is not None and results[-1].found is not None:
+                            pool.cancel(executor, number)
+                            break
+                else:
+                    results = [
+                        None if b is None else _judge_thumb(sc, b[0], b[1], left) for b in batch
+                    ]
+                for b, jd in zip(batch, results):
+                    if b is None or jd is None:
+                        rej.add("no_far_side")
+                        continue
+                    counts["thumbs"] += mode == "axis"
+                    rej.merge(jd.rejections)
+                    for k, v in jd.counts.items():
+                        counts[k] += v
+                    for k, dt in jd.phases.items():
+                        phases[k] = phases.get(k, 0.0) + dt
+                    solves += jd.solves
+                    if jd.reason is not None:
+                        best_reason = jd.reason
+                    if jd.unreachable:
+                        unreachable.add(b[0])
+                    if jd.found is not None:
+                        found = jd.found
+                        break
+            if found is not None:
+                break
 
     def result(success: bool, status: str, reason: str, **kw: Any) -> PlanResult:
         return PlanResult(

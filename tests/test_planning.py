@@ -197,3 +197,60 @@ def test_a_real_ycb_scan_is_grasped(kb, shared_data) -> None:  # type: ignore[no
     q = exact_quality(Grasp.create(g.points, g.normals, mu=0.5, center=np.mean(obj.points, 0)))
     assert q.lower > 0.0
     assert plan.min_distances["table"] >= 0.0
+
+
+def _box_surface_distance(box, p: np.ndarray) -> float:  # type: ignore[no-untyped-def]
+    """Signed distance of p to an axis-aligned box's surface (closed form)."""
+    local = (np.linalg.inv(box.object_in_base) @ np.append(p, 1.0))[:3]
+    q = np.abs(local) - box.half
+    outside = float(np.linalg.norm(np.maximum(q, 0.0)))
+    return outside + min(float(q.max()), 0.0)
+
+
+def test_coarse_to_fine_grasps_a_flat_box(kb) -> None:  # type: ignore[no-untyped-def]
+    """A box 30 mm high: the 20 mm grid of Table 5.1 leaves no force-closure grasp among the
+    candidates a pad can touch; the second, 10 mm grid finds one, checked here by the box's
+    closed-form surface, forward kinematics, the exact Q and coal."""
+    import coal
+
+    from armhand.core.objects.shapes import Box
+
+    box = Box(0.015, 0.05, 0.015).placed(X, Y, 0.0)
+    coarse = plan_ours(kb, box, time_budget_s=30.0, approach=False,
+                       settings=PlannerSettings(fine_fingertip_size=None))  # fmt: skip
+    assert not coarse.success and coarse.reason and coarse.candidates["grids"] == 1
+    plan = plan_ours(kb, box, time_budget_s=30.0, approach=False)
+    assert plan.success, plan.reason
+    assert (
+        plan.candidates["grids"] == 2
+        and plan.candidates["contacts"] > coarse.candidates["contacts"]
+    )
+    g = plan.grasp
+    for p in g.points:
+        assert abs(_box_surface_distance(box, p)) < 1e-9
+    r = np.array([f.pad_radius for f in kb.fingers])
+    P, N = kb.fingertip_positions(plan.q), kb.fingertip_normals(plan.q)
+    centres = P - r[:, None] * N
+    assert np.max(np.linalg.norm(centres + r[:, None] * g.normals - g.points, axis=1)) <= 0.005
+    for c, rr in zip(centres, r):
+        assert -0.001 - 1e-9 <= _box_surface_distance(box, c) - rr <= 0.005
+        assert c[2] - rr >= 0.0  # the pad above the table
+    centre = box.object_in_base[:3, 3]
+    assert exact_quality(Grasp.create(g.points, g.normals, mu=0.5, center=centre)).lower >= 2.5e-4
+    model, gm = kb.model, kb.collision_model
+    data, gd = model.createData(), pin.GeometryData(gm)
+    pin.framesForwardKinematics(model, data, plan.q)
+    pin.updateGeometryPlacements(model, data, gm, gd)
+    T = box.object_in_base
+    box_geo, box_tf = coal.Box(*(2 * box.half)), coal.Transform3s(T[:3, :3], T[:3, 3])
+    tips = {int(o.parentJoint) for o in gm.geometryObjects if o.name in kb.fingertip_geometries}
+    table = coal.Halfspace(np.array([0.0, 0.0, 1.0]), 0.0)
+    for k, o in enumerate(gm.geometryObjects):
+        tf = coal.Transform3s(gd.oMg[k].rotation, gd.oMg[k].translation)
+        d = coal.distance(o.geometry, tf, box_geo, box_tf, coal.DistanceRequest(),
+                          coal.DistanceResult())  # fmt: skip
+        assert d >= (-0.001 - 1e-6 if int(o.parentJoint) in tips else 0.0), o.name
+        if o.parentJoint != 0:
+            d_t = coal.distance(o.geometry, tf, table, coal.Transform3s(), coal.DistanceRequest(),
+                                coal.DistanceResult())  # fmt: skip
+            assert d_t >= -1e-9, o.name
