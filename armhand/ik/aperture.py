@@ -19,9 +19,10 @@ fingers and the palm are not modelled, so the minimum is what the joints and the
 hand whose links collide there cannot do better), and SLSQP is a local method: the figures are
 the best of the starts, reported with the configurations that reach them (their widths and cone
 conditions re-checked by forward kinematics). An object narrower than a pair's minimum cannot
-be held between that pair's pads, whatever the arm does: the planner's four flat YCB scans
-(``docs/benchmarks.md``) lie at or below the KUKA-Barrett's thumb-finger minimum (the banana
-at it, within a rough thickness measure; notebook 04).
+be held across between that pair's pads, whatever the arm does: the three flat YCB scans the
+planner does not grasp (``docs/benchmarks.md``: large marker, spoon, banana) lie at or below
+the KUKA-Barrett's thumb-finger minimum across (the banana at it, within a rough thickness
+measure; notebook 04). The claw hammer is as thin but is held along its length.
 """
 
 from __future__ import annotations
