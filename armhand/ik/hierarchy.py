@@ -165,12 +165,18 @@ def _face_solution(
     least-squares solve, for dependent rows), and the multipliers of the ``lo`` and ``hi`` rows
     (optimal when ``m_lo <= 0 <= m_hi``)."""
     n = len(g)
-    A = np.vstack([Cf[lo], Cf[hi]])
-    b = np.concatenate([lf[lo], uf[hi]])
-    m = A.shape[0]
-    K = np.block([[H, A.T], [A, np.zeros((m, m))]])
-    sol = np.asarray(np.linalg.lstsq(K, np.concatenate([-g, b]), rcond=None)[0])
     k = int(lo.sum())
+    m = k + int(hi.sum())
+    K = np.zeros((n + m, n + m))  # assembled in place (np.block's checks cost more than the fill)
+    K[:n, :n] = H
+    K[n : n + k, :n] = Cf[lo]
+    K[n + k :, :n] = Cf[hi]
+    K[:n, n:] = K[n:, :n].T
+    rhs = np.empty(n + m)
+    rhs[:n] = -g
+    rhs[n : n + k] = lf[lo]
+    rhs[n + k :] = uf[hi]
+    sol = np.asarray(np.linalg.lstsq(K, rhs, rcond=None)[0])
     return sol[:n], sol[n : n + k], sol[n + k :]
 
 
