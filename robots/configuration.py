@@ -171,6 +171,7 @@ class Configuration:
         self._virtual_column = lay.virtual_column
         self._virtual_q_index = lay.virtual_q_index
         self._gdata: Any = None
+        self._gdata_fresh = False
         self.update(q)
 
     # ---------------------------------------------------------------------------- the pass
@@ -217,7 +218,7 @@ class Configuration:
         self._positions, self._rotations, self._normals = P, R, N
         self._jacobians_done = False
         self._frames: dict[int, tuple[FloatArray, FloatArray | None]] = {}
-        self._gdata = None
+        self._gdata_fresh = False  # the placements follow on the next geometry access
 
     def _jacobians(self) -> None:
         """The joint Jacobians of this pass and the fingertips' (once per pass)."""
@@ -393,13 +394,17 @@ class Configuration:
 
     @property
     def geometry_data(self) -> Any:
-        """Pinocchio ``GeometryData`` with every collision object placed at ``q`` (cached)."""
+        """Pinocchio ``GeometryData`` with every collision object placed at ``q``: one object
+        for the configuration's life, its placements brought up to date on the first access
+        after each :meth:`update` (allocating a new one each pass cost 50 us, a third of an
+        approach planner's state check); read it before the next update."""
         import pinocchio as pin
 
         if self._gdata is None:
-            gm = self.collision_model
-            self._gdata = pin.GeometryData(gm)
-            pin.updateGeometryPlacements(self.model, self.data, gm, self._gdata)
+            self._gdata = pin.GeometryData(self.collision_model)
+        if not self._gdata_fresh:
+            pin.updateGeometryPlacements(self.model, self.data, self.collision_model, self._gdata)
+            self._gdata_fresh = True
         return self._gdata
 
     # ------------------------------------------------------------------------ integration

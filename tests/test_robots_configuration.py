@@ -227,3 +227,21 @@ def test_a_reused_configuration_equals_a_fresh_pass(robot):
         np.testing.assert_allclose(
             c.frame_jacobian(f.tip_frame), robot.frame_jacobian(qs[3], f.tip_frame), atol=1e-12
         )
+
+
+@settings(max_examples=10)
+@given(data=st.data())
+def test_geometry_placements_follow_every_update(robot, data):
+    """One GeometryData serves a configuration's life: after each update (read or not in
+    between) its placements are those of a fresh forward-kinematics pass at the new q."""
+    n = robot.nq
+    qs = [_q(robot, data.draw(st.lists(unit, min_size=n, max_size=n))) for _ in range(3)]
+    c = Configuration(robot, qs[0])
+    first = c.geometry_data
+    for k, q in enumerate(qs[1:]):
+        if k == 0:
+            c.update(qs[0] + 0.0)  # an update whose placements are never read
+        c.update(q)
+        assert c.geometry_data is first
+        for M, oMg in zip(robot.geometry_placements(q), c.geometry_data.oMg):
+            np.testing.assert_array_equal(oMg.homogeneous, M)
