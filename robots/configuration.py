@@ -172,6 +172,7 @@ class Configuration:
         self._virtual_q_index = lay.virtual_q_index
         self._gdata: Any = None
         self._gdata_fresh = False
+        self._gtf: FloatArray | None = None
         self.update(q)
 
     # ---------------------------------------------------------------------------- the pass
@@ -219,6 +220,7 @@ class Configuration:
         self._jacobians_done = False
         self._frames: dict[int, tuple[FloatArray, FloatArray | None]] = {}
         self._gdata_fresh = False  # the placements follow on the next geometry access
+        self._gtf = None
 
     def _jacobians(self) -> None:
         """The joint Jacobians of this pass and the fingertips' (once per pass)."""
@@ -406,6 +408,17 @@ class Configuration:
             pin.updateGeometryPlacements(self.model, self.data, self.collision_model, self._gdata)
             self._gdata_fresh = True
         return self._gdata
+
+    @property
+    def geometry_transforms(self) -> FloatArray:
+        """``(G, 4, 4)`` read-only poses of the collision objects at ``q`` (those of
+        :attr:`geometry_data`, as one array made once per pass: the broad phases of the
+        obstacle and the self distances both read it)."""
+        if self._gtf is None:
+            T = np.array([M.homogeneous for M in self.geometry_data.oMg]).reshape(-1, 4, 4)
+            T.setflags(write=False)
+            self._gtf = T
+        return self._gtf
 
     # ------------------------------------------------------------------------ integration
     def integrate(self, dq: ArrayLike) -> FloatArray:

@@ -284,7 +284,7 @@ class Environment:
         index, local, radii = self._pair_cache[key][2]
         if index.shape[0] == 0:
             return np.zeros(0)
-        c = sphere_centres(configuration.geometry_data.oMg, local)
+        c = sphere_centres(configuration.geometry_transforms, local)
         is_plane, vectors, scalars = self._obstacle_bounds()
         g, o = index[:, 0], index[:, 1]
         cg, v = c[g], vectors[o]

@@ -109,11 +109,17 @@ def local_bounding_spheres(gm: Any) -> tuple[FloatArray, FloatArray]:
 
 
 def sphere_centres(placements: Any, local_centres: FloatArray) -> FloatArray:
-    """``(G, 3)`` world centres ``R_g c_g + t_g`` of the geometries' bounding spheres."""
+    """``(G, 3)`` world centres ``R_g c_g + t_g`` of the geometries' bounding spheres, from
+    their placements (pinocchio ``SE3`` objects, or a ``(G, 4, 4)`` array of poses such as
+    :attr:`robots.configuration.Configuration.geometry_transforms`)."""
     if len(local_centres) == 0:
         return np.zeros((0, 3))
-    R = np.array([M.rotation for M in placements])
-    t = np.array([M.translation for M in placements])
+    if isinstance(placements, np.ndarray):
+        R = np.ascontiguousarray(placements[:, :3, :3])
+        t = np.ascontiguousarray(placements[:, :3, 3])
+    else:
+        R = np.array([M.rotation for M in placements])
+        t = np.array([M.translation for M in placements])
     return np.einsum("gij,gj->gi", R, local_centres) + t
 
 
@@ -148,7 +154,7 @@ def self_distances(
     placements = configuration.geometry_data.oMg
     objs = gm.geometryObjects
     if np.isfinite(max_distance):
-        c = sphere_centres(placements, cache.centres)
+        c = sphere_centres(configuration.geometry_transforms, cache.centres)
         fa, fb = cache.first, cache.second
         bound = np.linalg.norm(c[fa] - c[fb], axis=1) - cache.radii[fa] - cache.radii[fb]
         # the broad phase: pairs whose bound already exceeds max_distance are not measured
