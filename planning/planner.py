@@ -313,6 +313,10 @@ def retarget_contacts(
     return np.array(P), np.array(N)
 
 
+#: the plan's reason while no grid has given a thumb contact past the screens
+_SCREENED_OUT = "no thumb contact passed the table and accessibility screens"
+
+
 @dataclass
 class _Scene:
     """What every thumb contact's judgement reads: built once per plan (in each worker of a
@@ -594,9 +598,10 @@ def plan_ours(
     names = tuple(f.name for f in robot.fingers)
     F = len(names)
 
+    from planning import pool
+
     executor = token = payload = None
     if workers > 1:
-        from planning import pool
         from robots import available
 
         if robot.name not in available():
@@ -606,7 +611,7 @@ def plan_ours(
             )  # fmt: skip
         executor = pool.pool(robot.name, int(workers))
     found = None
-    best_reason = "no thumb contact passed the table and accessibility screens"
+    best_reason = _SCREENED_OUT
     grids = [s.fingertip_size]
     if s.fine_fingertip_size is not None and s.fine_fingertip_size < s.fingertip_size:
         grids.append(s.fine_fingertip_size)
@@ -627,11 +632,9 @@ def plan_ours(
         rej.add("table", int((~ok).sum()))
         phases["contact_analysis"] = phases.get("contact_analysis", 0.0) + time.perf_counter() - t
         if executor is not None:
-            from planning import pool
-
             token = uuid.uuid4().hex
             payload = pool.dumps((obj, contacts, s, int(seed), start, float(table_height)))
-        if ok.any() and best_reason.startswith("no thumb contact passed"):
+        if ok.any() and best_reason == _SCREENED_OUT:
             best_reason = "no thumb contact was judged"
         unreachable: set[int] = set()
         for mode in ("axis", "across"):
@@ -658,8 +661,6 @@ def plan_ours(
                     batch.append((thumb, init))
                 left = deadline - time.perf_counter()
                 if executor is not None and n_jobs > 1:
-                    from planning import pool
-
                     number = pool.new_batch()
                     futures = [
                         None if b is None else pool.submit(

@@ -108,18 +108,13 @@ def local_bounding_spheres(gm: Any) -> tuple[FloatArray, FloatArray]:
     return np.array(centres).reshape(-1, 3), np.array(radii)
 
 
-def sphere_centres(placements: Any, local_centres: FloatArray) -> FloatArray:
+def sphere_centres(transforms: FloatArray, local_centres: FloatArray) -> FloatArray:
     """``(G, 3)`` world centres ``R_g c_g + t_g`` of the geometries' bounding spheres, from
-    their placements (pinocchio ``SE3`` objects, or a ``(G, 4, 4)`` array of poses such as
-    :attr:`robots.configuration.Configuration.geometry_transforms`)."""
+    their ``(G, 4, 4)`` poses (:attr:`robots.configuration.Configuration.geometry_transforms`)."""
     if len(local_centres) == 0:
         return np.zeros((0, 3))
-    if isinstance(placements, np.ndarray):
-        R = np.ascontiguousarray(placements[:, :3, :3])
-        t = np.ascontiguousarray(placements[:, :3, 3])
-    else:
-        R = np.array([M.rotation for M in placements])
-        t = np.array([M.translation for M in placements])
+    R = np.ascontiguousarray(transforms[:, :3, :3])
+    t = np.ascontiguousarray(transforms[:, :3, 3])
     return np.einsum("gij,gj->gi", R, local_centres) + t
 
 
