@@ -9,8 +9,13 @@ cone of ``n``) and holds the pads against the object to at most 1 mm deep:
 1. **Contact Point Analysis** (Alg. 5.2, :func:`planning.candidates.contact_point_analysis`),
    then a cheap screen of single contacts: a pad must fit above the table (``z >= 1.5 r_pad``), a
    push direction must not point up out of the table (inward ``n_z <= 0.9``: the underside is
-   unreachable), and the line the fingertip comes in along must be free of the object for 6 cm
-   (a cup's inner wall is not).
+   unreachable), the line the fingertip comes in along must be free of the object for 6 cm
+   (a cup's inner wall is not), and the point must lie no deeper inside the object's convex
+   hull than a pad can reach (``tol_position`` + 1 mm, :meth:`armhand.core.objects.ObjectModel.
+   hull_depths`): the IK's distance rows see a mesh or a cloud as its hull, so a pad stops on
+   the hull over a concavity (the YCB power drill's handle under its housing: such thumbs
+   were judged for the whole 20 s budget at 3 of its 5 placements, none reachable, before this
+   screen). Rejected here: ``"table"`` and ``"concave"``.
 2. For each thumb contact in ranked order, an **initial grasp** (Alg. 5.4's Virtual Finger
    made concrete): the other fingers on the object's far side, around the point where the
    thumb's normal leaves it (:func:`planning.candidates.virtual_finger_contact`), spaced
@@ -36,7 +41,11 @@ cone of ``n``) and holds the pads against the object to at most 1 mm deep:
 Table 5.1's 20 mm grid, they run again on a 10 mm grid with the budget left. The coarse grid
 suits the thesis' objects; on a flat one it leaves too few candidates where a pad can touch
 the sides (a 30 mm high box: none of them forms a force-closure grasp; the YCB claw hammer
-lying on the table: 0 of 5 placements, 5 of 5 with the second grid).
+lying on the table: 0 of 5 placements, 5 of 5 with the second grid). **The relaxed pass**
+(``PlannerSettings.relaxed_pad_cone``) comes last: a 5 mm grid, a 45 deg pad cone and a table
+screen that keeps every contact a pad can reach clear of the table, for objects lying lower
+than about two pad diameters (the YCB banana and large marker: 0 of 5 placements each
+without it). ``PlanResult.pad_cone_rad`` is the cone of the pass that found the grasp.
 
 **Batches of candidates on a process pool** (``workers > 1``, :mod:`planning.pool`): the
 thumb contacts of step 2 (each with its own steps 3-5) are judged ``workers`` at a time, one
@@ -69,6 +78,7 @@ from armhand.core.errors import InputError
 from armhand.core.status import CONVERGED, INFEASIBLE, MAX_TIME
 from armhand.core.validation import as_choice, as_count, as_positive
 from armhand.ik.contact import PAD_CONE, PadContact
+from armhand.ik.limits import CONTACT_D_MIN
 from planning.candidates import (
     ContactSet,
     contact_point_analysis,
@@ -88,6 +98,15 @@ __all__ = ["PlannerSettings", "plan_ours", "plan_grasp", "PLAN_METHODS"]
 
 #: The planners by name: ours, the thesis' pipeline (Alg. 5.1-5.5), the brute force (Alg. 5.6).
 PLAN_METHODS = ("ours", "thesis", "brute")
+
+#: How far from the VF contact the nearest point a pad can touch may lie for a thumb to be
+#: judged (m, a pad radius): on an object lying low, the thumb's normal line often leaves the
+#: far side just below the band a pad can touch (the YCB banana: 0 of 5 placements in the
+#: relaxed pass with the VF contact itself required touchable, 5 of 5 with this).
+VF_SLACK = 0.010
+
+#: ``PlannerSettings.table_screen``'s choices
+TABLE_SCREENS = ("height", "pad")
 
 
 @dataclass(frozen=True)
@@ -109,7 +128,14 @@ class PlannerSettings:
         initial_tol_position: the initial grasp's tolerance (m; Phase 3's 10 mm).
         initial_tol_normal: its normal tolerance (rad; Phase 3's 10 deg).
         thumb_reach_tol: an initial solve leaving the thumb farther than this from its contact
-            marks the thumb contact unreachable (m).
+            marks the thumb contact unreachable (m). The final ``tol_position``: the initial
+            solve's first phase drives the thumb to within half its 10 mm tolerance unless it
+            stalls, and a thumb it leaves farther than 5 mm stays where it is in every later
+            solve of its grasps (the thumb is held first; seen on the YCB power drill and
+            large marker: the same thumb error, to 0.1 mm, over all their neighbour solves).
+            With 10 mm those grasps took the budget: on the 100 problems of ``armhand bench
+            plan`` (no approach, 20 s) the large marker went from 1 to 5 of 5 and the banana
+            stayed at 5 of 5 in half the time.
         finger_spacing: the spacing of adjacent non-thumb fingers across the thumb's normal in
             the initial grasp (m; ``None``: their fingertips' spacing at ``robot.q_home``,
             clipped to [30, 60] mm).
@@ -138,6 +164,19 @@ class PlannerSettings:
             surface normal as its own, the finger's axis within ``alpha`` of it);
             ``None``: the thesis' point contacts (the tip point on the contact, its normal
             along the surface normal).
+        table_screen: which contacts the table screen keeps (:func:`_screen_points`):
+            ``"height"``, those at least ``1.5 r_pad`` above the table (room for the finger
+            above a pad that touches a side); ``"pad"``, those where a pad within
+            ``tol_position`` of the one that touches them clears the table by ``d_min``.
+        relaxed_pad_cone: **the relaxed pass**: when neither grid gives a grasp, the search
+            runs once more with this pad cone (rad; ``None``: no relaxed pass; point contacts
+            have none), on a ``relaxed_fingertip_size`` grid and with the ``"pad"`` table
+            screen, with the budget left. An object lying on the table lower than about two
+            pad diameters (the YCB banana, 37 mm; the large marker, 19 mm) leaves too few
+            contacts 1.5 pad radii up, and its width is under the 30 deg cone's narrowest
+            thumb-finger grip (``armhand aperture``: 36.9 mm; 8.7 mm at 45 deg); the pads'
+            collision geometry still keeps the finger's links out of the object and the table.
+        relaxed_fingertip_size: the relaxed pass's contact grid (m).
     """
 
     fingertip_size: float = 0.020
@@ -148,7 +187,7 @@ class PlannerSettings:
     tol_normal: float = float(np.deg2rad(5.0))
     initial_tol_position: float = 0.010
     initial_tol_normal: float = float(np.deg2rad(10.0))
-    thumb_reach_tol: float = 0.010
+    thumb_reach_tol: float = 0.005
     finger_spacing: float | None = None
     retargets: int = 3
     retarget_radius: float = 0.03
@@ -161,14 +200,48 @@ class PlannerSettings:
     max_iterations: int = 100
     restarts: int = 0
     pad_cone: float | None = PAD_CONE
+    table_screen: str = "height"
+    relaxed_pad_cone: float | None = float(np.deg2rad(45.0))
+    relaxed_fingertip_size: float = 0.005
+
+    def passes(self) -> list[PlannerSettings]:
+        """The settings of each pass of the search, in order: the ``fingertip_size`` grid, the
+        ``fine_fingertip_size`` grid (coarse to fine) and the relaxed pass (class docstring)."""
+        out = [self]
+        if self.fine_fingertip_size is not None and self.fine_fingertip_size < self.fingertip_size:
+            out.append(replace(self, fingertip_size=self.fine_fingertip_size))
+        if self.relaxed_pad_cone is not None and self.pad_cone is not None:
+            out.append(
+                replace(
+                    self,
+                    fingertip_size=self.relaxed_fingertip_size,
+                    pad_cone=self.relaxed_pad_cone,
+                    table_screen="pad",
+                )  # fmt: skip
+            )
+        return out
 
 
 def _screen_points(
-    points: np.ndarray, normals: np.ndarray, pad_radius: float, table_height: float
+    points: np.ndarray,
+    normals: np.ndarray,
+    pad_radius: float,
+    table_height: float,
+    clearance: float | None = None,
+    reach: float = 0.0,
 ) -> np.ndarray:
-    """Contacts a pad can touch: ``1.5 r_pad`` above the table (a pad touching a side there
-    clears the table by half a radius), not from below (inward ``n_z <= 0.9``)."""
-    above = points[:, 2] >= table_height + 1.5 * pad_radius
+    """Contacts a pad can touch, not from below (inward ``n_z <= 0.9``) and, with
+    ``clearance`` ``None``, ``1.5 r_pad`` above the table (a pad touching a side there clears
+    the table by half a radius); else where a pad sphere whose centre lies within ``reach`` of
+    the one touching ``p`` (at ``p - r n``, :class:`armhand.ik.contact.PadContact`, whatever
+    the finger's roll) clears the table by ``clearance``:
+    ``p_z - r n_z + reach >= h + r + clearance`` (with the IK's ``tol_position`` as ``reach``,
+    what a converged solve can reach)."""
+    if clearance is None:
+        above = points[:, 2] >= table_height + 1.5 * pad_radius
+    else:
+        centre_z = points[:, 2] - pad_radius * normals[:, 2]
+        above = centre_z + reach >= table_height + pad_radius + clearance
     not_under = normals[:, 2] <= 0.9
     return np.asarray(above & not_under)
 
@@ -184,10 +257,16 @@ def _accessible(contacts: ContactSet, pad_radius: float, length: float = 0.06) -
     return np.asarray(hits.reshape(len(contacts), -1).sum(axis=1) == 0)
 
 
-def _screen(contacts: ContactSet, pad_radius: float, table_height: float) -> np.ndarray:
+def _screen(
+    contacts: ContactSet,
+    pad_radius: float,
+    table_height: float,
+    clearance: float | None = None,
+    reach: float = 0.0,
+) -> np.ndarray:
     """:func:`_screen_points` and :func:`_accessible` of every candidate."""
     return _screen_points(
-        contacts.points, contacts.normals, pad_radius, table_height
+        contacts.points, contacts.normals, pad_radius, table_height, clearance, reach
     ) & _accessible(contacts, pad_radius)
 
 
@@ -198,14 +277,23 @@ def _pad_radius(robot: ArmHand) -> float:
 
 
 class _Touchable:
-    """The cloud points a pad can touch (:func:`_screen_points`), with their own KD-tree: where
-    the initial grasp puts the other fingers and the re-targeting slides them."""
+    """The cloud points a pad can touch (:func:`_screen_points`, among those ``reach`` keeps:
+    within a pad's reach of the hull), with their own KD-tree: where the initial grasp puts the
+    other fingers and the re-targeting slides them."""
 
-    def __init__(self, contacts: ContactSet, pad_radius: float, table_height: float) -> None:
+    def __init__(
+        self,
+        contacts: ContactSet,
+        pad_radius: float,
+        table_height: float,
+        within: np.ndarray,
+        clearance: float | None = None,
+        reach: float = 0.0,
+    ) -> None:
         from scipy.spatial import cKDTree
 
-        self.mask = _screen_points(contacts.cloud, contacts.cloud_normals, pad_radius,
-                                   table_height)  # fmt: skip
+        self.mask = within & _screen_points(contacts.cloud, contacts.cloud_normals, pad_radius,
+                                            table_height, clearance, reach)  # fmt: skip
         self.index = np.flatnonzero(self.mask)
         self.tree = cKDTree(contacts.cloud[self.index]) if self.index.size else None
 
@@ -227,8 +315,9 @@ def _initial_targets(
     """The initial grasp: the thumb's contact and the other fingers around the VF contact,
     side by side along the object's major axis (``mode="axis"``) or across it (``"across"``),
     each on the nearest cloud point a pad can touch (``touchable``; default any cloud point).
-    ``None`` when the VF contact has no far side, or (``touchable``) one no pad can touch: a
-    thumb pushing down on a low object has its VF contact under it, on the table."""
+    ``None`` when the VF contact has no far side, or (``touchable``) none a pad can touch within
+    :data:`VF_SLACK` of it: a thumb pushing down on a low object has its VF contact under it,
+    on the table."""
     pt, nt = contacts.points[thumb], contacts.normals[thumb]
     try:
         p_vf, _ = virtual_finger_contact(contacts, pt, nt)
@@ -252,7 +341,9 @@ def _initial_targets(
     wanted = p_vf + offsets[:, None] * side
     if touchable is not None:
         vf = int(contacts.cloud_tree.query(p_vf)[1])
-        if touchable.tree is None or not touchable.mask[vf]:
+        if touchable.tree is None:
+            return None
+        if not touchable.mask[vf] and touchable.tree.query(p_vf)[0] > VF_SLACK:
             return None  # the far side is out of the pads' reach (under the object)
         idx = touchable.nearest(wanted)
     else:
@@ -329,12 +420,14 @@ class _Scene:
     seed: int
     start: np.ndarray
     table_height: float
+    screened: np.ndarray
     ok: np.ndarray
     touchable: _Touchable
     env: Any
     spacing: float
     pad: float
     pads: PadContact | None
+    clearance: float | None
 
     @classmethod
     def build(
@@ -347,17 +440,26 @@ class _Scene:
         start: np.ndarray,
         table_height: float,
     ) -> _Scene:
-        """The screens, the touchable cloud, the environment and the pad model of a plan."""
+        """The screens (``screened``: table and access; ``ok``: those within a pad's reach of
+        the hull too), the touchable cloud, the environment and the pad model of a plan."""
         from robots.environment import Environment, Table
 
         s = settings
         pad = _pad_radius(robot)
         pads = None if s.pad_cone is None else PadContact.of(robot, s.pad_cone, "settings.pad_cone")
         spacing = _finger_spacing(robot) if s.finger_spacing is None else s.finger_spacing
+        # the IK sees the object as its convex hull: a pad ends at most |CONTACT_D_MIN| inside
+        # it, so a point deeper in a concavity than that plus tol_position is out of reach
+        depth = s.tol_position - CONTACT_D_MIN
+        pad_screen = as_choice("settings.table_screen", s.table_screen, TABLE_SCREENS) == "pad"
+        clearance = s.d_min if pad_screen else None
+        screened = _screen(contacts, pad, table_height, clearance, s.tol_position)
         return cls(
             robot, obj, contacts, s, int(seed), start, float(table_height),
-            _screen(contacts, pad, table_height), _Touchable(contacts, pad, table_height),
-            Environment(Table(float(table_height)), [obj]), spacing, pad, pads,
+            screened, screened & (obj.hull_depths(contacts.points) <= depth),
+            _Touchable(contacts, pad, table_height, obj.hull_depths(contacts.cloud) <= depth,
+                       clearance, s.tol_position),
+            Environment(Table(float(table_height)), [obj]), spacing, pad, pads, clearance,
         )  # fmt: skip
 
     def ik_args(self) -> dict[str, Any]:
@@ -517,7 +619,9 @@ def _judge_thumb(
             )  # fmt: skip
             P2, N2 = np.vstack([P[:1], P23]), np.vstack([N[:1], N23])
             if (
-                not _screen_points(P2, N2, sc.pad, sc.table_height).all()
+                not _screen_points(
+                    P2, N2, sc.pad, sc.table_height, sc.clearance, s.tol_position
+                ).all()
                 or len({tuple(p) for p in P2}) < F
             ):
                 rej.add("retarget")
@@ -612,28 +716,28 @@ def plan_ours(
         executor = pool.pool(robot.name, int(workers))
     found = None
     best_reason = _SCREENED_OUT
-    grids = [s.fingertip_size]
-    if s.fine_fingertip_size is not None and s.fine_fingertip_size < s.fingertip_size:
-        grids.append(s.fine_fingertip_size)
-    for grid in grids:
+    passes = s.passes()
+    for ps in passes:
         if found is not None or time.perf_counter() >= deadline:
             break
         t = time.perf_counter()
         try:
-            contacts = contact_point_analysis(obj, fingertip_size=grid, seed=seed)
+            contacts = contact_point_analysis(obj, fingertip_size=ps.fingertip_size, seed=seed)
         except InputError:
-            if grid == grids[0]:
+            if ps is passes[0]:
                 raise
-            break  # the finer grid cannot have fewer candidates; kept for safety
-        sc = _Scene.build(robot, obj, contacts, s, seed, start, table_height)
+            break  # a finer grid cannot have fewer candidates; kept for safety
+        sc = _Scene.build(robot, obj, contacts, ps, seed, start, table_height)
         ok = sc.ok
         counts["contacts"] += len(contacts)
         counts["grids"] = counts.get("grids", 0) + 1
-        rej.add("table", int((~ok).sum()))
+        rej.add("table", int((~sc.screened).sum()))
+        if (sc.screened & ~ok).any():
+            rej.add("concave", int((sc.screened & ~ok).sum()))
         phases["contact_analysis"] = phases.get("contact_analysis", 0.0) + time.perf_counter() - t
         if executor is not None:
             token = uuid.uuid4().hex
-            payload = pool.dumps((obj, contacts, s, int(seed), start, float(table_height)))
+            payload = pool.dumps((obj, contacts, ps, int(seed), start, float(table_height)))
         if ok.any() and best_reason == _SCREENED_OUT:
             best_reason = "no thumb contact was judged"
         unreachable: set[int] = set()
@@ -704,7 +808,8 @@ def plan_ours(
         return PlanResult(
             success, status, reason, "ours", robot.name, obj.name, obj.object_in_base.copy(),
             phases=phases, rejections=rej.to_json(), candidates=counts, iterations=solves,
-            time_s=time.perf_counter() - t0, seed=int(seed), pad_cone_rad=s.pad_cone,
+            time_s=time.perf_counter() - t0, seed=int(seed),
+            pad_cone_rad=s.pad_cone if found is None else sc.settings.pad_cone,
             pad_radii_m=None if sc.pads is None else sc.pads.radii.copy(), **kw,
         )  # fmt: skip
 
@@ -722,7 +827,7 @@ def plan_ours(
         left = max(0.5, deadline - time.perf_counter())
         approach_result = plan_approach(
             robot, sc.env, start, ik.q, P, N, clearance=s.d_min, self_clearance=0.001,
-            time_budget_s=min(left, 10.0), seed=seed, pad_cone=s.pad_cone,
+            time_budget_s=min(left, 10.0), seed=seed, pad_cone=sc.settings.pad_cone,
         )  # fmt: skip
         phases["approach"] = time.perf_counter() - t
     plan = result(

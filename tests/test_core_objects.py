@@ -465,3 +465,52 @@ def test_ycb_clouds_get_the_meshes_normals_back(shared_data, name):
     est = estimate_normals(p)
     agree = np.einsum("ij,ij->i", est, -inward) > 0
     assert agree.mean() > 0.99  # measured 1.0, 0.9992, 0.9936 and 0.9999
+
+
+def _l_prism() -> ObjectModel:
+    """An L-shaped prism 50 mm high (two boxes' meshes, 80 x 20 and 20 x 80 mm in plan, meeting
+    at the origin's corner): concave, its notch bridged by the hull's facet x + y = 0.10."""
+    import trimesh
+
+    a = trimesh.creation.box([0.08, 0.02, 0.05])
+    a.apply_translation([0.04, 0.01, 0.025])
+    b = trimesh.creation.box([0.02, 0.08, 0.05])
+    b.apply_translation([0.01, 0.04, 0.025])
+    m = trimesh.util.concatenate([a, b])
+    return ObjectModel("L", m.vertices, m.faces)
+
+
+def _l_hull_depth(p: np.ndarray) -> np.ndarray:
+    """The depth inside the L's hull by hand: the smallest distance to its 7 facet planes (the
+    pentagon (0,0), (0.08,0), (0.08,0.02), (0.02,0.08), (0,0.08), extruded over z in [0, 0.05])."""
+    x, y, z = p[:, 0], p[:, 1], p[:, 2]
+    planes = [x, y, 0.08 - x, 0.08 - y, (0.10 - x - y) / np.sqrt(2.0), z, 0.05 - z]
+    return np.min(planes, axis=0)
+
+
+@given(
+    st.floats(0.001, 0.079), st.floats(0.001, 0.079), st.floats(0.001, 0.049),
+    st.floats(-np.pi, np.pi), st.floats(0.3, 0.7), st.floats(-0.2, 0.2),
+)  # fmt: skip
+def test_hull_depths_against_the_hull_by_hand(x, y, z, yaw, px, py) -> None:  # type: ignore[no-untyped-def]
+    """The depth inside the convex hull (the geometry the IK's distance rows see) against the
+    L's hull written out by hand, inside it (in the notch too) and out; the same after a
+    placement on the table with a yaw (the query moved with the object)."""
+    obj = _l_prism()
+    p = np.array([[x, y, z]])
+    inside = x + y <= 0.10
+    want = _l_hull_depth(p)
+    assert (want[0] >= 0.0) == inside
+    if inside:
+        np.testing.assert_allclose(obj.hull_depths(p), want, atol=1e-12)
+    else:
+        assert obj.hull_depths(p)[0] < 0.0
+    placed = obj.placed(px, py, yaw)
+    T = placed.object_in_base @ np.linalg.inv(obj.object_in_base)
+    moved = p @ T[:3, :3].T + T[:3, 3]
+    np.testing.assert_allclose(placed.hull_depths(moved), obj.hull_depths(p), atol=1e-12)
+
+
+def test_hull_depths_names_bad_points() -> None:
+    with pytest.raises(InputError, match="points"):
+        _l_prism().hull_depths([[0.0, float("nan"), 0.0]])

@@ -169,16 +169,18 @@ def test_a_plan_with_its_approach_serialises_and_ends_in_the_grasp(kb) -> None: 
 
 
 @pytest.mark.shared
-def test_a_real_ycb_scan_is_grasped(kb, shared_data) -> None:  # type: ignore[no-untyped-def]
-    """A real scan (the YCB mustard bottle, as scanned, upright) at the placement ahead: a grasp
-    whose pads touch the scan's own triangles (coal distance of each pad sphere to the mesh,
-    not the hull the planner's check uses: at most 1 mm deep, within 5 mm of the surface),
-    force closure by the exact Q recomputed here, and nothing below the table."""
+@pytest.mark.parametrize("name, x, y", [("mustard_bottle", 0.6, 0.0), ("power_drill", 0.55, 0.15)])
+def test_a_real_ycb_scan_is_grasped(kb, shared_data, name, x, y) -> None:  # type: ignore[no-untyped-def]
+    """A real scan (as scanned, upright: the YCB mustard bottle ahead; the power drill, whose
+    handle lies in its hull's concavity, to the left) at a benchmark placement: a grasp whose
+    pads touch the scan's own triangles (coal distance of each pad sphere to the mesh, not the
+    hull the planner's check uses: at most 1 mm deep, within 5 mm of the surface), force closure
+    by the exact Q recomputed here, and nothing below the table."""
     import coal
 
     from armhand.core.objects.catalogue import resolve_object
 
-    obj = resolve_object("ycb:mustard_bottle", shared_dir=shared_data.parent).placed(0.6, 0.0)
+    obj = resolve_object(f"ycb:{name}", shared_dir=shared_data.parent).placed(x, y)
     plan = plan_ours(kb, obj, seed=0, time_budget_s=30.0, approach=False)
     assert plan.success and plan.collision_free, plan.reason
     r = np.array([f.pad_radius for f in kb.fingers])
@@ -217,7 +219,8 @@ def test_coarse_to_fine_grasps_a_flat_box(kb) -> None:  # type: ignore[no-untype
 
     box = Box(0.015, 0.05, 0.015).placed(X, Y, 0.0)
     coarse = plan_ours(kb, box, time_budget_s=30.0, approach=False,
-                       settings=PlannerSettings(fine_fingertip_size=None))  # fmt: skip
+                       settings=PlannerSettings(fine_fingertip_size=None,
+                                                relaxed_pad_cone=None))  # fmt: skip
     assert not coarse.success and coarse.reason and coarse.candidates["grids"] == 1
     plan = plan_ours(kb, box, time_budget_s=30.0, approach=False)
     assert plan.success, plan.reason
@@ -254,3 +257,30 @@ def test_coarse_to_fine_grasps_a_flat_box(kb) -> None:  # type: ignore[no-untype
             d_t = coal.distance(o.geometry, tf, table, coal.Transform3s(), coal.DistanceRequest(),
                                 coal.DistanceResult())  # fmt: skip
             assert d_t >= -1e-9, o.name
+
+
+def test_contacts_deep_in_a_concavity_are_screened_out(kb) -> None:  # type: ignore[no-untyped-def]
+    """An L-shaped prism: the IK sees it as its convex hull, so a pad cannot come nearer than
+    the hull to a point in the notch; the candidates deeper inside the hull than the pad's 1 mm
+    plus ``tol_position`` (by the hull written out by hand, not the planner's) are rejected as
+    "concave" before any solve, and the plan's grasp lies within that reach."""
+    from test_core_objects import _l_hull_depth, _l_prism
+
+    from armhand.ik.limits import CONTACT_D_MIN
+    from planning.candidates import contact_point_analysis
+    from planning.planner import _pad_radius, _screen
+
+    obj = _l_prism().placed(X, Y, 0.3)
+    to_model = np.linalg.inv(obj.object_in_base)
+    reach = PlannerSettings().tol_position - CONTACT_D_MIN
+
+    def depth(p: np.ndarray) -> np.ndarray:
+        return _l_hull_depth(p @ to_model[:3, :3].T + to_model[:3, 3])
+
+    plan = plan_ours(kb, obj, seed=0, time_budget_s=30.0, approach=False)
+    assert plan.success, plan.reason
+    assert plan.candidates["grids"] == 1
+    assert depth(plan.grasp.points).max() <= reach
+    contacts = contact_point_analysis(obj, fingertip_size=PlannerSettings().fingertip_size, seed=0)
+    deep = _screen(contacts, _pad_radius(kb), 0.0) & (depth(contacts.points) > reach)
+    assert deep.sum() > 0 and plan.rejections["concave"] == deep.sum()

@@ -336,6 +336,22 @@ class ObjectModel:
         points.extend(list(np.asarray(self.points, dtype=float)))
         return coal.Convex.convexHull(points, False, "Qt"), np.eye(4)
 
+    def hull_depths(self, points: ArrayLike) -> FloatArray:
+        """How deep each of ``points`` (K, 3) lies inside the convex hull of :attr:`points` (m:
+        the distance to the nearest hull facet's plane, ``-max_f (a_f . p + b_f)``; 0 on the
+        hull, negative outside). The IK's distance rows see a mesh or a cloud as that hull
+        (:meth:`coal_geometry`), so a fingertip pad can come no nearer than this to a surface
+        point in a concavity (a drill's handle under its housing, a banana's inner curve)."""
+        P = as_points("points", points, 1)
+
+        def compute() -> FloatArray:
+            from scipy.spatial import ConvexHull
+
+            return np.asarray(ConvexHull(self.points).equations)
+
+        eq: FloatArray = self._cached("hull_equations", compute)
+        return np.asarray(-(P @ eq[:, :3].T + eq[:, 3]).max(axis=1))
+
     def to_coal(self) -> Any:
         """A coal geometry in the points' frame: the triangle mesh (BVH) or, for a point cloud,
         its convex hull (for the built-in shapes' exact geometry, use :meth:`coal_geometry`)."""
