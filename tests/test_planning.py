@@ -209,25 +209,13 @@ def _box_surface_distance(box, p: np.ndarray) -> float:  # type: ignore[no-untyp
     return outside + min(float(q.max()), 0.0)
 
 
-def test_coarse_to_fine_grasps_a_flat_box(kb) -> None:  # type: ignore[no-untyped-def]
-    """A box 30 mm high: the 20 mm grid of Table 5.1 leaves no force-closure grasp among the
-    candidates a pad can touch; the second, 10 mm grid finds one, checked here by the box's
-    closed-form surface, forward kinematics, the exact Q and coal."""
+def _check_box_grasp(kb, box, plan) -> None:  # type: ignore[no-untyped-def]
+    """A box's planned grasp checked independently of the planner: the contacts on the box's
+    closed-form surface, the pads (forward kinematics) within 5 mm of them and at most 1 mm
+    deep, above the table, the exact Q, and coal distances from every robot geometry to the
+    box and the table."""
     import coal
 
-    from armhand.core.objects.shapes import Box
-
-    box = Box(0.015, 0.05, 0.015).placed(X, Y, 0.0)
-    coarse = plan_ours(kb, box, time_budget_s=30.0, approach=False,
-                       settings=PlannerSettings(fine_fingertip_size=None,
-                                                relaxed_pad_cone=None))  # fmt: skip
-    assert not coarse.success and coarse.reason and coarse.candidates["grids"] == 1
-    plan = plan_ours(kb, box, time_budget_s=30.0, approach=False)
-    assert plan.success, plan.reason
-    assert (
-        plan.candidates["grids"] == 2
-        and plan.candidates["contacts"] > coarse.candidates["contacts"]
-    )
     g = plan.grasp
     for p in g.points:
         assert abs(_box_surface_distance(box, p)) < 1e-9
@@ -257,6 +245,47 @@ def test_coarse_to_fine_grasps_a_flat_box(kb) -> None:  # type: ignore[no-untype
             d_t = coal.distance(o.geometry, tf, table, coal.Transform3s(), coal.DistanceRequest(),
                                 coal.DistanceResult())  # fmt: skip
             assert d_t >= -1e-9, o.name
+
+
+def test_coarse_to_fine_grasps_a_flat_box(kb) -> None:  # type: ignore[no-untyped-def]
+    """A box 30 mm high: the 20 mm grid of Table 5.1 leaves no force-closure grasp among the
+    candidates a pad can touch; the second, 10 mm grid finds one, checked here by the box's
+    closed-form surface, forward kinematics, the exact Q and coal."""
+    from armhand.core.objects.shapes import Box
+
+    box = Box(0.015, 0.05, 0.015).placed(X, Y, 0.0)
+    coarse = plan_ours(kb, box, time_budget_s=30.0, approach=False,
+                       settings=PlannerSettings(fine_fingertip_size=None,
+                                                relaxed_pad_cone=None))  # fmt: skip
+    assert not coarse.success and coarse.reason and coarse.candidates["grids"] == 1
+    plan = plan_ours(kb, box, time_budget_s=30.0, approach=False)
+    assert plan.success, plan.reason
+    assert (
+        plan.candidates["grids"] == 2
+        and plan.candidates["contacts"] > coarse.candidates["contacts"]
+    )
+    _check_box_grasp(kb, box, plan)
+
+
+def test_the_relaxed_pass_grasps_a_box_lying_low(kb) -> None:  # type: ignore[no-untyped-def]
+    """A box 18 mm high and 20 mm wide: its sides below 1.5 pad radii but for their top 3 mm, and
+    narrower than the 30 deg pad cone's narrowest thumb-finger grip (``armhand aperture``:
+    36.9 mm); neither grid finds a grasp, the relaxed pass (5 mm grid, 45 deg cone, the
+    pad-clearance table screen) does, checked as the flat box's is."""
+    from armhand.core.objects.shapes import Box
+
+    box = Box(0.010, 0.04, 0.009).placed(X, Y, 0.0)
+    strict = plan_ours(kb, box, time_budget_s=30.0, approach=False,
+                       settings=PlannerSettings(relaxed_pad_cone=None))  # fmt: skip
+    assert not strict.success and strict.candidates["grids"] == 2
+    plan = plan_ours(kb, box, time_budget_s=30.0, approach=False)
+    assert plan.success, plan.reason
+    assert plan.candidates["grids"] == 3
+    assert plan.pad_cone_rad == pytest.approx(np.deg2rad(45.0))
+    N = kb.fingertip_normals(plan.q)
+    angles = np.degrees(np.arccos(np.clip(np.sum(N * plan.grasp.normals, axis=1), -1.0, 1.0)))
+    assert angles.max() <= 45.0 + 5.0 + 1e-6  # the cone and the normal tolerance
+    _check_box_grasp(kb, box, plan)
 
 
 def test_contacts_deep_in_a_concavity_are_screened_out(kb) -> None:  # type: ignore[no-untyped-def]
