@@ -9,10 +9,13 @@ tallies) and the median and extreme ratios of the one-process time to the pool's
 started (and warmed on one plan) before the first timed problem: its start is paid once per
 process and is not a plan's cost.
 
-Measured (2-core Xeon, 2 workers, placement (0.6, 0)): the same plan on 20 of 20; 49.9 s in
-all in one process, 39.2 s on the pool (1.27x); per problem a median of 1.10x, 0.71x to 1.81x
-(1.12-1.81x on the five problems over 2 s). An earlier version that waited for every job of a
-batch (no early stop after a success): median 1.13x, 0.38x to 1.86x.
+Measured (2-core AMD EPYC, 2 workers, placement (0.6, 0), the planner with the hull-depth
+screen and the relaxed pass): the same plan on 20 of 20; 67.8 s in all in one process, 60.0 s
+on the pool (1.13x); per problem a median of 1.00x, 0.51x to 1.34x (1.15-1.28x on the four
+problems over 8 s; a second run: median 0.92x, 0.59x to 1.38x). Before those changes (2-core
+Xeon), when more thumbs were judged per plan: 49.9 s against 39.2 s (1.27x), median 1.10x. An
+earlier version that waited for every job of a batch (no early stop after a success): median
+1.13x, 0.38x to 1.86x.
 """
 
 from __future__ import annotations

@@ -19,10 +19,12 @@ fingers and the palm are not modelled, so the minimum is what the joints and the
 hand whose links collide there cannot do better), and SLSQP is a local method: the figures are
 the best of the starts, reported with the configurations that reach them (their widths and cone
 conditions re-checked by forward kinematics). An object narrower than a pair's minimum cannot
-be held across between that pair's pads, whatever the arm does: the three flat YCB scans the
-planner does not grasp (``docs/benchmarks.md``: large marker, spoon, banana) lie at or below
-the KUKA-Barrett's thumb-finger minimum across (the banana at it, within a rough thickness
-measure; notebook 04). The claw hammer is as thin but is held along its length.
+be held across between that pair's pads, whatever the arm does. The minimum depends strongly
+on the cone: the KUKA-Barrett's thumb and a finger hold no narrower than 36.9 mm across with
+the planner's 30 deg cone, 8.7 mm with 45 deg (``armhand aperture --pad-cone 45``). The YCB
+large marker (19 mm) and banana (37 mm), lying on the table, are therefore grasped only in the
+planner's relaxed pass, with the 45 deg cone (:class:`planning.planner.PlannerSettings`); the
+claw hammer is as thin but is held along its length (notebook 04).
 """
 
 from __future__ import annotations
