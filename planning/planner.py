@@ -169,13 +169,14 @@ class PlannerSettings:
             above a pad that touches a side); ``"pad"``, those where a pad within
             ``tol_position`` of the one that touches them clears the table by ``d_min``.
         relaxed_pad_cone: **the relaxed pass**: when neither grid gives a grasp, the search
-            runs once more with this pad cone (rad; ``None``: no relaxed pass; point contacts
-            have none), on a ``relaxed_fingertip_size`` grid and with the ``"pad"`` table
-            screen, with the budget left. An object lying on the table lower than about two
-            pad diameters (the YCB banana, 37 mm; the large marker, 19 mm) leaves too few
-            contacts 1.5 pad radii up, and its width is under the 30 deg cone's narrowest
-            thumb-finger grip (``armhand aperture``: 36.9 mm; 8.7 mm at 45 deg); the pads'
-            collision geometry still keeps the finger's links out of the object and the table.
+            runs once more with this pad cone (rad; ``None``: no relaxed pass; point contacts,
+            and a ``pad_cone`` at least as wide, have none), on a ``relaxed_fingertip_size``
+            grid and with the ``"pad"`` table screen, with the budget left. An object lying
+            on the table lower than about two pad diameters (the YCB banana, 37 mm; the large
+            marker, 19 mm) leaves too few contacts 1.5 pad radii up, and its width is under the
+            30 deg cone's narrowest thumb-finger grip (``armhand aperture``: 36.9 mm; 8.7 mm at
+            45 deg); the pads' collision geometry still keeps the finger's links out of the
+            object and the table.
         relaxed_fingertip_size: the relaxed pass's contact grid (m).
     """
 
@@ -210,14 +211,15 @@ class PlannerSettings:
         out = [self]
         if self.fine_fingertip_size is not None and self.fine_fingertip_size < self.fingertip_size:
             out.append(replace(self, fingertip_size=self.fine_fingertip_size))
-        if self.relaxed_pad_cone is not None and self.pad_cone is not None:
+        relaxed = self.relaxed_pad_cone
+        if relaxed is not None and self.pad_cone is not None and relaxed > self.pad_cone:
             out.append(
                 replace(
                     self,
                     fingertip_size=self.relaxed_fingertip_size,
-                    pad_cone=self.relaxed_pad_cone,
+                    pad_cone=relaxed,
                     table_screen="pad",
-                )  # fmt: skip
+                )
             )
         return out
 
@@ -277,7 +279,7 @@ def _pad_radius(robot: ArmHand) -> float:
 
 
 class _Touchable:
-    """The cloud points a pad can touch (:func:`_screen_points`, among those ``reach`` keeps:
+    """The cloud points a pad can touch (:func:`_screen_points`, among those ``within`` keeps:
     within a pad's reach of the hull), with their own KD-tree: where the initial grasp puts the
     other fingers and the re-targeting slides them."""
 
@@ -690,6 +692,9 @@ def plan_ours(
     """
     s = settings or PlannerSettings()
     budget = as_positive("time_budget_s", time_budget_s)
+    if s.relaxed_pad_cone is not None:
+        PadContact.of(robot, s.relaxed_pad_cone, "settings.relaxed_pad_cone")
+    as_positive("settings.relaxed_fingertip_size", s.relaxed_fingertip_size)
     workers = as_count("workers", workers)
     start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
     t0 = time.perf_counter()

@@ -152,6 +152,25 @@ def test_bad_input_names_the_field(kb) -> None:  # type: ignore[no-untyped-def]
         plan_grasp(kb, can, time_budget_s=-1.0)
     with pytest.raises(InputError, match="q0"):
         plan_grasp(kb, can, q0=np.full(14, np.nan))
+    with pytest.raises(InputError, match="settings.relaxed_pad_cone"):
+        plan_grasp(kb, can, settings=PlannerSettings(relaxed_pad_cone=2.0))
+    with pytest.raises(InputError, match="settings.relaxed_fingertip_size"):
+        plan_grasp(kb, can, settings=PlannerSettings(relaxed_fingertip_size=0.0))
+    with pytest.raises(InputError, match="settings.table_screen"):
+        plan_grasp(kb, can, settings=PlannerSettings(table_screen="floor"))
+
+
+def test_the_passes_of_the_search() -> None:
+    """Coarse to fine, then the relaxed pass with its wider cone, its grid and the pad screen;
+    none for point contacts or a cone already as wide."""
+    s = PlannerSettings()
+    p = s.passes()
+    assert [x.fingertip_size for x in p] == [0.020, 0.010, 0.005]
+    assert [x.pad_cone for x in p] == [s.pad_cone, s.pad_cone, s.relaxed_pad_cone]
+    assert [x.table_screen for x in p] == ["height", "height", "pad"]
+    assert len(PlannerSettings(pad_cone=None).passes()) == 2
+    assert len(PlannerSettings(pad_cone=np.deg2rad(50.0)).passes()) == 2
+    assert len(PlannerSettings(fine_fingertip_size=None, relaxed_pad_cone=None).passes()) == 1
 
 
 def test_a_plan_with_its_approach_serialises_and_ends_in_the_grasp(kb) -> None:  # type: ignore[no-untyped-def]
