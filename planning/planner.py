@@ -407,7 +407,7 @@ def retarget_contacts(
 
 
 #: the plan's reason while no grid has given a thumb contact past the screens
-_SCREENED_OUT = "no thumb contact passed the table and accessibility screens"
+_SCREENED_OUT = "no thumb contact passed the table, accessibility and hull-depth screens"
 
 
 @dataclass
@@ -577,7 +577,7 @@ def _judge_thumb(
         if g[0] < 0:
             P, N = init
         else:
-            if not sc.ok[g].all():
+            if not sc.ok[g].all():  # a contact failing a single-contact screen (any of them)
                 rej.add("table")
                 continue
             P = np.vstack([contacts.points[thumb], contacts.points[g]])
@@ -692,9 +692,9 @@ def plan_ours(
     """
     s = settings or PlannerSettings()
     budget = as_positive("time_budget_s", time_budget_s)
-    if s.relaxed_pad_cone is not None:
+    if s.relaxed_pad_cone is not None and s.pad_cone is not None:  # the relaxed pass runs
         PadContact.of(robot, s.relaxed_pad_cone, "settings.relaxed_pad_cone")
-    as_positive("settings.relaxed_fingertip_size", s.relaxed_fingertip_size)
+        as_positive("settings.relaxed_fingertip_size", s.relaxed_fingertip_size)
     workers = as_count("workers", workers)
     start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
     t0 = time.perf_counter()
