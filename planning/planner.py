@@ -99,12 +99,6 @@ __all__ = ["PlannerSettings", "plan_ours", "plan_grasp", "PLAN_METHODS"]
 #: The planners by name: ours, the thesis' pipeline (Alg. 5.1-5.5), the brute force (Alg. 5.6).
 PLAN_METHODS = ("ours", "thesis", "brute")
 
-#: How far from the VF contact the nearest point a pad can touch may lie for a thumb to be
-#: judged (m, a pad radius): on an object lying low, the thumb's normal line often leaves the
-#: far side just below the band a pad can touch (the YCB banana: 0 of 5 placements in the
-#: relaxed pass with the VF contact itself required touchable, 5 of 5 with this).
-VF_SLACK = 0.010
-
 #: ``PlannerSettings.table_screen``'s choices
 TABLE_SCREENS = ("height", "pad")
 
@@ -133,9 +127,10 @@ class PlannerSettings:
             stalls, and a thumb it leaves farther than 5 mm stays where it is in every later
             solve of its grasps (the thumb is held first; seen on the YCB power drill and
             large marker: the same thumb error, to 0.1 mm, over all their neighbour solves).
-            With 10 mm those grasps took the budget: on the 100 problems of ``armhand bench
-            plan`` (no approach, 20 s) the large marker went from 1 to 5 of 5 and the banana
-            stayed at 5 of 5 in half the time.
+            With 10 mm those grasps take the budget: the YCB banana, 5 of 5 placements with
+            5 mm, gets 0 of 5 with 10 mm, each spending its 20 s (``tests/planner_settings_runs.
+            py --objects ycb:banana --settings '{"thumb_reach_tol": 0.01}'``; the large marker
+            4 of 5 either way).
         finger_spacing: the spacing of adjacent non-thumb fingers across the thumb's normal in
             the initial grasp (m; ``None``: their fingertips' spacing at ``robot.q_home``,
             clipped to [30, 60] mm).
@@ -178,6 +173,11 @@ class PlannerSettings:
             45 deg); the pads' collision geometry still keeps the finger's links out of the
             object and the table.
         relaxed_fingertip_size: the relaxed pass's contact grid (m).
+        vf_slack: how far from the VF contact the nearest point a pad can touch may lie for a
+            thumb to be judged (m; a pad radius): on an object lying low, the thumb's normal
+            line often leaves the far side just below the band a pad can touch (the YCB
+            banana: 5 of 5 placements, 0 of 5 with ``vf_slack`` 0, ``tests/
+            planner_settings_runs.py``).
     """
 
     fingertip_size: float = 0.020
@@ -204,6 +204,7 @@ class PlannerSettings:
     table_screen: str = "height"
     relaxed_pad_cone: float | None = float(np.deg2rad(45.0))
     relaxed_fingertip_size: float = 0.005
+    vf_slack: float = 0.010
 
     def passes(self) -> list[PlannerSettings]:
         """The settings of each pass of the search, in order: the ``fingertip_size`` grid, the
@@ -313,12 +314,13 @@ def _initial_targets(
     spacing: float,
     mode: str = "axis",
     touchable: _Touchable | None = None,
+    vf_slack: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """The initial grasp: the thumb's contact and the other fingers around the VF contact,
     side by side along the object's major axis (``mode="axis"``) or across it (``"across"``),
     each on the nearest cloud point a pad can touch (``touchable``; default any cloud point).
     ``None`` when the VF contact has no far side, or (``touchable``) none a pad can touch within
-    :data:`VF_SLACK` of it: a thumb pushing down on a low object has its VF contact under it,
+    ``vf_slack`` of it: a thumb pushing down on a low object has its VF contact under it,
     on the table."""
     pt, nt = contacts.points[thumb], contacts.normals[thumb]
     try:
@@ -345,7 +347,7 @@ def _initial_targets(
         vf = int(contacts.cloud_tree.query(p_vf)[1])
         if touchable.tree is None:
             return None
-        if not touchable.mask[vf] and touchable.tree.query(p_vf)[0] > VF_SLACK:
+        if not touchable.mask[vf] and touchable.tree.query(p_vf)[0] > vf_slack:
             return None  # the far side is out of the pads' reach (under the object)
         idx = touchable.nearest(wanted)
     else:
@@ -761,7 +763,8 @@ def plan_ours(
                         break
                     if thumb in unreachable or judged >= s.thumbs:
                         continue  # the thumb's reachability does not depend on the fingers' spacing
-                    init = _initial_targets(contacts, thumb, F, sc.spacing, mode, sc.touchable)
+                    init = _initial_targets(contacts, thumb, F, sc.spacing, mode, sc.touchable,
+                                            s.vf_slack)  # fmt: skip
                     if init is None:
                         batch.append(None)  # no touchable far side: skipped without a solve
                         continue

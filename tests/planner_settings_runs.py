@@ -4,7 +4,11 @@ successes and the median time over the objects at the five placements of ``armha
 ``python tests/planner_settings_runs.py --help``).
 
 ``PlannerSettings.restarts`` was measured with it: run the two sets of objects with
-``--settings '{}'`` and ``--settings '{"restarts": 4}'`` (and ``1``).
+``--settings '{}'`` and ``--settings '{"restarts": 4}'`` (and ``1``). So were the thin
+objects' settings, each object alone (``--objects ycb:banana``, then ``ycb:large_marker``;
+2-core AMD EPYC): the defaults 5/5 and 4/5; ``{"vf_slack": 0.0}`` 0/5 and 4/5;
+``{"thumb_reach_tol": 0.01}`` 0/5 (each 20 s spent) and 4/5; ``{"relaxed_pad_cone": null}``
+0/5 and 0/5.
 """
 
 from __future__ import annotations
