@@ -42,6 +42,8 @@ from armhand.core.validation import as_positive
 from armhand.ik.solve import solve_ik
 from armhand.ik.targets import GraspTarget
 from planning.candidates import contact_point_analysis
+from planning.clock import Clock
+from planning.kernels import prepare_kernels
 from planning.qualification import Rejections, qualify, scaled_quality
 from planning.result import PlanResult
 from planning.thesis import THESIS_SETTINGS, ThesisSettings, _Best, imprecise_acceptance
@@ -87,18 +89,14 @@ def plan_brute_force(
     budget = as_positive("time_budget_s", time_budget_s)
     start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
     s = settings
-    t0 = time.perf_counter()
-    deadline = t0 + budget
-    phases: dict[str, float] = {}
-
-    def add(name: str, since: float) -> None:
-        phases[name] = phases.get(name, 0.0) + time.perf_counter() - since
+    prepare_kernels()
+    clock = Clock(budget)
 
     t = time.perf_counter()
     contacts = contact_point_analysis(obj, seed=seed)
     order = np.lexsort(contacts.points.T[::-1])  # x, then y, then z: no ranking
     P_all, N_all = contacts.points[order], contacts.normals[order]
-    add("contact_extraction", t)
+    clock.add("contact_extraction", t)
     n = len(P_all)
     counts = {"contacts": n, "triples": n * (n - 1) * (n - 2), "examined": 0,
               "force_closure": 0, "q_above_threshold": 0, "ik_solves": 0}  # fmt: skip
@@ -107,13 +105,13 @@ def plan_brute_force(
 
     def result(success: bool, status: str, reason: str) -> PlanResult:
         return best.plan_result(
-            robot, obj, "brute", success, status, reason, s.table_height, phases, t0,
+            robot, obj, "brute", success, status, reason, s.table_height, clock.phases, clock.t0,
             rejections=rej.to_json(), candidates=counts, iterations=counts["ik_solves"],
             seed=int(seed),
         )  # fmt: skip
 
     for triple in itertools.permutations(range(n), 3):
-        if time.perf_counter() >= deadline:
+        if clock.expired():
             return result(False, MAX_TIME,
                           f"time cap of {budget:g} s reached after {counts['examined']} of "
                           f"{counts['triples']} grasps")  # fmt: skip
@@ -124,7 +122,7 @@ def plan_brute_force(
         t = time.perf_counter()
         qual = qualify(P, N, contacts.centroid, s.mu, s.t_q, ("QT.2", "QT.4"),
                        max_time_s=s.quality_time_s, contact=s.contact)  # fmt: skip
-        add("quality", t)
+        clock.add("quality", t)
         if qual.failed == "QT.2":
             rej.add("force_closure")
             continue
@@ -138,11 +136,11 @@ def plan_brute_force(
         res = solve_ik(
             robot, GraspTarget(P, N), method="tfcc", q0=start, tol_position=ik.tol_position,
             tol_normal=ik.tol_normal, max_iterations=ik.max_iterations,
-            time_budget_s=max(1e-3, min(30.0, deadline - time.perf_counter())),
+            time_budget_s=clock.cap(30.0),
             max_restarts=0, options=ik.options(),
         )  # fmt: skip
         counts["ik_solves"] += 1
-        add("ik", t)
+        clock.add("ik", t)
         # Step 6: (5.3)
         pos, ang = res.position_errors_m, res.normal_errors_rad
         q_s = scaled_quality(qual.q_unscaled, pos, ang)

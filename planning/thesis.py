@@ -66,7 +66,9 @@ from planning.candidates import (
     neighbour_grasps,
     virtual_finger_contact,
 )
+from planning.clock import Clock
 from planning.final_check import check_configuration
+from planning.kernels import prepare_kernels
 from planning.qualification import MU, T_Q, Rejections, qualify, scaled_quality
 from planning.result import PlannedGrasp, PlanResult
 from planning.thesis_phases import (
@@ -123,21 +125,6 @@ def imprecise_acceptance(q_s: float, pos: FloatArray, ang: FloatArray) -> str:
         f"{np.round(1e3 * pos, 1).tolist()} mm, {np.round(np.degrees(ang), 1).tolist()} deg, "
         "beyond 5 mm / 5 deg"
     )
-
-
-class _Clock:
-    """Per-phase wall time and the overall deadline."""
-
-    def __init__(self, budget_s: float) -> None:
-        self.t0 = time.perf_counter()
-        self.deadline = self.t0 + budget_s
-        self.phases: dict[str, float] = {}
-
-    def left(self) -> float:
-        return self.deadline - time.perf_counter()
-
-    def add(self, name: str, since: float) -> None:
-        self.phases[name] = self.phases.get(name, 0.0) + time.perf_counter() - since
 
 
 @dataclass
@@ -236,7 +223,8 @@ def plan_thesis(
     budget = as_positive("time_budget_s", time_budget_s)
     start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
     s = settings
-    clock = _Clock(budget)
+    prepare_kernels()
+    clock = Clock(budget)
     rej = Rejections()
     counts = {"contacts": 0, "thumb_reached": 0, "initial_grasps": 0, "neighbours": 0,
               "qualified": 0}  # fmt: skip
@@ -267,10 +255,10 @@ def plan_thesis(
         return result(False, MAX_TIME, f"time cap of {budget:g} s reached")
 
     def cap(default: float) -> float:
-        return max(1e-3, min(default, clock.left()))
+        return max(1e-3, min(default, clock.remaining()))
 
     for i in range(len(contacts)):
-        if clock.left() <= 0:
+        if clock.remaining() <= 0:
             return out_of_time()
         cp, cn = contacts.points[i], contacts.normals[i]
         # Phase 2: Thumb Reaching
@@ -316,7 +304,7 @@ def plan_thesis(
         counts["neighbours"] += len(ranked)
         clock.add("neighbours", t)
         for idx in ranked:
-            if clock.left() <= 0:
+            if clock.remaining() <= 0:
                 return out_of_time()
             P = np.vstack([cp, contacts.points[idx]])
             N = np.vstack([cn, contacts.normals[idx]])

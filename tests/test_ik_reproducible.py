@@ -95,7 +95,7 @@ def test_identical_pad_contact_solves_give_identical_bits() -> None:
     solves differed before (measured: 2 of 4 runs), none now."""
     from armhand.core.objects.catalogue import builtin_object
     from planning.candidates import contact_point_analysis
-    from planning.planner import _initial_targets
+    from planning.initial_grasp import initial_targets as _initial_targets
     from robots.environment import Environment, Table
 
     kb = robots.load("kuka_barrett")

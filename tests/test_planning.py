@@ -316,7 +316,8 @@ def test_contacts_deep_in_a_concavity_are_screened_out(kb) -> None:  # type: ign
 
     from armhand.ik.limits import CONTACT_D_MIN
     from planning.candidates import contact_point_analysis
-    from planning.planner import _pad_radius, _screen
+    from planning.screens import pad_radius as _pad_radius
+    from planning.screens import screen_contacts as _screen
 
     obj = _l_prism().placed(X, Y, 0.3)
     to_model = np.linalg.inv(obj.object_in_base)

@@ -1,0 +1,337 @@
+r"""Judging one thumb contact (stages 4-7 of :func:`planning.planner.plan_ours`).
+
+:func:`judge_thumb` runs, for one ranked thumb contact and its initial targets
+(:func:`planning.initial_grasp.initial_targets`):
+
+4. the **initial solve** (:func:`initial_solve`): the ``qp`` IK to the initial grasp at the
+   thesis' Phase-3 tolerances, with the object, the table and self-collision as constraints;
+   a thumb left farther than ``thumb_reach_tol`` from its contact is **unreachable** (the
+   whole group sharing it is skipped: the thesis' reachability reuse, Section 5.3.3);
+5. the **neighbour grasps** (:func:`ranked_grasps`, Alg. 5.5 stage 2) around the fingertips
+   the initial solve reached, ranked by how far the candidate normals are beyond the pad cone
+   of the fingertip normals there (the IK's own prediction of what it can reach), then by
+   (5.4); the initial grasp itself first when it converged (stage 1);
+6. per grasp, the **qualification** QT.1, QT.2 and the exact Q (QT.4,
+   :func:`planning.qualification.qualify`) and the **reach** (:func:`reach_grasp`): the ``qp``
+   IK from the initial configuration at the final tolerances, with up to ``retargets`` rounds
+   of contact re-targeting (:func:`planning.retarget.retarget_contacts`);
+7. the **verdict** on the grasp reached (:func:`planning.final_check.check_configuration`):
+   the first grasp that passes it is the plan's.
+
+Everything a judgement reads is one :class:`Scene` (built once per plan and grid, in each
+worker of a pool from the same inputs); what it found is one :class:`Judgement`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from armhand.core.validation import as_choice
+from armhand.ik.contact import PadContact
+from armhand.ik.limits import CONTACT_D_MIN
+from planning.candidates import ContactSet, neighbour_grasps
+from planning.clock import Clock
+from planning.final_check import check_configuration
+from planning.initial_grasp import finger_spacing
+from planning.qualification import Qualification, Rejections, qualify
+from planning.retarget import retarget_contacts
+from planning.screens import Touchable, pad_radius, screen_contacts, screen_points
+
+if TYPE_CHECKING:
+    from armhand.core.objects import ObjectModel
+    from armhand.ik.result import IKResult
+    from robots.arm_hand import ArmHand
+
+__all__ = ["Scene", "Found", "Judgement", "judge_thumb", "initial_solve", "ranked_grasps",
+           "reach_grasp", "build_scene", "TABLE_SCREENS", "QUALIFICATION_TESTS"]  # fmt: skip
+
+#: ``PlannerSettings.table_screen``'s choices (:func:`planning.screens.screen_points`)
+TABLE_SCREENS = ("height", "pad")
+#: the qualification tests our planner runs (QT.3, the thesis' upper bound, costs more than
+#: the exact Q it bounds)
+QUALIFICATION_TESTS = ("QT.1", "QT.2", "QT.4")
+
+Stop = Callable[[], bool] | None
+
+
+@dataclass
+class Scene:
+    """What every thumb contact's judgement reads (built once per plan and grid).
+
+    Attributes:
+        screened: the candidates passing the table and access screens.
+        ok: those within a pad's reach of the hull too (the thumbs judged).
+        touchable: the cloud points the other fingers may be put on.
+        env: the IK's environment (the table and the object).
+        spacing: the initial grasp's finger spacing (m).
+        pad: the largest pad radius (m); ``pads``: the pad model (``None``: point contacts).
+        clearance: the table screen's clearance (``None``: the height screen).
+    """
+
+    robot: ArmHand
+    obj: ObjectModel
+    contacts: ContactSet
+    settings: Any  # planning.planner.PlannerSettings (a layer below would import it upward)
+    seed: int
+    start: np.ndarray
+    table_height: float
+    screened: np.ndarray
+    ok: np.ndarray
+    touchable: Touchable
+    env: Any
+    spacing: float
+    pad: float
+    pads: PadContact | None
+    clearance: float | None
+
+    @classmethod
+    def build(
+        cls, robot: ArmHand, obj: ObjectModel, contacts: ContactSet, settings: Any, seed: int,
+        start: np.ndarray, table_height: float,
+    ) -> Scene:  # fmt: skip
+        """The screens, the touchable cloud, the environment and the pad model of a plan."""
+        from robots.environment import Environment, Table
+
+        s = settings
+        pad = pad_radius(robot)
+        pads = None if s.pad_cone is None else PadContact.of(robot, s.pad_cone, "settings.pad_cone")
+        spacing = finger_spacing(robot) if s.finger_spacing is None else s.finger_spacing
+        # the IK sees the object as its convex hull: a pad ends at most |CONTACT_D_MIN| inside
+        # it, so a point deeper in a concavity than that plus tol_position is out of reach
+        depth = s.tol_position - CONTACT_D_MIN
+        pad_screen = as_choice("settings.table_screen", s.table_screen, TABLE_SCREENS) == "pad"
+        clearance = s.d_min if pad_screen else None
+        screened = screen_contacts(contacts, pad, table_height, clearance, s.tol_position)
+        return cls(
+            robot, obj, contacts, s, int(seed), start, float(table_height),
+            screened, screened & (obj.hull_depths(contacts.points) <= depth),
+            Touchable(contacts, pad, table_height, obj.hull_depths(contacts.cloud) <= depth,
+                      clearance, s.tol_position),
+            Environment(Table(float(table_height)), [obj]), spacing, pad, pads, clearance,
+        )  # fmt: skip
+
+    def ik_args(self) -> dict[str, Any]:
+        """The keyword arguments every solve of the plan shares."""
+        s = self.settings
+        return {"environment": self.env, "d_min": s.d_min, "seed": self.seed,
+                "pad_cone": s.pad_cone}  # fmt: skip
+
+
+def build_scene(robot: ArmHand, payload: bytes) -> Scene:
+    """A worker's :class:`Scene` from the plan's pickled inputs (:mod:`planning.pool`)."""
+    import pickle
+
+    obj, contacts, settings, seed, start, table_height = pickle.loads(payload)
+    return Scene.build(robot, obj, contacts, settings, seed, start, table_height)
+
+
+@dataclass(frozen=True)
+class Found:
+    """A grasp that passed every stage: its contacts (thumb first), its exact Q, the IK's
+    result, the verdict's distances and the initial grasp's configuration."""
+
+    points: np.ndarray
+    normals: np.ndarray
+    q_unscaled: float
+    ik: IKResult
+    min_distances: dict[str, float]
+    q_initial: np.ndarray
+
+
+@dataclass
+class Judgement:
+    """What judging one thumb contact found: its tallies (merged into the plan's in the
+    thumbs' ranked order), whether the thumb was unreachable, the last failure reason it
+    gave (``None``: none) and the grasp found (``None``: none)."""
+
+    rejections: Rejections = field(default_factory=Rejections)
+    counts: dict[str, int] = field(
+        default_factory=lambda: dict.fromkeys(
+            ("initial_grasps", "neighbours", "qualified", "retargeted"), 0
+        )  # fmt: skip
+    )
+    solves: int = 0
+    phases: dict[str, float] = field(default_factory=dict)
+    reason: str | None = None
+    unreachable: bool = False
+    found: Found | None = None
+
+
+def _stopped(stop: Stop) -> bool:
+    return stop is not None and stop()
+
+
+def initial_solve(sc: Scene, init: tuple[np.ndarray, np.ndarray], clock: Clock) -> IKResult:
+    """Stage 4: the ``qp`` IK from the start to the initial targets ``init`` (points,
+    normals) at the initial tolerances, within the initial solve's cap and the time left."""
+    from armhand.ik.solve import solve_ik
+
+    s = sc.settings
+    return solve_ik(
+        sc.robot, {"points": init[0], "normals": init[1]}, q0=sc.start,
+        tol_position=s.initial_tol_position, tol_normal=s.initial_tol_normal,
+        time_budget_s=clock.cap(s.initial_time_s), max_restarts=s.restarts,
+        max_iterations=s.max_iterations, **sc.ik_args(),
+    )  # fmt: skip
+
+
+def ranked_grasps(sc: Scene, thumb: int, ig: IKResult) -> list[np.ndarray]:
+    """Stage 5: the neighbour grasps of ``thumb`` around the fingertips of the initial
+    configuration, best first: by the summed angle of the candidate normals beyond the pad
+    cone of the fingertip normals (stable), then in (5.4)'s order; ``[-1]`` stands for the
+    initial grasp itself, first when the initial solve converged."""
+    c = sc.contacts
+    cone = 0.0 if sc.pads is None else sc.pads.cone
+    fk = sc.robot.forward_kinematics(ig.q)
+    tips, tip_normals = fk.positions[1:], fk.normals[1:]
+    grasps = neighbour_grasps(c, c.points[thumb], c.normals[thumb], tips, k=sc.settings.neighbours)
+    if ig.success:
+        grasps = [np.array([-1])] + grasps
+
+    def beyond_cone(g: np.ndarray) -> float:
+        if g[0] < 0:
+            return 0.0
+        cos = np.clip(np.sum(c.normals[g] * tip_normals, 1), -1, 1)
+        return float(np.sum(np.maximum(np.arccos(cos) - cone, 0.0)))
+
+    order = np.argsort([beyond_cone(g) for g in grasps], kind="stable")
+    return [grasps[i] for i in order]
+
+
+def _qualify(sc: Scene, P: np.ndarray, N: np.ndarray, rej: Rejections) -> Qualification:
+    s = sc.settings
+    return qualify(P, N, sc.contacts.centroid, mu=s.mu, t_q=s.t_q, tests=QUALIFICATION_TESTS,
+                   rejections=rej)  # fmt: skip
+
+
+def _retarget(
+    sc: Scene, ik: IKResult, P: np.ndarray, N: np.ndarray, j: Judgement
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The re-targeted contacts after the short solve ``ik`` (the thumb's kept), or ``None``
+    when they fail the table screen or two fingers share a point."""
+    s = sc.settings
+    cone = 0.0 if sc.pads is None else sc.pads.cone
+    radii = None if sc.pads is None else sc.pads.radii[1:]
+    fk = sc.robot.forward_kinematics(ik.q)
+    P23, N23 = retarget_contacts(
+        sc.contacts, fk.positions[1:], fk.normals[1:], s.retarget_radius, s.tol_position,
+        s.tol_normal, radii, cone, sc.touchable.mask,
+    )  # fmt: skip
+    P2, N2 = np.vstack([P[:1], P23]), np.vstack([N[:1], N23])
+    kept = screen_points(P2, N2, sc.pad, sc.table_height, sc.clearance, s.tol_position).all()
+    if not kept or len({tuple(p) for p in P2}) < len(sc.robot.fingers):
+        j.rejections.add("retarget")
+        return None
+    return P2, N2
+
+
+def reach_grasp(
+    sc: Scene, P: np.ndarray, N: np.ndarray, qual: Qualification, q_from: np.ndarray,
+    clock: Clock, j: Judgement, stop: Stop = None,
+) -> tuple[IKResult | None, np.ndarray, np.ndarray, Qualification]:  # fmt: skip
+    """Stage 6's reach: the ``qp`` IK to the qualified grasp ``(P, N)`` from ``q_from`` at the
+    final tolerances; while it falls short, up to ``retargets`` rounds of re-targeting (each
+    re-qualified; a round failing a screen or the qualification ends the rounds). Returns the
+    last solve (``None``: the budget ran out first) and the grasp and qualification it solved
+    for."""
+    from armhand.ik.solve import solve_ik
+
+    s = sc.settings
+    ik = None
+    for round_ in range(s.retargets + 1):
+        if clock.remaining() <= 0 or _stopped(stop):
+            break
+        with clock.stage("reachability"):
+            ik = solve_ik(
+                sc.robot, {"points": P, "normals": N}, q0=q_from, tol_position=s.tol_position,
+                tol_normal=s.tol_normal, time_budget_s=clock.cap(s.grasp_time_s),
+                max_restarts=0, max_iterations=s.max_iterations, **sc.ik_args(),
+            )  # fmt: skip
+        j.solves += 1
+        if ik.success or round_ == s.retargets:
+            break
+        with clock.stage("qualification"):
+            moved = _retarget(sc, ik, P, N, j)
+            qual2 = None if moved is None else _qualify(sc, moved[0], moved[1], j.rejections)
+        if moved is None or qual2 is None:
+            break
+        if not qual2.passed:
+            break
+        (P, N), qual, q_from = moved, qual2, ik.q
+        j.counts["retargeted"] += 1
+    return ik, P, N, qual
+
+
+def _grasp_contacts(
+    sc: Scene, thumb: int, init: tuple[np.ndarray, np.ndarray], g: np.ndarray
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The contacts of grasp ``g`` (``[-1]``: the initial targets), thumb first; ``None``
+    when one of them fails a single-contact screen."""
+    if g[0] < 0:
+        return init
+    if not sc.ok[g].all():
+        return None
+    c = sc.contacts
+    return np.vstack([c.points[thumb], c.points[g]]), np.vstack([c.normals[thumb], c.normals[g]])
+
+
+def judge_thumb(
+    sc: Scene, thumb: int, init: tuple[np.ndarray, np.ndarray], deadline: float,
+    stop: Stop = None,
+) -> Judgement:  # fmt: skip
+    """Stages 4-7 (module docstring) for one thumb contact, until a grasp passes the verdict;
+    until ``deadline`` (``time.perf_counter()`` seconds, :meth:`planning.clock.Clock.until`),
+    and (in a pool) until ``stop()`` says an earlier thumb has already succeeded (the
+    judgement is then dropped)."""
+    s = sc.settings
+    clock = Clock.until(deadline)
+    j = Judgement(phases=clock.phases)
+    if clock.expired():
+        return j
+    with clock.stage("initial_grasp"):
+        ig = initial_solve(sc, init, clock)
+    j.solves += 1
+    if ig.position_errors_m[0] > s.thumb_reach_tol:
+        j.rejections.add("thumb_unreachable")
+        j.unreachable = True
+        j.reason = "no thumb contact was reachable without collisions"
+        return j
+    j.counts["initial_grasps"] += 1
+    grasps = ranked_grasps(sc, thumb, ig)
+    j.counts["neighbours"] += len(grasps)
+    tried = 0
+    for g in grasps:
+        if tried >= s.grasps_per_thumb or clock.expired() or _stopped(stop):
+            break
+        contacts = _grasp_contacts(sc, thumb, init, g)
+        if contacts is None:  # a contact failing a single-contact screen (any of them)
+            j.rejections.add("table")
+            continue
+        with clock.stage("qualification"):
+            qual = _qualify(sc, contacts[0], contacts[1], j.rejections)
+        if not qual.passed:
+            continue
+        j.counts["qualified"] += 1
+        tried += 1
+        ik, P, N, qual = reach_grasp(sc, *contacts, qual, ig.q, clock, j, stop)
+        if ik is None:
+            break  # the budget ran out before the solve
+        if not ik.success:
+            j.rejections.add("ik")
+            j.reason = "no qualified grasp was reached by the IK within the budget"
+            continue
+        with clock.stage("final_check"):
+            md, free = check_configuration(sc.robot, ik.q, sc.obj, sc.table_height)
+        if not free:
+            j.rejections.add("collision")
+            j.reason = "the grasps reached failed the coal re-check"
+            continue
+        j.found = Found(P, N, float(qual.q_unscaled), ik, md, ig.q.copy())
+        break
+    if tried == 0 and j.reason is None:
+        j.reason = "no grasp around the reachable thumb contacts passed the qualification tests"
+    return j

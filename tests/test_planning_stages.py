@@ -1,0 +1,99 @@
+"""The planner's stages one by one (planning.clock, planning.screens, planning.search): each
+checked alone against a closed form or a brute-force recount, and the budget's edge cases."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+from hypothesis import given
+from hypothesis import strategies as st
+
+import robots
+from armhand.core.objects.catalogue import builtin_object
+from armhand.core.status import MAX_TIME
+from planning.candidates import contact_point_analysis
+from planning.clock import Clock
+from planning.planner import PlannerSettings, plan_grasp, plan_ours
+from planning.screens import accessible, screen_points
+
+
+@pytest.fixture(scope="module")
+def kb():  # type: ignore[no-untyped-def]
+    return robots.load("kuka_barrett")
+
+
+def test_the_clock_charges_each_stage_and_knows_its_deadline() -> None:
+    clock = Clock(10.0)
+    assert not clock.expired() and 9.0 < clock.remaining() <= 10.0
+    with clock.stage("a"):
+        time.sleep(0.01)
+    with clock.stage("a"):
+        time.sleep(0.01)
+    assert clock.phases["a"] >= 0.02
+    assert clock.cap(1.0) == 1.0 and Clock(0.0).cap(1.0) == 1e-3
+    assert Clock(0.0).expired()
+    later = Clock.until(clock.deadline)
+    assert later.deadline == clock.deadline and later.remaining() <= clock.remaining() + 1e-3
+
+
+@given(
+    z=st.floats(-0.05, 0.2),
+    nz=st.floats(-1.0, 1.0),
+    r=st.floats(0.002, 0.02),
+    reach=st.floats(0.0, 0.01),
+)
+def test_the_table_screen_is_its_closed_form(z: float, nz: float, r: float, reach: float) -> None:
+    """A contact at height z with inward normal (sqrt(1 - nz^2), 0, nz): the height screen
+    keeps it iff z >= 1.5 r and nz <= 0.9; the pad screen iff its pad centre z - r nz, raised
+    by the reach, clears the table by a pad radius and 2 mm."""
+    n = np.array([[np.sqrt(max(0.0, 1.0 - nz * nz)), 0.0, nz]])
+    p = np.array([[0.6, 0.0, z]])
+    height = bool(screen_points(p, n, r, 0.0)[0])
+    pad = bool(screen_points(p, n, r, 0.0, clearance=0.002, reach=reach)[0])
+    assert height == (z >= 1.5 * r and nz <= 0.9)
+    assert pad == (z - r * nz + reach >= r + 0.002 and nz <= 0.9)
+
+
+def test_the_access_screen_drops_a_cups_inner_wall() -> None:
+    """The built-in cup: a contact on its inner wall comes in across the cavity (the line
+    p - s n meets the opposite wall within 6 cm); one on the outer wall does not. Recounted
+    here by brute force over every cloud point."""
+    cup = builtin_object("cup").placed(0.6, 0.0)
+    c = contact_point_analysis(cup, seed=0)
+    kept = accessible(c, 0.01)
+    s = np.arange(0.02, 0.06 + 1e-12, 0.005)
+    for i in range(len(c)):
+        probes = c.points[i] - s[:, None] * c.normals[i]
+        d = np.linalg.norm(c.cloud[None, :, :] - probes[:, None, :], axis=2)
+        assert kept[i] == (not (d <= 0.01).any())
+    assert kept.any() and not kept.all()
+
+
+def test_a_budget_too_small_for_any_stage_gives_a_clean_status(kb) -> None:  # type: ignore[no-untyped-def]
+    """A budget spent before the first grid (it had raised NameError) gives max_time, no
+    grasp, the budget in the reason, and the same for the pool and through plan_grasp."""
+    can = builtin_object("can").placed(0.6, 0.0)
+    for r in (
+        plan_ours(kb, can, time_budget_s=1e-9, approach=False),
+        plan_grasp(kb, can, time_budget_s=1e-9),
+    ):
+        assert not r.success and r.status == MAX_TIME and r.grasp is None
+        assert "time budget 1e-09 s spent" in r.reason
+        assert r.pad_cone_rad == PlannerSettings().pad_cone
+
+
+def test_the_stages_are_timed_and_the_plan_reads_them(kb) -> None:  # type: ignore[no-untyped-def]
+    """A plan's phases are its stages' names, each charged a positive time within the plan's
+    own, and its tallies add up: each judged thumb was given one initial solve."""
+    box = builtin_object("box").placed(0.55, 0.15)
+    r = plan_ours(kb, box, seed=0, time_budget_s=30.0, approach=False)
+    assert r.success, r.reason
+    assert {"contact_analysis", "initial_grasp", "qualification", "reachability",
+            "final_check"} <= set(r.phases)  # fmt: skip
+    assert all(v > 0 for v in r.phases.values())
+    assert sum(r.phases.values()) <= r.time_s + 1e-6
+    assert r.candidates["thumbs"] == r.candidates["initial_grasps"] + r.rejections.get(
+        "thumb_unreachable", 0
+    )
