@@ -19,6 +19,18 @@ Conventions:
   wound meshes; wrong on concave parts).
 * A cloud's normals: given (``normals=``, outward), else estimated on first use by PCA over the
   ``k`` nearest neighbours, oriented by propagation (:mod:`armhand.core.objects.normals`).
+* **A sensor cloud** (``viewpoint`` given: :meth:`ObjectModel.from_sensor`) is a single-view
+  partial cloud in the base frame, seen from ``viewpoint`` above the table plane
+  ``z = table_height``. Its normals (unless given) are PCA normals over a radius of
+  :data:`~armhand.core.objects.normals.RADIUS_SPACINGS` point spacings (at least ``k``
+  neighbours) turned toward the viewpoint, with a per-point :attr:`~ObjectModel.
+  normal_uncertainty`. What the camera could not see counts as occupied: its collision geometry
+  (:meth:`~ObjectModel.coal_geometry`, :meth:`~ObjectModel.to_coal`) and its
+  :meth:`~ObjectModel.hull_depths` are those of the convex hull of the seen points together with
+  their **shadows**: each seen point ``p`` carried along its camera ray ``p + t (p - viewpoint)``
+  down to the table plane (``t = (table_height - p_z) / (p_z - v_z)``); a ray that does not
+  descend (``p_z >= v_z``: a camera below the point) is carried by :data:`SHADOW_CAP_EXTENTS`
+  times the cloud's bounding-box diagonal instead (:meth:`~ObjectModel.occluded_points`).
 """
 
 from __future__ import annotations
@@ -48,6 +60,7 @@ __all__ = [
     "MIN_OBJECT_SIZE",
     "FLAT_TOLERANCE",
     "check_spread",
+    "SHADOW_CAP_EXTENTS",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -63,6 +76,12 @@ MIN_OBJECT_SIZE = 1e-3
 #: Points whose second (third) principal extent is at most this fraction of the largest lie on
 #: one line (in one plane) up to rounding: no inside to grasp, no convex hull to collide with.
 FLAT_TOLERANCE = 1e-6
+#: A sensor cloud's shadow along a ray that never reaches the table: this many bounding-box
+#: diagonals of the seen points long.
+SHADOW_CAP_EXTENTS = 1.0
+#: A sensor cloud's occupied volume is widened across each camera ray by this many point spacings
+#: (the true silhouette lies up to a ray spacing beyond the outermost seen point).
+SILHOUETTE_SPACINGS = 1.5
 
 
 def check_spread(name: str, points: FloatArray) -> FloatArray:
@@ -114,6 +133,9 @@ class ObjectModel:
         orient: a mesh's outward side, ``"winding"`` or ``"centroid"`` (module docstring).
         k: neighbours for a cloud's normal estimation (itself included).
         object_in_base: the pose of the model frame (module docstring); identity by default.
+        viewpoint: a sensor cloud's camera position (3,), outside the cloud's bounding box
+            (``None``: no sensor; module docstring). Only for a cloud.
+        table_height: a sensor cloud's table plane ``z`` (the shadows end there).
     """
 
     name: str
@@ -123,6 +145,8 @@ class ObjectModel:
     orient: str = "winding"
     k: int = 12
     object_in_base: FloatArray = field(default_factory=lambda: np.eye(4))
+    viewpoint: FloatArray | None = None
+    table_height: float = 0.0
     _cache: dict[str, Any] = field(default_factory=dict, init=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -153,6 +177,54 @@ class ObjectModel:
         if not isinstance(self.k, (int, np.integer)) or self.k < 3:
             raise InputError(f"{label} k", f"expected an integer >= 3, got {self.k!r}")
         self.object_in_base = as_transform(f"{label} object_in_base", self.object_in_base)
+        self.table_height = float(as_array(f"{label} table_height", self.table_height, ()))
+        if self.viewpoint is not None:
+            if self.faces is not None:
+                raise InputError(
+                    f"{label} viewpoint", "is a sensor cloud's; a mesh has its own normals"
+                )
+            v = as_vector(f"{label} viewpoint", self.viewpoint, 3)
+            lo, hi = self.bounds
+            if np.all((v >= lo) & (v <= hi)):
+                raise InputError(
+                    f"{label} viewpoint",
+                    f"{v.tolist()} lies inside the cloud's bounding box "
+                    f"{lo.round(4).tolist()} .. {hi.round(4).tolist()}: a camera sees a cloud "
+                    "from outside",
+                )
+            self.viewpoint = v
+
+    @classmethod
+    def from_sensor(
+        cls,
+        points: ArrayLike,
+        viewpoint: ArrayLike,
+        name: str = "sensor",
+        table_height: float = 0.0,
+        normals: ArrayLike | None = None,
+        k: int = 12,
+    ) -> ObjectModel:
+        """A single-view partial cloud already in the base frame, as is (no re-seating on the
+        table), seen from ``viewpoint`` (module docstring: its normals, their uncertainty and
+        its hidden volume).
+
+        Args:
+            points: ``(N, 3)`` metres, base frame, the table already removed.
+            viewpoint: the camera position (3,), base frame.
+            name: label.
+            table_height: the table plane's ``z`` (the hidden volume reaches down to it).
+            normals: outward normals, if the sensor gives them (default: estimated).
+            k: the fewest neighbours of a normal's neighbourhood.
+        """
+        pts = as_points(f"object '{name}' points", points, 4)
+        return cls(
+            name,
+            pts,
+            normals=None if normals is None else np.asarray(normals, dtype=float),
+            k=k,
+            viewpoint=np.asarray(viewpoint, dtype=float),
+            table_height=table_height,
+        )
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickled without the derived data (collision geometry, samplers): a copy in another
@@ -168,13 +240,22 @@ class ObjectModel:
     # ------------------------------------------------------------------ cached derived data
     def _cached(self, key: str, compute: Any) -> Any:
         """``compute()`` once per state of ``points``/``faces``/``normals``/``orient``."""
-        state = (id(self.points), id(self.faces), id(self.normals), self.orient, self.k)
+        state = self._state()
         if self._cache.get("_state") != state:
             self._cache.clear()
             self._cache["_state"] = state
         if key not in self._cache:
             self._cache[key] = compute()
         return self._cache[key]
+
+    def _state(self) -> tuple[Any, ...]:
+        return (id(self.points), id(self.faces), id(self.normals), self.orient, self.k,
+                id(self.viewpoint), self.table_height)  # fmt: skip
+
+    @property
+    def is_sensor(self) -> bool:
+        """Whether the object is a sensor cloud (has a ``viewpoint``)."""
+        return self.viewpoint is not None
 
     @property
     def is_mesh(self) -> bool:
@@ -272,6 +353,8 @@ class ObjectModel:
                 return np.asarray(acc / np.where(norm > 0, norm, 1.0))
             if self.normals is not None:
                 return self.normals
+            if self.viewpoint is not None:
+                return self._viewpoint_normals()[0]
             from armhand.core.objects.normals import estimate_normals
 
             distinct = len(np.unique(self.points, axis=0))
@@ -287,6 +370,78 @@ class ObjectModel:
 
         result: FloatArray = self._cached("outward_normals", compute)
         return result
+
+    def _viewpoint_normals(self) -> tuple[FloatArray, FloatArray]:
+        """A sensor cloud's estimated normals and their uncertainty (module docstring)."""
+
+        def compute() -> tuple[FloatArray, FloatArray]:
+            from armhand.core.objects.normals import viewpoint_normals
+
+            k = min(self.k, len(self.points))
+            n, u, _ = viewpoint_normals(
+                self.points, self.viewpoint, k, name=f"object '{self.name}' points"
+            )
+            return n, u
+
+        result: tuple[FloatArray, FloatArray] = self._cached("viewpoint_normals", compute)
+        return result
+
+    @property
+    def normal_uncertainty(self) -> FloatArray:
+        """Per-point uncertainty of :attr:`outward_normals` (rad, ``(N,)``): a sensor cloud's
+        estimated normals' (:func:`armhand.core.objects.normals.normal_uncertainty`), zeros for
+        a mesh or given normals. Calibrated so that it covers the true error at about 90 % of
+        the points of the benchmark cameras' clouds (``tests/test_objects_sensor.py``)."""
+        if self.faces is None and self.normals is None and self.viewpoint is not None:
+            return self._viewpoint_normals()[1]
+        return np.zeros(len(self.points))
+
+    def occluded_points(self) -> FloatArray:
+        """A sensor cloud's occupied volume: the vertices ``(V, 3)`` of the convex hull of its
+        seen points and their shadows (module docstring), what its collision geometry is.
+
+        Raises:
+            InputError: not a sensor cloud.
+        """
+        if self.viewpoint is None:
+            raise InputError(f"object '{self.name}'", "occluded_points needs a sensor cloud")
+
+        def compute() -> FloatArray:
+            from scipy.spatial import ConvexHull
+
+            v = np.asarray(self.viewpoint)
+            d = self.points - v
+            lo, hi = self.bounds
+            cap = SHADOW_CAP_EXTENTS * float(np.linalg.norm(hi - lo))
+            down = d[:, 2] < -1e-12
+            t = np.zeros(len(d))
+            t[down] = np.maximum(
+                (self.table_height - self.points[down, 2]) / d[down, 2], 0.0
+            )
+            t[~down] = cap / np.linalg.norm(d[~down], axis=1)
+            feet = self.points.copy()
+            feet[:, 2] = min(self.table_height, float(feet[:, 2].min()))
+            all_pts = np.vstack([self.points, self.points + t[:, None] * d, feet])
+            hull = all_pts[ConvexHull(all_pts).vertices]
+            # the silhouette: widen across each ray by the pixel footprint (module docstring)
+            from armhand.core.objects.normals import point_spacing
+
+            m = SILHOUETTE_SPACINGS * point_spacing(self.points)
+            e = hull - v
+            e /= np.linalg.norm(e, axis=1, keepdims=True)
+            ref = np.where(np.abs(e[:, 2:3]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
+            a = np.cross(e, ref)
+            a /= np.linalg.norm(a, axis=1, keepdims=True)
+            b = np.cross(e, a)
+            grown = np.vstack([hull + m * (sa * a + sb * b) for sa in (-1, 1) for sb in (-1, 1)])
+            return np.asarray(grown[ConvexHull(grown).vertices])
+
+        result: FloatArray = self._cached("occluded", compute)
+        return result
+
+    def _hull_points(self) -> FloatArray:
+        """The points whose convex hull the IK sees: a sensor cloud's occupied volume's."""
+        return self.occluded_points() if self.viewpoint is not None else self.points
 
     # ------------------------------------------------------------------ sampling
     def sample(self, n: int, rng: np.random.Generator) -> tuple[FloatArray, FloatArray]:
@@ -333,7 +488,7 @@ class ObjectModel:
         import coal
 
         points = coal.StdVec_Vec3s()
-        points.extend(list(np.asarray(self.points, dtype=float)))
+        points.extend(list(np.asarray(self._hull_points(), dtype=float)))
         return coal.Convex.convexHull(points, False, "Qt"), np.eye(4)
 
     def hull_depths(self, points: ArrayLike) -> FloatArray:
@@ -347,7 +502,7 @@ class ObjectModel:
         def compute() -> FloatArray:
             from scipy.spatial import ConvexHull
 
-            return np.asarray(ConvexHull(self.points).equations)
+            return np.asarray(ConvexHull(self._hull_points()).equations)
 
         eq: FloatArray = self._cached("hull_equations", compute)
         return np.asarray(-(P @ eq[:, :3].T + eq[:, 3]).max(axis=1))
@@ -359,28 +514,42 @@ class ObjectModel:
             return _bvh(self.points, self.faces)
         from scipy.spatial import ConvexHull, QhullError
 
+        pts = self._hull_points()
         try:
-            hull = ConvexHull(self.points)
+            hull = ConvexHull(pts)
         except QhullError:
             raise InputError(
                 f"object '{self.name}' points", "are coplanar: no convex hull to collide with"
             ) from None
         index = {int(v): k for k, v in enumerate(hull.vertices)}
         tris = np.array([[index[int(i)] for i in f] for f in hull.simplices], dtype=np.int64)
-        return _bvh(self.points[hull.vertices], tris)
+        return _bvh(pts[hull.vertices], tris)
 
     # ------------------------------------------------------------------ placement
     def transformed(self, transform: ArrayLike) -> ObjectModel:
         """A copy moved by the rigid ``transform`` (4x4): points, normals and ``object_in_base``
-        (``T @ object_in_base``); built-in shapes stay exact."""
+        (``T @ object_in_base``); built-in shapes stay exact. A sensor cloud's viewpoint and table
+        plane move with it (so ``T`` must keep z vertical: a turn about z and a translation)."""
         T = as_transform("transform", transform)
         R, t = T[:3, :3], T[:3, 3]
+        if self.viewpoint is not None and abs(R[2, 2] - 1.0) > 1e-9:
+            raise InputError(
+                "transform",
+                f"would tilt sensor cloud '{self.name}''s table plane; expected a turn about z "
+                "and a translation",
+            )
         new = copy.copy(self)
         new._cache = {}
         new.points = self.points @ R.T + t
         if self.normals is not None:
             new.normals = self.normals @ R.T
-        if self.faces is None and "outward_normals" in self._cache and self.normals is None:
+        if self.viewpoint is not None:
+            new.viewpoint = self.viewpoint @ R.T + t
+            new.table_height = self.table_height + float(t[2])
+            if "viewpoint_normals" in self._cache:  # estimated: keep (with their uncertainty)
+                n, u = self._cache["viewpoint_normals"]
+                new._cache = {"_state": new._state(), "viewpoint_normals": (n @ R.T, u)}
+        elif self.faces is None and "outward_normals" in self._cache and self.normals is None:
             new.normals = self._cache["outward_normals"] @ R.T  # estimated: keep, don't redo
         new.object_in_base = T @ self.object_in_base
         return new

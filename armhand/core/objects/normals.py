@@ -38,6 +38,12 @@ FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 ORIENTATIONS = ("propagate", "centroid")
+#: A sensor cloud's normal neighbourhood radius, in point spacings (:func:`point_spacing`).
+RADIUS_SPACINGS = 5.0
+#: The normal uncertainty's factor on the plane fit's standard error (calibrated on rendered clouds).
+UNCERTAINTY_SCALE = 5.0
+#: The normal uncertainty's floor (rad): the bias of a plane fit on a curved patch.
+UNCERTAINTY_FLOOR = 0.0
 
 
 def pca_normals(points: FloatArray, k: int) -> tuple[FloatArray, FloatArray, IntArray]:
@@ -143,3 +149,82 @@ def estimate_normals(
         unique, inverse = pts, np.arange(len(pts))
     normals, _, idx = pca_normals(unique, int(k))
     return np.asarray(orient_normals(unique, normals, idx, orient)[np.ravel(inverse)])
+
+
+def neighbourhood_pca(
+    points: FloatArray, k: int, min_radius: float
+) -> tuple[FloatArray, FloatArray, IntArray]:
+    """PCA over each point's neighbourhood: its ``k`` nearest (itself included) or, where
+    more lie within ``min_radius``, all those.
+
+    Returns:
+        the eigenvalues ``(N, 3)`` ascending of each neighbourhood's scatter matrix
+        ``sum (p_j - m)(p_j - m)^T``, the eigenvectors ``(N, 3, 3)`` (columns) and the
+        neighbour counts ``(N,)``.
+    """
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(points)
+    dk, _ = tree.query(points, k=k)
+    radius = np.maximum(np.asarray(dk)[:, -1], min_radius)
+    lists = tree.query_ball_point(points, radius)
+    counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(points))
+    owner = np.repeat(np.arange(len(points)), counts)
+    members = np.fromiter((j for x in lists for j in x), dtype=np.int64, count=int(counts.sum()))
+    nb = points[members]
+    mean = np.stack([np.bincount(owner, nb[:, a], len(points)) for a in range(3)], 1)
+    mean /= counts[:, None]
+    d = nb - mean[owner]
+    cov = np.zeros((len(points), 3, 3))
+    for a in range(3):
+        for b in range(a, 3):
+            cov[:, a, b] = cov[:, b, a] = np.bincount(owner, d[:, a] * d[:, b], len(points))
+    w, v = np.linalg.eigh(cov)
+    return np.maximum(w, 0.0), v, counts
+
+
+def point_spacing(points: FloatArray) -> float:
+    """The cloud's point spacing: the median distance from a point to its nearest other one."""
+    from scipy.spatial import cKDTree
+
+    d, _ = cKDTree(points).query(points, k=2)
+    return float(np.median(np.asarray(d)[:, 1]))
+
+
+def viewpoint_normals(
+    points: object,
+    viewpoint: object,
+    k: int = 12,
+    radius: float | None = None,
+    name: str = "points",
+) -> tuple[FloatArray, FloatArray, float]:
+    """Normals of a single-view cloud oriented toward the camera, with their uncertainty.
+
+    Returns:
+        ``(normals, uncertainty, radius)``: outward unit normals ``(N, 3)`` (each with
+        ``n . (viewpoint - p) >= 0``), the per-point uncertainty (rad, in ``[0, pi/2]``) and the
+        neighbourhood radius used (m). See the module docstring.
+    """
+    pts = as_points(name, points, 1)
+    v = np.asarray(viewpoint, dtype=float).reshape(3)
+    if not isinstance(k, (int, np.integer)) or k < 3:
+        raise InputError("k", f"expected an integer >= 3 (neighbours per point), got {k!r}")
+    if len(pts) < k:
+        raise InputError(name, f"normal estimation over k = {k} neighbours needs >= {k} points")
+    r = RADIUS_SPACINGS * point_spacing(pts) if radius is None else float(radius)
+    w, vec, counts = neighbourhood_pca(pts, int(k), r)
+    normals = np.ascontiguousarray(vec[:, :, 0])
+    flip = np.einsum("ij,ij->i", normals, v - pts) < 0
+    normals[flip] *= -1
+    return normals, normal_uncertainty(w, counts), r
+
+
+def normal_uncertainty(eigenvalues: FloatArray, counts: IntArray) -> FloatArray:
+    """Per-point normal uncertainty (rad) from a neighbourhood PCA (module docstring):
+    ``min(pi/2, UNCERTAINTY_SCALE sqrt(l0 / (n - 3) (1/l1 + 1/l2)) + UNCERTAINTY_FLOOR)``."""
+    w = np.asarray(eigenvalues, dtype=float)
+    dof = np.maximum(np.asarray(counts, dtype=float) - 3.0, 1.0)
+    tiny = 1e-300
+    var = w[:, 0] / dof * (1.0 / np.maximum(w[:, 1], tiny) + 1.0 / np.maximum(w[:, 2], tiny))
+    sigma = UNCERTAINTY_SCALE * np.sqrt(var) + UNCERTAINTY_FLOOR
+    return np.asarray(np.minimum(sigma, np.pi / 2))
