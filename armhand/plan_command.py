@@ -118,6 +118,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
     from armhand.core.errors import InputError
     from armhand.core.objects import resolve_object
+    from armhand.core.objects.catalogue import resolve_in_base
     from armhand.core.output import parse_floats
     from armhand.core.validation import as_array, as_choice, as_count, as_positive
     from armhand.ik.contact import pad_cone_degrees
@@ -125,8 +126,18 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from robots.cli import load_robot
 
     method = as_choice("--method", args.method, PLAN_METHODS)
-    x, y = parse_floats("--position", args.position, 2)
+    in_base = args.in_base or args.viewpoint is not None
+    if in_base and args.position is not None:
+        flag = "--in-base" if args.in_base else "--viewpoint"
+        raise InputError("--position", f"not with {flag}: the cloud is used where it is")
+    if in_base and args.yaw != "0":
+        raise InputError("--yaw", "not with --in-base: the cloud is used where it is")
+    if not in_base and args.position is None:
+        raise InputError("--position", "required (or --in-base: the object where its file has it)")
+    if not in_base:
+        x, y = parse_floats("--position", args.position, 2)
     yaw = float(np.radians(float(as_array("--yaw", args.yaw, ()))))
+    viewpoint = None if args.viewpoint is None else parse_floats("--viewpoint", args.viewpoint, 3)
     budget = None if args.time_budget is None else as_positive("--time-budget", args.time_budget)
     if args.html:
         from armhand.viewer import html_output_path
@@ -150,7 +161,11 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     q0 = None
     if args.q0 is not None:
         q0 = robot.check_q(np.array(parse_floats("--q0", args.q0)), "--q0")
-    obj = resolve_object(args.object_text, field="--object").placed(x, y, yaw)
+    if in_base:
+        obj = resolve_in_base(args.object_text, viewpoint, field="--object",
+                              viewpoint_field="--viewpoint")  # fmt: skip
+    else:
+        obj = resolve_object(args.object_text, field="--object").placed(x, y, yaw)
     res = plan_grasp(
         robot,
         obj,
@@ -206,9 +221,22 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     p.add_argument(
         "--position",
-        required=True,
+        default=None,
         metavar="X,Y",
-        help="where the object stands on the table, m (base frame)",
+        help="where the object stands on the table, m (base frame; required unless --in-base)",
+    )
+    p.add_argument(
+        "--in-base",
+        action="store_true",
+        help="use the object where its file puts it (already in the base frame: a sensor's "
+        "cloud), not re-seated on the table; no --position",
+    )
+    p.add_argument(
+        "--viewpoint",
+        default=None,
+        metavar="X,Y,Z",
+        help="the cloud is a depth camera's, seen from X,Y,Z (m, base frame; implies "
+        "--in-base): normals toward it, the volume hidden behind the cloud occupied",
     )
     p.add_argument("--yaw", default="0", metavar="DEG", help="the object's turn about z, degrees")
     p.add_argument("--method", default="ours", help="ours, thesis or brute")

@@ -44,6 +44,7 @@ from armhand.core.errors import InputError
 from armhand.core.objects.io import CLOUD_SUFFIXES, MESH_SUFFIXES, load_object
 from armhand.core.objects.meshing import revolve
 from armhand.core.objects.model import ObjectModel
+from armhand.core.validation import as_vector
 from armhand.core.objects.shapes import Box, Cylinder, Ellipsoid, Sphere, mug
 
 __all__ = [
@@ -51,6 +52,7 @@ __all__ = [
     "BUILTIN_OBJECTS",
     "builtin_object",
     "resolve_object",
+    "resolve_in_base",
     "is_object_name",
     "describe_objects",
     "shared_dir",
@@ -258,6 +260,43 @@ def resolve_object(
         if field == "object":
             raise
         raise InputError(field, exc.problem if exc.field == "object" else str(exc)) from None
+
+
+def resolve_in_base(
+    text: str | os.PathLike[str],
+    viewpoint: object = None,
+    table_height: float = 0.0,
+    field: str = "object",
+    viewpoint_field: str = "viewpoint",
+) -> ObjectModel:
+    """The object named by ``text`` (:func:`resolve_object`) where its file puts it, already in
+    the base frame: not re-seated on the table (a command's ``--in-base``).
+
+    With a ``viewpoint`` (3,) it is a sensor cloud seen from there
+    (:meth:`~armhand.core.objects.model.ObjectModel.from_sensor`: normals toward the viewpoint,
+    unless the file gives them, and the hidden volume occupied); a mesh takes no viewpoint.
+
+    Raises:
+        InputError: ``field`` as :func:`resolve_object`; ``viewpoint_field`` for a viewpoint
+            given with a mesh, not 3 finite numbers, or inside the cloud's bounding box.
+    """
+    obj = resolve_object(text, shared_dir=None, field=field)
+    if viewpoint is None:
+        return obj
+    v = as_vector(viewpoint_field, viewpoint, 3)
+    if obj.faces is not None:
+        raise InputError(
+            viewpoint_field,
+            f"is a sensor cloud's; '{os.fspath(text)}' is a mesh ({len(obj.faces)} faces)",
+        )
+    try:
+        return ObjectModel.from_sensor(
+            obj.points, v, name=obj.name, table_height=table_height, normals=obj.normals, k=obj.k
+        )
+    except InputError as exc:
+        if exc.field.endswith("viewpoint"):
+            raise InputError(viewpoint_field, exc.problem) from None
+        raise
 
 
 def _resolve_object(
