@@ -26,13 +26,16 @@ import time
 from pathlib import Path
 from typing import Any
 
+from armhand.core.batches import BatchesInterrupted
 from armhand.core.errors import InputError
+from armhand.core.output import COUNT, dumps
 from armhand.core.validation import as_choice
 from armhand.machine import machine_info
 
 __all__ = [
     "BENCHMARKS",
     "run_benchmark",
+    "save_partial",
     "render_markdown",
     "checkout_docs",
     "fresh_out_dir",
@@ -80,7 +83,8 @@ def run_benchmark(
     [--quick]``). ``options`` are further keyword arguments of the module's ``run`` (the
     ``ik`` benchmark's ``scheduler``, ``workers``, ``n``; ``plan``'s ``scheduler``,
     ``workers``); one that its ``run`` does not take is an :class:`InputError` naming the
-    option.
+    option. Interrupted (Ctrl-C) while its batches run, the finished ones are written to
+    ``out_dir/NAME.partial.json`` (:func:`save_partial`) and the interrupt goes on.
     """
     import inspect
 
@@ -92,18 +96,47 @@ def run_benchmark(
         if key not in takes:
             raise InputError(f"--{key}", f"the {name} benchmark takes no --{key}")
     t0 = time.perf_counter()
-    result = mod.run(quick=quick, **opts)
-    result["_meta"] = {
-        "benchmark": name,
-        "command": command or (f"armhand bench {name}" + (" --quick" if quick else "")),
-        "quick": quick,
-        "wall_s": time.perf_counter() - t0,
-        "machine": machine_info(),
-    }
+
+    def meta() -> dict[str, Any]:
+        return {
+            "benchmark": name,
+            "command": command or (f"armhand bench {name}" + (" --quick" if quick else "")),
+            "quick": quick,
+            "wall_s": time.perf_counter() - t0,
+            "machine": machine_info(),
+        }
+
+    try:
+        result = mod.run(quick=quick, **opts)
+    except BatchesInterrupted as exc:
+        exc.saved_to = str(save_partial(name, out_dir, exc, meta()))
+        raise
+    result["_meta"] = meta()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     (out / f"{name}.json").write_text(json.dumps(result, indent=1) + "\n", encoding="utf-8")
     return result
+
+
+def save_partial(
+    name: str, out_dir: str | Path, exc: BatchesInterrupted, meta: dict[str, Any]
+) -> Path:
+    """Write the batches finished before an interrupt to ``out_dir/NAME.partial.json`` (not
+    ``NAME.json``: a complete run's file, and the docs', stays as it was) and return its path:
+    ``{"interrupted": true, "batches_done", "batches_total", "records": [...], "_meta"}``,
+    ``records`` the finished batches' records in the batches' order."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    partial = {
+        "interrupted": True,
+        "batches_done": len(exc.finished),
+        "batches_total": exc.total,
+        "records": [r for records in exc.finished.values() for r in records],
+        "_meta": meta,
+    }
+    path = out / f"{name}.partial.json"
+    path.write_text(dumps(partial, indent=1, default=str) + "\n", encoding="utf-8")
+    return path
 
 
 def render_markdown(out_dir: str | Path, command: str = "armhand bench NAME") -> str:
@@ -207,7 +240,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             p = out_dir / f"{name}.json"
             if p.exists():
                 results[name] = json.loads(p.read_text(encoding="utf-8"))
-        print(json.dumps({"out_dir": str(out_dir), "markdown": str(markdown), "results": results}))
+        print(dumps({"out_dir": str(out_dir), "markdown": str(markdown), "results": results}))
     else:
         print(text)
     return 0
@@ -258,13 +291,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     p.add_argument(
         "--workers",
-        type=int,
+        type=COUNT,
         default=None,
         help="ik, plan: processes of the local pool (default: one per core)",
     )
     p.add_argument(
         "--n",
-        type=int,
+        type=COUNT,
         default=None,
         help="ik: arm configurations per hand configuration (default: 15, --quick 1; the "
         "thesis: 10,000)",

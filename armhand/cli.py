@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
 import re
 import sys
 import textwrap
@@ -167,24 +166,30 @@ class ArmhandParser(argparse.ArgumentParser):
         return super().add_subparsers(**kwargs)
 
     def error(self, message: str) -> NoReturn:
-        """On a missing sub-command print the full help (to stderr), then the error; exit 2."""
+        """On a missing sub-command print the full help (to stderr), then the error; a bad
+        option value (argparse's ``argument --OPT: ...``) is one line without the usage;
+        otherwise argparse's usage and error. Exit status 2."""
         subs = [a for a in self._actions if isinstance(a, argparse._SubParsersAction)]
         if subs and subs[0].metavar and f"required: {subs[0].metavar}" in message:
             self.print_help(sys.stderr)
             choices = ", ".join(subs[0].choices or ())
             self.exit(2, f"{self.prog}: error: missing {subs[0].metavar} (one of: {choices})\n")
+        if message.startswith("argument "):
+            one = " ".join(message.split())
+            self.exit(2, f"{self.prog}: error: {one} (see {self.prog} --help)\n")
         super().error(message)
 
 
 def _cmd_examples(args: argparse.Namespace) -> int:
     from armhand.core.examples import EXAMPLES, FILE_OPTIONS
+    from armhand.core.output import dumps
 
     rows = [
         {"name": e.name, "kind": e.kind, "path": str(e.path), "description": e.description}
         for e in EXAMPLES.values()
     ]
     if args.json:
-        print(json.dumps({"examples": rows}))
+        print(dumps({"examples": rows}))
         return 0
     options = {
         k: [f"--{d}" for d, kk in FILE_OPTIONS.items() if kk == k] for k in FILE_OPTIONS.values()
@@ -226,7 +231,26 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status (0 success, 1 failure result, 2 bad input)."""
+    """Run the command line; returns the exit status (0 success, 1 failure result, 2 bad input,
+    130 interrupted).
+
+    Ctrl-C (a :class:`KeyboardInterrupt`) ends any command with one line on stderr,
+    ``armhand: interrupted``, and status 130; a benchmark interrupted while its batches run
+    has written the finished ones first, and the line says where
+    (:func:`armhand.bench.run_benchmark`).
+    """
+    try:
+        return _run(argv)
+    except KeyboardInterrupt as exc:
+        line = "armhand: interrupted"
+        saved = getattr(exc, "saved_to", None)
+        if saved:
+            line += f"; {exc} before it, their records are in {saved}"
+        print(line, file=sys.stderr)
+        return 130
+
+
+def _run(argv: Sequence[str] | None) -> int:
     args_list = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
     parser = build_parser()
     args = parser.parse_args(args_list)

@@ -20,10 +20,11 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import json
 import time
 from pathlib import Path
 from typing import Any
+
+from armhand.core.output import dumps
 
 __all__ = ["register", "run_demo", "DEMO_STEPS"]
 
@@ -69,7 +70,7 @@ def run_demo(html: str | None) -> dict[str, Any]:
 def _cmd_demo(args: argparse.Namespace) -> int:
     out = run_demo(args.html)
     if args.json:
-        print(json.dumps(out))
+        print(dumps(out))
     else:
         for key, summary in out.items():
             print(f"== {key}")

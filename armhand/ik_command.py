@@ -142,10 +142,8 @@ def _text_line(k: int, res: IKResult) -> str:
 
 
 def _cmd_ik(args: argparse.Namespace) -> int:
-    import json
-
     from armhand.core.errors import InputError
-    from armhand.core.output import parse_floats
+    from armhand.core.output import dumps, parse_floats
     from armhand.core.validation import as_choice, as_nonnegative, as_positive
     from armhand.ik import available_methods, solve_ik
     from armhand.ik.files import environment, load_targets, object_pose
@@ -176,6 +174,11 @@ def _cmd_ik(args: argparse.Namespace) -> int:
         obj = resolve_object(args.object, field="--object")  # read once: the solve's and the page's
     height = None if args.no_table else float(args.table_height)
     env = environment(obj, pose, height)
+    if q0 is not None and method == "qp":  # the thesis' solvers ignore limits and obstacles
+        from planning.start import check_start
+
+        placed = None if obj is None or pose is None else obj.transformed(pose)
+        q0 = check_start(robot, q0, placed, height, field="--q0")
     kwargs: dict[str, Any] = {
         "tol_position": as_positive("--tol-position", args.tol_position),
         "tol_normal": float(np.radians(as_positive("--tol-normal-deg", args.tol_normal_deg))),
@@ -205,7 +208,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
         for r in results:
             full = r.to_json()
             records.append({k: full[k] for k in RESULT_KEYS})
-        print(json.dumps({"robot": robot.name, "method": method, "results": records}))
+        print(dumps({"robot": robot.name, "method": method, "results": records}))
     else:
         for k, r in enumerate(results):
             print(_text_line(k, r))
@@ -214,6 +217,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``ik``."""
+    from armhand.core.output import FINITE, NONNEGATIVE, NONNEGATIVE_INT, POSITIVE, SEED
     from robots.cli import add_robot_argument
 
     p = sub.add_parser(
@@ -246,28 +250,35 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--method", default="qp", help="qp (ours, default), tfcc, hik, dls or edlm (the thesis')"
     )
     p.add_argument(
-        "--tol-position", type=float, default=0.005, help="success tolerance per finger, m"
+        "--tol-position", type=POSITIVE, default=0.005, help="success tolerance per finger, m"
     )
     p.add_argument(
-        "--tol-normal-deg", type=float, default=3.0, help="success tolerance per normal, degrees"
+        "--tol-normal-deg", type=POSITIVE, default=3.0, help="success tolerance per normal, degrees"
     )
     p.add_argument(
-        "--q0", default=None, help="start configuration, comma-separated radians (default: home)"
+        "--q0",
+        default=None,
+        help="start configuration, comma-separated radians; with --method qp refused when "
+        "outside the joint limits or in collision with the table, the object's convex hull or "
+        "itself (default: home)",
     )
-    p.add_argument("--seed", type=int, default=0, help="seed of the random restarts")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the random restarts (>= 0)")
     p.add_argument(
         "--time-budget",
-        type=float,
+        type=POSITIVE,
         default=None,
         help="seconds per target, restarts included (default: the method's own: qp 1, the "
         "thesis' solvers 30)",
     )
     p.add_argument(
-        "--max-restarts", type=int, default=50, help="random restarts after the first attempt"
+        "--max-restarts",
+        type=NONNEGATIVE_INT,
+        default=50,
+        help="random restarts after the first attempt",
     )
     p.add_argument(
         "--pad-cone",
-        type=float,
+        type=FINITE,
         default=None,
         metavar="DEG",
         help="rolling contacts on the fingertip pads (qp): each pad sphere touches its point "
@@ -290,13 +301,16 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     group = p.add_mutually_exclusive_group()
     group.add_argument(
         "--table-height",
-        type=float,
+        type=FINITE,
         default=0.0,
         help="z of the table top, a constraint for every robot geometry but the base, m",
     )
     group.add_argument("--no-table", action="store_true", help="no table constraint")
     p.add_argument(
-        "--d-min", type=float, default=0.005, help="smallest allowed robot-obstacle distance, m"
+        "--d-min",
+        type=NONNEGATIVE,
+        default=0.005,
+        help="smallest allowed robot-obstacle distance, m",
     )
     p.add_argument(
         "--html",
@@ -304,7 +318,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="write a meshcat page replaying the solves here (default: none)",
     )
     p.add_argument(
-        "--mu", type=float, default=None, help="--html: friction cones of this coefficient "
+        "--mu", type=NONNEGATIVE, default=None, help="--html: friction cones of this coefficient "
         "at the target contacts (default: none)",
     )  # fmt: skip
     p.add_argument("--json", action="store_true", help="print JSON")

@@ -114,11 +114,9 @@ def _summary(res: PlanResult) -> str:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    import json
-
     from armhand.core.errors import InputError
     from armhand.core.objects import resolve_object
-    from armhand.core.output import parse_floats
+    from armhand.core.output import dumps, parse_floats
     from armhand.core.validation import as_array, as_choice, as_count, as_positive
     from armhand.ik.contact import pad_cone_degrees
     from planning.planner import PLAN_METHODS, PlannerSettings, plan_grasp
@@ -151,6 +149,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.q0 is not None:
         q0 = robot.check_q(np.array(parse_floats("--q0", args.q0)), "--q0")
     obj = resolve_object(args.object_text, field="--object").placed(x, y, yaw)
+    if q0 is not None:  # within the limits, clear of the table, the object and itself
+        from planning.start import check_start
+
+        q0 = check_start(robot, q0, obj, field="--q0")
     res = plan_grasp(
         robot,
         obj,
@@ -166,7 +168,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         page = plan_scene(robot, res, obj, q_start=q0).to_html(args.html)
         print(f"armhand: wrote {page}", file=sys.stderr)
     if args.json:
-        print(json.dumps(res.to_json()))
+        print(dumps(res.to_json()))
     else:
         print(_summary(res))
     return 0
@@ -174,6 +176,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``plan``."""
+    from armhand.core.output import SEED
     from robots.cli import add_robot_argument
 
     p = sub.add_parser(
@@ -213,9 +216,15 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument("--yaw", default="0", metavar="DEG", help="the object's turn about z, degrees")
     p.add_argument("--method", default="ours", help="ours, thesis or brute")
     p.add_argument(
-        "--q0", default=None, help="start configuration, comma-separated radians (default: home)"
+        "--q0",
+        default=None,
+        help="start configuration, comma-separated radians; refused when outside the joint "
+        "limits or in collision with the table, the object's convex hull or itself "
+        "(default: home)",
     )
-    p.add_argument("--seed", type=int, default=0, help="seeds the sampling and the IK restarts")
+    p.add_argument(
+        "--seed", type=SEED, default=0, help="seeds the sampling and the IK restarts (>= 0)"
+    )
     p.add_argument(
         "--time-budget",
         default=None,

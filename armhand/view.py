@@ -63,6 +63,8 @@ def _cmd_view(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``view``."""
+    from armhand.core.output import NONNEGATIVE
+
     p = sub.add_parser(
         "view",
         help="meshcat view of a robot (and an object): static HTML or a live server",
@@ -83,7 +85,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     p.add_argument(
         "--mu",
-        type=float,
+        type=NONNEGATIVE,
         help="draw friction cones of this coefficient, e.g. 0.5 (default: no cones)",
     )
     p.add_argument(

@@ -87,6 +87,8 @@ def _axxb(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``armhand calib points`` and ``armhand calib axxb``."""
+    from armhand.core.output import COUNT, POSITIVE, SEED
+
     p = sub.add_parser(
         "calib",
         help="hand-eye calibration: point-set matching and AX=XB / AX=YB (Chapter 2)",
@@ -129,17 +131,20 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "Python API: svd for hi and gd, principal_axes multistart for icp and cpd)",
     )
     pp.add_argument(
-        "--seed", type=int, default=0, help="seed of every random choice (default: 0, as the API)"
+        "--seed",
+        type=SEED,
+        default=0,
+        help="seed of every random choice, >= 0 (default: 0, as the API)",
     )
     pp.add_argument(
         "--tol",
-        type=float,
+        type=POSITIVE,
         default=None,
         help="convergence tolerance sigma (default: the method's own)",
     )
     pp.add_argument(
         "--max-iterations",
-        type=int,
+        type=COUNT,
         default=None,
         help="iteration cap N (default: the method's own)",
     )

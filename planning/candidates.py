@@ -39,7 +39,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.errors import InputError
 from armhand.core.objects import ObjectModel
-from armhand.core.validation import as_points, as_positive, as_unit_vectors, as_vector
+from armhand.core.validation import (
+    as_count,
+    as_points,
+    as_positive,
+    as_seed,
+    as_unit_vectors,
+    as_vector,
+)
 
 __all__ = [
     "ContactSet",
@@ -124,10 +131,15 @@ def surface_cloud(
     obj: ObjectModel, n_surface: int = N_SURFACE, seed: int = 0
 ) -> tuple[FloatArray, FloatArray]:
     """The point cloud ``PC`` of ``obj`` with INWARD unit normals: a cloud's own points, or
-    ``n_surface`` uniform surface samples of a mesh or built-in shape (seeded, exact normals)."""
+    ``n_surface`` uniform surface samples of a mesh or built-in shape (seeded, exact normals).
+
+    Raises:
+        InputError: naming ``seed`` (not an integer >= 0) or ``n_surface`` (not one >= 1)."""
+    seed = as_seed("seed", seed)
+    n_surface = as_count("n_surface", n_surface)
     if obj.faces is None and type(obj) is ObjectModel:
         return obj.points.copy(), -obj.outward_normals
-    return obj.sample(int(n_surface), np.random.default_rng(seed))
+    return obj.sample(n_surface, np.random.default_rng(seed))
 
 
 def normalised_score(values: ArrayLike, larger_is_better: bool = False) -> FloatArray:
@@ -177,9 +189,12 @@ def contact_point_analysis(
         seed: seed of the surface sampling.
 
     Raises:
-        InputError: a non-positive size or weight, or fewer than 4 candidates (an object
-            smaller than about two fingertips: no three-finger grasp has room on it).
+        InputError: a non-positive size or weight, a seed that is not an integer >= 0 (the
+            seed of every planning method, :func:`planning.plan_grasp`, enters here), or fewer
+            than 4 candidates (an object smaller than about two fingertips: no three-finger
+            grasp has room on it).
     """
+    seed = as_seed("seed", seed)
     r_f = as_positive("fingertip_size", fingertip_size)
     w_f = float(as_vector("w_flatness", [w_flatness], 1)[0])
     w_d = float(as_vector("w_distance", [w_distance], 1)[0])

@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from armhand.core.errors import InputError
+from armhand.core.output import dumps
 from armhand.core.validation import as_choice
 
 __all__ = ["register", "load_grasp_file", "EXAMPLES_DIR", "JSON_SHAPE", "METHOD_KEYS"]
@@ -328,7 +329,7 @@ def _handler(args: argparse.Namespace) -> int:
             "kernel_compiled": False if fresh is None else fresh.compiled,
             "results": records,
         }
-        print(json.dumps(out))
+        print(dumps(out))
     else:
         extra_head = f" (m = {edges}, estimated {total:.2g} s)" if method == "qhull" else ""
         print(f"# method {method}{extra_head}, metric {metric}; Q in {Q_UNITS}")

@@ -50,6 +50,7 @@ def _fmt(values: Any) -> str:
 
 def _cmd_robots(args: argparse.Namespace) -> int:
     import robots
+    from armhand.core.output import dumps
 
     if not args.json:
         for name, summary in robots.describe().items():
@@ -72,7 +73,7 @@ def _cmd_robots(args: argparse.Namespace) -> int:
                 "q_home": r.q_home.tolist(),
             }
         )
-    print(__import__("json").dumps({"robots": out}))
+    print(dumps({"robots": out}))
     return 0
 
 

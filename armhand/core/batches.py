@@ -1,5 +1,10 @@
 """Running batches of work on a process pool or a Dask distributed cluster: :func:`run_batches`,
-the one runner of the benchmarks (``armhand bench ik``, ``armhand bench plan``)."""
+the one runner of the benchmarks (``armhand bench ik``, ``armhand bench plan``).
+
+Interrupted (Ctrl-C: a :class:`KeyboardInterrupt` in this process or raised by a batch), the
+runner cancels the batches not started and raises :class:`BatchesInterrupted`, a
+``KeyboardInterrupt`` that carries the batches finished before it, so that a caller
+(:func:`armhand.bench.run_benchmark`) can keep them."""
 
 from __future__ import annotations
 
@@ -8,7 +13,19 @@ from typing import Any
 
 from armhand.core.errors import InputError
 
-__all__ = ["run_batches"]
+__all__ = ["run_batches", "BatchesInterrupted"]
+
+
+class BatchesInterrupted(KeyboardInterrupt):
+    """:func:`run_batches` interrupted: ``finished`` maps each finished batch's index to its
+    results (in the batches' order), ``total`` the number of batches; ``saved_to`` is set by a
+    caller that wrote them somewhere (the command line names it)."""
+
+    def __init__(self, finished: dict[int, Any], total: int) -> None:
+        self.finished = dict(sorted(finished.items()))
+        self.total = int(total)
+        self.saved_to: str | None = None
+        super().__init__(f"{len(self.finished)} of {self.total} batches finished")
 
 
 def run_batches(
@@ -30,18 +47,33 @@ def run_batches(
 
     Raises:
         InputError: naming ``--scheduler`` when Dask distributed is missing or unreachable.
+        BatchesInterrupted: on a KeyboardInterrupt (here or in a batch), with the finished
+            batches' results.
     """
-    results: list[Any] = [None] * len(batches)
     if scheduler is None:
         import concurrent.futures as cf
         import os
 
-        with cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1) as pool:
+        done: dict[int, Any] = {}
+        pool = cf.ProcessPoolExecutor(max_workers=workers or os.cpu_count() or 1)
+        try:
             futures = {pool.submit(work, b): k for k, b in enumerate(batches)}
             for fut in cf.as_completed(futures):
-                results[futures[fut]] = fut.result()
-                tick(len(results[futures[fut]]))
-        return results
+                done[futures[fut]] = fut.result()
+                tick(len(done[futures[fut]]))
+        except KeyboardInterrupt:
+            # Ctrl-C: the batches not started are dropped and the running ones stopped (their
+            # workers got the SIGINT too, or are killed here), without waiting for them
+            processes = list((getattr(pool, "_processes", None) or {}).values())
+            pool.shutdown(wait=False, cancel_futures=True)
+            for proc in processes:
+                proc.terminate()
+            raise BatchesInterrupted(done, len(batches)) from None
+        except BaseException:
+            pool.shutdown(cancel_futures=True)
+            raise
+        pool.shutdown()
+        return [done[k] for k in range(len(batches))]
     try:
         from distributed import Client, as_completed
     except ImportError:
@@ -55,13 +87,17 @@ def run_batches(
         raise InputError(
             "--scheduler", f"cannot reach a Dask scheduler at {scheduler}: {exc}"
         ) from None
+    done = {}
     try:
         dfutures = client.map(work, list(batches), pure=False)
         index = {f.key: k for k, f in enumerate(dfutures)}
         for fut in as_completed(dfutures):
-            results[index[fut.key]] = fut.result()
-            tick(len(results[index[fut.key]]))
+            done[index[fut.key]] = fut.result()
+            tick(len(done[index[fut.key]]))
+    except KeyboardInterrupt:
+        client.cancel(dfutures)
+        raise BatchesInterrupted(done, len(batches)) from None
     finally:
         if own:
             client.close()
-    return results
+    return [done[k] for k in range(len(batches))]

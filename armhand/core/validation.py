@@ -25,6 +25,9 @@ __all__ = [
     "as_positive",
     "as_nonnegative",
     "as_count",
+    "as_int",
+    "as_seed",
+    "as_float",
     "as_choice",
 ]
 
@@ -127,16 +130,42 @@ def as_nonnegative(name: str, value: Any) -> float:
     return float(x)
 
 
-def as_count(name: str, value: Any) -> int:
-    """Return ``value`` (an integer, or its decimal text) as an ``int >= 1``."""
+def as_float(name: str, value: Any) -> float:
+    """Return ``value`` (a number or its text) as a finite float."""
+    return float(as_array(name, value, ()))
+
+
+def as_int(name: str, value: Any, minimum: int | None = None, what: str | None = None) -> int:
+    """Return ``value`` (an integer, or its decimal text) as an ``int >= minimum``.
+
+    A float, even an integral one (``2.0``), a fraction (``"2.5"``) and a bool are refused:
+    counts, seeds and indices are integers. ``what`` names the expectation in the error
+    (default: ``an integer >= minimum``)."""
+    expected = what or ("an integer" if minimum is None else f"an integer >= {minimum}")
+    original = value
     if isinstance(value, str):
         try:
             value = int(value.strip())
         except ValueError:
-            raise InputError(name, f"expected a positive integer, got {value!r}") from None
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
-        raise InputError(name, f"expected a positive integer, got {value!r}")
+            raise InputError(name, f"expected {expected}, got {original!r}") from None
+    if (
+        isinstance(value, bool)
+        or not isinstance(value, (int, np.integer))
+        or (minimum is not None and value < minimum)
+    ):
+        raise InputError(name, f"expected {expected}, got {original!r}")
     return int(value)
+
+
+def as_count(name: str, value: Any) -> int:
+    """Return ``value`` (an integer, or its decimal text) as an ``int >= 1``."""
+    return as_int(name, value, 1, "a positive integer")
+
+
+def as_seed(name: str, value: Any) -> int:
+    """Return a random seed (an integer, or its decimal text) as an ``int >= 0`` (what
+    :func:`numpy.random.default_rng` takes as one integer)."""
+    return as_int(name, value, 0, "an integer >= 0 (a seed)")
 
 
 def as_choice(name: str, value: Any, choices: Sequence[str]) -> str:

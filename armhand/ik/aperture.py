@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armhand.core.errors import InputError
+from armhand.core.validation import as_count, as_seed
 from armhand.ik.contact import PAD_CONE, PadContact
 
 if TYPE_CHECKING:
@@ -174,12 +175,11 @@ def opposition_widths(
 
     Raises:
         InputError: naming ``cone`` (outside [0, pi/2) or a finger without a pad) or
-            ``starts`` (below 1).
+            ``starts`` (not an integer >= 1) or ``seed`` (not an integer >= 0).
     """
     pads = PadContact.of(robot, cone, "cone")
-    if int(starts) < 1:
-        raise InputError("starts", f"expected at least 1, got {starts}")
-    rng = np.random.default_rng(seed)
+    starts = as_count("starts", starts)
+    rng = np.random.default_rng(as_seed("seed", seed))
     names = [f.name for f in robot.fingers]
     out = []
     for i, j in combinations(range(len(names)), 2):

@@ -5,7 +5,6 @@ with the viewer and so lives in the shell (:mod:`armhand.ik_command`); this one 
 from __future__ import annotations
 
 import argparse
-import json
 from typing import Any
 
 __all__ = ["register", "JSON_SHAPE"]
@@ -23,6 +22,7 @@ JSON_SHAPE = (
 
 def _cmd(args: argparse.Namespace) -> int:
     from armhand.core.errors import InputError
+    from armhand.core.output import dumps
     from armhand.ik.aperture import opposition_widths
     from armhand.ik.contact import pad_cone_degrees
     from robots.cli import load_robot
@@ -47,7 +47,7 @@ def _cmd(args: argparse.Namespace) -> int:
             "seed": int(args.seed),
             "pairs": [p.to_json() for p in pairs],
         }
-        print(json.dumps(out))
+        print(dumps(out))
         return 0
     for p in pairs:
         a, b = p.fingers
@@ -60,6 +60,7 @@ def _cmd(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``aperture``."""
+    from armhand.core.output import COUNT, FINITE, SEED
     from robots.cli import add_robot_argument
 
     p = sub.add_parser(
@@ -75,10 +76,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     add_robot_argument(p)
     p.add_argument(
-        "--pad-cone", type=float, default=30.0, metavar="DEG",
+        "--pad-cone", type=FINITE, default=30.0, metavar="DEG",
         help="the pad cone, degrees in [0, 90) (default: 30.0, the planner's)",
     )  # fmt: skip
-    p.add_argument("--starts", type=int, default=20, help="SLSQP starts per extreme (default 20)")
-    p.add_argument("--seed", type=int, default=0, help="seed of the starts (default 0)")
+    p.add_argument("--starts", type=COUNT, default=20, help="SLSQP starts per extreme (default 20)")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the starts, >= 0 (default 0)")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd)

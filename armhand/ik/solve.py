@@ -11,7 +11,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from armhand.core.errors import InputError
-from armhand.core.validation import as_choice, as_nonnegative, as_positive
+from armhand.core.validation import (
+    as_choice,
+    as_count,
+    as_int,
+    as_nonnegative,
+    as_positive,
+    as_seed,
+)
 from armhand.ik.problem import CAPS, METHODS, PREPARE, IKProblem
 from armhand.ik.result import IKResult
 from armhand.ik.targets import GraspTarget
@@ -116,10 +123,9 @@ def solve_ik(
     own_iterations, own_budget = CAPS.get(name, (200, 1.0))
     max_iterations = own_iterations if max_iterations is None else max_iterations
     time_budget_s = own_budget if time_budget_s is None else time_budget_s
-    if int(max_iterations) < 1:
-        raise InputError("max_iterations", f"must be >= 1, got {max_iterations}")
-    if int(max_restarts) < 0:
-        raise InputError("max_restarts", f"must be >= 0, got {max_restarts}")
+    max_iterations = as_count("max_iterations", max_iterations)
+    max_restarts = as_int("max_restarts", max_restarts, 0)
+    seed = as_seed("seed", seed)
     pad = None
     if pad_cone is not None:
         if name != "qp":
