@@ -44,8 +44,8 @@ from armhand.core.errors import InputError
 from armhand.core.objects.io import CLOUD_SUFFIXES, MESH_SUFFIXES, load_object
 from armhand.core.objects.meshing import revolve
 from armhand.core.objects.model import ObjectModel
-from armhand.core.validation import as_vector
 from armhand.core.objects.shapes import Box, Cylinder, Ellipsoid, Sphere, mug
+from armhand.core.validation import as_vector
 
 __all__ = [
     "BuiltinObject",

@@ -415,9 +415,7 @@ class ObjectModel:
             cap = SHADOW_CAP_EXTENTS * float(np.linalg.norm(hi - lo))
             down = d[:, 2] < -1e-12
             t = np.zeros(len(d))
-            t[down] = np.maximum(
-                (self.table_height - self.points[down, 2]) / d[down, 2], 0.0
-            )
+            t[down] = np.maximum((self.table_height - self.points[down, 2]) / d[down, 2], 0.0)
             t[~down] = cap / np.linalg.norm(d[~down], axis=1)
             feet = self.points.copy()
             feet[:, 2] = min(self.table_height, float(feet[:, 2].min()))

@@ -40,7 +40,7 @@ IntArray = NDArray[np.int64]
 ORIENTATIONS = ("propagate", "centroid")
 #: A sensor cloud's normal neighbourhood radius, in point spacings (:func:`point_spacing`).
 RADIUS_SPACINGS = 5.0
-#: The normal uncertainty's factor on the plane fit's standard error (calibrated on rendered clouds).
+#: The normal uncertainty's factor on the plane fit's standard error (calibrated on clouds).
 UNCERTAINTY_SCALE = 5.0
 #: The normal uncertainty's floor (rad): the bias of a plane fit on a curved patch.
 UNCERTAINTY_FLOOR = 0.0
@@ -172,8 +172,8 @@ def neighbourhood_pca(
     owner = np.repeat(np.arange(len(points)), counts)
     members = np.fromiter((j for x in lists for j in x), dtype=np.int64, count=int(counts.sum()))
     nb = points[members]
-    mean = np.stack([np.bincount(owner, nb[:, a], len(points)) for a in range(3)], 1)
-    mean /= counts[:, None]
+    sums = np.stack([np.bincount(owner, nb[:, a], len(points)) for a in range(3)], 1)
+    mean = sums / counts[:, None].astype(float)
     d = nb - mean[owner]
     cov = np.zeros((len(points), 3, 3))
     for a in range(3):
