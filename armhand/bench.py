@@ -49,6 +49,7 @@ BENCHMARKS: dict[str, str] = {
     "calib": "calib.bench",
     "ik": "armhand.ik.bench",
     "plan": "planning.bench",
+    "anywhere": "planning.bench_anywhere",
 }
 
 _HEADER = """# Benchmarks
@@ -216,12 +217,11 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         out_dir = Path(args.out) if args.out is not None else fresh_out_dir()
         markdown = out_dir / "benchmarks.md"
     flags = (" --quick" if args.quick else "") + (" --update-docs" if args.update_docs else "")
-    options = {"scheduler": args.scheduler, "workers": args.workers, "n": args.n}
+    options = {"scheduler": args.scheduler, "workers": args.workers, "n": args.n,
+               "tracks": args.tracks}  # fmt: skip
     given = {k: v for k, v in options.items() if v is not None}
-    if given and (args.name == "all" or args.update_docs):
-        raise InputError(
-            f"--{next(iter(given))}", "applies to one benchmark's run (not all, not --update-docs)"
-        )
+    if given and args.name == "all":
+        raise InputError(f"--{next(iter(given))}", "applies to one benchmark's run (not all)")
     flags += "".join(f" --{k} {v}" for k, v in given.items())
     if not args.render_only:
         for name in names:
@@ -251,8 +251,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p = sub.add_parser(
         "bench",
         help="run a benchmark; results go to --out DIR (docs/ only with --update-docs)",
-        description="Run a benchmark (robots, quality, calib, ik, plan, or all) and write "
-        "NAME.json and a Markdown report benchmarks.md (the tables beside the thesis' numbers, "
+        description="Run a benchmark (robots, quality, calib, ik, plan, anywhere, or all) and "
+        "write NAME.json and a Markdown report benchmarks.md (the tables beside the thesis' "
+        "numbers, "
         "with the machine) into --out DIR, by default a fresh folder "
         "armhand-bench-YYYYMMDD-HHMMSS in the working directory. Tracked files are only written "
         "with --update-docs, which regenerates the source checkout's docs/bench/NAME.json and "
@@ -300,7 +301,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         type=COUNT,
         default=None,
         help="ik: arm configurations per hand configuration (default: 15, --quick 1; the "
-        "thesis: 10,000)",
+        "thesis: 10,000); anywhere: random placements per object (default 10, --quick 1)",
+    )
+    p.add_argument(
+        "--tracks",
+        metavar="T1,T2",
+        default=None,
+        help="anywhere: which tracks (mesh, side, top, panda; default all)",
     )
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.set_defaults(func=_cmd_bench)

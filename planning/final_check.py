@@ -42,16 +42,18 @@ def check_configuration(
     obj: ObjectModel,
     table_height: float = 0.0,
     pad_penetration: float = PAD_PENETRATION,
+    parts: bool = False,
 ) -> tuple[dict[str, float], bool]:
     """``(min_distances, collision_free)`` of ``q`` (module docstring); ``obj`` in the base
-    frame (e.g. :meth:`ObjectModel.placed`)."""
+    frame (e.g. :meth:`ObjectModel.placed`); ``parts``: a mesh as the IK's convex parts
+    (:func:`robots.environment.object_obstacles`) instead of its hull."""
     from robots.configuration import Configuration
-    from robots.environment import Environment, Table
+    from robots.environment import Environment, Table, object_obstacles
     from robots.self_distance import self_distances
 
     tol = as_nonnegative("pad_penetration", pad_penetration)
     c = Configuration(robot, robot.check_q(q, "q"))
-    env = Environment(Table(float(table_height)), [obj])
+    env = Environment(Table(float(table_height)), object_obstacles(obj, parts))
     pads = set(robot.fingertip_geometries)
     out = {"object": np.inf, "pads": np.inf, "table": np.inf}
     for d in env.distances(c, include_pads=True, jacobians=False):

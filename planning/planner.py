@@ -85,6 +85,7 @@ from planning.kernels import prepare_kernels
 from planning.qualification import MU, T_Q, Rejections, scaled_quality
 from planning.result import PlannedGrasp, PlanResult
 from planning.search import Found, Judgement, Scene, build_scene, judge_thumb
+from planning.start import check_start
 
 if TYPE_CHECKING:
     from armhand.core.objects import ObjectModel
@@ -173,6 +174,16 @@ class PlannerSettings:
             line often leaves the far side just below the band a pad can touch (the YCB
             banana: 5 of 5 placements, 0 of 5 with ``vf_slack`` 0, ``tests/
             planner_settings_runs.py``).
+        object_model: how the IK's distance rows, its screens and the coal re-check see a
+            mesh: ``"parts"``, as its convex parts (:func:`armhand.core.objects.parts.
+            convex_parts`: a pad reaches a surface the hull hides, a mug's inside, a scanned
+            bottle's hollow label), or ``"hull"``, as its one convex hull.
+        verdict: judge every grasp reached on the TRUE surface (:func:`planning.verdict.
+            judge_grasp`; stage 7): a grasp it refuses is not the plan's. ``False`` only to
+            measure what it catches.
+        seats: rounds of seating (:func:`planning.search.seat_fingers`) for a grasp whose
+            fingers fail the verdict: the IK to the true surface's touch points from there.
+        seat_tol_position: the seating's position tolerance (m), under the verdict's 1 mm gap.
     """
 
     fingertip_size: float = 0.020
@@ -200,6 +211,10 @@ class PlannerSettings:
     relaxed_pad_cone: float | None = float(np.deg2rad(45.0))
     relaxed_fingertip_size: float = 0.005
     vf_slack: float = 0.010
+    object_model: str = "parts"
+    verdict: bool = True
+    seats: int = 2
+    seat_tol_position: float = 0.0008
 
     def passes(self) -> list[PlannerSettings]:
         """The settings of each pass of the search, in order: the ``fingertip_size`` grid, the
@@ -236,7 +251,8 @@ class PlanLog:
     rejections: Rejections = field(default_factory=Rejections)
     counts: dict[str, int] = field(
         default_factory=lambda: dict.fromkeys(("contacts", "thumbs", "initial_grasps",
-                                               "neighbours", "qualified", "retargeted"), 0)
+                                               "neighbours", "qualified", "retargeted",
+                                               "seated"), 0)
     )  # fmt: skip
     solves: int = 0
     reason: str = _SCREENED_OUT
@@ -410,7 +426,7 @@ def plan_ours(
     budget = as_positive("time_budget_s", time_budget_s)
     _check_settings(robot, s)
     workers = min(as_count("workers", workers), os.cpu_count() or 1)
-    start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
+    start = robot.q_home.copy() if q0 is None else check_start(robot, q0, obj, table_height)
     prepare_kernels()
     clock = Clock(budget)
     log = PlanLog()
@@ -488,7 +504,7 @@ def _success(
         position_errors_m=ik.position_errors_m.copy(),
         normal_errors_rad=ik.normal_errors_rad.copy(), min_distances=found.min_distances,
         collision_free=True, stages={"initial_grasp": found.q_initial, "grasp": ik.q.copy()},
-        approach=approach,
+        approach=approach, verdict=found.verdict,
     )  # fmt: skip
 
 

@@ -49,6 +49,7 @@ __all__ = [
     "T_Q",
     "EPS_P_Q",
     "EPS_O_Q",
+    "effective_mu",
 ]
 
 #: The four tests, in the order they run.
@@ -102,6 +103,21 @@ class Rejections:
     def to_json(self) -> dict[str, int]:
         """The tally as a plain dict."""
         return dict(self.counts)
+
+
+def effective_mu(mu: float, sigma: ArrayLike) -> float:
+    r"""The friction coefficient that an uncertain normal leaves (issue 19 item 2).
+
+    A contact normal known only within ``sigma_i`` (rad) of its estimate keeps a true push
+    inside the friction cone of half-angle ``atan(mu)`` about the TRUE normal only if it lies
+    within ``atan(mu) - sigma_i`` of the estimate, so every contact's cone shrinks to
+    ``mu_i = tan(max(0, atan(mu) - sigma_i))``. :class:`quality.grasp.Grasp` takes one ``mu``:
+    the smallest ``mu_i`` (conservative). ``0``: some normal is too uncertain for any friction.
+    """
+    s = np.atleast_1d(np.asarray(sigma, dtype=float))
+    if s.size == 0:
+        return float(mu)
+    return float(np.tan(np.maximum(0.0, np.arctan(mu) - s)).min())
 
 
 def qualify(

@@ -82,6 +82,9 @@ class PlanResult:
             ``p_tip - r n_tip``) touches its contact with the contact normal as its own, the
             tip normal within ``alpha`` of it.
         pad_radii_m: the pads' radii (thumb first) with pad contacts, else ``None``.
+        verdict: the true-surface verdict of ``q`` (:class:`planning.verdict.Verdict`: per
+            finger its touch point, true normal, gap and angle; the exact Q there), for the
+            planners that run it (ours), else ``None``.
     """
 
     success: bool
@@ -109,6 +112,7 @@ class PlanResult:
     seed: int = 0
     pad_cone_rad: float | None = None
     pad_radii_m: FloatArray | None = None
+    verdict: Any = None
 
     def __post_init__(self) -> None:
         check_status(self.status, "PlanResult.status")
@@ -155,6 +159,7 @@ class PlanResult:
             "candidates": dict(self.candidates),
             "iterations": int(self.iterations),
             "seed": int(self.seed),
+            "verdict": None if self.verdict is None else self.verdict.to_json(),
             "contact_model": (
                 {"model": "point"}
                 if self.pad_cone_rad is None

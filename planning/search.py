@@ -15,8 +15,16 @@ r"""Judging one thumb contact (stages 4-7 of :func:`planning.planner.plan_ours`)
    :func:`planning.qualification.qualify`) and the **reach** (:func:`reach_grasp`): the ``qp``
    IK from the initial configuration at the final tolerances, with up to ``retargets`` rounds
    of contact re-targeting (:func:`planning.retarget.retarget_contacts`);
-7. the **verdict** on the grasp reached (:func:`planning.final_check.check_configuration`):
-   the first grasp that passes it is the plan's.
+7. the **verdict** on the grasp reached: the coal re-check against the IK's own model
+   (:func:`planning.final_check.check_configuration`), then the true-surface verdict
+   (:func:`planning.verdict.judge_grasp`: each pad's gap, penetration and angle to the TRUE
+   normal where it meets the mesh, or the sensor's cloud with its normal uncertainty, the
+   exact Q at those touch points, no other link on the surface); the first grasp that passes
+   both is the plan's. A grasp the true surface refuses is tallied ``verdict_<test>``.
+
+On a sensor cloud (:attr:`armhand.core.objects.ObjectModel.is_sensor`) the qualification runs
+with the friction cone shrunk by the contact normals' uncertainty
+(:func:`planning.qualification.effective_mu`), so no uncertainty widens what QT.1-QT.4 rely on.
 
 Everything a judgement reads is one :class:`Scene` (built once per plan and grid, in each
 worker of a pool from the same inputs); what it found is one :class:`Judgement`.
@@ -37,9 +45,10 @@ from planning.candidates import ContactSet, neighbour_grasps
 from planning.clock import Clock
 from planning.final_check import check_configuration
 from planning.initial_grasp import finger_spacing
-from planning.qualification import Qualification, Rejections, qualify
+from planning.qualification import Qualification, Rejections, effective_mu, qualify
 from planning.retarget import retarget_contacts
 from planning.screens import Touchable, pad_radius, screen_contacts, screen_points
+from planning.verdict import Verdict, judge_grasp
 
 if TYPE_CHECKING:
     from armhand.core.objects import ObjectModel
@@ -47,8 +56,11 @@ if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
 
 __all__ = ["Scene", "Found", "Judgement", "judge_thumb", "initial_solve", "ranked_grasps",
-           "reach_grasp", "build_scene", "TABLE_SCREENS", "QUALIFICATION_TESTS"]  # fmt: skip
+           "reach_grasp", "build_scene", "true_verdict", "TABLE_SCREENS", "OBJECT_MODELS",
+           "QUALIFICATION_TESTS"]  # fmt: skip
 
+#: ``PlannerSettings.object_model``'s choices: how the IK sees a mesh
+OBJECT_MODELS = ("parts", "hull")
 #: ``PlannerSettings.table_screen``'s choices (:func:`planning.screens.screen_points`)
 TABLE_SCREENS = ("height", "pad")
 #: the qualification tests our planner runs (QT.3, the thesis' upper bound, costs more than
@@ -70,6 +82,9 @@ class Scene:
         spacing: the initial grasp's finger spacing (m).
         pad: the largest pad radius (m); ``pads``: the pad model (``None``: point contacts).
         clearance: the table screen's clearance (``None``: the height screen).
+        env_parts: the IK's environment with a mesh's convex parts for the fingertip links
+            (``settings.object_model`` ``"parts"`` and a mesh; else ``None``): used where the
+            hull lies more than ``|CONTACT_D_MIN|`` off a contact (:meth:`environment`).
     """
 
     robot: ArmHand
@@ -87,6 +102,7 @@ class Scene:
     pad: float
     pads: PadContact | None
     clearance: float | None
+    env_parts: Any = None
 
     @classmethod
     def build(
@@ -94,7 +110,7 @@ class Scene:
         start: np.ndarray, table_height: float,
     ) -> Scene:  # fmt: skip
         """The screens, the touchable cloud, the environment and the pad model of a plan."""
-        from robots.environment import Environment, Table
+        from robots.environment import Environment, Table, object_obstacles
 
         s = settings
         pad = pad_radius(robot)
@@ -106,18 +122,31 @@ class Scene:
         pad_screen = as_choice("settings.table_screen", s.table_screen, TABLE_SCREENS) == "pad"
         clearance = s.d_min if pad_screen else None
         screened = screen_contacts(contacts, pad, table_height, clearance, s.tol_position)
+        parts = as_choice("settings.object_model", s.object_model, OBJECT_MODELS) == "parts"
         return cls(
             robot, obj, contacts, s, int(seed), start, float(table_height),
-            screened, screened & (obj.hull_depths(contacts.points) <= depth),
-            Touchable(contacts, pad, table_height, obj.hull_depths(contacts.cloud) <= depth,
-                      clearance, s.tol_position),
+            screened, screened & (obj.model_depths(contacts.points, parts) <= depth),
+            Touchable(contacts, pad, table_height,
+                      obj.model_depths(contacts.cloud, parts) <= depth, clearance,
+                      s.tol_position),
             Environment(Table(float(table_height)), [obj]), spacing, pad, pads, clearance,
+            Environment(Table(float(table_height)), object_obstacles(obj)) if parts else None,
         )  # fmt: skip
 
-    def ik_args(self) -> dict[str, Any]:
-        """The keyword arguments every solve of the plan shares."""
+    def environment(self, P: np.ndarray | None = None) -> Any:
+        """The IK's environment for contacts ``P``: the hull's (:attr:`env`, exact on a convex
+        surface and the fewest rows) where it lies within ``|CONTACT_D_MIN|`` of every contact,
+        else the convex parts' (:attr:`env_parts`, where there are; ``P`` ``None``: they)."""
+        if self.env_parts is None:
+            return self.env
+        if P is not None and (self.obj.hull_depths(P) <= -CONTACT_D_MIN).all():
+            return self.env
+        return self.env_parts
+
+    def ik_args(self, P: np.ndarray | None = None) -> dict[str, Any]:
+        """The keyword arguments every solve of the plan shares (the environment for ``P``)."""
         s = self.settings
-        return {"environment": self.env, "d_min": s.d_min, "seed": self.seed,
+        return {"environment": self.environment(P), "d_min": s.d_min, "seed": self.seed,
                 "pad_cone": s.pad_cone}  # fmt: skip
 
 
@@ -132,7 +161,8 @@ def build_scene(robot: ArmHand, payload: bytes) -> Scene:
 @dataclass(frozen=True)
 class Found:
     """A grasp that passed every stage: its contacts (thumb first), its exact Q, the IK's
-    result, the verdict's distances and the initial grasp's configuration."""
+    result, the coal re-check's distances, the initial grasp's configuration and the
+    true-surface verdict."""
 
     points: np.ndarray
     normals: np.ndarray
@@ -140,6 +170,7 @@ class Found:
     ik: IKResult
     min_distances: dict[str, float]
     q_initial: np.ndarray
+    verdict: Verdict | None = None
 
 
 @dataclass
@@ -151,7 +182,7 @@ class Judgement:
     rejections: Rejections = field(default_factory=Rejections)
     counts: dict[str, int] = field(
         default_factory=lambda: dict.fromkeys(
-            ("initial_grasps", "neighbours", "qualified", "retargeted"), 0
+            ("initial_grasps", "neighbours", "qualified", "retargeted", "seated"), 0
         )  # fmt: skip
     )
     solves: int = 0
@@ -175,7 +206,7 @@ def initial_solve(sc: Scene, init: tuple[np.ndarray, np.ndarray], clock: Clock) 
         sc.robot, {"points": init[0], "normals": init[1]}, q0=sc.start,
         tol_position=s.initial_tol_position, tol_normal=s.initial_tol_normal,
         time_budget_s=clock.cap(s.initial_time_s), max_restarts=s.restarts,
-        max_iterations=s.max_iterations, **sc.ik_args(),
+        max_iterations=s.max_iterations, **sc.ik_args(init[0]),
     )  # fmt: skip
 
 
@@ -202,10 +233,88 @@ def ranked_grasps(sc: Scene, thumb: int, ig: IKResult) -> list[np.ndarray]:
     return [grasps[i] for i in order]
 
 
+def _sigma(obj: ObjectModel, P: np.ndarray) -> np.ndarray:
+    """The normal uncertainty (rad) at contacts ``P``: a sensor cloud's at the nearest cloud
+    point (:attr:`armhand.core.objects.ObjectModel.normal_uncertainty`), else zeros."""
+    if not obj.is_sensor:
+        return np.zeros(len(P))
+    from planning.true_surface import cloud_nearest
+
+    return np.asarray(obj.normal_uncertainty[cloud_nearest(obj, P).index])
+
+
 def _qualify(sc: Scene, P: np.ndarray, N: np.ndarray, rej: Rejections) -> Qualification:
+    """QT.1, QT.2 and the exact Q of ``(P, N)``, the cone shrunk by the normals' uncertainty."""
     s = sc.settings
-    return qualify(P, N, sc.contacts.centroid, mu=s.mu, t_q=s.t_q, tests=QUALIFICATION_TESTS,
+    mu = effective_mu(s.mu, _sigma(sc.obj, P))
+    if not mu > 0.0:
+        rej.add("uncertain_normal")
+        return Qualification(False, "uncertain_normal", None, None)
+    return qualify(P, N, sc.contacts.centroid, mu=mu, t_q=s.t_q, tests=QUALIFICATION_TESTS,
                    rejections=rej)  # fmt: skip
+
+
+def seat_fingers(sc: Scene, ik: IKResult, v: Verdict, clock: Clock) -> IKResult:
+    """Stage 7's seating: from ``ik.q``, the ``qp`` IK to the touch points the verdict found
+    (the true surface nearest each pad) with the true normals there, at ``seat_tol_position``
+    (under the verdict's 1 mm gap) and the final normal tolerance: a pad the IK left within its
+    5 mm tolerance but off the surface is pressed onto it."""
+    from armhand.ik.solve import solve_ik
+
+    s = sc.settings
+    P = np.array([f.touch_point for f in v.fingers])
+    N = np.array([f.normal for f in v.fingers])
+    return solve_ik(
+        sc.robot, {"points": P, "normals": N}, q0=ik.q, tol_position=s.seat_tol_position,
+        tol_normal=s.tol_normal, time_budget_s=clock.cap(s.grasp_time_s), max_restarts=0,
+        max_iterations=s.max_iterations, **sc.ik_args(),
+    )  # fmt: skip
+
+
+def verdict_stage(
+    sc: Scene, ik: IKResult, clock: Clock, j: Judgement
+) -> tuple[IKResult, dict[str, float], Verdict | None] | None:
+    """Stage 7: the coal re-check, the true-surface verdict and, where a finger fails it (a gap,
+    a penetration, an angle), up to ``seats`` rounds of :func:`seat_fingers`, each re-checked
+    and re-judged. The solve, its distances and its verdict, or ``None`` (tallied)."""
+    s = sc.settings
+    for round_ in range(s.seats + 1):
+        with clock.stage("final_check"):
+            md, free = check_configuration(sc.robot, ik.q, sc.obj, sc.table_height,
+                                           parts=sc.env_parts is not None)  # fmt: skip
+        if not free:
+            j.rejections.add("collision")
+            j.reason = "the grasps reached failed the coal re-check"
+            return None
+        if not s.verdict:
+            return ik, md, None
+        with clock.stage("verdict"):
+            v = true_verdict(sc, ik.q)
+        if v.success:
+            return ik, md, v
+        finger_test = v.failed in ("gap", "penetration", "angle")
+        if not finger_test or round_ == s.seats or clock.expired():
+            break
+        with clock.stage("verdict"):
+            seated = seat_fingers(sc, ik, v, clock)
+        j.solves += 1
+        if not seated.success:
+            break
+        ik = seated
+        j.counts["seated"] += 1
+    j.rejections.add(f"verdict_{v.failed}")
+    j.reason = f"the grasps reached failed the true-surface verdict (last: {v.reason})"
+    return None
+
+
+def true_verdict(sc: Scene, q: np.ndarray) -> Verdict:
+    """Stage 7's true-surface verdict of ``q`` (:func:`planning.verdict.judge_grasp`) with the
+    plan's contact model, friction, threshold and table; a sensor cloud's per-point normal
+    uncertainty."""
+    s = sc.settings
+    sigma = sc.obj.normal_uncertainty if sc.obj.is_sensor else None
+    return judge_grasp(sc.robot, q, sc.obj, pad_cone=s.pad_cone, mu=s.mu, t_q=s.t_q,
+                       table_height=sc.table_height, normal_uncertainty=sigma)  # fmt: skip
 
 
 def _retarget(
@@ -249,7 +358,7 @@ def reach_grasp(
             ik = solve_ik(
                 sc.robot, {"points": P, "normals": N}, q0=q_from, tol_position=s.tol_position,
                 tol_normal=s.tol_normal, time_budget_s=clock.cap(s.grasp_time_s),
-                max_restarts=0, max_iterations=s.max_iterations, **sc.ik_args(),
+                max_restarts=0, max_iterations=s.max_iterations, **sc.ik_args(P),
             )  # fmt: skip
         j.solves += 1
         if ik.success or round_ == s.retargets:
@@ -324,13 +433,11 @@ def judge_thumb(
             j.rejections.add("ik")
             j.reason = "no qualified grasp was reached by the IK within the budget"
             continue
-        with clock.stage("final_check"):
-            md, free = check_configuration(sc.robot, ik.q, sc.obj, sc.table_height)
-        if not free:
-            j.rejections.add("collision")
-            j.reason = "the grasps reached failed the coal re-check"
+        checked = verdict_stage(sc, ik, clock, j)
+        if checked is None:
             continue
-        j.found = Found(P, N, float(qual.q_unscaled), ik, md, ig.q.copy())
+        ik, md, v = checked
+        j.found = Found(P, N, float(qual.q_unscaled), ik, md, ig.q.copy(), v)
         break
     if tried == 0 and j.reason is None:
         j.reason = "no grasp around the reachable thumb contacts passed the qualification tests"

@@ -25,8 +25,10 @@ about the object's centroid, must reach ``t_Q``. An uncertain normal shrinks the
 ``mu_i = tan(max(0, atan(mu) - sigma_i))``; :class:`quality.grasp.Grasp` takes one ``mu``, so
 the smallest ``mu_i`` is used for every contact (conservative).
 
-**The rest of the robot**: every collision geometry except the fingertip pads (their carrying
-links included) at a positive distance from the true surface (``link_contact``); every
+**The rest of the robot**: every collision geometry except the fingertip pads at a positive
+distance from the true surface (``link_contact``); the other geometries of a pad's own link
+(the distal link's body) may touch it, as the IK lets them (``contact_d_min``), but not lie
+deeper in it than ``max_penetration`` (a cloud gives no depth: they are left out there); every
 geometry not fixed to the world at or above the table top (``table``); no self-collision
 (``self``). Against a mesh, coal's BVH distance is exact outside the mesh, crossing triangles
 reads 0 (coal gives no depth against a mesh) and a geometry wholly inside a closed part reads
@@ -49,6 +51,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.errors import InputError
+from armhand.core.output import finite_json
 from armhand.core.validation import as_array, as_nonnegative, as_positive
 from planning.qualification import MU, T_Q
 from planning.true_surface import SurfaceQuery, nearest_surface
@@ -66,11 +69,6 @@ FloatArray = NDArray[np.float64]
 VERDICT_TESTS = ("gap", "penetration", "angle", "quality", "link_contact", "table", "self")
 #: The angle tolerance beyond the pad cone (rad): the planner's IK tolerance, 5 degrees.
 TOL_NORMAL = float(np.deg2rad(5.0))
-
-
-def _finite(x: float) -> float | None:
-    """``x`` for JSON: ``None`` for inf and NaN."""
-    return float(x) if np.isfinite(x) else None
 
 
 @dataclass(frozen=True)
@@ -101,8 +99,8 @@ class FingerVerdict:
             "finger": self.finger,
             "touch_point": [float(v) for v in self.touch_point],
             "normal": [float(v) for v in self.normal],
-            "gap_m": _finite(self.gap_m),
-            "angle_rad": _finite(self.angle_rad),
+            "gap_m": finite_json(self.gap_m),
+            "angle_rad": finite_json(self.angle_rad),
             "ok": self.ok,
             "failed": self.failed,
         }
@@ -142,10 +140,10 @@ class Verdict:
             "failed": self.failed,
             "reason": self.reason,
             "fingers": [f.to_json() for f in self.fingers],
-            "q_exact": _finite(self.q_exact),
-            "link_distance_m": _finite(self.link_distance_m),
-            "table_distance_m": _finite(self.table_distance_m),
-            "self_distance_m": _finite(self.self_distance_m),
+            "q_exact": finite_json(self.q_exact),
+            "link_distance_m": finite_json(self.link_distance_m),
+            "table_distance_m": finite_json(self.table_distance_m),
+            "self_distance_m": finite_json(self.self_distance_m),
             "time_s": float(self.time_s),
         }
 
@@ -214,7 +212,9 @@ def _self_distance(c: Configuration) -> tuple[float, str]:
     return e.distance, f"{e.geometry_a} and {e.geometry_b} collide ({e.distance * 1e3:.1f} mm)"
 
 
-def _rest_of_robot(c: Configuration, obj: ObjectModel, table_height: float) -> dict[str, Any]:
+def _rest_of_robot(
+    c: Configuration, obj: ObjectModel, table_height: float, max_penetration: float
+) -> dict[str, Any]:
     """Link, table and self distances with the nearest geometry's name (module docstring)."""
     from armhand.core.objects.shapes import Primitive
     from robots.environment import Environment, Obstacle, Table
@@ -234,6 +234,8 @@ def _rest_of_robot(c: Configuration, obj: ObjectModel, table_height: float) -> d
         dist = d.distance
         if obj.faces is not None and not isinstance(obj, Primitive):
             dist = _mesh_link_distance(obj, dist, d.point_robot)
+        if d.contact_link and dist >= -max_penetration:
+            continue  # the link carrying a pad: touching allowed (no deeper than the pad)
         if dist < link:
             link, link_name = dist, d.geometry
     if obj.faces is None:
@@ -263,11 +265,12 @@ def _cloud_link_distance(c: Configuration, obj: ObjectModel) -> tuple[float, str
     local, radii = local_bounding_spheres(gm)
     centres = sphere_centres(c.geometry_transforms, local)
     pads = set(c.robot.fingertip_geometries)
+    pad_joints = {int(o.parentJoint) for o in gm.geometryObjects if o.name in pads}
     request, point = distance_request(), coal.Sphere(1e-9)
     best, name = np.inf, ""
     for g, go in enumerate(gm.geometryObjects):
-        if go.name in pads:
-            continue
+        if int(go.parentJoint) in pad_joints:
+            continue  # a pad, or the link carrying one (touching allowed, module docstring)
         r = np.linalg.norm(obj.points - centres[g], axis=1)
         if r.min() - radii[g] >= best:
             continue
@@ -302,9 +305,9 @@ def _quality(obj: ObjectModel, surf: SurfaceQuery, sigma: FloatArray, mu: float,
              ) -> tuple[float, bool]:  # fmt: skip
     """The exact Q at the true contacts with ``mu_eff = min_i tan(max(0, atan(mu) - sigma_i))``
     and whether it reaches ``t_q`` (module docstring)."""
-    from planning.qualification import qualify
+    from planning.qualification import effective_mu, qualify
 
-    mu_eff = float(np.tan(np.maximum(0.0, np.arctan(mu) - sigma)).min())
+    mu_eff = effective_mu(mu, sigma)
     if not mu_eff > 0.0:
         return 0.0, False
     qual = qualify(surf.points, surf.normals, obj.centroid, mu=mu_eff, t_q=t_q,
@@ -364,7 +367,7 @@ def judge_grasp(
         fingers.append(FingerVerdict(f.name, surf.points[i].copy(), surf.normals[i].copy(),
                                      args[0], args[1], test is None, test))  # fmt: skip
     q_exact, q_ok = _quality(obj, surf, sigma, values["mu"], values["t_q"])
-    rest = _rest_of_robot(c, obj, values["table_height"])
+    rest = _rest_of_robot(c, obj, values["table_height"], values["max_penetration"])
     failed, reason = _first_failure(reasons, q_exact, q_ok, values["t_q"], rest)
     return Verdict(failed is None, failed, reason, tuple(fingers), float(q_exact),
                    float(rest["link"][0]), float(rest["table"][0]), float(rest["self"][0]),

@@ -44,13 +44,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.errors import InputError
-from armhand.core.validation import as_array, as_positive, as_transform
+from armhand.core.validation import as_array, as_choice, as_positive, as_transform
 
 if TYPE_CHECKING:
     from armhand.core.objects import ObjectModel
     from robots.configuration import Configuration
 
-__all__ = ["Table", "Obstacle", "Distance", "Environment", "distance_request", "EPA_TOLERANCE"]
+__all__ = ["Table", "Obstacle", "Distance", "Environment", "distance_request", "EPA_TOLERANCE",
+           "object_obstacles"]  # fmt: skip
 
 FloatArray = NDArray[np.float64]
 
@@ -93,18 +94,23 @@ class Obstacle:
         geometry: the coal collision geometry (in its own frame).
         pose: its placement.
         is_table: the support surface (the fingertip pads are checked against it).
+        role: which robot geometries it is checked against: ``"all"``; ``"contact"``, only the
+            fingertip links (the pads and the links carrying them); ``"links"``, all but those
+            (:func:`object_obstacles`: a mesh's convex parts and its hull).
     """
 
     name: str
     geometry: Any
     pose: FloatArray
     is_table: bool = False
+    role: str = "all"
     _transform: Any = field(default=None, repr=False, compare=False)
 
     def __post_init__(self) -> None:
         import coal
 
         pose = as_transform(f"obstacle '{self.name}' pose", self.pose)
+        as_choice(f"obstacle '{self.name}' role", self.role, ("all", "contact", "links"))
         object.__setattr__(self, "pose", pose)
         object.__setattr__(self, "_transform", coal.Transform3s(pose[:3, :3], pose[:3, 3]))
 
@@ -129,6 +135,31 @@ class Obstacle:
         T = np.eye(4) if pose is None else as_transform("pose", pose)
         geometry, local = obj.coal_geometry(convex)
         return cls(obj.name, geometry, T @ local)
+
+
+def object_obstacles(obj: ObjectModel, parts: bool = True) -> list[Obstacle]:
+    """The obstacles the IK sees for ``obj``: :meth:`Obstacle.from_object` (the hull, or a
+    primitive's exact shape); where ``obj`` has convex parts
+    (:meth:`~armhand.core.objects.ObjectModel.convex_parts`) and ``parts``, that hull for every
+    geometry but the fingertip links (role ``"links"``: the arm and palm kept out of the hull,
+    conservative and few rows) and the parts, named ``<name>#<k>``, for the fingertip links
+    (role ``"contact"``: a pad reaches the surface in a concavity the hull hides)."""
+    if not (parts and obj.has_parts):
+        return [Obstacle.from_object(obj)]
+
+    def build() -> list[Obstacle]:
+        import coal
+
+        hull = Obstacle.from_object(obj)
+        out = [Obstacle(hull.name, hull.geometry, hull.pose, role="links")]
+        for k, v in enumerate(obj.convex_parts().vertices):
+            pts = coal.StdVec_Vec3s()
+            pts.extend(list(v))
+            part = coal.Convex.convexHull(pts, False, "Qt")
+            out.append(Obstacle(f"{obj.name}#{k}", part, np.eye(4), role="contact"))
+        return out
+
+    return list(obj._cached("part_obstacles", build))
 
 
 @dataclass(frozen=True)
@@ -237,7 +268,12 @@ class Environment:
                     continue  # the base stands on the table
                 if not obstacle.is_table and obj.name in pads:
                     continue  # the intended contacts
-                if not obstacle.is_table and int(obj.parentJoint) in pad_joints:
+                on_tip = int(obj.parentJoint) in pad_joints
+                if (obstacle.role == "contact" and not on_tip) or (
+                    obstacle.role == "links" and on_tip
+                ):
+                    continue  # a mesh's parts see the fingertips, its hull the rest
+                if not obstacle.is_table and on_tip:
                     contact.add((g, o))  # a pad (include_pads) or the link that carries one
                 pairs.append((g, o))
         from robots.self_distance import local_bounding_spheres

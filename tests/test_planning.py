@@ -308,10 +308,12 @@ def test_the_relaxed_pass_grasps_a_box_lying_low(kb) -> None:  # type: ignore[no
 
 
 def test_contacts_deep_in_a_concavity_are_screened_out(kb) -> None:  # type: ignore[no-untyped-def]
-    """An L-shaped prism: the IK sees it as its convex hull, so a pad cannot come nearer than
-    the hull to a point in the notch; the candidates deeper inside the hull than the pad's 1 mm
-    plus ``tol_position`` (by the hull written out by hand, not the planner's) are rejected as
-    "concave" before any solve, and the plan's grasp lies within that reach."""
+    """An L-shaped prism seen by the IK as its convex hull (``object_model="hull"``): a pad
+    cannot come nearer than the hull to a point in the notch; the candidates deeper inside the
+    hull than the pad's 1 mm plus ``tol_position`` (by the hull written out by hand, not the
+    planner's) are rejected as "concave" before any solve, and the plan's grasp lies within that
+    reach. Seen as its convex parts (the default), the notch's faces are reachable: none of those
+    candidates is screened out as concave."""
     from test_core_objects import _l_hull_depth, _l_prism
 
     from armhand.ik.limits import CONTACT_D_MIN
@@ -326,10 +328,12 @@ def test_contacts_deep_in_a_concavity_are_screened_out(kb) -> None:  # type: ign
     def depth(p: np.ndarray) -> np.ndarray:
         return _l_hull_depth(p @ to_model[:3, :3].T + to_model[:3, 3])
 
-    plan = plan_ours(kb, obj, seed=0, time_budget_s=30.0, approach=False)
+    hull = PlannerSettings(object_model="hull")
+    plan = plan_ours(kb, obj, seed=0, time_budget_s=30.0, approach=False, settings=hull)
     assert plan.success, plan.reason
     assert plan.candidates["grids"] == 1
     assert depth(plan.grasp.points).max() <= reach
     contacts = contact_point_analysis(obj, fingertip_size=PlannerSettings().fingertip_size, seed=0)
     deep = _screen(contacts, _pad_radius(kb), 0.0) & (depth(contacts.points) > reach)
     assert deep.sum() > 0 and plan.rejections["concave"] == deep.sum()
+    assert (obj.model_depths(contacts.points[deep]) <= reach).all()  # the parts reach them

@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -52,6 +52,9 @@ from armhand.core.validation import (
     as_unit_vectors,
     as_vector,
 )
+
+if TYPE_CHECKING:
+    from armhand.core.objects.parts import ConvexParts
 
 __all__ = [
     "ObjectModel",
@@ -488,6 +491,37 @@ class ObjectModel:
         points = coal.StdVec_Vec3s()
         points.extend(list(np.asarray(self._hull_points(), dtype=float)))
         return coal.Convex.convexHull(points, False, "Qt"), np.eye(4)
+
+    @property
+    def has_parts(self) -> bool:
+        """Whether the IK sees this object as convex parts (:meth:`convex_parts`): a mesh that
+        is not a built-in primitive (exact already) and not a sensor cloud."""
+        return self.faces is not None and self.viewpoint is None
+
+    def convex_parts(self) -> ConvexParts:
+        """The mesh as a union of small convex parts (:mod:`armhand.core.objects.parts`), the
+        IK's model of a concave mesh (cached).
+
+        Raises:
+            InputError: not a mesh.
+        """
+        from armhand.core.objects.parts import convex_parts
+
+        faces = self._mesh("convex parts")
+
+        def compute() -> ConvexParts:
+            return convex_parts(self.points, faces, self.face_normals, self.face_areas)
+
+        result: ConvexParts = self._cached("convex_parts", compute)
+        return result
+
+    def model_depths(self, points: ArrayLike, parts: bool = True) -> FloatArray:
+        """How deep each of ``points`` (K, 3) lies inside the IK's model of the object (m; 0 on
+        it, negative outside): the union of :meth:`convex_parts` where :attr:`has_parts` and
+        ``parts``, else the convex hull (:meth:`hull_depths`)."""
+        if parts and self.has_parts:
+            return self.convex_parts().depths(as_points("points", points, 1))
+        return self.hull_depths(points)
 
     def hull_depths(self, points: ArrayLike) -> FloatArray:
         """How deep each of ``points`` (K, 3) lies inside the convex hull of :attr:`points` (m:

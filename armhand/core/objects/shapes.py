@@ -49,6 +49,11 @@ class Primitive(ObjectModel):
         cylinder's axis on z, as ours)."""
         raise NotImplementedError
 
+    @property
+    def has_parts(self) -> bool:
+        """A primitive is exact already: no convex parts."""
+        return False
+
     def coal_geometry(self, convex: bool = True) -> tuple[Any, FloatArray]:
         """The exact coal shape (:meth:`coal_shape`) at ``object_in_base``; convex already, so
         ``convex`` changes nothing (exact surface and exact penetration depth either way)."""

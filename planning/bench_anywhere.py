@@ -1,0 +1,310 @@
+r"""The benchmark of planning anywhere on the table (``armhand bench anywhere``, issue 19 item 3):
+seeded random placements and yaws, meshes and single-view sensor clouds, both robots, every
+plan verified on the TRUE mesh.
+
+Protocol:
+
+1. **Objects**: the YCB scans of the shared data (``<shared>/data/objects/ycb/*.ply``), or, when
+   none is found, the built-ins :data:`STANDIN_OBJECTS` (the result's ``objects_note`` says so).
+2. **Placements** (:func:`placement`): per object ``n`` (default :data:`N_PLACEMENTS`), each
+   drawn by ``numpy.random.default_rng([seed, crc32(name), k])``: ``x ~ U(0.45, 0.70)``,
+   ``y ~ U(-0.30, 0.30)`` (m, base frame), ``yaw ~ U(0, 2 pi)``, upright on the table
+   (:meth:`~armhand.core.objects.ObjectModel.placed`); a placement is a function of its seed,
+   its object's name and its index alone (it reproduces bit for bit, in any order).
+3. **Tracks** (:data:`TRACKS`): ``mesh`` (the KUKA-Barrett given the placed mesh),
+   ``side`` and ``top`` (the KUKA-Barrett given only the single-view cloud of the placed mesh
+   from :data:`armhand.core.objects.sensor.SIDE_CAMERA` or ``TOP_CAMERA``: 2 mm rays, 1.5 mm
+   noise along each ray, the table removed, :func:`armhand.core.objects.sensor.render_cloud`
+   with ``rng([seed, crc32(name), k, camera])``, planned as a sensor cloud in the base frame,
+   :meth:`~armhand.core.objects.ObjectModel.from_sensor`), ``panda`` (the Panda-Allegro given
+   the placed mesh).
+4. **Planning**: :func:`planning.planner.plan_ours` from ``robot.q_home``, seed 0, budget
+   :data:`BUDGET_S`, with the approach motion.
+5. **Verification**: every returned ``q`` is judged on the TRUE mesh at its placement
+   (:func:`planning.verdict.judge_grasp`, the planner's pad cone, Table 5.1's ``mu`` and
+   ``t_Q``, no normal uncertainty): ``verified``. A plan reported as a success that fails there
+   is a **wrong answer** (counted on its own). On the mesh tracks the planner ran this verdict
+   itself (stage 7), so a wrong answer there would be a bug; on the sensor tracks the planner
+   judged the cloud and the true mesh is new to it.
+6. **Figures** per track (:func:`figures`): success, verified and wrong-answer rates; median
+   and p95 time to the grasp (``time_s`` less the approach's phase) and with the approach,
+   over every problem (a failure is charged its time) and over the verified ones; the approach's
+   success share; per object: verified of ``n`` and the median time to the grasp.
+
+Work ships in batches of :data:`BATCH` problems to a process pool (every core by default); each
+worker loads the compiled kernels before its first timed plan
+(:func:`planning.kernels.prepare_kernels`). Progress: a tqdm bar on stderr.
+"""
+
+from __future__ import annotations
+
+import sys
+import zlib
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from armhand.core.batches import run_batches
+from armhand.core.errors import InputError
+from armhand.core.validation import as_count
+
+__all__ = ["TRACKS", "N_PLACEMENTS", "BUDGET_S", "SEED", "Problem", "placement", "problems",
+           "plan_problem", "figures", "run", "render", "TARGETS"]  # fmt: skip
+
+#: track -> (robot, what the planner is given: "mesh" or a camera name)
+TRACKS: dict[str, tuple[str, str]] = {
+    "mesh": ("kuka_barrett", "mesh"),
+    "side": ("kuka_barrett", "side"),
+    "top": ("kuka_barrett", "top"),
+    "panda": ("panda_allegro", "mesh"),
+}
+N_PLACEMENTS = 10
+BUDGET_S = 20.0
+SEED = 0
+BATCH = 2
+X_RANGE, Y_RANGE = (0.45, 0.70), (-0.30, 0.30)
+STANDIN_OBJECTS = ("can", "box", "mug", "bottle")
+#: issue 19's targets: track -> verified share
+TARGETS = {"mesh": 0.95, "side": 0.85, "top": 0.85, "panda": 0.90}
+_CAMERAS = {"side": 0, "top": 1}
+
+
+@dataclass(frozen=True)
+class Problem:
+    """One problem: a track, an object (a name :func:`armhand.core.objects.resolve_object`
+    takes) and its ``k``-th placement."""
+
+    track: str
+    object: str
+    k: int
+    x: float
+    y: float
+    yaw: float
+
+
+def placement(name: str, k: int, seed: int = SEED) -> tuple[float, float, float]:
+    """The ``k``-th placement ``(x, y, yaw)`` of object ``name`` (module docstring, step 2)."""
+    rng = np.random.default_rng([int(seed), zlib.crc32(name.encode()), int(k)])
+    x = float(rng.uniform(*X_RANGE))
+    y = float(rng.uniform(*Y_RANGE))
+    return x, y, float(rng.uniform(0.0, 2 * np.pi))
+
+
+def _objects(shared: str | None) -> tuple[list[str], str]:
+    from armhand.core.objects.catalogue import YCB_PREFIX, ycb_dir
+
+    folder = ycb_dir(shared)
+    scans = sorted(p.stem for p in folder.glob("*.ply")) if folder.is_dir() else []
+    if scans:
+        return [f"{YCB_PREFIX}{s}" for s in scans], f"{len(scans)} YCB scans from {folder}"
+    return list(STANDIN_OBJECTS), (
+        f"no YCB scans found in {folder} (set ARMHAND_SHARED); the built-ins "
+        f"{', '.join(STANDIN_OBJECTS)} stand in for them"
+    )
+
+
+def problems(
+    n: int = N_PLACEMENTS, tracks: Sequence[str] = tuple(TRACKS), shared: str | None = None,
+    objects: Sequence[str] | None = None,
+) -> tuple[list[Problem], str]:  # fmt: skip
+    """Every track's problems (module docstring) and the objects' note."""
+    n = as_count("n", n)
+    for t in tracks:
+        if t not in TRACKS:
+            raise InputError("tracks", f"'{t}' is not one of {', '.join(TRACKS)}")
+    names, note = _objects(shared) if objects is None else (list(objects), "as given")
+    out = [Problem(t, name, k, *placement(name, k)) for t in tracks for name in names
+           for k in range(n)]  # fmt: skip
+    return out, note
+
+
+def _given(p: Problem, true_obj: Any) -> Any:
+    """What the planner is given: the placed mesh, or its single-view cloud (module docs)."""
+    from armhand.core.objects.sensor import SIDE_CAMERA, TOP_CAMERA, camera_looking_at, render_cloud
+
+    kind = TRACKS[p.track][1]
+    if kind == "mesh":
+        return true_obj
+    position = SIDE_CAMERA if kind == "side" else TOP_CAMERA
+    rng = np.random.default_rng([SEED, zlib.crc32(p.object.encode()), p.k, _CAMERAS[kind]])
+    cloud = render_cloud(true_obj, camera_looking_at(position, true_obj), rng)
+    return cloud.to_object(name=f"{true_obj.name} ({kind} camera)")
+
+
+def plan_problem(p: Problem, robot: Any, shared: str | None = None) -> dict[str, Any]:
+    """Plan one problem and verify it on the true mesh (module docstring); its record."""
+    from armhand.core.objects.catalogue import resolve_object
+    from planning.planner import plan_ours
+    from planning.verdict import judge_grasp
+
+    true_obj = resolve_object(p.object, shared).placed(p.x, p.y, p.yaw)
+    rec: dict[str, Any] = {"track": p.track, "object": p.object, "k": p.k, "x": p.x,
+                           "y": p.y, "yaw": p.yaw}  # fmt: skip
+    try:
+        given = _given(p, true_obj)
+        res = plan_ours(robot, given, seed=SEED, time_budget_s=BUDGET_S, approach=True)
+    except InputError as exc:  # e.g. a cloud with too few points seen
+        rec.update(success=False, status="invalid_input", reason=str(exc), time_s=0.0,
+                   grasp_time_s=0.0, verified=False, verdict=None, approach_success=None,
+                   points=None)  # fmt: skip
+        return rec
+    verdict = None
+    if res.success and res.q is not None:
+        verdict = judge_grasp(robot, res.q, true_obj, pad_cone=res.pad_cone_rad)
+    approach_s = res.phases.get("approach", 0.0)
+    rec.update(
+        success=bool(res.success), status=res.status, reason=res.reason,
+        time_s=float(res.time_s), grasp_time_s=float(res.time_s - approach_s),
+        verified=bool(verdict is not None and verdict.success),
+        verdict=None if verdict is None else verdict.to_json(),
+        approach_success=None if res.approach is None else bool(res.approach.success),
+        points=None if given is true_obj else int(len(given.points)),
+        rejections={k: int(v) for k, v in res.rejections.items()},
+    )  # fmt: skip
+    return rec
+
+
+Batch = tuple[str, list[Problem], str | None]
+
+
+def _plan_batch(batch: Batch) -> list[dict[str, Any]]:
+    """A worker's batch: the kernels and the robot loaded first, then each problem."""
+    import robots
+    from planning.kernels import prepare_kernels
+
+    robot_name, items, shared = batch
+    prepare_kernels()
+    robot = robots.load(robot_name)
+    return [plan_problem(p, robot, shared) for p in items]
+
+
+def _median(x: list[float]) -> float | None:
+    return float(np.median(x)) if x else None
+
+
+def _p95(x: list[float]) -> float | None:
+    return float(np.percentile(x, 95)) if x else None
+
+
+def figures(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
+    """One track's figures (module docstring, step 6)."""
+    n = len(records)
+    ok = [r for r in records if r["verified"]]
+    wrong = [r for r in records if r["success"] and not r["verified"]]
+    approach = [r["approach_success"] for r in records if r["approach_success"] is not None]
+    return {
+        "n": n,
+        "success_rate": sum(r["success"] for r in records) / n if n else None,
+        "verified_rate": len(ok) / n if n else None,
+        "wrong_answers": len(wrong),
+        "grasp_time_median_s": _median([r["grasp_time_s"] for r in records]),
+        "grasp_time_p95_s": _p95([r["grasp_time_s"] for r in records]),
+        "time_median_s": _median([r["time_s"] for r in records]),
+        "verified_grasp_time_median_s": _median([r["grasp_time_s"] for r in ok]),
+        "verified_time_median_s": _median([r["time_s"] for r in ok]),
+        "approach_success_rate": sum(approach) / len(approach) if approach else None,
+        "wrong": [{"object": r["object"], "k": r["k"], "verdict": r["verdict"]} for r in wrong],
+    }
+
+
+def run(
+    quick: bool = False, n: int | None = None, workers: int | None = None,
+    tracks: str | None = None, shared: str | None = None,
+) -> dict[str, Any]:  # fmt: skip
+    """``armhand bench anywhere``: every track's problems, planned and verified (module
+    docstring); ``quick``: one placement of two objects per track (a smoke run)."""
+    from tqdm import tqdm
+
+    chosen = tuple(TRACKS) if tracks is None else tuple(t.strip() for t in tracks.split(","))
+    count = (1 if quick else N_PLACEMENTS) if n is None else as_count("--n", n)
+    probs, note = problems(count, chosen, shared)
+    if quick:
+        names = sorted({p.object for p in probs})[:2]
+        probs = [p for p in probs if p.object in names]
+    batches: list[Batch] = []
+    for t in chosen:
+        mine = [p for p in probs if p.track == t]
+        batches += [(TRACKS[t][0], mine[i : i + BATCH], shared) for i in range(0, len(mine), BATCH)]
+    bar = tqdm(total=len(probs), desc="bench anywhere", unit="plan", file=sys.stderr, disable=None)
+    try:
+        done = run_batches(_plan_batch, batches, workers=workers, tick=bar.update)
+    finally:
+        bar.close()
+    records = [r for batch in done for r in batch]
+    by_track = {t: [r for r in records if r["track"] == t] for t in chosen}
+    per_object: dict[str, dict[str, Any]] = {}
+    for t, recs in by_track.items():
+        for r in recs:
+            row = per_object.setdefault(r["object"], {})
+            e = row.setdefault(t, {"n": 0, "verified": 0, "wrong": 0, "times": []})
+            e["n"] += 1
+            e["verified"] += bool(r["verified"])
+            e["wrong"] += bool(r["success"] and not r["verified"])
+            e["times"].append(r["grasp_time_s"])
+    for tracks_ in per_object.values():
+        for e in tracks_.values():
+            e["grasp_time_median_s"] = _median(e.pop("times"))
+    return {
+        "seed": SEED, "n_placements": count, "budget_s": BUDGET_S, "tracks": list(chosen),
+        "robots": {t: TRACKS[t][0] for t in chosen}, "objects_note": note,
+        "workers": workers, "figures": {t: figures(r) for t, r in by_track.items()},
+        "per_object": per_object, "records": records, "targets": TARGETS,
+    }  # fmt: skip
+
+
+def _pct(x: float | None) -> str:
+    return "-" if x is None else f"{100 * x:.0f} %"
+
+
+def _s(x: float | None) -> str:
+    return "-" if x is None else f"{x:.2f}"
+
+
+_LABELS = {
+    "mesh": "KUKA-Barrett, mesh",
+    "side": "KUKA-Barrett, side camera cloud",
+    "top": "KUKA-Barrett, top camera cloud",
+    "panda": "Panda-Allegro, mesh",
+}
+
+
+def render(result: dict[str, Any]) -> str:
+    """Markdown: per track the figures beside issue 19's targets, then per object."""
+    lines = [
+        "## Planning anywhere on the table, verified on the true mesh (issue 19)",
+        "",
+        f"{result['n_placements']} seeded random placement(s) per object (x 0.45-0.70 m, "
+        f"y +-0.30 m, yaw 0-360 deg), {result['objects_note']}; our planner from q_home, "
+        f"budget {result['budget_s']:g} s with the approach motion; every returned q judged on "
+        "the TRUE mesh at its placement (`planning.verdict.judge_grasp`). Sensor tracks: the "
+        "planner sees only the single-view cloud (2 mm rays, 1.5 mm noise along each ray). "
+        "A *wrong answer* is a reported success that fails on the true mesh. Times: to the "
+        "grasp (the approach's phase left out) and with the approach, medians over all problems "
+        "(a failure charged its time).",
+        "",
+        "| track | n | success | verified (target) | wrong answers | median to grasp (s) | "
+        "p95 to grasp (s) | median with approach (s) | approach ok |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for t, f in result["figures"].items():
+        target = result["targets"].get(t)
+        lines.append(
+            f"| {_LABELS.get(t, t)} | {f['n']} | {_pct(f['success_rate'])} | "
+            f"{_pct(f['verified_rate'])} ({_pct(target)}) | {f['wrong_answers']} | "
+            f"{_s(f['grasp_time_median_s'])} | {_s(f['grasp_time_p95_s'])} | "
+            f"{_s(f['time_median_s'])} | {_pct(f['approach_success_rate'])} |"
+        )
+    tracks = result["tracks"]
+    lines += ["", "Per object: verified of n (wrong answers), median time to the grasp (s).", "",
+              "| object | " + " | ".join(_LABELS.get(t, t) for t in tracks) + " |",
+              "|---|" + "---|" * len(tracks)]  # fmt: skip
+    for name, row in result["per_object"].items():
+        cells = []
+        for t in tracks:
+            e = row.get(t)
+            cells.append("-" if e is None else f"{e['verified']}/{e['n']} ({e['wrong']}), "
+                         f"{_s(e['grasp_time_median_s'])}")  # fmt: skip
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
