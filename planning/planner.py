@@ -454,12 +454,13 @@ def _approach(
     robot: ArmHand, sc: Scene, start: np.ndarray, found: Found, clock: Clock, seed: int
 ) -> ApproachResult:
     """Stage 8: the approach motion from ``start`` to the grasp (at least 0.5 s, at most 10 s,
-    of the budget left)."""
+    of the budget left), among the obstacles the grasp was checked against (a mesh's parts for
+    the fingertip links, where it has them: :meth:`planning.search.Scene.environment`)."""
     from planning.approach import plan_approach
 
     with clock.stage("approach"):
         return plan_approach(
-            robot, sc.env, start, found.ik.q, found.points, found.normals,
+            robot, sc.environment(), start, found.ik.q, found.points, found.normals,
             clearance=sc.settings.d_min, self_clearance=0.001,
             time_budget_s=min(max(0.5, clock.remaining()), 10.0), seed=seed,
             pad_cone=sc.settings.pad_cone,
