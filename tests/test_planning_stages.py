@@ -97,3 +97,49 @@ def test_the_stages_are_timed_and_the_plan_reads_them(kb) -> None:  # type: igno
     assert r.candidates["thumbs"] == r.candidates["initial_grasps"] + r.rejections.get(
         "thumb_unreachable", 0
     )
+
+
+# ------------------------------------------------------------------ issue 19: verdict, bench
+def test_effective_mu_is_the_shrunk_cone_closed_form() -> None:
+    """tan(atan(mu) - sigma): 0.5 with no uncertainty, 0 once sigma reaches the cone, the
+    smallest over the contacts."""
+    from planning.qualification import effective_mu
+
+    assert effective_mu(0.5, [0.0, 0.0]) == pytest.approx(0.5)
+    assert effective_mu(0.5, [np.arctan(0.5)]) == pytest.approx(0.0, abs=1e-15)
+    assert effective_mu(0.5, [0.05, 0.1]) == pytest.approx(np.tan(np.arctan(0.5) - 0.1))
+    assert effective_mu(0.5, [1.0]) == 0.0
+
+
+def test_placements_reproduce_from_their_seed_in_any_order() -> None:
+    from planning.bench_anywhere import X_RANGE, Y_RANGE, placement, problems
+
+    a, _ = problems(3, ("mesh", "side"), objects=["ycb:mug", "can"])
+    b, _ = problems(3, ("side", "mesh"), objects=["can", "ycb:mug"])
+    key = {(p.track, p.object, p.k): (p.x, p.y, p.yaw) for p in a}
+    assert all(key[(p.track, p.object, p.k)] == (p.x, p.y, p.yaw) for p in b)
+    xs = np.array([placement("can", k) for k in range(200)])
+    assert (xs[:, 0] >= X_RANGE[0]).all() and (xs[:, 0] <= X_RANGE[1]).all()
+    assert (
+        (np.abs(xs[:, 1]) <= Y_RANGE[1]).all()
+        and xs[:, 2].min() >= 0
+        and xs[:, 2].max() < 2 * np.pi
+    )
+    assert placement("can", 5) != placement("mug", 5) and placement("can", 5) != placement("can", 6)
+
+
+def test_bench_figures_count_a_wrong_answer_on_its_own() -> None:
+    from planning.bench_anywhere import figures, render
+
+    rec = {"object": "o", "k": 0, "verdict": None, "approach_success": True, "time_s": 2.0,
+           "grasp_time_s": 1.0}  # fmt: skip
+    recs = [dict(rec, success=True, verified=True), dict(rec, success=True, verified=False, k=1),
+            dict(rec, success=False, verified=False, k=2, approach_success=None)]  # fmt: skip
+    f = figures(recs)
+    assert f["wrong_answers"] == 1 and f["verified_rate"] == pytest.approx(1 / 3)
+    assert f["success_rate"] == pytest.approx(2 / 3) and f["wrong"][0]["k"] == 1
+    text = render({"n_placements": 1, "objects_note": "x", "budget_s": 20.0, "tracks": ["mesh"],
+                   "figures": {"mesh": f}, "targets": {"mesh": 0.95},
+                   "per_object": {"o": {"mesh": {"n": 3, "verified": 1, "wrong": 1,
+                                                 "grasp_time_median_s": 1.0}}}})  # fmt: skip
+    assert "| KUKA-Barrett, mesh | 3 | 67 % | 33 % (95 %) | 1 |" in text

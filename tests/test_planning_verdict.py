@@ -354,3 +354,19 @@ def test_the_power_drill_on_its_true_surface(kb: Any, shared_data: Any) -> None:
     js = v.to_json()
     assert js["fingers"] and (v.success or v.reason)
     print("power_drill verdict:", js)
+
+
+def test_the_plan_carries_its_verdict(kb: Any) -> None:
+    """Our planner's stage 7: a plan's verdict (touch point, true normal, gap, angle per finger;
+    the exact Q there) is in the result and its JSON, and agrees with judging its q afresh."""
+    from armhand.core.output import dumps
+
+    box = builtin_object("box").placed(0.6, 0.05, 0.4)
+    plan = plan_ours(kb, box, approach=False)
+    assert plan.success and plan.verdict is not None and plan.verdict.success
+    again = judge_grasp(kb, plan.q, box, pad_cone=plan.pad_cone_rad)
+    assert again.q_exact == pytest.approx(plan.verdict.q_exact)
+    js = plan.to_json()["verdict"]
+    assert [f["finger"] for f in js["fingers"]] == [f.name for f in kb.fingers]
+    assert all(abs(f["gap_m"]) <= 1e-3 for f in js["fingers"])
+    assert "Infinity" not in dumps(plan.to_json())
