@@ -104,6 +104,13 @@ def _summary(res: PlanResult) -> str:
             f"collision free: {'yes' if res.collision_free else 'no'}; "
             f"min distance {1e3 * res.min_distance_m:.1f} mm"
         )
+    if res.verdict is not None:
+        v = res.verdict
+        per = "; ".join(f"{f.finger} gap {1e3 * f.gap_m:+.2f} mm, {np.degrees(f.angle_rad):.1f} deg"
+                        for f in v.fingers)  # fmt: skip
+        lines.append(
+            f"true surface: {'held' if v.success else v.reason} (Q {v.q_exact:.3g}; {per})"
+        )
     if res.approach is not None:
         a = res.approach
         what = f"{len(a.path)} states" if a.success else f"failed: {a.reason}"

@@ -130,7 +130,8 @@ class Scene:
                       obj.model_depths(contacts.cloud, parts) <= depth, clearance,
                       s.tol_position),
             Environment(Table(float(table_height)), [obj]), spacing, pad, pads, clearance,
-            Environment(Table(float(table_height)), object_obstacles(obj)) if parts else None,
+            Environment(Table(float(table_height)), object_obstacles(obj))
+            if parts and (obj.has_parts or obj.is_sensor) else None,
         )  # fmt: skip
 
     def environment(self, P: np.ndarray | None = None) -> Any:

@@ -144,6 +144,8 @@ def object_obstacles(obj: ObjectModel, parts: bool = True) -> list[Obstacle]:
     geometry but the fingertip links (role ``"links"``: the arm and palm kept out of the hull,
     conservative and few rows) and the parts, named ``<name>#<k>``, for the fingertip links
     (role ``"contact"``: a pad reaches the surface in a concavity the hull hides)."""
+    if parts and obj.is_sensor:
+        return _sensor_obstacles(obj)
     if not (parts and obj.has_parts):
         return [Obstacle.from_object(obj)]
 
@@ -160,6 +162,25 @@ def object_obstacles(obj: ObjectModel, parts: bool = True) -> list[Obstacle]:
         return out
 
     return list(obj._cached("part_obstacles", build))
+
+
+def _sensor_obstacles(obj: ObjectModel) -> list[Obstacle]:
+    """A sensor cloud's occupied volume widened by its silhouette margin for the rest of the
+    robot, not widened for the fingertip links (whose contacts are seen points on it)."""
+
+    def build() -> list[Obstacle]:
+        import coal
+
+        out = []
+        for widen, role in ((True, "links"), (False, "contact")):
+            pts = coal.StdVec_Vec3s()
+            pts.extend(list(obj.occluded_points(widen)))
+            hull = coal.Convex.convexHull(pts, False, "Qt")
+            out.append(Obstacle(obj.name if widen else f"{obj.name}#seen", hull, np.eye(4),
+                                role=role))  # fmt: skip
+        return out
+
+    return list(obj._cached("sensor_obstacles", build))
 
 
 @dataclass(frozen=True)

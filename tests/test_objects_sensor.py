@@ -87,13 +87,21 @@ def test_viewpoint_normals_on_a_ray_cast_sphere() -> None:
 
 
 def test_a_sensor_cloud_stays_where_it_is_and_hides_its_back() -> None:
-    """from_sensor keeps the points as given (no re-seating); the volume behind the seen surface,
-    down to the table, is occupied: the box's back-bottom corner (unseen from the side camera)
-    lies inside the collision hull, a point beside the box does not."""
+    """from_sensor keeps the points where they are (no re-seating; ``smooth=False``: as given;
+    smoothed, each moves less than the noise and the cloud's lowest point stays); the volume
+    behind the seen surface, down to the table, is occupied: the box's back-bottom corner
+    (unseen from the side camera) lies inside the collision hull, a point beside it does not."""
     obj = _box()
     cloud = render_cloud(obj, camera_looking_at(SIDE_CAMERA, obj), np.random.default_rng(0))
+    raw = ObjectModel.from_sensor(cloud.points, SIDE_CAMERA, smooth=False)
+    assert np.array_equal(raw.points, cloud.points)
     s = ObjectModel.from_sensor(cloud.points, SIDE_CAMERA)
-    assert np.array_equal(s.points, cloud.points) and s.is_sensor
+    moved = np.linalg.norm(s.points - cloud.points, axis=1)
+    assert s.is_sensor and np.median(moved) < 0.0015 and moved.max() < 0.006
+    assert abs(s.points[:, 2].min() - cloud.points[:, 2].min()) < 0.003
+    # smoothing brings the points nearer the true faces than the raw noise
+    err = lambda P: np.minimum(np.abs(P[:, 0] - 0.63), np.abs(P[:, 2] - 0.10))  # noqa: E731
+    assert np.median(err(s.points)) < 0.5 * np.median(err(cloud.points))
     hidden = np.array([[0.575, 0.0, 0.005], [0.59, 0.03, 0.05]])  # behind the front face
     assert (s.hull_depths(hidden) > 0).all()
     assert (s.hull_depths(np.array([[0.6, 0.09, 0.05], [0.66, 0.0, 0.05]])) < 0).all()
@@ -105,7 +113,8 @@ def test_resolve_in_base_names_a_bad_viewpoint(tmp_path: Any) -> None:
     path = tmp_path / "cloud.xyz"
     np.savetxt(path, cloud.points)
     s = resolve_in_base(str(path), SIDE_CAMERA)
-    assert np.allclose(s.points, cloud.points, atol=1e-12) and s.is_sensor
+    direct = ObjectModel.from_sensor(np.loadtxt(path), SIDE_CAMERA)
+    assert np.array_equal(s.points, direct.points) and s.is_sensor
     with pytest.raises(InputError, match="viewpoint"):
         resolve_in_base(str(path), (0.6, 0.0, 0.05))  # inside the cloud's box
     with pytest.raises(InputError, match="camera target"):

@@ -206,10 +206,12 @@ class ObjectModel:
         table_height: float = 0.0,
         normals: ArrayLike | None = None,
         k: int = 12,
+        smooth: bool = True,
     ) -> ObjectModel:
         """A single-view partial cloud already in the base frame, as is (no re-seating on the
         table), seen from ``viewpoint`` (module docstring: its normals, their uncertainty and
-        its hidden volume).
+        its hidden volume); ``smooth``: each point projected onto its neighbourhood's plane
+        (:func:`~armhand.core.objects.normals.smooth_points`, the depth noise averaged out).
 
         Args:
             points: ``(N, 3)`` metres, base frame, the table already removed.
@@ -218,8 +220,13 @@ class ObjectModel:
             table_height: the table plane's ``z`` (the hidden volume reaches down to it).
             normals: outward normals, if the sensor gives them (default: estimated).
             k: the fewest neighbours of a normal's neighbourhood.
+            smooth: project each point onto its neighbourhood's plane first.
         """
         pts = as_points(f"object '{name}' points", points, 4)
+        if smooth and len(pts) >= k:
+            from armhand.core.objects.normals import smooth_points
+
+            pts = smooth_points(pts, k)
         return cls(
             name,
             pts,
@@ -399,9 +406,11 @@ class ObjectModel:
             return self._viewpoint_normals()[1]
         return np.zeros(len(self.points))
 
-    def occluded_points(self) -> FloatArray:
+    def occluded_points(self, widen: bool = True) -> FloatArray:
         """A sensor cloud's occupied volume: the vertices ``(V, 3)`` of the convex hull of its
-        seen points and their shadows (module docstring), what its collision geometry is.
+        seen points and their shadows (module docstring), what its collision geometry is;
+        ``widen``: grown across each ray by the silhouette's margin (the rest of the robot's
+        obstacle), else not (the fingertips', whose contacts are seen points on it).
 
         Raises:
             InputError: not a sensor cloud.
@@ -409,7 +418,7 @@ class ObjectModel:
         if self.viewpoint is None:
             raise InputError(f"object '{self.name}'", "occluded_points needs a sensor cloud")
 
-        def compute() -> FloatArray:
+        def seen() -> FloatArray:
             from scipy.spatial import ConvexHull
 
             v = np.asarray(self.viewpoint)
@@ -423,10 +432,19 @@ class ObjectModel:
             feet = self.points.copy()
             feet[:, 2] = min(self.table_height, float(feet[:, 2].min()))
             all_pts = np.vstack([self.points, self.points + t[:, None] * d, feet])
-            hull = all_pts[ConvexHull(all_pts).vertices]
+            return np.asarray(all_pts[ConvexHull(all_pts).vertices])
+
+        hull: FloatArray = self._cached("occluded_seen", seen)
+        if not widen:
+            return hull
+
+        def compute() -> FloatArray:
             # the silhouette: widen across each ray by the pixel footprint (module docstring)
+            from scipy.spatial import ConvexHull
+
             from armhand.core.objects.normals import point_spacing
 
+            v = np.asarray(self.viewpoint)
             m = SILHOUETTE_SPACINGS * point_spacing(self.points)
             e = hull - v
             e /= np.linalg.norm(e, axis=1, keepdims=True)
@@ -516,12 +534,23 @@ class ObjectModel:
         return result
 
     def model_depths(self, points: ArrayLike, parts: bool = True) -> FloatArray:
-        """How deep each of ``points`` (K, 3) lies inside the IK's model of the object (m; 0 on
-        it, negative outside): the union of :meth:`convex_parts` where :attr:`has_parts` and
-        ``parts``, else the convex hull (:meth:`hull_depths`)."""
+        """How deep each of ``points`` (K, 3) lies inside the IK's model of the object for the
+        fingertips (m; 0 on it, negative outside): with ``parts``, the union of
+        :meth:`convex_parts` where :attr:`has_parts`, a sensor cloud's occupied volume not
+        widened (:meth:`occluded_points`); else the convex hull (:meth:`hull_depths`)."""
+        P = as_points("points", points, 1)
         if parts and self.has_parts:
-            return self.convex_parts().depths(as_points("points", points, 1))
-        return self.hull_depths(points)
+            return self.convex_parts().depths(P)
+        if parts and self.viewpoint is not None:
+
+            def compute() -> FloatArray:
+                from scipy.spatial import ConvexHull
+
+                return np.asarray(ConvexHull(self.occluded_points(widen=False)).equations)
+
+            eq: FloatArray = self._cached("seen_hull_equations", compute)
+            return np.asarray(-(P @ eq[:, :3].T + eq[:, 3]).max(axis=1))
+        return self.hull_depths(P)
 
     def hull_depths(self, points: ArrayLike) -> FloatArray:
         """How deep each of ``points`` (K, 3) lies inside the convex hull of :attr:`points` (m:

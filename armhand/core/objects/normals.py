@@ -154,13 +154,21 @@ def estimate_normals(
 def neighbourhood_pca(
     points: FloatArray, k: int, min_radius: float
 ) -> tuple[FloatArray, FloatArray, IntArray]:
+    """:func:`neighbourhood_stats` without the means."""
+    w, v, counts, _ = neighbourhood_stats(points, k, min_radius)
+    return w, v, counts
+
+
+def neighbourhood_stats(
+    points: FloatArray, k: int, min_radius: float
+) -> tuple[FloatArray, FloatArray, IntArray, FloatArray]:
     """PCA over each point's neighbourhood: its ``k`` nearest (itself included) or, where
     more lie within ``min_radius``, all those.
 
     Returns:
         the eigenvalues ``(N, 3)`` ascending of each neighbourhood's scatter matrix
-        ``sum (p_j - m)(p_j - m)^T``, the eigenvectors ``(N, 3, 3)`` (columns) and the
-        neighbour counts ``(N,)``.
+        ``sum (p_j - m)(p_j - m)^T``, the eigenvectors ``(N, 3, 3)`` (columns), the
+        neighbour counts ``(N,)`` and the neighbourhood means ``m`` ``(N, 3)``.
     """
     from scipy.spatial import cKDTree
 
@@ -180,7 +188,20 @@ def neighbourhood_pca(
         for b in range(a, 3):
             cov[:, a, b] = cov[:, b, a] = np.bincount(owner, d[:, a] * d[:, b], len(points))
     w, v = np.linalg.eigh(cov)
-    return np.maximum(w, 0.0), v, counts
+    return np.maximum(w, 0.0), v, counts, mean
+
+
+def smooth_points(points: FloatArray, k: int = 12, radius: float | None = None) -> FloatArray:
+    """A noisy cloud's points projected onto their neighbourhoods' PCA planes: ``p' = p - ((p -
+    m) . n) n`` with ``m`` the neighbourhood mean and ``n`` its normal (the neighbourhood of
+    :func:`viewpoint_normals`: ``RADIUS_SPACINGS`` point spacings, at least ``k`` points). Depth
+    noise along the normal shrinks by about the square root of the neighbourhood's size; a
+    point stays on its own line through the plane (no re-seating, no resampling)."""
+    pts = np.asarray(points, dtype=float)
+    r = RADIUS_SPACINGS * point_spacing(pts) if radius is None else float(radius)
+    _, vec, _, mean = neighbourhood_stats(pts, int(k), r)
+    n = vec[:, :, 0]
+    return np.asarray(pts - np.einsum("ij,ij->i", pts - mean, n)[:, None] * n)
 
 
 def point_spacing(points: FloatArray) -> float:
