@@ -187,10 +187,10 @@ def _objects(shared: str | None = None) -> tuple[list[tuple[str, str]], str]:
     objs = [(name, "thesis4") for name in THESIS_OBJECTS]
     if scans:
         objs += [(f"{YCB_PREFIX}{stem}", "ycb") for stem in scans]
-        return objs, f"{len(scans)} YCB scans from {folder}"
+        return objs, f"{len(scans)} YCB scans of the shared data (data/objects/ycb)"
     objs += [(name, "standin") for name in STANDIN_OBJECTS]
     note = (
-        f"no YCB scans found in {folder} (set ARMHAND_SHARED); the built-ins "
+        "no YCB scans in the shared data (set ARMHAND_SHARED); the built-ins "
         f"{', '.join(STANDIN_OBJECTS)} stand in for them"
     )
     return objs, note

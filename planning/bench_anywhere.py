@@ -98,9 +98,10 @@ def _objects(shared: str | None) -> tuple[list[str], str]:
     folder = ycb_dir(shared)
     scans = sorted(p.stem for p in folder.glob("*.ply")) if folder.is_dir() else []
     if scans:
-        return [f"{YCB_PREFIX}{s}" for s in scans], f"{len(scans)} YCB scans from {folder}"
+        note = f"{len(scans)} YCB scans of the shared data (data/objects/ycb)"
+        return [f"{YCB_PREFIX}{s}" for s in scans], note
     return list(STANDIN_OBJECTS), (
-        f"no YCB scans found in {folder} (set ARMHAND_SHARED); the built-ins "
+        "no YCB scans in the shared data (set ARMHAND_SHARED); the built-ins "
         f"{', '.join(STANDIN_OBJECTS)} stand in for them"
     )
 
