@@ -455,7 +455,7 @@ def _approach(
 ) -> ApproachResult:
     """Stage 8: the approach motion from ``start`` to the grasp (at least 0.5 s, at most 10 s,
     of the budget left), among the obstacles the grasp was checked against (a mesh's parts for
-    the fingertip links, where it has them: :meth:`planning.search.Scene.environment`)."""
+    the fingertip pads, where it has them: :meth:`planning.search.Scene.environment`)."""
     from planning.approach import plan_approach
 
     with clock.stage("approach"):

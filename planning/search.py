@@ -82,7 +82,7 @@ class Scene:
         spacing: the initial grasp's finger spacing (m).
         pad: the largest pad radius (m); ``pads``: the pad model (``None``: point contacts).
         clearance: the table screen's clearance (``None``: the height screen).
-        env_parts: the IK's environment with a mesh's convex parts for the fingertip links
+        env_parts: the IK's environment with a mesh's convex parts for the fingertip pads
             (``settings.object_model`` ``"parts"`` and a mesh; else ``None``): used where the
             hull lies more than ``|CONTACT_D_MIN|`` off a contact (:meth:`environment`).
     """

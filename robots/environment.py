@@ -95,7 +95,7 @@ class Obstacle:
         pose: its placement.
         is_table: the support surface (the fingertip pads are checked against it).
         role: which robot geometries it is checked against: ``"all"``; ``"contact"``, only the
-            fingertip links (the pads and the links carrying them); ``"links"``, all but those
+            fingertip pads (``robot.fingertip_geometries``); ``"links"``, all but those
             (:func:`object_obstacles`: a mesh's convex parts and its hull).
     """
 
@@ -141,9 +141,9 @@ def object_obstacles(obj: ObjectModel, parts: bool = True) -> list[Obstacle]:
     """The obstacles the IK sees for ``obj``: :meth:`Obstacle.from_object` (the hull, or a
     primitive's exact shape); where ``obj`` has convex parts
     (:meth:`~armhand.core.objects.ObjectModel.convex_parts`) and ``parts``, that hull for every
-    geometry but the fingertip links (role ``"links"``: the arm and palm kept out of the hull,
-    conservative and few rows) and the parts, named ``<name>#<k>``, for the fingertip links
-    (role ``"contact"``: a pad reaches the surface in a concavity the hull hides)."""
+    geometry but the fingertip pads (role ``"links"``: the arm, the palm and the fingers' links
+    kept out of the hull, conservative and few rows) and the parts, named ``<name>#<k>``, for
+    the pads (role ``"contact"``: a pad reaches the surface in a concavity the hull hides)."""
     if parts and obj.is_sensor:
         return _sensor_obstacles(obj)
     if not (parts and obj.has_parts):
@@ -166,7 +166,7 @@ def object_obstacles(obj: ObjectModel, parts: bool = True) -> list[Obstacle]:
 
 def _sensor_obstacles(obj: ObjectModel) -> list[Obstacle]:
     """A sensor cloud's occupied volume widened by its silhouette margin for the rest of the
-    robot, not widened for the fingertip links (whose contacts are seen points on it)."""
+    robot, not widened for the fingertip pads (whose contacts are seen points on it)."""
 
     def build() -> list[Obstacle]:
         import coal
@@ -289,12 +289,12 @@ class Environment:
                     continue  # the base stands on the table
                 if not obstacle.is_table and obj.name in pads:
                     continue  # the intended contacts
-                on_tip = int(obj.parentJoint) in pad_joints
-                if (obstacle.role == "contact" and not on_tip) or (
-                    obstacle.role == "links" and on_tip
+                is_pad = obj.name in pad_names
+                if (obstacle.role == "contact" and not is_pad) or (
+                    obstacle.role == "links" and is_pad
                 ):
-                    continue  # a mesh's parts see the fingertips, its hull the rest
-                if not obstacle.is_table and on_tip:
+                    continue  # a mesh's parts see the pads, its hull the rest
+                if not obstacle.is_table and int(obj.parentJoint) in pad_joints:
                     contact.add((g, o))  # a pad (include_pads) or the link that carries one
                 pairs.append((g, o))
         from robots.self_distance import local_bounding_spheres
