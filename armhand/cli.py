@@ -146,6 +146,11 @@ class _SubParsersAction(argparse._SubParsersAction):  # type: ignore[type-arg]
         return super().add_parser(name, **kwargs)  # type: ignore[no-any-return]
 
 
+class BadOptionValue(SystemExit):
+    """A bad option value caught at parse time (its one line printed): :func:`main` returns 2
+    for it as for any other bad input."""
+
+
 class ArmhandParser(argparse.ArgumentParser):
     """The parser class of ``armhand`` and of every sub-command (argparse makes sub-parsers of
     their parent's class): plain-text help (:func:`plain_text`, :class:`HelpFormatter`),
@@ -174,9 +179,11 @@ class ArmhandParser(argparse.ArgumentParser):
             self.print_help(sys.stderr)
             choices = ", ".join(subs[0].choices or ())
             self.exit(2, f"{self.prog}: error: missing {subs[0].metavar} (one of: {choices})\n")
-        if message.startswith("argument "):
-            one = " ".join(message.split())
-            self.exit(2, f"{self.prog}: error: {one} (see {self.prog} --help)\n")
+        if message.startswith("argument "):  # "argument --OPT: ..." -> "armhand: error: --OPT: ..."
+            one = " ".join(message.split())[len("argument ") :]
+            root = self.prog.split()[0]
+            print(f"{root}: error: {one} (see {self.prog} --help)", file=sys.stderr)
+            raise BadOptionValue(2)
         super().error(message)
 
 
@@ -253,7 +260,10 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _run(argv: Sequence[str] | None) -> int:
     args_list = _join_negative_values(list(sys.argv[1:] if argv is None else argv))
     parser = build_parser()
-    args = parser.parse_args(args_list)
+    try:
+        args = parser.parse_args(args_list)
+    except BadOptionValue:  # one line printed: status 2, as for any bad input
+        return 2
     if not getattr(args, "func", None):  # pragma: no cover - sub-commands are required
         parser.error("the following arguments are required: COMMAND")
     try:

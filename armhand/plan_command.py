@@ -30,7 +30,9 @@ JSON_SHAPE = (
     ' {"points", "normals", "fingers"}, "q_unscaled", "q_scaled", "position_errors_m", '
     '"normal_errors_rad", "object_pose", "collision_free", "min_distance_m", "min_distances",'
     ' "approach", "time_s", "phases", "stages", "rejections", "candidates", "iterations",'
-    ' "seed", "contact_model": {"model", ...}} '
+    ' "seed", "verdict": {"success", "failed", "reason", "fingers": [{"finger", "touch_point",'
+    ' "normal", "gap_m", "angle_rad", "ok", "failed"}], "q_exact", ...}, "contact_model":'
+    ' {"model", ...}} '
     "(PlanResult.to_json()). q: the physical joint values (radians, the robot's joint order: "
     "the thesis' for kuka_barrett; null without a grasp); grasp: one contact per finger, "
     "thumb first (m, base frame; normals are the inward push directions); q_unscaled: the "
@@ -233,7 +235,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--position",
         default=None,
         metavar="X,Y",
-        help="where the object stands on the table, m (base frame; required unless --in-base)",
+        help="where the object stands on the table, m (base frame; no default: required "
+        "unless --in-base)",
     )
     p.add_argument(
         "--in-base",
@@ -246,7 +249,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         default=None,
         metavar="X,Y,Z",
         help="the cloud is a depth camera's, seen from X,Y,Z (m, base frame; implies "
-        "--in-base): normals toward it, the volume hidden behind the cloud occupied",
+        "--in-base): normals toward it, the volume hidden behind the cloud occupied (default: "
+        "none, not a sensor cloud)",
     )
     p.add_argument("--yaw", default="0", metavar="DEG", help="the object's turn about z, degrees")
     p.add_argument("--method", default="ours", help="ours, thesis or brute")

@@ -188,10 +188,11 @@ def test_a_plan_with_its_approach_serialises_and_ends_in_the_grasp(kb) -> None: 
 
 
 @pytest.mark.shared
-@pytest.mark.parametrize("name, x, y", [("mustard_bottle", 0.6, 0.0), ("power_drill", 0.55, 0.15)])
+@pytest.mark.parametrize("name, x, y", [("mustard_bottle", 0.6, 0.0), ("power_drill", 0.55, -0.15)])
 def test_a_real_ycb_scan_is_grasped(kb, shared_data, name, x, y) -> None:  # type: ignore[no-untyped-def]
     """A real scan (as scanned, upright: the YCB mustard bottle ahead; the power drill, whose
-    handle lies in its hull's concavity, to the left) at a benchmark placement: a grasp whose
+    handle lies in its hull's concavity, to the right; at (0.55, 0.15) it has no grasp since the
+    true-surface verdict, docs/benchmarks.md) at a benchmark placement: a grasp whose
     pads touch the scan's own triangles (coal distance of each pad sphere to the mesh, not the
     hull the planner's check uses: at most 1 mm deep, within 5 mm of the surface), force closure
     by the exact Q recomputed here, and nothing below the table."""
