@@ -14,6 +14,7 @@ import pytest
 import trimesh
 from hypothesis import given, settings
 from hypothesis import strategies as st
+from test_core_objects import _l_prism  # the L-shaped prism of the hull-depth tests
 
 from armhand.core.errors import InputError
 from armhand.core.objects import ObjectModel
@@ -122,15 +123,6 @@ def test_resolve_in_base_names_a_bad_viewpoint(tmp_path: Any) -> None:
 
 
 # --------------------------------------------------------------------------- convex parts
-def _l_prism() -> ObjectModel:
-    a = trimesh.creation.box([0.08, 0.02, 0.05])
-    a.apply_translation([0.04, 0.01, 0.025])
-    b = trimesh.creation.box([0.02, 0.08, 0.05])
-    b.apply_translation([0.01, 0.04, 0.025])
-    m = trimesh.util.concatenate([a, b])
-    return ObjectModel("L", m.vertices, m.faces)
-
-
 @settings(max_examples=25, deadline=None)
 @given(st.floats(0.45, 0.7), st.floats(-0.3, 0.3), st.floats(0, 2 * np.pi), st.integers(0, 99))
 def test_parts_cover_the_surface_inside_the_hull(x: float, y: float, yaw: float, s: int) -> None:

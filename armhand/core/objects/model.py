@@ -36,6 +36,7 @@ Conventions:
 from __future__ import annotations
 
 import copy
+import functools
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -542,14 +543,8 @@ class ObjectModel:
         if parts and self.has_parts:
             return self.convex_parts().depths(P)
         if parts and self.viewpoint is not None:
-
-            def compute() -> FloatArray:
-                from scipy.spatial import ConvexHull
-
-                return np.asarray(ConvexHull(self.occluded_points(widen=False)).equations)
-
-            eq: FloatArray = self._cached("seen_hull_equations", compute)
-            return np.asarray(-(P @ eq[:, :3].T + eq[:, 3]).max(axis=1))
+            seen = functools.partial(self.occluded_points, widen=False)
+            return self._hull_depths("seen_hull_equations", seen, P)
         return self.hull_depths(P)
 
     def hull_depths(self, points: ArrayLike) -> FloatArray:
@@ -558,14 +553,19 @@ class ObjectModel:
         hull, negative outside). The IK's distance rows see a mesh or a cloud as that hull
         (:meth:`coal_geometry`), so a fingertip pad can come no nearer than this to a surface
         point in a concavity (a drill's handle under its housing, a banana's inner curve)."""
+        return self._hull_depths("hull_equations", self._hull_points, points)
+
+    def _hull_depths(self, key: str, vertices: Any, points: ArrayLike) -> FloatArray:
+        """Depths of ``points`` in the convex hull of ``vertices()``, ``-max_f (a_f . p + b_f)``
+        over its facet planes (cached under ``key``)."""
         P = as_points("points", points, 1)
 
         def compute() -> FloatArray:
             from scipy.spatial import ConvexHull
 
-            return np.asarray(ConvexHull(self._hull_points()).equations)
+            return np.asarray(ConvexHull(vertices()).equations)
 
-        eq: FloatArray = self._cached("hull_equations", compute)
+        eq: FloatArray = self._cached(key, compute)
         return np.asarray(-(P @ eq[:, :3].T + eq[:, 3]).max(axis=1))
 
     def to_coal(self) -> Any:
