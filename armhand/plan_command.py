@@ -45,7 +45,8 @@ JSON_SHAPE = (
     "self; m) by an independent coal check of q; approach: the approach motion's record (null"
     " with --no-approach); phases: phase name -> wall time (s); stages: stage name -> its "
     "configuration (ours: initial_grasp, grasp); reason: why it failed (empty "
-    "on success)."
+    'on success). With --viewpoint also "sensor": {"points_seen", "points_inferred", '
+    '"completion"} (the hidden back completed by symmetry, or why not).'
 )
 
 
@@ -122,6 +123,13 @@ def _summary(res: PlanResult) -> str:
     return "\n".join(lines)
 
 
+def _sensor_json(obj: ObjectModel) -> dict[str, Any]:
+    """A sensor cloud's part of ``--json``: its points seen and inferred, and the completion."""
+    seen = len(obj.points) if obj.n_seen is None else int(obj.n_seen)
+    return {"points_seen": seen, "points_inferred": len(obj.points) - seen,
+            "completion": obj.completion_note}  # fmt: skip
+
+
 def _cmd_plan(args: argparse.Namespace) -> int:
     from armhand.core.errors import InputError
     from armhand.core.objects import resolve_object
@@ -137,6 +145,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if in_base and args.position is not None:
         flag = "--in-base" if args.in_base else "--viewpoint"
         raise InputError("--position", f"not with {flag}: the cloud is used where it is")
+    if args.no_complete and args.viewpoint is None:
+        raise InputError("--no-complete", "is a sensor cloud's: give --viewpoint")
     if in_base and args.yaw != "0":
         raise InputError("--yaw", "not with --in-base: the cloud is used where it is")
     if not in_base and args.position is None:
@@ -170,7 +180,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         q0 = robot.check_q(np.array(parse_floats("--q0", args.q0)), "--q0")
     if in_base:
         obj = resolve_in_base(args.object_text, viewpoint, field="--object",
-                              viewpoint_field="--viewpoint")  # fmt: skip
+                              viewpoint_field="--viewpoint",
+                              complete=not args.no_complete)  # fmt: skip
     else:
         obj = resolve_object(args.object_text, field="--object").placed(x, y, yaw)
     if q0 is not None:  # within the limits, clear of the table, the object and itself
@@ -192,9 +203,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         page = plan_scene(robot, res, obj, q_start=q0).to_html(args.html)
         print(f"armhand: wrote {page}", file=sys.stderr)
     if args.json:
-        print(dumps(res.to_json()))
+        out = res.to_json()
+        if obj.is_sensor:
+            out["sensor"] = _sensor_json(obj)
+        print(dumps(out))
     else:
         print(_summary(res))
+        if obj.is_sensor:
+            print(f"sensor cloud: {obj.completion_note or 'seen surface only (--no-complete)'}")
     return 0
 
 
@@ -251,6 +267,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="the cloud is a depth camera's, seen from X,Y,Z (m, base frame; implies "
         "--in-base): normals toward it, the volume hidden behind the cloud occupied (default: "
         "none, not a sensor cloud)",
+    )
+    p.add_argument(
+        "--no-complete",
+        action="store_true",
+        help="with --viewpoint: plan on the seen surface alone (default: the hidden back is "
+        "completed by the half-turn symmetry where the view supports it, "
+        "armhand.core.objects.completion; one view alone rarely allows force closure)",
     )
     p.add_argument("--yaw", default="0", metavar="DEG", help="the object's turn about z, degrees")
     p.add_argument("--method", default="ours", help="ours, thesis or brute")

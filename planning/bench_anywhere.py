@@ -22,11 +22,17 @@ Protocol:
    :data:`BUDGET_S`, with the approach motion.
 5. **Verification**: every returned ``q`` is judged on the TRUE mesh at its placement
    (:func:`planning.verdict.judge_grasp`, the planner's pad cone, Table 5.1's ``mu`` and
-   ``t_Q``, no normal uncertainty): ``verified``. A plan reported as a success that fails there
-   is a **wrong answer** (counted on its own). On the mesh tracks the planner ran this verdict
-   itself (stage 7), so a wrong answer there would be a bug; on the sensor tracks the planner
-   judged the cloud and the true mesh is new to it.
-6. **Figures** per track (:func:`figures`): success, verified and wrong-answer rates; median
+   ``t_Q``, no normal uncertainty), twice: as planned (``verified``: every pad within 1 mm of
+   the true surface), and after the hand closes its fingers on the true mesh from there, the
+   arm still (``held``: :func:`planning.closing.close_fingers`, then the same verdict; what a
+   real hand does, and what a grasp planned on a cloud's inferred back needs: that surface is
+   1-5 mm off). A plan reported as a success that is not ``held`` is a **wrong answer**
+   (counted on its own); one held but not verified as planned is counted as
+   ``not_as_planned``. On the mesh tracks the planner ran the as-planned verdict itself
+   (stage 7); on the sensor tracks the true mesh is new to it (the sensor clouds are planned
+   with their hidden back completed, :mod:`armhand.core.objects.completion`, where the view
+   supports it).
+6. **Figures** per track (:func:`figures`): success, verified, held and wrong-answer rates; median
    and p95 time to the grasp (``time_s`` less the approach's phase) and with the approach,
    over every problem (a failure is charged its time) and over the verified ones; the approach's
    success share; per object: verified of ``n`` and the median time to the grasp.
@@ -151,20 +157,39 @@ def plan_problem(p: Problem, robot: Any, shared: str | None = None) -> dict[str,
                    grasp_time_s=0.0, verified=False, verdict=None, approach_success=None,
                    points=None)  # fmt: skip
         return rec
-    verdict = None
+    verdict = closed = closure = None
     if res.success and res.q is not None:
         verdict = judge_grasp(robot, res.q, true_obj, pad_cone=res.pad_cone_rad)
+        closure, closed = _closed_verdict(robot, res, true_obj)
     approach_s = res.phases.get("approach", 0.0)
     rec.update(
         success=bool(res.success), status=res.status, reason=res.reason,
         time_s=float(res.time_s), grasp_time_s=float(res.time_s - approach_s),
         verified=bool(verdict is not None and verdict.success),
         verdict=None if verdict is None else verdict.to_json(),
+        held=bool(closed is not None and closed.success),
+        closed_verdict=None if closed is None else closed.to_json(),
+        closing=None if closure is None else {"travel_m": list(closure.travel_m),
+                                              "status": list(closure.status)},
+        completion=getattr(given, "completion_note", ""),
         approach_success=None if res.approach is None else bool(res.approach.success),
         points=None if given is true_obj else int(len(given.points)),
         rejections={k: int(v) for k, v in res.rejections.items()},
     )  # fmt: skip
     return rec
+
+
+def _closed_verdict(robot: Any, res: Any, true_obj: Any) -> tuple[Any, Any]:
+    """The fingers closed on the true mesh from the plan (:func:`planning.closing.
+    close_fingers`) and the verdict there (module docstring, step 5)."""
+    from armhand.ik.contact import PadContact
+    from planning.closing import close_fingers
+    from planning.verdict import judge_grasp
+
+    cone = res.pad_cone_rad
+    radii = np.zeros(len(robot.fingers)) if cone is None else PadContact.of(robot, cone).radii
+    closure = close_fingers(robot, res.q, true_obj, radii)
+    return closure, judge_grasp(robot, closure.q, true_obj, pad_cone=cone)
 
 
 Batch = tuple[str, list[Problem], str | None]
@@ -193,20 +218,26 @@ def figures(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
     """One track's figures (module docstring, step 6)."""
     n = len(records)
     ok = [r for r in records if r["verified"]]
-    wrong = [r for r in records if r["success"] and not r["verified"]]
+    held = [r for r in records if r.get("held")]
+    wrong = [r for r in records if r["success"] and not r.get("held")]
+    missed = [r for r in records if r["success"] and not r["verified"]]
     approach = [r["approach_success"] for r in records if r["approach_success"] is not None]
     return {
         "n": n,
         "success_rate": sum(r["success"] for r in records) / n if n else None,
         "verified_rate": len(ok) / n if n else None,
+        "held_rate": len(held) / n if n else None,
         "wrong_answers": len(wrong),
+        "not_as_planned": len(missed),
         "grasp_time_median_s": _median([r["grasp_time_s"] for r in records]),
         "grasp_time_p95_s": _p95([r["grasp_time_s"] for r in records]),
         "time_median_s": _median([r["time_s"] for r in records]),
         "verified_grasp_time_median_s": _median([r["grasp_time_s"] for r in ok]),
         "verified_time_median_s": _median([r["time_s"] for r in ok]),
         "approach_success_rate": sum(approach) / len(approach) if approach else None,
-        "wrong": [{"object": r["object"], "k": r["k"], "verdict": r["verdict"]} for r in wrong],
+        "wrong": [
+            {"object": r["object"], "k": r["k"], "verdict": r["closed_verdict"]} for r in wrong
+        ],  # fmt: skip
     }
 
 
@@ -239,10 +270,11 @@ def run(
     for t, recs in by_track.items():
         for r in recs:
             row = per_object.setdefault(r["object"], {})
-            e = row.setdefault(t, {"n": 0, "verified": 0, "wrong": 0, "times": []})
+            e = row.setdefault(t, {"n": 0, "verified": 0, "held": 0, "wrong": 0, "times": []})
             e["n"] += 1
             e["verified"] += bool(r["verified"])
-            e["wrong"] += bool(r["success"] and not r["verified"])
+            e["held"] += bool(r["held"])
+            e["wrong"] += bool(r["success"] and not r["held"])
             e["times"].append(r["grasp_time_s"])
     for tracks_ in per_object.values():
         for e in tracks_.values():
@@ -279,33 +311,40 @@ def render(result: dict[str, Any]) -> str:
         f"{result['n_placements']} seeded random placement(s) per object (x 0.45-0.70 m, "
         f"y +-0.30 m, yaw 0-360 deg), {result['objects_note']}; our planner from q_home, "
         f"budget {result['budget_s']:g} s with the approach motion; every returned q judged on "
-        "the TRUE mesh at its placement (`planning.verdict.judge_grasp`). Sensor tracks: the "
-        "planner sees only the single-view cloud (2 mm rays, 1.5 mm noise along each ray). "
-        "A *wrong answer* is a reported success that fails on the true mesh. Times: to the "
+        "the TRUE mesh at its placement (`planning.verdict.judge_grasp`), as planned (every "
+        "pad within 1 mm of the true surface) and after the fingers close on it "
+        "(`planning.closing.close_fingers`, the arm still, then the same verdict). Sensor "
+        "tracks: the planner sees only the single-view cloud (2 mm rays, 1.5 mm noise along "
+        "each ray), its hidden back completed by symmetry where the view supports it "
+        "(`armhand.core.objects.completion`). A *wrong answer* is a reported success that "
+        "does not hold on the true mesh even after the fingers close. Times: to the "
         "grasp (the approach's phase left out) and with the approach, medians over all problems "
         "(a failure charged its time).",
         "",
-        "| track | n | success | verified (target) | wrong answers | median to grasp (s) | "
-        "p95 to grasp (s) | median with approach (s) | approach ok |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| track | n | success | verified as planned (target) | held after closing | wrong "
+        "answers | median to grasp (s) | p95 to grasp (s) | median with approach (s) | "
+        "approach ok |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for t, f in result["figures"].items():
         target = result["targets"].get(t)
         lines.append(
             f"| {_LABELS.get(t, t)} | {f['n']} | {_pct(f['success_rate'])} | "
-            f"{_pct(f['verified_rate'])} ({_pct(target)}) | {f['wrong_answers']} | "
+            f"{_pct(f['verified_rate'])} ({_pct(target)}) | {_pct(f.get('held_rate'))} | "
+            f"{f['wrong_answers']} | "
             f"{_s(f['grasp_time_median_s'])} | {_s(f['grasp_time_p95_s'])} | "
             f"{_s(f['time_median_s'])} | {_pct(f['approach_success_rate'])} |"
         )
     tracks = result["tracks"]
-    lines += ["", "Per object: verified of n (wrong answers), median time to the grasp (s).", "",
+    lines += ["", "Per object: verified as planned / held after closing, of n (wrong answers), "
+              "median time to the grasp (s).", "",
               "| object | " + " | ".join(_LABELS.get(t, t) for t in tracks) + " |",
               "|---|" + "---|" * len(tracks)]  # fmt: skip
     for name, row in result["per_object"].items():
         cells = []
         for t in tracks:
             e = row.get(t)
-            cells.append("-" if e is None else f"{e['verified']}/{e['n']} ({e['wrong']}), "
-                         f"{_s(e['grasp_time_median_s'])}")  # fmt: skip
+            cells.append("-" if e is None else f"{e['verified']}/{e.get('held', '-')} of "
+                         f"{e['n']} ({e['wrong']}), {_s(e['grasp_time_median_s'])}")  # fmt: skip
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

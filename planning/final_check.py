@@ -34,6 +34,9 @@ __all__ = ["PAD_PENETRATION", "check_configuration"]
 
 #: the deepest a fingertip pad may sink into the object (m; issue 12)
 PAD_PENETRATION = 0.001
+#: the IK's QPs hold the pads' bound to within their constraint tolerance: a pad the IK left at
+#: the 1 mm bound reads up to this much deeper (m; seen: -1.00001 mm)
+QP_SLACK_M = 1e-6
 
 
 def check_configuration(
@@ -64,5 +67,6 @@ def check_configuration(
             key = "pads" if (d.geometry in pads or d.contact_link) else "object"
         out[key] = min(out[key], d.distance)
     out["self"] = min((e.distance for e in self_distances(c)), default=np.inf)
-    free = out["pads"] >= -tol and out["object"] > 0.0 and out["table"] >= 0.0 and out["self"] > 0.0
+    pads_ok = out["pads"] >= -tol - QP_SLACK_M
+    free = pads_ok and out["object"] > 0.0 and out["table"] >= 0.0 and out["self"] > 0.0
     return {k: float(v) for k, v in out.items()}, bool(free)

@@ -252,7 +252,7 @@ class PlanLog:
     counts: dict[str, int] = field(
         default_factory=lambda: dict.fromkeys(("contacts", "thumbs", "initial_grasps",
                                                "neighbours", "qualified", "retargeted",
-                                               "seated"), 0)
+                                               "seated", "closed"), 0)
     )  # fmt: skip
     solves: int = 0
     reason: str = _SCREENED_OUT

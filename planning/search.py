@@ -33,7 +33,7 @@ worker of a pool from the same inputs); what it found is one :class:`Judgement`.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -183,7 +183,7 @@ class Judgement:
     rejections: Rejections = field(default_factory=Rejections)
     counts: dict[str, int] = field(
         default_factory=lambda: dict.fromkeys(
-            ("initial_grasps", "neighbours", "qualified", "retargeted", "seated"), 0
+            ("initial_grasps", "neighbours", "qualified", "retargeted", "seated", "closed"), 0
         )  # fmt: skip
     )
     solves: int = 0
@@ -275,11 +275,14 @@ def seat_fingers(sc: Scene, ik: IKResult, v: Verdict, clock: Clock) -> IKResult:
 def verdict_stage(
     sc: Scene, ik: IKResult, clock: Clock, j: Judgement
 ) -> tuple[IKResult, dict[str, float], Verdict | None] | None:
-    """Stage 7: the coal re-check, the true-surface verdict and, where a finger fails it (a gap,
-    a penetration, an angle), up to ``seats`` rounds of :func:`seat_fingers`, each re-checked
-    and re-judged. The solve, its distances and its verdict, or ``None`` (tallied)."""
+    """Stage 7: the coal re-check, the true-surface verdict and, where a finger fails it, the
+    fingers **closed** on the surface once (a gap or a penetration: :func:`close_on_model`, as
+    the hand will close them) and up to ``seats`` rounds of :func:`seat_fingers`, each
+    re-checked and re-judged. The solve (its ``q`` the closed one where the fingers were
+    closed; its errors the solve's), its distances and its verdict, or ``None`` (tallied)."""
     s = sc.settings
-    for round_ in range(s.seats + 1):
+    seats, closed = 0, False
+    while True:
         with clock.stage("final_check"):
             md, free = check_configuration(sc.robot, ik.q, sc.obj, sc.table_height,
                                            parts=sc.env_parts is not None)  # fmt: skip
@@ -293,12 +296,22 @@ def verdict_stage(
             v = true_verdict(sc, ik.q)
         if v.success:
             return ik, md, v
-        finger_test = v.failed in ("gap", "penetration", "angle")
-        if not finger_test or round_ == s.seats or clock.expired():
+        if v.failed not in ("gap", "penetration", "angle") or clock.expired():
+            break
+        if not closed and v.failed != "angle" and not sc.obj.is_sensor:
+            closed = True
+            with clock.stage("verdict"):
+                q_closed = close_on_model(sc, ik.q)
+            if q_closed is not None:
+                ik = replace(ik, q=q_closed)
+                j.counts["closed"] += 1
+                continue
+        if seats == s.seats:
             break
         with clock.stage("verdict"):
             seated = seat_fingers(sc, ik, v, clock)
         j.solves += 1
+        seats += 1
         if not seated.success:
             break
         ik = seated
@@ -308,14 +321,37 @@ def verdict_stage(
     return None
 
 
+#: The gap and penetration a pad may show against a sensor cloud's nearest point (m): twice the
+#: benchmark camera's 1.5 mm depth noise.
+SENSOR_GAP_M = 0.003
+
+
+def close_on_model(sc: Scene, q: np.ndarray) -> np.ndarray | None:
+    """``q`` with every finger closed onto the planner's object (:func:`planning.closing.
+    close_fingers`), or ``None`` when some finger finds no surface within its travel."""
+    from planning.closing import close_fingers
+
+    cone = sc.settings.pad_cone
+    n = len(sc.robot.fingers)
+    radii = np.zeros(n) if cone is None else np.asarray(PadContact.of(sc.robot, cone).radii)
+    c = close_fingers(sc.robot, q, sc.obj, radii)
+    return c.q if all(c.touched) else None
+
+
 def true_verdict(sc: Scene, q: np.ndarray) -> Verdict:
     """Stage 7's true-surface verdict of ``q`` (:func:`planning.verdict.judge_grasp`) with the
-    plan's contact model, friction, threshold and table; a sensor cloud's per-point normal
-    uncertainty."""
+    plan's contact model, friction, threshold and table; on a sensor cloud, its per-point
+    normal uncertainty and a gap and penetration of :data:`SENSOR_GAP_M` (the nearest noisy
+    point lies up to that off the surface the IK's hull of the points bounds; the hand closes
+    its fingers on the object, :mod:`planning.closing`, and ``armhand bench anywhere`` judges
+    the grasp on the true mesh after that)."""
     s = sc.settings
-    sigma = sc.obj.normal_uncertainty if sc.obj.is_sensor else None
+    if not sc.obj.is_sensor:
+        return judge_grasp(sc.robot, q, sc.obj, pad_cone=s.pad_cone, mu=s.mu, t_q=s.t_q,
+                           table_height=sc.table_height)  # fmt: skip
     return judge_grasp(sc.robot, q, sc.obj, pad_cone=s.pad_cone, mu=s.mu, t_q=s.t_q,
-                       table_height=sc.table_height, normal_uncertainty=sigma)  # fmt: skip
+                       table_height=sc.table_height, normal_uncertainty=sc.obj.normal_uncertainty,
+                       max_gap=SENSOR_GAP_M, max_penetration=SENSOR_GAP_M)  # fmt: skip
 
 
 def _retarget(

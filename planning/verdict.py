@@ -254,8 +254,8 @@ def _mesh_link_distance(obj: ObjectModel, d: float, witness: FloatArray) -> floa
 
 
 def _cloud_link_distance(c: Configuration, obj: ObjectModel) -> tuple[float, str]:
-    """The smallest distance from a cloud point to a non-pad geometry (coal point queries on the
-    points within ``min |p - o| + 2R`` of a geometry's bounding sphere ``(o, R)``)."""
+    """The smallest distance from a cloud point to a non-pad geometry (coal point queries,
+    pruned by the bound ``|p - o| - R`` of each geometry's bounding sphere ``(o, R)``)."""
     import coal
 
     from robots.environment import distance_request
@@ -267,18 +267,27 @@ def _cloud_link_distance(c: Configuration, obj: ObjectModel) -> tuple[float, str
     pads = set(c.robot.fingertip_geometries)
     pad_joints = {int(o.parentJoint) for o in gm.geometryObjects if o.name in pads}
     request, point = distance_request(), coal.Sphere(1e-9)
-    best, name = np.inf, ""
+    at = coal.Transform3s()
+    # |p - o| - R bounds a point's distance to the geometry from below: the geometries nearest
+    # by it first, each one's points in order of it, stopping where it passes the best so far
+    todo = []
     for g, go in enumerate(gm.geometryObjects):
         if int(go.parentJoint) in pad_joints:
             continue  # a pad, or the link carrying one (touching allowed, module docstring)
-        r = np.linalg.norm(obj.points - centres[g], axis=1)
-        if r.min() - radii[g] >= best:
-            continue
+        lower = np.linalg.norm(obj.points - centres[g], axis=1) - radii[g]
+        todo.append((float(lower.min()), g, lower))
+    best, name = np.inf, ""
+    for low, g, lower in sorted(todo, key=lambda t: t[:2]):
+        if low >= best:
+            break
+        go = gm.geometryObjects[g]
         M = c.geometry_data.oMg[g]
         T = coal.Transform3s(M.rotation, M.translation)
-        for p in obj.points[r <= r.min() + 2 * radii[g]]:
-            d = coal.distance(go.geometry, T, point, coal.Transform3s(np.eye(3), p), request,
-                              coal.DistanceResult())  # fmt: skip
+        for i in np.argsort(lower, kind="stable"):
+            if lower[i] >= best:
+                break
+            at.setTranslation(obj.points[i])
+            d = coal.distance(go.geometry, T, point, at, request, coal.DistanceResult())
             if d < best:
                 best, name = float(d), str(go.name)
     return best, name

@@ -77,7 +77,7 @@ def test_viewpoint_normals_on_a_ray_cast_sphere() -> None:
     covers the true error at most points."""
     obj, c = _sphere()
     cloud = render_cloud(obj, camera_looking_at(SIDE_CAMERA, obj), np.random.default_rng(3))
-    s = cloud.to_object()
+    s = cloud.to_object(complete=False)
     n = s.outward_normals
     assert (np.einsum("ij,ij->i", n, np.asarray(SIDE_CAMERA) - s.points) >= 0).all()
     truth = (cloud.true_points - c) / np.linalg.norm(cloud.true_points - c, axis=1, keepdims=True)
@@ -94,9 +94,9 @@ def test_a_sensor_cloud_stays_where_it_is_and_hides_its_back() -> None:
     (unseen from the side camera) lies inside the collision hull, a point beside it does not."""
     obj = _box()
     cloud = render_cloud(obj, camera_looking_at(SIDE_CAMERA, obj), np.random.default_rng(0))
-    raw = ObjectModel.from_sensor(cloud.points, SIDE_CAMERA, smooth=False)
+    raw = ObjectModel.from_sensor(cloud.points, SIDE_CAMERA, smooth=False, complete=False)
     assert np.array_equal(raw.points, cloud.points)
-    s = ObjectModel.from_sensor(cloud.points, SIDE_CAMERA)
+    s = ObjectModel.from_sensor(cloud.points, SIDE_CAMERA, complete=False)
     moved = np.linalg.norm(s.points - cloud.points, axis=1)
     assert s.is_sensor and np.median(moved) < 0.0015 and moved.max() < 0.006
     assert abs(s.points[:, 2].min() - cloud.points[:, 2].min()) < 0.003

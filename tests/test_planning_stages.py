@@ -129,17 +129,25 @@ def test_placements_reproduce_from_their_seed_in_any_order() -> None:
 
 
 def test_bench_figures_count_a_wrong_answer_on_its_own() -> None:
+    """A success that does not hold after closing is a wrong answer; one that holds only after
+    closing is counted as not as planned (not wrong)."""
     from planning.bench_anywhere import figures, render
 
-    rec = {"object": "o", "k": 0, "verdict": None, "approach_success": True, "time_s": 2.0,
-           "grasp_time_s": 1.0}  # fmt: skip
-    recs = [dict(rec, success=True, verified=True), dict(rec, success=True, verified=False, k=1),
-            dict(rec, success=False, verified=False, k=2, approach_success=None)]  # fmt: skip
+    rec = {"object": "o", "k": 0, "verdict": None, "closed_verdict": None,
+           "approach_success": True, "time_s": 2.0, "grasp_time_s": 1.0}  # fmt: skip
+    recs = [
+        dict(rec, success=True, verified=True, held=True),
+        dict(rec, success=True, verified=False, held=False, k=1),
+        dict(rec, success=True, verified=False, held=True, k=3),
+        dict(rec, success=False, verified=False, held=False, k=2, approach_success=None),
+    ]
     f = figures(recs)
-    assert f["wrong_answers"] == 1 and f["verified_rate"] == pytest.approx(1 / 3)
-    assert f["success_rate"] == pytest.approx(2 / 3) and f["wrong"][0]["k"] == 1
+    assert f["wrong_answers"] == 1 and f["verified_rate"] == pytest.approx(1 / 4)
+    assert f["held_rate"] == pytest.approx(2 / 4) and f["not_as_planned"] == 2
+    assert f["success_rate"] == pytest.approx(3 / 4) and f["wrong"][0]["k"] == 1
     text = render({"n_placements": 1, "objects_note": "x", "budget_s": 20.0, "tracks": ["mesh"],
                    "figures": {"mesh": f}, "targets": {"mesh": 0.95},
-                   "per_object": {"o": {"mesh": {"n": 3, "verified": 1, "wrong": 1,
+                   "per_object": {"o": {"mesh": {"n": 4, "verified": 1, "held": 2, "wrong": 1,
                                                  "grasp_time_median_s": 1.0}}}})  # fmt: skip
-    assert "| KUKA-Barrett, mesh | 3 | 67 % | 33 % (95 %) | 1 |" in text
+    assert "| KUKA-Barrett, mesh | 4 | 75 % | 25 % (95 %) | 50 % | 1 |" in text
+    assert "| o | 1/2 of 4 (1), 1.00 |" in text

@@ -268,13 +268,15 @@ def resolve_in_base(
     table_height: float = 0.0,
     field: str = "object",
     viewpoint_field: str = "viewpoint",
+    complete: bool = True,
 ) -> ObjectModel:
     """The object named by ``text`` (:func:`resolve_object`) where its file puts it, already in
     the base frame: not re-seated on the table (a command's ``--in-base``).
 
     With a ``viewpoint`` (3,) it is a sensor cloud seen from there
     (:meth:`~armhand.core.objects.model.ObjectModel.from_sensor`: normals toward the viewpoint,
-    unless the file gives them, and the hidden volume occupied); a mesh takes no viewpoint.
+    unless the file gives them, the hidden back completed by symmetry where it fits
+    (``complete``), else the hidden volume occupied); a mesh takes no viewpoint.
 
     Raises:
         InputError: ``field`` as :func:`resolve_object`; ``viewpoint_field`` for a viewpoint
@@ -291,7 +293,13 @@ def resolve_in_base(
         )
     try:
         return ObjectModel.from_sensor(
-            obj.points, v, name=obj.name, table_height=table_height, normals=obj.normals, k=obj.k
+            obj.points,
+            v,
+            name=obj.name,
+            table_height=table_height,
+            normals=obj.normals,
+            k=obj.k,
+            complete=complete,
         )
     except InputError as exc:
         if exc.field.endswith("viewpoint"):

@@ -140,6 +140,12 @@ class ObjectModel:
         viewpoint: a sensor cloud's camera position (3,), outside the cloud's bounding box
             (``None``: no sensor; module docstring). Only for a cloud.
         table_height: a sensor cloud's table plane ``z`` (the shadows end there).
+        normal_sigma: given per-point normal uncertainty (rad, ``(N,)``; ``None``: a sensor
+            cloud's estimated one, zeros otherwise).
+        n_seen: a COMPLETED sensor cloud (:meth:`from_sensor` with ``complete``): its first
+            ``n_seen`` points were seen, the rest inferred (:mod:`armhand.core.objects.
+            completion`); ``None``: every point was seen.
+        completion_note: what the completion did (or why it refused), for reports.
     """
 
     name: str
@@ -151,6 +157,9 @@ class ObjectModel:
     object_in_base: FloatArray = field(default_factory=lambda: np.eye(4))
     viewpoint: FloatArray | None = None
     table_height: float = 0.0
+    normal_sigma: FloatArray | None = None
+    n_seen: int | None = None
+    completion_note: str = ""
     _cache: dict[str, Any] = field(default_factory=dict, init=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -197,6 +206,11 @@ class ObjectModel:
                     "from outside",
                 )
             self.viewpoint = v
+        if self.normal_sigma is not None:
+            sig = as_array(f"{label} normal_sigma", self.normal_sigma, (len(self.points),))
+            if not np.all(sig >= 0):
+                raise InputError(f"{label} normal_sigma", "must be >= 0 (rad)")
+            self.normal_sigma = sig
 
     @classmethod
     def from_sensor(
@@ -208,6 +222,7 @@ class ObjectModel:
         normals: ArrayLike | None = None,
         k: int = 12,
         smooth: bool = True,
+        complete: bool = True,
     ) -> ObjectModel:
         """A single-view partial cloud already in the base frame, as is (no re-seating on the
         table), seen from ``viewpoint`` (module docstring: its normals, their uncertainty and
@@ -222,12 +237,18 @@ class ObjectModel:
             normals: outward normals, if the sensor gives them (default: estimated).
             k: the fewest neighbours of a normal's neighbourhood.
             smooth: project each point onto its neighbourhood's plane first.
+            complete: add the hidden back by the half-turn symmetry where the view supports
+                it (:func:`armhand.core.objects.completion.complete_by_symmetry`; refused for
+                an object it does not fit, ``completion_note`` says why): its collision
+                geometry is then the hull of the seen and completed points, no shadows.
         """
         pts = as_points(f"object '{name}' points", points, 4)
         if smooth and len(pts) >= k:
             from armhand.core.objects.normals import smooth_points
 
             pts = smooth_points(pts, k)
+        if complete and normals is None:
+            return cls._completed(pts, np.asarray(viewpoint, dtype=float), name, table_height, k)
         return cls(
             name,
             pts,
@@ -236,6 +257,31 @@ class ObjectModel:
             viewpoint=np.asarray(viewpoint, dtype=float),
             table_height=table_height,
         )
+
+    @classmethod
+    def _completed(
+        cls, pts: FloatArray, viewpoint: FloatArray, name: str, table_height: float, k: int
+    ) -> ObjectModel:
+        """:meth:`from_sensor`'s completion: the seen cloud's normals, then the half turn."""
+        from armhand.core.objects.completion import complete_by_symmetry
+
+        seen = cls(name, pts, k=k, viewpoint=viewpoint, table_height=table_height)
+        n, sigma = seen.outward_normals, seen.normal_uncertainty
+        c = complete_by_symmetry(pts, n, sigma, viewpoint, table_height)
+        if not c.accepted:
+            seen.completion_note = f"no completion: {c.reason}"
+            return seen
+        note = (f"half-turn completion about ({c.axis[0]:.4f}, {c.axis[1]:.4f}): "
+                f"{len(c.points)} points inferred, {c.violating:.0%} refused")  # fmt: skip
+        return cls(name, np.vstack([pts, c.points]), normals=np.vstack([n, c.normals]), k=k,
+                   viewpoint=seen.viewpoint, table_height=table_height,
+                   normal_sigma=np.concatenate([sigma, c.sigma]), n_seen=len(pts),
+                   completion_note=note)  # fmt: skip
+
+    @property
+    def is_completed(self) -> bool:
+        """Whether some points were inferred, not seen (:attr:`n_seen`)."""
+        return self.n_seen is not None and self.n_seen < len(self.points)
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickled without the derived data (collision geometry, samplers): a copy in another
@@ -261,7 +307,7 @@ class ObjectModel:
 
     def _state(self) -> tuple[Any, ...]:
         return (id(self.points), id(self.faces), id(self.normals), self.orient, self.k,
-                id(self.viewpoint), self.table_height)  # fmt: skip
+                id(self.viewpoint), self.table_height, id(self.normal_sigma))  # fmt: skip
 
     @property
     def is_sensor(self) -> bool:
@@ -402,7 +448,10 @@ class ObjectModel:
         """Per-point uncertainty of :attr:`outward_normals` (rad, ``(N,)``): a sensor cloud's
         estimated normals' (:func:`armhand.core.objects.normals.normal_uncertainty`), zeros for
         a mesh or given normals. Calibrated so that it covers the true error at about 90 % of
-        the points of the benchmark cameras' clouds (``tests/test_objects_sensor.py``)."""
+        the points of the benchmark cameras' clouds (``tests/test_objects_sensor.py``). Given
+        (``normal_sigma``): those."""
+        if self.normal_sigma is not None:
+            return self.normal_sigma
         if self.faces is None and self.normals is None and self.viewpoint is not None:
             return self._viewpoint_normals()[1]
         return np.zeros(len(self.points))
@@ -435,7 +484,10 @@ class ObjectModel:
             all_pts = np.vstack([self.points, self.points + t[:, None] * d, feet])
             return np.asarray(all_pts[ConvexHull(all_pts).vertices])
 
-        hull: FloatArray = self._cached("occluded_seen", seen)
+        if self.is_completed:  # the completion models the hidden volume: no shadows
+            hull: FloatArray = self._cached("occluded_seen", self._completed_hull)
+        else:
+            hull = self._cached("occluded_seen", seen)
         if not widen:
             return hull
 
@@ -458,6 +510,11 @@ class ObjectModel:
 
         result: FloatArray = self._cached("occluded", compute)
         return result
+
+    def _completed_hull(self) -> FloatArray:
+        from scipy.spatial import ConvexHull
+
+        return np.asarray(self.points[ConvexHull(self.points).vertices])
 
     def _hull_points(self) -> FloatArray:
         """The points whose convex hull the IK sees: a sensor cloud's occupied volume's."""

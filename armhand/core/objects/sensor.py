@@ -130,10 +130,13 @@ class SensorCloud:
     noise: FloatArray
     rays: int
 
-    def to_object(self, name: str = "sensor", table_height: float = 0.0) -> ObjectModel:
-        """The noisy cloud as a sensor :class:`ObjectModel` (:meth:`ObjectModel.from_sensor`)."""
+    def to_object(
+        self, name: str = "sensor", table_height: float = 0.0, complete: bool = True
+    ) -> ObjectModel:
+        """The noisy cloud as a sensor :class:`ObjectModel` (:meth:`ObjectModel.from_sensor`;
+        ``complete``: its hidden back completed by symmetry where that fits)."""
         return ObjectModel.from_sensor(
-            self.points, self.viewpoint, name=name, table_height=table_height
+            self.points, self.viewpoint, name=name, table_height=table_height, complete=complete
         )
 
 

@@ -1,0 +1,132 @@
+"""Tests of armhand/core/objects/completion.py: a single view's hidden back completed by the
+half-turn symmetry, checked against the closed-form surfaces of the built-in box and can it was
+ray-cast from (their exact distance functions), and refused for an object it does not fit.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from test_core_objects import _l_prism  # the L-shaped prism of the hull-depth tests
+
+from armhand.core.objects import ObjectModel
+from armhand.core.objects.catalogue import builtin_object
+from armhand.core.objects.completion import ViewImage, complete_by_symmetry, half_turn
+from armhand.core.objects.sensor import SIDE_CAMERA, TOP_CAMERA, camera_looking_at, render_cloud
+
+CAMERAS = {"side": SIDE_CAMERA, "top": TOP_CAMERA}
+
+
+def _box_distance(box: Any, p: np.ndarray) -> np.ndarray:
+    """Unsigned distance of ``p`` to the surface of the placed box (closed form, box frame)."""
+    T = box.object_in_base
+    local = np.abs((p - T[:3, 3]) @ T[:3, :3])
+    half = np.array([box.a, box.b, box.c])
+    out = np.linalg.norm(np.maximum(local - half, 0.0), axis=1)
+    inside = np.all(local <= half, axis=1)
+    out[inside] = np.min(half - local[inside], axis=1)
+    return out
+
+
+def _can_distance(can: Any, p: np.ndarray) -> np.ndarray:
+    """Unsigned distance of ``p`` to the placed can's surface (its 32-gon prism's inscribed
+    radius and circumradius bound the mesh; this is the distance to the mean-radius cylinder)."""
+    T = can.object_in_base
+    local = (p - T[:3, 3]) @ T[:3, :3]
+    rho = np.linalg.norm(local[:, :2], axis=1)
+    radial, axial = rho - can.r, np.abs(local[:, 2]) - can.h
+    outside = np.hypot(np.maximum(radial, 0.0), np.maximum(axial, 0.0))
+    inside = np.minimum(-radial, -axial)
+    return np.where((radial > 0) | (axial > 0), outside, inside)
+
+
+def _seen(obj: ObjectModel, camera: str, seed: int = 0) -> Any:
+    return render_cloud(obj, camera_looking_at(CAMERAS[camera], obj), np.random.default_rng(seed))
+
+
+@pytest.mark.parametrize("camera", ["side", "top"])
+@pytest.mark.parametrize("name,x,y,yaw", [("box", 0.62, 0.08, 0.7), ("can", 0.55, -0.2, 0.0),
+                                          ("box", 0.5, -0.15, 2.1)])  # fmt: skip
+def test_the_completed_back_lies_on_the_true_surface(
+    camera: str, name: str, x: float, y: float, yaw: float
+) -> None:
+    truth = builtin_object(name).placed(x, y, yaw)
+    distance = _box_distance if name == "box" else _can_distance
+    cloud = _seen(truth, camera)
+    obj = ObjectModel.from_sensor(cloud.points, cloud.viewpoint)
+    assert obj.is_completed and obj.completion_note.startswith("half-turn completion")
+    inferred = obj.points[obj.n_seen :]
+    assert len(inferred) > 0.3 * obj.n_seen  # the back is new surface, not the seen one again
+    d = distance(truth, inferred)
+    # the copies carry the seen points' noise (p90 0.9-1.4 mm here) and twice the axis' error
+    assert np.percentile(d, 90) < 0.003 and np.median(d) < 0.0025
+    # the hidden back was not seen: every inferred point faces away from the camera
+    n = obj.outward_normals[obj.n_seen :]
+    facing = np.einsum("ij,ij->i", n, cloud.viewpoint - inferred)
+    assert np.mean(facing < 0) > 0.8
+    # their uncertainty is the source's plus the symmetry's
+    assert np.all(obj.normal_uncertainty[obj.n_seen :] > 0)
+    # the occupied volume is the completed hull, not the shadow to the table behind it
+    behind = truth.centroid + 0.6 * (truth.centroid - cloud.viewpoint) * [1, 1, 0]
+    behind[2] = 0.01
+    assert obj.hull_depths(behind[None])[0] < 0
+
+
+def test_an_object_the_half_turn_does_not_fit_is_refused() -> None:
+    truth = _l_prism().placed(0.58, 0.05, 0.4)
+    cloud = _seen(truth, "side")
+    obj = ObjectModel.from_sensor(cloud.points, cloud.viewpoint)
+    assert not obj.is_completed and obj.completion_note.startswith("no completion")
+    assert "seen free space" in obj.completion_note
+    strict = ObjectModel.from_sensor(cloud.points, cloud.viewpoint, complete=False)
+    np.testing.assert_array_equal(obj.points, strict.points)
+
+
+def test_seen_points_do_not_violate_and_points_in_front_do() -> None:
+    truth = builtin_object("box").placed(0.6, 0.0, 0.3)
+    cloud = _seen(truth, "side")
+    image = ViewImage.of(cloud.points, cloud.viewpoint)
+    assert np.all(image.violations(cloud.points) == 0.0)
+    toward = cloud.points - 0.01 * (cloud.points - cloud.viewpoint) / np.linalg.norm(
+        cloud.points - cloud.viewpoint, axis=1, keepdims=True
+    )
+    v = image.violations(toward)
+    assert np.median(v) == pytest.approx(0.01 * np.median(
+        (cloud.points - cloud.viewpoint) @ image.axes[0]
+        / np.linalg.norm(cloud.points - cloud.viewpoint, axis=1)), rel=0.05)  # fmt: skip
+    beside = cloud.points + [0.0, 0.0, 0.3]  # far above the object: in the seen free space
+    assert np.all(image.violations(beside) > 0.05)
+    # a point hidden behind the seen surface is consistent
+    behind = cloud.points + 0.01 * (cloud.points - cloud.viewpoint) / np.linalg.norm(
+        cloud.points - cloud.viewpoint, axis=1, keepdims=True
+    )
+    assert np.mean(image.violations(behind) == 0.0) > 0.99
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1), st.floats(-1, 1))
+def test_the_half_turn_is_an_involution_fixing_its_axis(
+    cx: float, cy: float, px: float, py: float, pz: float
+) -> None:
+    c = np.array([cx, cy])
+    p = np.array([[px, py, pz], [cx, cy, pz]])
+    np.testing.assert_allclose(half_turn(half_turn(p, c), c), p, atol=1e-12)
+    np.testing.assert_allclose(half_turn(p, c)[1], p[1], atol=1e-12)
+    q = half_turn(p, c)
+    assert q[0, 2] == p[0, 2]
+    assert np.linalg.norm(q[0, :2] - c) == pytest.approx(np.linalg.norm(p[0, :2] - c), abs=1e-12)
+
+
+def test_completion_is_deterministic() -> None:
+    truth = builtin_object("can").placed(0.6, 0.1, 0.0)
+    cloud = _seen(truth, "top")
+    a = ObjectModel.from_sensor(cloud.points, cloud.viewpoint)
+    b = ObjectModel.from_sensor(cloud.points, cloud.viewpoint)
+    np.testing.assert_array_equal(a.points, b.points)
+    c = complete_by_symmetry(a.points[: a.n_seen], a.outward_normals[: a.n_seen],
+                             a.normal_uncertainty[: a.n_seen], cloud.viewpoint)  # fmt: skip
+    np.testing.assert_array_equal(c.points, a.points[a.n_seen :])

@@ -1,0 +1,73 @@
+"""Tests of planning/closing.py: the fingers closed on the true surface, checked against the
+closed form of the built-in box (a pad's gap is its centre's distance to the face plane less
+the pad radius).
+
+The grasp is our planner's on the built-in box at (0.6, 0) (thumb on the +y face, fingers 2 and
+3 on the -y face, as in tests/test_planning_verdict.py); moving the box by ``d`` along y opens
+a gap of ``d`` at one side and presses the other side ``d`` deep.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pytest
+
+import robots
+from armhand.core.objects.catalogue import builtin_object
+from armhand.ik.contact import PAD_CONE, PadContact
+from planning.closing import TRAVEL_M, close_fingers
+from planning.planner import plan_ours
+from planning.verdict import judge_grasp
+
+
+@pytest.fixture(scope="module")
+def kb() -> Any:
+    return robots.load("kuka_barrett")
+
+
+@pytest.fixture(scope="module")
+def box_grasp(kb: Any) -> tuple[Any, np.ndarray]:
+    box = builtin_object("box").placed(0.6, 0.0)
+    plan = plan_ours(kb, box, approach=False)
+    assert plan.success
+    return box, np.asarray(plan.q)
+
+
+def _closed_form_gaps(kb: Any, q: np.ndarray, box: Any, radii: np.ndarray) -> np.ndarray:
+    """Each pad's gap to the box's face it pushes (thumb +y, fingers -y), by the closed form."""
+    fk = kb.forward_kinematics(q)
+    c = fk.positions - radii[:, None] * fk.normals
+    y0 = box.centroid[1]
+    face = np.array([y0 + box.b, y0 - box.b, y0 - box.b])
+    return np.abs(c[:, 1] - face) - radii
+
+
+@pytest.mark.parametrize("d", [0.003, -0.002])
+def test_closing_touches_the_moved_box(kb: Any, box_grasp: Any, d: float) -> None:
+    box, q = box_grasp
+    radii = np.asarray(PadContact.of(kb, PAD_CONE).radii)
+    moved = box.translated([0.0, d, 0.0])
+    before = _closed_form_gaps(kb, q, moved, radii)
+    assert np.all(np.abs(before) > 0.0015)  # a gap on one side, pressed in on the other
+    cl = close_fingers(kb, q, moved, radii)
+    assert cl.status == ("touched",) * 3 and all(cl.touched)
+    after = _closed_form_gaps(kb, cl.q, moved, radii)
+    np.testing.assert_allclose(after, 0.0, atol=2e-4)
+    # a pad with a gap closed (travel > 0), a pressed one opened, by about the gap
+    assert np.all(np.sign(cl.travel_m) == np.sign(before))
+    np.testing.assert_allclose(np.abs(cl.travel_m), np.abs(before), atol=0.0015)
+    np.testing.assert_array_equal(cl.q[:7], q[:7])  # the arm held still
+    np.testing.assert_array_equal(cl.q[9], q[9])  # the Barrett's shared spread too
+    assert judge_grasp(kb, cl.q, moved, pad_cone=PAD_CONE).success
+
+
+def test_a_finger_with_nothing_in_reach_misses(kb: Any, box_grasp: Any) -> None:
+    box, q = box_grasp
+    radii = np.asarray(PadContact.of(kb, PAD_CONE).radii)
+    far = box.translated([0.0, 0.0, 0.5])  # lifted away from the hand
+    cl = close_fingers(kb, q, far, radii)
+    assert cl.status == ("missed",) * 3 and not any(cl.touched)
+    np.testing.assert_array_equal(cl.q, q)
+    assert TRAVEL_M > 0
