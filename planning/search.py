@@ -234,6 +234,23 @@ def ranked_grasps(sc: Scene, thumb: int, ig: IKResult) -> list[np.ndarray]:
     return [grasps[i] for i in order]
 
 
+#: Adjacent non-thumb fingers' contacts closer than this fraction of the initial grasp's finger
+#: spacing (:attr:`Scene.spacing`) are refused before any IK: the fingers' links would overlap
+#: (the Allegro's index and middle distal links, 12-15 mm deep, at every local minimum of the
+#: ``qp`` IK on the YCB mustard bottle's neighbour grasps; the Barrett's fingers 2 and 3 stand
+#: 50 mm apart side by side and cannot come closer).
+SPACING_FLOOR = 0.5
+
+
+def too_close(sc: Scene, P: np.ndarray) -> bool:
+    """Whether two adjacent non-thumb contacts of ``P`` (thumb first) lie closer than
+    :data:`SPACING_FLOOR` times the finger spacing."""
+    if len(P) < 3:
+        return False
+    gaps = np.linalg.norm(np.diff(P[1:], axis=0), axis=1)
+    return bool(gaps.min() < SPACING_FLOOR * sc.spacing)
+
+
 def _sigma(obj: ObjectModel, P: np.ndarray) -> np.ndarray:
     """The normal uncertainty (rad) at contacts ``P``: a sensor cloud's at the nearest cloud
     point (:attr:`armhand.core.objects.ObjectModel.normal_uncertainty`), else zeros."""
@@ -275,14 +292,15 @@ def seat_fingers(sc: Scene, ik: IKResult, v: Verdict, clock: Clock) -> IKResult:
 def verdict_stage(
     sc: Scene, ik: IKResult, clock: Clock, j: Judgement
 ) -> tuple[IKResult, dict[str, float], Verdict | None] | None:
-    """Stage 7: the coal re-check, the true-surface verdict and, where a finger fails it, the
-    fingers **closed** on the surface once (a gap or a penetration: :func:`close_on_model`, as
-    the hand will close them) and up to ``seats`` rounds of :func:`seat_fingers`, each
-    re-checked and re-judged. The solve (its ``q`` the closed one where the fingers were
-    closed; its errors the solve's), its distances and its verdict, or ``None`` (tallied)."""
+    """Stage 7: the coal re-check and the true-surface verdict; where a finger fails it (a gap
+    or a penetration) on a mesh or a primitive, first the fingers **closed** on the surface as
+    the hand will close them (:func:`close_on_model`; taken if the closed configuration passes
+    both), then up to ``seats`` rounds of :func:`seat_fingers`, each re-checked and re-judged.
+    On a sensor cloud a grasp that passes must also survive its closing
+    (:func:`closing_risk`). The solve (its ``q`` the closed one where the fingers were closed;
+    its errors the solve's), its distances and its verdict, or ``None`` (tallied)."""
     s = sc.settings
-    seats, closed = 0, False
-    while True:
+    for round_ in range(s.seats + 1):
         with clock.stage("final_check"):
             md, free = check_configuration(sc.robot, ik.q, sc.obj, sc.table_height,
                                            parts=sc.env_parts is not None)  # fmt: skip
@@ -294,24 +312,28 @@ def verdict_stage(
             return ik, md, None
         with clock.stage("verdict"):
             v = true_verdict(sc, ik.q)
+        if v.success and sc.obj.is_sensor:
+            with clock.stage("verdict"):
+                why = closing_risk(sc, ik.q)
+            if why is not None:
+                j.rejections.add("verdict_closing")
+                j.reason = f"the grasps reached could close on a wrong surface (last: {why})"
+                return None
         if v.success:
             return ik, md, v
         if v.failed not in ("gap", "penetration", "angle") or clock.expired():
             break
-        if not closed and v.failed != "angle" and not sc.obj.is_sensor:
-            closed = True
+        if round_ == 0 and v.failed != "angle" and not sc.obj.is_sensor:
             with clock.stage("verdict"):
-                q_closed = close_on_model(sc, ik.q)
-            if q_closed is not None:
-                ik = replace(ik, q=q_closed)
+                done = _closed_grasp(sc, ik)
+            if done is not None:
                 j.counts["closed"] += 1
-                continue
-        if seats == s.seats:
+                return done
+        if round_ == s.seats:
             break
         with clock.stage("verdict"):
             seated = seat_fingers(sc, ik, v, clock)
         j.solves += 1
-        seats += 1
         if not seated.success:
             break
         ik = seated
@@ -321,9 +343,72 @@ def verdict_stage(
     return None
 
 
+def _closed_grasp(sc: Scene, ik: IKResult) -> tuple[IKResult, dict[str, float], Verdict] | None:
+    """The solve with its fingers closed on the object (:func:`close_on_model`), its coal
+    re-check and its verdict, when it passes both; else ``None``."""
+    q_closed = close_on_model(sc, ik.q)
+    if q_closed is None:
+        return None
+    md, free = check_configuration(sc.robot, q_closed, sc.obj, sc.table_height,
+                                   parts=sc.env_parts is not None)  # fmt: skip
+    if not free:
+        return None
+    v = true_verdict(sc, q_closed)
+    return (replace(ik, q=q_closed), md, v) if v.success else None
+
+
 #: The gap and penetration a pad may show against a sensor cloud's nearest point (m): twice the
 #: benchmark camera's 1.5 mm depth noise.
 SENSOR_GAP_M = 0.003
+
+
+#: How far (m) the true surface may lie nearer or farther along a finger's push axis than a
+#: sensor cloud's model puts it (its completed back is 1-5 mm off): :func:`closing_risk`.
+CLOSING_DEPTH_M = 0.003
+
+
+def closing_angles(
+    robot: ArmHand, q: np.ndarray, obj: ObjectModel, pad_cone: float | None
+) -> tuple[np.ndarray, np.ndarray]:
+    """Each pad's angle to the surface it would meet were the surface :data:`CLOSING_DEPTH_M`
+    nearer or farther along its push axis, and the verdict's limit there (:func:`closing_risk`):
+    ``(angles, limits)``, each ``(2, F)`` (rows: ``-d``, ``+d``; rad)."""
+    from planning.true_surface import nearest_surface
+    from planning.verdict import TOL_NORMAL
+
+    cone = 0.0 if pad_cone is None else float(pad_cone)
+    n = len(robot.fingers)
+    radii = np.zeros(n) if pad_cone is None else np.asarray(PadContact.of(robot, cone).radii)
+    fk = robot.forward_kinematics(q)
+    axes = np.asarray(fk.normals, dtype=float)
+    centres = np.asarray(fk.positions, dtype=float) - radii[:, None] * axes
+    sigma = obj.normal_uncertainty
+    angles, limits = np.zeros((2, n)), np.zeros((2, n))
+    for row, d in enumerate((-CLOSING_DEPTH_M, CLOSING_DEPTH_M)):
+        surf = nearest_surface(obj, centres + d * axes)
+        angles[row] = np.arccos(np.clip(np.einsum("ij,ij->i", axes, surf.normals), -1.0, 1.0))
+        sig = sigma[surf.index] if len(sigma) and surf.index.min() >= 0 else 0.0
+        limits[row] = np.maximum(0.0, cone + TOL_NORMAL - sig)
+    return angles, limits
+
+
+def closing_risk(sc: Scene, q: np.ndarray) -> str | None:
+    """On a sensor cloud, whether a finger's closing could end on a surface facing the wrong
+    way: each pad centre moved ``+-`` :data:`CLOSING_DEPTH_M` along its push axis ``n_i`` (where
+    it would touch were the surface that much nearer or farther), the model's surface nearest
+    it must face the finger within the verdict's angle limit there (the pad cone and the
+    tolerance less the normal's uncertainty; :mod:`planning.verdict`; :func:`closing_angles`).
+    A pad near a rim or an edge, where the normal turns within a few millimetres, fails. The
+    failing finger and its angle, or ``None``."""
+    angles, limits = closing_angles(sc.robot, q, sc.obj, sc.settings.pad_cone)
+    for row, d in enumerate((-CLOSING_DEPTH_M, CLOSING_DEPTH_M)):
+        bad = np.flatnonzero(angles[row] > limits[row])
+        if bad.size:
+            i = int(bad[0])
+            return (f"{sc.robot.fingers[i].name} would push {np.degrees(angles[row, i]):.1f} deg "
+                    f"from the surface {d * 1e3:+.0f} mm along its axis (max "
+                    f"{np.degrees(limits[row, i]):.1f} deg)")  # fmt: skip
+    return None
 
 
 def close_on_model(sc: Scene, q: np.ndarray) -> np.ndarray | None:
@@ -405,6 +490,9 @@ def reach_grasp(
             qual2 = None if moved is None else _qualify(sc, moved[0], moved[1], j.rejections)
         if moved is None or qual2 is None:
             break
+        if too_close(sc, moved[0]):
+            j.rejections.add("spacing")
+            break
         if not qual2.passed:
             break
         (P, N), qual, q_from = moved, qual2, ik.q
@@ -456,6 +544,9 @@ def judge_thumb(
         contacts = _grasp_contacts(sc, thumb, init, g)
         if contacts is None:  # a contact failing a single-contact screen (any of them)
             j.rejections.add("table")
+            continue
+        if too_close(sc, contacts[0]):
+            j.rejections.add("spacing")
             continue
         with clock.stage("qualification"):
             qual = _qualify(sc, contacts[0], contacts[1], j.rejections)

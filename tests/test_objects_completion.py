@@ -130,3 +130,31 @@ def test_completion_is_deterministic() -> None:
     c = complete_by_symmetry(a.points[: a.n_seen], a.outward_normals[: a.n_seen],
                              a.normal_uncertainty[: a.n_seen], cloud.viewpoint)  # fmt: skip
     np.testing.assert_array_equal(c.points, a.points[a.n_seen :])
+
+
+def test_plan_cli_reports_the_completion(tmp_path: Any, capsys: Any) -> None:
+    """``armhand plan --viewpoint``: the JSON's ``sensor`` part counts the seen and inferred
+    points as the Python API does; ``--no-complete`` plans on the seen points alone and is
+    refused without a viewpoint."""
+    import json
+
+    from armhand.cli import main
+
+    truth = builtin_object("can").placed(0.6, 0.1, 0.0)
+    cloud = _seen(truth, "side")
+    path = tmp_path / "can.xyz"
+    np.savetxt(path, cloud.points)
+    view = ",".join(str(v) for v in SIDE_CAMERA)
+    base = ["plan", "--object", str(path), "--viewpoint", view, "--no-approach",
+            "--time-budget", "0.5", "--json"]  # fmt: skip
+    main(base)
+    out = json.loads(capsys.readouterr().out)
+    api = ObjectModel.from_sensor(np.loadtxt(path), SIDE_CAMERA)
+    assert out["sensor"]["points_seen"] == api.n_seen
+    assert out["sensor"]["points_inferred"] == len(api.points) - api.n_seen > 0
+    assert out["sensor"]["completion"] == api.completion_note
+    main(base + ["--no-complete"])
+    out = json.loads(capsys.readouterr().out)
+    assert out["sensor"]["points_inferred"] == 0 and out["sensor"]["completion"] == ""
+    rc = main(["plan", "--object", "can", "--position", "0.6,0", "--no-complete"])
+    assert rc == 2 and "--no-complete" in capsys.readouterr().err

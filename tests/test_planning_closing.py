@@ -71,3 +71,45 @@ def test_a_finger_with_nothing_in_reach_misses(kb: Any, box_grasp: Any) -> None:
     assert cl.status == ("missed",) * 3 and not any(cl.touched)
     np.testing.assert_array_equal(cl.q, q)
     assert TRAVEL_M > 0
+
+
+def test_closing_angles_follow_the_closed_form_on_a_small_ball(kb: Any, box_grasp: Any) -> None:
+    """A ball of radius ``R`` whose centre lies ``b`` off the thumb's push axis: a pad centre
+    ``L`` along that axis from the closest approach meets the ball at the angle
+    ``asin(b / sqrt(L^2 + b^2))`` to its axis (the nearest point's normal points at the
+    centre), so moving the pad ``d`` along the axis changes ``L`` by ``-d``."""
+    from armhand.core.objects.shapes import Sphere
+    from planning.search import CLOSING_DEPTH_M, closing_angles
+
+    _, q = box_grasp
+    radius = np.asarray(PadContact.of(kb, PAD_CONE).radii)[0]
+    fk = kb.forward_kinematics(q)
+    n = fk.normals[0]
+    c = fk.positions[0] - radius * n
+    u = np.cross(n, [0.0, 0.0, 1.0])
+    u /= np.linalg.norm(u)
+    R, theta = 0.012, np.deg2rad(32.0)  # touching: |o - c| = R + radius, at 32 deg
+    b, L = (R + radius) * np.sin(theta), (R + radius) * np.cos(theta)
+    ball = Sphere(R).translated(c + L * n + b * u)
+    angles, limits = closing_angles(kb, q, ball, PAD_CONE)
+    for row, d in enumerate((-CLOSING_DEPTH_M, CLOSING_DEPTH_M)):
+        assert angles[row, 0] == pytest.approx(np.arcsin(b / np.hypot(L - d, b)), abs=1e-6)
+    assert limits[0, 0] == pytest.approx(PAD_CONE + np.deg2rad(5.0))
+    # 32 deg passes the verdict's 35 deg where planned; 3 mm nearer the ball it does not
+    assert angles[0, 0] < limits[0, 0] < angles[1, 0]
+
+
+def test_adjacent_fingers_closer_than_the_floor_are_refused() -> None:
+    from types import SimpleNamespace
+
+    from planning.search import SPACING_FLOOR, too_close
+
+    sc: Any = SimpleNamespace(spacing=0.05)
+    floor = SPACING_FLOOR * 0.05
+    thumb = [0.0, 0.0, 0.0]
+    assert too_close(sc, np.array([thumb, [0.1, 0, 0], [0.1, floor * 0.99, 0]]))
+    assert not too_close(sc, np.array([thumb, [0.1, 0, 0], [0.1, floor * 1.01, 0]]))
+    # four fingers: only adjacent non-thumb pairs count (the thumb may lie anywhere)
+    four = np.array([[0.1, 0.0, 0.0], [0.1, 0.0, 0.0], [0.1, 0.04, 0], [0.1, 0.08, 0]])
+    assert not too_close(sc, four)
+    assert not too_close(sc, np.array([thumb, [0.1, 0, 0]]))  # one finger: nothing to compare
