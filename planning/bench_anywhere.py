@@ -24,10 +24,13 @@ Protocol:
    (:func:`planning.verdict.judge_grasp`, the planner's pad cone, Table 5.1's ``mu`` and
    ``t_Q``, no normal uncertainty), twice: as planned (``verified``: every pad within 1 mm of
    the true surface), and after the hand closes its fingers on the true mesh from there, the
-   arm still (``held``: :func:`planning.closing.close_fingers`, then the same verdict; what a
-   real hand does, and what a grasp planned on a cloud's inferred back needs: that surface is
-   1-5 mm off). A plan reported as a success that is not ``held`` is a **wrong answer**
-   (counted on its own); one held but not verified as planned is counted as
+   arm still (:func:`planning.closing.close_fingers`, then the same verdict: ``closed_held``;
+   what a real hand does, and what a grasp planned on a cloud's inferred back needs: that
+   surface is 1-5 mm off). ``held``: it holds as planned or after closing. A plan reported as
+   a success that is not ``held`` is a **wrong answer** (counted on its own); one held but not
+   verified as planned is counted as ``not_as_planned``, one verified as planned whose closing
+   drifts past a limit (a pad's angle from 34.7 to 36.6 deg, say) as ``closing_drift``
+   (not a wrong answer: every pad already touched the true surface as planned).
    ``not_as_planned``. On the mesh tracks the planner ran the as-planned verdict itself
    (stage 7); on the sensor tracks the true mesh is new to it (the sensor clouds are planned
    with their hidden back completed, :mod:`armhand.core.objects.completion`, where the view
@@ -167,7 +170,8 @@ def plan_problem(p: Problem, robot: Any, shared: str | None = None) -> dict[str,
         time_s=float(res.time_s), grasp_time_s=float(res.time_s - approach_s),
         verified=bool(verdict is not None and verdict.success),
         verdict=None if verdict is None else verdict.to_json(),
-        held=bool(closed is not None and closed.success),
+        held=bool(verdict is not None and (verdict.success or closed.success)),
+        closed_held=bool(closed is not None and closed.success),
         closed_verdict=None if closed is None else closed.to_json(),
         closing=None if closure is None else {"travel_m": list(closure.travel_m),
                                               "status": list(closure.status)},
@@ -221,6 +225,7 @@ def figures(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
     held = [r for r in records if r.get("held")]
     wrong = [r for r in records if r["success"] and not r.get("held")]
     missed = [r for r in records if r["success"] and not r["verified"]]
+    drift = [r for r in records if r["verified"] and not r.get("closed_held", True)]
     approach = [r["approach_success"] for r in records if r["approach_success"] is not None]
     return {
         "n": n,
@@ -229,6 +234,7 @@ def figures(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
         "held_rate": len(held) / n if n else None,
         "wrong_answers": len(wrong),
         "not_as_planned": len(missed),
+        "closing_drift": len(drift),
         "grasp_time_median_s": _median([r["grasp_time_s"] for r in records]),
         "grasp_time_p95_s": _p95([r["grasp_time_s"] for r in records]),
         "time_median_s": _median([r["time_s"] for r in records]),
@@ -265,7 +271,25 @@ def run(
     finally:
         bar.close()
     records = [r for batch in done for r in batch]
-    by_track = {t: [r for r in records if r["track"] == t] for t in chosen}
+    return summarise({
+        "seed": SEED, "n_placements": count, "budget_s": BUDGET_S, "tracks": list(chosen),
+        "robots": {t: TRACKS[t][0] for t in chosen}, "objects_note": note,
+        "workers": workers, "records": records, "targets": TARGETS,
+    })  # fmt: skip
+
+
+def summarise(result: dict[str, Any]) -> dict[str, Any]:
+    """``result`` with its ``figures`` per track and ``per_object`` table derived from its
+    ``records`` (:func:`figures`; :func:`render` derives them again, so a report follows its
+    records)."""
+    records = result["records"]
+    by_track = {t: [r for r in records if r["track"] == t] for t in result["tracks"]}
+    return {**result, "figures": {t: figures(r) for t, r in by_track.items()},
+            "per_object": per_object(by_track)}  # fmt: skip
+
+
+def per_object(by_track: dict[str, list[dict[str, Any]]]) -> dict[str, dict[str, Any]]:
+    """Per object and track: n, verified, held, wrong answers, median time to the grasp."""
     per_object: dict[str, dict[str, Any]] = {}
     for t, recs in by_track.items():
         for r in recs:
@@ -279,12 +303,7 @@ def run(
     for tracks_ in per_object.values():
         for e in tracks_.values():
             e["grasp_time_median_s"] = _median(e.pop("times"))
-    return {
-        "seed": SEED, "n_placements": count, "budget_s": BUDGET_S, "tracks": list(chosen),
-        "robots": {t: TRACKS[t][0] for t in chosen}, "objects_note": note,
-        "workers": workers, "figures": {t: figures(r) for t, r in by_track.items()},
-        "per_object": per_object, "records": records, "targets": TARGETS,
-    }  # fmt: skip
+    return per_object
 
 
 def _pct(x: float | None) -> str:
@@ -304,7 +323,10 @@ _LABELS = {
 
 
 def render(result: dict[str, Any]) -> str:
-    """Markdown: per track the figures beside issue 19's targets, then per object."""
+    """Markdown: per track the figures beside issue 19's targets, then per object (both derived
+    from the records, :func:`summarise`, where the result has them)."""
+    if "records" in result:
+        result = summarise(result)
     lines = [
         "## Planning anywhere on the table, verified on the true mesh (issue 19)",
         "",
@@ -313,30 +335,32 @@ def render(result: dict[str, Any]) -> str:
         f"budget {result['budget_s']:g} s with the approach motion; every returned q judged on "
         "the TRUE mesh at its placement (`planning.verdict.judge_grasp`), as planned (every "
         "pad within 1 mm of the true surface) and after the fingers close on it "
-        "(`planning.closing.close_fingers`, the arm still, then the same verdict). Sensor "
+        "(`planning.closing.close_fingers`, the arm still, then the same verdict); *held*: "
+        "as planned or after closing; *closing drift*: verified as planned, but the closed "
+        "fingers fail a test (a pad's angle past the cone by a degree or two). Sensor "
         "tracks: the planner sees only the single-view cloud (2 mm rays, 1.5 mm noise along "
         "each ray), its hidden back completed by symmetry where the view supports it "
         "(`armhand.core.objects.completion`). A *wrong answer* is a reported success that "
-        "does not hold on the true mesh even after the fingers close. Times: to the "
+        "does not hold on the true mesh, as planned nor after the fingers close. Times: to the "
         "grasp (the approach's phase left out) and with the approach, medians over all problems "
         "(a failure charged its time).",
         "",
-        "| track | n | success | verified as planned (target) | held after closing | wrong "
-        "answers | median to grasp (s) | p95 to grasp (s) | median with approach (s) | "
+        "| track | n | success | verified as planned (target) | held | wrong answers | "
+        "closing drift | median to grasp (s) | p95 to grasp (s) | median with approach (s) | "
         "approach ok |",
-        "|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for t, f in result["figures"].items():
         target = result["targets"].get(t)
         lines.append(
             f"| {_LABELS.get(t, t)} | {f['n']} | {_pct(f['success_rate'])} | "
             f"{_pct(f['verified_rate'])} ({_pct(target)}) | {_pct(f.get('held_rate'))} | "
-            f"{f['wrong_answers']} | "
+            f"{f['wrong_answers']} | {f.get('closing_drift', '-')} | "
             f"{_s(f['grasp_time_median_s'])} | {_s(f['grasp_time_p95_s'])} | "
             f"{_s(f['time_median_s'])} | {_pct(f['approach_success_rate'])} |"
         )
     tracks = result["tracks"]
-    lines += ["", "Per object: verified as planned / held after closing, of n (wrong answers), "
+    lines += ["", "Per object: verified as planned / held, of n (wrong answers), "
               "median time to the grasp (s).", "",
               "| object | " + " | ".join(_LABELS.get(t, t) for t in tracks) + " |",
               "|---|" + "---|" * len(tracks)]  # fmt: skip

@@ -360,6 +360,12 @@ def _closed_grasp(sc: Scene, ik: IKResult) -> tuple[IKResult, dict[str, float], 
 #: The gap and penetration a pad may show against a sensor cloud's nearest point (m): twice the
 #: benchmark camera's 1.5 mm depth noise.
 SENSOR_GAP_M = 0.003
+#: On a sensor cloud the verdict's angle limits (and :func:`closing_risk`'s) take this many
+#: normal uncertainties off the pad cone: one covers the true normal at about 90 % of the
+#: points (:attr:`armhand.core.objects.ObjectModel.normal_uncertainty`), too few for three
+#: contacts at once (``armhand bench anywhere --n 3``: 4 wrong answers of 96 with one, each a
+#: pad 36-40 deg from the true normal after closing against the 35 deg limit).
+SENSOR_KAPPA = 2.0
 
 
 #: How far (m) the true surface may lie nearer or farther along a finger's push axis than a
@@ -372,7 +378,8 @@ def closing_angles(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Each pad's angle to the surface it would meet were the surface :data:`CLOSING_DEPTH_M`
     nearer or farther along its push axis, and the verdict's limit there (:func:`closing_risk`):
-    ``(angles, limits)``, each ``(2, F)`` (rows: ``-d``, ``+d``; rad)."""
+    ``(angles, limits)``, each ``(2, F)`` (rows: ``-d``, ``+d``; rad; the limits less
+    :data:`SENSOR_KAPPA` normal uncertainties)."""
     from planning.true_surface import nearest_surface
     from planning.verdict import TOL_NORMAL
 
@@ -382,7 +389,7 @@ def closing_angles(
     fk = robot.forward_kinematics(q)
     axes = np.asarray(fk.normals, dtype=float)
     centres = np.asarray(fk.positions, dtype=float) - radii[:, None] * axes
-    sigma = obj.normal_uncertainty
+    sigma = SENSOR_KAPPA * obj.normal_uncertainty
     angles, limits = np.zeros((2, n)), np.zeros((2, n))
     for row, d in enumerate((-CLOSING_DEPTH_M, CLOSING_DEPTH_M)):
         surf = nearest_surface(obj, centres + d * axes)
@@ -435,7 +442,8 @@ def true_verdict(sc: Scene, q: np.ndarray) -> Verdict:
         return judge_grasp(sc.robot, q, sc.obj, pad_cone=s.pad_cone, mu=s.mu, t_q=s.t_q,
                            table_height=sc.table_height)  # fmt: skip
     return judge_grasp(sc.robot, q, sc.obj, pad_cone=s.pad_cone, mu=s.mu, t_q=s.t_q,
-                       table_height=sc.table_height, normal_uncertainty=sc.obj.normal_uncertainty,
+                       table_height=sc.table_height,
+                       normal_uncertainty=SENSOR_KAPPA * sc.obj.normal_uncertainty,
                        max_gap=SENSOR_GAP_M, max_penetration=SENSOR_GAP_M)  # fmt: skip
 
 

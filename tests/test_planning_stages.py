@@ -129,25 +129,25 @@ def test_placements_reproduce_from_their_seed_in_any_order() -> None:
 
 
 def test_bench_figures_count_a_wrong_answer_on_its_own() -> None:
-    """A success that does not hold after closing is a wrong answer; one that holds only after
-    closing is counted as not as planned (not wrong)."""
+    """A success that holds neither as planned nor after closing is a wrong answer; one that
+    holds only after closing is not as planned (not wrong); one verified as planned whose
+    closing fails a test is a closing drift (not wrong). The report follows the records."""
     from planning.bench_anywhere import figures, render
 
-    rec = {"object": "o", "k": 0, "verdict": None, "closed_verdict": None,
+    rec = {"object": "o", "k": 0, "verdict": None, "closed_verdict": None, "track": "mesh",
            "approach_success": True, "time_s": 2.0, "grasp_time_s": 1.0}  # fmt: skip
     recs = [
-        dict(rec, success=True, verified=True, held=True),
-        dict(rec, success=True, verified=False, held=False, k=1),
-        dict(rec, success=True, verified=False, held=True, k=3),
+        dict(rec, success=True, verified=True, held=True, closed_held=False),
+        dict(rec, success=True, verified=False, held=False, closed_held=False, k=1),
+        dict(rec, success=True, verified=False, held=True, closed_held=True, k=3),
         dict(rec, success=False, verified=False, held=False, k=2, approach_success=None),
     ]
     f = figures(recs)
     assert f["wrong_answers"] == 1 and f["verified_rate"] == pytest.approx(1 / 4)
     assert f["held_rate"] == pytest.approx(2 / 4) and f["not_as_planned"] == 2
+    assert f["closing_drift"] == 1
     assert f["success_rate"] == pytest.approx(3 / 4) and f["wrong"][0]["k"] == 1
     text = render({"n_placements": 1, "objects_note": "x", "budget_s": 20.0, "tracks": ["mesh"],
-                   "figures": {"mesh": f}, "targets": {"mesh": 0.95},
-                   "per_object": {"o": {"mesh": {"n": 4, "verified": 1, "held": 2, "wrong": 1,
-                                                 "grasp_time_median_s": 1.0}}}})  # fmt: skip
-    assert "| KUKA-Barrett, mesh | 4 | 75 % | 25 % (95 %) | 50 % | 1 |" in text
+                   "records": recs, "targets": {"mesh": 0.95}})  # fmt: skip
+    assert "| KUKA-Barrett, mesh | 4 | 75 % | 25 % (95 %) | 50 % | 1 | 1 |" in text
     assert "| o | 1/2 of 4 (1), 1.00 |" in text
