@@ -186,14 +186,12 @@ def plan_problem(p: Problem, robot: Any, shared: str | None = None) -> dict[str,
 def _closed_verdict(robot: Any, res: Any, true_obj: Any) -> tuple[Any, Any]:
     """The fingers closed on the true mesh from the plan (:func:`planning.closing.
     close_fingers`) and the verdict there (module docstring, step 5)."""
-    from armhand.ik.contact import PadContact
     from planning.closing import close_fingers
     from planning.verdict import judge_grasp
 
-    cone = res.pad_cone_rad
-    radii = np.zeros(len(robot.fingers)) if cone is None else PadContact.of(robot, cone).radii
+    radii = np.zeros(len(robot.fingers)) if res.pad_radii_m is None else res.pad_radii_m
     closure = close_fingers(robot, res.q, true_obj, radii)
-    return closure, judge_grasp(robot, closure.q, true_obj, pad_cone=cone)
+    return closure, judge_grasp(robot, closure.q, true_obj, pad_cone=res.pad_cone_rad)
 
 
 Batch = tuple[str, list[Problem], str | None]

@@ -423,9 +423,8 @@ def close_on_model(sc: Scene, q: np.ndarray) -> np.ndarray | None:
     close_fingers`), or ``None`` when some finger finds no surface within its travel."""
     from planning.closing import close_fingers
 
-    cone = sc.settings.pad_cone
     n = len(sc.robot.fingers)
-    radii = np.zeros(n) if cone is None else np.asarray(PadContact.of(sc.robot, cone).radii)
+    radii = np.zeros(n) if sc.pads is None else np.asarray(sc.pads.radii)
     c = close_fingers(sc.robot, q, sc.obj, radii)
     return c.q if all(c.touched) else None
 

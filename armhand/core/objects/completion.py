@@ -108,13 +108,11 @@ class ViewImage:
         from scipy.ndimage import binary_closing, distance_transform_edt, grey_erosion
         from scipy.spatial import cKDTree
 
+        from armhand.core.objects.sensor import DepthCamera
+
         v = np.asarray(viewpoint, dtype=float)
-        c = (points.min(axis=0) + points.max(axis=0)) / 2
-        f = (c - v) / np.linalg.norm(c - v)
-        ref = np.array([0.0, 0.0, 1.0]) if abs(f[2]) < 0.99 else np.array([1.0, 0.0, 0.0])
-        r = np.cross(f, ref)
-        r /= np.linalg.norm(r)
-        axes = np.vstack([f, r, np.cross(r, f)])
+        centre = (points.min(axis=0) + points.max(axis=0)) / 2
+        axes = np.vstack(DepthCamera(v, centre).frame())  # the camera's f, r, u
         t, ab = _project(points, v, axes)
         d, _ = cKDTree(ab).query(ab, k=2)
         pixel = float(np.median(d[:, 1]))
