@@ -145,10 +145,16 @@ class Scene:
         return self.env_parts
 
     def ik_args(self, P: np.ndarray | None = None) -> dict[str, Any]:
-        """The keyword arguments every solve of the plan shares (the environment for ``P``)."""
+        """The keyword arguments every solve of the plan shares (the environment for ``P``).
+        On a sensor cloud, a solve to contacts ``P`` aims inside the cone the verdict allows
+        there: the pad cone less the largest of the contacts' :data:`SENSOR_KAPPA` normal
+        uncertainties (:func:`sensor_pad_cone`)."""
         s = self.settings
+        cone = s.pad_cone
+        if cone is not None and P is not None and self.obj.is_sensor:
+            cone = sensor_pad_cone(cone, _sigma(self.obj, P))
         return {"environment": self.environment(P), "d_min": s.d_min, "seed": self.seed,
-                "pad_cone": s.pad_cone}  # fmt: skip
+                "pad_cone": cone}  # fmt: skip
 
 
 def build_scene(robot: ArmHand, payload: bytes) -> Scene:
@@ -234,31 +240,46 @@ def ranked_grasps(sc: Scene, thumb: int, ig: IKResult) -> list[np.ndarray]:
     return [grasps[i] for i in order]
 
 
-#: Adjacent non-thumb fingers' contacts closer than this fraction of the initial grasp's finger
-#: spacing (:attr:`Scene.spacing`) are refused before any IK: the fingers' links would overlap
-#: (the Allegro's index and middle distal links, 12-15 mm deep, at every local minimum of the
-#: ``qp`` IK on the YCB mustard bottle's neighbour grasps; the Barrett's fingers 2 and 3 stand
-#: 50 mm apart side by side and cannot come closer).
+#: Adjacent non-thumb fingers' pads (their centres ``p - r n``) closer than this fraction of the
+#: initial grasp's finger spacing (:attr:`Scene.spacing`) are refused before any IK: the
+#: fingers' links would overlap (the Allegro's index and middle distal links, 12-15 mm deep,
+#: at every local minimum of the ``qp`` IK on the YCB mustard bottle's neighbour grasps; the
+#: Barrett's fingers 2 and 3 stand 50 mm apart side by side and cannot come closer). On a
+#: curved object the pads lie nearer each other than their contacts (by ``(R - r) / R`` on a
+#: ball of radius ``R``): the YCB apple's first placement on the Panda-Allegro, planned with
+#: the pad gaps, failed at its 20 s budget with the contacts' (``/tmp`` runs, not committed).
 SPACING_FLOOR = 0.5
 
 
-def too_close(sc: Scene, P: np.ndarray) -> bool:
-    """Whether two adjacent non-thumb contacts of ``P`` (thumb first) lie closer than
-    :data:`SPACING_FLOOR` times the finger spacing."""
+def too_close(sc: Scene, P: np.ndarray, N: np.ndarray) -> bool:
+    """Whether two adjacent non-thumb fingers' pads at contacts ``P`` with normals ``N``
+    (thumb first; pad centres ``p - r n``, the contacts themselves for point contacts) lie
+    closer than :data:`SPACING_FLOOR` times the finger spacing."""
     if len(P) < 3:
         return False
-    gaps = np.linalg.norm(np.diff(P[1:], axis=0), axis=1)
+    C = P if sc.pads is None else sc.pads.centres(P, N)
+    gaps = np.linalg.norm(np.diff(C[1:], axis=0), axis=1)
     return bool(gaps.min() < SPACING_FLOOR * sc.spacing)
 
 
 def _sigma(obj: ObjectModel, P: np.ndarray) -> np.ndarray:
-    """The normal uncertainty (rad) at contacts ``P``: a sensor cloud's at the nearest cloud
-    point (:attr:`armhand.core.objects.ObjectModel.normal_uncertainty`), else zeros."""
+    """The normal uncertainty (rad) the tests allow for at contacts ``P``: on a sensor cloud
+    :data:`SENSOR_KAPPA` times the nearest cloud point's (:attr:`armhand.core.objects.
+    ObjectModel.normal_uncertainty`), as in the verdict; else zeros."""
     if not obj.is_sensor:
         return np.zeros(len(P))
     from planning.true_surface import cloud_nearest
 
-    return np.asarray(obj.normal_uncertainty[cloud_nearest(obj, P).index])
+    return np.asarray(SENSOR_KAPPA * obj.normal_uncertainty[cloud_nearest(obj, P).index])
+
+
+def sensor_pad_cone(cone: float, sigma: np.ndarray) -> float:
+    """The pad cone an IK solve aims inside on a sensor cloud: ``max(0, cone - max sigma)``
+    (``sigma`` the contacts' allowed uncertainties, :func:`_sigma`): the verdict's angle
+    limit at contact ``i`` is ``cone + tol_normal - sigma_i``
+    (:func:`planning.verdict.judge_grasp`), and the IK stops within ``tol_normal`` of its own
+    cone."""
+    return float(max(0.0, cone - float(np.max(sigma, initial=0.0))))
 
 
 def _qualify(sc: Scene, P: np.ndarray, N: np.ndarray, rej: Rejections) -> Qualification:
@@ -497,7 +518,7 @@ def reach_grasp(
             qual2 = None if moved is None else _qualify(sc, moved[0], moved[1], j.rejections)
         if moved is None or qual2 is None:
             break
-        if too_close(sc, moved[0]):
+        if too_close(sc, moved[0], moved[1]):
             j.rejections.add("spacing")
             break
         if not qual2.passed:
@@ -552,7 +573,7 @@ def judge_thumb(
         if contacts is None:  # a contact failing a single-contact screen (any of them)
             j.rejections.add("table")
             continue
-        if too_close(sc, contacts[0]):
+        if too_close(sc, contacts[0], contacts[1]):
             j.rejections.add("spacing")
             continue
         with clock.stage("qualification"):

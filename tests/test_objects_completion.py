@@ -15,7 +15,13 @@ from test_core_objects import _l_prism  # the L-shaped prism of the hull-depth t
 
 from armhand.core.objects import ObjectModel
 from armhand.core.objects.catalogue import builtin_object
-from armhand.core.objects.completion import ViewImage, complete_by_symmetry, half_turn
+from armhand.core.objects.completion import (
+    LINE_FIT_M,
+    NormalLines,
+    ViewImage,
+    complete_by_symmetry,
+    half_turn,
+)
 from armhand.core.objects.sensor import SIDE_CAMERA, TOP_CAMERA, camera_looking_at, render_cloud
 
 CAMERAS = {"side": SIDE_CAMERA, "top": TOP_CAMERA}
@@ -119,6 +125,60 @@ def test_the_half_turn_is_an_involution_fixing_its_axis(
     q = half_turn(p, c)
     assert q[0, 2] == p[0, 2]
     assert np.linalg.norm(q[0, :2] - c) == pytest.approx(np.linalg.norm(p[0, :2] - c), abs=1e-12)
+
+
+@pytest.mark.parametrize("camera", ["side", "top"])
+def test_the_normal_lines_of_a_seen_can_meet_on_its_axis(camera: str) -> None:
+    truth = builtin_object("can").placed(0.57, -0.12, 0.4)
+    cloud = _seen(truth, camera)
+    obj = ObjectModel.from_sensor(cloud.points, cloud.viewpoint, complete=False)
+    lines = NormalLines.of(obj.points, obj.outward_normals)
+    c = lines.meeting_point()
+    assert c is not None and lines.meet()
+    # the can's axis is its placement (the closed form): the plain least-squares point, its
+    # tilted rim normals included, within 3 mm (1.6 mm seen from the side)
+    assert np.linalg.norm(c - [0.57, -0.12]) < 0.003
+
+
+@pytest.mark.parametrize("camera", ["side", "top"])
+def test_the_completed_back_of_a_scanned_can_lies_on_its_mesh(
+    shared_data: Any, camera: str
+) -> None:
+    from armhand.core.objects.catalogue import resolve_object
+    from planning.true_surface import nearest_surface
+
+    truth = resolve_object("ycb:master_chef_can", str(shared_data.parent)).placed(0.6, 0.2, 1.0)
+    cloud = _seen(truth, camera, seed=3)
+    obj = ObjectModel.from_sensor(cloud.points, cloud.viewpoint)
+    assert obj.is_completed
+    # measured against the true mesh: 0.7-1.3 mm median on the benchmark's placements with the
+    # normal lines, 1.6-4.7 mm by the visibility term alone
+    d = np.abs(nearest_surface(truth, obj.points[obj.n_seen :]).signed_distances)
+    assert np.median(d) < 0.0015
+
+
+def test_the_normal_lines_of_a_box_do_not_meet() -> None:
+    truth = builtin_object("box").placed(0.6, 0.05, 0.6)
+    cloud = _seen(truth, "side")
+    obj = ObjectModel.from_sensor(cloud.points, cloud.viewpoint, complete=False)
+    assert not NormalLines.of(obj.points, obj.outward_normals).meet()
+    assert not NormalLines(np.zeros((0, 2)), np.zeros((0, 2))).meet()  # no lines at all
+
+
+@settings(max_examples=30, deadline=None)
+@given(st.floats(-0.5, 0.5), st.floats(-0.5, 0.5), st.floats(0.01, 0.2), st.floats(0, 6.2))
+def test_exact_normal_lines_meet_at_their_centre(
+    cx: float, cy: float, r: float, start: float
+) -> None:
+    # normals of a circle's arc (any arc of 60 deg or more) all pass through its centre
+    phi = start + np.linspace(0.0, np.pi / 3, 40)
+    n = np.column_stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)])
+    p = np.column_stack([cx + r * n[:, 0], cy + r * n[:, 1], np.full_like(phi, 0.05)])
+    lines = NormalLines.of(p, n)
+    c = lines.meeting_point()
+    assert c is not None
+    np.testing.assert_allclose(c, [cx, cy], atol=1e-9)
+    assert lines.costs(c[None])[0] < 1e-18 and LINE_FIT_M > 0
 
 
 def test_completion_is_deterministic() -> None:

@@ -102,14 +102,27 @@ def test_closing_angles_follow_the_closed_form_on_a_small_ball(kb: Any, box_gras
 def test_adjacent_fingers_closer_than_the_floor_are_refused() -> None:
     from types import SimpleNamespace
 
+    from armhand.ik.contact import PadContact
     from planning.search import SPACING_FLOOR, too_close
 
-    sc: Any = SimpleNamespace(spacing=0.05)
+    sc: Any = SimpleNamespace(spacing=0.05, pads=None)  # point contacts: the contacts' gaps
     floor = SPACING_FLOOR * 0.05
     thumb = [0.0, 0.0, 0.0]
-    assert too_close(sc, np.array([thumb, [0.1, 0, 0], [0.1, floor * 0.99, 0]]))
-    assert not too_close(sc, np.array([thumb, [0.1, 0, 0], [0.1, floor * 1.01, 0]]))
+    up = np.tile([0.0, 0.0, 1.0], (3, 1))
+    assert too_close(sc, np.array([thumb, [0.1, 0, 0], [0.1, floor * 0.99, 0]]), up)
+    assert not too_close(sc, np.array([thumb, [0.1, 0, 0], [0.1, floor * 1.01, 0]]), up)
     # four fingers: only adjacent non-thumb pairs count (the thumb may lie anywhere)
     four = np.array([[0.1, 0.0, 0.0], [0.1, 0.0, 0.0], [0.1, 0.04, 0], [0.1, 0.08, 0]])
-    assert not too_close(sc, four)
-    assert not too_close(sc, np.array([thumb, [0.1, 0, 0]]))  # one finger: nothing to compare
+    assert not too_close(sc, four, np.tile([0.0, 0.0, 1.0], (4, 1)))
+    assert not too_close(sc, np.array([thumb, [0.1, 0, 0]]), up[:2])  # one finger: nothing
+    # pads: the gap between the pad centres p - r n; on a ball of radius R they are (R - r) / R
+    # of the contacts' gap (R 40 mm, r 12 mm: contacts 1.2 floors apart, pads 0.84)
+    R, r = 0.04, 0.012
+    sc.pads = PadContact(np.full(3, r), 0.5)
+    half = np.arcsin(1.2 * floor / 2 / R)
+    n = np.array([[-1.0, 0, 0], [np.cos(half), -np.sin(half), 0], [np.cos(half), np.sin(half), 0]])
+    P = R * n
+    assert np.linalg.norm(P[2] - P[1]) == pytest.approx(1.2 * floor)
+    assert too_close(sc, P, n)
+    sc.pads = None
+    assert not too_close(sc, P, n)

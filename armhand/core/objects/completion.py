@@ -22,11 +22,18 @@ the seen cloud's image under ``S_c`` for the axis ``c`` that the view itself sup
   to the seen silhouette (``t_q`` times the angular distance to the nearest seen pixel) where its
   pixel saw the table (the seen free space). Points within :data:`TABLE_BAND_M` of the table are
   not scored (the table removal dropped their neighbours).
-* **The axis** minimises ``mean(min(e, cap)^2) + lambda t_c`` (the robust mean violation
-  :data:`CAP_M`, and a pull of the axis toward the camera: of the axes the view allows, the
-  nearest; ``lambda`` :data:`PULL`; on the built-in box and can seen from the benchmark's
-  cameras the axis lands 0.3-1.2 mm from the truth, ``tests/test_objects_completion.py``), by
-  a grid search over the cloud's footprint (5 mm), refined on 1 mm and 0.25 mm grids.
+* **The axis** minimises ``mean(min(e, cap)^2) + w mean(min(l, cap_l)^2) + lambda t_c``: the
+  robust mean violation (:data:`CAP_M`); on a surface of revolution (a can, an apple, a cup, a
+  bowl) the robust mean squared distance ``l`` of the axis from the seen points' horizontal
+  normal lines (:class:`NormalLines`: each normal of such a surface meets its axis; ``w``
+  :data:`LINE_WEIGHT`, ``cap_l`` :data:`LINE_CAP_M`; used only where the lines meet near one
+  point, within :data:`LINE_FIT_M` RMS, which a box's or an oval bottle's do not); and a pull
+  of the axis toward the camera (of the axes the view allows, the nearest; ``lambda``
+  :data:`PULL`). The visibility term alone barely fixes the axis' depth: the copy of the seen
+  silhouette moves along its own rays, tangent to the surface (on the benchmark's YCB can seen
+  from the side its inferred back lay 3.5-4.7 mm behind the truth; 0.7-1.0 mm with the normal
+  lines). By a grid search over the cloud's footprint (5 mm), refined on 1 mm and 0.25 mm
+  grids.
 * **Acceptance.** The completion is used only when the share of completed points violating by
   more than :data:`VIOLATION_M` is at most :data:`MAX_VIOLATING` and their mean violation at
   most :data:`MAX_MEAN_VIOLATION_M`: an object the half turn does not fit (a banana, a hammer,
@@ -38,7 +45,8 @@ the seen cloud's image under ``S_c`` for the axis ``c`` that the view itself sup
 
 The completed points kept are the copies hidden behind the seen surface (those that land on it,
 within :data:`VIOLATION_M`, add nothing; those in the seen free space are dropped). They carry
-their source's normal uncertainty plus :data:`SYMMETRY_SIGMA` (the symmetry is an assumption).
+their source's normal uncertainty plus :data:`SYMMETRY_SIGMA` (the symmetry is an assumption), or
+:data:`REVOLUTION_SIGMA` where the seen normal lines meet (the view shows the symmetry).
 """
 
 from __future__ import annotations
@@ -57,6 +65,7 @@ __all__ = [
     "MAX_MEAN_VIOLATION_M",
     "MAX_VIOLATING",
     "SYMMETRY_SIGMA",
+    "REVOLUTION_SIGMA",
     "TABLE_BAND_M",
 ]
 
@@ -75,8 +84,21 @@ CAP_M = 0.01
 #: the axes whose copy hides behind the seen surface, the nearest (moving the axis toward the
 #: camera by ``delta`` brings the copies of the seen silhouette ``2 delta`` in front of it).
 PULL = 3e-4
+#: The weight of the normal-line term in the axis' cost (module docstring, The axis).
+LINE_WEIGHT = 1.0
+#: The cap on a normal line's distance from the axis in that term (m): edge normals, a handle.
+LINE_CAP_M = 0.01
+#: The lines meet (a surface of revolution) when their RMS distance from one point is at most
+#: this (m): the normals' own noise, ``r sin(5 deg)`` on a 35 mm radius, gives 3 mm.
+LINE_FIT_M = 0.004
+#: Seen points whose normal is at least this horizontal (``|n_xy|``) give a normal line.
+LINE_MIN_HORIZONTAL = 0.6
 #: The extra normal uncertainty of a completed point (rad): the symmetry is an assumption.
 SYMMETRY_SIGMA = float(np.deg2rad(5.0))
+#: The same where the seen normal lines meet (:meth:`NormalLines.meet`): the view itself shows
+#: a surface of revolution, whose copy's normals are as good as the seen ones (the benchmark's
+#: YCB cans: inferred normals 2.8-3.2 deg off the true mesh's, seen ones 3.6).
+REVOLUTION_SIGMA = float(np.deg2rad(2.0))
 #: Completed points this close above the table are not scored (m).
 TABLE_BAND_M = 0.006
 
@@ -200,23 +222,69 @@ class Completion:
     reason: str = ""
 
 
-def _costs(image: ViewImage, P: FloatArray, C: FloatArray) -> FloatArray:
+@dataclass(frozen=True)
+class NormalLines:
+    """The horizontal normal lines of seen points: through ``origins`` (L, 2) along their
+    normals, ``across`` (L, 2) the unit vectors perpendicular to them (module docstring)."""
+
+    origins: FloatArray
+    across: FloatArray
+
+    @classmethod
+    def of(cls, points: FloatArray, normals: FloatArray) -> NormalLines:
+        """The lines of the points whose normal is at least :data:`LINE_MIN_HORIZONTAL`
+        horizontal."""
+        h = np.asarray(normals, dtype=float)[:, :2]
+        size = np.linalg.norm(h, axis=1)
+        keep = size >= LINE_MIN_HORIZONTAL
+        u = h[keep] / size[keep, None]
+        return cls(np.asarray(points, dtype=float)[keep, :2], np.column_stack([-u[:, 1], u[:, 0]]))
+
+    def meeting_point(self) -> FloatArray | None:
+        """The point nearest all lines in least squares, ``(sum a a^T) c = sum a a^T p``
+        (``a`` the lines' ``across``), ``None`` where the lines do not fix one (parallel)."""
+        if len(self.origins) < 3:
+            return None
+        A = self.across.T @ self.across
+        if np.linalg.eigvalsh(A)[0] < 0.05 * len(self.origins):
+            return None
+        b = np.einsum("ld,le,le->d", self.across, self.across, self.origins)
+        return np.asarray(np.linalg.solve(A, b))
+
+    def meet(self) -> bool:
+        """Whether the lines meet near one point: the RMS distance of the lines from their
+        meeting point at most :data:`LINE_FIT_M` (a surface of revolution)."""
+        c = self.meeting_point()
+        return c is not None and float(np.sqrt(self.costs(c[None])[0])) <= LINE_FIT_M
+
+    def costs(self, C: FloatArray) -> FloatArray:
+        """``mean(min(dist(c, line), cap)^2)`` of each candidate axis in ``C`` (G, 2); zeros
+        without lines."""
+        if len(self.origins) == 0:
+            return np.zeros(len(C))
+        dist = np.abs(np.einsum("gld,ld->gl", C[:, None, :] - self.origins[None], self.across))
+        return np.asarray(np.mean(np.minimum(dist, LINE_CAP_M) ** 2, axis=1))
+
+
+def _costs(image: ViewImage, lines: NormalLines, P: FloatArray, C: FloatArray) -> FloatArray:
     """The axis cost (module docstring) of each candidate axis in ``C`` (G, 2)."""
     Q = np.repeat(P[None], len(C), axis=0)
     Q[:, :, :2] = 2 * C[:, None, :] - Q[:, :, :2]
     e = np.minimum(image.violations(Q.reshape(-1, 3)), CAP_M).reshape(len(C), len(P))
     depth = (C - image.viewpoint[:2]) @ image.axes[0][:2]
-    return np.asarray(np.mean(e**2, axis=1) + PULL * depth)
+    return np.asarray(np.mean(e**2, axis=1) + LINE_WEIGHT * lines.costs(C) + PULL * depth)
 
 
 def _search(
-    image: ViewImage, P: FloatArray, centre: FloatArray, half: float, step: float
-) -> FloatArray:
+    image: ViewImage, lines: NormalLines, P: FloatArray, centre: FloatArray, half: float,
+    step: float,
+) -> FloatArray:  # fmt: skip
     """The best axis on a square grid of ``step`` within ``half`` of ``centre``."""
     g = np.arange(-half, half + step / 2, step)
     C = centre + np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
     batch = max(1, 400_000 // len(P))
-    cost = np.concatenate([_costs(image, P, C[i : i + batch]) for i in range(0, len(C), batch)])
+    cost = np.concatenate([_costs(image, lines, P, C[i : i + batch])
+                           for i in range(0, len(C), batch)])  # fmt: skip
     return np.asarray(C[int(np.argmin(cost))])
 
 
@@ -246,9 +314,15 @@ def complete_by_symmetry(
         scored = scored[rng.choice(len(scored), 1500, replace=False)]
     lo, hi = P[:, :2].min(axis=0), P[:, :2].max(axis=0)
     half = float(np.max(hi - lo))
-    c = _search(image, scored[::3], (lo + hi) / 2, half, 0.005)
-    c = _search(image, scored, c, 0.005, 0.001)
-    c = _search(image, scored, c, 0.001, 0.00025)
+    N = np.asarray(normals, dtype=float)
+    pick = rng.choice(len(P), min(len(P), 1500), replace=False) if len(P) > 1500 else slice(None)
+    lines = NormalLines.of(P[pick], N[pick])
+    revolution = lines.meet()
+    if not revolution:  # not a surface of revolution: the visibility term alone
+        lines = NormalLines(np.zeros((0, 2)), np.zeros((0, 2)))
+    c = _search(image, lines, scored[::3], (lo + hi) / 2, half, 0.005)
+    c = _search(image, lines, scored, c, 0.005, 0.001)
+    c = _search(image, lines, scored, c, 0.001, 0.00025)
     Q = half_turn(P, c)
     viol = image.violations(Q)
     scored_q = Q[:, 2] > table_height + TABLE_BAND_M
@@ -266,5 +340,6 @@ def complete_by_symmetry(
     t, _ = _project(Q, image.viewpoint, image.axes)
     on_seen = np.abs(image.seen_depth(Q) - t) <= VIOLATION_M
     keep = (viol <= VIOLATION_M) & ~on_seen
-    Nq = np.column_stack([-normals[:, 0], -normals[:, 1], normals[:, 2]])
-    return Completion(True, c, Q[keep], Nq[keep], np.asarray(sigma)[keep] + SYMMETRY_SIGMA, share)
+    Nq = np.column_stack([-N[:, 0], -N[:, 1], N[:, 2]])
+    extra = REVOLUTION_SIGMA if revolution else SYMMETRY_SIGMA
+    return Completion(True, c, Q[keep], Nq[keep], np.asarray(sigma)[keep] + extra, share)
