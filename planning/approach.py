@@ -73,6 +73,7 @@ from armhand.core.errors import InputError
 from armhand.core.status import CONVERGED, INFEASIBLE, MAX_TIME, check_status
 from armhand.core.validation import as_array, as_nonnegative, as_positive, as_unit_vectors
 from armhand.ik.limits import CONTACT_D_MIN
+from planning.final_check import QP_SLACK_M
 
 if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
@@ -245,8 +246,10 @@ def check_state(
     ):
         mins[d.obstacle] = min(mins.get(d.obstacle, math.inf), d.distance)
         # without the pads (the grasp and the segment into it) a fingertip link's body may
-        # touch the object as the grasp itself does (armhand.ik.limits.CONTACT_D_MIN)
-        bound = CONTACT_D_MIN if (d.contact_link and not pads_on_objects) else clearance
+        # touch the object as the grasp itself does (armhand.ik.limits.CONTACT_D_MIN, less the
+        # QPs' slack on that bound: planning.final_check.QP_SLACK_M; seen: -1.0000x mm)
+        contact = d.contact_link and not pads_on_objects
+        bound = CONTACT_D_MIN - QP_SLACK_M if contact else clearance
         gap = d.distance - bound
         if gap < worst_gap:
             worst, worst_gap = f"{d.geometry} - {d.obstacle} at {d.distance * 1e3:.1f} mm", gap

@@ -21,7 +21,53 @@ from planning.screens import Touchable
 if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
 
-__all__ = ["initial_targets", "finger_spacing"]
+__all__ = ["initial_targets", "finger_spacing", "HandRow", "hand_row"]
+
+#: The finger row's sense is set by the hand (:class:`HandRow`) only where the wanted row is at
+#: least this far from parallel to the thumb's push (``|u x n_t|``).
+ROW_MIN_SINE = 0.3
+
+
+class HandRow:
+    """Which way a hand's fingers line up (module docstring): ``chirality`` and the palm's
+    position at the start (``palm``, the base frame).
+
+    The fingers' row ``r`` (first non-thumb fingertip to the last), the palm-to-fingers
+    direction ``u`` and the thumb-to-fingers direction ``d`` are a frame of fixed handedness
+    ``chi = sign(r . (u x d))`` on a hand (the Barrett: -1, the Allegro: +1, at ``q_home``).
+    A grasp whose row runs against ``chi (u x n_t)`` (``n_t`` the thumb's push, ``u`` from the
+    palm's start toward the grasp) needs the hand turned half a turn about the thumb's push,
+    its fingers coming from the far side; or, from where the hand is, the fingers crossed
+    (seen on the Panda-Allegro: the index and ring distal links 15-22 mm into each other at
+    every local minimum of the IK on the YCB blue cup's grasps, position errors under 3 mm).
+    """
+
+    def __init__(self, chirality: float, palm: np.ndarray) -> None:
+        self.chirality = float(chirality)
+        self.palm = np.asarray(palm, dtype=float)
+
+    def wanted(self, p_vf: np.ndarray, nt: np.ndarray) -> np.ndarray | None:
+        """The row's wanted sense ``chi (u x n_t)`` for the VF contact ``p_vf`` and the thumb's
+        push ``nt`` (``None`` where ``u`` lies within :data:`ROW_MIN_SINE` of ``nt``)."""
+        u = p_vf - self.palm
+        u /= max(float(np.linalg.norm(u)), 1e-12)
+        w = self.chirality * np.cross(u, nt)
+        return None if np.linalg.norm(w) < ROW_MIN_SINE else w
+
+
+def hand_row(robot: ArmHand, start: np.ndarray) -> HandRow | None:
+    """The :class:`HandRow` of ``robot`` (its chirality at ``q_home``) with the palm at
+    ``start``; ``None`` for a hand of fewer than two non-thumb fingers or a degenerate frame."""
+    q = robot.q_home
+    P = robot.fingertip_positions(q)
+    if len(P) < 3:
+        return None
+    u = P[1:].mean(axis=0) - robot.palm_pose(q)[:3, 3]
+    d = P[1:].mean(axis=0) - P[0]
+    frame = float((P[-1] - P[1]) @ np.cross(u, d))
+    if abs(frame) < 1e-9:
+        return None
+    return HandRow(np.sign(frame), robot.palm_pose(start)[:3, 3])
 
 
 def initial_targets(
@@ -32,13 +78,15 @@ def initial_targets(
     mode: str = "axis",
     touchable: Touchable | None = None,
     vf_slack: float = 0.0,
+    row: HandRow | None = None,
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """The initial grasp: the thumb's contact and the other fingers around the VF contact,
     side by side along the object's major axis (``mode="axis"``) or across it (``"across"``),
     each on the nearest cloud point a pad can touch (``touchable``; default any cloud point).
     ``None`` when the VF contact has no far side, or (``touchable``) none a pad can touch within
     ``vf_slack`` of it: a thumb pushing down on a low object has its VF contact under it,
-    on the table."""
+    on the table. ``row``: the fingers line up the way the hand's own row runs
+    (:class:`HandRow`; default: the object's axis' sign as the eigenvector gives it)."""
     pt, nt = contacts.points[thumb], contacts.normals[thumb]
     try:
         p_vf, _ = virtual_finger_contact(contacts, pt, nt)
@@ -55,6 +103,9 @@ def initial_targets(
         if np.linalg.norm(side) < 1e-6:
             side = np.cross(nt, [1.0, 0.0, 0.0])
     side /= np.linalg.norm(side)
+    want = None if row is None else row.wanted(p_vf, nt)
+    if want is not None and side @ want < 0:
+        side = -side
     k = n_fingers - 1
     extent = float(np.ptp(contacts.cloud @ side))
     half = min(spacing * (k - 1) / 2, 0.35 * extent)

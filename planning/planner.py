@@ -184,6 +184,9 @@ class PlannerSettings:
         seats: rounds of seating (:func:`planning.search.seat_fingers`) for a grasp whose
             fingers fail the verdict: the IK to the true surface's touch points from there.
         seat_tol_position: the seating's position tolerance (m), under the verdict's 1 mm gap.
+        hand_row: the initial grasp's fingers line up the way the hand's row runs from where
+            the palm starts (:class:`planning.initial_grasp.HandRow`); ``False``: along the
+            object's axis as its eigenvector's sign gives it.
     """
 
     fingertip_size: float = 0.020
@@ -215,6 +218,7 @@ class PlannerSettings:
     verdict: bool = True
     seats: int = 2
     seat_tol_position: float = 0.0008
+    hand_row: bool = True
 
     def passes(self) -> list[PlannerSettings]:
         """The settings of each pass of the search, in order: the ``fingertip_size`` grid, the
@@ -346,7 +350,7 @@ def _next_batch(
         if thumb in skip or judged >= s.thumbs:
             continue  # the thumb's reachability does not depend on the fingers' spacing
         init = initial_targets(sc.contacts, thumb, len(sc.robot.fingers), sc.spacing, mode,
-                               sc.touchable, s.vf_slack)  # fmt: skip
+                               sc.touchable, s.vf_slack, sc.row)  # fmt: skip
         if init is None:
             batch.append(None)
             continue

@@ -44,7 +44,7 @@ from armhand.ik.limits import CONTACT_D_MIN
 from planning.candidates import ContactSet, neighbour_grasps
 from planning.clock import Clock
 from planning.final_check import check_configuration
-from planning.initial_grasp import finger_spacing
+from planning.initial_grasp import HandRow, finger_spacing, hand_row
 from planning.qualification import Qualification, Rejections, effective_mu, qualify
 from planning.retarget import retarget_contacts
 from planning.screens import Touchable, pad_radius, screen_contacts, screen_points
@@ -103,6 +103,7 @@ class Scene:
     pads: PadContact | None
     clearance: float | None
     env_parts: Any = None
+    row: HandRow | None = None
 
     @classmethod
     def build(
@@ -132,6 +133,7 @@ class Scene:
             Environment(Table(float(table_height)), [obj]), spacing, pad, pads, clearance,
             Environment(Table(float(table_height)), object_obstacles(obj))
             if parts and (obj.has_parts or obj.is_sensor) else None,
+            hand_row(robot, start) if s.hand_row else None,
         )  # fmt: skip
 
     def environment(self, P: np.ndarray | None = None) -> Any:

@@ -172,3 +172,47 @@ def test_a_point_cloud_uses_its_own_points() -> None:
     cs = contact_point_analysis(cloud)
     assert cs.cloud.shape == (3000, 3)
     assert np.allclose(np.linalg.norm(cs.points, axis=1), 0.05, atol=1e-9)
+
+
+@pytest.mark.parametrize("name,chirality", [("kuka_barrett", -1.0), ("panda_allegro", 1.0)])
+def test_the_hand_row_is_the_hands_own_and_rigid(name: str, chirality: float) -> None:
+    import robots
+    from planning.initial_grasp import hand_row
+
+    robot = robots.load(name)
+    row = hand_row(robot, robot.q_home)
+    assert row is not None and row.chirality == chirality
+    # the arm moves the hand rigidly: the handedness of (row, palm->fingers, thumb->fingers)
+    # is the same at any arm configuration with the fingers as at home
+    rng = np.random.default_rng(4)
+    arm = [robot.joint_names.index(j) for j in robot.arm_joints]
+    for _ in range(5):
+        q = robot.q_home.copy()
+        q[arm] = robot.random_configuration(rng)[arm]
+        P = robot.fingertip_positions(q)
+        u = P[1:].mean(axis=0) - robot.palm_pose(q)[:3, 3]
+        d = P[1:].mean(axis=0) - P[0]
+        assert np.sign((P[-1] - P[1]) @ np.cross(u, d)) == chirality
+
+
+def test_the_initial_fingers_line_up_the_way_the_hand_row_runs() -> None:
+    from planning.initial_grasp import HandRow, initial_targets
+
+    box = Box(0.1, 0.03, 0.05).placed(0.6, 0.0)
+    contacts = contact_point_analysis(box, fingertip_size=0.01, seed=0)
+    thumb = int(np.argmax(contacts.normals @ [0.0, 1.0, 0.0]))  # pushing along +y
+    nt = contacts.normals[thumb]
+    for chirality in (1.0, -1.0):
+        row = HandRow(chirality, np.array([0.6, 0.0, 0.5]))  # the palm above the box
+        init = initial_targets(contacts, thumb, 3, 0.04, row=row)
+        assert init is not None
+        P = init[0]
+        want = row.wanted(P[1:].mean(axis=0), nt)
+        assert want is not None and (P[2] - P[1]) @ want > 0
+    # a palm straight along the thumb's push: no sense wanted
+    assert (
+        HandRow(1.0, np.array([0.6, -0.5, 0.05])).wanted(
+            np.array([0.6, 0.0, 0.05]), np.array([0.0, 1.0, 0.0])
+        )
+        is None
+    )

@@ -15,24 +15,14 @@ import numpy as np
 import pytest
 
 import robots
-from armhand.core.objects.catalogue import builtin_object
 from armhand.ik.contact import PAD_CONE, PadContact
 from planning.closing import TRAVEL_M, close_fingers
-from planning.planner import plan_ours
 from planning.verdict import judge_grasp
 
 
 @pytest.fixture(scope="module")
 def kb() -> Any:
     return robots.load("kuka_barrett")
-
-
-@pytest.fixture(scope="module")
-def box_grasp(kb: Any) -> tuple[Any, np.ndarray]:
-    box = builtin_object("box").placed(0.6, 0.0)
-    plan = plan_ours(kb, box, approach=False)
-    assert plan.success
-    return box, np.asarray(plan.q)
 
 
 def _closed_form_gaps(kb: Any, q: np.ndarray, box: Any, radii: np.ndarray) -> np.ndarray:

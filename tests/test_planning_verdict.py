@@ -33,14 +33,6 @@ def kb() -> Any:
     return robots.load("kuka_barrett")
 
 
-@pytest.fixture(scope="module")
-def box_grasp(kb: Any) -> tuple[Any, np.ndarray]:
-    box = builtin_object("box").placed(0.6, 0.0)
-    plan = plan_ours(kb, box, approach=False)
-    assert plan.success and plan.pad_cone_rad == pytest.approx(PAD_CONE)
-    return box, np.asarray(plan.q)
-
-
 def _pads(kb: Any, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Pad centres ``p - r n`` and tip normals (forward kinematics)."""
     fk = kb.forward_kinematics(q)

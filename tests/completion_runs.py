@@ -1,0 +1,66 @@
+"""The half-turn completion of single-view clouds judged on the true mesh: for each YCB scan,
+placement (``armhand bench anywhere``'s, :func:`planning.bench_anywhere.placement`) and camera,
+the median and 90th percentile distance of the inferred points from the true mesh, the median
+angle of their normals to the mesh's, and whether the completion used the seen normal lines (a
+surface of revolution) or was refused (a measurement script, not a test:
+``python tests/completion_runs.py --help``; needs the shared data, ``ARMHAND_SHARED``).
+
+The README's figures on the inferred back were measured with it:
+``python tests/completion_runs.py --k 0,1,2`` (``--no-lines``: the visibility term alone, as
+before the normal lines).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import zlib
+
+import numpy as np
+
+import armhand.core.objects.completion as completion
+from armhand.core.objects.catalogue import resolve_object
+from armhand.core.objects.sensor import SIDE_CAMERA, TOP_CAMERA, camera_looking_at, render_cloud
+from planning.bench_anywhere import _CAMERAS, SEED, _objects, placement
+from planning.true_surface import nearest_surface
+
+
+def measure(name: str, k: int, camera: str) -> dict[str, object]:
+    """One cloud's completion against its true mesh."""
+    x, y, yaw = placement(name, k)
+    truth = resolve_object(name).placed(x, y, yaw)
+    rng = np.random.default_rng([SEED, zlib.crc32(name.encode()), k, _CAMERAS[camera]])
+    position = SIDE_CAMERA if camera == "side" else TOP_CAMERA
+    obj = render_cloud(truth, camera_looking_at(position, truth), rng).to_object(name="cloud")
+    row: dict[str, object] = {"object": name, "k": k, "camera": camera,
+                              "note": obj.completion_note[:60]}  # fmt: skip
+    inferred = obj.points[obj.n_seen :]
+    if len(inferred) == 0:
+        return row
+    surf = nearest_surface(truth, inferred)
+    d = np.abs(surf.signed_distances) * 1e3
+    cos = np.einsum("ij,ij->i", obj.outward_normals[obj.n_seen :], -surf.normals)
+    angle = np.degrees(np.median(np.arccos(np.clip(cos, -1.0, 1.0))))
+    row["median_mm"] = round(float(np.median(d)), 2)
+    row["p90_mm"] = round(float(np.percentile(d, 90)), 2)
+    row["normal_deg"] = round(float(angle), 1)
+    return row
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--objects", default=None, help="comma-separated (default: every YCB scan)")
+    ap.add_argument("--k", default="0,1,2", help="placements, comma-separated")
+    ap.add_argument("--no-lines", action="store_true", help="the visibility term alone")
+    args = ap.parse_args()
+    if args.no_lines:
+        completion.LINE_WEIGHT = 0.0
+    names = args.objects.split(",") if args.objects else _objects(None)[0]
+    for name in names:
+        for k in (int(v) for v in args.k.split(",")):
+            for camera in ("side", "top"):
+                print(json.dumps(measure(name, k, camera)), flush=True)
+
+
+if __name__ == "__main__":
+    main()
