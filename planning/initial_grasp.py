@@ -10,6 +10,7 @@ the object's extent that way) or across it, each on the nearest cloud point a pa
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -28,9 +29,10 @@ __all__ = ["initial_targets", "finger_spacing", "HandRow", "hand_row"]
 ROW_MIN_SINE = 0.3
 
 
+@dataclass(frozen=True)
 class HandRow:
-    """Which way a hand's fingers line up (module docstring): ``chirality`` and the palm's
-    position at the start (``palm``, the base frame).
+    """Which way a hand's fingers line up: ``chirality`` and the palm's position at the start
+    (``palm``, the base frame).
 
     The fingers' row ``r`` (first non-thumb fingertip to the last), the palm-to-fingers
     direction ``u`` and the thumb-to-fingers direction ``d`` are a frame of fixed handedness
@@ -42,9 +44,8 @@ class HandRow:
     every local minimum of the IK on the YCB blue cup's grasps, position errors under 3 mm).
     """
 
-    def __init__(self, chirality: float, palm: np.ndarray) -> None:
-        self.chirality = float(chirality)
-        self.palm = np.asarray(palm, dtype=float)
+    chirality: float
+    palm: np.ndarray
 
     def wanted(self, p_vf: np.ndarray, nt: np.ndarray) -> np.ndarray | None:
         """The row's wanted sense ``chi (u x n_t)`` for the VF contact ``p_vf`` and the thumb's
@@ -67,7 +68,7 @@ def hand_row(robot: ArmHand, start: np.ndarray) -> HandRow | None:
     frame = float((P[-1] - P[1]) @ np.cross(u, d))
     if abs(frame) < 1e-9:
         return None
-    return HandRow(np.sign(frame), robot.palm_pose(start)[:3, 3])
+    return HandRow(float(np.sign(frame)), np.asarray(robot.palm_pose(start)[:3, 3], dtype=float))
 
 
 def initial_targets(

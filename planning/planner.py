@@ -266,8 +266,11 @@ class PlanLog:
         self.counts["contacts"] += len(sc.contacts)
         self.counts["grids"] = self.counts.get("grids", 0) + 1
         self.rejections.add("table", int((~sc.screened).sum()))
-        if (sc.screened & ~sc.ok).any():
-            self.rejections.add("concave", int((sc.screened & ~sc.ok).sum()))
+        edge = np.zeros(len(sc.ok), dtype=bool) if sc.edge is None else sc.screened & sc.edge
+        if edge.any():
+            self.rejections.add("edge", int(edge.sum()))
+        if (sc.screened & ~sc.ok & ~edge).any():
+            self.rejections.add("concave", int((sc.screened & ~sc.ok & ~edge).sum()))
         if sc.ok.any() and self.reason == _SCREENED_OUT:
             self.reason = "no thumb contact was judged"
 

@@ -14,7 +14,13 @@ at ``p - r n`` (:class:`armhand.ik.contact.PadContact`). A candidate is kept whe
   is not);
 * **hull depth** (:meth:`armhand.core.objects.ObjectModel.hull_depths`, applied by
   :class:`planning.search.Scene`): no deeper inside the object's convex hull than a pad can
-  reach, the IK's distance rows seeing a mesh or a cloud as that hull.
+  reach, the IK's distance rows seeing a mesh or a cloud as that hull;
+* **crease** (:func:`near_crease`, a sensor cloud's only): no cloud point within a pad's reach
+  (its radius and the IK's position tolerance) has a normal more than :data:`CREASE_ANGLE`
+  from the contact's: a pad placed there may touch the other side of an edge, where the
+  estimated normals smooth the true ones over (the YCB can's lid rim seen from above: the
+  cloud's normal 11 deg from the push, the true one 37 deg, a wrong answer of ``armhand bench
+  anywhere``).
 
 :class:`Touchable` holds the cloud points that pass the table screen (among those within a
 pad's reach of the hull): where the initial grasp puts the other fingers and the
@@ -32,7 +38,19 @@ from planning.candidates import ContactSet
 if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
 
-__all__ = ["screen_points", "accessible", "screen_contacts", "pad_radius", "Touchable"]
+__all__ = [
+    "screen_points",
+    "accessible",
+    "screen_contacts",
+    "pad_radius",
+    "near_crease",
+    "Touchable",
+    "CREASE_ANGLE",
+]
+
+#: A sensor cloud's point lies near a crease when a cloud point within a pad's reach of it has
+#: a normal more than this far from its own (rad; :func:`near_crease`).
+CREASE_ANGLE = float(np.deg2rad(45.0))
 
 
 def screen_points(
@@ -82,6 +100,21 @@ def pad_radius(robot: ArmHand) -> float:
     """The largest fingertip pad radius (:attr:`robots.arm_hand.Finger.pad_radius`; 10 mm for
     a robot whose fingers have none)."""
     return max((f.pad_radius for f in robot.fingers), default=0.0) or 0.01
+
+
+def near_crease(cloud: np.ndarray, normals: np.ndarray, radius: float,
+                angle: float = CREASE_ANGLE) -> np.ndarray:  # fmt: skip
+    """``(N,)`` whether each point of ``cloud`` (with unit ``normals``) has another within
+    ``radius`` whose normal lies more than ``angle`` from its own (module docstring)."""
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(cloud).query_pairs(float(radius), output_type="ndarray")
+    out = np.zeros(len(cloud), dtype=bool)
+    if len(pairs):
+        sharp = np.einsum("ij,ij->i", normals[pairs[:, 0]], normals[pairs[:, 1]]) < np.cos(angle)
+        out[pairs[sharp, 0]] = True
+        out[pairs[sharp, 1]] = True
+    return out
 
 
 class Touchable:

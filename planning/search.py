@@ -47,7 +47,7 @@ from planning.final_check import check_configuration
 from planning.initial_grasp import HandRow, finger_spacing, hand_row
 from planning.qualification import Qualification, Rejections, effective_mu, qualify
 from planning.retarget import retarget_contacts
-from planning.screens import Touchable, pad_radius, screen_contacts, screen_points
+from planning.screens import Touchable, near_crease, pad_radius, screen_contacts, screen_points
 from planning.verdict import Verdict, judge_grasp
 
 if TYPE_CHECKING:
@@ -76,7 +76,8 @@ class Scene:
 
     Attributes:
         screened: the candidates passing the table and access screens.
-        ok: those within a pad's reach of the hull too (the thumbs judged).
+        ok: those within a pad's reach of the hull too, and on a sensor cloud not near a crease
+            (the thumbs judged).
         touchable: the cloud points the other fingers may be put on.
         env: the IK's environment (the table and the object).
         spacing: the initial grasp's finger spacing (m).
@@ -85,6 +86,9 @@ class Scene:
         env_parts: the IK's environment with a mesh's convex parts for the fingertip pads
             (``settings.object_model`` ``"parts"`` and a mesh; else ``None``): used where the
             hull lies more than ``|CONTACT_D_MIN|`` off a contact (:meth:`environment`).
+        row: the hand's finger row (:func:`planning.initial_grasp.hand_row`; ``None``: off).
+        edge: the candidates near a crease (:func:`planning.screens.near_crease`; a sensor
+            cloud's, all ``False`` otherwise).
     """
 
     robot: ArmHand
@@ -104,6 +108,7 @@ class Scene:
     clearance: float | None
     env_parts: Any = None
     row: HandRow | None = None
+    edge: np.ndarray | None = None
 
     @classmethod
     def build(
@@ -124,16 +129,20 @@ class Scene:
         clearance = s.d_min if pad_screen else None
         screened = screen_contacts(contacts, pad, table_height, clearance, s.tol_position)
         parts = as_choice("settings.object_model", s.object_model, OBJECT_MODELS) == "parts"
+        crease = np.zeros(len(contacts.cloud), dtype=bool)
+        if obj.is_sensor:  # a pad's reach: its radius and the IK's position tolerance
+            crease = near_crease(contacts.cloud, contacts.cloud_normals, pad + s.tol_position)
+        edge = crease[np.asarray(contacts.cloud_tree.query(contacts.points)[1])]
         return cls(
             robot, obj, contacts, s, int(seed), start, float(table_height),
-            screened, screened & (obj.model_depths(contacts.points, parts) <= depth),
+            screened, screened & ~edge & (obj.model_depths(contacts.points, parts) <= depth),
             Touchable(contacts, pad, table_height,
-                      obj.model_depths(contacts.cloud, parts) <= depth, clearance,
+                      ~crease & (obj.model_depths(contacts.cloud, parts) <= depth), clearance,
                       s.tol_position),
             Environment(Table(float(table_height)), [obj]), spacing, pad, pads, clearance,
             Environment(Table(float(table_height)), object_obstacles(obj))
             if parts and (obj.has_parts or obj.is_sensor) else None,
-            hand_row(robot, start) if s.hand_row else None,
+            hand_row(robot, start) if s.hand_row else None, edge,
         )  # fmt: skip
 
     def environment(self, P: np.ndarray | None = None) -> Any:

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 import pytest
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import robots
@@ -16,7 +16,7 @@ from armhand.core.status import MAX_TIME
 from planning.candidates import contact_point_analysis
 from planning.clock import Clock
 from planning.planner import PlannerSettings, plan_grasp, plan_ours
-from planning.screens import accessible, screen_points
+from planning.screens import CREASE_ANGLE, accessible, near_crease, screen_points
 
 
 @pytest.fixture(scope="module")
@@ -69,6 +69,30 @@ def test_the_access_screen_drops_a_cups_inner_wall() -> None:
         d = np.linalg.norm(c.cloud[None, :, :] - probes[:, None, :], axis=2)
         assert kept[i] == (not (d <= 0.01).any())
     assert kept.any() and not kept.all()
+
+
+@settings(max_examples=20, deadline=None)
+@given(st.floats(0.004, 0.02), st.floats(0.0, 175.0))
+def test_the_crease_screen_is_its_closed_form(radius: float, bend_deg: float) -> None:
+    # two half-planes meeting along the y axis, the second turned by `bend` about it (their
+    # normals `bend` apart): a point is near the crease iff a point of the other half lies
+    # within `radius` (brute force) and the bend exceeds the crease angle
+    from scipy.spatial.distance import cdist
+
+    step = 0.002
+    U, Y = np.meshgrid(np.arange(step / 2, 0.05, step), np.arange(0.0, 0.04, step), indexing="ij")
+    u, y, zero = U.ravel(), Y.ravel(), np.zeros(U.size)
+    b = np.deg2rad(bend_deg)
+    a_pts = np.column_stack([-u, y, zero])
+    b_pts = np.column_stack([u * np.cos(b), y, u * np.sin(b)])
+    n_a = np.tile([0.0, 0.0, 1.0], (U.size, 1))
+    n_b = np.tile([-np.sin(b), 0.0, np.cos(b)], (U.size, 1))
+    flags = near_crease(np.vstack([a_pts, b_pts]), np.vstack([n_a, n_b]), radius)
+    d_other = cdist(a_pts, b_pts).min(axis=1)
+    sharp = b > CREASE_ANGLE + 1e-9
+    assert not flags[: U.size][d_other > radius * (1 + 1e-9)].any()
+    assert np.all(flags[: U.size][d_other < radius * (1 - 1e-9)] == sharp)
+    assert not near_crease(a_pts, n_a, radius).any()  # a plane alone has no crease
 
 
 def test_a_budget_too_small_for_any_stage_gives_a_clean_status(kb) -> None:  # type: ignore[no-untyped-def]
