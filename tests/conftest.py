@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
+from typing import Any
 
 import pytest
 from hypothesis import HealthCheck, settings
@@ -41,21 +42,27 @@ def shared_data() -> Path:
 
 
 @pytest.fixture(scope="session")
-def box_grasp() -> tuple[object, object]:
+def kb() -> Any:
+    """The KUKA-Barrett (``robots.load("kuka_barrett")``), shared by the tests that use it."""
+    import robots
+
+    return robots.load("kuka_barrett")
+
+
+@pytest.fixture(scope="session")
+def box_grasp(kb: Any) -> tuple[Any, Any]:
     """Our planner's grasp of the built-in box at (0.6, 0) by the KUKA-Barrett, ``(box, q)``:
     the thumb on the +y face, fingers 2 and 3 on the -y face (the fingers along the box's axis,
     ``hand_row=False``), the pads' cone the default. Shared by the verdict's and the closing's
     tests (closed forms on the box's faces)."""
     import numpy as np
 
-    import robots
     from armhand.core.objects.catalogue import builtin_object
     from armhand.ik.contact import PAD_CONE
     from planning.planner import PlannerSettings, plan_ours
 
     box = builtin_object("box").placed(0.6, 0.0)
-    plan = plan_ours(robots.load("kuka_barrett"), box, approach=False,
-                     settings=PlannerSettings(hand_row=False))  # fmt: skip
+    plan = plan_ours(kb, box, approach=False, settings=PlannerSettings(hand_row=False))
     assert plan.success and plan.pad_cone_rad == PAD_CONE
     assert plan.grasp is not None and plan.grasp.normals[0][1] < -0.99  # pushing -y from +y
     return box, np.asarray(plan.q)

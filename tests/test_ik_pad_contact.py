@@ -25,11 +25,6 @@ from robots.configuration import Configuration
 H = 1e-6
 
 
-@pytest.fixture(scope="module")
-def kb():  # type: ignore[no-untyped-def]
-    return robots.load("kuka_barrett")
-
-
 def _fd(task, robot, q):  # type: ignore[no-untyped-def]
     cols = []
     for k in range(len(q)):

@@ -11,7 +11,6 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-import robots
 from armhand.core.errors import InputError
 from armhand.core.objects.catalogue import builtin_object
 from planning.planner import PlannerSettings, plan_grasp, plan_ours
@@ -19,11 +18,6 @@ from quality.exact import exact_quality
 from quality.grasp import Grasp
 
 X, Y = 0.6, 0.0
-
-
-@pytest.fixture(scope="module")
-def kb():  # type: ignore[no-untyped-def]
-    return robots.load("kuka_barrett")
 
 
 @pytest.fixture(scope="module")

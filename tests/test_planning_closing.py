@@ -14,15 +14,9 @@ from typing import Any
 import numpy as np
 import pytest
 
-import robots
 from armhand.ik.contact import PAD_CONE, PadContact
 from planning.closing import TRAVEL_M, close_fingers
 from planning.verdict import judge_grasp
-
-
-@pytest.fixture(scope="module")
-def kb() -> Any:
-    return robots.load("kuka_barrett")
 
 
 def _closed_form_gaps(kb: Any, q: np.ndarray, box: Any, radii: np.ndarray) -> np.ndarray:

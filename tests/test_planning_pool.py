@@ -13,16 +13,10 @@ import pickle
 import numpy as np
 import pytest
 
-import robots
 from armhand.core.errors import InputError
 from armhand.core.objects.catalogue import builtin_object
 from armhand.core.validation import as_count
 from planning.planner import PlannerSettings, plan_grasp, plan_ours
-
-
-@pytest.fixture(scope="module")
-def kb():  # type: ignore[no-untyped-def]
-    return robots.load("kuka_barrett")
 
 
 def _same(a, b) -> None:  # type: ignore[no-untyped-def]

@@ -10,18 +10,12 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import robots
 from armhand.core.objects.catalogue import builtin_object
 from armhand.core.status import MAX_TIME
 from planning.candidates import contact_point_analysis
 from planning.clock import Clock
 from planning.planner import PlannerSettings, plan_grasp, plan_ours
 from planning.screens import CREASE_ANGLE, accessible, near_crease, screen_points
-
-
-@pytest.fixture(scope="module")
-def kb():  # type: ignore[no-untyped-def]
-    return robots.load("kuka_barrett")
 
 
 def test_the_clock_charges_each_stage_and_knows_its_deadline() -> None:

@@ -13,7 +13,6 @@ from typing import Any
 import numpy as np
 import pytest
 
-import robots
 from armhand.core.errors import InputError
 from armhand.core.objects import ObjectModel
 from armhand.core.objects.catalogue import builtin_object
@@ -26,11 +25,6 @@ from quality.exact import exact_quality
 from quality.grasp import Grasp
 
 R_PAD = 0.01  # the KUKA-Barrett's pad radius
-
-
-@pytest.fixture(scope="module")
-def kb() -> Any:
-    return robots.load("kuka_barrett")
 
 
 def _pads(kb: Any, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -11,7 +11,6 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-import robots
 from robots.kuka_barrett import URDF_PATH, kuka_barrett_urdf
 
 PI = np.pi
@@ -48,11 +47,6 @@ def reference_fk(q):
     palm = chain(arm)
     tips = [palm @ chain(f) for f in (f1, f2, f3)]
     return to_metres(palm), [to_metres(T) for T in tips]
-
-
-@pytest.fixture(scope="module")
-def kb():
-    return robots.load("kuka_barrett")
 
 
 q_strategy = st.lists(st.floats(-3.0, 3.0), min_size=14, max_size=14).map(np.array)
