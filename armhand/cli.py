@@ -206,6 +206,35 @@ def _cmd_examples(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_objects(args: argparse.Namespace) -> int:
+    from armhand.core.objects import describe_objects
+    from armhand.core.output import dumps
+
+    rows = describe_objects()
+    if args.json:
+        print(dumps({"objects": rows}))
+        return 0
+    for r in rows:
+        size = " x ".join(f"{1e3 * v:.0f}" for v in r["size_m"])
+        print(f"{r['name']:22s} {r['kind']:8s} {size + ' mm':18s} {r['description']}")
+    return 0
+
+
+def _register_objects(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``armhand objects``."""
+    p = sub.add_parser(
+        "objects",
+        help="list the objects --object takes by name (built-in shapes, YCB scans)",
+        description="The objects that plan --object (and view --object) take by name: the "
+        "built-in shapes, and the YCB scans of $ARMHAND_SHARED/data/objects/ycb where the "
+        "shared data is present (ycb:NAME where a built-in has the same name), each with its "
+        "size (the extents of its bounding box in its model frame, z up).",
+        epilog='--json prints {"objects": [{"name", "kind", "description", "size_m"}, ...]}',
+    )
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_objects)
+
+
 def _register_examples(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``armhand examples``."""
     p = sub.add_parser(
@@ -234,6 +263,7 @@ def build_parser() -> argparse.ArgumentParser:
     for mod_name in COMMAND_MODULES:
         importlib.import_module(mod_name).register(sub)
     _register_examples(sub)
+    _register_objects(sub)
     return parser
 
 

@@ -231,8 +231,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "and brute (Alg. 5.6); the thesis' two plan no approach. Exit status 0 when the "
         "planner ran (whether or not it found a grasp: see success and reason), 2 on bad "
         "input.",
-        epilog="--object takes a built-in shape (box, can, sphere, ...; see armhand.core.objects"
-        ".BUILTIN_OBJECTS), a YCB scan name from $ARMHAND_SHARED/data/objects/ycb (ycb:NAME "
+        epilog="--object takes a built-in shape (box, can, sphere, ...; `armhand objects` lists "
+        "them), a YCB scan name from $ARMHAND_SHARED/data/objects/ycb (ycb:NAME "
         "where a built-in has the same name) or a mesh (.ply/.obj/.stl) or point-cloud "
         "(.ply/.npy/.xyz) file.\n\n"
         "--html writes a meshcat page: the table, the object, the contacts with friction "

@@ -8,6 +8,7 @@ import json
 import re
 from typing import Any
 
+import numpy as np
 import pytest
 
 from armhand.cli import build_parser, main, plain_text
@@ -180,6 +181,7 @@ JSON_RUNS = {
     ],  # fmt: skip
     ("calib", "axxb"): ["calib", "axxb", "--poses", "poses", "--json"],
     ("examples",): ["examples", "--json"],
+    ("objects",): ["objects", "--json"],
     ("ik",): ["ik", "--targets", "kuka_barrett_targets", "--json"],
     ("aperture",): ["aperture", "--starts", "1", "--json"],
     ("plan",): [
@@ -219,6 +221,20 @@ def test_axxb_json_has_one_shape_for_every_method(capsys):
         assert main(["calib", "axxb", "--poses", "poses", "--method", method, "--json"]) == 0
         keys.add(tuple(sorted(json.loads(capsys.readouterr().out))))
     assert len(keys) == 1
+
+
+def test_objects_lists_every_name_plan_takes(capsys):
+    from armhand.core.objects import BUILTIN_OBJECTS, resolve_object
+
+    assert main(["objects", "--json"]) == 0
+    listed = json.loads(capsys.readouterr().out)["objects"]
+    assert [r["name"] for r in listed][: len(BUILTIN_OBJECTS)] == list(BUILTIN_OBJECTS)
+    for r in listed[: len(BUILTIN_OBJECTS)]:  # each resolves, at the listed size
+        lo, hi = resolve_object(r["name"]).bounds
+        np.testing.assert_allclose(r["size_m"], hi - lo)
+    assert main(["objects"]) == 0
+    text = capsys.readouterr().out.splitlines()
+    assert len(text) == len(listed) and text[0].split()[0] == listed[0]["name"]
 
 
 # ------------------------------------------------------------------------ packaged examples

@@ -37,7 +37,7 @@ the seen cloud's image under ``S_c`` for the axis ``c`` that the view itself sup
 * **Acceptance.** The completion is used only when the share of completed points violating by
   more than :data:`VIOLATION_M` is at most :data:`MAX_VIOLATING` and their mean violation at
   most :data:`MAX_MEAN_VIOLATION_M`: an object the half turn does not fit (a banana, a hammer,
-  a spoon, a drill lying on the table: 14-34 % of its copy in the seen free space, 1.8 mm or
+  a spoon, a power drill: 14-34 % of its copy in the seen free space, 1.8 mm or
   more on average) is refused (``Completion.accepted`` False, the cloud stays as seen). Both
   limits were set on the benchmark's first placements of the YCB scans (a scanned cracker box's
   top bulges by 10 mm: 17-18 % of its copy lies a few mm in front of the seen top, 1.4-1.5 mm
