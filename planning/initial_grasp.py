@@ -41,7 +41,8 @@ class HandRow:
     palm's start toward the grasp) needs the hand turned half a turn about the thumb's push,
     its fingers coming from the far side; or, from where the hand is, the fingers crossed
     (seen on the Panda-Allegro: the index and ring distal links 15-22 mm into each other at
-    every local minimum of the IK on the YCB blue cup's grasps, position errors under 3 mm).
+    most of the IK's local minima on the YCB blue cup's grasps, some with every fingertip on
+    its target).
     """
 
     chirality: float

@@ -130,9 +130,10 @@ class Scene:
         screened = screen_contacts(contacts, pad, table_height, clearance, s.tol_position)
         parts = as_choice("settings.object_model", s.object_model, OBJECT_MODELS) == "parts"
         crease = np.zeros(len(contacts.cloud), dtype=bool)
+        edge = np.zeros(len(contacts.points), dtype=bool)
         if obj.is_sensor:  # a pad's reach: its radius and the IK's position tolerance
             crease = near_crease(contacts.cloud, contacts.cloud_normals, pad + s.tol_position)
-        edge = crease[np.asarray(contacts.cloud_tree.query(contacts.points)[1])]
+            edge = crease[np.asarray(contacts.cloud_tree.query(contacts.points)[1])]
         return cls(
             robot, obj, contacts, s, int(seed), start, float(table_height),
             screened, screened & ~edge & (obj.model_depths(contacts.points, parts) <= depth),
@@ -281,7 +282,14 @@ def _sigma(obj: ObjectModel, P: np.ndarray) -> np.ndarray:
         return np.zeros(len(P))
     from planning.true_surface import cloud_nearest
 
-    return np.asarray(SENSOR_KAPPA * obj.normal_uncertainty[cloud_nearest(obj, P).index])
+    return allowed_uncertainty(obj)[cloud_nearest(obj, P).index]
+
+
+def allowed_uncertainty(obj: ObjectModel) -> np.ndarray:
+    """The per-point normal uncertainty (rad) every sensor test allows for: :data:`SENSOR_KAPPA`
+    times :attr:`armhand.core.objects.ObjectModel.normal_uncertainty` (the qualification, the
+    IK's cone, the verdict and :func:`closing_risk` alike)."""
+    return np.asarray(SENSOR_KAPPA * obj.normal_uncertainty)
 
 
 def sensor_pad_cone(cone: float, sigma: np.ndarray) -> float:
@@ -421,7 +429,7 @@ def closing_angles(
     fk = robot.forward_kinematics(q)
     axes = np.asarray(fk.normals, dtype=float)
     centres = np.asarray(fk.positions, dtype=float) - radii[:, None] * axes
-    sigma = SENSOR_KAPPA * obj.normal_uncertainty
+    sigma = allowed_uncertainty(obj)
     angles, limits = np.zeros((2, n)), np.zeros((2, n))
     for row, d in enumerate((-CLOSING_DEPTH_M, CLOSING_DEPTH_M)):
         surf = nearest_surface(obj, centres + d * axes)
@@ -474,7 +482,7 @@ def true_verdict(sc: Scene, q: np.ndarray) -> Verdict:
                            table_height=sc.table_height)  # fmt: skip
     return judge_grasp(sc.robot, q, sc.obj, pad_cone=s.pad_cone, mu=s.mu, t_q=s.t_q,
                        table_height=sc.table_height,
-                       normal_uncertainty=SENSOR_KAPPA * sc.obj.normal_uncertainty,
+                       normal_uncertainty=allowed_uncertainty(sc.obj),
                        max_gap=SENSOR_GAP_M, max_penetration=SENSOR_GAP_M)  # fmt: skip
 
 
