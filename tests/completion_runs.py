@@ -1,13 +1,16 @@
 """The half-turn completion of single-view clouds judged on the true mesh: for each YCB scan,
 placement (``armhand bench anywhere``'s, :func:`planning.bench_anywhere.placement`) and camera,
 the median and 90th percentile distance of the inferred points from the true mesh, the median
-angle of their normals to the mesh's, and whether the completion used the seen normal lines (a
-surface of revolution) or was refused (a measurement script, not a test:
+angle of their normals to the mesh's (and of the seen points'), the share of inferred normals
+farther from the mesh's than two of their uncertainties, and whether the completion used the
+seen normal lines (a surface of revolution) or was refused (a measurement script, not a test:
 ``python tests/completion_runs.py --help``; needs the shared data, ``ARMHAND_SHARED``).
 
 The README's figures on the inferred back were measured with it:
 ``python tests/completion_runs.py --k 0,1,2`` (``--no-lines``: the visibility term alone, as
-before the normal lines).
+before the normal lines). So were ``SYMMETRY_SIGMA``'s shares beyond two uncertainties:
+``--objects ycb:cracker_box,ycb:sugar_box,ycb:mustard_bottle,ycb:bleach_cleanser,
+ycb:shampoo_bottle`` with ``--symmetry-sigma 5`` and ``8``.
 """
 
 from __future__ import annotations
@@ -40,10 +43,15 @@ def measure(name: str, k: int, camera: str) -> dict[str, object]:
     surf = nearest_surface(truth, inferred)
     d = np.abs(surf.signed_distances) * 1e3
     cos = np.einsum("ij,ij->i", obj.outward_normals[obj.n_seen :], -surf.normals)
-    angle = np.degrees(np.median(np.arccos(np.clip(cos, -1.0, 1.0))))
+    err = np.arccos(np.clip(cos, -1.0, 1.0))
     row["median_mm"] = round(float(np.median(d)), 2)
     row["p90_mm"] = round(float(np.percentile(d, 90)), 2)
-    row["normal_deg"] = round(float(angle), 1)
+    row["normal_deg"] = round(float(np.degrees(np.median(err))), 1)
+    # the share of inferred normals farther from the mesh's than two of their uncertainties
+    row["beyond_2_sigma"] = round(float(np.mean(err > 2 * obj.normal_uncertainty[obj.n_seen :])), 3)
+    seen = nearest_surface(truth, obj.points[: obj.n_seen])
+    cos = np.einsum("ij,ij->i", obj.outward_normals[: obj.n_seen], -seen.normals)
+    row["seen_normal_deg"] = round(float(np.degrees(np.median(np.arccos(np.clip(cos, -1, 1))))), 1)
     return row
 
 
@@ -52,9 +60,18 @@ def main() -> None:
     ap.add_argument("--objects", default=None, help="comma-separated (default: every YCB scan)")
     ap.add_argument("--k", default="0,1,2", help="placements, comma-separated")
     ap.add_argument("--no-lines", action="store_true", help="the visibility term alone")
+    ap.add_argument(
+        "--symmetry-sigma",
+        type=float,
+        default=None,
+        metavar="DEG",
+        help="the half-turn copy's extra normal uncertainty (default: the package's)",
+    )
     args = ap.parse_args()
     if args.no_lines:
         completion.LINE_WEIGHT = 0.0
+    if args.symmetry_sigma is not None:
+        completion.SYMMETRY_SIGMA = float(np.deg2rad(args.symmetry_sigma))
     names = args.objects.split(",") if args.objects else _objects(None)[0]
     for name in names:
         for k in (int(v) for v in args.k.split(",")):
