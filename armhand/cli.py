@@ -202,8 +202,15 @@ def _cmd_examples(args: argparse.Namespace) -> int:
     options = {
         k: [f"--{d}" for d, kk in FILE_OPTIONS.items() if kk == k] for k in FILE_OPTIONS.values()
     }
-    for r in rows:
-        print(f"{r['name']:14s} {'/'.join(options[r['kind']]):16s} {r['description']}")
+    table = [(r["name"], "/".join(options[r["kind"]]), r["description"]) for r in rows]
+    w0, w1 = (max(len(t[i]) for t in table) for i in (0, 1))
+    print(f"{'name':{w0}s}  {'option':{w1}s}  description")
+    for name, opt, text in table:
+        print(f"{name:{w0}s}  {opt:{w1}s}  {text}")
+    print(
+        "a name stands for its packaged file wherever the option takes a file, e.g. "
+        "`armhand quality --grasp box_grasp`; the built-in objects: `armhand objects`"
+    )
     return 0
 
 

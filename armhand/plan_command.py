@@ -4,7 +4,7 @@
 Where it lives: ``--html`` draws with :mod:`armhand.viewer`, so the command belongs to the shell
 (layer 3), like ``armhand ik`` (:mod:`armhand.ik_command`); the planning itself is
 :func:`planning.plan_grasp` and the objects :func:`armhand.core.objects.resolve_object`.
-:func:`plan_scene` (the page) is here, beside its command, for the demo and the notebooks.
+:func:`armhand.plan_scene.plan_scene` draws the page (for the demo and the notebooks too).
 """
 
 from __future__ import annotations
@@ -17,13 +17,9 @@ import numpy as np
 
 if TYPE_CHECKING:
     from armhand.core.objects import ObjectModel
-    from armhand.viewer import Scene
     from planning.result import PlanResult
 
-__all__ = ["register", "plan_scene", "JSON_SHAPE", "MAX_FRAMES"]
-
-#: The approach animation keeps at most this many states (evenly spaced, first and last kept).
-MAX_FRAMES = 300
+__all__ = ["register", "JSON_SHAPE"]
 
 JSON_SHAPE = (
     '--json prints {"success", "status", "reason", "method", "robot", "object", "q", "grasp":'
@@ -48,45 +44,6 @@ JSON_SHAPE = (
     'on success). With --viewpoint also "sensor": {"points_seen", "points_inferred", '
     '"completion"} (the hidden back completed by symmetry, or why not).'
 )
-
-
-def plan_scene(
-    robot: Any,
-    result: PlanResult,
-    obj: ObjectModel,
-    q_start: np.ndarray | None = None,
-    mu: float | None = None,
-    table_height: float = 0.0,
-) -> Scene:
-    """A :class:`armhand.viewer.Scene` of a plan: the object (base frame), the table (a ground
-    plane at ``table_height``), the grasp's contacts with friction cones of ``mu`` (default:
-    the planner's, Table 5.1), and the robot at ``result.q`` (at ``q_start``, default home,
-    when no grasp was found). With an approach path the robot replays it once at 30 fps,
-    from the start through the pre-grasp into the grasp (at most :data:`MAX_FRAMES` states)."""
-    from armhand.viewer import Scene, subsample_frames
-    from planning.qualification import MU
-
-    scene = Scene()
-    start = robot.q_home if q_start is None else np.asarray(q_start, dtype=float)
-    path = None
-    appr = result.approach
-    if appr is not None and getattr(appr, "success", False) and len(appr.path):
-        path = subsample_frames(np.asarray(appr.path, dtype=float), MAX_FRAMES)
-    q_shown = start if result.q is None else np.asarray(result.q, dtype=float)
-    scene.add_robot("robot", robot.model, robot.visual_model, q_shown if path is None else path[0])
-    if obj.faces is not None:
-        scene.add_mesh("object", obj.points, obj.faces, color=0x3070D0)
-    else:
-        scene.add_points("object", obj.points, color=(0.2, 0.45, 0.85))
-    if result.grasp is not None:
-        scene.add_contacts(
-            "grasp", result.grasp.points, result.grasp.normals, mu=MU if mu is None else mu
-        )
-    scene.add_ground(z=float(table_height))
-    if path is not None:
-        scene.animate_robot("robot", list(path), fps=30, loop=False)
-    scene.set_camera()
-    return scene
 
 
 def _summary(res: PlanResult) -> str:
@@ -200,6 +157,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         workers=workers,
     )
     if args.html:
+        from armhand.plan_scene import plan_scene
+
         page = plan_scene(robot, res, obj, q_start=q0).to_html(args.html)
         print(f"armhand: wrote {page}", file=sys.stderr)
     if args.json:

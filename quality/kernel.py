@@ -2,8 +2,8 @@
 
 numba compiles the kernel on first use and caches the machine code (``cache=True``) in
 ``quality/__pycache__`` (numba's per-user cache directory when that folder is read-only, or
-``NUMBA_CACHE_DIR``); a later process only loads it. Compiling takes about ten seconds, loading
-(with numba's import) a fraction of a second. :func:`warm_up` does either explicitly, and
+``NUMBA_CACHE_DIR``); a later process only loads it. Compiling takes about 25 s on a 2-core machine,
+loading (with numba's import) a fraction of a second. :func:`warm_up` does either explicitly, and
 :func:`ensure_loaded` does it the first time :func:`quality.exact.exact_quality` needs the kernel,
 so that this one-time cost is reported apart from any grasp's solve time
 (``details["load_s"]`` of that grasp's result) instead of inside it.
@@ -15,14 +15,14 @@ from timing. When none is found, one line on stderr says that the kernel is bein
 
 from __future__ import annotations
 
-import sys
 import time
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-__all__ = ["KernelLoad", "warm_up", "ensure_loaded", "loaded", "is_cached", "kernel_arg_types"]
+__all__ = ["KernelLoad", "warm_up", "ensure_loaded", "loaded", "is_cached", "kernel_arg_types",
+           "Background", "compile_in_background"]  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -65,32 +65,19 @@ def _dispatcher() -> Any:
 
 
 def is_cached() -> bool | None:
-    """Whether numba's cache holds the kernel for this CPU and this source (``None``: unknown).
+    """Whether numba's cache holds the kernel for this CPU and this source (``None``: unknown;
+    :func:`armhand.core.compiled.is_cached`)."""
+    from armhand.core.compiled import is_cached as cached
 
-    Reads numba's cache index with the key numba looks up (``Cache._index_key``); internal API,
-    so any failure (another numba version) answers ``None`` rather than raising.
-    """
-    disp = _dispatcher()
-    try:
-        cache = disp._cache
-        key = cache._index_key(kernel_arg_types(), disp.targetctx.codegen())
-        return key in cache._cache_file._load_index()
-    except Exception:  # noqa: BLE001 - numba internals; unknown is a valid answer
-        return None
-
-
-def _cache_dir(disp: Any) -> str:
-    try:
-        return str(disp._cache.cache_path)
-    except Exception:  # noqa: BLE001 - NullCache (caching unavailable) has no path
-        return ""
+    return cached(_dispatcher(), _sample_args())
 
 
 def warm_up(verbose: bool = True) -> KernelLoad:
     """Load the exact Q's compiled kernel now, compiling it (and caching it) on first use.
 
     Idempotent: the second call in a process returns the first call's record at no cost. With
-    ``verbose``, a compile (no cache entry found) is announced by one line on stderr.
+    ``verbose``, a compile (no cache entry found) is announced by one line on stderr
+    (:func:`armhand.core.compiled.announced`).
 
     Returns:
         The :class:`KernelLoad` record of this process.
@@ -98,27 +85,68 @@ def warm_up(verbose: bool = True) -> KernelLoad:
     global _LOADED
     if _LOADED is not None:
         return _LOADED
+    from armhand.core.compiled import announced
+
     t0 = time.perf_counter()
     disp = _dispatcher()  # imports numba and quality.epa
-    sig = kernel_arg_types()
-    cached = is_cached()
-    where = _cache_dir(disp)
-    announce = verbose and cached is not True
-    if announce:
-        what = "compiling" if cached is False else "loading (or, on first use, compiling)"
-        print(
-            f"armhand: {what} the exact-Q kernel (once; cached in {where or 'no cache'}) ...",
-            end="",
-            file=sys.stderr,
-            flush=True,
-        )
-    disp.compile(sig)  # loads from the cache when an entry matches, else compiles and saves
-    seconds = time.perf_counter() - t0
+    with announced("exact-Q kernel", [(disp, _sample_args())], verbose) as record:
+        disp.compile(kernel_arg_types())  # loads a matching cache entry, else compiles, saves
     compiled = sum(disp.stats.cache_misses.values()) > 0
-    if announce:
-        print(f" done in {seconds:.1f} s", file=sys.stderr, flush=True)
-    _LOADED = KernelLoad(seconds, compiled, where)
+    _LOADED = KernelLoad(time.perf_counter() - t0, compiled, record["cache_dir"])
     return _LOADED
+
+
+@dataclass
+class Background:
+    """A compile of the kernel in a second process (:func:`compile_in_background`)."""
+
+    process: Any  # subprocess.Popen
+    started: float
+
+    def wait(self, timeout_s: float = 600.0) -> bool:
+        """Wait for it (at most ``timeout_s``; then it is stopped), saying so on stderr;
+        whether it wrote the cache entry (else :func:`warm_up` compiles in this process)."""
+        import subprocess
+        import sys
+
+        print("armhand: waiting for the exact-Q kernel's compile ...", end="", file=sys.stderr,
+              flush=True)  # fmt: skip
+        try:
+            self.process.wait(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait()
+        done = self.process.returncode == 0 and is_cached() is True
+        took = time.perf_counter() - self.started
+        print(f" {'done' if done else 'failed'} ({took:.1f} s since it started)",
+              file=sys.stderr, flush=True)  # fmt: skip
+        return done
+
+
+def compile_in_background() -> Background | None:
+    """Start compiling the kernel into numba's cache in a second process when it is not
+    cached and this machine has a second core, so that other kernels compile meanwhile
+    (:func:`planning.kernels.prepare_kernels`); ``None`` when there is nothing to do or no
+    second process can start. Announced on stderr; :meth:`Background.wait` waits for it."""
+    import os
+    import subprocess
+    import sys
+
+    if _LOADED is not None or (os.cpu_count() or 1) < 2 or is_cached() is not False:
+        return None
+    from armhand.core.compiled import cache_dir
+
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(p for p in sys.path if p))
+    code = "from quality.kernel import warm_up; warm_up(verbose=False)"
+    try:
+        proc = subprocess.Popen([sys.executable, "-c", code], env=env,
+                                stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    except OSError:
+        return None
+    where = cache_dir(_dispatcher()) or "no cache"
+    print(f"armhand: compiling the exact-Q kernel in a second process (once; cached in {where})",
+          file=sys.stderr, flush=True)  # fmt: skip
+    return Background(proc, time.perf_counter())
 
 
 def loaded() -> KernelLoad | None:

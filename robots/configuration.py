@@ -73,12 +73,18 @@ def _normal_jacobians(N, J6):  # type: ignore[no-untyped-def]
     return Jn
 
 
-def warm_up() -> None:
-    """Load the compiled helper for the argument types a pass gives it (numba compiles per
-    type: the normals are read-only), so that no solve's clock pays for it."""
+def kernel_calls() -> list[tuple[Any, tuple[Any, ...]]]:
+    """The compiled helper with arguments of the types a pass gives it (numba compiles per
+    type: the normals are read-only)."""
     N = np.zeros((1, 3))
     N.setflags(write=False)
-    _normal_jacobians(N, np.zeros((1, 6, 1)))
+    return [(_normal_jacobians, (N, np.zeros((1, 6, 1))))]
+
+
+def warm_up() -> None:
+    """Load the compiled helper (:func:`kernel_calls`), so that no solve's clock pays for it."""
+    for kernel, args in kernel_calls():
+        kernel(*args)
 
 
 @dataclass(frozen=True)

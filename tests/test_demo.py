@@ -37,3 +37,42 @@ def test_demo_runs_and_is_consistent(capsys, tmp_path):
             assert row["thesis_cbf_upper_bound"] >= lo  # the thesis' method is an upper bound
         else:
             assert up == 0.0
+
+    _the_report_states_the_numbers(out, capsys)
+
+
+def _the_report_states_the_numbers(out, capsys):
+    """The text report (the demo without --json) of the same run: its numbers, no raw dicts."""
+    import armhand.demo as demo
+
+    text = "\n".join(demo.summary_lines(out))
+    plan, ik = out["plan"], out["ik"]
+    assert f"Q {plan['q_unscaled']:.4g}, collision free" in text
+    assert f"{ik['solved']} of {ik['targets']} packaged fingertip targets solved" in text
+    assert f"closed form {out['calib']['points_kabsch_rms_mm']:.2f} mm RMS" in text
+    assert "grasp_2, 2 contacts: no force closure, Q = 0" in text
+    assert f"scene: {out['scene_html']}" in text and "{" not in text
+    assert max(len(line) for line in text.splitlines()) <= 100
+    original = demo.run_demo
+    try:
+        demo.run_demo = lambda html: out
+        assert main(["demo"]) == 0
+    finally:
+        demo.run_demo = original
+    assert capsys.readouterr().out == text + "\n"
+    _the_readme_shows_the_report(text)
+
+
+def _the_readme_shows_the_report(text):
+    """The README's copy of the report has the report's lines, numbers and paths aside."""
+    import re
+    from pathlib import Path
+
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    start = readme.index("armhand demo: the toolkit end to end")
+    shown = readme[start : readme.index("```", start)].rstrip("\n").splitlines()
+
+    def shape(line: str) -> str:
+        return re.sub(r"[-+]?\d[\d.e+-]*", "#", re.sub(r"scene: \S+", "scene: PATH", line))
+
+    assert [shape(x) for x in shown] == [shape(x) for x in text.splitlines()]

@@ -102,14 +102,17 @@ def test_self_pairs_have_their_own_d_min(kuka):
     import pinocchio as pin
 
     env = Environment()
+    solved = 0
     for target in fk_targets(kuka, 4, 99):
         r = solve_ik(kuka, target, environment=env, d_min=D_MIN)
         if r.success:
+            solved += 1
             assert _pin_self_distances(kuka, r.q).min() >= 0.001 - 1e-5
             gm = kuka.collision_model
             data, gdata = kuka.model.createData(), pin.GeometryData(gm)
             pin.updateGeometryPlacements(kuka.model, data, gm, gdata, r.q)
             assert r.min_distances["table"] >= D_MIN - 1e-9
+    assert solved >= 1  # the checks above ran
     with pytest.raises(InputError, match="self_d_min"):
         solve_ik(kuka, fk_targets(kuka, 1, 1)[0], environment=env, self_d_min=-1.0)
 

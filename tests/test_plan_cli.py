@@ -105,7 +105,7 @@ def test_the_approach_is_animated_once(planned, kuka):
     from types import SimpleNamespace
 
     from armhand.core.objects import builtin_object
-    from armhand.plan_command import plan_scene
+    from armhand.plan_scene import plan_scene
     from planning.result import PlanResult
 
     _, rec, _ = planned

@@ -2,7 +2,8 @@
 
 Shell blocks (```bash) run line by line in a fresh temporary directory, with ``armhand`` and
 ``python`` resolving to this interpreter (``sys.executable -m armhand``); Python blocks run in
-this process from a fresh directory. Blocks are skipped only when the README marks them with
+this process from a fresh directory; text blocks (```text) show output and are checked by the
+test of their command. Blocks are skipped only when the README marks them with
 ``<!-- tests/test_readme.py does not run this block: WHY -->``, and the test pins which those
 are: the two opening commands (CI runs them itself) and the notebook regeneration (a long job that
 rewrites tracked files).
@@ -45,7 +46,11 @@ def test_readme_opens_with_the_two_commands():
 
 
 def test_only_the_opening_commands_and_the_notebook_rebuild_are_skipped():
-    assert all(lang in ("bash", "python") for lang, _, _ in BLOCKS), "a block without bash/python"
+    assert all(lang in ("bash", "python", "text") for lang, _, _ in BLOCKS), "a block's language"
+    # text blocks show output, each checked where its command is tested: the demo's report
+    # (tests/test_demo.py compares it with the demo's own lines)
+    shown = [body for lang, body, _ in BLOCKS if lang == "text"]
+    assert len(shown) == 1 and shown[0].startswith("armhand demo: the toolkit end to end")
     skipped = [_lines(body) for _, body, s in BLOCKS if s]
     assert skipped == [OPENING, [". .venv/bin/activate && .ci/notebooks"]]
     assert TEXT.count(SKIP_MARK) == 2

@@ -37,6 +37,8 @@ results.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numba import njit
 
@@ -423,6 +425,13 @@ def box_stack(A, b, starts, lb, ub, mu, rtol, cap):  # type: ignore[no-untyped-d
     return x, status, changes, xs
 
 
+def kernel_calls() -> list[tuple[Any, tuple[Any, ...]]]:
+    """The kernel with arguments of the types :meth:`armhand.ik.hierarchy.Hierarchy.solve_box`
+    gives it."""
+    one = np.ones((1, 1))
+    return [(box_stack, (one, np.ones(1), np.array([0, 1]), -one[0], one[0], 1e-4, 1e-9, 4))]
+
+
 _WARM = False
 
 
@@ -430,6 +439,6 @@ def warm() -> None:
     """Compile (or load from numba's cache) the kernel once, outside any solve's clock."""
     global _WARM
     if not _WARM:
-        one = np.ones((1, 1))
-        box_stack(one, np.ones(1), np.array([0, 1]), -one[0], one[0], 1e-4, 1e-9, 4)
+        for kernel, args in kernel_calls():
+            kernel(*args)
         _WARM = True

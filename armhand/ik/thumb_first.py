@@ -505,19 +505,36 @@ def _settings(problem: IKProblem) -> QPSettings:
     return QPSettings(**opts)
 
 
-def _prepare() -> None:
-    """Load every compiled kernel a solve uses (outside the solve's clock)."""
-    from armhand.ik._box_kernel import warm
+def kernel_calls() -> list[tuple[Any, tuple[Any, ...]]]:
+    """Every compiled kernel a solve uses, with arguments of the types it gets."""
+    from armhand.ik import _box_kernel
     from armhand.ik.tasks import normal
     from robots import configuration
 
-    warm()
-    normal.warm_up()
-    configuration.warm_up()
     ro = np.zeros((1, 3))
     ro.setflags(write=False)  # a configuration's arrays; the targets' are writable
-    _score_merit(ro, ro, np.zeros((1, 3)), np.ones((1, 3)), 1.0, 1.0, 0.0)
-    _score_merit(np.zeros((1, 3)), ro, np.zeros((1, 3)), np.ones((1, 3)), 1.0, 1.0, 0.0)
+    merit = [(_score_merit, (P, ro, np.zeros((1, 3)), np.ones((1, 3)), 1.0, 1.0, 0.0))
+             for P in (ro, np.zeros((1, 3)))]  # fmt: skip
+    return [*_box_kernel.kernel_calls(), *normal.kernel_calls(), *configuration.kernel_calls(),
+            *merit]  # fmt: skip
+
+
+def _prepare() -> None:
+    """Load every compiled kernel a solve uses (outside the solve's clock), announcing a
+    compile on stderr (:func:`armhand.core.compiled.announced`)."""
+    global _PREPARED
+    if _PREPARED:
+        return
+    from armhand.core.compiled import announced
+
+    calls = kernel_calls()
+    with announced("IK kernels", calls):
+        for kernel, args in calls:
+            kernel(*args)
+    _PREPARED = True
+
+
+_PREPARED = False
 
 
 @register_method("qp", prepare=_prepare)

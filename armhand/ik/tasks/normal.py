@@ -48,7 +48,7 @@ and ``J = (de/dn) J_n,i`` with ``J_n,i = dn_i/dq = -[n_i]x J_w,i`` from the conf
 
 from __future__ import annotations
 
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numba import njit
@@ -185,19 +185,23 @@ def _log_map_jacobian(n, Jn, B, nd):  # type: ignore[no-untyped-def]
     return J
 
 
-def warm_up() -> None:
-    """Load the compiled helpers for the argument types the tasks give them (numba compiles
+def kernel_calls() -> list[tuple[Any, tuple[Any, ...]]]:
+    """The compiled helpers with arguments of the types the tasks give them (numba compiles
     per type: a configuration's arrays are read-only, a task's own are not)."""
     ro1, ro2 = np.zeros(3), np.zeros((3, 1))
     ro1.setflags(write=False)
     ro2.setflags(write=False)
     B, nd = np.zeros((3, 2)), np.array([0.0, 0.0, 1.0])
-    _log_map(ro1, B, nd)
-    _log_map_jacobian(ro1, ro2, B, nd)
-    N = np.zeros((1, 3))
-    normal_angles(N, N)
-    N.setflags(write=False)
-    normal_angles(N, np.zeros((1, 3)))
+    N, Nro = np.zeros((1, 3)), np.zeros((1, 3))
+    Nro.setflags(write=False)
+    return [(_log_map, (ro1, B, nd)), (_log_map_jacobian, (ro1, ro2, B, nd)),
+            (normal_angles, (N, N)), (normal_angles, (Nro, np.zeros((1, 3))))]  # fmt: skip
+
+
+def warm_up() -> None:
+    """Load the compiled helpers (:func:`kernel_calls`)."""
+    for kernel, args in kernel_calls():
+        kernel(*args)
 
 
 class ContactNormalTask(Task):
