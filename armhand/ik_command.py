@@ -145,7 +145,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     from armhand.core.errors import InputError
     from armhand.core.output import dumps, parse_floats
     from armhand.core.validation import as_choice, as_nonnegative, as_positive
-    from armhand.ik import available_methods, solve_ik
+    from armhand.ik import available_methods
     from armhand.ik.files import environment, load_targets, object_pose
     from robots.cli import load_robot
 
@@ -197,7 +197,10 @@ def _cmd_ik(args: argparse.Namespace) -> int:
             raise InputError("--pad-cone", f"needs --method qp; {method} has point contacts")
     if kwargs["max_restarts"] < 0:
         raise InputError("--max-restarts", f"must be >= 0, got {args.max_restarts}")
-    results = [solve_ik(robot, t, method=method, q0=q0, environment=env, **kwargs) for t in targets]
+    from armhand.ik.batch import solve_ik_batch
+
+    results = solve_ik_batch(robot, targets, workers=int(args.workers), method=method, q0=q0,
+                             environment=env, **kwargs)  # fmt: skip
     if args.html:
         mu = None if args.mu is None else as_nonnegative("--mu", args.mu)
         scene = ik_scene(robot, results, targets, env, obj, pose, mu=mu)
@@ -217,7 +220,14 @@ def _cmd_ik(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``ik``."""
-    from armhand.core.output import FINITE, NONNEGATIVE, NONNEGATIVE_INT, POSITIVE, SEED
+    from armhand.core.output import (
+        COUNT,
+        FINITE,
+        NONNEGATIVE,
+        NONNEGATIVE_INT,
+        POSITIVE,
+        SEED,
+    )
     from robots.cli import add_robot_argument
 
     p = sub.add_parser(
@@ -320,6 +330,11 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument(
         "--mu", type=NONNEGATIVE, default=None, help="--html: friction cones of this coefficient "
         "at the target contacts (default: none)",
+    )  # fmt: skip
+    p.add_argument(
+        "--workers", type=COUNT, default=1, metavar="N",
+        help="solve the targets on N processes (at most the cores; the results are those of "
+        "one process; default 1)",
     )  # fmt: skip
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_ik)

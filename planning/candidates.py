@@ -55,6 +55,8 @@ __all__ = [
     "major_axis",
     "virtual_finger_contact",
     "neighbour_grasps",
+    "far_side_angles",
+    "antipodal_first",
     "normalised_score",
     "polygon_area",
     "FINGERTIP_SIZE",
@@ -269,6 +271,39 @@ def virtual_finger_contact(
     near = perp <= max(contacts.fingertip_size / 2, float(perp.min()) + 1e-12)
     pick = cand[near][int(np.argmax(along[cand[near]]))]
     return contacts.cloud[pick].copy(), -n
+
+
+def far_side_angles(contacts: ContactSet, thumbs: ArrayLike) -> FloatArray:
+    """Per thumb contact (indices into ``contacts``): the angle (rad) between the surface's
+    own inward normal where the thumb's push leaves the object (the Virtual Finger's contact,
+    :func:`virtual_finger_contact`) and the opposite push ``-cn_TR``; ``inf`` where the push
+    has no far side. The thesis' VF takes ``-cn_TR`` as its normal; the surface's may differ."""
+    idx = np.asarray(thumbs, dtype=np.int64).reshape(-1)
+    out = np.full(len(idx), np.inf)
+    for k, i in enumerate(idx.tolist()):
+        n = contacts.normals[i]
+        try:
+            p_vf, _ = virtual_finger_contact(contacts, contacts.points[i], n)
+        except InputError:
+            continue
+        m = contacts.cloud_normals[int(contacts.cloud_tree.query(p_vf)[1])]
+        out[k] = float(np.arccos(np.clip(-(m @ n), -1.0, 1.0)))
+    return out
+
+
+def antipodal_first(contacts: ContactSet, thumbs: ArrayLike, mu: float) -> IntArray:
+    """The thumb contacts ``thumbs`` (indices, in their ranked order) reordered so that those
+    whose far side faces their push within the friction cone come first (both groups keep
+    their order): :func:`far_side_angles` at most ``atan(mu)``, the two-contact antipodal
+    condition of Nguyen (1988) for the thumb and the Virtual Finger. None is dropped.
+
+    Measured while choosing it (``armhand bench anywhere``'s mesh track, placements 5-7, not
+    the benchmark's 0-2): 12 of the 13 thumbs that gave a grasp had a far side within 10 deg
+    (one 30 deg), while 56 of the 163 that gave none lay beyond 26.6 deg and took 33 s of
+    their 71 s (the YCB spoon, bowl and claw hammer: pushes whose far side slants away)."""
+    idx = np.asarray(thumbs, dtype=np.int64).reshape(-1)
+    good = far_side_angles(contacts, idx) <= np.arctan(float(mu))
+    return np.concatenate([idx[good], idx[~good]])
 
 
 def polygon_area(points: ArrayLike) -> float:

@@ -16,9 +16,11 @@ pipeline of stages, each a function of its own module, timed by one
 2     single-contact screens  :class:`planning.search.Scene` (:mod:`planning.screens`): the
                               table, the access line, the hull depth (``"table"``,
                               ``"concave"``)
-3     thumb order             :func:`search_thumbs` over the ranked thumb contacts, with
-                              their initial targets (:func:`planning.initial_grasp.
-                              initial_targets`, Alg. 5.4's Virtual Finger; ``"no_far_side"``)
+3     thumb order             :func:`search_thumbs` over the ranked thumb contacts (those
+                              whose far side faces the push first, :func:`planning.
+                              candidates.antipodal_first`), with their initial targets
+                              (:func:`planning.initial_grasp.initial_targets`, Alg. 5.4's
+                              Virtual Finger; ``"no_far_side"``)
 4     initial solve           :func:`planning.search.initial_solve` (``"thumb_unreachable"``:
                               the thumb's whole group is skipped, Section 5.3.3)
 5     neighbour grasps        :func:`planning.search.ranked_grasps` (Alg. 5.5 stage 2)
@@ -78,7 +80,7 @@ from armhand.core.errors import InputError
 from armhand.core.status import CONVERGED, INFEASIBLE, MAX_TIME
 from armhand.core.validation import as_choice, as_count, as_positive
 from armhand.ik.contact import PAD_CONE, PadContact
-from planning.candidates import contact_point_analysis
+from planning.candidates import antipodal_first, contact_point_analysis
 from planning.clock import Clock
 from planning.initial_grasp import initial_targets
 from planning.kernels import prepare_kernels
@@ -187,6 +189,21 @@ class PlannerSettings:
         hand_row: the initial grasp's fingers line up the way the hand's row runs from where
             the palm starts (:class:`planning.initial_grasp.HandRow`); ``False``: along the
             object's axis as its eigenvector's sign gives it.
+        self_collision_rows: which of the robot's own pairs every solve keeps apart as
+            distance rows (the ``qp`` method's ``self_collision`` option), not only as a check
+            at the end: ``None`` (default), the robot's own choice
+            (:attr:`robots.arm_hand.ArmHand.ik_self_rows`); ``"wrist"``, the pairs of an
+            arm-carried body with one on the palm's joint (:func:`armhand.ik.limits.
+            arm_pairs`); ``"arm"``, every pair of two arm-carried bodies; ``True`` all;
+            ``False`` none. Without rows a solve to a grasp near the base drives the KUKA's
+            wrist ``a6`` to its 120 deg limit, where arm link 5 enters the palm by 15 mm, and
+            stalls there, and every neighbour solve from that start inherits it (the YCB can
+            at random placements took 9-14 s; the power drill failed at its 20 s budget).
+            ``armhand bench anywhere --n 3``, one run each: the KUKA-Barrett's mesh track 39
+            of 48 without rows, 41 with every pair, 41 with the arm's (median 2.7, 1.9, 1.9 s
+            to the grasp); the Panda-Allegro's 32 without, 31 with every pair, 28 with the
+            arm's, 31 with the wrist's (median 7.0, 12.9, 14.0, 13.9 s): rows slow its every
+            solve, and it has no such fold, so it keeps none.
     """
 
     fingertip_size: float = 0.020
@@ -219,6 +236,7 @@ class PlannerSettings:
     seats: int = 2
     seat_tol_position: float = 0.0008
     hand_row: bool = True
+    self_collision_rows: bool | str | None = None
 
     def passes(self) -> list[PlannerSettings]:
         """The settings of each pass of the search, in order: the ``fingertip_size`` grid, the
@@ -364,12 +382,14 @@ def _next_batch(
 
 
 def search_thumbs(sc: Scene, clock: Clock, log: PlanLog, judges: _Judges) -> Found | None:
-    """Stages 4-7 over the ranked thumb contacts of one grid, the fingers along the object's
-    major axis, then across it: the first grasp found, or ``None``."""
+    """Stages 4-7 over the ranked thumb contacts of one grid, those whose far side faces
+    their push first (:func:`planning.candidates.antipodal_first`), the fingers along the
+    object's major axis, then across it: the first grasp found, or ``None``."""
     unreachable: set[int] = set()
+    order = antipodal_first(sc.contacts, np.flatnonzero(sc.ok), sc.settings.mu)
     for mode in ("axis", "across"):
         judged, exhausted = 0, False
-        tries = iter(np.flatnonzero(sc.ok).tolist())
+        tries = iter(order.tolist())
         while not exhausted and not clock.expired():
             batch, exhausted, judged = _next_batch(sc, tries, mode, judges.workers,
                                                    unreachable, judged)  # fmt: skip

@@ -165,8 +165,10 @@ class Scene:
         cone = s.pad_cone
         if cone is not None and P is not None and self.obj.is_sensor:
             cone = sensor_pad_cone(cone, _sigma(self.obj, P))
+        mode = s.self_collision_rows
+        rows = {"self_collision": self.robot.ik_self_rows if mode is None else mode}
         return {"environment": self.environment(P), "d_min": s.d_min, "seed": self.seed,
-                "pad_cone": cone}  # fmt: skip
+                "pad_cone": cone, "options": rows}  # fmt: skip
 
 
 def build_scene(robot: ArmHand, payload: bytes) -> Scene:

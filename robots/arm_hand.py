@@ -140,6 +140,10 @@ class ArmHand:
             (its collision primitives overlap where the real mechanism cannot touch; passed to
             :func:`robots.collision.configure_self_collision`, listed again in
             ``disabled_collision_pairs``).
+        ik_self_rows: which of its own pairs a planner's IK keeps apart as distance rows by
+            default (the ``qp`` method's ``self_collision`` option: ``False``, ``True``,
+            ``"arm"`` or ``"wrist"``; :class:`armhand.ik.limits.DistanceLimits`): a robot
+            whose joint limits let the arm fold onto the hand needs the wrist's.
         model, collision_model, visual_model: the physical model (virtual joint locked at 0)
             and its geometry, built at construction.
         virtual_joint_id: the virtual joint's id in ``virtual_model``.
@@ -160,6 +164,7 @@ class ArmHand:
     urdf: str | None = None
     disabled_collision_pairs: tuple[tuple[str, str, str], ...] | None = None
     collision_exclusions: tuple[tuple[str, str, str], ...] = ()
+    ik_self_rows: bool | str = False
     model: Any = field(init=False, repr=False)
     collision_model: Any = field(init=False, repr=False)
     visual_model: Any = field(init=False, repr=False)

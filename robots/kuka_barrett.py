@@ -300,6 +300,8 @@ def load() -> ArmHand:
         q_home=Q_HOME.copy(),
         fingertip_geometries=("thumb_tip_0", "finger2_tip_0", "finger3_tip_0"),
         collision_exclusions=COLLISION_EXCLUSIONS,
+        # at a6 = +-120 deg (its limit) arm link 5 enters the palm by 15 mm
+        ik_self_rows="wrist",
         description="KUKA LWR 4+ with a Barrett BH8-282 hand, 14 DoF (thesis Tables B.1-B.4)",
         urdf=urdf,
     )

@@ -130,9 +130,10 @@ def self_distances(
     max_distance: float = np.inf,
     tolerance: float = DEFAULT_TOLERANCE,
     jacobians: bool = True,
+    subset: np.ndarray | None = None,
 ) -> list[SelfDistance]:
     """Every active self-collision pair's :class:`SelfDistance` at ``configuration`` (module
-    docstring), in :func:`self_pairs` order.
+    docstring), in :func:`self_pairs` order (``subset``: only those of these indices into it).
 
     Args:
         configuration: the robot's configuration (physical or virtual model).
@@ -140,6 +141,7 @@ def self_distances(
         tolerance: coal's GJK/EPA tolerance (m).
         jacobians: compute the Jacobian rows (``False``: distances only, each ``jacobian``
             an empty array; a validity check needs no more).
+        subset: indices into :func:`self_pairs`' list: only these pairs (``None``: all).
     """
     import coal
 
@@ -148,14 +150,15 @@ def self_distances(
     cache = _cached(gm)
     placements = configuration.geometry_data.oMg
     objs = gm.geometryObjects
+    chosen = np.arange(len(cache.pairs)) if subset is None else np.asarray(subset, dtype=np.intp)
     if np.isfinite(max_distance):
         c = sphere_centres(configuration.geometry_transforms, cache.centres)
-        fa, fb = cache.first, cache.second
+        fa, fb = cache.first[chosen], cache.second[chosen]
         bound = np.linalg.norm(c[fa] - c[fb], axis=1) - cache.radii[fa] - cache.radii[fb]
         # the broad phase: pairs whose bound already exceeds max_distance are not measured
-        pairs = [cache.pairs[k] for k in np.flatnonzero(bound <= max_distance)]
+        pairs = [cache.pairs[k] for k in chosen[bound <= max_distance]]
     else:
-        pairs = cache.pairs
+        pairs = [cache.pairs[k] for k in chosen]
     request = coal.DistanceRequest()
     request.gjk_tolerance = tol
     request.epa_tolerance = tol

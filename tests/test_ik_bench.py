@@ -93,6 +93,13 @@ def test_quick_run_writes_the_documented_keys(tmp_path):
         assert set(m["per_target"]) == set(bench.TARGET_KEYS)
     text = bench.render(data)
     assert all(f"| {label} |" in text for label in expected)
+    tp = data["throughput"]  # the batch API on the same targets, 1 and 2 processes, and pink
+    assert tp["same_answers"] is True
+    assert [(r["solver"], r["processes"]) for r in tp["rows"]][:2] == [("qp", 1), ("qp", 2)]
+    for r in tp["rows"]:
+        assert set(r) == set(bench.THROUGHPUT_KEYS) and r["n"] == data["n_targets"]
+        assert r["per_process"] == pytest.approx(r["n"] / r["wall_s"] / r["processes"])
+    assert "| qp | 2 |" in text
 
 
 def test_help_states_the_default_size():

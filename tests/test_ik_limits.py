@@ -107,3 +107,61 @@ def test_distance_rows_are_first_order_distances(robot):
     assert set(md) == {"table", "box", "ball"}
     assert md["box"] == pytest.approx(min(d.distance for d in env.distances(c)
                                           if d.obstacle == "box"))  # fmt: skip
+
+
+def test_arm_pairs_are_the_self_pairs_no_finger_joint_moves(robot):
+    """Independent of arm_pairs: a pair qualifies iff moving every finger joint (the
+    non-arm columns) leaves its two bodies' relative pose unchanged."""
+    from armhand.ik.limits import arm_pairs
+    from robots.self_distance import self_pairs
+
+    c = Configuration(robot, robot.q_home)
+    rng = np.random.default_rng(1)
+    q2 = robot.q_home.copy()
+    hand = [k for k in range(robot.nq) if k not in set(c.arm_columns)]
+    q2[hand] = robot.lower[hand] + rng.random(len(hand)) * (robot.upper[hand] - robot.lower[hand])
+    c2 = Configuration(robot, q2)
+    names = [str(o.name) for o in robot.collision_model.geometryObjects]
+    T1, T2 = c.geometry_transforms, c2.geometry_transforms
+
+    def rigid(a: str, b: str) -> bool:
+        ia, ib = names.index(a), names.index(b)
+        rel1 = np.linalg.inv(T1[ia]) @ T1[ib]
+        rel2 = np.linalg.inv(T2[ia]) @ T2[ib]
+        return bool(np.allclose(rel1, rel2, atol=1e-9))
+
+    expected = [p for p in self_pairs(c) if rigid(*p)]
+    assert arm_pairs(c) == expected and expected
+    # the wrist's: those of them that the last arm joint alone moves apart
+    q3 = robot.q_home.copy()
+    q3[max(c.arm_columns)] += 0.7
+    T3 = Configuration(robot, q3).geometry_transforms
+
+    def turned(a: str, b: str) -> bool:
+        ia, ib = names.index(a), names.index(b)
+        rel1 = np.linalg.inv(T1[ia]) @ T1[ib]
+        return not np.allclose(rel1, np.linalg.inv(T3[ia]) @ T3[ib], atol=1e-9)
+
+    wrist = [p for p in expected if turned(*p)]
+    assert arm_pairs(c, wrist=True) == wrist and 0 < len(wrist) < len(expected)
+    if robot.name == "kuka_barrett":
+        assert ("link_a5_0", "palm_0") in wrist  # the wrist folding onto the palm
+
+
+def test_arm_rows_are_rows_only_for_the_arm_pairs(robot):
+    from armhand.core.errors import InputError
+    from armhand.ik.limits import SELF, arm_pairs
+
+    c = Configuration(robot, robot.q_home)
+    env = Environment(Table(height=0.0))
+    keys = DistanceLimits(env, self_collision="arm").keys(c)
+    selfs = sorted(k for k in keys if k[1].startswith(SELF))
+    assert selfs == sorted((a, SELF + b) for a, b in arm_pairs(c))
+    every = DistanceLimits(env, self_collision=True).keys(c)
+    assert len([k for k in every if k[1].startswith(SELF)]) > len(selfs)
+    wrist = DistanceLimits(env, self_collision="wrist").keys(c)
+    assert sorted(k for k in wrist if k[1].startswith(SELF)) == sorted(
+        (a, SELF + b) for a, b in arm_pairs(c, wrist=True)
+    )
+    with pytest.raises(InputError, match="self_collision"):
+        DistanceLimits(env, self_collision="fingers")

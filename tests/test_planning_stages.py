@@ -89,6 +89,37 @@ def test_the_crease_screen_is_its_closed_form(radius: float, bend_deg: float) ->
     assert not near_crease(a_pts, n_a, radius).any()  # a plane alone has no crease
 
 
+@pytest.mark.parametrize("slope_deg", [20.0, 70.0])
+def test_the_far_side_angles_of_a_ramp_are_its_slope_and_order_the_thumbs(slope_deg) -> None:  # type: ignore[no-untyped-def]
+    """A prism whose cross-section is the right triangle (0, 0), (L, 0), (0, H) in x, z, its
+    hypotenuse rising at ``s`` (``H = L tan s``), inward normal ``-(H, 0, L) / |.|``. A thumb
+    on the vertical face pushes along +x and leaves through the hypotenuse: its far-side angle
+    is ``acos(sin s) = 90 deg - s``; one on the base pushes along +z: ``acos(cos s) = s``. With
+    ``mu = 0.5`` (26.6 deg) the thumbs within it come first, each group in its given order."""
+    from armhand.core.objects import ObjectModel
+    from planning.candidates import antipodal_first, far_side_angles
+
+    s = np.deg2rad(slope_deg)
+    L, W = 0.10, 0.08
+    H = L * np.tan(s)
+    tri = [(0.0, 0.0), (L, 0.0), (0.0, H)]
+    pts = np.array([(x, y, z) for y in (0.0, W) for x, z in tri])
+    faces = np.array([[0, 2, 1], [3, 4, 5], [0, 1, 4], [0, 4, 3], [0, 3, 5], [0, 5, 2],
+                      [1, 2, 5], [1, 5, 4]])  # fmt: skip
+    c = contact_point_analysis(ObjectModel("ramp", pts, faces, orient="centroid"), 0.01, seed=0)
+    inner_y = (c.points[:, 1] > 0.2 * W) & (c.points[:, 1] < 0.8 * W)
+    wall = np.flatnonzero(inner_y & (c.normals[:, 0] > 0.99) & (c.points[:, 2] > 0.2 * H)
+                          & (c.points[:, 2] < 0.8 * H))  # fmt: skip
+    base = np.flatnonzero(inner_y & (c.normals[:, 2] > 0.99) & (c.points[:, 0] > 0.2 * L)
+                          & (c.points[:, 0] < 0.8 * L))  # fmt: skip
+    assert wall.size >= 2 and base.size >= 2
+    np.testing.assert_allclose(np.degrees(far_side_angles(c, wall)), 90.0 - slope_deg, atol=0.5)
+    np.testing.assert_allclose(np.degrees(far_side_angles(c, base)), slope_deg, atol=0.5)
+    given = np.concatenate([wall, base])
+    good, bad = (base, wall) if slope_deg < 26.6 else (wall, base)
+    assert antipodal_first(c, given, mu=0.5).tolist() == [*good.tolist(), *bad.tolist()]
+
+
 def test_a_budget_too_small_for_any_stage_gives_a_clean_status(kb) -> None:  # type: ignore[no-untyped-def]
     """A budget spent before the first grid (it had raised NameError) gives max_time, no
     grasp, the budget in the reason, and the same for the pool and through plan_grasp."""

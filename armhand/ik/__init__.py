@@ -7,6 +7,7 @@
 * :mod:`armhand.ik.limits`: joint boxes as step bounds, distance rows from an Environment.
 * :mod:`armhand.ik.solve`: :func:`solve_ik`, the one entry (methods by name, :mod:`.problem`'s
   registry); ``qp`` is :mod:`armhand.ik.thumb_first` (Alg. 4.1 priorities, then the closed chain).
+* :mod:`armhand.ik.batch`: :func:`solve_ik_batch`, many targets at once on a process pool.
 * :mod:`armhand.ik.hierarchy`: a strict lexicographic stack of least-squares levels under box and
   inequality limits, solved as persistent ProxSuite QPs (:class:`Hierarchy`, :class:`Level`).
 """
@@ -26,6 +27,7 @@ from armhand.ik.tasks import (
 
 __all__ = [
     "solve_ik",
+    "solve_ik_batch",
     "available_methods",
     "IKProblem",
     "METHODS",
@@ -45,4 +47,5 @@ __all__ = [
     "PostureTask",
 ]
 
+from armhand.ik.batch import solve_ik_batch  # noqa: E402
 from armhand.ik.solve import available_methods, solve_ik  # noqa: E402  (after the names it needs)

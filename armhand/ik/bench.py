@@ -68,6 +68,8 @@ __all__ = [
     "SEED",
     "table42_configurations",
     "solve_batch",
+    "throughput",
+    "THROUGHPUT_KEYS",
     "run",
     "render",
 ]
@@ -85,7 +87,10 @@ BATCH = 4
 #: top-level keys of the result
 JSON_KEYS = ("robot", "hands", "arms_per_hand", "n_targets", "seed", "hand_configurations",
              "tol_position_m", "tol_normal_deg", "thesis_budget_s", "executor", "workers",
-             "skipped", "methods")  # fmt: skip
+             "skipped", "methods", "throughput")  # fmt: skip
+#: keys of each ``throughput`` row
+THROUGHPUT_KEYS = ("solver", "processes", "n", "wall_s", "solves_per_s", "per_process",
+                   "success_rate")  # fmt: skip
 #: keys of each method's entry
 METHOD_KEYS = ("method", "settings", "note", "n", "success_rate", "time_mean_s",
                "time_median_s", "time_p95_s", "time_max_s", "iterations_mean",
@@ -325,7 +330,46 @@ def measure(
         "workers": workers,
         "skipped": skipped,
         "methods": figures,
+        "throughput": throughput(targets, workers),
     }
+
+
+def throughput(targets: Sequence[Any], workers: int | None = None) -> dict[str, Any]:
+    """Wall-time throughput on the same targets, one after the other in this process: ``qp``
+    (its defaults) through :func:`armhand.ik.batch.solve_ik_batch` on one process and on
+    ``workers`` (default: every core; the pool's start-up included), and pink (the same caps,
+    when installed) on one. ``rows``: :data:`THROUGHPUT_KEYS` each; ``same_answers``: the pool
+    returned one process's ``q``, bit for bit."""
+    import os
+
+    from armhand.ik.batch import solve_ik_batch
+    from armhand.ik.pink_peer import available, solve_pink
+
+    robot = _robot(ROBOT)
+    pool = max(1, int(workers or os.cpu_count() or 1))
+    solved: dict[str, list[Any]] = {}
+    rows = []
+
+    def timed(label: str, processes: int, solve: Any) -> None:
+        import time
+
+        t0 = time.perf_counter()
+        res = solve()
+        wall = time.perf_counter() - t0
+        solved[f"{label}/{processes}"] = res
+        rows.append({"solver": label, "processes": processes, "n": len(res), "wall_s": wall,
+                     "solves_per_s": len(res) / wall, "per_process": len(res) / wall / processes,
+                     "success_rate": float(np.mean([r.success for r in res]))})  # fmt: skip
+
+    timed("qp", 1, lambda: solve_ik_batch(robot, targets, workers=1))
+    if pool > 1:
+        timed("qp", pool, lambda: solve_ik_batch(robot, targets, workers=pool))
+    if available():
+        timed("pink", 1, lambda: [solve_pink(robot, t) for t in targets])
+    same = all(
+        np.array_equal(a.q, b.q) for a, b in zip(solved["qp/1"], solved.get(f"qp/{pool}", []))
+    )
+    return {"rows": rows, "same_answers": bool(same)}
 
 
 def _figures(records: Sequence[dict[str, Any]], hands: int, arms: int) -> dict[str, Any]:
@@ -368,6 +412,27 @@ def _ms(x: float) -> str:
     return "-" if x != x else f"{1e3 * x:.1f}"
 
 
+def _throughput_lines(tp: dict[str, Any] | None) -> list[str]:
+    """The throughput table (:func:`throughput`), or nothing for a result without one."""
+    if not tp:
+        return []
+    lines = [
+        "",
+        "Throughput on the same targets, one run after the other in one process (wall time, "
+        "the pool's start-up included; `armhand.ik.solve_ik_batch`, `armhand ik --workers`); "
+        "the pool's q equal one process's bit for bit: "
+        f"{'yes' if tp['same_answers'] else 'NO'}.",
+        "",
+        "| solver | processes | targets | wall s | solves/s | solves/s per process | success % |",
+        "|---|---|---|---|---|---|---|",
+    ]
+    for r in tp["rows"]:
+        lines.append(f"| {r['solver']} | {r['processes']} | {r['n']} | {r['wall_s']:.2f} | "
+                     f"{r['solves_per_s']:.1f} | {r['per_process']:.1f} | "
+                     f"{_pct(r['success_rate'])} |")  # fmt: skip
+    return lines
+
+
 def render(result: dict[str, Any]) -> str:
     """Markdown section: our figures per method, then Table 4.2's beside them."""
     n, hands, arms = result["n_targets"], result["hands"], result["arms_per_hand"]
@@ -402,6 +467,7 @@ def render(result: dict[str, Any]) -> str:
         )
     if result.get("skipped"):
         lines += ["", f"Not run (pin-pink not installed): {', '.join(result['skipped'])}."]
+    lines += _throughput_lines(result.get("throughput"))
     lines += [
         "",
         "Table 4.2 (MATLAB r2019b, i5-6400; 12 objects x 10,000 targets): the range over the "

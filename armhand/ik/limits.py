@@ -45,7 +45,7 @@ if TYPE_CHECKING:
     from robots.environment import Distance, Environment
     from robots.self_distance import SelfDistance
 
-__all__ = ["JointLimits", "DistanceLimits", "DistanceRows"]
+__all__ = ["JointLimits", "DistanceLimits", "DistanceRows", "arm_pairs"]
 
 FloatArray = NDArray[np.float64]
 
@@ -98,6 +98,32 @@ class DistanceRows:
     active: NDArray[np.bool_]
 
 
+def arm_pairs(configuration: Configuration, wrist: bool = False) -> list[tuple[str, str]]:
+    """The active self-collision pairs (:func:`robots.self_distance.self_pairs`, in their
+    order) of two bodies no finger joint moves: the base, the arm's links and the palm (each
+    geometry fixed to the world or to a joint of an arm column,
+    :attr:`robots.configuration.Configuration.arm_columns`; the palm rides on the last arm
+    joint), so only the arm can move the pair apart. ``wrist``: only those of them with one
+    body on the palm's own joint (the wrist folding onto the hand: the KUKA's link 5 against
+    the palm), not the arm's links against each other."""
+    from robots.self_distance import self_pairs
+
+    model, gm = configuration.model, configuration.collision_model
+    arm = set(configuration.arm_columns)
+    carried = {
+        str(o.name)
+        for o in gm.geometryObjects
+        if o.parentJoint == 0 or int(model.joints[int(o.parentJoint)].idx_v) in arm
+    }
+    palm_joint = int(model.frames[model.getFrameId(configuration.robot.palm_frame)].parentJoint)
+    on_palm = {str(o.name) for o in gm.geometryObjects if int(o.parentJoint) == palm_joint}
+    return [
+        (a, b)
+        for a, b in self_pairs(configuration)
+        if a in carried and b in carried and (not wrist or (a in on_palm) != (b in on_palm))
+    ]
+
+
 class DistanceLimits:
     """Distance constraints ``d + J_d dq >= d_min + margin`` from an environment.
 
@@ -108,7 +134,11 @@ class DistanceLimits:
             docstring).
         activation_distance: pairs farther than this do not constrain the step.
         self_collision: add the robot's active self-collision pairs as rows (keys
-            ``(geometry_a, "self:" + geometry_b)``) and to :meth:`satisfied`.
+            ``(geometry_a, "self:" + geometry_b)``) and to :meth:`satisfied` (``True``); or
+            ``"arm"``: only the pairs of two bodies the arm carries (its links and the palm;
+            :func:`arm_pairs`) as rows, the fingers' pairs left to the caller's check
+            (:meth:`self_satisfied`); ``"wrist"``: only those with one body on the palm's
+            joint (the wrist folding onto the hand).
         contact_d_min: the bound of the pairs flagged ``contact_link`` (a fingertip link's
             body against an object, :class:`robots.environment.Environment`; no ``margin`` is
             added to their rows): the default -1 mm lets it touch the object it grasps, entering
@@ -131,7 +161,7 @@ class DistanceLimits:
         d_min: float = 0.005,
         margin: float = 0.002,
         activation_distance: float = 0.10,
-        self_collision: bool = False,
+        self_collision: bool | str = False,
         self_d_min: float = 0.001,
         contact_d_min: float = CONTACT_D_MIN,
         include_pads: bool = False,
@@ -147,8 +177,16 @@ class DistanceLimits:
             )
         self.margin = as_nonnegative("margin", margin)
         self.activation_distance = as_positive("activation_distance", activation_distance)
-        self.self_collision = bool(self_collision)
+        if self_collision not in (False, True, "arm", "wrist"):
+            raise InputError(
+                "self_collision",
+                f"expected False, True, 'arm' or 'wrist', got {self_collision!r}",
+            )
+        self.self_collision = self_collision is True
+        self.arm_rows = self_collision in ("arm", "wrist")
+        self.wrist_rows = self_collision == "wrist"
         self._keys: dict[bool, dict[tuple[str, str], int]] = {}
+        self._arm: dict[bool, np.ndarray] = {}
 
     def keys(self, configuration: Configuration) -> dict[tuple[str, str], int]:
         """``(geometry, obstacle) -> row`` for the configuration's model."""
@@ -159,6 +197,8 @@ class DistanceLimits:
             keys = [(d.geometry, d.obstacle) for d in self.distances(configuration)]
             if self.self_collision:
                 keys += [(a, SELF + b) for a, b in self_pairs(configuration)]
+            elif self.arm_rows:
+                keys += [(a, SELF + b) for a, b in arm_pairs(configuration, self.wrist_rows)]
             self._keys[v] = {key: k for k, key in enumerate(keys)}
         return self._keys[v]
 
@@ -183,12 +223,15 @@ class DistanceLimits:
             C[k] = d.jacobian
             lower[k] = self.bound(d) + (0.0 if d.contact_link else self.margin) - d.distance
             dist[k] = d.distance
-        if self.self_collision:
-            for e in self._self(configuration, self.activation_distance):
-                k = keys[(e.geometry_a, SELF + e.geometry_b)]
-                C[k] = e.jacobian
-                lower[k] = self.self_d_min + self.margin - e.distance
-                dist[k] = e.distance
+        if self.self_collision or self.arm_rows:
+            subset = self._arm_subset(configuration) if self.arm_rows else None
+            for e in self._self(configuration, self.activation_distance, subset):
+                row = keys.get((e.geometry_a, SELF + e.geometry_b))
+                if row is None:
+                    continue  # a finger's pair: checked, not a row (arm_rows)
+                C[row] = e.jacobian
+                lower[row] = self.self_d_min + self.margin - e.distance
+                dist[row] = e.distance
         return DistanceRows(C, lower, np.full(m, np.inf), dist, np.isfinite(lower))
 
     def bound(self, distance: Distance) -> float:
@@ -211,10 +254,24 @@ class DistanceLimits:
         own = self._self(configuration, self.self_d_min)
         return all(e.distance >= self.self_d_min - tol for e in own)
 
-    def _self(self, configuration: Configuration, max_distance: float) -> list[SelfDistance]:
+    def _self(
+        self, configuration: Configuration, max_distance: float, subset: np.ndarray | None = None
+    ) -> list[SelfDistance]:
         from robots.self_distance import self_distances
 
-        return self_distances(configuration, max_distance, self.environment.tolerance)
+        return self_distances(configuration, max_distance, self.environment.tolerance,
+                              subset=subset)  # fmt: skip
+
+    def _arm_subset(self, configuration: Configuration) -> np.ndarray:
+        """Indices into :func:`robots.self_distance.self_pairs` of the :func:`arm_pairs`."""
+        v = configuration.virtual
+        if v not in self._arm:
+            from robots.self_distance import self_pairs
+
+            arm = set(arm_pairs(configuration, self.wrist_rows))
+            self._arm[v] = np.array([k for k, p in enumerate(self_pairs(configuration))
+                                     if p in arm], dtype=np.intp)  # fmt: skip
+        return self._arm[v]
 
     def min_distances(self, configuration: Configuration) -> dict[str, float]:
         """Obstacle name -> the smallest distance of any checked robot geometry to it, and

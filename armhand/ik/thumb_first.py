@@ -113,7 +113,10 @@ class QPSettings:
             46 ms, p95 1.06 s; the rows' extra QP levels turn infeasible in the higher levels'
             null space and the attempts run out of time). Off, an attempt still converges
             only with every self pair >= ``self_d_min`` (else it stalls and the solve
-            restarts), and the result's success check requires them either way.
+            restarts), and the result's success check requires them either way. ``"arm"``:
+            only the pairs of two arm-carried bodies (:func:`armhand.ik.limits.arm_pairs`)
+            are rows, the fingers' pairs a check; ``"wrist"``: only those with one body on
+            the palm's joint (the KUKA's link 5 against the palm).
     """
 
     max_step: float = 0.3
@@ -131,7 +134,7 @@ class QPSettings:
     damping: float = 1e-4
     qp_eps: float = 1e-7
     qp_inner_iterations: int = 100
-    self_collision: bool = False
+    self_collision: bool | str = False
 
 
 @dataclass
