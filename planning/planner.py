@@ -16,9 +16,10 @@ pipeline of stages, each a function of its own module, timed by one
 2     single-contact screens  :class:`planning.search.Scene` (:mod:`planning.screens`): the
                               table, the access line, the hull depth (``"table"``,
                               ``"concave"``)
-3     thumb order             :func:`search_thumbs` over the ranked thumb contacts (those
-                              whose far side faces the push first, :func:`planning.
-                              candidates.antipodal_first`), with their initial targets
+3     thumb order             :func:`search_thumbs` over the ranked thumb contacts (on a
+                              mesh those whose far side faces the push first,
+                              :func:`planning.candidates.antipodal_first`), with their
+                              initial targets
                               (:func:`planning.initial_grasp.initial_targets`, Alg. 5.4's
                               Virtual Finger; ``"no_far_side"``)
 4     initial solve           :func:`planning.search.initial_solve` (``"thumb_unreachable"``:
@@ -192,18 +193,23 @@ class PlannerSettings:
         self_collision_rows: which of the robot's own pairs every solve keeps apart as
             distance rows (the ``qp`` method's ``self_collision`` option), not only as a check
             at the end: ``None`` (default), the robot's own choice
-            (:attr:`robots.arm_hand.ArmHand.ik_self_rows`); ``"wrist"``, the pairs of an
-            arm-carried body with one on the palm's joint (:func:`armhand.ik.limits.
-            arm_pairs`); ``"arm"``, every pair of two arm-carried bodies; ``True`` all;
-            ``False`` none. Without rows a solve to a grasp near the base drives the KUKA's
-            wrist ``a6`` to its 120 deg limit, where arm link 5 enters the palm by 15 mm, and
-            stalls there, and every neighbour solve from that start inherits it (the YCB can
-            at random placements took 9-14 s; the power drill failed at its 20 s budget).
-            ``armhand bench anywhere --n 3``, one run each: the KUKA-Barrett's mesh track 39
-            of 48 without rows, 41 with every pair, 41 with the arm's (median 2.7, 1.9, 1.9 s
-            to the grasp); the Panda-Allegro's 32 without, 31 with every pair, 28 with the
-            arm's, 31 with the wrist's (median 7.0, 12.9, 14.0, 13.9 s): rows slow its every
-            solve, and it has no such fold, so it keeps none.
+            (:attr:`robots.arm_hand.ArmHand.ik_self_rows`) on a mesh or a primitive and none
+            on a sensor cloud; ``"wrist"``, the pairs of an arm-carried body with one on the
+            palm's joint (:func:`armhand.ik.limits.arm_pairs`); ``"arm"``, every pair of two
+            arm-carried bodies; ``True`` all; ``False`` none. Without rows a solve to a grasp
+            near the base drives the KUKA's wrist ``a6`` to its 120 deg limit, where arm link
+            5 enters the palm by 15 mm, and stalls there, and every neighbour solve from that
+            start inherits it (the YCB can at random placements took 9-14 s; the power drill
+            failed at its 20 s budget). ``armhand bench anywhere --n 3``, one run each: the
+            KUKA-Barrett's mesh track 39 of 48 without rows, 41 with every pair, 41 with the
+            arm's (median 2.7, 1.9, 1.9 s to the grasp); the Panda-Allegro's 32 without, 31
+            with every pair, 28 with the arm's, 31 with the wrist's (median 7.0, 12.9, 14.0,
+            13.9 s): rows slow its every solve and it has no such fold, so it keeps none. On
+            the sensor tracks the wrist's rows held 20 and 20 of 48 (side and top camera)
+            against 24 and 23 without, and the solves they steered to passed two grasps that
+            the true mesh refuses (a pad 38.2 deg from the true normal, at most 35; an exact Q
+            of 1.7e-4 on the true contacts, at least 2.5e-4): the sensor verdict's margins do
+            not cover them (an open defect), so clouds keep no rows.
     """
 
     fingertip_size: float = 0.020
@@ -382,11 +388,16 @@ def _next_batch(
 
 
 def search_thumbs(sc: Scene, clock: Clock, log: PlanLog, judges: _Judges) -> Found | None:
-    """Stages 4-7 over the ranked thumb contacts of one grid, those whose far side faces
-    their push first (:func:`planning.candidates.antipodal_first`), the fingers along the
-    object's major axis, then across it: the first grasp found, or ``None``."""
+    """Stages 4-7 over the ranked thumb contacts of one grid (on a mesh or a primitive those
+    whose far side faces their push first, :func:`planning.candidates.antipodal_first`; a
+    sensor cloud's far side is estimated or inferred, and there the order was not measured
+    apart from the wrist rows, :class:`PlannerSettings`' ``self_collision_rows``, so clouds
+    keep the thesis' order), the fingers along the object's major axis, then across it: the
+    first grasp found, or ``None``."""
     unreachable: set[int] = set()
-    order = antipodal_first(sc.contacts, np.flatnonzero(sc.ok), sc.settings.mu)
+    order = np.flatnonzero(sc.ok)
+    if not sc.obj.is_sensor:  # on a cloud the far side's normal is estimated or inferred
+        order = antipodal_first(sc.contacts, order, sc.settings.mu)
     for mode in ("axis", "across"):
         judged, exhausted = 0, False
         tries = iter(order.tolist())

@@ -166,7 +166,9 @@ class Scene:
         if cone is not None and P is not None and self.obj.is_sensor:
             cone = sensor_pad_cone(cone, _sigma(self.obj, P))
         mode = s.self_collision_rows
-        rows = {"self_collision": self.robot.ik_self_rows if mode is None else mode}
+        if mode is None:  # the robot's own choice, on a mesh (PlannerSettings)
+            mode = False if self.obj.is_sensor else self.robot.ik_self_rows
+        rows = {"self_collision": mode}
         return {"environment": self.environment(P), "d_min": s.d_min, "seed": self.seed,
                 "pad_cone": cone, "options": rows}  # fmt: skip
 
