@@ -20,7 +20,10 @@ at ``p - r n`` (:class:`armhand.ik.contact.PadContact`). A candidate is kept whe
   from the contact's: a pad placed there may touch the other side of an edge, where the
   estimated normals smooth the true ones over (the YCB can's lid rim seen from above: the
   cloud's normal 11 deg from the push, the true one 37 deg, a wrong answer of ``armhand bench
-  anywhere``).
+  anywhere``). A point whose normal is more than :data:`WALL_ANGLE` from the contact's faces
+  away from it, the other side of a thin wall (a cup's inner wall behind its outer one, or the
+  outer back a half-turn completion infers where the inner back wall was seen): a pad touching
+  one side cannot feel the other, so such a pair is no crease.
 
 :class:`Touchable` holds the cloud points that pass the table screen (among those within a
 pad's reach of the hull): where the initial grasp puts the other fingers and the
@@ -46,11 +49,20 @@ __all__ = [
     "near_crease",
     "Touchable",
     "CREASE_ANGLE",
+    "WALL_ANGLE",
 ]
 
 #: A sensor cloud's point lies near a crease when a cloud point within a pad's reach of it has
 #: a normal more than this far from its own (rad; :func:`near_crease`).
 CREASE_ANGLE = float(np.deg2rad(45.0))
+
+#: Two cloud points whose normals are more than this far apart face away from each other: the
+#: two sides of a thin wall, not a crease (rad; :func:`near_crease`). Without it, single-view
+#: clouds of the YCB blue cup were all crease (99 % of the side camera's points: its seen inner
+#: back wall lies 2 mm from the outer back its completion infers) and none planned;
+#: ``armhand bench anywhere``'s sensor tracks (``--n 3``): 0, 0 of 3 on the blue cup, 24 and 23
+#: of 48 held in all, before; 2, 1 and 25, 24 after, no wrong answer either way.
+WALL_ANGLE = float(np.deg2rad(150.0))
 
 
 def screen_points(
@@ -103,15 +115,20 @@ def pad_radius(robot: ArmHand) -> float:
 
 
 def near_crease(cloud: np.ndarray, normals: np.ndarray, radius: float,
-                angle: float = CREASE_ANGLE) -> np.ndarray:  # fmt: skip
+                angle: float = CREASE_ANGLE,
+                wall: float | None = WALL_ANGLE) -> np.ndarray:  # fmt: skip
     """``(N,)`` whether each point of ``cloud`` (with unit ``normals``) has another within
-    ``radius`` whose normal lies more than ``angle`` from its own (module docstring)."""
+    ``radius`` whose normal lies more than ``angle`` and less than ``wall`` (``None``: no bound)
+    from its own (module docstring)."""
     from scipy.spatial import cKDTree
 
     pairs = cKDTree(cloud).query_pairs(float(radius), output_type="ndarray")
     out = np.zeros(len(cloud), dtype=bool)
     if len(pairs):
-        sharp = np.einsum("ij,ij->i", normals[pairs[:, 0]], normals[pairs[:, 1]]) < np.cos(angle)
+        cos = np.einsum("ij,ij->i", normals[pairs[:, 0]], normals[pairs[:, 1]])
+        sharp = cos < np.cos(angle)
+        if wall is not None:
+            sharp &= cos > np.cos(wall)
         out[pairs[sharp, 0]] = True
         out[pairs[sharp, 1]] = True
     return out

@@ -15,7 +15,7 @@ from armhand.core.status import MAX_TIME
 from planning.candidates import contact_point_analysis
 from planning.clock import Clock
 from planning.planner import PlannerSettings, plan_grasp, plan_ours
-from planning.screens import CREASE_ANGLE, accessible, near_crease, screen_points
+from planning.screens import CREASE_ANGLE, WALL_ANGLE, accessible, near_crease, screen_points
 
 
 def test_the_clock_charges_each_stage_and_knows_its_deadline() -> None:
@@ -70,7 +70,7 @@ def test_the_access_screen_drops_a_cups_inner_wall() -> None:
 def test_the_crease_screen_is_its_closed_form(radius: float, bend_deg: float) -> None:
     # two half-planes meeting along the y axis, the second turned by `bend` about it (their
     # normals `bend` apart): a point is near the crease iff a point of the other half lies
-    # within `radius` (brute force) and the bend exceeds the crease angle
+    # within `radius` (brute force) and the bend lies between the crease and the wall angles
     from scipy.spatial.distance import cdist
 
     step = 0.002
@@ -83,10 +83,37 @@ def test_the_crease_screen_is_its_closed_form(radius: float, bend_deg: float) ->
     n_b = np.tile([-np.sin(b), 0.0, np.cos(b)], (U.size, 1))
     flags = near_crease(np.vstack([a_pts, b_pts]), np.vstack([n_a, n_b]), radius)
     d_other = cdist(a_pts, b_pts).min(axis=1)
-    sharp = b > CREASE_ANGLE + 1e-9
+    sharp = CREASE_ANGLE + 1e-9 < b < WALL_ANGLE - 1e-9
+    if abs(b - WALL_ANGLE) < 1e-6 or abs(b - CREASE_ANGLE) < 1e-6:
+        return  # on a threshold: either answer is right
     assert not flags[: U.size][d_other > radius * (1 + 1e-9)].any()
     assert np.all(flags[: U.size][d_other < radius * (1 - 1e-9)] == sharp)
     assert not near_crease(a_pts, n_a, radius).any()  # a plane alone has no crease
+
+
+def test_a_thin_wall_is_no_crease_but_its_rim_is() -> None:
+    """A wall 2 mm thick (x in [0, 0.002]), 40 mm high, its two faces sampled every 2 mm with
+    inward normals facing each other's backs (+x on the outer face x = 0, -x on the inner face
+    x = 0.002), and its rim (z = 0.04) with the inward normal -z: the outer face's points within
+    the radius of the rim are near a crease, those farther down are not, though the inner face
+    lies 2 mm behind every one of them."""
+    radius, step = 0.015, 0.002
+    Y, Z = np.meshgrid(
+        np.arange(0.0, 0.04, step), np.arange(0.0, 0.04 + 1e-12, step), indexing="ij"
+    )
+    y, z = Y.ravel(), Z.ravel()
+    outer = np.column_stack([np.zeros_like(y), y, z])
+    inner = outer + [0.002, 0.0, 0.0]
+    rim = np.column_stack([np.full(len(Y[:, 0]), 0.001), Y[:, 0], np.full(len(Y[:, 0]), 0.04)])
+    cloud = np.vstack([outer, inner, rim])
+    normals = np.vstack([np.tile([1.0, 0, 0], (len(y), 1)), np.tile([-1.0, 0, 0], (len(y), 1)),
+                         np.tile([0.0, 0, -1.0], (len(rim), 1))])  # fmt: skip
+    flags = near_crease(cloud, normals, radius)[: len(y)]
+    d_rim = np.linalg.norm(outer[:, None, :] - rim[None, :, :], axis=2).min(axis=1)
+    assert np.all(flags[d_rim < radius * (1 - 1e-9)]) and not flags[d_rim > radius].any()
+    assert not near_crease(cloud[: 2 * len(y)], normals[: 2 * len(y)], radius).any()
+    # without the wall angle opposite faces count: every point has one 2 mm away
+    assert near_crease(cloud[: 2 * len(y)], normals[: 2 * len(y)], radius, wall=None).all()
 
 
 @pytest.mark.parametrize("slope_deg", [20.0, 70.0])
