@@ -18,15 +18,12 @@ one shape whatever the options: ``{"robots": {...}, "calib": {...}, "quality": {
 
 from __future__ import annotations
 
-import argparse
 import importlib
 import time
 from pathlib import Path
 from typing import Any
 
-from armhand.core.output import dumps
-
-__all__ = ["register", "run_demo", "summary_lines", "DEMO_STEPS"]
+__all__ = ["run_demo", "summary_lines", "DEMO_STEPS"]
 
 #: Modules providing ``demo_step() -> dict`` (a summary printed by the demo), in order.
 DEMO_STEPS: tuple[str, ...] = (
@@ -165,36 +162,3 @@ def summary_lines(out: dict[str, Any]) -> list[str]:
         lines.append("  open it in a browser: the robot replays its approach into the grasp")
     lines.append("next: `armhand examples` lists what to try; add --json for these numbers")
     return lines
-
-
-def _cmd_demo(args: argparse.Namespace) -> int:
-    out = run_demo(args.html)
-    print(dumps(out) if args.json else "\n".join(summary_lines(out)))
-    return 0
-
-
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add ``armhand demo``."""
-    p = sub.add_parser(
-        "demo",
-        help="run the toolkit end to end on built-in examples",
-        description="Run the toolkit end to end on built-in examples (no data files needed): "
-        "both arm-hand systems (FK, Jacobians against finite differences, self-collision at "
-        "home), hand-eye calibration on the packaged synthetic data (closed form, HI-SO(3)R3, "
-        "AX=XB), grasp quality of the packaged box_grasp (exact Q, Qhull-m, the thesis' "
-        "method), arm-hand IK of the packaged kuka_barrett_targets above the table (qp), a "
-        "fingertip grasp of the built-in can on the table planned with its approach motion, "
-        "and a meshcat scene of that plan written as a self-contained HTML page.",
-        epilog='--json prints {"robots": {"kuka_barrett": {...}, "panda_allegro": {...}, '
-        '"time_s"}, "calib": {..., "time_s"}, "quality": {..., "time_s"}, "ik": {..., '
-        '"time_s"}, "plan": {"success", "status", "reason", "q_unscaled", "collision_free", '
-        '"min_distance_m", "approach", "planning_time_s", ..., "time_s"}, "scene_html"}; '
-        "scene_html is the page's absolute path, or null with --html ''.",
-    )
-    p.add_argument(
-        "--html",
-        default="armhand_demo.html",
-        help="scene page to write, '' for none (default: armhand_demo.html)",
-    )
-    p.add_argument("--json", action="store_true", help="print the summary as JSON")
-    p.set_defaults(func=_cmd_demo)

@@ -339,7 +339,7 @@ def _real() -> dict[str, Any] | None:
         "hi_svd": lambda: hi_so3r3(C, B, init="svd", record_history=False),
         "hi_random": lambda: hi_so3r3(C, B, init="random", rng=0, tol=1e-10, record_history=False),
         "gd_random": lambda: gd_se3(
-            C, B, init="random", rng=0, tol=1e-9, max_time_s=120, record_history=False
+            C, B, init="random", rng=0, tol=1e-9, time_budget_s=120, record_history=False
         ),
         "icp_known": lambda: icp(
             C, B, correspondence="known", init="random", rng=0, record_history=False

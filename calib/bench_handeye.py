@@ -154,7 +154,7 @@ def _from_images(n_views: int, repeats: int) -> dict[str, Any]:
         "views": n_views,
         "median_s": float(np.median(ours_t)),
         "opencv_median_s": float(np.median(cv_t)),
-        "phases_s": res.time_s,
+        "phases_s": res.phases,
         "rotation_error_deg": float(np.linalg.norm(e[:3])),
         "translation_error_mm": float(np.linalg.norm(e[3:])),
         "opencv_daniilidis_error": [float(np.linalg.norm(ecv[:3])), float(np.linalg.norm(ecv[3:]))],

@@ -30,6 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armhand.core.errors import InputError
+from armhand.core.status import CONVERGED, LOCAL_MINIMUM, MAX_ITERATIONS, MAX_TIME
 from armhand.core.validation import as_choice, as_positive
 from calib.convergence import ThreeIterationTest
 from calib.icp import _paired_cost, spacing_threshold, unpaired_sets
@@ -61,7 +62,7 @@ def _cpd_from(
     test = ThreeIterationTest(tol)
     test.update(R, t)
     hist: dict[str, list[float]] = {"cost": [], "dR": [], "dp": [], "sigma2": []}
-    status = "max_iterations"
+    status = MAX_ITERATIONS
     k = 0
     while True:
         if record_history:
@@ -70,7 +71,7 @@ def _cpd_from(
         if k >= max_iterations:
             break
         if time.perf_counter() > deadline:
-            status = "max_time"
+            status = MAX_TIME
             break
         # E-step, stabilised in the log domain
         a = -d2 / (2.0 * sigma2)
@@ -104,7 +105,7 @@ def _cpd_from(
             hist["dR"].append(test.dR)
             hist["dp"].append(test.dp)
         if done:
-            status = "converged"
+            status = CONVERGED
             if record_history:
                 hist["cost"].append(_paired_cost(Y, X, R, t))
                 hist["sigma2"].append(sigma2)
@@ -122,7 +123,7 @@ def cpd(
     p0: Any = None,
     tol: float = 1e-6,
     max_iterations: int = 1000,
-    max_time_s: float = 10.0,
+    time_budget_s: float = 10.0,
     rng: np.random.Generator | int | None = 0,
     restarts: int = RESTARTS,
     noise_m: float | None = None,
@@ -143,7 +144,7 @@ def cpd(
         tol: three-iteration tolerance on the change of (R, t) (rad, m); it bounds the step, not
             the error.
         max_iterations: EM iteration cap, per start.
-        max_time_s: wall-time cap, all starts together.
+        time_budget_s: wall-time cap, all starts together.
         rng: seed (or generator) of every random choice (random starts); the fixed default 0 makes
             default runs reproducible; ``None`` draws fresh entropy.
         restarts: random starts added to the four principal-axes ones.
@@ -170,7 +171,7 @@ def cpd(
     else:
         starts = [initial_guess(pairs, "identity" if init == MULTISTART else init, R0, p0, rng)]
     tree = cKDTree(X)
-    deadline = t0 + max_time_s
+    deadline = t0 + time_budget_s
     best: tuple[float, Any] | None = None
     total = 0
     for R, t in starts:
@@ -180,12 +181,12 @@ def cpd(
         score = float(np.sqrt(np.mean(d**2)))
         if best is None or score < best[0]:
             best = (score, run)
-        if run[3] == "max_time":
+        if run[3] == MAX_TIME:
             break
     assert best is not None
     score, (R, t, _, status, hist) = best
-    if status == "converged" and score > spacing_threshold(X, noise_m):
-        status = "local_minimum"
+    if status == CONVERGED and score > spacing_threshold(X, noise_m):
+        status = LOCAL_MINIMUM
     rms = math.sqrt(_paired_cost(Y, X, R, t))
     return Registration.of_iterations(
         "cpd", R, t, rms, total, t0, status, hist if record_history else None

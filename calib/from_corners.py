@@ -27,6 +27,7 @@ handeye`` measures both.
 
 from __future__ import annotations
 
+import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -161,7 +162,8 @@ class ImageCalibration:
             "pnp_rotation_deg", "pnp_translation_mm"}``: the robot's pose errors the views show
             (per axis) beside the PnP noise, and whether the refinement modelled them.
         warnings: what the user should know (weak poses, outliers, views without a board).
-        time_s: phases' wall times (``detect``, ``pnp``, ``start``, ``refine``, ``total``).
+        phases: phases' wall times (``detect``, ``pnp``, ``start``, ``refine``, ``total``);
+            :attr:`time_s` is the total.
     """
 
     X: FloatArray
@@ -182,8 +184,13 @@ class ImageCalibration:
     start_method: str
     pose_errors: dict[str, Any] = field(default_factory=dict)
     warnings: list[str] = field(default_factory=list)
-    time_s: dict[str, float] = field(default_factory=dict)
+    phases: dict[str, float] = field(default_factory=dict)
     board: Board | None = None
+
+    @property
+    def time_s(self) -> float:
+        """The calibration's wall time (s)."""
+        return float(self.phases.get("total", math.nan))
 
     @property
     def x_name(self) -> str:
@@ -216,7 +223,8 @@ class ImageCalibration:
             "start_method": self.start_method,
             "pose_errors": dict(self.pose_errors),
             "warnings": list(self.warnings),
-            "time_s": dict(self.time_s),
+            "time_s": self.time_s,
+            "phases": dict(self.phases),
             "board": None if self.board is None else self.board.to_json(),
         }
 
@@ -422,13 +430,7 @@ def calibrate_from_corners(
     G = _check_inputs(views, gripper_in_base, board)
     obj = board.corners_in_target()
     f, c = np.array([intrinsics.fx, intrinsics.fy]), np.array([intrinsics.cx, intrinsics.cy])
-    points, ideal, pnp, dropped = [], [], [], []
-    for v in views:
-        p, u, res, k = _view_pose(obj[v.ids], intrinsics.undistort(v.pixels), f, c)
-        points.append(p)
-        ideal.append(u)
-        pnp.append(res)
-        dropped.append(k)
+    points, ideal, pnp, dropped = _pnp_views(views, obj, intrinsics, f, c)
     t_pnp = time.perf_counter()
     M = [g if eye_to_hand else invert_transform(g) for g in G]
     frame = "base" if eye_to_hand else "gripper"
@@ -460,6 +462,46 @@ def calibrate_from_corners(
     r_all = chain_residuals(d, final.X[:3, :3], final.Y[:3, :3], x).reshape(-1, 2)
     steps = _left_out(final, du.view)
     jack = np.sqrt(np.diag(_jackknife(steps)))
+    per_view = (points, dropped, pnp, r_all, d.view)
+    reports = _view_reports(views, used, steps, corr, lev, outlier, errors.score, per_view)
+    warnings = _warnings(diag, reports, outlier, used, rms_v, errors, model_pose_errors)
+    status = CONVERGED if final.status > 0 and fit.status > 0 else MAX_ITERATIONS
+    t1 = time.perf_counter()
+    return ImageCalibration(
+        final.X, final.Y, eye_to_hand, status, _rms(r_all[np.isin(d.view, used)]),
+        _rms(final.residuals), evals, cov,
+        np.degrees(np.sqrt(np.diag(cov)[0:3])), 1e3 * np.sqrt(np.diag(cov)[3:6]),
+        np.degrees(jack[0:3]), 1e3 * jack[3:6], reports, diag, table, method,
+        _pose_error_json(errors, model_pose_errors), warnings,
+        {"pnp": t_pnp - t0, "start": t_start - t_pnp, "refine": t_refine - t_start,
+         "total": t1 - t0},
+        board,
+    )  # fmt: skip
+
+
+def _pnp_views(
+    views: Sequence[Detection], obj: FloatArray, intrinsics: Intrinsics, f: FloatArray,
+    c: FloatArray,
+) -> tuple[list[FloatArray], list[FloatArray], list[Any], list[int]]:  # fmt: skip
+    """Per view its corners' board points, ideal pixels, PnP pose and corners dropped
+    (:func:`_view_pose`)."""
+    points, ideal, pnp, dropped = [], [], [], []
+    for v in views:
+        p, u, res, k = _view_pose(obj[v.ids], intrinsics.undistort(v.pixels), f, c)
+        points.append(p)
+        ideal.append(u)
+        pnp.append(res)
+        dropped.append(k)
+    return points, ideal, pnp, dropped
+
+
+def _view_reports(
+    views: Sequence[Detection], used: list[int], steps: Any, corr: FloatArray,
+    lev: FloatArray, outlier: NDArray[np.bool_], score: FloatArray, per_view: tuple[Any, ...],
+) -> list[ViewReport]:  # fmt: skip
+    """One :class:`ViewReport` per view (a view left out has no leverage, leave-one-out step,
+    correction or score)."""
+    points, dropped, pnp, r_all, view_of = per_view
     reports = []
     for i, v in enumerate(views):
         k = used.index(i) if i in used else -1
@@ -471,7 +513,7 @@ def calibrate_from_corners(
                 len(points[i]),
                 dropped[i],
                 pnp[i].rms_px,
-                _rms(r_all[d.view == i]),
+                _rms(r_all[view_of == i]),
                 float(lev[k]) if k >= 0 else 0.0,
                 float(np.degrees(np.linalg.norm(dw))),
                 float(1e3 * np.linalg.norm(dt)),
@@ -479,10 +521,20 @@ def calibrate_from_corners(
                 k >= 0,
                 float(np.degrees(np.linalg.norm(cw))),
                 float(1e3 * np.linalg.norm(cv)),
-                float(errors.score[k]) if k >= 0 else float("nan"),
+                float(score[k]) if k >= 0 else float("nan"),
                 pnp[i].target_in_camera,
             )
         )
+    return reports
+
+
+def _warnings(
+    diag: Any, reports: list[ViewReport], outlier: NDArray[np.bool_], used: list[int],
+    rms_v: FloatArray, errors: Any, model_pose_errors: bool,
+) -> list[str]:  # fmt: skip
+    """The calibration's warnings: weak poses, mis-detected corners, outlier views, robot pose
+    errors not modelled."""
+    med = float(np.median(rms_v))
     warnings = [diag.warning] if diag.warning else []
     warnings += [
         f"{r.name}: {r.corners_dropped} mis-detected corner(s) left out (PnP residual beyond "
@@ -501,15 +553,4 @@ def calibrate_from_corners(
             f"the views show robot pose errors of about {np.degrees(errors.tau_rad):.3f} deg and "
             f"{errors.tau_m * 1e3:.2f} mm per axis, not modelled (model_pose_errors=False)"
         )
-    status = CONVERGED if final.status > 0 and fit.status > 0 else MAX_ITERATIONS
-    t1 = time.perf_counter()
-    return ImageCalibration(
-        final.X, final.Y, eye_to_hand, status, _rms(r_all[np.isin(d.view, used)]),
-        _rms(final.residuals), evals, cov,
-        np.degrees(np.sqrt(np.diag(cov)[0:3])), 1e3 * np.sqrt(np.diag(cov)[3:6]),
-        np.degrees(jack[0:3]), 1e3 * jack[3:6], reports, diag, table, method,
-        _pose_error_json(errors, model_pose_errors), warnings,
-        {"pnp": t_pnp - t0, "start": t_start - t_pnp, "refine": t_refine - t_start,
-         "total": t1 - t0},
-        board,
-    )  # fmt: skip
+    return warnings

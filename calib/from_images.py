@@ -82,8 +82,8 @@ def calibrate_from_images(
         views, poses, board, intrinsics, eye_to_hand, loss, drop_outliers, model_pose_errors
     )
     warnings = [f"{n}: board not found, left out" for n in missed] + res.warnings
-    times = {"detect": t_detect, **res.time_s, "total": time.perf_counter() - t0}
-    return replace(res, warnings=warnings, time_s=times)
+    times = {"detect": t_detect, **res.phases, "total": time.perf_counter() - t0}
+    return replace(res, warnings=warnings, phases=times)
 
 
 def calibrate_from_files(

@@ -36,6 +36,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armhand.core.frames import se3_exp
+from armhand.core.status import CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_TIME
 from armhand.core.validation import as_positive
 from calib.convergence import ThreeIterationTest
 from calib.initial_guess import initial_guess
@@ -74,7 +75,7 @@ def gd_se3(
     p0: Any = None,
     tol: float = 1e-7,
     max_iterations: int = 1_000_000,
-    max_time_s: float = 60.0,
+    time_budget_s: float = 60.0,
     rho: float = 0.95,
     tau: float = 1e-6,
     alpha_max: float | None = None,
@@ -93,7 +94,7 @@ def gd_se3(
         tol: tolerance sigma of the three-iteration test (Table 2.1: 1e-7) on the steps (rad, m):
             it bounds the change over the last three iterations, not the error.
         max_iterations: iteration cap N (Table 2.1: 1e6).
-        max_time_s: wall-time cap.
+        time_budget_s: wall-time cap.
         rho: AdaDelta decay constant.
         tau: AdaDelta smoothing term.
         alpha_max: cap on the AdaDelta rate (default ``1/L``, see the module docstring;
@@ -117,20 +118,20 @@ def gd_se3(
     hist: dict[str, list[float]] = {"cost": [], "dR": [], "dp": [], "alpha": []}
     Eg2 = 0.0
     Edx2 = 0.0
-    status = "max_iterations"
+    status = MAX_ITERATIONS
     k = 0
     while True:
         Bl = (B - p) @ R  # rows R^T (b_i - p): the base points in the current camera estimate
         r = C - Bl  # top 3 entries of C_i - T^-1 B_i (the 4th is 0)
         if not float(np.abs(r).max()) < 1e50:
-            status = "diverged"
+            status = DIVERGED
             break
         if record_history:
             hist["cost"].append(float(np.einsum("ij,ij->", r, r)) / n)
         if k >= max_iterations:
             break
-        if time.perf_counter() - t0 > max_time_s:
-            status = "max_time"
+        if time.perf_counter() - t0 > time_budget_s:
+            status = MAX_TIME
             break
         A = (2.0 / n) * (r.T @ C)  # 3x3 block of U (line 17)
         v = (2.0 / n) * r.sum(axis=0)  # top-right column of U
@@ -138,7 +139,7 @@ def gd_se3(
         om = 0.5 * np.array([A[2, 1] - A[1, 2], A[0, 2] - A[2, 0], A[1, 0] - A[0, 1]])
         g2 = 2.0 * float(om @ om) + float(v @ v)  # |P(U)|_F^2 = |grad f|_F^2 (T is rigid)
         if not math.isfinite(g2):
-            status = "diverged"
+            status = DIVERGED
             break
         Eg2 = rho * Eg2 + (1.0 - rho) * g2  # line 20
         alpha = min(math.sqrt((Edx2 + tau) / (Eg2 + tau)), a_max)
@@ -156,7 +157,7 @@ def gd_se3(
             hist["dp"].append(test.dp)
             hist["alpha"].append(alpha)
         if done:
-            status = "converged"
+            status = CONVERGED
             if record_history:
                 hist["cost"].append(pairs.cost(R, p))
             break

@@ -58,6 +58,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from armhand.core.status import CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_TIME
 from armhand.core.validation import as_positive
 from calib.convergence import ThreeIterationTest
 from calib.initial_guess import initial_guess
@@ -112,7 +113,7 @@ def hi_so3r3(
     alpha_p: float | None = None,
     tol: float = 1e-5,
     max_iterations: int = 10_000,
-    max_time_s: float = 10.0,
+    time_budget_s: float = 10.0,
     rng: np.random.Generator | int | None = 0,
     record_history: bool = True,
     printed_sign: bool = False,
@@ -132,7 +133,7 @@ def hi_so3r3(
             1e-4; the thesis recommends 1e-5, the default) and of the first-order distance to the
             optimum (module docstring).
         max_iterations: iteration cap N (Table 2.1: 1e4).
-        max_time_s: wall-time cap.
+        time_budget_s: wall-time cap.
         rng: seed (or generator) of the random start; the fixed default 0 makes default runs
             reproducible; ``None`` draws fresh entropy.
         record_history: keep per-iteration cost, dR, dp (Figs. 2.7-2.8).
@@ -161,39 +162,26 @@ def hi_so3r3(
     sign = -1.0 if printed_sign else 1.0
     test = ThreeIterationTest(tol)
     hist: dict[str, list[float]] = {"cost": [], "dR": [], "dp": []}
-    status = "max_iterations"
+    status = MAX_ITERATIONS
     k = 0
-    eye = np.eye(3)
     while True:
         e = B - C @ R.T - p  # (2.20)
         if not float(np.abs(e).max()) < _DIVERGED:
-            status = "diverged"  # gains far above (2.30)/(2.35): keep the last finite iterate
+            status = DIVERGED  # gains far above (2.30)/(2.35): keep the last finite iterate
             break
         if record_history:
             hist["cost"].append(float(np.einsum("ij,ij->", e, e)) / n)
         if k >= max_iterations:
             break
-        if time.perf_counter() - t0 > max_time_s:
-            status = "max_time"
+        if time.perf_counter() - t0 > time_budget_s:
+            status = MAX_TIME
             break
         dP = e.sum(axis=0)  # (2.22)
-        DR = e.T @ Bd  # (2.21)
-        # w = vee(+alpha_R/2 (DR - DR^T)): exp([w]x) is the (sign-corrected) factor of (2.23)
-        w = (
-            sign
-            * aR
-            * np.array([DR[2, 1] - DR[1, 2], DR[0, 2] - DR[2, 0], DR[1, 0] - DR[0, 1]])
-            / 2.0
-        )
-        th = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
-        if not (math.isfinite(th) and np.all(np.isfinite(dP))):
-            status = "diverged"  # gains far above (2.30)/(2.35): keep the last finite iterate
+        step = _rotation_step(e.T @ Bd, aR, sign)  # (2.21), (2.23)
+        if step is None or not np.all(np.isfinite(dP)):
+            status = DIVERGED  # gains far above (2.30)/(2.35): keep the last finite iterate
             break
-        K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-        if th < 1e-8:
-            Rd = eye + K + 0.5 * K @ K
-        else:
-            Rd = eye + (math.sin(th) / th) * K + ((1.0 - math.cos(th)) / (th * th)) * K @ K
+        Rd, th = step
         R_new = Rd @ R  # (2.23)
         p_new = Rd @ (p + ap * dP - Bc) + Bc  # (2.24)
         step_p = p_new - p
@@ -208,7 +196,7 @@ def hi_so3r3(
             hist["dR"].append(test.dR)
             hist["dp"].append(test.dp)
         if done:
-            status = "converged"
+            status = CONVERGED
             if record_history:
                 e = B - C @ R.T - p
                 hist["cost"].append(float(np.einsum("ij,ij->", e, e)) / n)
@@ -217,3 +205,18 @@ def hi_so3r3(
     return Registration.of_iterations(
         "hi_so3r3", R, p, rms, k, t0, status, hist if record_history else None
     )
+
+
+def _rotation_step(DR: FloatArray, aR: float, sign: float) -> tuple[FloatArray, float] | None:
+    """The factor ``exp([w]x)`` of (2.23) with ``w = vee(sign alpha_R / 2 (DR - DR^T))`` (the
+    sign-corrected update; ``sign = -1``: as printed) and its angle ``|w|``; ``None`` when
+    ``w`` is not finite."""
+    w = sign * aR * np.array([DR[2, 1] - DR[1, 2], DR[0, 2] - DR[2, 0], DR[1, 0] - DR[0, 1]]) / 2.0
+    th = math.sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2])
+    if not math.isfinite(th):
+        return None
+    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    eye = np.eye(3)
+    if th < 1e-8:
+        return eye + K + 0.5 * K @ K, th
+    return eye + (math.sin(th) / th) * K + ((1.0 - math.cos(th)) / (th * th)) * K @ K, th

@@ -24,6 +24,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from armhand.core.status import CONVERGED, LOCAL_MINIMUM, MAX_ITERATIONS, MAX_TIME
 from armhand.core.validation import as_choice, as_points, as_positive
 from calib.convergence import ThreeIterationTest
 from calib.initial_guess import INITS, MULTISTART, RESTARTS, initial_guess, multistart
@@ -102,7 +103,7 @@ def _icp_from(
     test = ThreeIterationTest(tol)
     test.update(R, p)
     hist: dict[str, list[float]] = {"cost": [], "dR": [], "dp": [], "match_rms": []}
-    status = "max_iterations"
+    status = MAX_ITERATIONS
     k = 0
     while True:
         if record_history:
@@ -110,7 +111,7 @@ def _icp_from(
         if k >= max_iterations:
             break
         if time.perf_counter() > deadline:
-            status = "max_time"
+            status = MAX_TIME
             break
         if tree is None:
             matched = B
@@ -126,7 +127,7 @@ def _icp_from(
             hist["dR"].append(test.dR)
             hist["dp"].append(test.dp)
         if done:
-            status = "converged"
+            status = CONVERGED
             if record_history:
                 hist["cost"].append(_paired_cost(C, B, R, p))
             break
@@ -143,7 +144,7 @@ def icp(
     p0: Any = None,
     tol: float = 1e-4,
     max_iterations: int = 10_000,
-    max_time_s: float = 10.0,
+    time_budget_s: float = 10.0,
     rng: np.random.Generator | int | None = 0,
     restarts: int = RESTARTS,
     noise_m: float | None = None,
@@ -164,7 +165,7 @@ def icp(
         tol: three-iteration tolerance sigma (Table 2.1: 1e-4) on the change of the iterate (rad
             and m over the last three steps); it bounds the step, not the error.
         max_iterations: iteration cap (Table 2.1: 1e4), per start.
-        max_time_s: wall-time cap, all starts together.
+        time_budget_s: wall-time cap, all starts together.
         rng: seed (or generator) of every random choice (random starts); the fixed default 0 makes
             default runs reproducible; ``None`` draws fresh entropy.
         restarts: random starts added to the four principal-axes ones (``"principal_axes"``).
@@ -196,7 +197,7 @@ def icp(
     else:
         starts = [initial_guess(pairs, "identity" if init == MULTISTART else init, R0, p0, rng)]
     tree = cKDTree(B) if correspondence == "nearest" else None
-    deadline = t0 + max_time_s
+    deadline = t0 + time_budget_s
     best: tuple[float, Any] | None = None
     total = 0
     for R, p in starts:
@@ -205,12 +206,12 @@ def icp(
         score = _match_rms(tree, C, run[0], run[1]) if tree is not None else 0.0
         if best is None or score < best[0]:
             best = (score, run)
-        if run[3] == "max_time" or tree is None:
+        if run[3] == MAX_TIME or tree is None:
             break  # out of time; with known pairs every start reaches the same optimum
     assert best is not None
     score, (R, p, _, status, hist) = best
-    if tree is not None and status == "converged" and score > spacing_threshold(B, noise_m):
-        status = "local_minimum"
+    if tree is not None and status == CONVERGED and score > spacing_threshold(B, noise_m):
+        status = LOCAL_MINIMUM
     rms = math.sqrt(_paired_cost(C, B, R, p))
     return Registration.of_iterations(
         "icp", R, p, rms, total, t0, status, hist if record_history else None

@@ -19,6 +19,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armhand.core.errors import InputError
+from armhand.core.status import CLOSED_FORM
 from calib.point_pairs import RANK_TOL, PointPairs, check_spread
 from calib.result import Registration
 
@@ -92,4 +93,4 @@ def kabsch(camera: Any, base: Any, weights: Any = None) -> Registration:
         raise InputError("base", "cross-covariance with camera is rank-deficient")
     t = mb - R @ mc
     rms = float(np.sqrt(pairs.cost(R, t)))
-    return Registration(R, t, rms, 0, time.perf_counter() - t0, True, "kabsch", "closed_form", {})
+    return Registration(R, t, rms, 0, time.perf_counter() - t0, True, "kabsch", CLOSED_FORM, {})

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armhand.core.frames import make_transform
-from armhand.core.status import check_status
+from armhand.core.status import CONVERGED, check_status
 
 __all__ = ["Registration", "HandEyeResult"]
 
@@ -47,7 +47,7 @@ class Registration:
     time_s: float = 0.0
     converged: bool = True
     method: str = ""
-    status: str = "converged"
+    status: str = CONVERGED
     history: dict[str, list[float]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -75,7 +75,7 @@ class Registration:
             rms,
             iterations,
             time.perf_counter() - t0,
-            status == "converged",
+            status == CONVERGED,
             method,
             status,
             history or {},

@@ -148,8 +148,8 @@ class ApproachResult:
             geometry (pads included before the pre-grasp, not against the objects after it),
             and ``"self"`` -> the smallest self-pair distance, where it is below
             ``self_clearance + SELF_REPORT_DISTANCE`` (m; empty on failure).
-        time_s: wall time per stage (``"pregrasp"``, ``"plan"``, ``"simplify"``, ``"check"``,
-            ``"total"``).
+        phases: wall time per stage (``"pregrasp"``, ``"plan"``, ``"simplify"``, ``"check"``,
+            ``"total"``); :attr:`time_s` is the total.
     """
 
     success: bool
@@ -164,8 +164,13 @@ class ApproachResult:
     self_clearance: float
     n_states_checked: int
     min_distances: dict[str, float] = field(default_factory=dict)
-    time_s: dict[str, float] = field(default_factory=dict)
+    phases: dict[str, float] = field(default_factory=dict)
     pregrasp_kind: str = ""
+
+    @property
+    def time_s(self) -> float:
+        """The approach plan's wall time (s)."""
+        return float(self.phases.get("total", math.nan))
 
     def __post_init__(self) -> None:
         check_status(self.status, "ApproachResult.status")
@@ -188,7 +193,8 @@ class ApproachResult:
             "self_clearance": float(self.self_clearance),
             "n_states_checked": int(self.n_states_checked),
             "min_distances": {k: float(v) for k, v in self.min_distances.items()},
-            "time_s": {k: float(v) for k, v in self.time_s.items()},
+            "time_s": self.time_s,
+            "phases": {k: float(v) for k, v in self.phases.items()},
         }
 
     @property
@@ -434,7 +440,9 @@ def plan_approach(
     seed: int = 0,
     pad_cone: float | None = None,
 ) -> ApproachResult:
-    """Plan the approach from ``q_start`` to the grasp ``q_grasp`` (module docstring).
+    """Plan the approach from ``q_start`` to the grasp ``q_grasp`` (module docstring): the two
+    ends checked, the pre-grasp candidates (:func:`_pregrasp_candidates`), then RRT-Connect to
+    each in turn with every state re-checked (:func:`_path_through`).
 
     Args:
         robot: the arm-hand system.
@@ -462,43 +470,105 @@ def plan_approach(
         InputError: a bad input, naming the field (shapes, NaN, non-unit normals, a
             non-positive resolution or budget).
     """
-    from armhand.ik.contact import PadContact
-    from armhand.ik.solve import solve_ik
-    from armhand.ik.targets import GraspTarget
-    from robots.configuration import Configuration
-
     t_begin = time.perf_counter()
-    qs = robot.check_q(q_start, "q_start").copy()
-    qg = robot.check_q(q_grasp, "q_grasp").copy()
-    F = len(robot.fingers)
-    P = as_array("points", points, (F, 3))
-    N = as_unit_vectors("normals", normals)
-    if N.shape[0] != F:
-        raise InputError("normals", f"expected shape ({F}, 3), got {N.shape}")
-    d0 = as_positive("pregrasp_distance", pregrasp_distance)
-    tol_n = as_positive("pregrasp_tol_normal", pregrasp_tol_normal)
-    res = as_positive("resolution_rad", resolution_rad)
-    clr = as_nonnegative("clearance", clearance)
-    self_clr = as_nonnegative("self_clearance", self_clearance)
-    pad = None if pad_cone is None else PadContact.of(robot, pad_cone)
-    budget = as_positive("time_budget_s", time_budget_s)
-    if not hasattr(environment, "distances"):
-        raise InputError("environment", "expected a robots.environment.Environment")
-    deadline = t_begin + budget
-    times: dict[str, float] = {"pregrasp": 0.0, "plan": 0.0, "simplify": 0.0, "check": 0.0}
-    config = Configuration(robot, qs)
-    counter = [0]
+    run = _Run.checked(
+        robot, environment, q_start, q_grasp, points, normals, pregrasp_distance,
+        pregrasp_tol_normal, resolution_rad, clearance, self_clearance, time_budget_s, seed,
+        pad_cone, t_begin,
+    )  # fmt: skip
+    start = run.check(run.qs, pads=True)
+    if not start.valid:
+        return run.done(INFEASIBLE, f"q_start is in collision: {start.worst}")
+    grasp = run.check(run.qg, pads=False)
+    if not grasp.valid:
+        return run.done(INFEASIBLE, f"q_grasp is in collision (pads excluded): {grasp.worst}")
+    t0 = time.perf_counter()
+    candidates, tries = _pregrasp_candidates(run)
+    run.times["pregrasp"] = time.perf_counter() - t0
+    if not candidates:
+        if time.perf_counter() >= run.deadline:
+            return run.done(MAX_TIME, "time budget spent finding a pre-grasp: " + "; ".join(tries))
+        return run.done(INFEASIBLE, "no valid pre-grasp: " + "; ".join(tries))
+    return _path_through(run, candidates)
 
-    def check(q: FloatArray, pads: bool, full: bool = False) -> StateCheck:
-        counter[0] += 1
-        return check_state(robot, environment, config, q, clr, self_clr, pads, full)
 
-    def done(status: str, reason: str, **kw: Any) -> ApproachResult:
-        times["total"] = time.perf_counter() - t_begin
+#: A pre-grasp candidate: its configuration, its checked segment into the grasp, the distance
+#: ``d`` it backs off (NaN: the preshape) and how it was made ("opened", "ik", "preshape").
+_Candidate = tuple[FloatArray, FloatArray, float, str]
+
+
+@dataclass
+class _Run:
+    """One approach plan's checked inputs, its clock and its state checks."""
+
+    robot: ArmHand
+    environment: Environment
+    qs: FloatArray
+    qg: FloatArray
+    P: FloatArray
+    N: FloatArray
+    d0: float
+    tol_n: float
+    res: float
+    clr: float
+    self_clr: float
+    pad: Any
+    pad_cone: float | None
+    budget: float
+    seed: int
+    t_begin: float
+    deadline: float
+    config: Any
+    times: dict[str, float]
+    n_checked: int = 0
+
+    @classmethod
+    def checked(
+        cls, robot: ArmHand, environment: Environment, q_start: ArrayLike, q_grasp: ArrayLike,
+        points: ArrayLike, normals: ArrayLike, pregrasp_distance: float,
+        pregrasp_tol_normal: float, resolution_rad: float, clearance: float,
+        self_clearance: float, time_budget_s: float, seed: int, pad_cone: float | None,
+        t_begin: float,
+    ) -> _Run:  # fmt: skip
+        """The inputs of :func:`plan_approach`, checked (one-line errors naming the field)."""
+        from armhand.ik.contact import PadContact
+        from robots.configuration import Configuration
+
+        qs = robot.check_q(q_start, "q_start").copy()
+        qg = robot.check_q(q_grasp, "q_grasp").copy()
+        F = len(robot.fingers)
+        P = as_array("points", points, (F, 3))
+        N = as_unit_vectors("normals", normals)
+        if N.shape[0] != F:
+            raise InputError("normals", f"expected shape ({F}, 3), got {N.shape}")
+        d0 = as_positive("pregrasp_distance", pregrasp_distance)
+        tol_n = as_positive("pregrasp_tol_normal", pregrasp_tol_normal)
+        res = as_positive("resolution_rad", resolution_rad)
+        clr = as_nonnegative("clearance", clearance)
+        self_clr = as_nonnegative("self_clearance", self_clearance)
+        pad = None if pad_cone is None else PadContact.of(robot, pad_cone)
+        budget = as_positive("time_budget_s", time_budget_s)
+        if not hasattr(environment, "distances"):
+            raise InputError("environment", "expected a robots.environment.Environment")
+        times = {"pregrasp": 0.0, "plan": 0.0, "simplify": 0.0, "check": 0.0}
+        return cls(
+            robot, environment, qs, qg, P, N, d0, tol_n, res, clr, self_clr, pad, pad_cone,
+            budget, seed, t_begin, t_begin + budget, Configuration(robot, qs), times,
+        )  # fmt: skip
+
+    def check(self, q: FloatArray, pads: bool, full: bool = False) -> StateCheck:
+        """:func:`check_state` of ``q``, counted."""
+        self.n_checked += 1
+        return check_state(self.robot, self.environment, self.config, q, self.clr,
+                           self.self_clr, pads, full)  # fmt: skip
+
+    def done(self, status: str, reason: str, **kw: Any) -> ApproachResult:
+        """The result, with the times and the number of states checked."""
+        self.times["total"] = time.perf_counter() - self.t_begin
         base: dict[str, Any] = {
             "q_pregrasp": None,
             "pregrasp_distance": math.nan,
-            "path": np.zeros((0, robot.nq)),
+            "path": np.zeros((0, self.robot.nq)),
             "pregrasp_index": -1,
             "min_distances": {},
         }
@@ -507,149 +577,162 @@ def plan_approach(
             success=status == CONVERGED,
             status=status,
             reason=reason,
-            resolution_rad=res,
-            clearance=clr,
-            self_clearance=self_clr,
-            n_states_checked=counter[0],
-            time_s=dict(times),
+            resolution_rad=self.res,
+            clearance=self.clr,
+            self_clearance=self.self_clr,
+            n_states_checked=self.n_checked,
+            phases=dict(self.times),
             **base,
         )
 
-    start = check(qs, pads=True)
-    if not start.valid:
-        return done(INFEASIBLE, f"q_start is in collision: {start.worst}")
-    grasp = check(qg, pads=False)
-    if not grasp.valid:
-        return done(INFEASIBLE, f"q_grasp is in collision (pads excluded): {grasp.worst}")
-
-    # ---- pre-grasp and the straight segment into the grasp
-    t0 = time.perf_counter()
-    tries: list[str] = []
-    distances = (d0, d0 / 2, d0 / 4)
-
-    def segment_into_grasp(q_pre: FloatArray) -> tuple[FloatArray | None, str]:
-        """The straight segment from a pre-grasp into the grasp, or ``None`` and what it hits."""
-        segment = interpolate_path([q_pre, qg], res)
-        for q in segment[1:-1]:  # its ends are checked by the caller
-            c = check(q, pads=False)
+    def segment_into_grasp(self, q_pre: FloatArray) -> tuple[FloatArray | None, str]:
+        """The straight segment from a pre-grasp into the grasp, or ``None`` and what it hits
+        (its ends are checked by the caller)."""
+        segment = interpolate_path([q_pre, self.qg], self.res)
+        for q in segment[1:-1]:
+            c = self.check(q, pads=False)
             if not c.valid:
                 return None, c.worst
         return segment, ""
 
-    # Pre-grasp candidates: along the normals (each distance: the hand opened with the arm
-    # still, cheap, then the IK) until one is valid, then the preshape (the arm at the grasp,
-    # the hand in its q_home posture), the wider opening RRT-Connect falls back to.
-    candidates: list[tuple[FloatArray, FloatArray, float, str]] = []
+
+def _pregrasp_candidates(run: _Run) -> tuple[list[_Candidate], list[str]]:
+    """The pre-grasps (module docstring): along the normals (each distance ``d, d/2, d/4``:
+    the hand opened with the arm still, cheap, then the IK) until one is valid, then the
+    preshape (the arm at the grasp, the hand in its ``q_home`` posture), the wider opening
+    RRT-Connect falls back to. Returns them and the reasons of the tries that failed."""
+    from robots.configuration import Configuration
+
+    tries: list[str] = []
     # opening the hand backs off from the grasp's own fingertips: only where they are on the
     # contacts (pad contacts: the pads' points along the normals)
-    fk = Configuration(robot, qg)
-    touch = fk.positions if pad is None else pad.touch_points(fk.positions, fk.normals, N)
-    off = float(np.max(np.linalg.norm(touch - P, axis=1)))
+    fk = Configuration(run.robot, run.qg)
+    touch = fk.positions
+    if run.pad is not None:
+        touch = run.pad.touch_points(fk.positions, fk.normals, run.N)
+    off = float(np.max(np.linalg.norm(touch - run.P, axis=1)))
     opens = off <= OPEN_FROM
     if not opens:
         tries.append(f"hand opened, preshape: the grasp's fingertips are {off * 1e3:.0f} mm "
                      "from their contacts")  # fmt: skip
+    candidates = _along_normals(run, opens, tries)
+    hand = list(run.config.hand_columns)
+    q_shape = run.qg.copy()
+    q_shape[hand] = run.robot.q_home[hand]
+    if opens and run.deadline > time.perf_counter() and not np.array_equal(q_shape, run.qg):
+        pre = run.check(q_shape, pads=True)
+        segment, hit = run.segment_into_grasp(q_shape) if pre.valid else (None, pre.worst)
+        if segment is None:
+            tries.append(f"preshape: {hit}")
+        else:
+            candidates.append((q_shape, segment, math.nan, "preshape"))
+    return candidates, tries
+
+
+def _along_normals(run: _Run, opens: bool, tries: list[str]) -> list[_Candidate]:
+    """The first valid pre-grasp backed off along the normals (``[]``: none), each distance
+    tried with the hand opened (where ``opens``), then by the IK; failures go to ``tries``."""
+    from armhand.ik.solve import solve_ik
+    from armhand.ik.targets import GraspTarget
+
+    distances = (run.d0, run.d0 / 2, run.d0 / 4)
     trials = [(d, how) for d in distances for how in (("opened", "ik") if opens else ("ik",))]
     n_ik = len(distances)
     for d, how in trials:
-        left = deadline - time.perf_counter()
+        left = run.deadline - time.perf_counter()
         if left <= 0:
             break
         label = f"d = {d * 1e3:.1f} mm ({'hand opened' if how == 'opened' else 'IK'})"
         if how == "opened":
-            q_try = open_fingers(robot, qg, N, d)
+            q_try = open_fingers(run.robot, run.qg, run.N, d)
         else:
             ik = solve_ik(
-                robot,
-                GraspTarget(P + d * backoff_directions(N), N, "pregrasp"),
-                q0=qg,
-                environment=environment,
-                d_min=max(clr, self_clr),
-                tol_normal=tol_n,
+                run.robot,
+                GraspTarget(run.P + d * backoff_directions(run.N), run.N, "pregrasp"),
+                q0=run.qg,
+                environment=run.environment,
+                d_min=max(run.clr, run.self_clr),
+                tol_normal=run.tol_n,
                 time_budget_s=left / (n_ik + 1),  # leave time to plan
-                seed=seed,
-                pad_cone=pad_cone,
+                seed=run.seed,
+                pad_cone=run.pad_cone,
             )
             n_ik -= 1
             if not ik.success:
                 tries.append(f"{label}: {ik.status}")
                 continue
             q_try = ik.q
-        q_ik = np.clip(np.round(q_try / PREGRASP_GRID) * PREGRASP_GRID, robot.lower, robot.upper)
-        pre = check(q_ik, pads=True)
+        grid = np.round(q_try / PREGRASP_GRID) * PREGRASP_GRID
+        q_ik = np.clip(grid, run.robot.lower, run.robot.upper)
+        pre = run.check(q_ik, pads=True)
         if not pre.valid:
             tries.append(f"{label}: pre-grasp too close: {pre.worst}")
             continue
-        segment, hit = segment_into_grasp(q_ik)
+        segment, hit = run.segment_into_grasp(q_ik)
         if segment is None:
             tries.append(f"{label}: the segment into the grasp hits {hit}")
             continue
-        candidates.append((q_ik, segment, d, how))
-        break
-    hand = list(config.hand_columns)
-    q_shape = qg.copy()
-    q_shape[hand] = robot.q_home[hand]
-    if opens and deadline > time.perf_counter() and not np.array_equal(q_shape, qg):
-        pre = check(q_shape, pads=True)
-        segment, hit = segment_into_grasp(q_shape) if pre.valid else (None, pre.worst)
-        if segment is None:
-            tries.append(f"preshape: {hit}")
-        else:
-            candidates.append((q_shape, segment, math.nan, "preshape"))
-    times["pregrasp"] = time.perf_counter() - t0
-    if not candidates:
-        if time.perf_counter() >= deadline:
-            return done(MAX_TIME, "time budget spent finding a pre-grasp: " + "; ".join(tries))
-        return done(INFEASIBLE, "no valid pre-grasp: " + "; ".join(tries))
+        return [(q_ik, segment, d, how)]
+    return []
 
-    # ---- RRT-Connect from the start to a pre-grasp; interpolate and re-check every state
+
+def _path_through(run: _Run, candidates: list[_Candidate]) -> ApproachResult:
+    """RRT-Connect from the start to each pre-grasp in turn (an even share of the time left
+    each), the path interpolated and every state re-checked; a path failing the re-check is
+    planned again with OMPL's checks twice as dense."""
+
     def free(q: FloatArray) -> bool:
-        return check(q, pads=True).valid
+        return run.check(q, pads=True).valid
 
     reasons: list[str] = []
     found: dict[str, Any] = {}
     for n_cand, (q_pre, final, d_used, kind) in enumerate(candidates):
         found = {"q_pregrasp": q_pre, "pregrasp_distance": d_used, "pregrasp_kind": kind}
-        # each candidate gets an even share of what is left
-        share = time.perf_counter() + (deadline - time.perf_counter()) / (len(candidates) - n_cand)
-        ompl_resolution = res
+        now = time.perf_counter()
+        share = now + (run.deadline - now) / (len(candidates) - n_cand)
+        ompl_resolution = run.res
         failed = ""
         while True:
-            waypoints = _rrt_connect(
-                robot.lower, robot.upper, free, qs, q_pre, ompl_resolution, seed, share, times
-            )
+            waypoints = _rrt_connect(run.robot.lower, run.robot.upper, free, run.qs, q_pre,
+                                     ompl_resolution, run.seed, share, run.times)  # fmt: skip
             if waypoints is None:
                 why = f"; the last path failed the re-check at {failed}" if failed else ""
                 reasons.append(f"to the {kind} pre-grasp: none within its share{why}")
                 break
-            t0 = time.perf_counter()
-            approach = interpolate_path(waypoints, res)
+            approach = interpolate_path(waypoints, run.res)
             path = np.vstack([approach, final[1:]])
             k_pre = approach.shape[0] - 1
-            mins: dict[str, float] = {}
-            failed = ""
-            for k, q in enumerate(path):
-                if time.perf_counter() > deadline:
-                    times["check"] += time.perf_counter() - t0
-                    return done(
-                        MAX_TIME, f"time budget spent re-checking the path (state {k})", **found
-                    )
-                c = check(q, pads=k <= k_pre, full=True)
-                if not c.valid:
-                    failed = f"state {k} of {path.shape[0]}: {c.worst}"
-                    break
-                for name, v in c.min_distances.items():
-                    mins[name] = min(mins.get(name, math.inf), v)
-            times["check"] += time.perf_counter() - t0
-            if not failed:
-                return done(
-                    CONVERGED, "", path=path, pregrasp_index=k_pre, min_distances=mins, **found
-                )
-            # a state between two of OMPL's checks failed: plan again with checks twice as
-            # dense
+            out = _recheck(run, path, k_pre, found)
+            if isinstance(out, ApproachResult):
+                return out
+            failed = out
+            # a state between two of OMPL's checks failed: plan again, checks twice as dense
             ompl_resolution /= 2
-    return done(
+    return run.done(
         MAX_TIME,
-        f"RRT-Connect found no path within the budget ({budget:g} s): " + "; ".join(reasons),
+        f"RRT-Connect found no path within the budget ({run.budget:g} s): " + "; ".join(reasons),
         **found,
     )
+
+
+def _recheck(
+    run: _Run, path: FloatArray, k_pre: int, found: dict[str, Any]
+) -> ApproachResult | str:
+    """Every state of ``path`` re-checked (coal, full distances; the pads only up to the
+    pre-grasp ``k_pre``): the result when the path passes or the deadline passes, else the
+    failing state's description."""
+    t0 = time.perf_counter()
+    mins: dict[str, float] = {}
+    for k, q in enumerate(path):
+        if time.perf_counter() > run.deadline:
+            run.times["check"] += time.perf_counter() - t0
+            return run.done(MAX_TIME, f"time budget spent re-checking the path (state {k})",
+                            **found)  # fmt: skip
+        c = run.check(q, pads=k <= k_pre, full=True)
+        if not c.valid:
+            run.times["check"] += time.perf_counter() - t0
+            return f"state {k} of {path.shape[0]}: {c.worst}"
+        for name, v in c.min_distances.items():
+            mins[name] = min(mins.get(name, math.inf), v)
+    run.times["check"] += time.perf_counter() - t0
+    return run.done(CONVERGED, "", path=path, pregrasp_index=k_pre, min_distances=mins, **found)

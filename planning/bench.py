@@ -58,6 +58,7 @@ import numpy as np
 
 from armhand.core.batches import run_batches
 from armhand.core.errors import InputError
+from armhand.core.status import MAX_TIME
 
 __all__ = [
     "ROBOT",
@@ -403,7 +404,7 @@ def _speed_ratio(per: dict[str, list[dict[str, Any]]], fast: str, slow: str) -> 
         idx.append(r["index"])
         ratios.append(r["time_s"] / max(f["time_s"], 1e-9))
         grasp.append(r["time_s"] / max(_to_grasp(f), 1e-9))
-        bound.append(not r["success"] and r["status"] == "max_time")
+        bound.append(not r["success"] and r["status"] == MAX_TIME)
     return {
         **empty,
         "problems": idx,

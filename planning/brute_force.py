@@ -121,7 +121,7 @@ def plan_brute_force(
         # Steps 3-4: force closure (5.5), then the Q-distance against t_Q
         t = time.perf_counter()
         qual = qualify(P, N, contacts.centroid, s.mu, s.t_q, ("QT.2", "QT.4"),
-                       max_time_s=s.quality_time_s, contact=s.contact)  # fmt: skip
+                       time_budget_s=s.quality_time_s, contact=s.contact)  # fmt: skip
         clock.add("quality", t)
         if qual.failed == "QT.2":
             rej.add("force_closure")

@@ -126,8 +126,9 @@ class PlannerSettings:
             solve of its grasps (the thumb is held first; seen on the YCB power drill and
             large marker: the same thumb error, to 0.1 mm, over all their neighbour solves).
             With 10 mm those grasps take the budget: the YCB banana, 5 of 5 placements with
-            5 mm, gets 0 of 5 with 10 mm, each spending its 20 s (``tests/planner_settings_runs.
-            py --objects ycb:banana --settings '{"thumb_reach_tol": 0.01}'``; the large marker
+            5 mm, gets 0 of 5 with 10 mm, each spending its 20 s (``docs/experiments/
+            planner_settings_runs.py --objects ycb:banana --settings '{"thumb_reach_tol":
+            0.01}'``; the large marker
             4 of 5 either way).
         finger_spacing: the spacing of adjacent non-thumb fingers across the thumb's normal in
             the initial grasp (m; ``None``: their fingertips' spacing at ``robot.q_home``,
@@ -148,7 +149,8 @@ class PlannerSettings:
         max_iterations: iteration cap of each IK attempt.
         restarts: random restarts of the initial solve (default none: each thumb contact
             judged is already a new start; on 60 problems of ``armhand bench plan`` (12
-            objects, 5 placements, no approach; ``tests/planner_settings_runs.py``, two runs)
+            objects, 5 placements, no approach; ``docs/experiments/planner_settings_runs.py``,
+            two runs)
             4 restarts took 2.1-3.2x the median time and found 1-3 successes fewer (55-57 of
             60, against 58 without; one run of 1 restart: 1.5-1.9x, 57).
         pad_cone: the fingertips' contact model: an angle ``alpha`` (rad; default 30 deg,
@@ -175,7 +177,7 @@ class PlannerSettings:
         vf_slack: how far from the VF contact the nearest point a pad can touch may lie for a
             thumb to be judged (m; a pad radius): on an object lying low, the thumb's normal
             line often leaves the far side just below the band a pad can touch (the YCB
-            banana: 5 of 5 placements, 0 of 5 with ``vf_slack`` 0, ``tests/
+            banana: 5 of 5 placements, 0 of 5 with ``vf_slack`` 0, ``docs/experiments/
             planner_settings_runs.py``).
         object_model: how the IK's distance rows, its screens and the coal re-check see a
             mesh: ``"parts"``, as its convex parts (:func:`armhand.core.objects.parts.

@@ -128,7 +128,7 @@ def qualify(
     t_q: float = T_Q,
     tests: tuple[str, ...] = QUALIFICATION_TESTS,
     rejections: Rejections | None = None,
-    max_time_s: float = 1.0,
+    time_budget_s: float = 1.0,
     **grasp_options: Any,
 ) -> Qualification:
     """Run the qualification tests in order, stopping at the first failure (module docs).
@@ -141,7 +141,7 @@ def qualify(
         t_q: quality threshold ``t_Q`` (2.5e-4, Table 5.1).
         tests: which of :data:`QUALIFICATION_TESTS` to run (their order is always QT.1..QT.4).
         rejections: a tally to count the failing test in.
-        max_time_s: time cap of each solver call (s).
+        time_budget_s: time cap of each solver call (s).
         grasp_options: passed to :class:`quality.grasp.Grasp` (``contact``, ``gamma``).
     """
     import time
@@ -162,14 +162,14 @@ def qualify(
 
     if "QT.1" in tests and not rank_test(grasp):
         return fail("QT.1")
-    if "QT.2" in tests and not socp_force_closure(grasp, max_time_s=max_time_s).force_closure:
+    if "QT.2" in tests and not socp_force_closure(grasp, time_budget_s=time_budget_s).force_closure:
         return fail("QT.2")
     if "QT.3" in tests:
         upper = float(cbf_quality(grasp).q)
         if upper < t_q:
             return fail("QT.3")
     if "QT.4" in tests:
-        result = exact_quality(grasp, max_time_s=max_time_s)
+        result = exact_quality(grasp, time_budget_s=time_budget_s)
         if result.q < t_q:
             return fail("QT.4")
     return Qualification(True, None, upper, result, time.perf_counter() - t0)

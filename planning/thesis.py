@@ -47,7 +47,7 @@ thesis does). Either way the search ends at the first acceptance, as Alg. 5.1 do
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -214,7 +214,9 @@ def plan_thesis(
     settings: ThesisSettings = THESIS_SETTINGS,
 ) -> PlanResult:
     """Alg. 5.1 on ``obj`` (in the base frame, e.g. :meth:`ObjectModel.placed`) from ``q0``
-    (module docstring). ``seed``: the surface sampling of a mesh. ``time_budget_s``: the cap.
+    (module docstring): Phase 1, the Contact Point Analysis, then Phases 2-4 per thumb contact
+    (:func:`_try_contact`) until a grasp is accepted. ``seed``: the surface sampling of a mesh.
+    ``time_budget_s``: the cap.
 
     Raises:
         InputError: not KUKA-Barrett; a bad ``q0``; an object too small for candidates.
@@ -222,113 +224,152 @@ def plan_thesis(
     check_thesis_robot(robot)
     budget = as_positive("time_budget_s", time_budget_s)
     start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
-    s = settings
     prepare_kernels()
     clock = Clock(budget)
-    rej = Rejections()
-    counts = {"contacts": 0, "thumb_reached": 0, "initial_grasps": 0, "neighbours": 0,
-              "qualified": 0}  # fmt: skip
-    solves = 0
-    best = _Best()
-
     t = time.perf_counter()
     contacts = contact_point_analysis(obj, seed=seed)
     m = major_axis(contacts.cloud)
     clock.add("contact_analysis", t)
-    counts["contacts"] = len(contacts)
-
-    def result(success: bool, status: str, reason: str) -> PlanResult:
-        return best.plan_result(
-            robot, obj, "thesis", success, status, reason, s.table_height, clock.phases,
-            clock.t0, rejections=rej.to_json(), candidates=dict(counts), iterations=solves,
-            seed=int(seed),
-        )  # fmt: skip
-
-    def accepted(q_s: float) -> PlanResult:
-        assert best.pos is not None and best.ang is not None
-        tol_p, tol_o = REACHABILITY.tol_position, REACHABILITY.tol_normal
-        if not s.require_tolerance or (np.all(best.pos <= tol_p) and np.all(best.ang <= tol_o)):
-            return result(True, CONVERGED, "")
-        return result(False, LOCAL_MINIMUM, imprecise_acceptance(q_s, best.pos, best.ang))
-
-    def out_of_time() -> PlanResult:
-        return result(False, MAX_TIME, f"time cap of {budget:g} s reached")
-
-    def cap(default: float) -> float:
-        return max(1e-3, min(default, clock.remaining()))
-
+    run = _Thesis(robot, obj, settings, start, int(seed), budget, clock, contacts, m)
+    run.counts["contacts"] = len(contacts)
     for i in range(len(contacts)):
         if clock.remaining() <= 0:
-            return out_of_time()
-        cp, cn = contacts.points[i], contacts.normals[i]
-        # Phase 2: Thumb Reaching
+            return run.out_of_time()
+        out = _try_contact(run, i)
+        if out is not None:
+            return out
+    return run.result(False, INFEASIBLE,
+                      f"no grasp accepted: all {len(contacts)} thumb contacts tried")  # fmt: skip
+
+
+@dataclass
+class _Thesis:
+    """One run of :func:`plan_thesis`: its inputs, clock, tallies and best grasp so far."""
+
+    robot: ArmHand
+    obj: ObjectModel
+    s: ThesisSettings
+    start: NDArray[np.float64]
+    seed: int
+    budget: float
+    clock: Clock
+    contacts: Any
+    m: NDArray[np.float64]
+    rej: Rejections = field(default_factory=Rejections)
+    counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(
+        ("contacts", "thumb_reached", "initial_grasps", "neighbours", "qualified"), 0))  # fmt: skip
+    solves: int = 0
+    best: _Best = field(default_factory=lambda: _Best())
+
+    def result(self, success: bool, status: str, reason: str) -> PlanResult:
+        """The run's :class:`PlanResult` (the best grasp offered so far)."""
+        return self.best.plan_result(
+            self.robot, self.obj, "thesis", success, status, reason, self.s.table_height,
+            self.clock.phases, self.clock.t0, rejections=self.rej.to_json(),
+            candidates=dict(self.counts), iterations=self.solves, seed=self.seed,
+        )  # fmt: skip
+
+    def accepted(self, q_s: float) -> PlanResult:
+        """Success, or (``require_tolerance``) a local minimum when the grasp is imprecise."""
+        best = self.best
+        assert best.pos is not None and best.ang is not None
+        tol_p, tol_o = REACHABILITY.tol_position, REACHABILITY.tol_normal
+        precise = np.all(best.pos <= tol_p) and np.all(best.ang <= tol_o)
+        if not self.s.require_tolerance or precise:
+            return self.result(True, CONVERGED, "")
+        return self.result(False, LOCAL_MINIMUM, imprecise_acceptance(q_s, best.pos, best.ang))
+
+    def out_of_time(self) -> PlanResult:
+        return self.result(False, MAX_TIME, f"time cap of {self.budget:g} s reached")
+
+    def cap(self, default: float) -> float:
+        """A phase's time cap: ``default``, within what is left."""
+        return max(1e-3, min(default, self.clock.remaining()))
+
+
+def _try_contact(run: _Thesis, i: int) -> PlanResult | None:
+    """Phases 2-4 for thumb contact ``i``: Thumb Reaching (Alg. 5.3), the Initial Grasp
+    Synthesis (Alg. 5.4) and its evaluation, then the neighbours (:func:`_try_neighbours`);
+    the accepted result, or ``None``."""
+    robot, s, clock, rej, contacts = run.robot, run.s, run.clock, run.rej, run.contacts
+    cp, cn = contacts.points[i], contacts.normals[i]
+    # Phase 2: Thumb Reaching
+    t = time.perf_counter()
+    tr = thumb_reaching_phase(robot, run.start, cp, cn, run.m, time_budget_s=run.cap(5.0))
+    run.solves += 1
+    clock.add("thumb_reaching", t)
+    if not tr.success:
+        rej.add("thumb_reaching")
+        return None
+    run.counts["thumb_reached"] += 1
+    # Phase 3: Initial Grasp Synthesis
+    try:
+        cp_v, cn_v = virtual_finger_contact(contacts, cp, cn)
+    except InputError:
+        rej.add("vf_contact")
+        return None
+    t = time.perf_counter()
+    ig = initial_grasp_phase(robot, tr.q, cp, cn, cp_v, cn_v, time_budget_s=run.cap(10.0))
+    run.solves += 1
+    clock.add("initial_grasp", t)
+    if not ig.success:
+        rej.add("initial_grasp")
+        return None
+    run.counts["initial_grasps"] += 1
+    # Phase 4, stage 1: Initial Grasp Evaluation
+    t = time.perf_counter()
+    P, N, pos, ang = _initial_grasp(robot, contacts, ig, cp, cn)
+    ev = qualify(P, N, contacts.centroid, s.mu, s.t_q, ("QT.4",),
+                 time_budget_s=s.quality_time_s, contact=s.contact)  # fmt: skip
+    q_s = scaled_quality(ev.q_unscaled, pos, ang)
+    best = run.best
+    best.offer(q_s, P, N, ig.q, ev.q_unscaled, pos, ang)
+    clock.add("initial_evaluation", t)
+    if q_s >= s.t_q:
+        best.q_scaled, best.points, best.normals = q_s, P, N
+        best.q, best.q_unscaled, best.pos, best.ang = ig.q, ev.q_unscaled, pos, ang
+        return run.accepted(q_s)
+    rej.add("initial_evaluation")
+    return _try_neighbours(run, cp, cn, ig)
+
+
+def _try_neighbours(
+    run: _Thesis, cp: NDArray[np.float64], cn: NDArray[np.float64], ig: IKResult
+) -> PlanResult | None:
+    """Phase 4, stages 2-4 (Alg. 5.5): the neighbour grasps of the initial grasp ``ig``, each
+    through QT.1-QT.4 and the Reachability Test; the accepted result, or ``None``."""
+    robot, s, clock, rej, contacts = run.robot, run.s, run.clock, run.rej, run.contacts
+    # stage 2: Neighbour Grasp Synthesis
+    t = time.perf_counter()
+    tips = robot.forward_kinematics(ig.q).positions[1:]
+    ranked = neighbour_grasps(contacts, cp, cn, tips, k=s.neighbours_k)
+    run.counts["neighbours"] += len(ranked)
+    clock.add("neighbours", t)
+    for idx in ranked:
+        if clock.remaining() <= 0:
+            return run.out_of_time()
+        P = np.vstack([cp, contacts.points[idx]])
+        N = np.vstack([cn, contacts.normals[idx]])
+        # stage 3: QT.1-QT.4
         t = time.perf_counter()
-        tr = thumb_reaching_phase(robot, start, cp, cn, m, time_budget_s=cap(5.0))
-        solves += 1
-        clock.add("thumb_reaching", t)
-        if not tr.success:
-            rej.add("thumb_reaching")
+        qual = qualify(P, N, contacts.centroid, s.mu, s.t_q, rejections=rej,
+                       time_budget_s=s.quality_time_s, contact=s.contact)  # fmt: skip
+        clock.add("qualification", t)
+        if not qual.passed:
             continue
-        counts["thumb_reached"] += 1
-        # Phase 3: Initial Grasp Synthesis
-        try:
-            cp_v, cn_v = virtual_finger_contact(contacts, cp, cn)
-        except InputError:
-            rej.add("vf_contact")
-            continue
+        run.counts["qualified"] += 1
+        # stage 4: the Reachability Test
         t = time.perf_counter()
-        ig = initial_grasp_phase(robot, tr.q, cp, cn, cp_v, cn_v, time_budget_s=cap(10.0))
-        solves += 1
-        clock.add("initial_grasp", t)
-        if not ig.success:
-            rej.add("initial_grasp")
-            continue
-        counts["initial_grasps"] += 1
-        # Phase 4, stage 1: Initial Grasp Evaluation
-        t = time.perf_counter()
-        P, N, pos, ang = _initial_grasp(robot, contacts, ig, cp, cn)
-        ev = qualify(P, N, contacts.centroid, s.mu, s.t_q, ("QT.4",),
-                     max_time_s=s.quality_time_s, contact=s.contact)  # fmt: skip
-        q_s = scaled_quality(ev.q_unscaled, pos, ang)
-        best.offer(q_s, P, N, ig.q, ev.q_unscaled, pos, ang)
-        clock.add("initial_evaluation", t)
+        res = reachability_phase(robot, ig.q, GraspTarget(P, N), time_budget_s=run.cap(10.0))
+        run.solves += 1
+        pos, ang = res.position_errors_m, res.normal_errors_rad
+        q_s = scaled_quality(qual.q_unscaled, pos, ang)
+        run.best.offer(q_s, P, N, res.q, qual.q_unscaled, pos, ang)
+        clock.add("reachability", t)
         if q_s >= s.t_q:
+            best = run.best
             best.q_scaled, best.points, best.normals = q_s, P, N
-            best.q, best.q_unscaled, best.pos, best.ang = ig.q, ev.q_unscaled, pos, ang
-            return accepted(q_s)
-        rej.add("initial_evaluation")
-        # stage 2: Neighbour Grasp Synthesis
-        t = time.perf_counter()
-        tips = robot.forward_kinematics(ig.q).positions[1:]
-        ranked = neighbour_grasps(contacts, cp, cn, tips, k=s.neighbours_k)
-        counts["neighbours"] += len(ranked)
-        clock.add("neighbours", t)
-        for idx in ranked:
-            if clock.remaining() <= 0:
-                return out_of_time()
-            P = np.vstack([cp, contacts.points[idx]])
-            N = np.vstack([cn, contacts.normals[idx]])
-            # stage 3: QT.1-QT.4
-            t = time.perf_counter()
-            qual = qualify(P, N, contacts.centroid, s.mu, s.t_q, rejections=rej,
-                           max_time_s=s.quality_time_s, contact=s.contact)  # fmt: skip
-            clock.add("qualification", t)
-            if not qual.passed:
-                continue
-            counts["qualified"] += 1
-            # stage 4: the Reachability Test
-            t = time.perf_counter()
-            res = reachability_phase(robot, ig.q, GraspTarget(P, N), time_budget_s=cap(10.0))
-            solves += 1
-            q_s = scaled_quality(qual.q_unscaled, res.position_errors_m, res.normal_errors_rad)
-            best.offer(q_s, P, N, res.q, qual.q_unscaled, res.position_errors_m,
-                       res.normal_errors_rad)  # fmt: skip
-            clock.add("reachability", t)
-            if q_s >= s.t_q:
-                best.q_scaled, best.points, best.normals = q_s, P, N
-                best.q, best.q_unscaled = res.q, qual.q_unscaled
-                best.pos, best.ang = res.position_errors_m, res.normal_errors_rad
-                return accepted(q_s)
-            rej.add("reachability")
-    return result(False, INFEASIBLE,
-                  f"no grasp accepted: all {len(contacts)} thumb contacts tried")  # fmt: skip
+            best.q, best.q_unscaled, best.pos, best.ang = res.q, qual.q_unscaled, pos, ang
+            return run.accepted(q_s)
+        rej.add("reachability")
+    return None

@@ -67,6 +67,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.errors import InputError
+from armhand.core.status import CONVERGED, LOCAL_MINIMUM
 from armhand.core.validation import as_positive, as_unit_vectors, as_vector
 from armhand.ik.dls_step import edlm_step
 from armhand.ik.problem import IKProblem
@@ -178,7 +179,7 @@ def _result(
     contacts: list[tuple[FloatArray, FloatArray]],
     status: str,
     budget: Budget,
-    message: str = "",
+    reason: str = "",
 ) -> IKResult:
     """The IKResult of a phase whose targets are not one per finger: ``contacts`` are the
     current ``(point, normal)`` of each targeted contact, in ``problem.targets``' order."""
@@ -188,8 +189,8 @@ def _result(
     ok = bool(np.all(pos <= problem.tol_position) and np.all(ang <= problem.tol_normal))
     q = c.physical_q
     return IKResult(
-        success=ok and status == "converged",
-        status=status if ok or status != "converged" else "local_minimum",
+        success=ok and status == CONVERGED,
+        status=status if ok or status != CONVERGED else LOCAL_MINIMUM,
         q=q,
         virtual_angle=c.virtual_angle,
         position_errors_m=pos,
@@ -198,7 +199,7 @@ def _result(
         restarts=0,
         time_s=time.perf_counter() - problem.t0,
         method=method,
-        message=message,
+        reason=reason,
         within_limits=problem.robot.within_limits(q, 1e-9),
     )
 
@@ -223,7 +224,7 @@ def thumb_reaching_phase(
 
     Returns:
         The :class:`IKResult` (``method="thesis_thumb_reaching"``): the thumb's errors only;
-        ``message`` gives the palm's final angle to the major axis.
+        ``reason`` gives the palm's final angle to the major axis.
 
     Raises:
         InputError: not KUKA-Barrett; a bad ``q0``, point, normal or axis (naming it).
@@ -433,7 +434,7 @@ def initial_grasp_phase(
         p, n = virtual_finger_contact(c)
         return palm_motion_from(c, [(np.eye(3), n, p, n_v, p_v)], s.length_scale)
 
-    status = "converged" if done(cv) else hand_alignment(
+    status = CONVERGED if done(cv) else hand_alignment(
         problem, cv, budget, s, None, lambda c: virtual_finger_ik(c, p_v, n_v), motion, done
     )  # fmt: skip
     return _result(problem, "thesis_initial_grasp", cv, contacts(cv), status, budget)

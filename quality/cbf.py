@@ -42,6 +42,7 @@ from numpy.typing import NDArray
 from scipy.optimize import minimize
 
 from armhand.core.errors import InputError
+from armhand.core.status import CONVERGED
 from quality.force_closure import contact_force_cones
 from quality.grasp import Grasp
 from quality.grasp_matrix import grasp_matrices
@@ -118,7 +119,7 @@ def _min_boundary_distance(
 
 
 def _min_norm_socp(
-    Bmat: FloatArray, grasp: Grasp, k: int, eps: float, max_time_s: float
+    Bmat: FloatArray, grasp: Grasp, k: int, eps: float, time_budget_s: float
 ) -> tuple[float, str]:
     """``min |B x|^2 / 2`` over contact forces with ``eps <= x_in <= 1`` in the cones (SOCP)."""
     import clarabel
@@ -130,7 +131,7 @@ def _min_norm_socp(
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.max_iter = 200
-    settings.time_limit = max_time_s
+    settings.time_limit = time_budget_s
     solver = clarabel.DefaultSolver(
         P, np.zeros(n), sp.csc_matrix(np.vstack(rows)), np.array(b), cones, settings
     )
@@ -145,7 +146,7 @@ def cbf_terms(
     starts: int = 4,
     grid: int = 200,
     max_iterations: int = 400,
-    max_time_s: float = 1.0,
+    time_budget_s: float = 1.0,
 ) -> CBFTerms:
     """The four minimisations of Algorithm 3.1 (steps 2-6).
 
@@ -155,7 +156,7 @@ def cbf_terms(
         starts: local searches (Nelder-Mead) per trigonometric problem.
         grid: Fibonacci-sphere directions evaluated to pick the starts.
         max_iterations: iteration cap of each local search.
-        max_time_s: time cap of each SOCP (s).
+        time_budget_s: time cap of each SOCP (s).
     """
     G = grasp_matrices(grasp)  # (N, 6, k)
     N, _, k = G.shape
@@ -168,9 +169,9 @@ def cbf_terms(
     # d1t (3.45/3.46) and d2f (3.47): SOCPs over the sums themselves
     Bt = np.concatenate(list(G[:, 3:, :]), axis=1)  # torque rows of G
     Bf = np.concatenate(list(G[:, :3, :]), axis=1)  # force rows of G
-    d1t, s1 = _min_norm_socp(Bt, grasp, k, eps, max_time_s)
-    d2f, s2 = _min_norm_socp(Bf, grasp, k, eps, max_time_s)
-    status = "converged" if s1 == "Solved" and s2 == "Solved" else f"d1t:{s1},d2f:{s2}"
+    d1t, s1 = _min_norm_socp(Bt, grasp, k, eps, time_budget_s)
+    d2f, s2 = _min_norm_socp(Bf, grasp, k, eps, time_budget_s)
+    status = CONVERGED if s1 == "Solved" and s2 == "Solved" else f"d1t:{s1},d2f:{s2}"
     return CBFTerms(0.5 * hF**2, d1t, d2f, 0.5 * hT**2, status, it1 + it2)
 
 

@@ -30,7 +30,7 @@ def demo_step() -> dict[str, Any]:
     run compiles and caches it, saying so on stderr, and later commands only load it.
     """
     from quality import cbf_quality, exact_quality, qhull_quality, warm_up
-    from quality.cli import load_grasp_file
+    from quality.grasp_file import load_grasp_file
     from quality.qhull import qhull_cost_s
 
     warm_up()

@@ -48,6 +48,8 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from armhand.core import status
+
 __all__ = ["run_epa", "support_point", "EPA_STATUS", "INCONSISTENT", "MAX_POINTS"]
 
 FloatArray = NDArray[np.float64]
@@ -55,12 +57,12 @@ IntArray = NDArray[np.int64]
 
 #: Names of the kernel's status codes (the index is the code).
 EPA_STATUS = (
-    "converged",
-    "max_iterations",
-    "stalled",
-    "not_force_closure",
-    "inconsistent",
-    "capacity",
+    status.CONVERGED,
+    status.MAX_ITERATIONS,
+    status.STALLED,
+    status.NOT_FORCE_CLOSURE,
+    status.INCONSISTENT,
+    status.CAPACITY,
 )
 CONVERGED, MAX_ITERATIONS, STALLED, NOT_FORCE_CLOSURE, INCONSISTENT, CAPACITY = range(6)
 

@@ -44,11 +44,22 @@ When the origin stays outside ``P`` the dual SOCP of
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
+from armhand.core.status import (
+    CONVERGED,
+    INCONSISTENT,
+    MAX_ITERATIONS,
+    MAX_TIME,
+    NOT_FORCE_CLOSURE,
+    NUMERICAL_ERROR,
+    RANK_DEFICIENT,
+    STALLED,
+)
 from armhand.core.validation import as_choice
 from quality import kernel
 from quality.force_closure import _rank_of, separating_direction
@@ -92,7 +103,7 @@ _EPA_MAX_FACETS = 1 << 20
 #: kernel's own bookkeeping. Not its caps (``max_iterations``, ``capacity``): Qhull grows the
 #: same hull more slowly and would stop at its time cap, which makes a result depend on wall
 #: time (a kernel run is a function of its input alone: its random pulls are seeded).
-_FALL_BACK_ON = ("inconsistent", "stalled")
+_FALL_BACK_ON = (INCONSISTENT, STALLED)
 
 
 def exact_quality(
@@ -101,12 +112,15 @@ def exact_quality(
     rtol: float = DEFAULT_RTOL,
     atol: float = 1e-12,
     max_iterations: int = 2000,
-    max_time_s: float = 5.0,
+    time_budget_s: float = 5.0,
     batch: int = 1,
     incremental: bool = False,
     engine: str = "auto",
 ) -> QualityResult:
-    """Exact Q-distance of ``grasp`` with a certified bracket ``lower <= Q <= upper``.
+    """Exact Q-distance of ``grasp`` with a certified bracket ``lower <= Q <= upper``: the rank
+    test, the upper bound of 12 seed directions, then the compiled polytope expansion
+    (:func:`_kernel_engine`) and, where it fails or is not asked for, Qhull's
+    (:func:`_qhull_engine`).
 
     Args:
         grasp: the grasp (points, inward normals, ``mu``, ``gamma``, hard/soft, centre).
@@ -117,7 +131,7 @@ def exact_quality(
             the torques of a small grasp (Q of a grasp scaled by ``s < 1`` is at least ``s`` times
             the unscaled Q) and a scaled grasp gets the same relative bracket.
         max_iterations: iteration cap (polytope expansions).
-        max_time_s: time cap (s); the bracket found so far is returned with status
+        time_budget_s: time cap (s); the bracket found so far is returned with status
             ``"max_time"``.
         batch: facets refined per iteration (the nearest ones).
         incremental: grow one Qhull hull point by point instead of rebuilding it (Qhull engine;
@@ -138,74 +152,119 @@ def exact_quality(
     """
     m = check_metric("metric", metric)
     engine = as_choice("engine", engine, ENGINES)
-    atol = float(atol) * min(1.0, grasp.arm)
+    call = _Call(time.perf_counter(), m, WrenchSet(grasp, m), float(atol) * min(1.0, grasp.arm))
+    rank, null_dir = _rank_of(call.ws._Gflat, grasp.arm)
+    if rank < 6:
+        return call.done(0.0, 0.0, 0.0, False, 0, RANK_DEFICIENT, null_dir)
+    h, P = call.ws.support(_SEEDS)
+    j = int(np.argmin(h))
+    br = _Bracket(float(h[j]), _SEEDS[j].copy())
+    if br.upper <= call.atol:
+        return call.done(0.0, 0.0, br.upper, False, 0, NOT_FORCE_CLOSURE, br.best_u)
     fallback_reason = ""
-    t0 = time.perf_counter()
-    ws = WrenchSet(grasp, m)
+    if engine in ("auto", "epa"):
+        out = _kernel_engine(call, br, P, engine, rtol, max_iterations)
+        if isinstance(out, QualityResult):
+            return out
+        fallback_reason = out
+    return _qhull_engine(call, br, P, grasp, rtol, max_iterations, time_budget_s, batch,
+                         incremental, fallback_reason)  # fmt: skip
 
-    load_s = 0.0  # the kernel's one-time load or compile in this process, not in time_s
+
+@dataclass
+class _Call:
+    """One call of :func:`exact_quality`: its clock, metric, wrench set and absolute gap."""
+
+    t0: float
+    m: Metric
+    ws: WrenchSet
+    atol: float
+    load_s: float = 0.0  # the kernel's one-time load or compile in this process, not in time_s
+
+    def elapsed(self) -> float:
+        """Seconds of this call, the kernel's load left out."""
+        return time.perf_counter() - self.t0 - self.load_s
 
     def done(
-        q: float, lo: float, up: float, fc: bool, it: int, status: str, u: FloatArray | None
+        self, q: float, lo: float, up: float, fc: bool, it: int, status: str, u: FloatArray | None
     ) -> QualityResult:
-        t = time.perf_counter() - t0 - load_s
-        out = QualityResult(q, lo, up, fc, it, t, status, u, "exact", m)
-        if load_s > 0:
-            out.details["load_s"] = load_s
+        """The result, timed."""
+        out = QualityResult(q, lo, up, fc, it, self.elapsed(), status, u, "exact", self.m)
+        if self.load_s > 0:
+            out.details["load_s"] = self.load_s
         return out
 
-    rank, null_dir = _rank_of(ws._Gflat, grasp.arm)
-    if rank < 6:
-        return done(0.0, 0.0, 0.0, False, 0, "rank_deficient", null_dir)
-    h, P = ws.support(_SEEDS)
-    j = int(np.argmin(h))
-    upper, best_u = float(h[j]), _SEEDS[j].copy()
-    if upper <= atol:
-        return done(0.0, 0.0, upper, False, 0, "not_force_closure", best_u)
-    kernel_lower = 0.0  # the compiled kernel's best certified lower bound
-    if engine in ("auto", "epa"):
-        load_s = kernel.ensure_loaded()  # numba's import and the kernel: once per process
-        S = P
-        for attempt, (pull, more_seeds) in enumerate(_ATTEMPTS):
-            if more_seeds and len(S) == len(P):
-                he, Pe = ws.support(_MORE_SEEDS)
-                S = np.vstack([P, Pe])
-                je = int(np.argmin(he))
-                if he[je] < upper:
-                    upper, best_u = float(he[je]), _MORE_SEEDS[je].copy()
-                    if upper <= atol:
-                        return done(0.0, 0.0, upper, False, 0, "not_force_closure", best_u)
-            from quality.epa import MAX_POINTS
 
-            kernel_iter = min(max_iterations, MAX_POINTS - len(S) - 1)
-            fast = _run_compiled(ws, S, upper, best_u, rtol, atol, kernel_iter, attempt, pull)
-            name, lo_f, up_f, it_f, n_pts, n_fac, u_f = fast
-            if name == "not_force_closure":
-                out = done(0.0, 0.0, up_f, False, it_f, name, u_f)
-                out.details.update(engine="epa", attempts=attempt + 1.0)
-                return out
-            # every run's bounds are certified (a failed step leaves the last closed complex's
-            # lower bound): keep the best bracket across attempts and engines
-            kernel_lower = max(kernel_lower, lo_f)
-            if up_f < upper:
-                upper, best_u = up_f, u_f
-            last_attempt = attempt + 1 == len(_ATTEMPTS)
-            if (
-                name == "converged"
-                or (engine == "epa" and (name != "inconsistent" or last_attempt))
-                or (engine == "auto" and name not in _FALL_BACK_ON)
-            ):
-                closed = kernel_lower > 0 and upper - kernel_lower <= rtol * upper + atol
-                status = "converged" if closed else name
-                out = done(0.5 * (kernel_lower + upper), kernel_lower, upper, kernel_lower > 0,
-                           it_f, status, best_u)  # fmt: skip
-                out.details.update(
-                    points=float(n_pts), facets=float(n_fac), engine="epa", attempts=attempt + 1.0
-                )
-                return out
-            fallback_reason = name
-            if name != "inconsistent":
-                break  # a cap or a stall: another pull would not change it
+@dataclass
+class _Bracket:
+    """The best certified bounds so far: ``upper = h(best_u)`` and ``lower`` (the kernel's)."""
+
+    upper: float
+    best_u: FloatArray
+    lower: float = 0.0
+
+
+def _kernel_engine(
+    call: _Call, br: _Bracket, P: FloatArray, engine: str, rtol: float, max_iterations: int
+) -> QualityResult | str:
+    """The compiled kernel's attempts (:data:`_ATTEMPTS`; more seed directions from the second):
+    the result, or the reason to fall back to Qhull (``engine="auto"``); ``br`` keeps the best
+    certified bracket across attempts and engines."""
+    from quality.epa import MAX_POINTS
+
+    ws, atol = call.ws, call.atol
+    call.load_s = kernel.ensure_loaded()  # numba's import and the kernel: once per process
+    S = P
+    fallback_reason = ""
+    for attempt, (pull, more_seeds) in enumerate(_ATTEMPTS):
+        if more_seeds and len(S) == len(P):
+            he, Pe = ws.support(_MORE_SEEDS)
+            S = np.vstack([P, Pe])
+            je = int(np.argmin(he))
+            if he[je] < br.upper:
+                br.upper, br.best_u = float(he[je]), _MORE_SEEDS[je].copy()
+                if br.upper <= atol:
+                    return call.done(0.0, 0.0, br.upper, False, 0, NOT_FORCE_CLOSURE, br.best_u)
+        kernel_iter = min(max_iterations, MAX_POINTS - len(S) - 1)
+        fast = _run_compiled(ws, S, br.upper, br.best_u, rtol, atol, kernel_iter, attempt, pull)
+        name, lo_f, up_f, it_f, n_pts, n_fac, u_f = fast
+        if name == NOT_FORCE_CLOSURE:
+            out = call.done(0.0, 0.0, up_f, False, it_f, name, u_f)
+            out.details.update(engine="epa", attempts=attempt + 1.0)
+            return out
+        # every run's bounds are certified (a failed step leaves the last closed complex's
+        # lower bound): keep the best bracket across attempts and engines
+        br.lower = max(br.lower, lo_f)
+        if up_f < br.upper:
+            br.upper, br.best_u = up_f, u_f
+        last_attempt = attempt + 1 == len(_ATTEMPTS)
+        if (
+            name == CONVERGED
+            or (engine == "epa" and (name != INCONSISTENT or last_attempt))
+            or (engine == "auto" and name not in _FALL_BACK_ON)
+        ):
+            lo, up = br.lower, br.upper
+            closed = lo > 0 and up - lo <= rtol * up + atol
+            status = CONVERGED if closed else name
+            out = call.done(0.5 * (lo + up), lo, up, lo > 0, it_f, status, br.best_u)
+            out.details.update(
+                points=float(n_pts), facets=float(n_fac), engine="epa", attempts=attempt + 1.0
+            )
+            return out
+        fallback_reason = name
+        if name != INCONSISTENT:
+            break  # a cap or a stall: another pull would not change it
+    return fallback_reason
+
+
+def _qhull_engine(
+    call: _Call, br: _Bracket, P: FloatArray, grasp: Grasp, rtol: float, max_iterations: int,
+    time_budget_s: float, batch: int, incremental: bool, fallback_reason: str,
+) -> QualityResult:  # fmt: skip
+    """The polytope expansion on scipy's Qhull, rebuilt each iteration (or grown, with
+    ``incremental``), joggled more when Qhull fails; the separating-direction test decides a
+    grasp whose lower bound stays at 0."""
+    ws, atol = call.ws, call.atol
     rng = np.random.default_rng(12345)
     d = _torque_weights(grasp)  # the hull is built on y = D x (torques / torque arm)
     Y = P * d
@@ -213,7 +272,7 @@ def exact_quality(
     jog_level = 0
     checked_fc = False
     lower = 0.0
-    status = "max_iterations"
+    status = MAX_ITERATIONS
     it = 0
     n_facets = 0
     hull: ConvexHull | None = None
@@ -232,7 +291,7 @@ def exact_quality(
             if jog_level + 1 < len(_JOGGLES):
                 jog_level += 1
                 continue
-            status = "numerical_error"
+            status = NUMERICAL_ERROR
             break
         eq = hull.equations
         xn = np.linalg.norm(eq[:, :6] * d, axis=1)  # facet nu . y = b is at b / |D nu|
@@ -240,35 +299,35 @@ def exact_quality(
         margin = jog * np.sqrt(6.0) / xn
         n_facets = len(off)
         dmin = float((off - margin).min())
-        lower = max(0.0, dmin, kernel_lower)
-        if lower > 0 and upper - lower <= rtol * upper + atol:
-            status = "converged"
+        lower = max(0.0, dmin, br.lower)
+        if lower > 0 and br.upper - lower <= rtol * br.upper + atol:
+            status = CONVERGED
             break
         if lower <= 0 and not checked_fc and it >= 8:
             checked_fc = True
             sep = separating_direction(grasp)
             if sep is not None:
                 hs = float(ws.value(sep[None])[0])
-                return done(0.0, 0.0, min(upper, hs), False, it, "not_force_closure", sep)
-        if time.perf_counter() - t0 - load_s > max_time_s:
-            status = "max_time"
+                return call.done(0.0, 0.0, min(br.upper, hs), False, it, NOT_FORCE_CLOSURE, sep)
+        if call.elapsed() > time_budget_s:
+            status = MAX_TIME
             break
         kk = min(batch, n_facets)
         cand = np.argpartition(off, kk - 1)[:kk] if n_facets > kk else np.arange(n_facets)
         U = eq[cand, :6] * d / xn[cand, None]
         hc, Pc = ws.support(U)
         jm = int(np.argmin(hc))
-        if hc[jm] < upper:
-            upper, best_u = float(hc[jm]), U[jm].copy()
-            if upper <= atol:  # a direction the grasp cannot resist: a certificate of Q = 0
+        if hc[jm] < br.upper:
+            br.upper, br.best_u = float(hc[jm]), U[jm].copy()
+            if br.upper <= atol:  # a direction the grasp cannot resist: a certificate of Q = 0
                 if incremental:
                     hull.close()
-                return done(0.0, 0.0, upper, False, it, "not_force_closure", best_u)
+                return call.done(0.0, 0.0, br.upper, False, it, NOT_FORCE_CLOSURE, br.best_u)
         gain = hc - off[cand]
-        new = Pc[gain > 0.25 * max(rtol * upper, atol) + 2 * margin[cand]]
+        new = Pc[gain > 0.25 * max(rtol * br.upper, atol) + 2 * margin[cand]]
         if len(new) == 0:  # (converged only where the stated gap holds, not merely dmin > 0)
-            closed = lower > 0 and upper - lower <= rtol * upper + atol
-            status = "converged" if closed else "stalled"
+            closed = lower > 0 and br.upper - lower <= rtol * br.upper + atol
+            status = CONVERGED if closed else STALLED
             break
         P = np.vstack([P, new])
         Y = np.vstack([Y, new * d])
@@ -280,8 +339,8 @@ def exact_quality(
     if lower <= 0 and not checked_fc:
         sep = separating_direction(grasp)
         if sep is not None:
-            return done(0.0, 0.0, upper, False, it, "not_force_closure", sep)
-    out = done(0.5 * (lower + upper), lower, upper, lower > 0, it, status, best_u)
+            return call.done(0.0, 0.0, br.upper, False, it, NOT_FORCE_CLOSURE, sep)
+    out = call.done(0.5 * (lower + br.upper), lower, br.upper, lower > 0, it, status, br.best_u)
     out.details.update(points=float(len(P)), facets=float(n_facets), engine="qhull")
     if fallback_reason:
         out.details["fallback_from"] = fallback_reason

@@ -28,6 +28,7 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from armhand.core.status import RANK_DEFICIENT
 from quality.grasp import Grasp
 from quality.grasp_matrix import grasp_matrices, grasp_matrix
 
@@ -153,21 +154,21 @@ def _clarabel_solve(
     b: FloatArray,
     cones: list[object],
     max_iterations: int = 100,
-    max_time_s: float = 1.0,
+    time_budget_s: float = 1.0,
 ) -> tuple[str, FloatArray]:
     import clarabel
 
     settings = clarabel.DefaultSettings()
     settings.verbose = False
     settings.max_iter = max_iterations
-    settings.time_limit = max_time_s
+    settings.time_limit = time_budget_s
     solver = clarabel.DefaultSolver(P, q, A, b, cones, settings)
     sol = solver.solve()
     return str(sol.status), np.asarray(sol.x, dtype=float)
 
 
 def socp_force_closure(
-    grasp: Grasp, eps_w: float = 1e-9, eps_f: float = 1e-3, max_time_s: float = 1.0
+    grasp: Grasp, eps_w: float = 1e-9, eps_f: float = 1e-3, time_budget_s: float = 1.0
 ) -> ForceClosureResult:
     """QT.1 then the SOCP feasibility test (5.5), solved with clarabel.
 
@@ -175,13 +176,13 @@ def socp_force_closure(
         grasp: the grasp.
         eps_w: bound on the net wrench ``||G f||`` (5.5b).
         eps_f: lower bound on every normal force (5.5d).
-        max_time_s: solver time cap (s).
+        time_budget_s: solver time cap (s).
     """
     import clarabel
 
     rank, null_dir = _rank(grasp)
     if rank < 6:
-        return ForceClosureResult(False, rank, "rank_deficient", direction=null_dir)
+        return ForceClosureResult(False, rank, RANK_DEFICIENT, direction=null_dir)
     G = grasp_matrix(grasp)
     N, k = grasp.n_contacts, 3 if grasp.contact == "hard" else 4
     n = N * k
@@ -200,13 +201,13 @@ def socp_force_closure(
     cones += c_cones
     A = sp.csc_matrix(np.vstack(rows))
     status, x = _clarabel_solve(
-        sp.csc_matrix((n, n)), np.zeros(n), A, np.array(b), cones, max_time_s=max_time_s
+        sp.csc_matrix((n, n)), np.zeros(n), A, np.array(b), cones, time_budget_s=time_budget_s
     )
     ok = status in ("Solved", "AlmostSolved")
     return ForceClosureResult(ok, rank, status, forces=x.reshape(N, k) if ok else None)
 
 
-def separating_direction(grasp: Grasp, max_time_s: float = 1.0) -> FloatArray | None:
+def separating_direction(grasp: Grasp, time_budget_s: float = 1.0) -> FloatArray | None:
     """A unit wrench direction ``u`` with ``h_i(u) <= 0`` for all contacts, or ``None``.
 
     Solves the dual certificate SOCP described in the module docstring with clarabel. A returned
@@ -253,7 +254,7 @@ def separating_direction(grasp: Grasp, max_time_s: float = 1.0) -> FloatArray | 
         cones.append(clarabel.NonnegativeConeT(2 * N))
     A = sp.csc_matrix(np.vstack(rows))
     status, x = _clarabel_solve(
-        sp.csc_matrix((n, n)), np.zeros(n), A, np.array(b), cones, max_time_s=max_time_s
+        sp.csc_matrix((n, n)), np.zeros(n), A, np.array(b), cones, time_budget_s=time_budget_s
     )
     if status not in ("Solved", "AlmostSolved"):
         return None

@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
 from armhand.core.errors import SolverError
+from armhand.core.status import CONVERGED
 from armhand.core.validation import as_choice
 from quality.contact import friction_cone_edges
 from quality.grasp import Grasp
@@ -185,4 +186,4 @@ def qhull_quality(
         q, u = vals[str(variant)]
         lo = up = q
         method = f"qhull-{m}" + ("-outer" if variant == "outer" else "")
-    return QualityResult(q, lo, up, q > 0, 1, time.perf_counter() - t0, "converged", u, method, mt)
+    return QualityResult(q, lo, up, q > 0, 1, time.perf_counter() - t0, CONVERGED, u, method, mt)

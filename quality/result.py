@@ -8,7 +8,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.core.status import check_status
+from armhand.core.status import CONVERGED, check_status
 
 __all__ = ["QualityResult", "Q_UNITS"]
 
@@ -46,7 +46,7 @@ class QualityResult:
     force_closure: bool
     iterations: int = 0
     time_s: float = 0.0
-    status: str = "converged"
+    status: str = CONVERGED
     weakest_wrench: FloatArray | None = None
     method: str = "exact"
     metric: str = "linf"

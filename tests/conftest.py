@@ -33,6 +33,14 @@ settings.load_profile(
 )
 
 
+def pytest_collection_modifyitems(config: Any, items: list[Any]) -> None:
+    """The notebooks (nbmake) and the browser checks belong to the slow lane: the fast lane,
+    ``python -m pytest -m "not slow"``, leaves them out; ``python -m pytest`` runs all."""
+    for item in items:
+        if str(item.path).endswith(".ipynb") or item.get_closest_marker("browser"):
+            item.add_marker(pytest.mark.slow)
+
+
 @pytest.fixture(scope="session")
 def shared_data() -> Path:
     """Path to ``../shared/data``; the test is skipped when it is absent (a user's clone)."""

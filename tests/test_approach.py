@@ -255,6 +255,7 @@ def test_interpolation_keeps_the_waypoints_within_the_resolution(waypoints, res)
     assert out.shape[0] == idx + 1
 
 
+@pytest.mark.slow
 def test_panda_allegro_plans_round_a_wall():
     """The second system (23 joints, four fingers): from the arm turned aside, round a wall
     that the straight joint line hits, to a grasp pose over a ball clear of the hand; the

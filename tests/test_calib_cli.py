@@ -194,6 +194,7 @@ def test_readers_roundtrip(tmp_path: Path) -> None:
     assert poses.corners_in_target is not None and poses.corners_in_target.shape == (54, 3)
 
 
+@pytest.mark.slow
 def test_bench_quick_runs_and_renders() -> None:
     import calib.bench as bench
 
@@ -208,8 +209,8 @@ def test_bench_quick_runs_and_renders() -> None:
 
 
 def test_cli_method_lists_are_the_solver_registries() -> None:
+    from armhand.cli.calib import _AXXB_METHODS, _POINT_METHODS
     from calib import AXXB_METHODS, AXYB_METHODS, POINT_METHODS
-    from calib.cli import _AXXB_METHODS, _POINT_METHODS
 
     assert _POINT_METHODS == list(POINT_METHODS)
     assert _AXXB_METHODS == [*AXXB_METHODS, *AXYB_METHODS]

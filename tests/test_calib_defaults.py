@@ -85,7 +85,7 @@ def test_a_wrong_end_point_is_not_called_converged(method: str) -> None:
 # ---------------------------------------------------------------- item 7: what HI's tol bounds
 
 
-@pytest.mark.parametrize("n_points", [3, 54])
+@pytest.mark.parametrize("n_points", [pytest.param(3, marks=pytest.mark.slow), 54])
 def test_hi_converged_means_within_tol_of_the_closed_form(n_points: int) -> None:
     """``converged`` at tol sigma means within sigma (rad, m) of the optimum of (2.6) (Kabsch).
     Before, tol bounded only the steps: on 3 points from random starts converged results were up

@@ -241,6 +241,7 @@ def test_a_bad_view_is_flagged_and_left_out(ten):
     assert _errors(kept.X, ten.X)[1] > trans  # keeping it costs accuracy
 
 
+@pytest.mark.slow
 def test_robot_pose_errors_are_found_and_modelled(ten):
     """Per-view robot pose errors (0.5 mm, 0.05 deg per axis) over 20 draws: found every time, at
     their size (within 30 %); X five times more accurate than the plain refinement's; the
@@ -506,7 +507,7 @@ def test_calib_runs_without_opencv():
 
 
 def test_cli_images_html_draws_frames_and_board(rendered, tmp_path: Path, capsys):
-    from armhand.calib_command import calibration_scene
+    from armhand.calib_scene import calibration_scene
     from armhand.cli import main
     from calib.from_images import calibrate_from_files
 

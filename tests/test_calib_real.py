@@ -55,12 +55,13 @@ def test_recode_hi_from_random_starts(recode: tuple[np.ndarray, np.ndarray]) -> 
         assert abs(r.cost - ref.cost) <= 1e-9 * ref.cost
 
 
+@pytest.mark.slow
 def test_recode_gd(recode: tuple[np.ndarray, np.ndarray]) -> None:
     """GD-SE(3) from 20 degrees / 5 cm off the optimum (thin data: slow but sure)."""
     C, B = recode
     ref = kabsch(C, B)
     R0 = rotation_about([1, 2, 3], np.radians(20)) @ ref.rotation
-    r = gd_se3(C, B, R0=R0, p0=ref.translation + 0.05, tol=1e-9, max_time_s=60)
+    r = gd_se3(C, B, R0=R0, p0=ref.translation + 0.05, tol=1e-9, time_budget_s=60)
     assert r.converged
     assert r.rms * 1e3 == pytest.approx(0.802, abs=5e-4)
 

@@ -164,7 +164,7 @@ def test_hi_caps_return_unconverged() -> None:
     C, B, _ = point_scene(0, noise_m=1e-3)
     r = hi_so3r3(C, B, init="random", rng=0, max_iterations=3, tol=1e-15)
     assert not r.converged and r.iterations == 3 and r.status == "max_iterations"
-    r = hi_so3r3(C, B, init="random", rng=0, max_time_s=1e-9, tol=1e-15)
+    r = hi_so3r3(C, B, init="random", rng=0, time_budget_s=1e-9, tol=1e-15)
     assert not r.converged and r.status == "max_time"
     # gains far above the bound (2.30)/(2.35): no hang, reported as not converged
     r = hi_so3r3(C, B, init="random", rng=0, alpha_R=1e3, alpha_p=1.0, max_iterations=5000)
@@ -178,7 +178,7 @@ def test_hi_caps_return_unconverged() -> None:
 def test_gd_reaches_the_closed_form_cost() -> None:
     C, B, T = point_scene(0, noise_m=1e-3, depth_m=0.3)
     ref = kabsch(C, B)
-    r = gd_se3(C, B, init="random", rng=0, tol=1e-13, max_time_s=60)
+    r = gd_se3(C, B, init="random", rng=0, tol=1e-13, time_budget_s=60)
     assert r.converged
     assert abs(r.cost - ref.cost) <= 1e-9 * ref.cost
 
@@ -186,7 +186,7 @@ def test_gd_reaches_the_closed_form_cost() -> None:
 def test_gd_noise_free_recovery() -> None:
     C, B, T = point_scene(1, depth_m=0.3)
     R0 = rotation_about([1, 1, 0], 1.0) @ T[:3, :3]
-    r = gd_se3(C, B, R0=R0, p0=np.zeros(3), tol=1e-13, max_time_s=60)
+    r = gd_se3(C, B, R0=R0, p0=np.zeros(3), tol=1e-13, time_budget_s=60)
     er, et = _err(r.rotation, r.translation, T)
     assert r.converged and er < 1e-9 and et < 1e-9
 

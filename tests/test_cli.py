@@ -230,7 +230,11 @@ def test_every_json_command_has_a_run():
     assert with_json == set(JSON_RUNS)
 
 
-@pytest.mark.parametrize("path", sorted(JSON_RUNS), ids=" ".join)
+@pytest.mark.parametrize(
+    "path",
+    [pytest.param(p, marks=pytest.mark.slow) if p == ("demo",) else p for p in sorted(JSON_RUNS)],
+    ids=" ".join,
+)
 def test_json_output_has_the_documented_shape(path, capsys, tmp_path):
     epilog = LEAVES[path].epilog or ""
     assert "--json prints {" in epilog, f"armhand {' '.join(path)} --help documents no JSON"

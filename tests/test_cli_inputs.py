@@ -138,7 +138,7 @@ BAD_VALUES = [
     (["bench", "ik", "--n", "2.5"], "--n"),
     (["view", "--mu", "-1", "--html", "x.html"], "--mu"),
     (["quality", "--grasp", "box_grasp", "--edges", "2.5"], "--edges"),
-    (["quality", "--grasp", "box_grasp", "--max-time-s", "nan"], "--max-time-s"),
+    (["quality", "--grasp", "box_grasp", "--time-budget", "nan"], "--time-budget"),
     (["fk", "--q", "0,1,2"], "--q"),
 ]
 
@@ -331,6 +331,7 @@ def test_plan_refuses_a_bad_q0_in_one_line(capsys, monkeypatch):
         main([*base, "--q0", ",".join(["0.1"] * 14)])
 
 
+@pytest.mark.slow
 def test_ik_refuses_a_q0_in_the_object(capsys):
     argv = ["ik", "--targets", "kuka_barrett_targets", "--object", "can", "--object-pose",
             f"{CAN_XY[0]},{CAN_XY[1]},0.0575,0", "--q0", ",".join(map(str, Q_IN_CAN))]  # fmt: skip
@@ -342,12 +343,12 @@ def test_ik_refuses_a_q0_in_the_object(capsys):
 
 # ----------------------------------------------------------------------------- Ctrl-C
 def test_ctrl_c_is_one_line_and_status_130(monkeypatch, capsys):
-    import robots.cli
+    import armhand.cli.robots
 
     def interrupted(name):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(robots.cli, "load_robot", interrupted)
+    monkeypatch.setattr(armhand.cli.robots, "load_robot", interrupted)
     rc, out, err = _run(["fk", "--json"], capsys)
     assert rc == 130 and out == "" and err == "armhand: interrupted\n"
     monkeypatch.undo()

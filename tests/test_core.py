@@ -15,7 +15,7 @@ import pytest
 from hypothesis import given
 from hypothesis import strategies as st
 
-from armhand.cli import _join_negative_values
+from armhand.cli.parser import join_negative_values
 from armhand.core import frames, validation
 from armhand.core.errors import InputError
 from armhand.core.output import parse_floats
@@ -96,10 +96,10 @@ def test_random_rotation_is_uniform_enough():
 
 # ------------------------------------------------------------------------------------- CLI
 def test_negative_values_after_options_are_joined():
-    assert _join_negative_values(["fk", "--q", "-0.5,1"]) == ["fk", "--q=-0.5,1"]
-    assert _join_negative_values(["fk", "--q", "-.5"]) == ["fk", "--q=-.5"]
-    assert _join_negative_values(["fk", "--json", "--q", "1"]) == ["fk", "--json", "--q", "1"]
-    assert _join_negative_values(["--a", "-b"]) == ["--a", "-b"]
+    assert join_negative_values(["fk", "--q", "-0.5,1"]) == ["fk", "--q=-0.5,1"]
+    assert join_negative_values(["fk", "--q", "-.5"]) == ["fk", "--q=-.5"]
+    assert join_negative_values(["fk", "--json", "--q", "1"]) == ["fk", "--json", "--q", "1"]
+    assert join_negative_values(["--a", "-b"]) == ["--a", "-b"]
 
 
 def test_parse_floats():

@@ -4,9 +4,12 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from armhand.cli import main
 
 
+@pytest.mark.slow
 def test_demo_runs_and_is_consistent(capsys, tmp_path):
     html = tmp_path / "demo.html"
     assert main(["demo", "--json", "--html", str(html)]) == 0

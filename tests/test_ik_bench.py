@@ -79,6 +79,7 @@ def test_targets_follow_the_protocol():
     assert len({tuple(q[:7]) for q in Q3}) == 9
 
 
+@pytest.mark.slow
 def test_quick_run_writes_the_documented_keys(tmp_path):
     from armhand.bench import run_benchmark
 
@@ -119,6 +120,7 @@ def test_bench_options_are_checked(tmp_path):
         bench.measure(1, specs=SPECS[:1], hands=1, workers=0)
 
 
+@pytest.mark.slow
 def test_pool_and_dask_give_the_same_successes(small):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,

@@ -173,7 +173,7 @@ def test_a_failed_target_exits_1_with_its_record(kuka, capsys, tmp_path):
          "normals": [[1.0, 0, 0], [-1.0, 0, 0], [-1.0, 0, 0]]}  # fmt: skip
     assert main(["ik", "--targets", _write(tmp_path, t), "--json"]) == 1
     rec = json.loads(capsys.readouterr().out)["results"][0]
-    assert rec["success"] is False and rec["status"] == "infeasible" and rec["message"]
+    assert rec["success"] is False and rec["status"] == "infeasible" and rec["reason"]
 
 
 _GOOD = {"points": [[0.4, 0, 0.5], [0.45, 0.05, 0.5], [0.45, -0.05, 0.5]],
@@ -225,7 +225,7 @@ def test_html_replays_the_phases(tmp_path, capsys):
     import robots
     from armhand.ik import solve_ik
     from armhand.ik.files import load_targets
-    from armhand.ik_command import ik_scene
+    from armhand.ik_scene import ik_scene
 
     robot = robots.load("kuka_barrett")
     targets = load_targets(example_path("kuka_barrett_targets"))[:2]

@@ -111,6 +111,7 @@ def test_pad_errors_are_frame_invariant_and_zero_on_an_exact_touch(kb, seed) -> 
         np.testing.assert_allclose(a, b, atol=1e-9)
 
 
+@pytest.mark.slow
 def test_pad_contacts_reach_what_point_contacts_cannot(kb) -> None:  # type: ignore[no-untyped-def]
     """Targets that the pads of a random configuration touch with push directions up to 25 deg
     off the tip normals (so a solution exists): the qp IK with 30 deg pad cones reaches most of

@@ -7,6 +7,7 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -88,6 +89,7 @@ def test_identical_solves_with_an_environment_give_identical_bits() -> None:
         np.testing.assert_array_equal(q, qs[0])
 
 
+@pytest.mark.slow
 def test_identical_pad_contact_solves_give_identical_bits() -> None:
     """Pad contacts with the object and the table (the planner's first initial grasp of the
     built-in bottle): ProxSuite stops at its iteration cap ("inaccurate") on some of these QPs,

@@ -81,6 +81,7 @@ def test_unconstrained_solve_self_collides_constrained_does_not_or_fails(kuka):
             assert not r.success
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("self_collision", [False, True])
 def test_successful_solves_keep_every_self_pair_apart(kuka, self_collision):
     env = Environment()

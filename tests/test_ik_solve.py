@@ -98,7 +98,7 @@ def test_unreachable_target_fails_with_a_status(kuka):
     far = GraspTarget(t.points + [3.0, 0.0, 0.0], t.normals)
     res = solve_ik(kuka, far)
     assert not res.success and res.status == "infeasible" and res.iterations == 0
-    assert "reach" in res.message
+    assert "reach" in res.reason
     # reachable in distance but not in shape (fingers 0.5 m apart): a failure, not a hang
     apart = GraspTarget(t.points + np.array([[0, 0, 0], [0.5, 0, 0], [0, 0.5, 0]]), t.normals)
     res = solve_ik(kuka, apart, time_budget_s=0.3)
@@ -172,6 +172,7 @@ def _coal_min_distance(robot, q, obstacle, skip):
     return out
 
 
+@pytest.mark.slow
 def test_environment_distances_hold(kuka):
     """A table and a box beside the grasp: the results keep every geometry but the pads >= d_min
     from the box and every geometry but the base above the table."""

@@ -2,7 +2,7 @@
 tolerance by an independent forward-kinematics check, IK-TFCC and HIK-ArmHand reach easy
 targets near the fixed start, every run ends with a status of the vocabulary within its caps,
 within_limits tells the truth, bad options are named. (Success rates over many targets:
-tests/thesis_ik_rates.py, a measurement script.)"""
+docs/experiments/thesis_ik_rates.py, a measurement script.)"""
 
 from __future__ import annotations
 

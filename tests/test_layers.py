@@ -1,9 +1,9 @@
-"""The house reads bottom-up: imports only go down the layers (DEVELOPERS.md, issue 11).
+"""The house reads bottom-up: imports only go down the floors of docs/ARCHITECTURE.md.
 
 0. ``armhand.core``: the shared base; imports no sibling package.
 1. ``robots``, ``quality``, ``calib``: each imports the base (and itself), not each other.
 2. ``armhand.ik``, ``planning``: the base and layer 1 (``planning`` may use ``armhand.ik``).
-3. the shell (``armhand.cli``, ``bench``, ``demo``, ``viewer``, ``view``, ...): anything below.
+3. the shell (``armhand.cli``, ``bench``, ``demo``, ``viewer``, the scenes): anything below.
 
 Every ``import`` counts, also those inside functions and under ``TYPE_CHECKING``.
 """
@@ -95,8 +95,8 @@ def test_imports_only_go_down_the_layers():
 @pytest.mark.parametrize(
     ("module", "source"),
     [
-        ("robots.cli", "from armhand.cli import emit"),  # a package CLI importing the shell
-        ("robots.cli", "def f():\n    from armhand.viewer import Scene"),
+        ("robots.arm_hand", "from armhand.cli.kit import load_robot"),  # a package: the shell
+        ("robots.arm_hand", "def f():\n    from armhand.viewer import Scene"),
         ("armhand.core.frames", "import robots"),  # the base importing a package
         ("quality.grasp", "from calib import kabsch"),  # sideways in layer 1
         ("robots.arm_hand", "from armhand.ik.tasks import Task"),  # up to layer 2
@@ -111,8 +111,9 @@ def test_the_check_finds_an_upward_import(module, source):
 @pytest.mark.parametrize(
     ("module", "source"),
     [
-        ("robots.cli", "from armhand.core.output import emit"),
-        ("armhand.view", "from robots.cli import Q_HELP"),
+        ("robots.arm_hand", "from armhand.core.output import emit"),
+        ("armhand.cli.view", "from armhand.cli.kit import Q_HELP"),
+        ("armhand.cli.plan", "from armhand.plan_scene import plan_scene"),
         ("planning.planner", "from armhand.ik import solve_ik"),
         ("armhand.ik.solve", "from robots.configuration import Configuration"),
         ("quality.exact", "from .epa import run_epa"),
@@ -124,3 +125,33 @@ def test_the_check_allows_downward_imports(module, source):
 
 def test_every_module_belongs_to_a_layer():
     assert all(unit_of(name) is not None for name, _ in _modules())
+
+
+def test_the_architecture_document_draws_these_floors():
+    """docs/ARCHITECTURE.md's table names every unit with the floor this test checks."""
+    text = (ROOT / "docs" / "ARCHITECTURE.md").read_text(encoding="utf-8")
+    rows = {}
+    for line in text.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 4 and cells[0].isdigit():
+            for unit in cells[1].split(","):
+                rows[unit.strip().strip("`")] = int(cells[0])
+    for prefix, layer in UNITS:
+        assert rows.get(prefix) == layer, (prefix, layer, rows)
+
+
+def test_the_packages_hold_no_argparse_code():
+    """Every sub-command's parsing is the shell's (armhand/cli/): below it, no module imports
+    argparse, except the base's one resolver of file options and its option types."""
+    allowed = {"armhand.core.examples", "armhand.core.output"}
+    bad = []
+    for name, path in _modules():
+        unit = unit_of(name)
+        if unit is None or unit[1] == 3 or name in allowed:
+            continue
+        src = path.read_text(encoding="utf-8")
+        is_pkg = path.name == "__init__.py"
+        found = imported_modules(src, name, is_pkg)
+        bad += [f"{name}:{line}" for line, mod in found if mod == "argparse"]
+    assert not bad, bad
+    assert imported_modules("import argparse", "robots.x", False) == [(1, "argparse")]

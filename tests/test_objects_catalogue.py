@@ -79,6 +79,7 @@ def test_cup_volume_against_the_frustum_closed_form():
     np.testing.assert_allclose(hi, [R, R, H], atol=1e-15)
 
 
+@pytest.mark.slow
 def test_bottle_volume_converges_to_the_smooth_profile_integral():
     R, body, sh, rn, H = 0.038, 0.19, 0.045, 0.0145, 0.30
     # int_0^1 ((1 + cos pi s) / 2) ds = 1/2, int_0^1 ((1 + cos pi s) / 2)^2 ds = 3/8

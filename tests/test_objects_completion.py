@@ -140,6 +140,7 @@ def test_the_normal_lines_of_a_seen_can_meet_on_its_axis(camera: str) -> None:
     assert np.linalg.norm(c - [0.57, -0.12]) < 0.003
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("camera", ["side", "top"])
 def test_the_completed_back_of_a_scanned_can_lies_on_its_mesh(
     shared_data: Any, camera: str

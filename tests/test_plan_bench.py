@@ -40,6 +40,7 @@ def quick(tmp_path_factory):
     return json.loads((out / "plan.json").read_text())
 
 
+@pytest.mark.slow
 def test_quick_run_writes_the_documented_keys(quick):
     assert set(quick) == set(bench.JSON_KEYS) | {"_meta"}
     probs, _ = bench.problems(quick=True)
@@ -199,6 +200,7 @@ def test_bench_options_are_checked(tmp_path):
         bench.measure(quick=True, workers=0)
 
 
+@pytest.mark.slow
 def test_dask_runs_the_same_problems():
     """A 2-worker LocalCluster (by its address, as ``--scheduler ADDRESS`` passes it) and the
     process pool plan the same problems in the same order, with the same records' keys."""

@@ -116,6 +116,7 @@ def test_point_contacts_reach_the_tip_points(kb) -> None:  # type: ignore[no-unt
     assert np.max(ang) <= np.deg2rad(5.0) + 1e-9
 
 
+@pytest.mark.slow
 def test_the_same_seed_gives_the_same_plan(kb, can_plan) -> None:  # type: ignore[no-untyped-def]
     """Whatever ran before in the process: another plan in between once changed the can's plan
     (ProxSuite's stopping depended on the heap's alignment; armhand.ik.hierarchy)."""
@@ -181,6 +182,7 @@ def test_a_plan_with_its_approach_serialises_and_ends_in_the_grasp(kb) -> None: 
     assert record["approach"]["success"] and len(record["approach"]["path"]) == len(path)
 
 
+@pytest.mark.slow
 @pytest.mark.shared
 @pytest.mark.parametrize("name, x, y", [("mustard_bottle", 0.6, 0.0), ("power_drill", 0.55, -0.15)])
 def test_a_real_ycb_scan_is_grasped(kb, shared_data, name, x, y) -> None:  # type: ignore[no-untyped-def]
@@ -261,6 +263,7 @@ def _check_box_grasp(kb, box, plan) -> None:  # type: ignore[no-untyped-def]
             assert d_t >= -1e-9, o.name
 
 
+@pytest.mark.slow
 def test_coarse_to_fine_grasps_a_flat_box(kb) -> None:  # type: ignore[no-untyped-def]
     """A box 30 mm high: the 20 mm grid of Table 5.1 leaves no force-closure grasp among the
     candidates a pad can touch; the second, 10 mm grid finds one, checked here by the box's
@@ -302,6 +305,7 @@ def test_the_relaxed_pass_grasps_a_box_lying_low(kb) -> None:  # type: ignore[no
     _check_box_grasp(kb, box, plan)
 
 
+@pytest.mark.slow
 def test_contacts_deep_in_a_concavity_are_screened_out(kb) -> None:  # type: ignore[no-untyped-def]
     """An L-shaped prism seen by the IK as its convex hull (``object_model="hull"``): a pad
     cannot come nearer than the hull to a point in the notch; the candidates deeper inside the

@@ -104,6 +104,7 @@ def test_time_caps_end_both_planners(kuka):
     assert not res.success and res.status == "max_time" and "time cap" in res.reason
 
 
+@pytest.mark.slow
 def test_brute_force_tallies_add_up(kuka):
     """Alg. 5.6 for 4 s on a box: every examined triple is rejected by exactly one step (or
     accepted), the counts chain (force closure -> Q >= t_Q -> IK), and the best IK's Q_scaled

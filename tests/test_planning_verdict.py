@@ -328,6 +328,7 @@ def test_point_contacts_judge_the_tip_point(kb: Any, box_grasp: Any) -> None:
     assert not v.success  # a tilted pad's tip point lifts off, and 30 degrees are beyond 5
 
 
+@pytest.mark.slow
 @pytest.mark.shared
 def test_the_power_drill_on_its_true_surface(kb: Any, shared_data: Any) -> None:
     from armhand.core.objects.catalogue import resolve_object

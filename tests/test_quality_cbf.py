@@ -56,7 +56,7 @@ def test_cbf_verdict_is_not_taken_from_its_upper_bound() -> None:
     import subprocess
     import sys
 
-    from quality.cli import load_grasp_file
+    from quality.grasp_file import load_grasp_file
 
     g = load_grasp_file("box_grasp")[0][2]
     assert exact_quality(g).status == "rank_deficient"

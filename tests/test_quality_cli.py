@@ -4,7 +4,7 @@ from pathlib import Path
 import pytest
 
 from armhand.cli import main
-from quality.cli import EXAMPLES_DIR
+from quality.grasp_file import EXAMPLES_DIR
 
 
 def _run(capsys, *argv: str) -> tuple[int, str, str]:  # type: ignore[no-untyped-def]
@@ -164,7 +164,7 @@ def test_missing_file(capsys) -> None:  # type: ignore[no-untyped-def]
 def test_unknown_example_name_lists_the_examples_and_suggests_one() -> None:
     # Issue 10 item 9: "--grasp box" said only "file not found"
     from armhand.core.errors import InputError
-    from quality.cli import load_grasp_file
+    from quality.grasp_file import load_grasp_file
 
     with pytest.raises(InputError, match="did you mean 'box_grasp'"):
         load_grasp_file("box")
@@ -173,7 +173,7 @@ def test_unknown_example_name_lists_the_examples_and_suggests_one() -> None:
 def test_unknown_keys_in_a_grasp_file_are_named(tmp_path: Path) -> None:
     # Issue 10 item 9: a misspelt key ("normal", "friction") was silently ignored
     from armhand.core.errors import InputError
-    from quality.cli import load_grasp_file
+    from quality.grasp_file import load_grasp_file
 
     f = tmp_path / "g.json"
     g = {"points": [[0.05, 0, 0], [-0.05, 0, 0]], "normals": [[-1, 0, 0], [1, 0, 0]]}
@@ -193,18 +193,20 @@ def test_qhull_over_the_budget_is_refused_naming_the_option(capsys, monkeypatch)
         raise AssertionError("a refused call must not start")
 
     monkeypatch.setattr(quality.qhull, "qhull_quality", never)
-    rc, out, err = _run(capsys, "--grasp", "box_grasp", "--method", "qhull", "--max-time-s", "1e-9")
+    rc, out, err = _run(
+        capsys, "--grasp", "box_grasp", "--method", "qhull", "--time-budget", "1e-9"
+    )
     assert rc == 2 and out == ""
     lines = err.strip().splitlines()
-    assert len(lines) == 1 and lines[0].startswith("armhand: error: --max-time-s:"), err
-    assert "raise --max-time-s" in lines[0] and "grasp 1: 4 hard contacts" in lines[0]
+    assert len(lines) == 1 and lines[0].startswith("armhand: error: --time-budget:"), err
+    assert "raise --time-budget" in lines[0] and "grasp 1: 4 hard contacts" in lines[0]
     for bad in ("0", "-1", "nan", "soon"):
         rc, out, err = _run(
-            capsys, "--grasp", "box_grasp", "--method", "qhull", "--max-time-s", bad
+            capsys, "--grasp", "box_grasp", "--method", "qhull", "--time-budget", bad
         )
-        assert rc == 2 and err.startswith("armhand: error: --max-time-s:"), err
+        assert rc == 2 and err.startswith("armhand: error: --time-budget:"), err
     # the budget concerns Qhull-m only
-    rc, out, err = _run(capsys, "--grasp", "box_grasp", "--max-time-s", "1e-9", "--json")
+    rc, out, err = _run(capsys, "--grasp", "box_grasp", "--time-budget", "1e-9", "--json")
     assert rc == 0 and len(json.loads(out)["results"]) == 3
 
 
@@ -213,9 +215,9 @@ def test_qhull_budget_sums_the_grasps_estimates(capsys, monkeypatch) -> None:  #
 
     total = sum(qhull_cost_s(n, 4, "hard", "linf", "both") for n in (3, 4, 2))
     args = ("--grasp", "box_grasp", "--method", "qhull", "--edges", "4", "--json")
-    rc, out, err = _run(capsys, *args, "--max-time-s", f"{0.999 * total!r}")
-    assert rc == 2 and "--max-time-s" in err
-    rc, out, err = _run(capsys, *args, "--max-time-s", f"{1.001 * total!r}")
+    rc, out, err = _run(capsys, *args, "--time-budget", f"{0.999 * total!r}")
+    assert rc == 2 and "--time-budget" in err
+    rc, out, err = _run(capsys, *args, "--time-budget", f"{1.001 * total!r}")
     assert rc == 0
     assert sum(r["estimated_s"] for r in json.loads(out)["results"]) == pytest.approx(total)
 
@@ -223,9 +225,9 @@ def test_qhull_budget_sums_the_grasps_estimates(capsys, monkeypatch) -> None:  #
 def test_long_qhull_call_shows_progress_on_stderr_only(capsys, monkeypatch) -> None:  # type: ignore[no-untyped-def]
     import sys
 
-    import quality.cli
+    import armhand.cli.quality
 
-    monkeypatch.setattr(quality.cli, "_PROGRESS_MIN_S", 0.0)  # every call counts as long
+    monkeypatch.setattr(armhand.cli.quality, "_PROGRESS_MIN_S", 0.0)  # every call counts as long
     monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
     args = ("--grasp", "box_grasp", "--method", "qhull", "--edges", "3", "--json")
     rc, out, err = _run(capsys, *args)

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import json
 
+import pytest
+
 from quality.demo import DEMO_QHULL_S, demo_step
 from quality.qhull import qhull_cost_s
 
@@ -19,6 +21,7 @@ ROW = {
 }
 
 
+@pytest.mark.slow
 def test_demo_rows_have_one_shape_and_consistent_values() -> None:
     out = json.loads(json.dumps(demo_step()))  # JSON-serialisable as armhand demo --json prints it
     rows = {k: v for k, v in out.items() if k.startswith("grasp_")}

@@ -66,6 +66,10 @@ def test_bracket_is_tight_and_no_direction_beats_it(shape: str, contact: str) ->
         assert ws.value(np.vstack([U, near])).min() >= r.lower * (1 - 1e-9)
 
 
+#: The shapes, the box in the fast lane and the others in the slow one (``-m "not slow"``).
+FAST_BOX = [s if s == "box" else pytest.param(s, marks=pytest.mark.slow) for s in sorted(SHAPES)]
+
+
 def inside_qhull_brackets(
     g: Grasp, r: QualityResult, ms: tuple[int, ...], metric: str
 ) -> list[float]:
@@ -78,7 +82,7 @@ def inside_qhull_brackets(
     return widths
 
 
-@pytest.mark.parametrize("shape", sorted(SHAPES))
+@pytest.mark.parametrize("shape", FAST_BOX)
 @pytest.mark.parametrize("contact", ["hard", "soft"])
 def test_exact_l1_inside_qhull_brackets_that_narrow(shape: str, contact: str) -> None:
     for g in fc_grasps(shape, 4, contact):
@@ -88,7 +92,7 @@ def test_exact_l1_inside_qhull_brackets_that_narrow(shape: str, contact: str) ->
         assert widths[2] < 0.5 * widths[0]  # the gap shrinks like (pi/m)^2
 
 
-@pytest.mark.parametrize("shape", sorted(SHAPES))
+@pytest.mark.parametrize("shape", FAST_BOX)
 def test_exact_linf_inside_qhull_brackets(shape: str) -> None:
     g = fc_grasps(shape, 3, "hard", count=1)[0]
     r = exact_quality(g)
@@ -96,6 +100,7 @@ def test_exact_linf_inside_qhull_brackets(shape: str) -> None:
     assert widths[1] < widths[0]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("shape", sorted(SHAPES))
 def test_exact_linf_inside_qhull_8_12_16_brackets_that_narrow(shape: str) -> None:
     """L-inf with m = 8, 12, 16 on two soft fingers (the Minkowski sum stays small there)."""
@@ -130,6 +135,7 @@ def test_rigid_motion_invariance(seed: int, contact: str, metric: str) -> None:
     assert b.lower <= a.upper * (1 + 1e-9) + 1e-12 and a.lower <= b.upper * (1 + 1e-9) + 1e-12
 
 
+@pytest.mark.slow
 def test_antipodal_soft_pair_closed_form() -> None:
     # Two soft fingers at +-r e_z on a sphere, normals to the centre. With gamma small the weakest
     # wrench is a twist about z with a push along z: Q = 2 gamma / sqrt(1 + gamma^2).
@@ -141,7 +147,7 @@ def test_antipodal_soft_pair_closed_form() -> None:
     assert res.q == pytest.approx(2 * gamma / np.sqrt(1 + gamma**2), rel=1e-6)
     # with torsion ample, one finger's friction edge is weakest: 2 mu r / sqrt(1 + r^2 + 4 mu^2 r^2)
     g = g.with_(gamma=0.2)
-    res = exact_quality(g, max_time_s=REFERENCE_CAP_S)
+    res = exact_quality(g, time_budget_s=REFERENCE_CAP_S)
     q = 2 * mu * r / np.sqrt(1 + r**2 + 4 * mu**2 * r**2)
     assert res.lower <= q <= res.upper * (1 + 1e-12)
     assert res.upper - res.lower <= 0.05 * q
@@ -168,14 +174,14 @@ def test_caps_are_respected() -> None:
     r = exact_quality(g, max_iterations=3)
     assert r.status == "max_iterations" and r.iterations == 3
     assert r.lower <= r.upper
-    r = exact_quality(g, max_time_s=0.0)
+    r = exact_quality(g, time_budget_s=0.0)
     assert r.status in ("max_time", "converged")
 
 
 def test_rebuild_and_incremental_hulls_agree() -> None:
     for g in fc_grasps("cylinder", 3, "soft"):
-        a = exact_quality(g, engine="qhull", incremental=True, max_time_s=REFERENCE_CAP_S)
-        b = exact_quality(g, engine="qhull", max_time_s=REFERENCE_CAP_S)  # the default: rebuilt
+        a = exact_quality(g, engine="qhull", incremental=True, time_budget_s=REFERENCE_CAP_S)
+        b = exact_quality(g, engine="qhull", time_budget_s=REFERENCE_CAP_S)  # the default: rebuilt
         assert b.lower <= a.upper * (1 + 1e-9) and a.lower <= b.upper * (1 + 1e-9)
 
 
@@ -187,7 +193,7 @@ def test_compiled_kernel_and_qhull_engine_agree(shape: str, contact: str, metric
     for n in (3, 5):
         for g in fc_grasps(shape, n, contact):
             a = exact_quality(g, metric, engine="epa")
-            b = exact_quality(g, metric, engine="qhull", max_time_s=REFERENCE_CAP_S)
+            b = exact_quality(g, metric, engine="qhull", time_budget_s=REFERENCE_CAP_S)
             assert b.status == "converged"
             assert a.status in (
                 "converged",
@@ -234,7 +240,7 @@ def test_auto_engine_falls_back_to_qhull_when_the_kernel_fails(
     from quality.epa import INCONSISTENT
 
     g = fc_grasps("box", 4, "hard")[0]
-    ref = exact_quality(g, engine="qhull", max_time_s=REFERENCE_CAP_S)
+    ref = exact_quality(g, engine="qhull", time_budget_s=REFERENCE_CAP_S)
 
     def broken(*args: object) -> tuple[int, float, float, int, int, int, np.ndarray]:
         return INCONSISTENT, 0.0, float("inf"), 0, 12, 0, np.zeros(6)
@@ -315,7 +321,7 @@ def test_inconsistent_kernel_is_retried_before_falling_back(
     from quality.epa import INCONSISTENT
 
     g = fc_grasps("ellipsoid", 4, "soft")[0]
-    ref = exact_quality(g, engine="qhull", max_time_s=REFERENCE_CAP_S)
+    ref = exact_quality(g, engine="qhull", time_budget_s=REFERENCE_CAP_S)
     real = epa_module.run_epa
     calls: list[float] = []
 
@@ -333,6 +339,7 @@ def test_inconsistent_kernel_is_retried_before_falling_back(
     assert r.lower <= ref.upper * (1 + 1e-9) and ref.lower <= r.upper * (1 + 1e-9)
 
 
+@pytest.mark.slow
 def test_symmetric_four_finger_grasp_stays_on_the_kernel() -> None:
     """The packaged example's symmetric grasp needs ~200 expansions and ~20k facets."""
     g = Grasp(
@@ -342,7 +349,7 @@ def test_symmetric_four_finger_grasp_stays_on_the_kernel() -> None:
         center=[0, 0, 0],
     )
     a = exact_quality(g)
-    b = exact_quality(g, engine="qhull", max_time_s=REFERENCE_CAP_S)
+    b = exact_quality(g, engine="qhull", time_budget_s=REFERENCE_CAP_S)
     assert a.status == b.status == "converged"
     assert a.details["engine"] == "epa" and "fallback_from" not in a.details
     assert a.lower <= b.upper * (1 + 1e-9) and b.lower <= a.upper * (1 + 1e-9)
@@ -352,6 +359,7 @@ def _antipodal_soft(r: float = 0.03, mu: float = 0.5, gamma: float = 0.2) -> Gra
     return Grasp.create([[r, 0, 0], [-r, 0, 0]], [[-1.0, 0, 0], [1.0, 0, 0]], mu, gamma, "soft")
 
 
+@pytest.mark.slow
 def test_symmetric_soft_pair_is_deterministic_and_keeps_the_kernels_bracket() -> None:
     # Issue 9 item 4: the kernel stopped at its facet capacity (0.15 s), the Qhull fallback threw
     # its bracket away and stopped at the 5 s time cap, so two calls differed. The closed form
@@ -422,6 +430,7 @@ def test_tiny_grasp_is_not_rank_deficient() -> None:
     assert res.status == "converged" and res.lower >= 1e-10 * exact_quality(g).lower * (1 - 1e-9)
 
 
+@pytest.mark.slow
 def test_qhull_engine_says_converged_only_when_the_gap_holds() -> None:
     # Issue 9 item 7: with Q ~ 1e-7 the joggle margin exceeds rtol upper + atol; the Qhull
     # engine stopped adding points and said "converged" with a gap 6 times the stated one.
@@ -437,6 +446,7 @@ def test_qhull_engine_says_converged_only_when_the_gap_holds() -> None:
     assert res.lower <= exact_quality(g).upper and exact_quality(g).lower <= res.upper
 
 
+@pytest.mark.slow
 def test_the_qhull_engine_survives_a_grasp_where_incremental_qhull_ends_the_process(
     shared_data,  # type: ignore[no-untyped-def]
 ) -> None:
@@ -454,7 +464,7 @@ from quality.exact import exact_quality
 from quality.shapes import random_force_closure_grasps
 shape = load_object({str(shared_data / "objects" / "ycb" / "banana.ply")!r})
 g = random_force_closure_grasps(shape, 3, 85, np.random.default_rng(2021), 0.3, 0.2, "hard")[84]
-r = exact_quality(g, "l1", engine="qhull", max_time_s=240.0)
+r = exact_quality(g, "l1", engine="qhull", time_budget_s=240.0)
 print(r.status, r.lower, r.upper)
 """
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)

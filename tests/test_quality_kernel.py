@@ -12,12 +12,14 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 
 _FIRST_USE = """
 import json, sys
 from quality import exact_quality, warm_up
-from quality.cli import load_grasp_file
+from quality.grasp_file import load_grasp_file
 grasps, _ = load_grasp_file("box_grasp")
 a = exact_quality(grasps[0])
 b = exact_quality(grasps[1])
@@ -31,6 +33,7 @@ def _env(cache: Path) -> dict[str, str]:
     return {**os.environ, "NUMBA_CACHE_DIR": str(cache), "PYTHONPATH": str(ROOT)}
 
 
+@pytest.mark.slow
 def test_first_use_compiles_once_says_so_and_keeps_it_out_of_time_s(tmp_path: Path) -> None:
     # an empty numba cache (NUMBA_CACHE_DIR) is a fresh install: the first exact Q compiles
     cache = tmp_path / "numba"
@@ -58,8 +61,8 @@ def test_warm_up_compiles_the_specialisation_exact_quality_calls() -> None:
     # were the warm-up's argument types not those of the real call, numba would compile a second
     # specialisation at the first exact Q (the stall warm_up is there to avoid)
     from quality import exact_quality, kernel, warm_up
-    from quality.cli import load_grasp_file
     from quality.epa import run_epa
+    from quality.grasp_file import load_grasp_file
 
     rec = warm_up(verbose=False)
     assert warm_up() is rec  # once per process

@@ -117,6 +117,7 @@ def _subcommands():
     return list(walk(build_parser(), []))
 
 
+@pytest.mark.slow
 def test_every_subcommand_has_help():
     cmds = _subcommands()
     assert {"robots", "fk", "urdf", "view", "bench"} <= {c[0] for c in cmds}

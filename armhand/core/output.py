@@ -1,7 +1,5 @@
-"""What every package's command-line module shares: printing results and parsing number lists.
-
-The sub-command modules of the packages (``robots.cli``, ``quality.cli``, ``calib.cli``) use these
-instead of importing the shell (:mod:`armhand.cli`), so the layers only import downwards.
+"""Printing results and parsing number lists: what the command modules (:mod:`armhand.cli`) and
+the benchmarks share.
 
 Every ``--json`` output and every JSON file armhand writes goes through :func:`dumps`: strict JSON
 (RFC 8259), where a non-finite float (NaN, +-inf, e.g. the clearance of a failed plan) is

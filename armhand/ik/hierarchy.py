@@ -51,6 +51,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.errors import InputError
+from armhand.core.status import INFEASIBLE, MAX_ITERATIONS
 from armhand.core.validation import as_array, as_nonnegative, as_positive
 
 __all__ = ["Level", "HierarchyStep", "Hierarchy"]
@@ -334,12 +335,12 @@ def _status(info: Any) -> str:
     if s == proxqp.QPSolverOutput.PROXQP_SOLVED:
         return "solved"
     if s == proxqp.QPSolverOutput.PROXQP_MAX_ITER_REACHED:
-        return "max_iterations"
+        return MAX_ITERATIONS
     if s in (
         proxqp.QPSolverOutput.PROXQP_PRIMAL_INFEASIBLE,
         proxqp.QPSolverOutput.PROXQP_DUAL_INFEASIBLE,
     ):
-        return "infeasible"
+        return INFEASIBLE
     return str(s).rsplit(".", 1)[-1].lower()
 
 
@@ -603,7 +604,7 @@ class Hierarchy:
             np.ascontiguousarray(ub, dtype=float), float(self.damping),
             float(self.rank_tolerance), cap,
         )  # fmt: skip
-        names = tuple("solved" if v == 0 else "max_iterations" for v in st)
+        names = tuple("solved" if v == 0 else MAX_ITERATIONS for v in st)
         return x, names, tuple(int(v) for v in ch), list(xs)
 
     def box_stack_arrays(

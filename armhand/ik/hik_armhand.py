@@ -56,6 +56,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armhand.core.frames import orthonormal_frame, rotation_about
+from armhand.core.status import CONVERGED
 from armhand.ik.dls_step import damped_step, null_space_projector
 from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult
@@ -176,7 +177,7 @@ def solve_hik(problem: IKProblem) -> IKResult:
     palm = palm_task(problem, c, s.palm_estimate)
     tracer.start("thumb_reaching", c)
     status = thumb_reaching(problem, c, budget, "hik", palm, s.damping, s.length_scale, tracer)
-    if status != "converged":
+    if status != CONVERGED:
         return finish(problem, "hik", c.q, 0.0, status, budget, tracer,
                       "Thumb-Reaching (Alg. 4.1) did not reach the thumb's target")  # fmt: skip
     R_new = new_reference_frame(c, problem.targets.normals[0]) if s.enlarge else None

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from armhand.core.status import CONVERGED, LOCAL_MINIMUM
 from armhand.ik.result import IKResult, PhaseTrace
 from armhand.ik.targets import GraspTarget
 
@@ -160,7 +161,7 @@ class IKProblem:
         iterations: int,
         restarts: int,
         trace: tuple[PhaseTrace, ...] = (),
-        message: str = "",
+        reason: str = "",
         require_limits: bool = True,
         configuration: Configuration | None = None,
     ) -> IKResult:
@@ -207,10 +208,10 @@ class IKProblem:
         inside = self.robot.within_limits(q, 1e-9)
         if require_limits:
             ok = ok and inside and clear
-        if status == "converged" and not ok:
-            status = "local_minimum"
+        if status == CONVERGED and not ok:
+            status = LOCAL_MINIMUM
         return IKResult(
-            success=ok and status == "converged",
+            success=ok and status == CONVERGED,
             status=status,
             q=np.asarray(q, dtype=float).copy(),
             virtual_angle=float(virtual_angle),
@@ -224,7 +225,7 @@ class IKProblem:
             method=method,
             min_distances=min_d,
             trace=trace,
-            message=message,
+            reason=reason,
             within_limits=inside,
         )
 

@@ -81,7 +81,7 @@ class IKResult:
             geometry to it at ``q``, and ``"self"`` -> the smallest over the robot's active
             self-collision pairs (m; empty without an environment).
         trace: the phases' configurations (empty unless the trace was requested).
-        message: a line on what happened (e.g. why a target is infeasible).
+        reason: a line on what happened (e.g. why a target is infeasible).
         within_limits: whether ``q`` lies within every physical joint limit (``qp`` requires it
             for ``success``; the thesis' solvers ignore joint limits, as the thesis does, and
             report it here).
@@ -102,7 +102,7 @@ class IKResult:
     method: str
     min_distances: dict[str, float] = field(default_factory=dict)
     trace: tuple[PhaseTrace, ...] = ()
-    message: str = ""
+    reason: str = ""
     within_limits: bool = True
     contact_angles_rad: FloatArray | None = None
     pad_cone_rad: float | None = None
@@ -129,7 +129,7 @@ class IKResult:
     def to_json(self, trace: bool = False) -> dict[str, Any]:
         """The JSON record: ``success``, ``status``, ``q``, ``virtual_angle``,
         ``position_errors_m``, ``normal_errors_rad``, ``iterations``, ``restarts``, ``time_s``,
-        ``method``, ``min_distances``, ``message``, ``within_limits``, ``contact_angles_rad``,
+        ``method``, ``min_distances``, ``reason``, ``within_limits``, ``contact_angles_rad``,
         ``pad_cone_rad`` (and ``trace`` when asked)."""
         out: dict[str, Any] = {
             "success": bool(self.success),
@@ -143,7 +143,7 @@ class IKResult:
             "time_s": float(self.time_s),
             "method": self.method,
             "min_distances": {k: float(v) for k, v in self.min_distances.items()},
-            "message": self.message,
+            "reason": self.reason,
             "within_limits": bool(self.within_limits),
             "contact_angles_rad": (
                 None

@@ -82,6 +82,7 @@ from numpy.typing import NDArray
 
 from armhand.core.errors import InputError
 from armhand.core.frames import project_to_rotation, rotation_about, se3_log, so3_log
+from armhand.core.status import CONVERGED
 from armhand.ik.dls_step import damped_step, edlm_step, null_space_projector
 from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult
@@ -474,7 +475,7 @@ def solve_tfcc(problem: IKProblem) -> IKResult:
     status = thumb_reaching(
         problem, c, budget, "tfcc", palm, s.damping, s.length_scale, tracer, s.serial_step()
     )
-    if status != "converged":
+    if status != CONVERGED:
         return finish(problem, "tfcc", c.q, 0.0, status, budget, tracer,
                       "Thumb-Reaching (Alg. 4.1) did not reach the thumb's target")  # fmt: skip
     cv = Configuration(robot, robot.to_virtual(c.q, 0.0), virtual=True)
@@ -515,7 +516,7 @@ def hand_alignment(
         if tracer is not None:
             tracer.add(cv)
         if done(cv):
-            return "converged"
+            return CONVERGED
         status = budget.exhausted()
         if status:
             return status
@@ -525,11 +526,11 @@ def hand_alignment(
         if tracer is not None:
             tracer.add(cv)
         if done(cv):
-            return "converged"
+            return CONVERGED
         status = thumb_reaching(  # Step 3
             problem, cv, budget, "thumb", None, s.damping, s.length_scale, tracer, s.serial_step()
         )
-        if status != "converged":
+        if status != CONVERGED:
             return status
         if done(cv):
-            return "converged"
+            return CONVERGED

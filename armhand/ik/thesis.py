@@ -42,6 +42,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armhand.core.errors import InputError
+from armhand.core.status import CONVERGED, MAX_ITERATIONS, MAX_TIME
 from armhand.ik.problem import IKProblem
 from armhand.ik.result import IKResult, PhaseTrace
 from armhand.ik.targets import GraspTarget
@@ -217,9 +218,9 @@ class Budget:
     def exhausted(self) -> str:
         """``"max_iterations"``/``"max_time"`` once a cap is reached, else ``""``."""
         if self.iterations >= self.cap:
-            return "max_iterations"
+            return MAX_ITERATIONS
         if time.perf_counter() >= self.problem.deadline:
-            return "max_time"
+            return MAX_TIME
         return ""
 
     def tick(self) -> None:
@@ -281,7 +282,7 @@ def iterate(
     (its status), move ``c`` by ``step(c)`` (a joint step), count it, and record it."""
     while True:
         if within_tolerance(problem, c, fingers):
-            return "converged"
+            return CONVERGED
         spent = budget.exhausted()
         if spent:
             return spent
@@ -299,12 +300,12 @@ def finish(
     status: str,
     budget: Budget,
     tracer: Tracer,
-    message: str = "",
+    reason: str = "",
 ) -> IKResult:
     """The :class:`IKResult` at physical ``q`` (limits reported, not required)."""
     tracer.close()
     return problem.result(
-        method, q, virtual_angle, status, budget.iterations, 0, tuple(tracer.phases), message,
+        method, q, virtual_angle, status, budget.iterations, 0, tuple(tracer.phases), reason,
         require_limits=False,
     )  # fmt: skip
 

@@ -55,6 +55,7 @@ from numpy.typing import NDArray
 
 from armhand.core.errors import InputError
 from armhand.core.frames import rotation_about
+from armhand.core.status import CONVERGED, INFEASIBLE, LOCAL_MINIMUM, MAX_ITERATIONS, MAX_TIME
 from armhand.ik.hierarchy import Hierarchy, Level
 from armhand.ik.limits import DistanceLimits
 from armhand.ik.problem import IKProblem, register_method
@@ -307,7 +308,7 @@ def _run_phase(
     trace_q = [c.physical_q] if problem.trace else []
     trace_v = [c.virtual_angle] if problem.trace else []
     best, best_at = np.inf, 0
-    status = "max_iterations"
+    status = MAX_ITERATIONS
     radius = s.max_step
     k = 0
     score, merit = _errors(problem, c, fingers)
@@ -316,57 +317,34 @@ def _run_phase(
         watch(c, name)
     while True:
         if score <= target and stepper.distances_ok(c):
-            status = "converged"
+            status = CONVERGED
             break
         if score < 0.99 * best:
             best, best_at = score, k
         elif k - best_at >= s.stall_iterations:
-            status = "local_minimum"
+            status = LOCAL_MINIMUM
             break
         if k >= cap:
-            status = "max_iterations"
+            status = MAX_ITERATIONS
             break
         if problem.out_of_time():
-            status = "max_time"
+            status = MAX_TIME
             break
         x, scalable = stepper.direction(c, tasks, radius)
         biggest = float(np.max(np.abs(x), initial=0.0))
         if biggest <= 1e-9:
-            status = "local_minimum"
+            status = LOCAL_MINIMUM
             break
-        q = c.q
         if scalable:
-            t = 1.0
-            for trial in range(s.line_search_steps + 1):
-                stepper.move(c, t * x, q)
-                score_t, merit_t = _errors(problem, c, fingers)
-                if merit_t < merit or trial == s.line_search_steps:
-                    break
-                t *= 0.5
-            radius = (
-                min(2.0 * radius, s.max_step_limit)
-                if t == 1.0 and biggest >= 0.99 * radius
-                else max(t * biggest, s.min_step)
-                if t < 1.0
-                else radius
-            )
+            score, merit, radius = _line_search(problem, stepper, c, x, fingers, merit, radius)
         else:
             stepper.move(c, x)
-            score_t, merit_t = _errors(problem, c, fingers)
-        score, merit = score_t, merit_t
+            score, merit = _errors(problem, c, fingers)
         k += 1
         if hold is not None:  # project back onto the held contact (Newton on level 1 alone)
-            held = False
-            for _ in range(s.hold_corrections):
-                if _score(problem, c, THUMB) <= s.hold_fraction:
-                    break
-                xh, _ = stepper.direction(c, [hold], s.max_step)
-                if float(np.max(np.abs(xh), initial=0.0)) <= 1e-12:
-                    break
-                stepper.move(c, xh)
-                held = True
-                k += 1
-            if held:
+            corrections = _hold_thumb(problem, stepper, c, hold)
+            k += corrections
+            if corrections:
                 score, merit = _errors(problem, c, fingers)
         if problem.trace:
             trace_q.append(c.physical_q)
@@ -375,6 +353,49 @@ def _run_phase(
             watch(c, name)
     tr = PhaseTrace(name, np.array(trace_q), np.array(trace_v), attempt) if problem.trace else None
     return status, k, tr
+
+
+def _line_search(
+    problem: IKProblem, stepper: _Stepper, c: Configuration, x: FloatArray, fingers: slice,
+    merit: float, radius: float,
+) -> tuple[float, float, float]:  # fmt: skip
+    """The backtracking line search of :func:`_run_phase` along ``x`` from ``c`` (moved to the
+    accepted point): the step halved until the merit drops, at most ``line_search_steps``
+    times; returns the new score, merit and trust radius."""
+    s = stepper.settings
+    biggest = float(np.max(np.abs(x), initial=0.0))
+    q = c.q
+    t = 1.0
+    for trial in range(s.line_search_steps + 1):
+        stepper.move(c, t * x, q)
+        score_t, merit_t = _errors(problem, c, fingers)
+        if merit_t < merit or trial == s.line_search_steps:
+            break
+        t *= 0.5
+    radius = (
+        min(2.0 * radius, s.max_step_limit)
+        if t == 1.0 and biggest >= 0.99 * radius
+        else max(t * biggest, s.min_step)
+        if t < 1.0
+        else radius
+    )
+    return score_t, merit_t, radius
+
+
+def _hold_thumb(problem: IKProblem, stepper: _Stepper, c: Configuration, hold: list[Task]) -> int:
+    """Steps of ``hold`` alone until the thumb is back within ``hold_fraction`` of its
+    tolerances (at most ``hold_corrections``); the number taken."""
+    s = stepper.settings
+    n = 0
+    for _ in range(s.hold_corrections):
+        if _score(problem, c, THUMB) <= s.hold_fraction:
+            break
+        xh, _ = stepper.direction(c, [hold], s.max_step)
+        if float(np.max(np.abs(xh), initial=0.0)) <= 1e-12:
+            break
+        stepper.move(c, xh)
+        n += 1
+    return n
 
 
 def _contact_target(
@@ -477,7 +498,7 @@ def run_attempt(
     )  # fmt: skip
     if tr1 is not None:
         traces.append(tr1)
-    if st1 == "max_time":
+    if st1 == MAX_TIME:
         return Attempt(c.physical_q, 0.0, st1, k1, _score(problem, c, ALL), traces)
     q1 = c.physical_q
     cv = shared.virtual
@@ -546,7 +567,7 @@ def solve_qp(problem: IKProblem) -> IKResult:
     settings = _settings(problem)
     robot = problem.robot
     if problem.unreachable:
-        return problem.result("qp", problem.q0, 0.0, "infeasible", 0, 0, (),
+        return problem.result("qp", problem.q0, 0.0, INFEASIBLE, 0, 0, (),
                               problem.unreachable)  # fmt: skip
     distances = (
         None
@@ -578,19 +599,19 @@ def solve_qp(problem: IKProblem) -> IKResult:
         a = run_attempt(problem, settings, q_start, restarts, shared)
         iterations += a.iterations
         traces += a.trace
-        if best is None or a.score < best.score or a.status == "converged":
+        if best is None or a.score < best.score or a.status == CONVERGED:
             best = a
-        if a.status == "converged" or a.status == "max_time":
+        if a.status == CONVERGED or a.status == MAX_TIME:
             break
         if restarts >= problem.max_restarts or problem.out_of_time():
             if problem.out_of_time():
-                best.status = "max_time"
+                best.status = MAX_TIME
             break
         restarts += 1
         q_start = robot.random_configuration(rng)
-    status = best.status if best.status == "converged" else a.status
-    if best.status != "converged" and problem.out_of_time():
-        status = "max_time"
+    status = best.status if best.status == CONVERGED else a.status
+    if best.status != CONVERGED and problem.out_of_time():
+        status = MAX_TIME
     return problem.result(
         "qp", best.q, best.virtual_angle, status, iterations, restarts, tuple(traces),
         configuration=shared.physical,

@@ -95,7 +95,8 @@ LINE_FIT_M = 0.004
 LINE_MIN_HORIZONTAL = 0.6
 #: The extra normal uncertainty of a completed point (rad): the symmetry is an assumption. On
 #: the benchmark's YCB boxes and bottles (placements 0-2, both cameras; per object the mean
-#: ``beyond_2_sigma`` of ``python tests/completion_runs.py --symmetry-sigma 5``, then ``8``)
+#: ``beyond_2_sigma`` of ``python docs/experiments/completion_runs.py --symmetry-sigma 5``,
+#: then ``8``)
 #: 8-28 % of the inferred normals lay more than two uncertainties from the true mesh's with
 #: 5 deg, 6-18 % with 8 deg.
 SYMMETRY_SIGMA = float(np.deg2rad(8.0))

@@ -2,7 +2,7 @@
 problems: every object of ``armhand bench plan`` (the thesis' four and the YCB scans, built-in
 stand-ins without them) at one placement, without the approach, each problem planned both ways
 one after the other in this process (a measurement script, not a test:
-``python tests/planner_workers_runs.py --help``).
+``python docs/experiments/planner_workers_runs.py --help``).
 
 It prints each problem's two times, whether the two plans are the same (success, q, contacts,
 tallies) and the median and extreme ratios of the one-process time to the pool's. The pool is

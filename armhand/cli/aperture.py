@@ -1,6 +1,5 @@
 """``armhand aperture``: the widths each pair of a robot's fingers can hold between facing pads
-(:func:`armhand.ik.aperture.opposition_widths`). The IK's own command, ``armhand ik``, draws
-with the viewer and so lives in the shell (:mod:`armhand.ik_command`); this one draws nothing."""
+(:func:`armhand.ik.aperture.opposition_widths`)."""
 
 from __future__ import annotations
 
@@ -21,11 +20,11 @@ JSON_SHAPE = (
 
 
 def _cmd(args: argparse.Namespace) -> int:
+    from armhand.cli.kit import load_robot
     from armhand.core.errors import InputError
     from armhand.core.output import dumps
     from armhand.ik.aperture import opposition_widths
     from armhand.ik.contact import pad_cone_degrees
-    from robots.cli import load_robot
 
     cone = pad_cone_degrees(args.pad_cone, "--pad-cone")
     if args.starts < 1:
@@ -60,8 +59,8 @@ def _cmd(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``aperture``."""
+    from armhand.cli.kit import add_robot_argument
     from armhand.core.output import COUNT, FINITE, SEED
-    from robots.cli import add_robot_argument
 
     p = sub.add_parser(
         "aperture",

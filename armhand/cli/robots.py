@@ -1,51 +1,13 @@
-"""Command-line sub-commands of ``robots``: ``armhand robots``, ``fk``, ``urdf``."""
+"""``armhand robots``, ``fk``, ``urdf``: the arm-hand systems, their kinematics and URDFs."""
 
 from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any
 
-import numpy as np
+from armhand.cli.kit import Q_HELP, add_robot_argument, fmt, load_robot, q_from_text
 
-__all__ = ["register", "add_robot_argument", "load_robot", "q_from_text", "Q_HELP"]
-
-Q_HELP = (
-    "joint values in radians, comma-separated, in the robot's joint order (see `armhand robots "
-    "--json`); negative first values work as `--q -0.5,...` or `--q=-0.5,...`; default: home"
-)
-
-
-def add_robot_argument(p: argparse.ArgumentParser) -> None:
-    """Add ``--robot`` (a system name, :func:`robots.available`) to a sub-command."""
-    p.add_argument("--robot", default="kuka_barrett", help="system name (default kuka_barrett)")
-
-
-def load_robot(name: str) -> Any:
-    """The system ``name`` (:func:`robots.load`; imported here so ``--help`` stays light)."""
-    import robots
-
-    return robots.load(name)
-
-
-def q_from_text(robot: Any, text: str | None) -> np.ndarray:
-    """``--q`` as a configuration (home when absent); warns on stderr, naming each joint, its
-    value and its limits, when a value is outside the limits."""
-    from armhand.core.output import parse_floats
-
-    if text is None:
-        return np.asarray(robot.q_home, dtype=float)
-    values = parse_floats("--q", text)
-    q = robot.check_q(np.array(values), "--q")
-    for v in robot.limit_violations(q):
-        print(f"armhand: warning: --q: {v} rad (the pose is computed anyway)", file=sys.stderr)
-    return q
-
-
-def _fmt(values: Any) -> str:
-    """Fixed-point, 4 decimals, without rounding noise: 4.9e-32 and -0.0 print as 0."""
-    rounded = np.round(np.asarray(values, dtype=float), 4) + 0.0  # + 0.0 turns -0.0 into 0.0
-    return "[" + " ".join(f"{v:.4f}" for v in rounded) + "]"
+__all__ = ["register"]
 
 
 def _cmd_robots(args: argparse.Namespace) -> int:
@@ -84,10 +46,10 @@ def _cmd_fk(args: argparse.Namespace) -> int:
     q = q_from_text(robot, args.q)
     fk = robot.forward_kinematics(q)
     out = fk.to_dict(robot.name, robot.joint_names)
-    text = [f"robot {robot.name}, q = {_fmt(q)} (rad)"]
-    text.append(f"palm position [m]: {_fmt(fk.palm[:3, 3])}")
+    text = [f"robot {robot.name}, q = {fmt(q)} (rad)"]
+    text.append(f"palm position [m]: {fmt(fk.palm[:3, 3])}")
     for f in out["fingertips"]:
-        text.append(f"{f['finger']:8s} p = {_fmt(f['position'])} m  n = {_fmt(f['normal'])}")
+        text.append(f"{f['finger']:8s} p = {fmt(f['position'])} m  n = {fmt(f['normal'])}")
     emit(out, args.json, "\n".join(text))
     return 0
 
@@ -100,7 +62,7 @@ def _cmd_urdf(args: argparse.Namespace) -> int:
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add ``robots``, ``fk`` and ``urdf`` (``view`` is the shell's: :mod:`armhand.view`)."""
+    """Add ``robots``, ``fk`` and ``urdf`` (``view`` is :mod:`armhand.cli.view`)."""
     p = sub.add_parser(
         "robots",
         help="list the arm-hand systems",

@@ -1,4 +1,4 @@
-"""Command-line sub-commands of ``calib`` (registered by :mod:`armhand.cli`).
+"""``armhand calib``: hand-eye calibration from the command line (the functions are :mod:`calib`'s).
 
 * ``armhand calib points --camera FILE --base FILE --method kabsch|hi|gd|icp|cpd [--json]``:
   the transform mapping camera points to base points (2.5)-(2.6) (eye-to-hand ``camera_in_base``).
@@ -20,6 +20,7 @@ Bundled examples: ``calib/examples/camera_points.txt``, ``base_points.txt`` and 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -121,7 +122,7 @@ def _images_text(res: Any) -> str:
     setup = "eye-to-hand" if res.eye_to_hand else "eye-in-hand"
     lines = [
         f"{res.x_name} ({setup}) from {len(used)} views, {res.board.label()}: {res.status}, "
-        f"{res.evaluations} evaluations, {res.time_s['total']:.2f} s",
+        f"{res.evaluations} evaluations, {res.time_s:.2f} s",
         *("  " + " ".join(f"{v: .6f}" for v in row) for row in res.X),
         f"standard deviations about X's axes: rotation {_fmt_vec(res.rotation_std_deg, digits=3)}"
         f" deg, translation {_fmt_vec(res.translation_std_mm)} mm (jackknife over views: "
@@ -159,16 +160,26 @@ def _images_text(res: Any) -> str:
 
 def _images(args: argparse.Namespace) -> int:
     from armhand.core.output import emit
+    from armhand.viewer import html_output_path
     from calib.board import Board
     from calib.from_images import calibrate_from_files
 
+    if args.html:
+        html_output_path("--html", args.html)  # a missing folder fails before the work
     board = Board.make(args.board, args.square, args.board_kind, args.marker, args.dictionary)
     res = calibrate_from_files(
         args.image_glob, args.view_poses, board, args.intrinsics, args.eye_to_hand, args.loss,
         not args.keep_outliers, not args.no_pose_errors,
     )  # fmt: skip
     emit(res.to_json(), args.json, _images_text(res))
-    args.result = res  # for the shell's --html (armhand.calib_command)
+    if args.html:
+        from armhand.calib_scene import calibration_scene
+        from calib.view_files import pair_views
+
+        by_name = {p.name: g for p, g in pair_views(args.image_glob, args.view_poses)}
+        G = [by_name[v.name] for v in res.views]  # the views with the board
+        path = calibration_scene(res, G).to_html(args.html)
+        print(f"armhand: wrote {path}", file=sys.stderr)
     return 0
 
 
@@ -245,7 +256,7 @@ def _register_images(cs: argparse._SubParsersAction) -> None:  # type: ignore[ty
         '"max_axis_angle_deg", "spread", "condition", "weak_direction", "frame", '
         '"rotation_gap", "weak", "warning", "suggestion"}, "start", "start_method", '
         '"pose_errors": {"modelled", "present", "tau_rotation_deg", "tau_translation_mm", '
-        '"pnp_rotation_deg", "pnp_translation_mm"}, "warnings", "time_s", "board"} (4x4 '
+        '"pnp_rotation_deg", "pnp_translation_mm"}, "warnings", "time_s", "phases", "board"} (4x4 '
         "transforms in metres; X_in_Y maps X coordinates to Y; with --eye-to-hand the first two "
         "are camera_in_base and target_in_gripper).",
     )
@@ -298,6 +309,13 @@ def _register_images(cs: argparse._SubParsersAction) -> None:  # type: ignore[ty
     pi.add_argument("--keep-outliers", action="store_true",
                     help="keep outlier views in the final fit (default: left out)")  # fmt: skip
     pi.add_argument("--json", action="store_true", help="print JSON")
+    pi.add_argument(
+        "--html",
+        metavar="PATH",
+        default=None,
+        help="also write a meshcat page of the calibration: the gripper and camera frames, the "
+        "board as calibrated and as each view saw it (default: none)",
+    )
     pi.set_defaults(func=_images)
     pd = cs.add_parser(
         "diagnose",

@@ -1,9 +1,9 @@
-"""``armhand quality``: Q-distance of the grasps in a JSON file (registered by :mod:`armhand.cli`).
+"""``armhand quality``: Q-distance of the grasps in a JSON file (:mod:`quality`'s methods).
 
 Usage::
 
     armhand quality --grasp FILE --method exact|cbf|qhull [--edges M] [--metric linf|l1]
-                    [--engine auto|epa|qhull] [--max-time-s S] [--json]
+                    [--engine auto|epa|qhull] [--time-budget S] [--json]
 
 ``FILE`` holds ``{"mu": 0.5, "gamma": 0.2, "contact": "hard"|"soft", "metric": "linf"|"l1",
 "center": [x, y, z], "grasps": [{"points": [[x, y, z], ...], "normals": [[nx, ny, nz], ...]},
@@ -20,7 +20,7 @@ same keys for every grasp: the core of :meth:`quality.result.QualityResult.to_js
 ``contacts``, ``contact``, ``mu``, ``gamma``, and the method's own keys (:data:`METHOD_KEYS`).
 
 Qhull-m's cost is fixed by its point count (:func:`quality.qhull.qhull_cost_s`): it is estimated
-for every grasp before anything runs, a call estimated above ``--max-time-s`` is refused, and a
+for every grasp before anything runs, a call estimated above ``--time-budget`` is refused, and a
 long call shows a progress bar on stderr (a terminal only; stdout keeps the JSON alone).
 """
 
@@ -28,24 +28,17 @@ from __future__ import annotations
 
 import argparse
 import contextlib
-import json
 import sys
 import threading
 from collections.abc import Iterator
-from pathlib import Path
 from typing import Any
 
 from armhand.core.errors import InputError
 from armhand.core.output import dumps
 from armhand.core.validation import as_choice
+from quality.grasp_file import load_grasp_file
 
-__all__ = ["register", "load_grasp_file", "EXAMPLES_DIR", "JSON_SHAPE", "METHOD_KEYS"]
-
-#: Keys of a grasp file (a single-grasp file also has "points" and "normals").
-_FILE_KEYS = ("mu", "gamma", "contact", "metric", "center", "grasps")
-
-#: Packaged example grasp files.
-EXAMPLES_DIR = Path(__file__).resolve().parent / "examples"
+__all__ = ["register", "JSON_SHAPE", "METHOD_KEYS"]
 
 #: Per-grasp keys of each method, beside the common core (present for every grasp).
 METHOD_KEYS: dict[str, tuple[str, ...]] = {
@@ -54,7 +47,7 @@ METHOD_KEYS: dict[str, tuple[str, ...]] = {
     "qhull": ("edges", "estimated_s"),
 }
 
-#: Default budget of ``--max-time-s`` (estimated seconds of Qhull-m for the whole call).
+#: Default budget of ``--time-budget`` (estimated seconds of Qhull-m for the whole call).
 DEFAULT_MAX_TIME_S = 30.0
 
 #: Estimated seconds from which a Qhull-m call shows a progress bar (on a terminal).
@@ -78,7 +71,7 @@ shape for every method and grasp (the ... in a result are the method's own keys,
     weakest_wrench (6 floats or null), contacts (count), contact, mu, gamma,
     and per method: exact "engine" (epa|qhull|null: decided before any engine ran);
                     cbf "d1f", "d1t", "d2f", "d2t" (the thesis' four terms, 3.39);
-                    qhull "edges" (m), "estimated_s" (checked against --max-time-s)
+                    qhull "edges" (m), "estimated_s" (checked against --time-budget)
 
 q is each method's value of Q:
 
@@ -139,7 +132,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "epa (kernel only) or qhull (scipy's Qhull, rebuilt each iteration)",
     )
     p.add_argument(
-        "--max-time-s",
+        "--time-budget",
         default=str(DEFAULT_MAX_TIME_S),
         metavar="S",
         help="qhull: refuse a call whose estimated time (all grasps, inner and outer hulls) "
@@ -147,51 +140,6 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     p.add_argument("--json", action="store_true", help="print one JSON object (shape below)")
     p.set_defaults(func=_handler)
-
-
-def _resolve(path_text: str) -> Path:
-    """A grasp file's path, or the packaged grasp example of that name (the one resolver)."""
-    from armhand.core.examples import resolve_file
-
-    return resolve_file("--grasp", path_text, "grasp")
-
-
-def load_grasp_file(path_text: str) -> tuple[list[Any], str | None]:
-    """Read a grasp file: the grasps (in order) and the file's ``metric`` (or ``None``).
-
-    Raises:
-        InputError: naming ``--grasp`` (unreadable file, malformed JSON) or the offending key.
-    """
-    from quality.grasp import Grasp
-
-    path = _resolve(path_text)
-    try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except json.JSONDecodeError as exc:
-        raise InputError(
-            "--grasp", f"{path}: malformed JSON at line {exc.lineno} column {exc.colno}: {exc.msg}"
-        ) from None
-    except (OSError, UnicodeDecodeError) as exc:
-        raise InputError("--grasp", f"{path}: cannot read ({exc})") from None
-    if not isinstance(data, dict):
-        raise InputError("--grasp", f"expected a JSON object, got {type(data).__name__}")
-    unknown = sorted(
-        set(data) - set(_FILE_KEYS) - ({"points", "normals"} if "grasps" not in data else set())
-    )
-    if unknown:
-        raise InputError(
-            "--grasp", f"{path}: unknown keys {unknown}; expected some of {list(_FILE_KEYS)}"
-        )
-    defaults = {k: data[k] for k in ("mu", "gamma", "contact", "center") if k in data}
-    metric = data.get("metric")
-    if "grasps" in data:
-        items = data["grasps"]
-        if not isinstance(items, list) or not items:
-            raise InputError("grasps", "expected a non-empty list of grasp objects")
-        grasps = [Grasp.from_dict(g, defaults, f"grasps[{i}]") for i, g in enumerate(items)]
-    else:
-        grasps = [Grasp.from_dict(data, None, "grasp")]
-    return grasps, metric
 
 
 def _shared(grasps: list[Any], key: str) -> Any:
@@ -271,12 +219,12 @@ def _handler(args: argparse.Namespace) -> int:
     if edges < 3:
         raise InputError("--edges", f"expected an integer >= 3, got {edges}")
     try:
-        budget = float(args.max_time_s)
+        budget = float(args.time_budget)
     except ValueError:
         budget = float("nan")
     if not budget > 0:  # (nan fails too; inf: no limit)
         raise InputError(
-            "--max-time-s", f"expected a number of seconds > 0, got {args.max_time_s!r}"
+            "--time-budget", f"expected a number of seconds > 0, got {args.time_budget!r}"
         )
     engine = as_choice("--engine", args.engine, ENGINES)
     if method == "cbf" and metric != "linf":
@@ -291,10 +239,10 @@ def _handler(args: argparse.Namespace) -> int:
         g = grasps[j]
         pts = qhull_points(g.n_contacts, edges, g.contact, metric)
         raise InputError(
-            "--max-time-s",
+            "--time-budget",
             f"Qhull-{edges} on {len(grasps)} grasp(s) is estimated at {total:.3g} s (grasp {j}: "
             f"{g.n_contacts} {g.contact} contacts, {pts} points per hull, {est[j]:.3g} s), over "
-            f"the budget of {budget:g} s; raise --max-time-s, lower --edges or use --method exact",
+            f"the budget of {budget:g} s; raise --time-budget, lower --edges or use --method exact",
         )
     show = method == "qhull" and total >= _PROGRESS_MIN_S and sys.stderr.isatty()
     results = []

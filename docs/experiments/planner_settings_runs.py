@@ -1,7 +1,7 @@
 """Our planner with changed :class:`planning.planner.PlannerSettings` on benchmark problems: the
 successes and the median time over the objects at the five placements of ``armhand bench plan``
 (:data:`planning.bench.POSITIONS`), without the approach (a measurement script, not a test:
-``python tests/planner_settings_runs.py --help``).
+``python docs/experiments/planner_settings_runs.py --help``).
 
 ``PlannerSettings.restarts`` was measured with it: run the two sets of objects with
 ``--settings '{}'`` and ``--settings '{"restarts": 4}'`` (and ``1``). So were the thin

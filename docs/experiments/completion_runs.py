@@ -4,11 +4,11 @@ the median and 90th percentile distance of the inferred points from the true mes
 angle of their normals to the mesh's (and of the seen points'), the share of inferred normals
 farther from the mesh's than two of their uncertainties, and whether the completion used the
 seen normal lines (a surface of revolution) or was refused (a measurement script, not a test:
-``python tests/completion_runs.py --help``; needs the shared data, ``ARMHAND_SHARED``).
+``python docs/experiments/completion_runs.py --help``; needs the shared data, ``ARMHAND_SHARED``).
 
 The README's figures on the inferred back were measured with it:
-``python tests/completion_runs.py --k 0,1,2`` (``--no-lines``: the visibility term alone, as
-before the normal lines). So were ``SYMMETRY_SIGMA``'s shares beyond two uncertainties:
+``python docs/experiments/completion_runs.py --k 0,1,2`` (``--no-lines``: the visibility term
+alone, as before the normal lines). So were ``SYMMETRY_SIGMA``'s shares beyond two uncertainties:
 ``--objects ycb:cracker_box,ycb:sugar_box,ycb:mustard_bottle,ycb:bleach_cleanser,
 ycb:shampoo_bottle`` with ``--symmetry-sigma 5`` and ``8``.
 """

@@ -1,7 +1,7 @@
 """The thesis' planner (Alg. 5.1-5.5) or its brute force (Alg. 5.6) on built-in objects at table
 placements, one line per run with the per-phase times, the rejection tallies, the fingertip
 errors and what coal says about the final configuration (a measurement script, not a test:
-``python tests/thesis_planning_runs.py --help``).
+``python docs/experiments/thesis_planning_runs.py --help``).
 
 ``thesis-success`` is the thesis' own acceptance (``Q_scaled >= t_Q``, Table 5.3's count);
 ``within-5mm/5deg`` whether every fingertip is within Phase 4's tolerance (what

@@ -1,9 +1,8 @@
 """``armhand plan``: plan a fingertip grasp of an object placed on the table before a robot
 (issue 12, item 7), print its :class:`planning.result.PlanResult`, and draw it in meshcat.
 
-Where it lives: ``--html`` draws with :mod:`armhand.viewer`, so the command belongs to the shell
-(layer 3), like ``armhand ik`` (:mod:`armhand.ik_command`); the planning itself is
-:func:`planning.plan_grasp` and the objects :func:`armhand.core.objects.resolve_object`.
+The planning itself is :func:`planning.plan_grasp` and the objects
+:func:`armhand.core.objects.resolve_object`.
 :func:`armhand.plan_scene.plan_scene` draws the page (for the demo and the notebooks too).
 """
 
@@ -88,6 +87,7 @@ def _sensor_json(obj: ObjectModel) -> dict[str, Any]:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    from armhand.cli.kit import load_robot
     from armhand.core.errors import InputError
     from armhand.core.objects import resolve_object
     from armhand.core.objects.catalogue import resolve_in_base
@@ -95,7 +95,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from armhand.core.validation import as_array, as_choice, as_count, as_positive
     from armhand.ik.contact import pad_cone_degrees
     from planning.planner import PLAN_METHODS, PlannerSettings, plan_grasp
-    from robots.cli import load_robot
 
     method = as_choice("--method", args.method, PLAN_METHODS)
     in_base = args.in_base or args.viewpoint is not None
@@ -175,8 +174,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``plan``."""
+    from armhand.cli.kit import add_robot_argument
     from armhand.core.output import SEED
-    from robots.cli import add_robot_argument
 
     p = sub.add_parser(
         "plan",

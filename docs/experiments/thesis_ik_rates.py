@@ -1,5 +1,5 @@
 """Success rates of the thesis' IK solvers on kuka_barrett forward-kinematics targets, beside
-Table 4.2 (a measurement script, not a test: ``python tests/thesis_ik_rates.py --help``).
+Table 4.2 (a measurement script, not a test: ``python docs/experiments/thesis_ik_rates.py --help``).
 
 Protocols:
 

@@ -1,30 +1,22 @@
 """``armhand ik``: solve the arm-hand IK for the fingertip targets of a file, optionally with an
 object and the table as constraints, and write a meshcat animation of the solve's phases.
 
-Where it lives: the command draws with :mod:`armhand.viewer` (``--html``), so it belongs to the
-shell (layer 3); what it reads and builds without drawing (target files, the environment) is in
-the IK's own layer, :mod:`armhand.ik.files`, for any caller. :func:`ik_scene` (the animation) is
-here, beside its command, and the notebooks use it too.
-
-Streaming a solve live (``Scene(live=True)`` updated while the solver iterates) is not offered:
-the solvers record their trace and the page replays it.
+What it reads and builds without drawing (target files, the environment) is the IK's own,
+:mod:`armhand.ik.files`; the animation is :func:`armhand.ik_scene.ik_scene`.
 """
 
 from __future__ import annotations
 
 import argparse
-from collections.abc import Sequence
+import sys
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 if TYPE_CHECKING:
     from armhand.ik.result import IKResult
-    from armhand.ik.targets import GraspTarget
-    from armhand.viewer import Scene
-    from robots.environment import Environment
 
-__all__ = ["register", "ik_scene", "JSON_SHAPE", "RESULT_KEYS"]
+__all__ = ["register", "JSON_SHAPE", "RESULT_KEYS"]
 
 #: keys of each ``results`` record of ``--json`` (IKResult.to_json less its ``method``)
 RESULT_KEYS = (
@@ -39,7 +31,7 @@ RESULT_KEYS = (
     "time_s",
     "within_limits",
     "min_distances",
-    "message",
+    "reason",
     "contact_angles_rad",
     "pad_cone_rad",
 )
@@ -57,74 +49,9 @@ JSON_SHAPE = (
     "time_s: the solve's wall time; within_limits: q inside every joint limit (the thesis' "
     "solvers ignore limits); min_distances: obstacle name -> the smallest signed distance (m) "
     "of a checked robot geometry to it, and self -> the smallest over the robot's own "
-    "collision pairs ({} without table and object); message: why a target "
+    "collision pairs ({} without table and object); reason: why a target "
     "failed (empty otherwise)."
 )
-
-_FRAMES_PER_PHASE = 40
-_HOLD_FRAMES = 10
-
-
-def ik_scene(
-    robot: Any,
-    results: Sequence[IKResult],
-    targets: Sequence[GraspTarget],
-    environment: Environment | None = None,
-    object_model: Any = None,
-    object_pose: np.ndarray | None = None,
-    mu: float | None = None,
-    fps: float = 10.0,
-) -> Scene:
-    """A :class:`armhand.viewer.Scene` that replays each solve in turn.
-
-    Per target: its contacts (points and push directions, friction cones with ``mu``), then the
-    phases of the solve's last attempt (``results[i].trace``: Thumb-First, then the closed
-    chain; at most 40 frames each), then the final ``q`` held for a second. Only the current
-    target's contacts are shown. The object (at ``object_pose``) and the table (a ground plane
-    at its height) are drawn when given.
-    """
-    from armhand.viewer import Scene, subsample_frames
-
-    if len(results) != len(targets):
-        raise ValueError("results and targets differ in length")
-    scene = Scene()
-    q_first = results[0].trace[0].configurations[0] if results[0].trace else robot.q_home
-    scene.add_robot("robot", robot.model, robot.visual_model, q_first)
-    frames: list[np.ndarray] = []
-    owner: list[int] = []
-    for i, (res, tgt) in enumerate(zip(results, targets)):
-        scene.add_contacts(f"targets/t{i}", tgt.points, tgt.normals, mu=mu, length=0.04)
-        last = max((p.attempt for p in res.trace), default=0)
-        for phase in (p for p in res.trace if p.attempt == last):
-            rows = subsample_frames(
-                np.asarray(phase.configurations, dtype=float), _FRAMES_PER_PHASE
-            )
-            frames += list(rows)
-            owner += [i] * len(rows)
-        frames += [np.asarray(res.q, dtype=float)] * _HOLD_FRAMES
-        owner += [i] * _HOLD_FRAMES
-    if object_model is not None:
-        T = np.eye(4) if object_pose is None else np.asarray(object_pose, dtype=float)
-        pts = object_model.points @ T[:3, :3].T + T[:3, 3]
-        if object_model.faces is not None:
-            scene.add_mesh("object", pts, object_model.faces, color=0x3070D0)
-        else:
-            scene.add_points("object", pts, color=(0.2, 0.45, 0.85))
-    table = None
-    if environment is not None:
-        table = next((o for o in environment.obstacles if o.is_table), None)
-    if table is not None:
-        import coal
-
-        geo = table.geometry
-        height = float(geo.d) if isinstance(geo, coal.Halfspace) else float(table.pose[2, 3])
-        if not isinstance(geo, coal.Halfspace):
-            height += float(np.asarray(geo.halfSide)[2])
-        scene.add_ground(z=height)
-    shown = {f"targets/t{i}": [o == i for o in owner] for i in range(len(targets))}
-    scene.animate_robot("robot", frames, fps=fps, shown=shown)
-    scene.set_camera()
-    return scene
 
 
 def _text_line(k: int, res: IKResult) -> str:
@@ -137,17 +64,17 @@ def _text_line(k: int, res: IKResult) -> str:
         f"position errors {pos} mm; normal errors {ang} deg; "
         f"{'within' if res.within_limits else 'outside'} the joint limits"
         + (f"; min distances: {dist}" if dist else "")
-        + (f"; {res.message}" if res.message and not res.success else "")
+        + (f"; {res.reason}" if res.reason and not res.success else "")
     )
 
 
 def _cmd_ik(args: argparse.Namespace) -> int:
+    from armhand.cli.kit import load_robot
     from armhand.core.errors import InputError
     from armhand.core.output import dumps, parse_floats
     from armhand.core.validation import as_choice, as_nonnegative, as_positive
     from armhand.ik import available_methods
     from armhand.ik.files import environment, load_targets, object_pose
-    from robots.cli import load_robot
 
     method = as_choice("--method", args.method, available_methods())
     if args.html:
@@ -202,10 +129,12 @@ def _cmd_ik(args: argparse.Namespace) -> int:
     results = solve_ik_batch(robot, targets, workers=int(args.workers), method=method, q0=q0,
                              environment=env, **kwargs)  # fmt: skip
     if args.html:
+        from armhand.ik_scene import ik_scene
+
         mu = None if args.mu is None else as_nonnegative("--mu", args.mu)
         scene = ik_scene(robot, results, targets, env, obj, pose, mu=mu)
         path = scene.to_html(args.html)
-        print(f"armhand: wrote {path}", file=__import__("sys").stderr)
+        print(f"armhand: wrote {path}", file=sys.stderr)
     if args.json:
         records = []
         for r in results:
@@ -220,6 +149,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``ik``."""
+    from armhand.cli.kit import add_robot_argument
     from armhand.core.output import (
         COUNT,
         FINITE,
@@ -228,7 +158,6 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         POSITIVE,
         SEED,
     )
-    from robots.cli import add_robot_argument
 
     p = sub.add_parser(
         "ik",

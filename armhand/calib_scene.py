@@ -1,8 +1,6 @@
-"""``armhand calib images --html``: the calibration drawn in meshcat.
+"""The calibration drawn in meshcat (``armhand calib images --html``, the notebooks).
 
-Where it lives: the command itself is :mod:`calib.cli`'s (layer 1); drawing needs
-:mod:`armhand.viewer`, so this shell module adds ``--html`` to it and draws the result after the
-command has run. :func:`calibration_scene` is the picture, for the notebooks too: the gripper poses
+:func:`calibration_scene` is the picture: the gripper poses
 (large triads), the camera on each (small triads, ``G_i X``; eye-to-hand: the one fixed camera
 ``X`` and the board on each gripper), the board as calibrated (black points) and, per view, the
 board as that view's camera saw it mapped through the chain (coloured points): where they spread,
@@ -11,8 +9,6 @@ the views disagree (the robot's pose errors).
 
 from __future__ import annotations
 
-import argparse
-import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
@@ -22,7 +18,7 @@ if TYPE_CHECKING:
     from armhand.viewer import Scene
     from calib.from_corners import ImageCalibration
 
-__all__ = ["register", "calibration_scene"]
+__all__ = ["calibration_scene"]
 
 
 def calibration_scene(
@@ -58,41 +54,3 @@ def calibration_scene(
                       size=0.006)  # fmt: skip
     sc.set_camera(azimuth_deg=-60.0, elevation_deg=30.0)
     return sc
-
-
-def _images_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:  # type: ignore[type-arg]
-    calib = sub.choices["calib"]
-    for a in calib._actions:
-        if isinstance(a, argparse._SubParsersAction):
-            return a.choices["images"]  # type: ignore[no-any-return]
-    raise RuntimeError("armhand calib has no sub-commands")  # pragma: no cover
-
-
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add ``--html`` to ``armhand calib images`` (registered by :mod:`calib.cli`)."""
-    p = _images_parser(sub)
-    p.add_argument(
-        "--html",
-        metavar="PATH",
-        default=None,
-        help="also write a meshcat page of the calibration: the gripper and camera frames, the "
-        "board as calibrated and as each view saw it (default: none)",
-    )
-    inner = p.get_default("func")
-
-    def run(args: argparse.Namespace) -> int:
-        from armhand.viewer import html_output_path
-
-        if args.html:
-            html_output_path("--html", args.html)  # a missing folder fails before the work
-        code = int(inner(args))
-        if args.html:
-            from calib.view_files import pair_views
-
-            by_name = {p.name: g for p, g in pair_views(args.image_glob, args.view_poses)}
-            G = [by_name[v.name] for v in args.result.views]  # the views with the board
-            path = calibration_scene(args.result, G).to_html(args.html)
-            print(f"armhand: wrote {path}", file=sys.stderr)
-        return code
-
-    p.set_defaults(func=run)

@@ -1,7 +1,6 @@
 """``armhand view``: a meshcat scene of a robot (and an object) as a static page or a live server.
 
-The command belongs to the shell (it uses :mod:`armhand.viewer`); the robot arguments are the
-ones of :mod:`robots.cli`.
+The scene is :mod:`armhand.viewer`'s; the robot arguments are :mod:`armhand.cli.kit`'s.
 """
 
 from __future__ import annotations
@@ -9,7 +8,7 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from robots.cli import Q_HELP, add_robot_argument, load_robot, q_from_text
+from armhand.cli.kit import Q_HELP, add_robot_argument, load_robot, q_from_text
 
 __all__ = ["register"]
 
