@@ -230,7 +230,15 @@ def _render(args: argparse.Namespace) -> int:
 
 
 def _register_images(cs: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    from armhand.core.output import COUNT, POSITIVE, SEED
+    """Add ``armhand calib images``, ``diagnose`` and ``render``."""
+    _register_images_command(cs)
+    _register_diagnose(cs)
+    _register_render(cs)
+
+
+def _register_images_command(cs: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``armhand calib images``."""
+    from armhand.core.output import POSITIVE
 
     pi = cs.add_parser(
         "images",
@@ -317,6 +325,10 @@ def _register_images(cs: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "board as calibrated and as each view saw it (default: none)",
     )
     pi.set_defaults(func=_images)
+
+
+def _register_diagnose(cs: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``armhand calib diagnose``."""
     pd = cs.add_parser(
         "diagnose",
         help="can these gripper poses determine X? (before taking images)",
@@ -341,6 +353,12 @@ def _register_images(cs: argparse._SubParsersAction) -> None:  # type: ignore[ty
     )
     pd.add_argument("--json", action="store_true", help="print JSON")
     pd.set_defaults(func=_diagnose)
+
+
+def _register_render(cs: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``armhand calib render``."""
+    from armhand.core.output import COUNT, SEED
+
     pr = cs.add_parser(
         "render",
         help="write synthetic board images with a known X (to try calib images on)",
@@ -368,8 +386,6 @@ def _register_images(cs: argparse._SubParsersAction) -> None:  # type: ignore[ty
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``armhand calib points``, ``axxb``, ``images`` and ``render``."""
-    from armhand.core.output import COUNT, POSITIVE, SEED
-
     p = sub.add_parser(
         "calib",
         help="hand-eye calibration: point sets, AX=XB / AX=YB, board images (Chapter 2)",
@@ -382,6 +398,15 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "base_points, poses (see armhand examples).",
     )
     cs = p.add_subparsers(dest="calib_command", metavar="SUBCOMMAND")
+    _register_points(cs)
+    _register_axxb(cs)
+    _register_images(cs)
+
+
+def _register_points(cs: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``armhand calib points``."""
+    from armhand.core.output import COUNT, POSITIVE, SEED
+
     pp = cs.add_parser(
         "points",
         help="rigid transform mapping camera points to base points",
@@ -439,6 +464,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     pp.add_argument("--json", action="store_true", help="print JSON")
     pp.set_defaults(func=_points)
+
+
+def _register_axxb(cs: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``armhand calib axxb``."""
     pa = cs.add_parser(
         "axxb",
         help="eye-in-hand camera_in_gripper from poses (AX=XB, AX=YB)",
@@ -464,4 +493,3 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     pa.add_argument("--json", action="store_true", help="print JSON")
     pa.set_defaults(func=_axxb)
-    _register_images(cs)

@@ -150,14 +150,7 @@ def _cmd_ik(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``ik``."""
     from armhand.cli.kit import add_robot_argument
-    from armhand.core.output import (
-        COUNT,
-        FINITE,
-        NONNEGATIVE,
-        NONNEGATIVE_INT,
-        POSITIVE,
-        SEED,
-    )
+    from armhand.core.output import COUNT, NONNEGATIVE
 
     p = sub.add_parser(
         "ik",
@@ -185,6 +178,31 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         metavar="FILE",
         help="target JSON file (or a packaged example name: kuka_barrett_targets)",
     )
+    _solver_arguments(p)
+    _scene_arguments(p)
+    p.add_argument(
+        "--html",
+        default=None,
+        help="write a meshcat page replaying the solves here (default: none)",
+    )
+    p.add_argument(
+        "--mu", type=NONNEGATIVE, default=None, help="--html: friction cones of this coefficient "
+        "at the target contacts (default: none)",
+    )  # fmt: skip
+    p.add_argument(
+        "--workers", type=COUNT, default=1, metavar="N",
+        help="solve the targets on N processes (at most the cores; the results are those of "
+        "one process; default 1)",
+    )  # fmt: skip
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_ik)
+
+
+def _solver_arguments(p: argparse.ArgumentParser) -> None:
+    """The solver's options: ``--method``, the tolerances, ``--q0``, ``--seed``,
+    ``--time-budget``, ``--max-restarts``, ``--pad-cone``."""
+    from armhand.core.output import FINITE, NONNEGATIVE_INT, POSITIVE, SEED
+
     p.add_argument(
         "--method", default="qp", help="qp (ours, default), tfcc, hik, dls or edlm (the thesis')"
     )
@@ -224,6 +242,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "with the push direction as its own normal, its axis within DEG of it; --tol-position "
         "is then on the pad centre (default: the thesis' point contacts)",
     )
+
+
+def _scene_arguments(p: argparse.ArgumentParser) -> None:
+    """The surroundings as constraints: ``--object``, ``--object-pose``, the table,
+    ``--d-min``."""
+    from armhand.core.output import FINITE, NONNEGATIVE
+
     p.add_argument(
         "--object",
         default=None,
@@ -251,19 +276,3 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         default=0.005,
         help="smallest allowed robot-obstacle distance, m",
     )
-    p.add_argument(
-        "--html",
-        default=None,
-        help="write a meshcat page replaying the solves here (default: none)",
-    )
-    p.add_argument(
-        "--mu", type=NONNEGATIVE, default=None, help="--html: friction cones of this coefficient "
-        "at the target contacts (default: none)",
-    )  # fmt: skip
-    p.add_argument(
-        "--workers", type=COUNT, default=1, metavar="N",
-        help="solve the targets on N processes (at most the cores; the results are those of "
-        "one process; default 1)",
-    )  # fmt: skip
-    p.add_argument("--json", action="store_true", help="print JSON")
-    p.set_defaults(func=_cmd_ik)

@@ -175,7 +175,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``plan``."""
     from armhand.cli.kit import add_robot_argument
-    from armhand.core.output import SEED
 
     p = sub.add_parser(
         "plan",
@@ -198,6 +197,18 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "approach when there is one.\n\n" + JSON_SHAPE,
     )
     add_robot_argument(p)
+    _object_arguments(p)
+    _planner_arguments(p)
+    p.add_argument(
+        "--html", default=None, help="write a meshcat page of the plan here (default: none)"
+    )
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(func=_cmd_plan)
+
+
+def _object_arguments(p: argparse.ArgumentParser) -> None:
+    """``--object`` and where it stands: ``--position``, ``--in-base``, ``--viewpoint``,
+    ``--no-complete``, ``--yaw``."""
     p.add_argument(
         "--object",
         dest="object_text",
@@ -234,6 +245,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "armhand.core.objects.completion; one view alone rarely allows force closure)",
     )
     p.add_argument("--yaw", default="0", metavar="DEG", help="the object's turn about z, degrees")
+
+
+def _planner_arguments(p: argparse.ArgumentParser) -> None:
+    """The planner's options: ``--method``, ``--q0``, ``--seed``, ``--time-budget``,
+    ``--no-approach``, ``--pad-cone``, ``--point-contacts``, ``--workers``."""
+    from armhand.core.output import SEED
+
     p.add_argument("--method", default="ours", help="ours, thesis or brute")
     p.add_argument(
         "--q0",
@@ -274,8 +292,3 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="method ours: judge N thumb contacts side by side on a pool of N processes (the "
         "same plan as 1, the default; the pool's start costs about a second)",
     )
-    p.add_argument(
-        "--html", default=None, help="write a meshcat page of the plan here (default: none)"
-    )
-    p.add_argument("--json", action="store_true", help="print JSON")
-    p.set_defaults(func=_cmd_plan)

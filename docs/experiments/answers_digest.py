@@ -36,14 +36,26 @@ def exact_rows() -> list[Any]:
     for contact in ("hard", "soft"):
         for metric in ("linf", "l1"):
             for engine in ("auto", "qhull", "epa"):
-                gs = random_force_closure_grasps(Box(0.05, 0.03, 0.02), 3, 3,
-                                                 np.random.default_rng(3), contact=contact)
-                gs += random_force_closure_grasps(Ellipsoid(0.05, 0.03, 0.02), 4, 2,
-                                                  np.random.default_rng(4), contact=contact)
+                gs = random_force_closure_grasps(
+                    Box(0.05, 0.03, 0.02), 3, 3, np.random.default_rng(3), contact=contact
+                )
+                gs += random_force_closure_grasps(
+                    Ellipsoid(0.05, 0.03, 0.02), 4, 2, np.random.default_rng(4), contact=contact
+                )
                 for g in gs:
                     r = exact_quality(g, metric=metric, engine=engine)
-                    rows.append((contact, metric, engine, r.q, r.lower, r.upper, str(r.status),
-                                 r.iterations))
+                    rows.append(
+                        (
+                            contact,
+                            metric,
+                            engine,
+                            r.q,
+                            r.lower,
+                            r.upper,
+                            str(r.status),
+                            r.iterations,
+                        )
+                    )
     g = Grasp(np.array([[0.0, 0, 0], [0.01, 0, 0]]), np.array([[0, 0, 1.0], [0, 0, 1.0]]), mu=0.5)
     r = exact_quality(g)
     rows.append(("no force closure", r.q, r.lower, r.upper, str(r.status), r.iterations))
@@ -65,15 +77,25 @@ def main() -> None:
     rows = exact_rows()
     out["exact"] = [len(rows), hashlib.sha256(repr(rows).encode()).hexdigest()[:16]]
     kb = robots.load("kuka_barrett")
-    p = plan_grasp(kb, builtin_object("can").placed(0.6, 0.0), method="ours", seed=0,
-                   time_budget_s=30.0)
+    p = plan_grasp(
+        kb, builtin_object("can").placed(0.6, 0.0), method="ours", seed=0, time_budget_s=30.0
+    )
     a = p.approach
     out["plan"] = [p.success, str(p.status), digest(p.q)]
-    out["approach"] = None if a is None else [a.success, str(a.status), a.n_states_checked,
-                                              a.pregrasp_index, digest(a.path)]
+    out["approach"] = (
+        None
+        if a is None
+        else [a.success, str(a.status), a.n_states_checked, a.pregrasp_index, digest(a.path)]
+    )
     t = plan_thesis(kb, builtin_object("box").placed(0.6, 0.0), time_budget_s=60.0)
-    out["thesis"] = [t.success, str(t.status), t.reason, None if t.q is None else digest(t.q),
-                     t.iterations, t.candidates]
+    out["thesis"] = [
+        t.success,
+        str(t.status),
+        t.reason,
+        None if t.q is None else digest(t.q),
+        t.iterations,
+        t.candidates,
+    ]
     rng = np.random.default_rng(5)
     C = rng.normal(size=(40, 3)) * 0.1
     axis = np.array([0.3, 0.5, 0.8]) / np.linalg.norm([0.3, 0.5, 0.8])
