@@ -15,6 +15,7 @@
 from armhand.ik.hierarchy import Hierarchy, HierarchyStep, Level
 from armhand.ik.problem import METHODS, IKProblem, register_method
 from armhand.ik.result import STATUSES, IKResult, PhaseTrace
+from armhand.ik.settings import IKSettings
 from armhand.ik.targets import GraspTarget
 from armhand.ik.tasks import (
     ClosedChainContactTask,
@@ -28,6 +29,7 @@ from armhand.ik.tasks import (
 __all__ = [
     "solve_ik",
     "solve_ik_batch",
+    "IKSettings",
     "available_methods",
     "IKProblem",
     "METHODS",

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import fields
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
 from numpy.typing import ArrayLike
 
 from armhand.core.errors import InputError
@@ -21,6 +21,7 @@ from armhand.core.validation import (
 )
 from armhand.ik.problem import CAPS, METHODS, PREPARE, IKProblem
 from armhand.ik.result import IKResult
+from armhand.ik.settings import IKSettings
 from armhand.ik.targets import GraspTarget
 
 if TYPE_CHECKING:
@@ -28,7 +29,9 @@ if TYPE_CHECKING:
     from robots.configuration import Configuration
     from robots.environment import Environment
 
-__all__ = ["solve_ik", "available_methods"]
+__all__ = ["solve_ik", "available_methods", "IKSettings"]
+
+_DEFAULT = IKSettings()
 
 
 def available_methods() -> list[str]:
@@ -42,21 +45,22 @@ def available_methods() -> list[str]:
 def solve_ik(
     robot: ArmHand,
     targets: GraspTarget | dict[str, Any],
-    method: str = "qp",
+    method: str = _DEFAULT.method,
     q0: ArrayLike | None = None,
     environment: Environment | None = None,
-    tol_position: float = 0.005,
-    tol_normal: float = float(np.deg2rad(3.0)),
-    seed: int = 0,
-    time_budget_s: float | None = None,
-    max_iterations: int | None = None,
-    max_restarts: int = 50,
-    d_min: float = 0.005,
-    self_d_min: float = 0.001,
-    trace: bool = False,
-    options: dict[str, Any] | None = None,
+    tol_position: float = _DEFAULT.tol_position,
+    tol_normal: float = _DEFAULT.tol_normal,
+    seed: int = _DEFAULT.seed,
+    time_budget_s: float | None = _DEFAULT.time_budget_s,
+    max_iterations: int | None = _DEFAULT.max_iterations,
+    max_restarts: int = _DEFAULT.max_restarts,
+    d_min: float = _DEFAULT.d_min,
+    self_d_min: float = _DEFAULT.self_d_min,
+    trace: bool = _DEFAULT.trace,
+    options: dict[str, Any] | None = _DEFAULT.options,
     callback: Callable[[Configuration, str], None] | None = None,
-    pad_cone: float | None = None,
+    pad_cone: float | None = _DEFAULT.pad_cone,
+    settings: IKSettings | None = None,
 ) -> IKResult:
     """Find a configuration that puts every fingertip on its point with its normal aligned.
 
@@ -94,6 +98,9 @@ def solve_ik(
             (``"thumb_first"`` or ``"closed_chain"``). Its time counts against the budget; a
             :class:`armhand.viewer.Scene` is such a callback (it streams the robot to a live
             meshcat server, throttled).
+        settings: every argument above but ``q0``, ``environment`` and ``callback`` in one
+            :class:`armhand.ik.settings.IKSettings` (whose defaults these are); given, those
+            arguments must keep their defaults.
         pad_cone: ``None`` (default): the thesis' point contacts, each fingertip on its
             point with its normal along the push direction. An angle ``alpha`` (rad, in
             ``[0, pi/2)``; method ``qp``): rolling contacts on the fingertip pads
@@ -109,6 +116,13 @@ def solve_ik(
         InputError: a bad input, naming the field (the wrong number of fingers, NaN, a zero or
             non-unit normal, an unknown method, a ``q0`` of the wrong shape, ...).
     """
+    if settings is not None:
+        given = _changed_keywords(locals())
+        if given:
+            raise InputError("settings", "give the settings either as an IKSettings or as "
+                             f"keywords, not both (also given: {', '.join(given)})")  # fmt: skip
+        return solve_ik(robot, targets, q0=q0, environment=environment, callback=callback,
+                        **settings.keywords())  # fmt: skip
     names = available_methods()
     name = as_choice("method", method, names)
     if name in PREPARE:  # one-off loads (compiled kernels) are not charged to the budget
@@ -156,3 +170,9 @@ def solve_ik(
         pad=pad,
     )
     return METHODS[name](problem)
+
+
+def _changed_keywords(arguments: dict[str, Any]) -> list[str]:
+    """The :class:`IKSettings` fields among ``arguments`` (a call's locals) that differ from
+    their defaults."""
+    return [f.name for f in fields(IKSettings) if arguments[f.name] != getattr(_DEFAULT, f.name)]
