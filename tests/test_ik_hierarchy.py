@@ -362,3 +362,34 @@ def test_solve_box_at_the_ik_sizes_equals_a_tight_qp_reference(seed, n):
     assert step.statuses == ("solved",) * len(levels)
     assert np.all(step.x >= lower) and np.all(step.x <= upper)
     np.testing.assert_allclose(step.x, _damped_reference(levels, n, lower, upper, 1e-4), atol=2e-6)
+
+
+@settings(max_examples=15)
+@given(seed=st.integers(0, 10_000), n=st.integers(3, 8))
+def test_the_levels_qps_handed_to_another_solver_give_the_same_stack(seed, n):
+    """With binding rows the stack poses one QP per level; ``keep_problems`` keeps them as
+    ``qpsolvers.Problem``s, and ``solver="clarabel"`` solves each by Clarabel instead of
+    ProxSuite: the levels' values agree with ProxSuite's stack and with the brute force."""
+    from qpsolvers import Problem
+
+    rng = np.random.default_rng(seed)
+    levels = _stack(rng, n, list(rng.integers(1, 4, size=rng.integers(2, 4))))
+    lower, upper = -rng.uniform(0.05, 1.0, size=n), rng.uniform(0.05, 1.0, size=n)
+    C = rng.normal(size=(2, n))
+    lo, hi = np.array([-0.3, -np.inf]), np.array([np.inf, 0.2])
+    ours = Hierarchy(n, damping=1e-10, keep_problems=True)
+    a = ours.solve(levels, lower, upper, C, lo, hi)
+    assume(ours.problems)  # a row binds, so the stack needs its QPs (about 60 % of the draws)
+    b = Hierarchy(n, damping=1e-10, solver="clarabel").solve(levels, lower, upper, C, lo, hi)
+    assert a.solved and b.solved, (a.statuses, b.statuses)
+    reference = _held_reference(levels, n, lower, upper, C, lo, hi)
+    for k, (lv, y_ref) in enumerate(zip(levels, reference)):
+        np.testing.assert_allclose(lv.A @ b.x, y_ref, rtol=1e-5, atol=2e-5, err_msg=f"level {k}")
+        np.testing.assert_allclose(lv.A @ b.x, lv.A @ a.x, rtol=1e-5, atol=2e-5)
+    assert all(isinstance(p, Problem) for p in ours.problems)
+    assert len(ours.problems) <= len(levels) and ours.problems[0].P.shape == (n, n)
+
+
+def test_an_unknown_solver_is_refused():
+    with pytest.raises(InputError, match="solver: 'nope' is not an installed qpsolvers solver"):
+        Hierarchy(3, solver="nope")

@@ -54,7 +54,7 @@ from armhand.core.errors import InputError
 from armhand.core.status import INFEASIBLE, MAX_ITERATIONS
 from armhand.core.validation import as_array, as_nonnegative, as_positive
 
-__all__ = ["Level", "HierarchyStep", "Hierarchy"]
+__all__ = ["Level", "HierarchyStep", "Hierarchy", "level_problem"]
 
 FloatArray = NDArray[np.float64]
 
@@ -359,6 +359,13 @@ class Hierarchy:
             bound the work: an infeasible level (a distance row that the higher levels' null
             space cannot meet) was measured at 7,541 inner iterations, 0.23 s, for one QP of
             one variable.
+        solver: ``None`` (default): ProxSuite, with Clarabel where it stops short, every answer
+            made canonical (bit-reproducible); or any solver name of ``qpsolvers`` (e.g.
+            ``"clarabel"``, ``"daqp"``, ``"osqp"``): each level's QP
+            (:func:`level_problem`) is handed to it as posed, and its answer used as it is.
+        keep_problems: keep the QPs of the last stack that needed them in :attr:`problems`
+            (each a ``qpsolvers.Problem`` in the level's null-space coordinates ``y``,
+            ``x_k = x_{k-1} + Z_{k-1} y``), to inspect or to solve elsewhere.
     """
 
     def __init__(
@@ -369,6 +376,8 @@ class Hierarchy:
         eps_abs: float = 1e-9,
         max_qp_iterations: int = 1000,
         max_qp_inner_iterations: int | None = None,
+        solver: str | None = None,
+        keep_problems: bool = False,
     ) -> None:
         if int(n) < 1:
             raise InputError("n", f"expected at least one variable, got {n}")
@@ -381,6 +390,19 @@ class Hierarchy:
             None if max_qp_inner_iterations is None else int(max_qp_inner_iterations)
         )
         self._qps: dict[int, tuple[tuple[int, int, bool], Any]] = {}
+        self.solver = solver
+        if solver is not None:
+            import qpsolvers
+
+            if solver not in qpsolvers.available_solvers:
+                names = ", ".join(qpsolvers.available_solvers)
+                raise InputError(
+                    "solver",
+                    f"'{solver}' is not an installed qpsolvers solver; expected one of {names}",
+                )
+        self.keep_problems = bool(keep_problems)
+        #: the QPs of the last stack that needed them (with ``keep_problems``)
+        self.problems: list[Any] = []
 
     def _solve_qp(
         self, k: int, H: FloatArray, g: FloatArray, C: FloatArray, l: FloatArray,  # noqa: E741
@@ -388,6 +410,11 @@ class Hierarchy:
     ) -> tuple[FloatArray | None, str, int]:  # fmt: skip
         """Solve level ``k``'s QP on its persistent object (rebuilt when its sizes change)."""
         from proxsuite import proxqp
+
+        if self.keep_problems:
+            self.problems.append(level_problem(H, g, C, l, u, lb, ub))
+        if self.solver is not None:
+            return _other_solver(level_problem(H, g, C, l, u, lb, ub), self.solver)
 
         # When no limit is active the unconstrained minimiser is the optimum: take it exactly
         # (ProxSuite converges slowly along the directions only the damping shapes).
@@ -511,6 +538,7 @@ class Hierarchy:
         x = np.zeros(n)
         Z = np.eye(n)
         mu = self.damping
+        self.problems = []
         statuses: list[str] = []
         iterations: list[int] = []
         for k, (A, b) in enumerate(zip(As, bs)):
@@ -646,6 +674,31 @@ class Hierarchy:
         residuals = tuple(float(np.linalg.norm(A @ x - b)) for A, b in zip(As, bs))
         K = len(As)
         return HierarchyStep(x, residuals, ("solved",) * K, (0,) * K, time.perf_counter() - t0)
+
+
+def level_problem(
+    H: FloatArray, g: FloatArray, C: FloatArray, l: FloatArray, u: FloatArray,  # noqa: E741
+    lb: FloatArray | None, ub: FloatArray | None,
+) -> Any:  # fmt: skip
+    """One level's QP as a ``qpsolvers.Problem``: ``min 1/2 y^T H y + g^T y`` subject to
+    ``l <= C y <= u`` (as ``G y <= h``: the finite sides of ``C y <= u`` and ``-C y <= -l``)
+    and ``lb <= y <= ub``."""
+    from qpsolvers import Problem
+
+    up, lo = np.isfinite(u), np.isfinite(l)
+    G = np.vstack([C[up], -C[lo]])
+    h = np.concatenate([u[up], -l[lo]])
+    return Problem(H, g, G if len(h) else None, h if len(h) else None, lb=lb, ub=ub)
+
+
+def _other_solver(problem: Any, solver: str) -> tuple[FloatArray | None, str, int]:
+    """``problem`` solved by the ``qpsolvers`` solver ``solver``: its answer as it is."""
+    import qpsolvers
+
+    sol = qpsolvers.solve_problem(problem, solver=solver)
+    if not sol.found or sol.x is None:
+        return None, "failed", 0
+    return np.asarray(sol.x, dtype=float), "solved", 0
 
 
 def _null_space_update(Z: FloatArray, AZ: FloatArray, rtol: float) -> FloatArray:
