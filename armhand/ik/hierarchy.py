@@ -362,7 +362,12 @@ class Hierarchy:
         solver: ``None`` (default): ProxSuite, with Clarabel where it stops short, every answer
             made canonical (bit-reproducible); or any solver name of ``qpsolvers`` (e.g.
             ``"clarabel"``, ``"daqp"``, ``"osqp"``): each level's QP
-            (:func:`level_problem`) is handed to it as posed, and its answer used as it is.
+            (:func:`level_problem`) is handed to it as posed, and its answer used as it is:
+            the stack is then as accurate as that solver (Clarabel at its default tolerances
+            put a second level 2.5e-4 off on one random stack; at 1e-10, within 3e-6 of ours
+            on 166 random stacks, and it stopped short on 5 more).
+        solver_options: keyword arguments for that solver (``qpsolvers.solve_problem``'s, e.g.
+            ``{"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}`` for Clarabel).
         keep_problems: keep the QPs of the last stack that needed them in :attr:`problems`
             (each a ``qpsolvers.Problem`` in the level's null-space coordinates ``y``,
             ``x_k = x_{k-1} + Z_{k-1} y``), to inspect or to solve elsewhere.
@@ -378,6 +383,7 @@ class Hierarchy:
         max_qp_inner_iterations: int | None = None,
         solver: str | None = None,
         keep_problems: bool = False,
+        solver_options: dict[str, Any] | None = None,
     ) -> None:
         if int(n) < 1:
             raise InputError("n", f"expected at least one variable, got {n}")
@@ -400,6 +406,7 @@ class Hierarchy:
                     "solver",
                     f"'{solver}' is not an installed qpsolvers solver; expected one of {names}",
                 )
+        self.solver_options = dict(solver_options or {})
         self.keep_problems = bool(keep_problems)
         #: the QPs of the last stack that needed them (with ``keep_problems``)
         self.problems: list[Any] = []
@@ -414,7 +421,8 @@ class Hierarchy:
         if self.keep_problems:
             self.problems.append(level_problem(H, g, C, l, u, lb, ub))
         if self.solver is not None:
-            return _other_solver(level_problem(H, g, C, l, u, lb, ub), self.solver)
+            problem = level_problem(H, g, C, l, u, lb, ub)
+            return _other_solver(problem, self.solver, self.solver_options)
 
         # When no limit is active the unconstrained minimiser is the optimum: take it exactly
         # (ProxSuite converges slowly along the directions only the damping shapes).
@@ -691,11 +699,14 @@ def level_problem(
     return Problem(H, g, G if len(h) else None, h if len(h) else None, lb=lb, ub=ub)
 
 
-def _other_solver(problem: Any, solver: str) -> tuple[FloatArray | None, str, int]:
-    """``problem`` solved by the ``qpsolvers`` solver ``solver``: its answer as it is."""
+def _other_solver(
+    problem: Any, solver: str, options: dict[str, Any]
+) -> tuple[FloatArray | None, str, int]:
+    """``problem`` solved by the ``qpsolvers`` solver ``solver`` with ``options``: its answer
+    as it is."""
     import qpsolvers
 
-    sol = qpsolvers.solve_problem(problem, solver=solver)
+    sol = qpsolvers.solve_problem(problem, solver=solver, **options)
     if not sol.found or sol.x is None:
         return None, "failed", 0
     return np.asarray(sol.x, dtype=float), "solved", 0
