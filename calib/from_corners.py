@@ -464,7 +464,7 @@ def calibrate_from_corners(
     jack = np.sqrt(np.diag(_jackknife(steps)))
     per_view = (points, dropped, pnp, r_all, d.view)
     reports = _view_reports(views, used, steps, corr, lev, outlier, errors.score, per_view)
-    warnings = _warnings(diag, reports, outlier, used, rms_v, errors, model_pose_errors)
+    warnings = _warnings(diag, reports, outlier, used, rms_v, med, errors, model_pose_errors)
     status = CONVERGED if final.status > 0 and fit.status > 0 else MAX_ITERATIONS
     t1 = time.perf_counter()
     return ImageCalibration(
@@ -530,11 +530,10 @@ def _view_reports(
 
 def _warnings(
     diag: Any, reports: list[ViewReport], outlier: NDArray[np.bool_], used: list[int],
-    rms_v: FloatArray, errors: Any, model_pose_errors: bool,
+    rms_v: FloatArray, med: float, errors: Any, model_pose_errors: bool,
 ) -> list[str]:  # fmt: skip
     """The calibration's warnings: weak poses, mis-detected corners, outlier views, robot pose
-    errors not modelled."""
-    med = float(np.median(rms_v))
+    errors not modelled (``med``: the views' median RMS)."""
     warnings = [diag.warning] if diag.warning else []
     warnings += [
         f"{r.name}: {r.corners_dropped} mis-detected corner(s) left out (PnP residual beyond "

@@ -71,6 +71,7 @@ __all__ = ["hi_so3r3", "hi_gains"]
 _DIVERGED = 1e50
 
 FloatArray = NDArray[np.float64]
+_EYE3 = np.eye(3)
 
 
 def hi_gains(base: FloatArray, scale_R: float = 1.5, scale_p: float = 0.9) -> tuple[float, float]:
@@ -216,7 +217,6 @@ def _rotation_step(DR: FloatArray, aR: float, sign: float) -> tuple[FloatArray, 
     if not math.isfinite(th):
         return None
     K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-    eye = np.eye(3)
     if th < 1e-8:
-        return eye + K + 0.5 * K @ K, th
-    return eye + (math.sin(th) / th) * K + ((1.0 - math.cos(th)) / (th * th)) * K @ K, th
+        return _EYE3 + K + 0.5 * K @ K, th
+    return _EYE3 + (math.sin(th) / th) * K + ((1.0 - math.cos(th)) / (th * th)) * K @ K, th

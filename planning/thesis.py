@@ -144,8 +144,15 @@ class _Best:
         pos: FloatArray, ang: FloatArray,
     ) -> None:  # fmt: skip
         if q_s > self.q_scaled:
-            self.q_scaled, self.points, self.normals = q_s, P, N
-            self.q, self.q_unscaled, self.pos, self.ang = q, q_u, pos, ang
+            self.take(q_s, P, N, q, q_u, pos, ang)
+
+    def take(
+        self, q_s: float, P: FloatArray, N: FloatArray, q: FloatArray, q_u: float,
+        pos: FloatArray, ang: FloatArray,
+    ) -> None:  # fmt: skip
+        """Take the attempt as the best, whatever came before (an accepted grasp)."""
+        self.q_scaled, self.points, self.normals = q_s, P, N
+        self.q, self.q_unscaled, self.pos, self.ang = q, q_u, pos, ang
 
     def plan_result(
         self, robot: ArmHand, obj: ObjectModel, method: str, success: bool, status: str,
@@ -259,7 +266,7 @@ class _Thesis:
     counts: dict[str, int] = field(default_factory=lambda: dict.fromkeys(
         ("contacts", "thumb_reached", "initial_grasps", "neighbours", "qualified"), 0))  # fmt: skip
     solves: int = 0
-    best: _Best = field(default_factory=lambda: _Best())
+    best: _Best = field(default_factory=_Best)
 
     def result(self, success: bool, status: str, reason: str) -> PlanResult:
         """The run's :class:`PlanResult` (the best grasp offered so far)."""
@@ -326,8 +333,7 @@ def _try_contact(run: _Thesis, i: int) -> PlanResult | None:
     best.offer(q_s, P, N, ig.q, ev.q_unscaled, pos, ang)
     clock.add("initial_evaluation", t)
     if q_s >= s.t_q:
-        best.q_scaled, best.points, best.normals = q_s, P, N
-        best.q, best.q_unscaled, best.pos, best.ang = ig.q, ev.q_unscaled, pos, ang
+        best.take(q_s, P, N, ig.q, ev.q_unscaled, pos, ang)
         return run.accepted(q_s)
     rej.add("initial_evaluation")
     return _try_neighbours(run, cp, cn, ig)
@@ -367,9 +373,7 @@ def _try_neighbours(
         run.best.offer(q_s, P, N, res.q, qual.q_unscaled, pos, ang)
         clock.add("reachability", t)
         if q_s >= s.t_q:
-            best = run.best
-            best.q_scaled, best.points, best.normals = q_s, P, N
-            best.q, best.q_unscaled, best.pos, best.ang = res.q, qual.q_unscaled, pos, ang
+            run.best.take(q_s, P, N, res.q, qual.q_unscaled, pos, ang)
             return run.accepted(q_s)
         rej.add("reachability")
     return None

@@ -160,11 +160,12 @@ def _images_text(res: Any) -> str:
 
 def _images(args: argparse.Namespace) -> int:
     from armhand.core.output import emit
-    from armhand.viewer import html_output_path
     from calib.board import Board
     from calib.from_images import calibrate_from_files
 
     if args.html:
+        from armhand.viewer import html_output_path
+
         html_output_path("--html", args.html)  # a missing folder fails before the work
     board = Board.make(args.board, args.square, args.board_kind, args.marker, args.dictionary)
     res = calibrate_from_files(

@@ -418,11 +418,12 @@ class Hierarchy:
         """Solve level ``k``'s QP on its persistent object (rebuilt when its sizes change)."""
         from proxsuite import proxqp
 
-        if self.keep_problems:
-            self.problems.append(level_problem(H, g, C, l, u, lb, ub))
-        if self.solver is not None:
+        if self.keep_problems or self.solver is not None:
             problem = level_problem(H, g, C, l, u, lb, ub)
-            return _other_solver(problem, self.solver, self.solver_options)
+            if self.keep_problems:
+                self.problems.append(problem)
+            if self.solver is not None:
+                return _other_solver(problem, self.solver, self.solver_options)
 
         # When no limit is active the unconstrained minimiser is the optimum: take it exactly
         # (ProxSuite converges slowly along the directions only the damping shapes).

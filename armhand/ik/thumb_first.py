@@ -336,7 +336,9 @@ def _run_phase(
             status = LOCAL_MINIMUM
             break
         if scalable:
-            score, merit, radius = _line_search(problem, stepper, c, x, fingers, merit, radius)
+            score, merit, radius = _line_search(
+                problem, stepper, c, x, biggest, fingers, merit, radius
+            )
         else:
             stepper.move(c, x)
             score, merit = _errors(problem, c, fingers)
@@ -356,14 +358,13 @@ def _run_phase(
 
 
 def _line_search(
-    problem: IKProblem, stepper: _Stepper, c: Configuration, x: FloatArray, fingers: slice,
-    merit: float, radius: float,
+    problem: IKProblem, stepper: _Stepper, c: Configuration, x: FloatArray, biggest: float,
+    fingers: slice, merit: float, radius: float,
 ) -> tuple[float, float, float]:  # fmt: skip
     """The backtracking line search of :func:`_run_phase` along ``x`` from ``c`` (moved to the
     accepted point): the step halved until the merit drops, at most ``line_search_steps``
     times; returns the new score, merit and trust radius."""
     s = stepper.settings
-    biggest = float(np.max(np.abs(x), initial=0.0))
     q = c.q
     t = 1.0
     for trial in range(s.line_search_steps + 1):
