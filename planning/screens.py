@@ -58,8 +58,9 @@ CREASE_ANGLE = float(np.deg2rad(45.0))
 
 #: Two cloud points whose normals are more than this far apart face away from each other: the
 #: two sides of a thin wall, not a crease (rad; :func:`near_crease`). Without it, single-view
-#: clouds of the YCB blue cup were all crease (99 % of the side camera's points: its seen inner
-#: back wall lies 2 mm from the outer back its completion infers) and none planned;
+#: clouds of the YCB blue cup were all crease (97 % of the side camera's points at k = 0, 42 %
+#: with the bound, ``docs/experiments/crease_share.py``: its seen inner back wall lies 2 mm
+#: from the outer back its completion infers) and none planned;
 #: ``armhand bench anywhere``'s sensor tracks (``--n 3``): 0, 0 of 3 on the blue cup, 24 and 23
 #: of 48 held in all, before; 2, 1 and 25, 24 after, no wrong answer either way.
 WALL_ANGLE = float(np.deg2rad(150.0))

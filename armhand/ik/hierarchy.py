@@ -364,8 +364,9 @@ class Hierarchy:
             ``"clarabel"``, ``"daqp"``, ``"osqp"``): each level's QP
             (:func:`level_problem`) is handed to it as posed, and its answer used as it is:
             the stack is then as accurate as that solver (Clarabel at its default tolerances
-            put a second level 2.5e-4 off on one random stack; at 1e-10, within 3e-6 of ours
-            on 166 random stacks, and it stopped short on 5 more).
+            put a second level 2.5e-4 off on one random stack of the tests; at 1e-10 its levels
+            were within 9.2e-8 of ours on 162 random stacks and it stopped short on 5 more,
+            ``docs/experiments/hierarchy_handoff.py``).
         solver_options: keyword arguments for that solver (``qpsolvers.solve_problem``'s, e.g.
             ``{"tol_gap_abs": 1e-10, "tol_gap_rel": 1e-10, "tol_feas": 1e-10}`` for Clarabel).
         keep_problems: keep the QPs of the last stack that needed them in :attr:`problems`
