@@ -202,8 +202,9 @@ def test_solve_free_is_the_augmented_null_space_closed_form(seed, mu):
 def _damped_reference(levels, n, lower, upper, mu):
     """Level by level, the damped objective ||A_k x - b_k||^2 + mu ||x||^2 under the box and
     the held equalities A_j x = A_j x_j (j < k), by Clarabel at tight tolerance: a different
-    formulation (explicit equalities, an interior-point solver) from the active set under test.
-    With mu > 0 each level's minimiser is unique, so x itself is compared."""
+    formulation (explicit equalities, an interior-point solver) from the active set under test,
+    each level's answer then polished to the exact optimum and certified by its KKT conditions
+    (_polish). With mu > 0 each level's minimiser is unique, so x itself is compared."""
     from qpsolvers import solve_qp
 
     x = np.zeros(n)
@@ -224,10 +225,65 @@ def _damped_reference(levels, n, lower, upper, mu):
             if sol is not None:
                 break
         assert sol is not None
-        x = sol
+        x = _polish(lv, held_A, held_y, lower, upper, mu, sol)
         held_A = np.vstack([held_A, lv.A])
         held_y = np.concatenate([held_y, lv.A @ x])
     return x
+
+
+def _polish(lv, held_A, held_y, lower, upper, mu, x):
+    """Clarabel's level optimum made exact and certified. An interior-point answer meets the
+    held equalities only to its feasibility tolerance (hypothesis' seed 5443: 6e-8 off
+    A_0 x = y_0 bought 8e-8 at level 1) and stops short of a bound it should touch (seed 332:
+    1.9e-5 inside). Guess the active bounds from Clarabel's x (those within 1e-9..1e-3 of a
+    bound), solve the KKT system on that guess, and keep the first point that is feasible and
+    satisfies the KKT conditions (multipliers of the right sign): for this convex QP that
+    certifies the exact optimum, with no use of the code under test."""
+    if held_A.shape[0]:
+        U, s, _ = np.linalg.svd(held_A, full_matrices=False)
+        basis = U[:, s > 1e-9 * s[0]].T
+        E, e = basis @ held_A, basis @ held_y
+    else:
+        E, e = np.zeros((0, x.size)), np.zeros(0)
+    for gap in (1e-9, 1e-7, 1e-6, 1e-5, 1e-4, 1e-3):
+        point = _kkt_point(lv, E, e, lower, upper, mu, x - lower < gap, upper - x < gap)
+        if point is not None:
+            return point
+    raise AssertionError("the reference could not certify Clarabel's level optimum")
+
+
+def _kkt_point(lv, E, e, lower, upper, mu, at_lo, at_hi):
+    """The minimiser of level ``lv`` with the bounds ``at_lo``/``at_hi`` held as equalities and
+    E x = e, if it is in the box and its bound multipliers have the KKT sign; else None."""
+    free = ~(at_lo | at_hi)
+    x0 = np.where(at_lo, lower, np.where(at_hi, upper, 0.0))
+    H = lv.A.T @ lv.A + mu * np.eye(x0.size)  # half the Hessian; gradient/2 = H x - A^T b
+    k, m = int(free.sum()), E.shape[0]
+    Ef = E[:, free]
+    K = np.block([[H[np.ix_(free, free)], Ef.T], [Ef, np.zeros((m, m))]])
+    rhs = np.concatenate([lv.A[:, free].T @ lv.b - H[free] @ x0, e - E @ x0])
+    z = np.linalg.lstsq(K, rhs, rcond=1e-13)[0]
+    x = x0.copy()
+    x[free] = z[:k]
+    if np.linalg.norm(K @ z - rhs) > 1e-10 * (1 + np.linalg.norm(rhs)):
+        return None  # the held bounds and equalities are inconsistent
+    if np.any(x < lower - 1e-12) or np.any(x > upper + 1e-12):
+        return None
+    # KKT: g + E^T lam + nu_hi - nu_lo = 0 with nu >= 0 on the held bounds and lam free; lam
+    # need not be unique (the bounds and E may fix the same variable), so the multipliers are
+    # found together by non-negative least squares, lam = lam+ - lam-.
+    from scipy.optimize import nnls
+
+    g = H @ x - lv.A.T @ lv.b
+    eye = np.eye(x.size)
+    M = np.hstack([E.T, -E.T, eye[:, at_hi], -eye[:, at_lo]])
+    if M.shape[1]:
+        residual = nnls(M, -g, maxiter=50 * M.shape[1])[1]
+    else:
+        residual = float(np.linalg.norm(g))
+    if residual > 1e-9 * (1.0 + np.abs(lv.A.T @ lv.b).max()):
+        return None
+    return np.clip(x, lower, upper)
 
 
 @settings(max_examples=40, deadline=None)
@@ -245,19 +301,13 @@ def test_solve_box_active_set_equals_a_tight_qp_reference(seed, n, deficient, mu
     assert step.statuses == ("solved",) * len(levels)
     assert np.all(step.x >= lower) and np.all(step.x <= upper)
     ref = _damped_reference(levels, n, lower, upper, mu)
-    # lexicographically no worse than the reference: at the first level where the two differ
-    # beyond the reference's own accuracy (its tolerances 1e-12..1e-9, relative), ours is the
-    # lower
+    # the reference is certified exact (KKT, see _polish) and, with mu > 0, each level's
+    # minimiser is unique: x itself and every level's value agree to rounding
     for lv in levels:
         ours = float(np.sum((lv.A @ step.x - lv.b) ** 2) + mu * step.x @ step.x)
         theirs = float(np.sum((lv.A @ ref - lv.b) ** 2) + mu * ref @ ref)
-        tol = 1e-8 * (1.0 + theirs)
-        assert ours <= theirs + tol
-        if ours < theirs - tol:
-            break
-    # and x itself close: along directions of curvature mu alone the interior-point reference
-    # sits a few 1e-6 off (hypothesis' seed 9834: 2.6e-6, ours the lower at both levels)
-    np.testing.assert_allclose(step.x, ref, atol=1e-5)
+        assert abs(ours - theirs) <= 1e-10 * (1.0 + theirs)
+    np.testing.assert_allclose(step.x, ref, atol=1e-8)
 
 
 def test_solve_box_from_a_start_outside_the_box_and_equal_bounds():
@@ -361,7 +411,7 @@ def test_solve_box_at_the_ik_sizes_equals_a_tight_qp_reference(seed, n):
     step = Hierarchy(n, damping=1e-4).solve_box(levels, lower, upper)
     assert step.statuses == ("solved",) * len(levels)
     assert np.all(step.x >= lower) and np.all(step.x <= upper)
-    np.testing.assert_allclose(step.x, _damped_reference(levels, n, lower, upper, 1e-4), atol=2e-6)
+    np.testing.assert_allclose(step.x, _damped_reference(levels, n, lower, upper, 1e-4), atol=1e-8)
 
 
 @settings(max_examples=15)
