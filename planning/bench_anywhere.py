@@ -83,7 +83,7 @@ _CAMERAS = {"side": 0, "top": 1}
 @dataclass(frozen=True)
 class Problem:
     """One problem: a track, an object (a name :func:`armhand.core.objects.resolve_object`
-    takes) and its ``k``-th placement."""
+    takes) and its ``k``-th placement, drawn with ``seed``."""
 
     track: str
     object: str
@@ -91,6 +91,7 @@ class Problem:
     x: float
     y: float
     yaw: float
+    seed: int = SEED
 
 
 def placement(name: str, k: int, seed: int = SEED) -> tuple[float, float, float]:
@@ -117,16 +118,17 @@ def _objects(shared: str | None) -> tuple[list[str], str]:
 
 def problems(
     n: int = N_PLACEMENTS, tracks: Sequence[str] = tuple(TRACKS), shared: str | None = None,
-    objects: Sequence[str] | None = None,
+    objects: Sequence[str] | None = None, seed: int = SEED,
 ) -> tuple[list[Problem], str]:  # fmt: skip
-    """Every track's problems (module docstring) and the objects' note."""
+    """Every track's problems (module docstring) and the objects' note; ``seed`` draws the
+    placements and the clouds' noise."""
     n = as_count("n", n)
     for t in tracks:
         if t not in TRACKS:
             raise InputError("tracks", f"'{t}' is not one of {', '.join(TRACKS)}")
     names, note = _objects(shared) if objects is None else (list(objects), "as given")
-    out = [Problem(t, name, k, *placement(name, k)) for t in tracks for name in names
-           for k in range(n)]  # fmt: skip
+    out = [Problem(t, name, k, *placement(name, k, seed), seed=seed) for t in tracks
+           for name in names for k in range(n)]  # fmt: skip
     return out, note
 
 
@@ -138,7 +140,7 @@ def _given(p: Problem, true_obj: Any) -> Any:
     if kind == "mesh":
         return true_obj
     position = SIDE_CAMERA if kind == "side" else TOP_CAMERA
-    rng = np.random.default_rng([SEED, zlib.crc32(p.object.encode()), p.k, _CAMERAS[kind]])
+    rng = np.random.default_rng([p.seed, zlib.crc32(p.object.encode()), p.k, _CAMERAS[kind]])
     cloud = render_cloud(true_obj, camera_looking_at(position, true_obj), rng)
     return cloud.to_object(name=f"{true_obj.name} ({kind} camera)")
 
@@ -247,15 +249,18 @@ def figures(records: Sequence[dict[str, Any]]) -> dict[str, Any]:
 
 def run(
     quick: bool = False, n: int | None = None, workers: int | None = None,
-    tracks: str | None = None, shared: str | None = None,
+    tracks: str | None = None, shared: str | None = None, seed: int = SEED,
 ) -> dict[str, Any]:  # fmt: skip
     """``armhand bench anywhere``: every track's problems, planned and verified (module
-    docstring); ``quick``: one placement of two objects per track (a smoke run)."""
+    docstring); ``quick``: one placement of two objects per track (a smoke run); ``seed``:
+    the placements' and clouds' seed (the planner's own seed stays 0)."""
     from tqdm import tqdm
 
     chosen = tuple(TRACKS) if tracks is None else tuple(t.strip() for t in tracks.split(","))
     count = (1 if quick else N_PLACEMENTS) if n is None else as_count("--n", n)
-    probs, note = problems(count, chosen, shared)
+    if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+        raise InputError("--seed", f"expected a non-negative integer, got {seed!r}")
+    probs, note = problems(count, chosen, shared, seed=int(seed))
     if quick:
         names = sorted({p.object for p in probs})[:2]
         probs = [p for p in probs if p.object in names]
@@ -270,7 +275,7 @@ def run(
         bar.close()
     records = [r for batch in done for r in batch]
     return summarise({
-        "seed": SEED, "n_placements": count, "budget_s": BUDGET_S, "tracks": list(chosen),
+        "seed": int(seed), "n_placements": count, "budget_s": BUDGET_S, "tracks": list(chosen),
         "robots": {t: TRACKS[t][0] for t in chosen}, "objects_note": note,
         "workers": workers, "records": records, "targets": TARGETS,
     })  # fmt: skip
@@ -328,7 +333,8 @@ def render(result: dict[str, Any]) -> str:
     lines = [
         "## Planning anywhere on the table, verified on the true mesh (issue 19)",
         "",
-        f"{result['n_placements']} seeded random placement(s) per object (x 0.45-0.70 m, "
+        f"{result['n_placements']} seeded random placement(s) per object (seed "
+        f"{result.get('seed', SEED)}; x 0.45-0.70 m, "
         f"y +-0.30 m, yaw 0-360 deg), {result['objects_note']}; our planner from q_home, "
         f"budget {result['budget_s']:g} s with the approach motion; every returned q judged on "
         "the TRUE mesh at its placement (`planning.verdict.judge_grasp`), as planned (every "

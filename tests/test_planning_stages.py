@@ -10,6 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from armhand.core.errors import InputError
 from armhand.core.objects.catalogue import builtin_object
 from armhand.core.status import MAX_TIME
 from planning.candidates import contact_point_analysis
@@ -202,6 +203,27 @@ def test_placements_reproduce_from_their_seed_in_any_order() -> None:
         and xs[:, 2].max() < 2 * np.pi
     )
     assert placement("can", 5) != placement("mug", 5) and placement("can", 5) != placement("can", 6)
+
+
+def test_a_fresh_seed_draws_fresh_placements_and_clouds() -> None:
+    """``armhand bench anywhere --seed S``: seed 0 is the docs' run; another seed moves every
+    placement and the clouds' noise, and reproduces itself."""
+    from armhand.core.objects.catalogue import resolve_object
+    from planning.bench_anywhere import _given, problems, run
+
+    zero, _ = problems(2, ("side",), objects=["can"])
+    seven, _ = problems(2, ("side",), objects=["can"], seed=7)
+    again, _ = problems(2, ("side",), objects=["can"], seed=7)
+    assert [(p.x, p.y, p.yaw) for p in seven] == [(p.x, p.y, p.yaw) for p in again]
+    assert all((a.x, a.yaw) != (b.x, b.yaw) for a, b in zip(zero, seven))
+    p = seven[0]
+    obj = resolve_object("can").placed(p.x, p.y, p.yaw)
+    moved = type(p)(p.track, p.object, p.k, p.x, p.y, p.yaw, seed=0)
+    c7, c0 = _given(p, obj), _given(moved, obj)
+    assert not np.array_equal(c7.points, c0.points)  # the same view, fresh noise
+    np.testing.assert_array_equal(_given(p, obj).points, c7.points)
+    with pytest.raises(InputError, match="--seed"):
+        run(quick=True, seed=-1)
 
 
 def test_bench_figures_count_a_wrong_answer_on_its_own() -> None:

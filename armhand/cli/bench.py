@@ -35,7 +35,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         markdown = out_dir / "benchmarks.md"
     flags = (" --quick" if args.quick else "") + (" --update-docs" if args.update_docs else "")
     options = {"scheduler": args.scheduler, "workers": args.workers, "n": args.n,
-               "tracks": args.tracks}  # fmt: skip
+               "tracks": args.tracks, "seed": args.seed}  # fmt: skip
     given = {k: v for k, v in options.items() if v is not None}
     if given and args.name == "all":
         raise InputError(f"--{next(iter(given))}", "applies to one benchmark's run (not all)")
@@ -126,6 +126,13 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         metavar="T1,T2",
         default=None,
         help="anywhere: which tracks (mesh, side, top, panda; default all)",
+    )
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=None,
+        help="anywhere: the seed of the placements and the sensor clouds' noise (default 0, "
+        "the docs' run; any other draws fresh placements the planner was not tuned on)",
     )
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     p.set_defaults(func=_cmd_bench)
