@@ -30,11 +30,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armhand.core.errors import InputError
-from armhand.core.status import CONVERGED, LOCAL_MINIMUM, MAX_ITERATIONS, MAX_TIME
 from armhand.core.validation import as_choice, as_positive
-from calib.convergence import ThreeIterationTest
-from calib.icp import _paired_cost, spacing_threshold, unpaired_sets
-from calib.initial_guess import INITS, MULTISTART, RESTARTS, initial_guess, multistart
+from calib.convergence import SolverLoop
+from calib.icp import _paired_cost, best_registration, unpaired_sets
+from calib.initial_guess import INITS, MULTISTART, RESTARTS, solver_starts
 from calib.point_pairs import PointPairs
 from calib.result import Registration
 
@@ -59,19 +58,13 @@ def _cpd_from(
     TY = Y @ R.T + t
     d2 = ((X[None, :, :] - TY[:, None, :]) ** 2).sum(-1)  # (M, N)
     sigma2 = float(d2.sum()) / (3 * M * N)
-    test = ThreeIterationTest(tol)
-    test.update(R, t)
-    hist: dict[str, list[float]] = {"cost": [], "dR": [], "dp": [], "sigma2": []}
-    status = MAX_ITERATIONS
-    k = 0
+    loop = SolverLoop(tol, max_iterations, deadline, record_history, ("sigma2",))
+    loop.test.update(R, t)
     while True:
-        if record_history:
-            hist["cost"].append(_paired_cost(Y, X, R, t))
-            hist["sigma2"].append(sigma2)
-        if k >= max_iterations:
-            break
-        if time.perf_counter() > deadline:
-            status = MAX_TIME
+        if loop.record:
+            loop.hist["cost"].append(_paired_cost(Y, X, R, t))
+            loop.hist["sigma2"].append(sigma2)
+        if loop.finished():
             break
         # E-step, stabilised in the log domain
         a = -d2 / (2.0 * sigma2)
@@ -99,18 +92,8 @@ def _cpd_from(
         TY = Y @ R.T + t
         d2 = ((X[None, :, :] - TY[:, None, :]) ** 2).sum(-1)
         sigma2 = max(float((P * d2).sum()) / (3.0 * Np), 1e-16)
-        k += 1
-        done = test.update(R, t)
-        if record_history:
-            hist["dR"].append(test.dR)
-            hist["dp"].append(test.dp)
-        if done:
-            status = CONVERGED
-            if record_history:
-                hist["cost"].append(_paired_cost(Y, X, R, t))
-                hist["sigma2"].append(sigma2)
-            break
-    return R, t, k, status, hist
+        loop.stepped(loop.test.update(R, t))
+    return R, t, loop.k, loop.status, loop.hist
 
 
 def cpd(
@@ -166,28 +149,17 @@ def cpd(
     pairs = PointPairs.make(camera, base) if init == "svd" else unpaired_sets(camera, base)
     Y, X = pairs.camera, pairs.base
     tol = as_positive("tol", tol)
-    if init == MULTISTART and R0 is None and p0 is None:
-        starts = multistart(Y, X, rng, restarts)
-    else:
-        starts = [initial_guess(pairs, "identity" if init == MULTISTART else init, R0, p0, rng)]
+    starts = solver_starts(pairs, init, R0, p0, rng, restarts)
     tree = cKDTree(X)
     deadline = t0 + time_budget_s
-    best: tuple[float, Any] | None = None
-    total = 0
-    for R, t in starts:
-        run = _cpd_from(Y, X, R, t, float(w), tol, max_iterations, deadline, record_history)
-        total += run[2]
-        d, _ = tree.query(Y @ run[0].T + run[1])
-        score = float(np.sqrt(np.mean(d**2)))
-        if best is None or score < best[0]:
-            best = (score, run)
-        if run[3] == MAX_TIME:
-            break
-    assert best is not None
-    score, (R, t, _, status, hist) = best
-    if status == CONVERGED and score > spacing_threshold(X, noise_m):
-        status = LOCAL_MINIMUM
-    rms = math.sqrt(_paired_cost(Y, X, R, t))
-    return Registration.of_iterations(
-        "cpd", R, t, rms, total, t0, status, hist if record_history else None
+    return best_registration(
+        "cpd",
+        starts,
+        lambda R, t: _cpd_from(Y, X, R, t, float(w), tol, max_iterations, deadline, record_history),
+        Y,
+        X,
+        tree,
+        noise_m,
+        t0,
+        record_history,
     )

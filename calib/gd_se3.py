@@ -36,9 +36,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armhand.core.frames import se3_exp
-from armhand.core.status import CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_TIME
+from armhand.core.status import DIVERGED
 from armhand.core.validation import as_positive
-from calib.convergence import ThreeIterationTest
+from calib.convergence import SolverLoop
 from calib.initial_guess import initial_guess
 from calib.point_pairs import PointPairs
 from calib.result import Registration
@@ -114,24 +114,18 @@ def gd_se3(
     rho = as_positive("rho", rho)
     tau = as_positive("tau", tau)
     a_max = gd_step_cap(C) if alpha_max is None else as_positive("alpha_max", alpha_max)
-    test = ThreeIterationTest(tol)
-    hist: dict[str, list[float]] = {"cost": [], "dR": [], "dp": [], "alpha": []}
+    loop = SolverLoop(tol, max_iterations, t0 + time_budget_s, record_history, ("alpha",))
     Eg2 = 0.0
     Edx2 = 0.0
-    status = MAX_ITERATIONS
-    k = 0
     while True:
         Bl = (B - p) @ R  # rows R^T (b_i - p): the base points in the current camera estimate
         r = C - Bl  # top 3 entries of C_i - T^-1 B_i (the 4th is 0)
         if not float(np.abs(r).max()) < 1e50:
-            status = DIVERGED
+            loop.status = DIVERGED
             break
-        if record_history:
-            hist["cost"].append(float(np.einsum("ij,ij->", r, r)) / n)
-        if k >= max_iterations:
-            break
-        if time.perf_counter() - t0 > time_budget_s:
-            status = MAX_TIME
+        if loop.record:
+            loop.hist["cost"].append(float(np.einsum("ij,ij->", r, r)) / n)
+        if loop.capped():
             break
         A = (2.0 / n) * (r.T @ C)  # 3x3 block of U (line 17)
         v = (2.0 / n) * r.sum(axis=0)  # top-right column of U
@@ -139,7 +133,7 @@ def gd_se3(
         om = 0.5 * np.array([A[2, 1] - A[1, 2], A[0, 2] - A[2, 0], A[1, 0] - A[0, 1]])
         g2 = 2.0 * float(om @ om) + float(v @ v)  # |P(U)|_F^2 = |grad f|_F^2 (T is rigid)
         if not math.isfinite(g2):
-            status = DIVERGED
+            loop.status = DIVERGED
             break
         Eg2 = rho * Eg2 + (1.0 - rho) * g2  # line 20
         alpha = min(math.sqrt((Edx2 + tau) / (Eg2 + tau)), a_max)
@@ -150,18 +144,11 @@ def gd_se3(
         th = float(np.linalg.norm(alpha * om))
         dp = float(np.linalg.norm(p_new - p))
         R, p = R_new, p_new
-        k += 1
-        done = test.push(min(th, 2 * math.pi - th) / 2.0, dp)
-        if record_history:
-            hist["dR"].append(test.dR)
-            hist["dp"].append(test.dp)
-            hist["alpha"].append(alpha)
-        if done:
-            status = CONVERGED
-            if record_history:
-                hist["cost"].append(pairs.cost(R, p))
+        if loop.record:
+            loop.hist["alpha"].append(alpha)
+        if loop.stepped(loop.test.push(min(th, 2 * math.pi - th) / 2.0, dp)):
+            if loop.record:  # the final cost as pairs.cost computes it (not the loop's formula)
+                loop.hist["cost"].append(pairs.cost(R, p))
             break
     rms = math.sqrt(pairs.cost(R, p))
-    return Registration.of_iterations(
-        "gd_se3", R, p, rms, k, t0, status, hist if record_history else None
-    )
+    return Registration.of_iterations("gd_se3", R, p, rms, loop.k, t0, loop.status, loop.history())

@@ -58,9 +58,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.core.status import CONVERGED, DIVERGED, MAX_ITERATIONS, MAX_TIME
+from armhand.core.status import DIVERGED
 from armhand.core.validation import as_positive
-from calib.convergence import ThreeIterationTest
+from calib.convergence import SolverLoop
 from calib.initial_guess import initial_guess
 from calib.point_pairs import PointPairs
 from calib.result import Registration
@@ -161,50 +161,35 @@ def hi_so3r3(
     Cc = C.mean(axis=0)
     Kcb = (C - Cc).T @ Bd  # cross-covariance of the stationarity test
     sign = -1.0 if printed_sign else 1.0
-    test = ThreeIterationTest(tol)
-    hist: dict[str, list[float]] = {"cost": [], "dR": [], "dp": []}
-    status = MAX_ITERATIONS
-    k = 0
+    loop = SolverLoop(tol, max_iterations, t0 + time_budget_s, record_history)
     while True:
         e = B - C @ R.T - p  # (2.20)
         if not float(np.abs(e).max()) < _DIVERGED:
-            status = DIVERGED  # gains far above (2.30)/(2.35): keep the last finite iterate
+            loop.status = DIVERGED  # gains far above (2.30)/(2.35): keep the last finite iterate
             break
-        if record_history:
-            hist["cost"].append(float(np.einsum("ij,ij->", e, e)) / n)
-        if k >= max_iterations:
-            break
-        if time.perf_counter() - t0 > time_budget_s:
-            status = MAX_TIME
+        if loop.record:
+            loop.hist["cost"].append(float(np.einsum("ij,ij->", e, e)) / n)
+        if loop.finished():
             break
         dP = e.sum(axis=0)  # (2.22)
         step = _rotation_step(e.T @ Bd, aR, sign)  # (2.21), (2.23)
         if step is None or not np.all(np.isfinite(dP)):
-            status = DIVERGED  # gains far above (2.30)/(2.35): keep the last finite iterate
+            loop.status = DIVERGED  # gains far above (2.30)/(2.35): keep the last finite iterate
             break
         Rd, th = step
         R_new = Rd @ R  # (2.23)
         p_new = Rd @ (p + ap * dP - Bc) + Bc  # (2.24)
         step_p = p_new - p
         R, p = R_new, p_new
-        k += 1
         # Quaternion angle of the step exp([w]x) is |w|/2 (= acos(q_k . q_{k+1})), |w| <= pi.
         half = min(th, 2 * math.pi - th) / 2.0 if th > math.pi else th / 2.0
-        done = test.push(half, float(np.linalg.norm(step_p))) and _near_optimum(
-            R, p, Kcb, B, C, tol
+        loop.stepped(
+            loop.test.push(half, float(np.linalg.norm(step_p)))
+            and _near_optimum(R, p, Kcb, B, C, tol)
         )
-        if record_history:
-            hist["dR"].append(test.dR)
-            hist["dp"].append(test.dp)
-        if done:
-            status = CONVERGED
-            if record_history:
-                e = B - C @ R.T - p
-                hist["cost"].append(float(np.einsum("ij,ij->", e, e)) / n)
-            break
     rms = math.sqrt(pairs.cost(R, p))
     return Registration.of_iterations(
-        "hi_so3r3", R, p, rms, k, t0, status, hist if record_history else None
+        "hi_so3r3", R, p, rms, loop.k, t0, loop.status, loop.history()
     )
 
 

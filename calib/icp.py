@@ -19,15 +19,16 @@ from __future__ import annotations
 
 import math
 import time
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.core.status import CONVERGED, LOCAL_MINIMUM, MAX_ITERATIONS, MAX_TIME
+from armhand.core.status import CONVERGED, LOCAL_MINIMUM, MAX_TIME
 from armhand.core.validation import as_choice, as_points, as_positive
-from calib.convergence import ThreeIterationTest
-from calib.initial_guess import INITS, MULTISTART, RESTARTS, initial_guess, multistart
+from calib.convergence import SolverLoop
+from calib.initial_guess import INITS, MULTISTART, RESTARTS, solver_starts
 from calib.kabsch import kabsch_rt
 from calib.point_pairs import PointPairs, check_spread
 from calib.result import Registration
@@ -88,6 +89,50 @@ def _match_rms(tree: Any, C: FloatArray, R: FloatArray, p: FloatArray) -> float:
     return float(np.sqrt(np.mean(d**2)))
 
 
+#: One run of an iterative solver from one start: ``(R, p, iterations, status, history)``.
+Run = tuple[FloatArray, FloatArray, int, str, dict[str, list[float]]]
+
+
+def best_registration(
+    method: str,
+    starts: list[tuple[FloatArray, FloatArray]],
+    run_from: Callable[[FloatArray, FloatArray], Run],
+    C: FloatArray,
+    B: FloatArray,
+    tree: Any | None,
+    noise_m: float | None,
+    t0: float,
+    record_history: bool,
+) -> Registration:
+    """The registration of the best of ``run_from``'s runs from ``starts`` (ICP, CPD).
+
+    The starts run in turn until one runs out of time (only the first when ``tree`` is ``None``:
+    with known pairs every start reaches the same optimum). The run kept has the lowest
+    nearest-neighbour RMS of the camera points ``C`` moved onto the base points ``B`` (``tree``,
+    a k-d tree of ``B``; the first on ties). Its status becomes ``"local_minimum"`` when it
+    converged with that RMS above :func:`spacing_threshold`; ``rms`` is the root of
+    :func:`_paired_cost` and ``iterations`` count every run.
+    """
+    best: tuple[float, Run] | None = None
+    total = 0
+    for R, p in starts:
+        run = run_from(R, p)
+        total += run[2]
+        score = _match_rms(tree, C, run[0], run[1]) if tree is not None else 0.0
+        if best is None or score < best[0]:
+            best = (score, run)
+        if run[3] == MAX_TIME or tree is None:
+            break  # out of time; with known pairs every start reaches the same optimum
+    assert best is not None
+    score, (R, p, _, status, hist) = best
+    if tree is not None and status == CONVERGED and score > spacing_threshold(B, noise_m):
+        status = LOCAL_MINIMUM
+    rms = math.sqrt(_paired_cost(C, B, R, p))
+    return Registration.of_iterations(
+        method, R, p, rms, total, t0, status, hist if record_history else None
+    )
+
+
 def _icp_from(
     C: FloatArray,
     B: FloatArray,
@@ -100,38 +145,23 @@ def _icp_from(
     record_history: bool,
 ) -> tuple[FloatArray, FloatArray, int, str, dict[str, list[float]]]:
     """One ICP run from ``(R, p)``: ``(R, p, iterations, status, history)``."""
-    test = ThreeIterationTest(tol)
-    test.update(R, p)
-    hist: dict[str, list[float]] = {"cost": [], "dR": [], "dp": [], "match_rms": []}
-    status = MAX_ITERATIONS
-    k = 0
+    loop = SolverLoop(tol, max_iterations, deadline, record_history, ("match_rms",))
+    loop.test.update(R, p)
     while True:
-        if record_history:
-            hist["cost"].append(_paired_cost(C, B, R, p))
-        if k >= max_iterations:
-            break
-        if time.perf_counter() > deadline:
-            status = MAX_TIME
+        if loop.record:
+            loop.hist["cost"].append(_paired_cost(C, B, R, p))
+        if loop.finished():
             break
         if tree is None:
             matched = B
         else:
             d, idx = tree.query(C @ R.T + p)
             matched = B[idx]
-            if record_history:
-                hist["match_rms"].append(float(np.sqrt(np.mean(d**2))))
+            if loop.record:
+                loop.hist["match_rms"].append(float(np.sqrt(np.mean(d**2))))
         R, p = kabsch_rt(C, matched)
-        k += 1
-        done = test.update(R, p)
-        if record_history:
-            hist["dR"].append(test.dR)
-            hist["dp"].append(test.dp)
-        if done:
-            status = CONVERGED
-            if record_history:
-                hist["cost"].append(_paired_cost(C, B, R, p))
-            break
-    return R, p, k, status, hist
+        loop.stepped(loop.test.update(R, p))
+    return R, p, loop.k, loop.status, loop.hist
 
 
 def icp(
@@ -192,27 +222,17 @@ def icp(
         pairs = unpaired_sets(camera, base)
     C, B = pairs.camera, pairs.base
     tol = as_positive("tol", tol)
-    if init == MULTISTART and R0 is None and p0 is None:
-        starts = multistart(C, B, rng, restarts)
-    else:
-        starts = [initial_guess(pairs, "identity" if init == MULTISTART else init, R0, p0, rng)]
+    starts = solver_starts(pairs, init, R0, p0, rng, restarts)
     tree = cKDTree(B) if correspondence == "nearest" else None
     deadline = t0 + time_budget_s
-    best: tuple[float, Any] | None = None
-    total = 0
-    for R, p in starts:
-        run = _icp_from(C, B, tree, R, p, tol, max_iterations, deadline, record_history)
-        total += run[2]
-        score = _match_rms(tree, C, run[0], run[1]) if tree is not None else 0.0
-        if best is None or score < best[0]:
-            best = (score, run)
-        if run[3] == MAX_TIME or tree is None:
-            break  # out of time; with known pairs every start reaches the same optimum
-    assert best is not None
-    score, (R, p, _, status, hist) = best
-    if tree is not None and status == CONVERGED and score > spacing_threshold(B, noise_m):
-        status = LOCAL_MINIMUM
-    rms = math.sqrt(_paired_cost(C, B, R, p))
-    return Registration.of_iterations(
-        "icp", R, p, rms, total, t0, status, hist if record_history else None
+    return best_registration(
+        "icp",
+        starts,
+        lambda R, p: _icp_from(C, B, tree, R, p, tol, max_iterations, deadline, record_history),
+        C,
+        B,
+        tree,
+        noise_m,
+        t0,
+        record_history,
     )

@@ -24,7 +24,14 @@ from armhand.core.validation import as_choice, as_rotation, as_vector
 from calib.kabsch import kabsch_rt
 from calib.point_pairs import PointPairs
 
-__all__ = ["INITS", "MULTISTART", "initial_guess", "multistart", "principal_axes_starts"]
+__all__ = [
+    "INITS",
+    "MULTISTART",
+    "initial_guess",
+    "multistart",
+    "principal_axes_starts",
+    "solver_starts",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -104,3 +111,19 @@ def multistart(
         R = random_rotation(gen)
         starts.append((R, mb - R @ mc))
     return starts
+
+
+def solver_starts(
+    pairs: PointPairs,
+    init: str,
+    R0: Any,
+    p0: Any,
+    rng: np.random.Generator | int | None,
+    restarts: int,
+) -> list[tuple[FloatArray, FloatArray]]:
+    """The starts of ICP and CPD: for ``init == MULTISTART`` without an explicit ``R0``/``p0``,
+    every start of :func:`multistart`; otherwise the single :func:`initial_guess` (``"identity"``
+    standing in for ``MULTISTART``)."""
+    if init == MULTISTART and R0 is None and p0 is None:
+        return multistart(pairs.camera, pairs.base, rng, restarts)
+    return [initial_guess(pairs, "identity" if init == MULTISTART else init, R0, p0, rng)]
