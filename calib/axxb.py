@@ -253,11 +253,7 @@ def calibrate_axxb(
     """
     t0 = time.perf_counter()
     method = as_choice("method", method, list(AXXB_METHODS))
-    poses = (
-        gripper_in_base
-        if isinstance(gripper_in_base, HandEyePoses)
-        else HandEyePoses.make(gripper_in_base, target_in_camera or [])
-    )
+    poses = HandEyePoses.of(gripper_in_base, target_in_camera)
     A, B = poses.motions(pairing)
     poses.check_motions(A)
     if method in ROTATION_ONLY:

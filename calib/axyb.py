@@ -102,11 +102,7 @@ def calibrate_axyb(
     """
     t0 = time.perf_counter()
     method = as_choice("method", method, list(AXYB_METHODS))
-    poses = (
-        gripper_in_base
-        if isinstance(gripper_in_base, HandEyePoses)
-        else HandEyePoses.make(gripper_in_base, target_in_camera or [])
-    )
+    poses = HandEyePoses.of(gripper_in_base, target_in_camera)
     A_rel, _ = poses.motions("all")
     poses.check_motions(A_rel)
     if method == "shah":  # its rotations come from the rotations alone

@@ -275,6 +275,16 @@ def _pair(x: Sequence[float]) -> str:
     return f"{x[0]:.3f} / {x[1]:.3f}"
 
 
+def _opencv_header(*first: str) -> list[str]:
+    """The two header lines of a Markdown table whose columns are ``first`` then
+    :data:`OPENCV_METHODS` (an empty name gives an empty header cell ``| |``)."""
+    cols = [*first, *OPENCV_METHODS]
+    return [
+        "|" + "|".join(f" {c} " if c else " " for c in cols) + "|",
+        "|" + "---|" * len(cols),
+    ]
+
+
 def render(result: dict[str, Any]) -> str:
     """The Markdown section ``## Hand-eye from board images``."""
     L = ["## Hand-eye from board images (issue 22)", ""]
@@ -286,8 +296,7 @@ def render(result: dict[str, Any]) -> str:
         "Target (issue 22): at 10 views and 0.3 px, <= 0.05 deg and <= 0.5 mm, and below every "
         "OpenCV method at every noise level.",
         "",
-        "| views | noise px | draws | ours | " + " | ".join(OPENCV_METHODS) + " |",
-        "|---|---|---|---|" + "---|" * len(OPENCV_METHODS),
+        *_opencv_header("views", "noise px", "draws", "ours"),
     ]
     for c in result["grid"]:
         cv = " | ".join(_pair(c["opencv"][m]) for m in OPENCV_METHODS)
@@ -305,10 +314,7 @@ def render(result: dict[str, Any]) -> str:
         "draws), the plain reprojection refinement, and OpenCV; the estimated error size beside "
         "the truth.",
         "",
-        "| robot error | modelled | estimated | ours | plain | "
-        + " | ".join(OPENCV_METHODS)
-        + " |",
-        "|---|---|---|---|---|" + "---|" * len(OPENCV_METHODS),
+        *_opencv_header("robot error", "modelled", "estimated", "ours", "plain"),
     ]
     for c in result["robot"]:
         cv = " | ".join(_pair(c["opencv"][m]) for m in OPENCV_METHODS)
@@ -382,8 +388,7 @@ def render(result: dict[str, Any]) -> str:
             "X is unknown here. OpenCV's methods from ours, in our reported deviations (largest "
             "axis), and from the plain refinement in its own (corner-noise) deviations:",
             "",
-            "| | " + " | ".join(OPENCV_METHODS) + " |",
-            "|---|" + "---|" * len(OPENCV_METHODS),
+            *_opencv_header(""),
             "| ours | " + " | ".join(f"{worst[m]:.1f}" for m in OPENCV_METHODS) + " |",
             "| plain | " + " | ".join(f"{worst_plain[m]:.1f}" for m in OPENCV_METHODS) + " |",
             "",
@@ -391,8 +396,7 @@ def render(result: dict[str, Any]) -> str:
             "board pose refitted for each method's X): every method is limited by the left-out "
             "view's own robot pose error.",
             "",
-            "| | ours | plain | " + " | ".join(OPENCV_METHODS) + " |",
-            "|---|---|---|" + "---|" * len(OPENCV_METHODS),
+            *_opencv_header("", "ours", "plain"),
             f"| mean | {ho['ours']['mean']:.2f} | {ho['plain']['mean']:.2f} | "
             + " | ".join(f"{ho[m]['mean']:.2f}" for m in OPENCV_METHODS)
             + " |",

@@ -67,6 +67,20 @@ class HandEyePoses:
         ct = None if corners_in_target is None else np.asarray(corners_in_target, dtype=float)
         return cls(G, T, cc, ct)
 
+    @classmethod
+    def of(
+        cls, gripper_in_base: Sequence[Any] | HandEyePoses, target_in_camera: Sequence[Any] | None
+    ) -> HandEyePoses:
+        """``gripper_in_base`` itself when it is a :class:`HandEyePoses`, else the validated
+        :meth:`make` of the two pose lists (``target_in_camera`` ``None``: no poses).
+
+        Raises:
+            InputError: as :meth:`make`.
+        """
+        if isinstance(gripper_in_base, HandEyePoses):
+            return gripper_in_base
+        return cls.make(gripper_in_base, target_in_camera or [])
+
     @property
     def m(self) -> int:
         """Number of poses."""
