@@ -21,6 +21,13 @@ def _run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]
     return rc, out, err
 
 
+def _points(
+    capsys: pytest.CaptureFixture[str], camera: Path, base: Path, *options: str
+) -> tuple[int, str, str]:
+    """``armhand calib points --camera CAMERA --base BASE OPTIONS``: exit code, stdout, stderr."""
+    return _run(capsys, "calib", "points", "--camera", str(camera), "--base", str(base), *options)
+
+
 @pytest.fixture()
 def scene_files(tmp_path: Path) -> tuple[Path, Path, np.ndarray]:
     C, B, T = point_scene(0, noise_m=5e-4)
@@ -33,18 +40,7 @@ def scene_files(tmp_path: Path) -> tuple[Path, Path, np.ndarray]:
 @pytest.mark.parametrize("method", ["kabsch", "hi", "gd", "icp", "cpd"])
 def test_points_json(capsys: pytest.CaptureFixture[str], scene_files, method: str) -> None:
     cam, base, T = scene_files
-    rc, out, _ = _run(
-        capsys,
-        "calib",
-        "points",
-        "--camera",
-        str(cam),
-        "--base",
-        str(base),
-        "--method",
-        method,
-        "--json",
-    )
+    rc, out, _ = _points(capsys, cam, base, "--method", method, "--json")
     assert rc == 0
     j = json.loads(out)
     assert set(j) == {
@@ -66,36 +62,15 @@ def test_points_json(capsys: pytest.CaptureFixture[str], scene_files, method: st
 
 def test_points_random_start_and_text(capsys: pytest.CaptureFixture[str], scene_files) -> None:
     cam, base, T = scene_files
-    rc, out, _ = _run(
-        capsys,
-        "calib",
-        "points",
-        "--camera",
-        str(cam),
-        "--base",
-        str(base),
-        "--method",
-        "hi",
-        "--init",
-        "random",
-        "--seed",
-        "3",
-        "--tol",
-        "1e-10",
+    rc, out, _ = _points(
+        capsys, cam, base, "--method", "hi", "--init", "random", "--seed", "3", "--tol", "1e-10"
     )
     assert rc == 0 and "rms" in out and "rotation" in out
 
 
 def test_points_bundled_example(capsys: pytest.CaptureFixture[str]) -> None:
-    rc, out, _ = _run(
-        capsys,
-        "calib",
-        "points",
-        "--camera",
-        str(EXAMPLES / "camera_points.txt"),
-        "--base",
-        str(EXAMPLES / "base_points.txt"),
-        "--json",
+    rc, out, _ = _points(
+        capsys, EXAMPLES / "camera_points.txt", EXAMPLES / "base_points.txt", "--json"
     )
     assert rc == 0 and json.loads(out)["rms_m"] < 0.01
 
