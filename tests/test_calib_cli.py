@@ -43,16 +43,9 @@ def test_points_json(capsys: pytest.CaptureFixture[str], scene_files, method: st
     rc, out, _ = _points(capsys, cam, base, "--method", method, "--json")
     assert rc == 0
     j = json.loads(out)
-    assert set(j) == {
-        "rotation",
-        "translation",
-        "rms_m",
-        "iterations",
-        "time_s",
-        "converged",
-        "status",
-    }
     ref = kabsch(load_points(cam), load_points(base))
+    # the fields of Registration.to_json (pinned in test_calib_registration.test_dispatch_and_json)
+    assert set(j) == set(ref.to_json())
     tol = 1e-3 if method == "cpd" else 1e-6  # CPD's optimum (a GMM fit) is near, not equal
     assert np.allclose(j["rotation"], ref.rotation, atol=tol)
     assert np.allclose(j["translation"], ref.translation, atol=tol)
