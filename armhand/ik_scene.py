@@ -40,7 +40,9 @@ def ik_scene(
     phases of the solve's last attempt (``results[i].trace``: Thumb-First, then the closed
     chain; at most 40 frames each), then the final ``q`` held for a second. Only the current
     target's contacts are shown. The object (at ``object_pose``) and the table (a ground plane
-    at its height) are drawn when given.
+    at its height) are drawn when given. The page opens on the first target's contacts and the
+    palm there (:meth:`armhand.viewer.Scene.set_grasp_camera`; an IK target need not lie on the
+    object, which may be an obstacle).
     """
     from armhand.viewer import Scene, subsample_frames
 
@@ -82,5 +84,6 @@ def ik_scene(
         scene.add_ground(z=height)
     shown = {f"targets/t{i}": [o == i for o in owner] for i in range(len(targets))}
     scene.animate_robot("robot", frames, fps=fps, shown=shown)
-    scene.set_camera()
+    palm = robot.palm_pose(np.asarray(results[0].q, dtype=float))[:3, 3]
+    scene.set_grasp_camera(targets[0].points, palm, np.vstack([targets[0].points, palm]))
     return scene

@@ -59,6 +59,14 @@ FloatArray = NDArray[np.float64]
 
 # meshcat's own viewer bundle (three.js and the MeshCat.Viewer class), inlined into exported pages.
 _DEFAULT_CAMERA = "/Cameras/default"
+#: Contacts' colour (balls, push arrows, friction cones): a green no robot or object is drawn in.
+CONTACT_COLOR = 0x10E050
+#: Paths' colour (an approach motion's palm path).
+PATH_COLOR = 0xF0B000
+#: A grasp's view (:meth:`Scene.set_grasp_camera`) looks down on it by this angle (deg).
+GRASP_ELEVATION_DEG = 30.0
+#: The share of the view (NDC, both axes) a grasp's object and contacts fill.
+GRASP_FILL = 0.45
 
 
 def color_hex(color: int | str | Sequence[float]) -> int:
@@ -355,9 +363,12 @@ class Scene:
         normals: ArrayLike,
         mu: float | None = None,
         length: float = 0.03,
-        color: Any = 0xE04040,
+        color: Any = CONTACT_COLOR,
+        marker: float = 0.005,
     ) -> None:
-        """Contacts: inward normal arrows ending at each point and, with ``mu``, friction cones.
+        """Contacts: a ball of radius ``marker`` at each point, inward normal arrows ending there
+        and, with ``mu``, friction cones (in :data:`CONTACT_COLOR` by default: a green no robot
+        or object of the package is drawn in).
 
         The arrow for contact i runs from ``p_i - length n_i`` to ``p_i`` (the push direction);
         its friction cone has apex ``p_i``, axis ``-n_i`` and half-angle ``atan(mu)``.
@@ -370,9 +381,23 @@ class Scene:
             )
         for i, (pi, ni) in enumerate(zip(p, n)):
             self.add_arrow(f"{name}/normal_{i}", pi - length * ni, length * ni, color=color)
-            self.add_sphere(f"{name}/point_{i}", pi, 0.08 * length, color=color)
+            self.add_sphere(f"{name}/point_{i}", pi, marker, color=color)
             if mu is not None:
-                self.add_cone(f"{name}/cone_{i}", pi, -ni, float(np.arctan(mu)), length)
+                self.add_cone(f"{name}/cone_{i}", pi, -ni, float(np.arctan(mu)), length,
+                              color=color)  # fmt: skip
+
+    def add_path(
+        self, name: str, points: ArrayLike, color: Any = PATH_COLOR, width: float = 3.0
+    ) -> None:
+        """A polyline through ``points`` (K, 3), e.g. the palm's way along an approach motion."""
+        import meshcat.geometry as mg
+
+        p = as_points("points", points)
+        if len(p) < 2:
+            raise InputError("points", f"a path needs at least 2 points, got {len(p)}")
+        material = mg.LineBasicMaterial(color=color_hex(color), linewidth=float(width))
+        self.vis[name].set_object(mg.Line(mg.PointsGeometry(p.T), material))
+        self._grow(p)
 
     def add_frame(self, name: str, T: ArrayLike, scale: float = 0.05) -> None:
         """A coordinate triad (x red, y green, z blue) at the pose ``T``."""
@@ -538,10 +563,12 @@ class Scene:
         elevation_deg: float = 25.0,
         fill: float = 0.8,
         aspect: float = 4.0 / 3.0,
+        frame: ArrayLike | None = None,
     ) -> CameraView:
         """Aim the camera at ``target`` from ``distance``, looking down by ``elevation_deg``.
 
-        Defaults frame everything drawn (:meth:`extent_points`; the ground does not count): the
+        Defaults frame everything drawn (:meth:`extent_points`; the ground does not count), or
+        the points ``frame`` (K, 3) when given (a grasp: the object and its contacts): the
         target is moved until the projection of those points is centred, and the distance is the
         smallest at which all of them project inside ``fill`` of the view (in NDC, both axes)
         for a page of width/height ``aspect`` (see :class:`CameraView` for the projection).
@@ -553,8 +580,12 @@ class Scene:
         if not -90.0 < elevation_deg < 90.0:
             raise InputError("elevation_deg", f"must be in (-90, 90) degrees, got {elevation_deg}")
         as_positive("aspect", aspect)
-        lo, hi = self.bounds()
-        corners = self.extent_points()
+        if frame is None:
+            lo, hi = self.bounds()
+            corners = self.extent_points()
+        else:
+            corners = as_points("frame", frame)
+            lo, hi = corners.min(axis=0), corners.max(axis=0)
         az, el = np.radians(azimuth_deg), np.radians(elevation_deg)
         direction = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
         c = (lo + hi) / 2 if target is None else as_array("target", target, (3,))
@@ -578,6 +609,35 @@ class Scene:
         )
         self.camera = view
         return view
+
+    def set_grasp_camera(
+        self, contacts: ArrayLike, palm: ArrayLike, extent: ArrayLike | None = None
+    ) -> CameraView:
+        """Open the page on a grasp: the camera frames the bounding box of ``extent`` (the
+        object's points; default the contacts) and the ``contacts`` (thumb first) in
+        :data:`GRASP_FILL` of the view, looking down by :data:`GRASP_ELEVATION_DEG` from across
+        the grasp: horizontally perpendicular to the axis from the thumb's contact to the other
+        contacts' mean (both sides in view, side by side), on the side away from the ``palm``
+        (the hand does not stand between the camera and the contacts); where the palm is
+        above the grasp, on the side away from the robot's base (the world origin)."""
+        P = as_points("contacts", contacts, min_count=2)
+        E = P if extent is None else as_points("extent", extent)
+        lo, hi = E.min(axis=0), E.max(axis=0)
+        centre = (lo + hi) / 2
+        axis = P[0, :2] - P[1:, :2].mean(axis=0)
+        if np.linalg.norm(axis) < 1e-9:
+            axis = np.array([1.0, 0.0])
+        across = np.array([-axis[1], axis[0]]) / np.linalg.norm(axis)
+        to_palm = as_array("palm", palm, (3,)) - centre
+        side = float(across @ to_palm[:2])
+        if abs(side) < 0.25 * float(np.linalg.norm(to_palm)):  # the palm above: away from base
+            side = float(across @ -centre[:2])
+        direction = -across if side > 0 else across
+        return self.set_camera(
+            azimuth_deg=float(np.degrees(np.arctan2(direction[1], direction[0]))),
+            elevation_deg=GRASP_ELEVATION_DEG, fill=GRASP_FILL,
+            frame=np.vstack([_corners(lo, hi), P]),
+        )  # fmt: skip
 
     # ---------------------------------------------------------------------------------- export
     def html(self) -> str:

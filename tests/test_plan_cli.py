@@ -122,6 +122,74 @@ def test_the_approach_is_animated_once(planned, kuka):
     assert n_frames == {7}
 
 
+def _planned_result(rec):
+    """The PlanResult of the CLI's record (its grasp and q), for the scene's own tests."""
+    from planning.result import PlanResult
+    from quality.grasp import Grasp
+
+    g = rec["grasp"]
+    grasp = Grasp(np.array(g["points"]), np.array(g["normals"]), mu=0.5)
+    return PlanResult(True, "converged", "", "ours", "kuka_barrett", "can", np.eye(4),
+                      q=np.array(rec["q"]), grasp=grasp)  # fmt: skip
+
+
+def test_a_plan_page_opens_on_the_grasp(planned, kuka):
+    """Issue 21 item 2: the page's camera frames the object and the contacts (all in view,
+    centred, the object at least 40 % of the view's height), looks down on them and from
+    across the grasp, on the side away from the palm (the hand does not hide the contacts)."""
+    from armhand.core.objects import builtin_object
+    from armhand.plan_scene import plan_scene
+
+    _, rec, _ = planned
+    obj = builtin_object("can").placed(0.6, 0.0)
+    res = _planned_result(rec)
+    cam = plan_scene(kuka, res, obj).camera
+    P = res.grasp.points
+    lo, hi = obj.points.min(axis=0), obj.points.max(axis=0)
+    box = np.array([[x, y, z] for x in (lo[0], hi[0]) for y in (lo[1], hi[1])
+                    for z in (lo[2], hi[2])])  # fmt: skip
+    ndc = cam.project(np.vstack([box, P]))
+    assert np.all(cam.depths(np.vstack([box, P])) > 0) and np.all(np.abs(ndc) <= 1.0)
+    assert np.all(np.abs((ndc.max(axis=0) + ndc.min(axis=0)) / 2) < 0.2)
+    assert np.ptp(cam.project(box)[:, 1]) >= 0.8  # 40 % of the height (NDC spans 2)
+    view = cam.position - cam.target
+    assert view[2] > 0  # from above
+    axis = P[0, :2] - P[1:, :2].mean(axis=0)
+    assert abs(view[:2] @ axis) < 1e-6 * np.linalg.norm(view) * np.linalg.norm(axis) + 1e-9
+    palm = kuka.palm_pose(res.q)[:3, 3] - (lo + hi) / 2
+    assert view[:2] @ palm[:2] <= 0
+
+
+def test_the_approach_path_is_drawn_and_the_robot_can_be_see_through(planned, kuka):
+    """The palm's path along the approach is a line through its forward-kinematics positions;
+    ``robot_opacity`` makes every robot material transparent."""
+    from types import SimpleNamespace
+
+    from armhand.core.objects import builtin_object
+    from armhand.plan_scene import plan_scene
+
+    _, rec, _ = planned
+    from dataclasses import replace
+
+    res = _planned_result(rec)
+    path = np.linspace(kuka.q_home, res.q, 5)
+    res = replace(res, approach=SimpleNamespace(success=True, path=path))
+    cmds = _commands(plan_scene(kuka, res, builtin_object("can").placed(0.6, 0.0),
+                                robot_opacity=0.4).html())  # fmt: skip
+    line = next(
+        c for c in cmds if c["type"] == "set_object" and c["path"].endswith("approach_path")
+    )
+    packed = line["object"]["geometries"][0]["data"]["attributes"]["position"]["array"]
+    pts = np.frombuffer(packed.data, dtype=np.float32).reshape(-1, 3)
+    np.testing.assert_allclose(pts, [kuka.palm_pose(q)[:3, 3] for q in path], atol=1e-6)
+    robot = [
+        c for c in cmds if c["type"] == "set_object" and c["path"].startswith("/meshcat/robot/")
+    ]
+    assert robot and all(
+        c["object"]["materials"][0]["opacity"] == pytest.approx(0.4) for c in robot
+    )
+
+
 def test_thesis_method_runs_and_returns_a_record(capsys):
     assert main([*_CAN, "--method", "thesis", "--time-budget", "10", "--json"]) == 0
     rec = json.loads(capsys.readouterr().out)
@@ -158,6 +226,8 @@ def test_text_summary(capsys):
         ({"--workers": "0"}, "--workers"),
         ({"--workers": "two"}, "--workers"),
         ({"--method": "brute", "--workers": "2"}, "--workers"),
+        ({"--robot-opacity": "0"}, "--robot-opacity"),
+        ({"--robot-opacity": "1.5"}, "--robot-opacity"),
     ],
 )
 def test_bad_input_is_one_line_naming_the_field(change, field, capsys):

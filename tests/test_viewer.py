@@ -254,6 +254,37 @@ def test_the_rendered_robot_fills_the_middle_of_the_page(name, tmp_path):
     assert abs((xs.max() + xs.min()) / 2 - w / 2) < 0.15 * w
 
 
+@pytest.mark.browser
+def test_a_plan_page_shows_the_grasp_at_a_glance(tmp_path):
+    """Issue 21 item 2 in the browser: the page of a plan of the built-in can opens on the
+    grasp. The object's pixels (those that change when it is removed from the page) take at
+    least 4 % of the 800 x 600 screenshot and the contacts' marks (those that change when the
+    grasp is removed) at least 1000 pixels, near where the camera projects each contact
+    (measured at this commit: 6.6 % and 5160; framing the whole robot instead, 0.26 % and 191)."""
+    from armhand.core.objects import builtin_object
+    from armhand.plan_scene import plan_scene
+    from planning.planner import plan_ours
+
+    _require_browser()
+    kb = robots.load("kuka_barrett")
+    obj = builtin_object("can").placed(0.6, 0.0)
+    res = plan_ours(kb, obj, time_budget_s=30.0, approach=False)
+    assert res.success, res.reason
+    imgs = {}
+    for dropped in (None, "object", "grasp"):
+        scene = plan_scene(kb, res, obj)
+        if dropped is not None:
+            scene.delete(dropped)
+        imgs[dropped] = _render_page(scene, tmp_path, f"plan_{dropped}")
+    on_object = np.abs(imgs[None] - imgs["object"]).sum(axis=2) > 40
+    on_contacts = np.abs(imgs[None] - imgs["grasp"]).sum(axis=2) > 40
+    assert on_object.mean() >= 0.04, on_object.mean()
+    assert on_contacts.sum() >= 1000, on_contacts.sum()
+    ys, xs = np.nonzero(on_contacts)
+    for x, y in scene.camera.pixels(res.grasp.points, 800, 600):
+        assert np.min(np.hypot(xs - x, ys - y)) < 30  # a mark within 30 px of each contact
+
+
 @settings(max_examples=40)
 @given(
     pts=arrays(np.float64, st.tuples(st.integers(2, 40), st.just(3)),

@@ -92,7 +92,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from armhand.core.objects import resolve_object
     from armhand.core.objects.catalogue import resolve_in_base
     from armhand.core.output import dumps, parse_floats
-    from armhand.core.validation import as_array, as_choice, as_count, as_positive
+    from armhand.core.validation import as_array, as_choice, as_count, as_opacity, as_positive
     from armhand.ik.contact import pad_cone_degrees
     from planning.planner import PLAN_METHODS, PlannerSettings, plan_grasp
 
@@ -116,6 +116,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         from armhand.viewer import html_output_path
 
         html_output_path("--html", args.html)  # a missing folder fails now, not after planning
+    opacity = as_opacity("--robot-opacity", args.robot_opacity)
     settings = None
     if args.point_contacts or args.pad_cone is not None:
         if method != "ours":
@@ -158,7 +159,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     if args.html:
         from armhand.plan_scene import plan_scene
 
-        page = plan_scene(robot, res, obj, q_start=q0).to_html(args.html)
+        page = plan_scene(robot, res, obj, q_start=q0, robot_opacity=opacity).to_html(args.html)
         print(f"armhand: wrote {page}", file=sys.stderr)
     if args.json:
         out = res.to_json()
@@ -192,15 +193,24 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "them), a YCB scan name from $ARMHAND_SHARED/data/objects/ycb (ycb:NAME "
         "where a built-in has the same name) or a mesh (.ply/.obj/.stl) or point-cloud "
         "(.ply/.npy/.xyz) file.\n\n"
-        "--html writes a meshcat page: the table, the object, the contacts with friction "
-        "cones, and the robot at the grasp (at the start when none was found), replaying the "
-        "approach when there is one.\n\n" + JSON_SHAPE,
+        "--html writes a meshcat page: the table, the object, the contacts (green balls, push "
+        "arrows and friction cones), and the robot at the grasp (at the start when none was "
+        "found), replaying the approach when there is one, the palm's path drawn; it opens on "
+        "the grasp, seen from across it on the side away from the palm.\n\n" + JSON_SHAPE,
     )
     add_robot_argument(p)
     _object_arguments(p)
     _planner_arguments(p)
     p.add_argument(
         "--html", default=None, help="write a meshcat page of the plan here (default: none)"
+    )
+    p.add_argument(
+        "--robot-opacity",
+        metavar="A",
+        type=float,
+        default=1.0,
+        help="with --html: draw the robot at opacity A in (0, 1], e.g. 0.5 to see the contacts "
+        "through the hand (default: 1.0)",
     )
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_plan)

@@ -24,6 +24,7 @@ __all__ = [
     "as_transform",
     "as_positive",
     "as_nonnegative",
+    "as_opacity",
     "as_count",
     "as_int",
     "as_seed",
@@ -120,6 +121,14 @@ def as_positive(name: str, value: Any) -> float:
     if not x > 0:
         raise InputError(name, f"must be > 0, got {float(x)}")
     return float(x)
+
+
+def as_opacity(name: str, value: Any) -> float:
+    """Return ``value`` as an opacity in (0, 1]."""
+    v = as_float(name, value)
+    if not 0.0 < v <= 1.0:
+        raise InputError(name, f"must be in (0, 1], got {v:g}")
+    return v
 
 
 def as_nonnegative(name: str, value: Any) -> float:
