@@ -21,6 +21,7 @@ from armhand.core.objects.completion import (
     ViewImage,
     complete_by_symmetry,
     half_turn,
+    on_the_body,
 )
 from armhand.core.objects.sensor import SIDE_CAMERA, TOP_CAMERA, camera_looking_at, render_cloud
 
@@ -80,6 +81,44 @@ def test_the_completed_back_lies_on_the_true_surface(
     behind = truth.centroid + 0.6 * (truth.centroid - cloud.viewpoint) * [1, 1, 0]
     behind[2] = 0.01
     assert obj.hull_depths(behind[None])[0] < 0
+
+
+@pytest.mark.parametrize("camera", ["side", "top"])
+@pytest.mark.parametrize("yaw", [0.0, 1.0, 3.0, 4.0, 5.0])
+def test_a_handle_is_not_copied_to_the_far_side(camera: str, yaw: float) -> None:
+    """The built-in mug seen from either camera at five yaws: every inferred point lies within
+    5 mm of the true mesh (without :func:`on_the_body` the half-turned handle stood 20-25 mm off
+    it at yaws 0, 1, 3, 4 and 5)."""
+    from planning.true_surface import nearest_surface
+
+    truth = builtin_object("mug").placed(0.55, 0.2, yaw)
+    cloud = _seen(truth, camera)
+    obj = ObjectModel.from_sensor(cloud.points, cloud.viewpoint)
+    assert obj.is_completed
+    inferred = obj.points[obj.n_seen :]
+    d = np.abs(nearest_surface(truth, inferred).signed_distances)
+    assert d.max() < 0.005, d.max()
+
+
+def test_the_body_of_revolution_leaves_out_what_stands_out_of_its_profile() -> None:
+    """A cylinder's points (radius 40 mm) with a handle beside them (radius 50-60 mm): the
+    handle is off the body, the cylinder and a smaller inner wall on it; a box's points
+    (corners 41 % beyond its faces) outline no body of revolution."""
+    rng = np.random.default_rng(0)
+    t, z = rng.uniform(0, np.pi, 600), rng.uniform(0, 0.1, 600)
+    wall = np.column_stack([0.04 * np.cos(t), 0.04 * np.sin(t), z])
+    inner = np.column_stack([0.037 * np.cos(t[:100]), 0.037 * np.sin(t[:100]), z[:100]])
+    handle = np.column_stack([rng.uniform(0.05, 0.06, 60), rng.uniform(-0.005, 0.005, 60),
+                              rng.uniform(0.02, 0.08, 60)])  # fmt: skip
+    body = on_the_body(np.vstack([wall, inner, handle]) + [0.5, 0.1, 0.0], np.array([0.5, 0.1]))
+    assert body is not None
+    assert body[:700].all() and not body[700:].any()
+    u = rng.uniform(-0.05, 0.05, (800, 2))
+    side = rng.integers(0, 2, 800).astype(bool)
+    u[side, 0] = np.sign(u[side, 0]) * 0.05
+    u[~side, 1] = np.sign(u[~side, 1]) * 0.05  # the faces of a 10 cm square
+    box = np.column_stack([u, rng.uniform(0, 0.1, 800)])
+    assert on_the_body(box, np.zeros(2)) is None
 
 
 def test_an_object_the_half_turn_does_not_fit_is_refused() -> None:

@@ -67,6 +67,7 @@ __all__ = [
     "SYMMETRY_SIGMA",
     "REVOLUTION_SIGMA",
     "TABLE_BAND_M",
+    "on_the_body",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -106,6 +107,15 @@ SYMMETRY_SIGMA = float(np.deg2rad(8.0))
 REVOLUTION_SIGMA = float(np.deg2rad(2.0))
 #: Completed points this close above the table are not scored (m).
 TABLE_BAND_M = 0.006
+#: A seen point of a surface of revolution is on its body (and copied) when its radius is at
+#: most this much beyond the median radius at its height (m; :func:`on_the_body`).
+BODY_MARGIN_M = 0.004
+#: The height bins of :func:`on_the_body` (m).
+BODY_BIN_M = 0.005
+#: A bin with fewer points keeps them all (no profile to judge by).
+BODY_MIN_POINTS = 8
+#: The share of points near their height's median radius that makes a body of revolution.
+BODY_SHARE = 0.7
 
 
 @dataclass(frozen=True)
@@ -293,6 +303,37 @@ def _search(
     return np.asarray(C[int(np.argmin(cost))])
 
 
+def on_the_body(points: FloatArray, axis: FloatArray) -> FloatArray | None:
+    """Which points lie on a body of revolution about the vertical ``axis`` (2,), or ``None``
+    where the points do not outline one.
+
+    Per height bin (:data:`BODY_BIN_M`; bins of at least :data:`BODY_MIN_POINTS` points) the
+    median radius from the axis is the body's profile. The points outline a body of revolution
+    when at least :data:`BODY_SHARE` of them lie within :data:`BODY_MARGIN_M` of their bin's
+    median (a can, a cup, a mug with its handle; a box's corners stand 41 % beyond its faces);
+    then a point is on the body unless its radius exceeds the median by more than the margin.
+    A cup's or a mug's handle stands out of its body's profile and its half-turned copy is not
+    there (``armhand bench anywhere --seed 1``, the YCB blue cup from the top camera: a contact
+    on the copy of its handle lay 22 mm off the true cup), so the completion leaves such points
+    out. The inside of a cup (a smaller radius) stays on the body."""
+    P = np.asarray(points, dtype=float)
+    radius = np.linalg.norm(P[:, :2] - np.asarray(axis, dtype=float)[:2], axis=1)
+    bins = np.floor((P[:, 2] - P[:, 2].min()) / BODY_BIN_M).astype(np.int64)
+    keep = np.ones(len(P), dtype=bool)
+    near = np.zeros(len(P), dtype=bool)
+    judged = np.zeros(len(P), dtype=bool)
+    for b in np.unique(bins):
+        here = bins == b
+        if here.sum() >= BODY_MIN_POINTS:
+            median = np.median(radius[here])
+            keep[here] = radius[here] <= median + BODY_MARGIN_M
+            near[here] = np.abs(radius[here] - median) <= BODY_MARGIN_M
+            judged[here] = True
+    if not judged.any() or near[judged].mean() < BODY_SHARE:
+        return None
+    return keep
+
+
 def complete_by_symmetry(
     points: FloatArray,
     normals: FloatArray,
@@ -345,6 +386,9 @@ def complete_by_symmetry(
     t, _ = _project(Q, image.viewpoint, image.axes)
     on_seen = np.abs(image.seen_depth(Q) - t) <= VIOLATION_M
     keep = (viol <= VIOLATION_M) & ~on_seen
+    body = on_the_body(P, c)  # a handle's copy would be a phantom handle: not copied
+    if body is not None:
+        keep &= body
     Nq = np.column_stack([-N[:, 0], -N[:, 1], N[:, 2]])
     extra = REVOLUTION_SIGMA if revolution else SYMMETRY_SIGMA
     return Completion(True, c, Q[keep], Nq[keep], np.asarray(sigma)[keep] + extra, share)
