@@ -82,41 +82,65 @@ def qr_pivoted(M, tol_rel, tol_floor):  # type: ignore[no-untyped-def]
         if norm <= cut:
             break
         rank += 1
-        x0 = F[j, j]
-        alpha = -norm if x0 >= 0.0 else norm
-        v0 = x0 - alpha
-        # v = [v0, F[j+1:, j]] scaled to v[0] = 1; beta = 2 / (v^T v)
-        vv = 1.0
-        for i in range(j + 1, r):
-            F[i, j] /= v0
-            vv += F[i, j] * F[i, j]
-        b = 2.0 / vv
-        beta[j] = b
-        for c in range(j + 1, p):
-            s = F[j, c]
-            for i in range(j + 1, r):
-                s += F[i, j] * F[i, c]
-            s *= b
-            F[j, c] -= s
-            for i in range(j + 1, r):
-                F[i, c] -= s * F[i, j]
-        F[j, j] = alpha
+        _householder_step(F, beta, j, norm)
     return F, beta, perm, rank
+
+
+@njit(cache=True)
+def _householder_step(F, beta, j, norm):  # type: ignore[no-untyped-def]
+    """One Householder step of a QR of ``F`` (``r x p``, in place) at column ``j``.
+
+    ``norm`` is ``||F[j:, j]||``. The reflection ``H_j = I - beta_j v_j v_j^T`` with ``v_j =
+    [1, F[j+1:, j]]`` (stored below the diagonal, scaled to ``v[0] = 1``) maps ``F[j:, j]`` to
+    ``alpha e_0`` (``alpha = -sign(F[j, j]) norm``) and is applied to the columns right of
+    ``j``; ``beta[j] = 2 / (v^T v)``, ``F[j, j] = alpha``. A column already zero below the
+    diagonal with ``F[j, j] = 0`` (``v0 = 0``) is left as it is (``beta[j]`` untouched).
+    """
+    r, p = F.shape
+    x0 = F[j, j]
+    alpha = -norm if x0 >= 0.0 else norm
+    v0 = x0 - alpha
+    if v0 == 0.0:  # the column is zero below the diagonal and F[j, j] = alpha = 0
+        return
+    # v = [v0, F[j+1:, j]] scaled to v[0] = 1; beta = 2 / (v^T v)
+    vv = 1.0
+    for i in range(j + 1, r):
+        F[i, j] /= v0
+        vv += F[i, j] * F[i, j]
+    b = 2.0 / vv
+    beta[j] = b
+    for c in range(j + 1, p):
+        s = F[j, c]
+        for i in range(j + 1, r):
+            s += F[i, j] * F[i, c]
+        s *= b
+        F[j, c] -= s
+        for i in range(j + 1, r):
+            F[i, c] -= s * F[i, j]
+    F[j, j] = alpha
+
+
+@njit(cache=True)
+def _reflect(F, beta, j, out):  # type: ignore[no-untyped-def]
+    """``out <- H_j out`` in place: the ``j``-th Householder reflection of the factors of
+    :func:`qr_pivoted` (``H_j = I - beta_j v_j v_j^T``, ``v_j = [1, F[j+1:, j]]``; symmetric,
+    so also ``out^T <- out^T H_j``)."""
+    r = F.shape[0]
+    s = out[j]
+    for i in range(j + 1, r):
+        s += F[i, j] * out[i]
+    s *= beta[j]
+    out[j] -= s
+    for i in range(j + 1, r):
+        out[i] -= s * F[i, j]
 
 
 @njit(cache=True)
 def _apply_qt(F, beta, rank, y):  # type: ignore[no-untyped-def]
     """``Q^T y`` (a new vector) for the factors of :func:`qr_pivoted`."""
     out = y.copy()
-    r = F.shape[0]
     for j in range(rank):
-        s = out[j]
-        for i in range(j + 1, r):
-            s += F[i, j] * out[i]
-        s *= beta[j]
-        out[j] -= s
-        for i in range(j + 1, r):
-            out[i] -= s * F[i, j]
+        _reflect(F, beta, j, out)
     return out
 
 
@@ -124,32 +148,19 @@ def _apply_qt(F, beta, rank, y):  # type: ignore[no-untyped-def]
 def _apply_q(F, beta, rank, y):  # type: ignore[no-untyped-def]
     """``Q y`` (a new vector) for the factors of :func:`qr_pivoted`."""
     out = y.copy()
-    r = F.shape[0]
     for j in range(rank - 1, -1, -1):
-        s = out[j]
-        for i in range(j + 1, r):
-            s += F[i, j] * out[i]
-        s *= beta[j]
-        out[j] -= s
-        for i in range(j + 1, r):
-            out[i] -= s * F[i, j]
+        _reflect(F, beta, j, out)
     return out
 
 
 @njit(cache=True)
 def _times_q_tail(Z, F, beta, rank):  # type: ignore[no-untyped-def]
     """``Z Q[:, rank:]`` (``Z`` ``n x r``): the basis ``Z`` restricted to ``null(M)``."""
-    n, r = Z.shape
+    n = Z.shape[0]
     B = Z.copy()
     for j in range(rank):  # B <- B H_j, in order (Q = H_0 ... H_{rank-1})
         for row in range(n):
-            s = B[row, j]
-            for i in range(j + 1, r):
-                s += B[row, i] * F[i, j]
-            s *= beta[j]
-            B[row, j] -= s
-            for i in range(j + 1, r):
-                B[row, i] -= s * F[i, j]
+            _reflect(F, beta, j, B[row])
     return np.ascontiguousarray(B[:, rank:])
 
 
@@ -253,27 +264,7 @@ def _qr_plain(T):  # type: ignore[no-untyped-def]
         s = 0.0
         for i in range(j, r):
             s += F[i, j] * F[i, j]
-        norm = np.sqrt(s)
-        x0 = F[j, j]
-        alpha = -norm if x0 >= 0.0 else norm
-        v0 = x0 - alpha
-        if v0 == 0.0:  # the column is zero below the diagonal and F[j, j] = alpha = 0
-            continue
-        vv = 1.0
-        for i in range(j + 1, r):
-            F[i, j] /= v0
-            vv += F[i, j] * F[i, j]
-        b = 2.0 / vv
-        beta[j] = b
-        for c in range(j + 1, p):
-            t = F[j, c]
-            for i in range(j + 1, r):
-                t += F[i, j] * F[i, c]
-            t *= b
-            F[j, c] -= t
-            for i in range(j + 1, r):
-                F[i, c] -= t * F[i, j]
-        F[j, j] = alpha
+        _householder_step(F, beta, j, np.sqrt(s))
     return F, beta, np.arange(p), p
 
 
