@@ -16,19 +16,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from armhand.ik.dls_step import FloatArray, damped_step
+from armhand.ik.dls_step import damped_step
 from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult
-from armhand.ik.thesis import (
-    THESIS_LENGTH_SCALE,
-    THESIS_TIME_BUDGET_S,
-    Budget,
-    Tracer,
-    finish,
-    iterate,
-    parse_settings,
-    stacked_rows,
-)
+from armhand.ik.thesis import THESIS_LENGTH_SCALE, THESIS_TIME_BUDGET_S, parse_settings, stacked_run
 
 __all__ = ["DLSSettings", "solve_dls"]
 
@@ -51,16 +42,7 @@ class DLSSettings:
 @register_method("dls", max_iterations=10_000, time_budget_s=THESIS_TIME_BUDGET_S)
 def solve_dls(problem: IKProblem) -> IKResult:
     """The Original DLS from ``problem.q0`` (module docstring)."""
-    from robots.configuration import Configuration
-
     s = parse_settings(problem, DLSSettings, "dls")
-    c = Configuration(problem.robot, problem.q0)
-    budget, tracer = Budget(problem, s.max_iterations), Tracer(problem)
-    tracer.start("dls", c)
-
-    def step(c: Configuration) -> FloatArray:
-        e, J = stacked_rows(problem, c, s.length_scale)
-        return damped_step(J, e, s.damping)
-
-    status = iterate(problem, c, range(problem.targets.n_fingers), budget, step, tracer)
-    return finish(problem, "dls", c.q, 0.0, status, budget, tracer)
+    return stacked_run(
+        problem, "dls", s.max_iterations, s.length_scale, lambda J, e: damped_step(J, e, s.damping)
+    )

@@ -18,19 +18,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from armhand.core.errors import InputError
-from armhand.ik.dls_step import FloatArray, edlm_step
+from armhand.ik.dls_step import edlm_step
 from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult
-from armhand.ik.thesis import (
-    THESIS_LENGTH_SCALE,
-    THESIS_TIME_BUDGET_S,
-    Budget,
-    Tracer,
-    finish,
-    iterate,
-    parse_settings,
-    stacked_rows,
-)
+from armhand.ik.thesis import THESIS_LENGTH_SCALE, THESIS_TIME_BUDGET_S, parse_settings, stacked_run
 
 __all__ = ["EDLMSettings", "solve_edlm"]
 
@@ -66,18 +57,9 @@ class EDLMSettings:
 @register_method("edlm", max_iterations=10_000, time_budget_s=THESIS_TIME_BUDGET_S)
 def solve_edlm(problem: IKProblem) -> IKResult:
     """EDLM from ``problem.q0`` (module docstring)."""
-    from robots.configuration import Configuration
-
     s = parse_settings(problem, EDLMSettings, "edlm")
-    F = problem.targets.n_fingers
-    w_e = s.error_weights(F)
-    c = Configuration(problem.robot, problem.q0)
-    budget, tracer = Budget(problem, s.max_iterations), Tracer(problem)
-    tracer.start("edlm", c)
-
-    def step(c: Configuration) -> FloatArray:
-        e, J = stacked_rows(problem, c, s.length_scale)
-        return edlm_step(J, e, s.bias, error_weights=w_e)
-
-    status = iterate(problem, c, range(F), budget, step, tracer)
-    return finish(problem, "edlm", c.q, 0.0, status, budget, tracer)
+    w_e = s.error_weights(problem.targets.n_fingers)
+    return stacked_run(
+        problem, "edlm", s.max_iterations, s.length_scale,
+        lambda J, e: edlm_step(J, e, s.bias, error_weights=w_e),
+    )  # fmt: skip

@@ -72,6 +72,7 @@ __all__ = [
     "parse_settings",
     "Tracer",
     "finish",
+    "stacked_run",
     "thesis_hand_configurations",
     "thesis_protocol_configurations",
     "thesis_protocol_targets",
@@ -308,6 +309,32 @@ def finish(
         method, q, virtual_angle, status, budget.iterations, 0, tuple(tracer.phases), reason,
         require_limits=False,
     )  # fmt: skip
+
+
+def stacked_run(
+    problem: IKProblem,
+    method: str,
+    max_iterations: int,
+    length_scale: float,
+    solve: Callable[[FloatArray, FloatArray], FloatArray],
+) -> IKResult:
+    """A one-phase run on every finger's task at once (Original DLS, EDLM), from
+    ``problem.q0``: each step is ``solve(J, e)`` on :func:`stacked_rows` (positions scaled by
+    ``length_scale``), until every finger is within tolerance or a cap of the run's
+    :class:`Budget` (``max_iterations``, the problem's caps) is reached; the phase is traced
+    as ``method`` and the result is :func:`finish`'s."""
+    from robots.configuration import Configuration
+
+    c = Configuration(problem.robot, problem.q0)
+    budget, tracer = Budget(problem, max_iterations), Tracer(problem)
+    tracer.start(method, c)
+
+    def step(c: Configuration) -> FloatArray:
+        e, J = stacked_rows(problem, c, length_scale)
+        return solve(J, e)
+
+    status = iterate(problem, c, range(problem.targets.n_fingers), budget, step, tracer)
+    return finish(problem, method, c.q, 0.0, status, budget, tracer)
 
 
 # ------------------------------------------------------------------ Table 4.2's protocol
