@@ -518,10 +518,7 @@ class Hierarchy:
         """
         t0 = time.perf_counter()
         n = self.n
-        lb, ub = _bounds("lower", lower, n), _bounds("upper", upper, n)
-        if np.any(lb > ub):
-            k = int(np.flatnonzero(lb > ub)[0])
-            raise InputError(f"lower[{k}]", f"exceeds upper[{k}] ({lb[k]} > {ub[k]})")
+        lb, ub = _box(lower, upper, n)
         if C is None:
             Cm, lo, hi = np.zeros((0, n)), np.zeros(0), np.zeros(0)
         else:
@@ -607,10 +604,7 @@ class Hierarchy:
         """
         t0 = time.perf_counter()
         n = self.n
-        lb, ub = _bounds("lower", lower, n), _bounds("upper", upper, n)
-        if np.any(lb > ub):
-            k = int(np.flatnonzero(lb > ub)[0])
-            raise InputError(f"lower[{k}]", f"exceeds upper[{k}] ({lb[k]} > {ub[k]})")
+        lb, ub = _box(lower, upper, n)
         As = [as_array(f"levels[{k}].A", lv.A, (None, n)) for k, lv in enumerate(levels)]
         bs = [as_array(f"levels[{k}].b", lv.b, (a.shape[0],)) for k, (lv, a) in
               enumerate(zip(levels, As))]  # fmt: skip
@@ -721,6 +715,16 @@ def _null_space_update(Z: FloatArray, AZ: FloatArray, rtol: float) -> FloatArray
     _, s, Vt = np.linalg.svd(AZ, full_matrices=True)
     rank = int(np.sum(s > rtol * max(float(s[0]), 1.0))) if s.size else 0
     return np.asarray(Z @ Vt[rank:].T)
+
+
+def _box(lower: ArrayLike, upper: ArrayLike, n: int) -> tuple[FloatArray, FloatArray]:
+    """The box ``lower <= x <= upper`` on ``n`` variables as two length-``n`` vectors
+    (:func:`_bounds`), the first variable whose ``lower`` exceeds its ``upper`` named."""
+    lb, ub = _bounds("lower", lower, n), _bounds("upper", upper, n)
+    if np.any(lb > ub):
+        k = int(np.flatnonzero(lb > ub)[0])
+        raise InputError(f"lower[{k}]", f"exceeds upper[{k}] ({lb[k]} > {ub[k]})")
+    return lb, ub
 
 
 def _bounds(name: str, value: ArrayLike, m: int) -> FloatArray:
