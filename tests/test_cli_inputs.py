@@ -15,6 +15,9 @@ import pytest
 from armhand.cli import main
 from armhand.core.errors import InputError
 
+#: ``armhand calib points`` on the packaged example point sets (the options under test follow)
+CALIB_POINTS = ["calib", "points", "--camera", "camera_points", "--base", "base_points"]
+
 
 def _strict(text: str):
     """Parse ``text`` refusing NaN and +-Infinity (RFC 8259 JSON)."""
@@ -113,27 +116,9 @@ BAD_VALUES = [
     (["aperture", "--starts", "1.5"], "--starts"),
     (["aperture", "--seed", "-2"], "--seed"),
     (["aperture", "--pad-cone", "nan"], "--pad-cone"),
-    (
-        [
-            "calib",
-            "points",
-            "--camera",
-            "camera_points",
-            "--base",
-            "base_points",
-            "--max-iterations",
-            "2.5",
-        ],
-        "--max-iterations",
-    ),  # fmt: skip
-    (
-        ["calib", "points", "--camera", "camera_points", "--base", "base_points", "--seed", "-1"],
-        "--seed",
-    ),  # fmt: skip
-    (
-        ["calib", "points", "--camera", "camera_points", "--base", "base_points", "--tol", "inf"],
-        "--tol",
-    ),  # fmt: skip
+    ([*CALIB_POINTS, "--max-iterations", "2.5"], "--max-iterations"),
+    ([*CALIB_POINTS, "--seed", "-1"], "--seed"),
+    ([*CALIB_POINTS, "--tol", "inf"], "--tol"),
     (["bench", "ik", "--workers", "0"], "--workers"),
     (["bench", "ik", "--n", "2.5"], "--n"),
     (["view", "--mu", "-1", "--html", "x.html"], "--mu"),
@@ -171,23 +156,7 @@ def test_bad_numeric_value_is_one_line_naming_the_option(
     "argv",
     [
         ["aperture", "--starts", "1", "--seed", "3", "--json"],
-        [
-            "calib",
-            "points",
-            "--camera",
-            "camera_points",
-            "--base",
-            "base_points",
-            "--method",
-            "hi",
-            "--seed",
-            "0",
-            "--max-iterations",
-            "5",
-            "--tol",
-            "1e-6",
-            "--json",
-        ],  # fmt: skip
+        [*CALIB_POINTS, *"--method hi --seed 0 --max-iterations 5 --tol 1e-6 --json".split()],
         ["fk", "--q", ",".join(["0"] * 14), "--json"],
     ],
     ids=["aperture", "calib", "fk"],
