@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable
 
 __all__ = ["register"]
 
@@ -47,36 +48,38 @@ def _cmd_objects(args: argparse.Namespace) -> int:
     return 0
 
 
-def _register_objects(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add ``armhand objects``."""
-    p = sub.add_parser(
-        "objects",
-        help="list the objects --object takes by name (built-in shapes, YCB scans)",
-        description="The objects that plan --object (and view --object) take by name: the "
+def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
+    """Add ``examples`` and ``objects``."""
+    _add_listing(
+        sub, "examples", _cmd_examples,
+        "list the packaged example files (names the file options accept)",
+        "The packaged example files. Every option that reads a file (--object, "
+        "--camera, --base, --poses, --grasp, --targets) also takes the name of an example of "
+        "its kind; an existing file of the same name wins.",
+        '--json prints {"examples": [{"name", "kind", "path", "description"}, ...]}',
+    )  # fmt: skip
+    _add_listing(
+        sub, "objects", _cmd_objects,
+        "list the objects --object takes by name (built-in shapes, YCB scans)",
+        "The objects that plan --object (and view --object) take by name: the "
         "built-in shapes, and the YCB scans of $ARMHAND_SHARED/data/objects/ycb where the "
         "shared data is present (ycb:NAME where a built-in has the same name), each with its "
         "size (the extents of its bounding box in its model frame, z up).",
-        epilog='--json prints {"objects": [{"name", "kind", "description", "size_m"}, ...]}',
-    )
+        '--json prints {"objects": [{"name", "kind", "description", "size_m"}, ...]}',
+    )  # fmt: skip
+
+
+def _add_listing(
+    sub: argparse._SubParsersAction,  # type: ignore[type-arg]
+    name: str,
+    func: Callable[[argparse.Namespace], int],
+    help_text: str,
+    description: str,
+    epilog: str,
+) -> None:
+    """Add ``armhand NAME``, a listing run by ``func`` whose one option is ``--json``:
+    ``help_text`` its line in ``armhand --help``, ``description`` and ``epilog`` its own
+    ``--help``'s."""
+    p = sub.add_parser(name, help=help_text, description=description, epilog=epilog)
     p.add_argument("--json", action="store_true", help="print JSON")
-    p.set_defaults(func=_cmd_objects)
-
-
-def _register_examples(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add ``armhand examples``."""
-    p = sub.add_parser(
-        "examples",
-        help="list the packaged example files (names the file options accept)",
-        description="The packaged example files. Every option that reads a file (--object, "
-        "--camera, --base, --poses, --grasp, --targets) also takes the name of an example of "
-        "its kind; an existing file of the same name wins.",
-        epilog='--json prints {"examples": [{"name", "kind", "path", "description"}, ...]}',
-    )
-    p.add_argument("--json", action="store_true", help="print JSON")
-    p.set_defaults(func=_cmd_examples)
-
-
-def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
-    """Add ``examples`` and ``objects``."""
-    _register_examples(sub)
-    _register_objects(sub)
+    p.set_defaults(func=func)
