@@ -369,6 +369,8 @@ class Environment:
         """
         import coal
 
+        from robots.self_distance import witnessed_distance
+
         gm = configuration.collision_model
         placements = configuration.geometry_data.oMg
         request = distance_request(self.tolerance)
@@ -385,22 +387,13 @@ class Environment:
                 continue  # the broad phase's bound already exceeds max_distance
             obj, obstacle = gm.geometryObjects[g], self.obstacles[o]
             M = placements[g]
-            result = coal.DistanceResult()
-            d = float(
-                coal.distance(
-                    obj.geometry,
-                    coal.Transform3s(M.rotation, M.translation),
-                    obstacle.geometry,
-                    obstacle._transform,
-                    request,
-                    result,
-                )
-            )
-            if d > max_distance:
+            found = witnessed_distance(
+                obj.geometry, coal.Transform3s(M.rotation, M.translation),
+                obstacle.geometry, obstacle._transform, request, max_distance,
+            )  # fmt: skip
+            if found is None:
                 continue
-            a = np.array(result.getNearestPoint1())
-            b = np.array(result.getNearestPoint2())
-            n = np.array(result.normal)
+            d, a, b, n = found
             jacobian = (
                 -n @ configuration.point_jacobian(int(obj.parentJoint), a)
                 if jacobians

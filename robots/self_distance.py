@@ -118,6 +118,29 @@ def sphere_centres(transforms: FloatArray, local_centres: FloatArray) -> FloatAr
     return np.einsum("gij,gj->gi", R, local_centres) + t
 
 
+def witnessed_distance(
+    geometry_a: Any,
+    transform_a: Any,
+    geometry_b: Any,
+    transform_b: Any,
+    request: Any,
+    max_distance: float,
+) -> tuple[float, FloatArray, FloatArray, FloatArray] | None:
+    """The signed distance ``d`` (coal's) between two placed geometries (``transform_*``:
+    their ``coal.Transform3s`` in the world frame; ``request``: a ``coal.DistanceRequest``)
+    with its witnesses, ``(d, a, b, n)``: the nearest point of each geometry (world frame) and
+    coal's normal from ``a`` to ``b``; ``None`` when ``d > max_distance`` (witnesses unread)."""
+    import coal
+
+    result = coal.DistanceResult()
+    d = float(coal.distance(geometry_a, transform_a, geometry_b, transform_b, request, result))
+    if d > max_distance:
+        return None
+    a = np.array(result.getNearestPoint1())
+    b = np.array(result.getNearestPoint2())
+    return d, a, b, np.array(result.normal)
+
+
 def self_pairs(configuration: Configuration) -> list[tuple[str, str]]:
     """The active self-collision pairs of the configuration's model, by name, in row order."""
     gm = configuration.collision_model
@@ -167,22 +190,14 @@ def self_distances(
     out = []
     for ia, ib in pairs:
         Ma, Mb = placements[ia], placements[ib]
-        result = coal.DistanceResult()
-        d = float(
-            coal.distance(
-                objs[ia].geometry,
-                coal.Transform3s(Ma.rotation, Ma.translation),
-                objs[ib].geometry,
-                coal.Transform3s(Mb.rotation, Mb.translation),
-                request,
-                result,
-            )
-        )
-        if d > max_distance:
+        found = witnessed_distance(
+            objs[ia].geometry, coal.Transform3s(Ma.rotation, Ma.translation),
+            objs[ib].geometry, coal.Transform3s(Mb.rotation, Mb.translation),
+            request, max_distance,
+        )  # fmt: skip
+        if found is None:
             continue
-        a = np.array(result.getNearestPoint1())
-        b = np.array(result.getNearestPoint2())
-        n = np.array(result.normal)
+        d, a, b, n = found
         row = _NO_JACOBIAN
         if jacobians:
             Ja = configuration.point_jacobian(int(objs[ia].parentJoint), a)
