@@ -56,7 +56,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.frames import orthonormal_frame
 from armhand.core.validation import as_unit_vectors
-from armhand.ik.tasks.task import Task
+from armhand.ik.tasks.task import FingerTask
 
 if TYPE_CHECKING:
     from robots.configuration import Configuration
@@ -204,7 +204,7 @@ def warm_up() -> None:
         kernel(*args)
 
 
-class ContactNormalTask(Task):
+class ContactNormalTask(FingerTask):
     """Finger ``finger``'s contact normal along ``target`` (2 rows; module docstring).
 
     Args:
@@ -214,18 +214,10 @@ class ContactNormalTask(Task):
     """
 
     dimension = 2
+    label = "normal"
 
-    def __init__(
-        self,
-        finger: int,
-        target: ArrayLike,
-        weight: ArrayLike = 1.0,
-        gain: float = 1.0,
-        name: str = "",
-    ) -> None:
-        super().__init__(weight, gain, name or f"normal[{finger}]")
-        self.finger = int(finger)
-        self.target: FloatArray = as_unit_vectors("target", [target])[0].copy()
+    def _set_target(self, target: ArrayLike) -> None:
+        self.target = as_unit_vectors("target", [target])[0].copy()
         self.basis: FloatArray = np.ascontiguousarray(orthonormal_frame(self.target)[:, :2])
 
     def angle(self, configuration: Configuration) -> float:

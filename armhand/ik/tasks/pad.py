@@ -28,7 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from armhand.core.frames import orthonormal_frame
 from armhand.core.validation import as_array, as_unit_vectors
 from armhand.ik.tasks.normal import _log_map, _log_map_jacobian
-from armhand.ik.tasks.task import Task
+from armhand.ik.tasks.task import FingerTask, Task
 
 if TYPE_CHECKING:
     from robots.configuration import Configuration
@@ -79,7 +79,7 @@ class PadCentreTask(Task):
         )
 
 
-class PadConeTask(Task):
+class PadConeTask(FingerTask):
     """Finger ``finger``'s pad axis within ``cone`` of ``target`` (1 row; module docstring).
 
     Args:
@@ -90,6 +90,7 @@ class PadConeTask(Task):
     """
 
     dimension = 1
+    label = "pad_cone"
 
     def __init__(
         self,
@@ -100,11 +101,12 @@ class PadConeTask(Task):
         gain: float = 1.0,
         name: str = "",
     ) -> None:
-        super().__init__(weight, gain, name or f"pad_cone[{finger}]")
-        self.finger = int(finger)
-        self.target: FloatArray = as_unit_vectors("target", [target])[0].copy()
-        self.basis: FloatArray = np.ascontiguousarray(orthonormal_frame(self.target)[:, :2])
+        super().__init__(finger, target, weight, gain, name)
         self.cone = float(cone)
+
+    def _set_target(self, target: ArrayLike) -> None:
+        self.target = as_unit_vectors("target", [target])[0].copy()
+        self.basis: FloatArray = np.ascontiguousarray(orthonormal_frame(self.target)[:, :2])
 
     def _error_jacobian(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
         """The row's error (1,) and Jacobian (1 x nv) from one evaluation of the log map."""

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.validation import as_array
-from armhand.ik.tasks.task import Task
+from armhand.ik.tasks.task import FingerTask
 
 if TYPE_CHECKING:
     from robots.configuration import Configuration
@@ -26,7 +26,7 @@ __all__ = ["FingertipPositionTask"]
 FloatArray = NDArray[np.float64]
 
 
-class FingertipPositionTask(Task):
+class FingertipPositionTask(FingerTask):
     """Finger ``finger``'s contact point at ``target`` (module docstring).
 
     Args:
@@ -36,18 +36,10 @@ class FingertipPositionTask(Task):
     """
 
     dimension = 3
+    label = "position"
 
-    def __init__(
-        self,
-        finger: int,
-        target: ArrayLike,
-        weight: ArrayLike = 1.0,
-        gain: float = 1.0,
-        name: str = "",
-    ) -> None:
-        super().__init__(weight, gain, name or f"position[{finger}]")
-        self.finger = int(finger)
-        self.target: FloatArray = as_array("target", target, (3,)).copy()
+    def _set_target(self, target: ArrayLike) -> None:
+        self.target = as_array("target", target, (3,)).copy()
 
     def error(self, configuration: Configuration) -> FloatArray:
         """``p_i(q) - p_id``."""

@@ -32,7 +32,7 @@ from armhand.ik.hierarchy import Level
 if TYPE_CHECKING:
     from robots.configuration import Configuration
 
-__all__ = ["Task"]
+__all__ = ["Task", "FingerTask"]
 
 FloatArray = NDArray[np.float64]
 
@@ -97,3 +97,34 @@ class Task(ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(name={self.name!r}, gain={self.gain})"
+
+
+class FingerTask(Task):
+    """A task on one finger's contact toward a desired ``target``.
+
+    Args:
+        finger: finger index, thumb = 0.
+        target: the desired value (the subclass's :meth:`_set_target` validates and keeps it).
+        weight, gain: see :class:`Task`.
+        name: see :class:`Task` (default: ``label[finger]``, :attr:`label` the subclass's).
+    """
+
+    #: the prefix of the default name
+    label: str = "finger"
+    target: FloatArray
+
+    def __init__(
+        self,
+        finger: int,
+        target: ArrayLike,
+        weight: ArrayLike = 1.0,
+        gain: float = 1.0,
+        name: str = "",
+    ) -> None:
+        super().__init__(weight, gain, name or f"{self.label}[{finger}]")
+        self.finger = int(finger)
+        self._set_target(target)
+
+    @abstractmethod
+    def _set_target(self, target: ArrayLike) -> None:
+        """Validate ``target`` and keep it as :attr:`target` (with what derives from it)."""
