@@ -86,7 +86,7 @@ def qr_pivoted(M, tol_rel, tol_floor):  # type: ignore[no-untyped-def]
     return F, beta, perm, rank
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _householder_step(F, beta, j, norm):  # type: ignore[no-untyped-def]
     """One Householder step of a QR of ``F`` (``r x p``, in place) at column ``j``.
 
@@ -120,7 +120,7 @@ def _householder_step(F, beta, j, norm):  # type: ignore[no-untyped-def]
     F[j, j] = alpha
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _reflect(F, beta, j, out):  # type: ignore[no-untyped-def]
     """``out <- H_j out`` in place: the ``j``-th Householder reflection of the factors of
     :func:`qr_pivoted` (``H_j = I - beta_j v_j v_j^T``, ``v_j = [1, F[j+1:, j]]``; symmetric,
