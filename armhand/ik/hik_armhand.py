@@ -56,7 +56,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from armhand.core.frames import orthonormal_frame, rotation_about
-from armhand.core.status import CONVERGED
 from armhand.ik.dls_step import damped_step, null_space_projector
 from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult
@@ -74,7 +73,7 @@ from armhand.ik.thesis import (
     parse_settings,
     position_rows,
 )
-from armhand.ik.thumb_reaching import thumb_reaching
+from armhand.ik.thumb_reaching import thumb_reaching_phase
 
 if TYPE_CHECKING:
     from robots.configuration import Configuration
@@ -175,11 +174,10 @@ def solve_hik(problem: IKProblem) -> IKResult:
     c = Configuration(problem.robot, problem.q0)
     budget, tracer = Budget(problem, s.max_iterations), Tracer(problem)
     palm = palm_task(problem, c, s.palm_estimate)
-    tracer.start("thumb_reaching", c)
-    status = thumb_reaching(problem, c, budget, "hik", palm, s.damping, s.length_scale, tracer)
-    if status != CONVERGED:
-        return finish(problem, "hik", c.q, 0.0, status, budget, tracer,
-                      "Thumb-Reaching (Alg. 4.1) did not reach the thumb's target")  # fmt: skip
+    failed = thumb_reaching_phase(problem, c, budget, tracer, "hik", palm, s.damping,
+                                  s.length_scale)  # fmt: skip
+    if failed is not None:
+        return failed
     R_new = new_reference_frame(c, problem.targets.normals[0]) if s.enlarge else None
     tracer.start("hand_alignment", c)
     status = iterate(

@@ -97,7 +97,7 @@ from armhand.ik.thesis import (
     parse_settings,
     within_tolerance,
 )
-from armhand.ik.thumb_reaching import TaskStep, thumb_reaching
+from armhand.ik.thumb_reaching import TaskStep, thumb_reaching, thumb_reaching_phase
 
 if TYPE_CHECKING:
     from robots.configuration import Configuration
@@ -471,13 +471,10 @@ def solve_tfcc(problem: IKProblem) -> IKResult:
     c = Configuration(robot, problem.q0)
     budget, tracer = Budget(problem, s.max_iterations), Tracer(problem)
     palm = palm_task(problem, c, s.palm_estimate)
-    tracer.start("thumb_reaching", c)
-    status = thumb_reaching(
-        problem, c, budget, "tfcc", palm, s.damping, s.length_scale, tracer, s.serial_step()
-    )
-    if status != CONVERGED:
-        return finish(problem, "tfcc", c.q, 0.0, status, budget, tracer,
-                      "Thumb-Reaching (Alg. 4.1) did not reach the thumb's target")  # fmt: skip
+    failed = thumb_reaching_phase(problem, c, budget, tracer, "tfcc", palm, s.damping,
+                                  s.length_scale, s.serial_step())  # fmt: skip
+    if failed is not None:
+        return failed
     cv = Configuration(robot, robot.to_virtual(c.q, 0.0), virtual=True)
     tracer.start("closed_chain", cv)
     status = hand_alignment(problem, cv, budget, s, tracer)

@@ -36,13 +36,16 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from armhand.core.status import CONVERGED
 from armhand.ik.dls_step import damped_step, null_space_projector
 from armhand.ik.problem import IKProblem
+from armhand.ik.result import IKResult
 from armhand.ik.tasks import PalmOrientationTask
 from armhand.ik.thesis import (
     THESIS_LENGTH_SCALE,
     Budget,
     Tracer,
+    finish,
     iterate,
     normal_rows,
     palm_rows,
@@ -52,7 +55,14 @@ from armhand.ik.thesis import (
 if TYPE_CHECKING:
     from robots.configuration import Configuration
 
-__all__ = ["ORDERS", "PalmRows", "TaskStep", "thumb_reaching_step", "thumb_reaching"]
+__all__ = [
+    "ORDERS",
+    "PalmRows",
+    "TaskStep",
+    "thumb_reaching_step",
+    "thumb_reaching",
+    "thumb_reaching_phase",
+]
 
 FloatArray = NDArray[np.float64]
 
@@ -122,3 +132,26 @@ def thumb_reaching(
         lambda c: thumb_reaching_step(problem, c, order, palm, damping, scale, step),
         tracer,
     )  # fmt: skip
+
+
+def thumb_reaching_phase(
+    problem: IKProblem,
+    c: Configuration,
+    budget: Budget,
+    tracer: Tracer,
+    method: str,
+    palm: PalmTask,
+    damping: float,
+    scale: float,
+    step: TaskStep | None = None,
+) -> IKResult | None:
+    """Phase 1 of ``method`` (``"hik"`` or ``"tfcc"``, also the priority order):
+    :func:`thumb_reaching` in place on ``c``, traced as ``"thumb_reaching"``. ``None`` once the
+    thumb is within tolerance, else the run's result (:func:`armhand.ik.thesis.finish` at
+    ``c``, the cap's status, the reason that Thumb-Reaching did not reach the thumb)."""
+    tracer.start("thumb_reaching", c)
+    status = thumb_reaching(problem, c, budget, method, palm, damping, scale, tracer, step)
+    if status == CONVERGED:
+        return None
+    return finish(problem, method, c.q, 0.0, status, budget, tracer,
+                  "Thumb-Reaching (Alg. 4.1) did not reach the thumb's target")  # fmt: skip
