@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import make_transform
 from armhand.core.validation import (
@@ -55,7 +56,6 @@ __all__ = [
     "subsample_frames",
 ]
 
-FloatArray = NDArray[np.float64]
 
 # meshcat's own viewer bundle (three.js and the MeshCat.Viewer class), inlined into exported pages.
 _DEFAULT_CAMERA = "/Cameras/default"

@@ -41,8 +41,8 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import (
     make_transform,
@@ -68,8 +68,6 @@ __all__ = [
     "translation_lstsq",
     "calibrate_axxb",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 def translation_lstsq(

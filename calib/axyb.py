@@ -27,8 +27,8 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import invert_transform, make_transform, project_to_rotation
 from armhand.core.validation import as_choice
@@ -37,8 +37,6 @@ from calib.poses import HandEyePoses
 from calib.result import HandEyeResult
 
 __all__ = ["AXYB_METHODS", "shah", "li", "calibrate_axyb"]
-
-FloatArray = NDArray[np.float64]
 
 
 def _scaled_rotation(v: FloatArray, name: str) -> FloatArray:

@@ -25,9 +25,9 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 from tqdm import tqdm
 
+from armhand.core.arrays import FloatArray
 from armhand.core.frames import invert_transform, make_transform, rotation_about, so3_exp, so3_log
 from calib.board import Board
 from calib.camera import Intrinsics
@@ -38,7 +38,6 @@ from calib.synthetic_views import DEFAULT_BOARD, DEFAULT_INTRINSICS, synthetic_v
 
 __all__ = ["run", "render", "OPENCV_METHODS", "opencv_hand_eye"]
 
-FloatArray = NDArray[np.float64]
 
 #: OpenCV's ``calibrateHandEye`` methods.
 OPENCV_METHODS = ("TSAI", "PARK", "HORAUD", "ANDREFF", "DANIILIDIS")

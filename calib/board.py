@@ -21,14 +21,13 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.validation import as_choice, as_positive
 
 __all__ = ["Board", "BOARD_KINDS", "parse_board_size"]
 
-FloatArray = NDArray[np.float64]
 
 BOARD_KINDS = ("chessboard", "charuco")
 

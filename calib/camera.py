@@ -30,14 +30,13 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.validation import as_array, as_positive
 
 __all__ = ["Intrinsics", "load_intrinsics", "UNDISTORT_ITERATIONS"]
 
-FloatArray = NDArray[np.float64]
 
 #: Fixed-point iterations of :meth:`Intrinsics.undistort` (OpenCV's ``undistortPoints`` default
 #: is 5; 20 reach 1e-6 px for the distortions of ordinary lenses).

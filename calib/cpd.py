@@ -27,8 +27,8 @@ import time
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.validation import as_choice, as_positive
 from calib.convergence import SolverLoop
@@ -38,8 +38,6 @@ from calib.point_pairs import PointPairs
 from calib.result import Registration
 
 __all__ = ["cpd"]
-
-FloatArray = NDArray[np.float64]
 
 
 def _cpd_from(

@@ -23,13 +23,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray, IntArray
 from armhand.core.errors import InputError
 from calib.board import Board
 
 __all__ = ["Detection", "detect_board", "load_image", "require_cv2", "MIN_CORNERS"]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 #: Fewest corners a view needs for its pose (a homography needs 4; 6 guard against a line).
 MIN_CORNERS = 6

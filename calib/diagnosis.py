@@ -30,8 +30,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.frames import invert_transform, make_transform, rotation_about, so3_log
 from calib.motions import ROTATION_GAP_TOL, rotation_gap
 
@@ -43,7 +43,6 @@ __all__ = [
     "SUGGESTED_ANGLES_DEG",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: ``s_3`` below this: X weakly determined (a rotation of about 6 degrees perpendicular to the
 #: weakest direction in every motion gives 0.1).

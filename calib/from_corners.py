@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import chordal_mean, invert_transform
 from armhand.core.status import CONVERGED, MAX_ITERATIONS
@@ -69,7 +70,6 @@ __all__ = [
     "LOSSES",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: A view is an outlier when its RMS exceeds this many times the median view RMS ...
 OUTLIER_FACTOR = 3.0

@@ -33,8 +33,8 @@ import time
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.frames import se3_exp
 from armhand.core.status import DIVERGED
 from armhand.core.validation import as_positive
@@ -44,8 +44,6 @@ from calib.point_pairs import PointPairs
 from calib.result import Registration
 
 __all__ = ["gd_se3", "gd_step_cap"]
-
-FloatArray = NDArray[np.float64]
 
 
 def gd_step_cap(camera: FloatArray) -> float:

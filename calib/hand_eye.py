@@ -24,7 +24,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from armhand.core.errors import InputError
 from armhand.core.frames import (
@@ -38,7 +37,6 @@ from calib.result import HandEyeResult
 
 __all__ = ["eye_to_hand", "eye_in_hand", "COMBINE"]
 
-FloatArray = NDArray[np.float64]
 
 #: How eye-in-hand combines poses.
 COMBINE = ("pooled", "mean")

@@ -56,8 +56,8 @@ import time
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.status import DIVERGED
 from armhand.core.validation import as_positive
 from calib.convergence import SolverLoop
@@ -70,7 +70,6 @@ __all__ = ["hi_so3r3", "hi_gains"]
 #: Residuals above this (metres) mean the iteration has diverged.
 _DIVERGED = 1e50
 
-FloatArray = NDArray[np.float64]
 _EYE3 = np.eye(3)
 
 

@@ -12,9 +12,9 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 
 import numpy as np
-from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
+from armhand.core.arrays import FloatArray
 from armhand.core.frames import invert_transform, make_transform
 from calib.board import Board
 from calib.camera import Intrinsics
@@ -30,7 +30,6 @@ from calib.reprojection import rotation_of
 
 __all__ = ["board_pose_for", "holdout_rms", "chain_data"]
 
-FloatArray = NDArray[np.float64]
 
 #: ``solve(views, gripper_in_base) -> X``.
 Solver = Callable[[Sequence[Detection], Sequence[FloatArray]], FloatArray]

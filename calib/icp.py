@@ -23,8 +23,8 @@ from collections.abc import Callable
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.status import CONVERGED, LOCAL_MINIMUM, MAX_TIME
 from armhand.core.validation import as_choice, as_points, as_positive
 from calib.convergence import SolverLoop
@@ -35,7 +35,6 @@ from calib.result import Registration
 
 __all__ = ["icp", "CORRESPONDENCES", "unpaired_sets", "spacing_threshold"]
 
-FloatArray = NDArray[np.float64]
 
 #: How ICP matches points: ``"known"`` (row i with row i) or ``"nearest"`` (k-d tree).
 CORRESPONDENCES = ("known", "nearest")

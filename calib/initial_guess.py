@@ -17,8 +17,8 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.frames import random_rotation
 from armhand.core.validation import as_choice, as_rotation, as_vector
 from calib.kabsch import kabsch_rt
@@ -33,7 +33,6 @@ __all__ = [
     "solver_starts",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Named initialisations: ``"random"`` (R_0 uniform on SO(3), p_0 = 0, Table 2.1), ``"svd"`` (the
 #: closed form, Table 2.4) and ``"identity"`` (R_0 = I, p_0 = 0).

@@ -13,16 +13,14 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import make_transform
 from armhand.core.validation import as_array, as_points, as_rotation
 from calib.poses import HandEyePoses
 
 __all__ = ["load_points", "load_poses", "save_points"]
-
-FloatArray = NDArray[np.float64]
 
 
 def load_points(path: str | Path, field: str = "points") -> FloatArray:

@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
+from armhand.core.arrays import FloatArray
 from armhand.core.frames import make_transform, so3_exp
 from calib.reprojection import pinhole, pinhole_jacobian, right_jacobian, rotation_of, skew_rows
 
@@ -50,7 +51,6 @@ __all__ = [
     "chain_jacobian",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Scale of the robust loss (px): residuals beyond it count linearly, not quadratically.
 LOSS_SCALE_PX = 1.0

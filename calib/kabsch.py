@@ -16,16 +16,14 @@ import time
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.status import CLOSED_FORM
 from calib.point_pairs import RANK_TOL, PointPairs, check_spread
 from calib.result import Registration
 
 __all__ = ["kabsch", "kabsch_rt", "rotation_from_cross_covariance"]
-
-FloatArray = NDArray[np.float64]
 
 
 def kabsch_rt(

@@ -6,7 +6,6 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from armhand.core.errors import InputError
 from armhand.core.frames import rotation_angle, so3_log, transform_points
@@ -20,8 +19,6 @@ __all__ = [
     "transform_error",
     "corner_spread",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 def rae(estimated: Any, truth: Any) -> float:

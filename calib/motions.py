@@ -43,8 +43,8 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import project_to_rotation, quat_from_matrix, quat_multiply
 
@@ -58,7 +58,6 @@ __all__ = [
     "quat_rotvec",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: Motions whose quaternion scalar part ``|w| = |cos(theta/2)|`` is below this (rotations beyond
 #: about 151 degrees) get their ``q_B`` sign from the sign-free estimate ``R_0``.

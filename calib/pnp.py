@@ -16,16 +16,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 from scipy.optimize import least_squares
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import make_transform, project_to_rotation
 from calib.reprojection import pinhole, pinhole_jacobian, right_jacobian, rotation_of, skew_rows
 
 __all__ = ["PnPResult", "homography", "planar_pnp", "pose_jacobian", "PNP_MAX_EVALUATIONS"]
 
-FloatArray = NDArray[np.float64]
 
 #: Cap on the refinement's function evaluations.
 PNP_MAX_EVALUATIONS = 100

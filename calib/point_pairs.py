@@ -6,14 +6,13 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.validation import as_points, as_vector
 
 __all__ = ["PointPairs", "check_spread"]
 
-FloatArray = NDArray[np.float64]
 
 #: Points whose centred scatter has a second singular value below this fraction of the first are
 #: treated as collinear (the rotation about their line is then undetermined).

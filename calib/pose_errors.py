@@ -27,15 +27,14 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.frames import invert_transform, skew, so3_log
 from calib.joint_refinement import ChainData
 from calib.pnp import pose_jacobian
 
 __all__ = ["PoseErrors", "discrepancies", "estimate_pose_errors", "LR_THRESHOLD"]
 
-FloatArray = NDArray[np.float64]
 
 #: Log-likelihood gain (of the discrepancies, against no robot error) beyond which the robot's
 #: pose errors count as present: 2 x 4.6 = 9.2 is chi-square(2)'s 1 % point.

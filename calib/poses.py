@@ -7,15 +7,14 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import invert_transform, so3_log
 from armhand.core.validation import as_choice, as_transform
 
 __all__ = ["HandEyePoses", "PAIRINGS"]
 
-FloatArray = NDArray[np.float64]
 
 #: Motion pairings: ``"all"`` (every i < j) or ``"consecutive"`` (i, i + 1).
 PAIRINGS = ("all", "consecutive")

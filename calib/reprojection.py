@@ -23,8 +23,8 @@ so every Jacobian below is exact at every :math:`\omega`, not only at 0.
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.frames import skew, so3_exp
 
 __all__ = [
@@ -34,8 +34,6 @@ __all__ = [
     "skew_rows",
     "rotation_of",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 def right_jacobian(w: FloatArray) -> FloatArray:

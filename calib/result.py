@@ -6,15 +6,11 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-from numpy.typing import NDArray
-
+from armhand.core.arrays import FloatArray
 from armhand.core.frames import make_transform
 from armhand.core.status import CONVERGED, check_status
 
 __all__ = ["Registration", "HandEyeResult"]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass

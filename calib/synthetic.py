@@ -18,8 +18,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.frames import (
     invert_transform,
     make_transform,
@@ -31,8 +31,6 @@ from armhand.core.frames import (
 from calib.kabsch import kabsch_rt
 
 __all__ = ["SyntheticSetup", "SyntheticData", "make_synthetic", "board_corners", "point_scene"]
-
-FloatArray = NDArray[np.float64]
 
 
 def board_corners(cols: int = 9, rows: int = 6, square_m: float = 0.025) -> FloatArray:

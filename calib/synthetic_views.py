@@ -22,6 +22,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.frames import invert_transform, make_transform, so3_exp, so3_log
 from calib.board import Board
 from calib.camera import Intrinsics
@@ -37,7 +38,6 @@ __all__ = [
     "TRUE_X",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: A 640 x 480 camera like the ViSP data's.
 DEFAULT_INTRINSICS = Intrinsics.make(607.6, 607.6, 323.5, 243.3, None, 640, 480, "synthetic")

@@ -19,9 +19,7 @@ import re
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-from numpy.typing import NDArray
-
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import make_transform, so3_exp
 from armhand.core.validation import as_array, as_transform
@@ -34,8 +32,6 @@ __all__ = [
     "load_gripper_poses",
     "number_in",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 def number_in(path: str | Path) -> int | None:

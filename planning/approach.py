@@ -67,8 +67,9 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.status import CONVERGED, INFEASIBLE, MAX_TIME, check_status
 from armhand.core.validation import as_array, as_nonnegative, as_positive, as_unit_vectors
@@ -89,7 +90,6 @@ __all__ = [
     "backoff_directions",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: the approach's statuses (from :data:`armhand.core.status.STATUSES`)
 STATUSES = (CONVERGED, INFEASIBLE, MAX_TIME)

@@ -35,8 +35,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray, IntArray
 from armhand.core.errors import InputError
 from armhand.core.objects import ObjectModel
 from armhand.core.validation import (
@@ -64,8 +65,6 @@ __all__ = [
     "W_DISTANCE",
 ]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 #: Table 5.1: fingertip size r_f (m), the grid filter's cell.
 FINGERTIP_SIZE = 0.020

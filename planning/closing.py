@@ -28,8 +28,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from planning.true_surface import nearest_surface
 
 if TYPE_CHECKING:
@@ -38,7 +39,6 @@ if TYPE_CHECKING:
 
 __all__ = ["Closure", "close_fingers", "TRAVEL_M", "STEP_M"]
 
-FloatArray = NDArray[np.float64]
 
 #: How far a finger may close (or open) from the plan (m of pad travel).
 TRAVEL_M = 0.015

@@ -7,13 +7,11 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.status import check_status
 
 __all__ = ["PlannedGrasp", "PlanResult"]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -22,9 +22,9 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 
 if TYPE_CHECKING:
@@ -32,8 +32,6 @@ if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
 
 __all__ = ["check_start"]
-
-FloatArray = NDArray[np.float64]
 
 
 def check_start(

@@ -53,6 +53,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.status import CONVERGED, INFEASIBLE, LOCAL_MINIMUM, MAX_TIME
 from armhand.core.validation import as_positive
@@ -84,8 +85,6 @@ if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
 
 __all__ = ["ThesisSettings", "THESIS_SETTINGS", "imprecise_acceptance", "plan_thesis"]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

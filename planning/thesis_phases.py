@@ -64,8 +64,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.status import CONVERGED, LOCAL_MINIMUM
 from armhand.core.validation import as_positive, as_unit_vectors, as_vector
@@ -103,7 +104,6 @@ __all__ = [
     "reachability_phase",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: the palm-frame axis that Thumb Reaching turns along the object's major axis (module
 #: docstring): x, from finger 3's base to finger 2's

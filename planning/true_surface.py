@@ -29,15 +29,14 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import NDArray
+
+from armhand.core.arrays import FloatArray, IntArray
 
 if TYPE_CHECKING:
     from armhand.core.objects import ObjectModel
 
 __all__ = ["SurfaceQuery", "nearest_surface", "mesh_nearest", "cloud_nearest"]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 #: faces whose distance is within this of the nearest (m) are tied (an edge, a vertex)
 TIE = 1e-9

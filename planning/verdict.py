@@ -48,8 +48,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.output import finite_json
 from armhand.core.validation import as_array, as_nonnegative, as_positive
@@ -63,7 +64,6 @@ if TYPE_CHECKING:
 
 __all__ = ["FingerVerdict", "Verdict", "judge_grasp", "VERDICT_TESTS", "TOL_NORMAL"]
 
-FloatArray = NDArray[np.float64]
 
 #: The verdict's tests, in the order they decide ``Verdict.failed``.
 VERDICT_TESTS = ("gap", "penetration", "angle", "quality", "link_contact", "table", "self")

@@ -38,9 +38,9 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from numpy.typing import NDArray
 from scipy.optimize import minimize
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.status import CONVERGED
 from quality.force_closure import contact_force_cones
@@ -51,7 +51,6 @@ from quality.wrench_set import Metric, check_metric
 
 __all__ = ["CBFTerms", "cbf_quality", "cbf_terms"]
 
-FloatArray = NDArray[np.float64]
 
 #: Lower bound on normal components in the SOCPs (Remark after 3.49).
 EPS_NORMAL = 1e-3

@@ -22,6 +22,7 @@ from typing import Literal, cast
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import orthonormal_frame
 from armhand.core.validation import as_choice, as_nonnegative, as_positive, as_vector
@@ -38,7 +39,6 @@ __all__ = [
     "check_contact_model",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: ``"hard"``: point contact with friction (3 force components); ``"soft"``: soft finger (4).
 ContactModel = Literal["hard", "soft"]

@@ -49,11 +49,10 @@ from numba import njit
 from numpy.typing import NDArray
 
 from armhand.core import status
+from armhand.core.arrays import FloatArray, IntArray
 
 __all__ = ["run_epa", "support_point", "EPA_STATUS", "INCONSISTENT", "MAX_POINTS"]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 #: Names of the kernel's status codes (the index is the code).
 EPA_STATUS = (

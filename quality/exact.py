@@ -47,9 +47,9 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
+from armhand.core.arrays import FloatArray
 from armhand.core.status import (
     CONVERGED,
     INCONSISTENT,
@@ -69,7 +69,6 @@ from quality.wrench_set import Metric, WrenchSet, check_metric
 
 __all__ = ["exact_quality", "DEFAULT_RTOL", "ENGINES"]
 
-FloatArray = NDArray[np.float64]
 
 #: Default relative gap of the certified bracket.
 DEFAULT_RTOL = 1e-6

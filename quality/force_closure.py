@@ -26,8 +26,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.status import RANK_DEFICIENT
 from quality.grasp import Grasp
 from quality.grasp_matrix import grasp_matrices, grasp_matrix
@@ -40,8 +40,6 @@ __all__ = [
     "separating_direction",
     "is_force_closure",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -16,8 +16,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.validation import (
     as_nonnegative,
@@ -30,7 +31,6 @@ from quality.contact import Contact, ContactModel, check_contact_model, contact_
 
 __all__ = ["Grasp", "MIN_CONTACTS"]
 
-FloatArray = NDArray[np.float64]
 
 #: Fewest contacts accepted (two hard fingers are never force closure, but are a valid input).
 MIN_CONTACTS = 2

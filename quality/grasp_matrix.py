@@ -12,15 +12,14 @@ matrix is ``G = [G_1, ..., G_N]`` (6 x 3N or 6 x 4N); its rank is QT.1 of Chapte
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.frames import skew
 from quality.contact import ContactModel, contact_frame
 from quality.grasp import Grasp
 
 __all__ = ["contact_grasp_matrix", "grasp_matrices", "grasp_matrix"]
-
-FloatArray = NDArray[np.float64]
 
 
 def contact_grasp_matrix(

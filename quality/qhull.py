@@ -33,9 +33,9 @@ import time
 from typing import Literal
 
 import numpy as np
-from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, QhullError
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import SolverError
 from armhand.core.status import CONVERGED
 from armhand.core.validation import as_choice
@@ -47,7 +47,6 @@ from quality.wrench_set import Metric, check_metric
 
 __all__ = ["primitive_wrenches", "qhull_quality", "qhull_points", "qhull_cost_s", "Variant"]
 
-FloatArray = NDArray[np.float64]
 
 #: ``"inner"`` (inscribed pyramids), ``"outer"`` (circumscribed) or ``"both"`` (a bracket).
 Variant = Literal["inner", "outer", "both"]

@@ -5,14 +5,11 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
-from numpy.typing import NDArray
-
+from armhand.core.arrays import FloatArray
 from armhand.core.status import CONVERGED, check_status
 
 __all__ = ["QualityResult", "Q_UNITS"]
 
-FloatArray = NDArray[np.float64]
 
 #: How Q values are stated wherever they are printed (thesis erratum 7).
 Q_UNITS = "N per unit normal force (torque about the centre in N m, metres, no torque scaling)"

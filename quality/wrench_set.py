@@ -30,15 +30,15 @@ from __future__ import annotations
 from typing import Literal, cast
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.validation import as_choice
 from quality.grasp import Grasp
 from quality.grasp_matrix import grasp_matrices
 
 __all__ = ["Metric", "METRICS", "check_metric", "WrenchSet"]
 
-FloatArray = NDArray[np.float64]
 
 #: ``"linf"``: every normal force <= 1 (Minkowski sum, 3.8); ``"l1"``: their sum <= 1 (3.9).
 Metric = Literal["linf", "l1"]

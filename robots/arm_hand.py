@@ -23,8 +23,9 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.validation import as_array
 
@@ -39,8 +40,6 @@ __all__ = [
     "ObjectDistance",
     "object_distances",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -18,14 +18,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from robots.arm_hand import ArmHand, Finger
 from robots.urdf_writer import fmt, origin_xml
 
 __all__ = ["FingerSpec", "CompositionSpec", "compose", "composed_urdf", "erd_urdf_path"]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -33,8 +33,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numba import njit
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import skew
 from armhand.core.validation import as_array
@@ -43,8 +44,6 @@ if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
 
 __all__ = ["Configuration", "scratch", "warm_up"]
-
-FloatArray = NDArray[np.float64]
 
 
 def _joint_columns(model: Any, name: str) -> tuple[int, ...]:

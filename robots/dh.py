@@ -14,11 +14,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import NDArray
+
+from armhand.core.arrays import FloatArray
 
 __all__ = ["DHRow", "dh_matrix", "rot_z", "chain_transform"]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

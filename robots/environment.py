@@ -41,8 +41,9 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.validation import as_array, as_choice, as_positive, as_transform
 
@@ -52,8 +53,6 @@ if TYPE_CHECKING:
 
 __all__ = ["Table", "Obstacle", "Distance", "Environment", "distance_request", "EPA_TOLERANCE",
            "object_obstacles"]  # fmt: skip
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

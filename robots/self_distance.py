@@ -29,6 +29,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.validation import as_positive
 
 if TYPE_CHECKING:
@@ -36,7 +37,6 @@ if TYPE_CHECKING:
 
 __all__ = ["SelfDistance", "self_distances", "self_pairs", "sphere_centres", "DEFAULT_TOLERANCE"]
 
-FloatArray = NDArray[np.float64]
 
 #: coal's GJK/EPA tolerance, as :class:`robots.environment.Environment`'s default
 DEFAULT_TOLERANCE = 1e-10

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
+
+from armhand.core.arrays import FloatArray
 
 __all__ = ["rpy_from_matrix", "matrix_from_rpy", "origin_xml", "fmt"]
-
-FloatArray = NDArray[np.float64]
 
 
 def fmt(x: float) -> str:

@@ -14,7 +14,9 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
+
+from armhand.core.arrays import FloatArray
 
 __all__ = [
     "skew",
@@ -29,8 +31,6 @@ __all__ = [
     "orthonormal_frame",
     "chordal_mean",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 def skew(v: ArrayLike) -> FloatArray:

@@ -11,8 +11,8 @@ from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 
 __all__ = [
@@ -31,8 +31,6 @@ __all__ = [
     "as_float",
     "as_choice",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 def _shape_str(shape: Sequence[int | None]) -> str:

@@ -36,6 +36,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.validation import as_count, as_seed
 from armhand.ik.contact import PAD_CONE, PadContact
@@ -45,7 +46,6 @@ if TYPE_CHECKING:
 
 __all__ = ["OppositionWidth", "opposition_widths", "pair_width"]
 
-FloatArray = NDArray[np.float64]
 
 #: SLSQP's iteration cap per start.
 MAX_ITERATIONS = 200

@@ -36,8 +36,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 
 if TYPE_CHECKING:
@@ -46,7 +47,6 @@ if TYPE_CHECKING:
 
 __all__ = ["PadContact", "PAD_CONE", "pad_cone_degrees"]
 
-FloatArray = NDArray[np.float64]
 
 #: The default pad cone ``alpha`` of our planner (rad): 30 degrees, the front of a 10 mm pad
 #: sphere that the KUKA-Barrett's distal capsules (3 mm behind the contact plane) leave free.

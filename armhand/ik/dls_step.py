@@ -26,13 +26,12 @@ idempotent matrix whatever the conditioning of ``J``).
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 
 __all__ = ["damped_step", "edlm_step", "null_space_projector"]
-
-FloatArray = NDArray[np.float64]
 
 
 def _weights(name: str, value: ArrayLike | None, n: int) -> FloatArray:

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.ik.targets import GraspTarget
 
@@ -31,8 +32,6 @@ if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
 
 __all__ = ["EvaluationStats", "evaluate", "fk_targets", "statistics"]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

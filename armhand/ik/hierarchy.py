@@ -50,13 +50,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.status import INFEASIBLE, MAX_ITERATIONS
 from armhand.core.validation import as_array, as_nonnegative, as_positive
 
 __all__ = ["Level", "HierarchyStep", "Hierarchy", "level_problem"]
 
-FloatArray = NDArray[np.float64]
 
 #: How far a QP result that ProxSuite did not mark solved may violate a row and still be used.
 FEASIBILITY_TOL = 1e-7

@@ -53,8 +53,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.frames import orthonormal_frame, rotation_about
 from armhand.ik.dls_step import damped_step, null_space_projector
 from armhand.ik.problem import IKProblem, register_method
@@ -85,8 +85,6 @@ __all__ = [
     "hand_alignment_step",
     "solve_hik",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.validation import as_array, as_nonnegative, as_positive
 
@@ -47,7 +48,6 @@ if TYPE_CHECKING:
 
 __all__ = ["JointLimits", "DistanceLimits", "DistanceRows", "arm_pairs"]
 
-FloatArray = NDArray[np.float64]
 
 #: prefix of a self pair's second name in :meth:`DistanceLimits.keys`
 SELF = "self:"

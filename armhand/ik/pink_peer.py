@@ -27,8 +27,9 @@ import warnings
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.status import CONVERGED, LOCAL_MINIMUM, MAX_ITERATIONS, MAX_TIME
 from armhand.ik.problem import IKProblem
 from armhand.ik.result import IKResult
@@ -39,7 +40,6 @@ if TYPE_CHECKING:
 
 __all__ = ["available", "solve_pink", "ORIENTATION_COST", "DT", "QP_SOLVER"]
 
-FloatArray = NDArray[np.float64]
 
 #: orientation cost per radian relative to position cost per metre (5 mm ~ 3 deg / 10)
 ORIENTATION_COST = 0.1

@@ -17,8 +17,8 @@ from functools import cached_property
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.status import CONVERGED, LOCAL_MINIMUM
 from armhand.ik.result import IKResult, PhaseTrace
 from armhand.ik.targets import GraspTarget
@@ -31,7 +31,6 @@ if TYPE_CHECKING:
 
 __all__ = ["IKProblem", "IKMethod", "METHODS", "PREPARE", "register_method", "reach_bounds"]
 
-FloatArray = NDArray[np.float64]
 
 IKMethod = Callable[["IKProblem"], IKResult]
 

@@ -20,13 +20,12 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.status import CONVERGED, INFEASIBLE, LOCAL_MINIMUM, MAX_ITERATIONS, MAX_TIME
 
 __all__ = ["IKResult", "PhaseTrace", "STATUSES"]
 
-FloatArray = NDArray[np.float64]
 
 #: every status an IK method may report (module docstring), from the shared vocabulary
 #: :data:`armhand.core.status.STATUSES`

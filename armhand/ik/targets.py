@@ -12,8 +12,9 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.validation import as_array
 
@@ -22,7 +23,6 @@ if TYPE_CHECKING:
 
 __all__ = ["GraspTarget"]
 
-FloatArray = NDArray[np.float64]
 
 #: allowed deviation of a normal's length from 1
 UNIT_TOL = 1e-6

@@ -78,8 +78,8 @@ from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import project_to_rotation, rotation_about, se3_log, so3_log
 from armhand.core.status import CONVERGED
@@ -114,8 +114,6 @@ __all__ = [
     "hand_alignment",
     "solve_tfcc",
 ]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -39,8 +39,8 @@ from dataclasses import fields
 from typing import TYPE_CHECKING, TypeVar
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.status import CONVERGED, MAX_ITERATIONS, MAX_TIME
 from armhand.ik.problem import IKProblem
@@ -78,7 +78,6 @@ __all__ = [
     "thesis_protocol_targets",
 ]
 
-FloatArray = NDArray[np.float64]
 S = TypeVar("S")
 
 #: the thesis' length unit: millimetres per metre (module docstring)

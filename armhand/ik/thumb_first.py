@@ -53,6 +53,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import rotation_about
 from armhand.core.status import CONVERGED, INFEASIBLE, LOCAL_MINIMUM, MAX_ITERATIONS, MAX_TIME
@@ -79,8 +80,6 @@ if TYPE_CHECKING:
     from robots.configuration import Configuration
 
 __all__ = ["QPSettings", "solve_qp", "Attempt"]
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -34,8 +34,8 @@ from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.status import CONVERGED
 from armhand.ik.dls_step import damped_step, null_space_projector
 from armhand.ik.problem import IKProblem
@@ -64,7 +64,6 @@ __all__ = [
     "thumb_reaching_phase",
 ]
 
-FloatArray = NDArray[np.float64]
 
 #: a task's joint step ``dq = step(J, e)`` ("Inverse Kinematics(e_j, J_j)", Alg. 4.1 / 5.3)
 TaskStep = Callable[[FloatArray, FloatArray], FloatArray]

@@ -54,7 +54,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+
+from armhand.core.arrays import BoolArray, FloatArray
 
 __all__ = [
     "Completion",
@@ -70,8 +71,6 @@ __all__ = [
     "on_the_body",
 ]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 #: A completed point this far in front of the seen surface or outside the silhouette violates (m).
 VIOLATION_M = 0.004
@@ -303,7 +302,7 @@ def _search(
     return np.asarray(C[int(np.argmin(cost))])
 
 
-def on_the_body(points: FloatArray, axis: FloatArray) -> FloatArray | None:
+def on_the_body(points: FloatArray, axis: FloatArray) -> BoolArray | None:
     """Which points lie on a body of revolution about the vertical ``axis`` (2,), or ``None``
     where the points do not outline one.
 

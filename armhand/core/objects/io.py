@@ -19,12 +19,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.objects.model import MIN_CLOUD_POINTS, ObjectModel
 
 __all__ = ["load_object", "write_ply", "MESH_SUFFIXES", "CLOUD_SUFFIXES", "MIN_CLOUD_POINTS"]
 
-FloatArray = NDArray[np.float64]
 
 MESH_SUFFIXES = (".ply", ".stl", ".obj", ".off", ".glb", ".gltf")
 CLOUD_SUFFIXES = (".xyz", ".txt", ".csv", ".npy", ".pts")

@@ -9,12 +9,10 @@
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
+
+from armhand.core.arrays import FloatArray, IntArray
 
 __all__ = ["box_mesh", "revolve", "tube", "sphere_profile"]
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 
 def box_mesh(half: FloatArray) -> tuple[FloatArray, IntArray]:

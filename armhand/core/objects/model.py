@@ -41,8 +41,9 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray, IntArray
 from armhand.core.errors import InputError
 from armhand.core.frames import invert_transform, make_transform, rotation_about
 from armhand.core.validation import (
@@ -67,8 +68,6 @@ __all__ = [
     "SHADOW_CAP_EXTENTS",
 ]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 MESH_ORIENTATIONS = ("winding", "centroid")
 #: The fewest distinct points of a cloud whose normals are estimated (a normal estimate needs a

@@ -27,15 +27,13 @@ invariant), so ``estimate(R P + t) = R estimate(P)``: a property test checks thi
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray, IntArray
 from armhand.core.errors import InputError
 from armhand.core.validation import as_choice, as_points
 
 __all__ = ["estimate_normals", "pca_normals", "orient_normals", "ORIENTATIONS"]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 ORIENTATIONS = ("propagate", "centroid")
 #: A sensor cloud's normal neighbourhood radius, in point spacings (:func:`point_spacing`).

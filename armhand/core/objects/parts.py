@@ -26,12 +26,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+
+from armhand.core.arrays import FloatArray, IntArray
 
 __all__ = ["ConvexParts", "convex_parts", "PATCH_SIZE_M", "K_MIN", "K_MAX", "THICKNESS_M"]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 #: a patch's side (m): its area is ``PATCH_SIZE_M ** 2``
 PATCH_SIZE_M = 0.03

@@ -32,8 +32,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray, IntArray
 from armhand.core.errors import InputError
 from armhand.core.objects.model import ObjectModel
 from armhand.core.validation import as_nonnegative, as_positive, as_vector
@@ -48,8 +49,6 @@ __all__ = [
     "TABLE_MARGIN_M",
 ]
 
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.int64]
 
 #: The side benchmark camera's position (m, base frame).
 SIDE_CAMERA = (1.1, 0.0, 0.6)

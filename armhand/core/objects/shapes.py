@@ -25,16 +25,14 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.objects.meshing import box_mesh, revolve, sphere_profile, tube
 from armhand.core.objects.model import ObjectModel
 from armhand.core.validation import as_positive
 
 __all__ = ["Primitive", "Box", "Sphere", "Cylinder", "Ellipsoid", "mug"]
-
-FloatArray = NDArray[np.float64]
 
 
 class Primitive(ObjectModel):

@@ -24,8 +24,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.validation import as_transform
 from armhand.ik.tasks.task import Task
@@ -34,8 +35,6 @@ if TYPE_CHECKING:
     from robots.configuration import Configuration
 
 __all__ = ["ClosedChainContactTask"]
-
-FloatArray = NDArray[np.float64]
 
 
 class ClosedChainContactTask(Task):

@@ -52,8 +52,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numba import njit
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.frames import orthonormal_frame
 from armhand.core.validation import as_unit_vectors
 from armhand.ik.tasks.task import FingerTask
@@ -69,7 +70,6 @@ __all__ = [
     "sphere_log",
 ]
 
-FloatArray = NDArray[np.float64]
 
 _SMALL = 1e-7
 

@@ -23,8 +23,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.frames import orthonormal_frame
 from armhand.core.validation import as_array, as_unit_vectors
 from armhand.ik.tasks.normal import _log_map, _log_map_jacobian
@@ -34,8 +35,6 @@ if TYPE_CHECKING:
     from robots.configuration import Configuration
 
 __all__ = ["PadCentreTask", "PadConeTask"]
-
-FloatArray = NDArray[np.float64]
 
 
 class PadCentreTask(Task):

@@ -34,8 +34,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.validation import as_points, as_rotation
 from armhand.ik.tasks.task import Task
@@ -44,8 +45,6 @@ if TYPE_CHECKING:
     from robots.configuration import Configuration
 
 __all__ = ["PalmOrientationTask", "estimate_palm_rotation"]
-
-FloatArray = NDArray[np.float64]
 
 
 def estimate_palm_rotation(points: ArrayLike, field: str = "points") -> FloatArray:

@@ -13,8 +13,9 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.validation import as_array
 from armhand.ik.tasks.task import FingerTask
 
@@ -22,8 +23,6 @@ if TYPE_CHECKING:
     from robots.configuration import Configuration
 
 __all__ = ["FingertipPositionTask"]
-
-FloatArray = NDArray[np.float64]
 
 
 class FingertipPositionTask(FingerTask):

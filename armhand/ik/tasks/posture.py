@@ -14,8 +14,9 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.validation import as_array
 from armhand.ik.tasks.task import Task
@@ -24,8 +25,6 @@ if TYPE_CHECKING:
     from robots.configuration import Configuration
 
 __all__ = ["PostureTask"]
-
-FloatArray = NDArray[np.float64]
 
 
 class PostureTask(Task):

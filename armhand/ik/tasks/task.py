@@ -23,8 +23,9 @@ from abc import ABC, abstractmethod
 from typing import TYPE_CHECKING
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.validation import as_array, as_nonnegative
 from armhand.ik.hierarchy import Level
@@ -33,8 +34,6 @@ if TYPE_CHECKING:
     from robots.configuration import Configuration
 
 __all__ = ["Task", "FingerTask"]
-
-FloatArray = NDArray[np.float64]
 
 
 class Task(ABC):
