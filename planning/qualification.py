@@ -31,6 +31,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.validation import as_positive, as_vector
 from quality.cbf import cbf_quality
@@ -50,6 +51,7 @@ __all__ = [
     "EPS_P_Q",
     "EPS_O_Q",
     "effective_mu",
+    "SHARED_CONE",
 ]
 
 #: The four tests, in the order they run.
@@ -105,19 +107,27 @@ class Rejections:
         return dict(self.counts)
 
 
-def effective_mu(mu: float, sigma: ArrayLike) -> float:
-    r"""The friction coefficient that an uncertain normal leaves (issue 19 item 2).
+#: The qualification and the verdict give every contact the smallest of the shrunk cones
+#: (:func:`effective_mu`), not each contact its own (exact:
+#: :attr:`quality.grasp.Grasp.contact_mu`): with its own, a grasp's seen contacts carry the
+#: friction its inferred ones (a completion's copy, whose cones the extra uncertainty has all
+#: but closed) lack, and where the copy is wrong that grasp fails on the true object
+#: (docs/benchmark_notes.md, "Per-contact cones").
+SHARED_CONE = True
+
+
+def effective_mu(mu: float, sigma: ArrayLike) -> FloatArray:
+    r"""The friction coefficient each uncertain normal leaves (issue 19 item 2).
 
     A contact normal known only within ``sigma_i`` (rad) of its estimate keeps a true push
     inside the friction cone of half-angle ``atan(mu)`` about the TRUE normal only if it lies
-    within ``atan(mu) - sigma_i`` of the estimate, so every contact's cone shrinks to
-    ``mu_i = tan(max(0, atan(mu) - sigma_i))``. :class:`quality.grasp.Grasp` takes one ``mu``:
-    the smallest ``mu_i`` (conservative). ``0``: some normal is too uncertain for any friction.
+    within ``atan(mu) - sigma_i`` of the estimate, so contact ``i``'s cone shrinks to
+    ``mu_i = tan(max(0, atan(mu) - sigma_i))``, one per contact
+    (:attr:`quality.grasp.Grasp.contact_mu`: each contact keeps its own cone, exactly). A
+    ``0``: that normal is too uncertain for any friction.
     """
     s = np.atleast_1d(np.asarray(sigma, dtype=float))
-    if s.size == 0:
-        return float(mu)
-    return float(np.tan(np.maximum(0.0, np.arctan(mu) - s)).min())
+    return np.asarray(np.tan(np.maximum(0.0, np.arctan(mu) - s)))
 
 
 def qualify(
@@ -129,6 +139,7 @@ def qualify(
     tests: tuple[str, ...] = QUALIFICATION_TESTS,
     rejections: Rejections | None = None,
     time_budget_s: float = 1.0,
+    contact_mu: ArrayLike | None = None,
     **grasp_options: Any,
 ) -> Qualification:
     """Run the qualification tests in order, stopping at the first failure (module docs).
@@ -142,6 +153,8 @@ def qualify(
         tests: which of :data:`QUALIFICATION_TESTS` to run (their order is always QT.1..QT.4).
         rejections: a tally to count the failing test in.
         time_budget_s: time cap of each solver call (s).
+        contact_mu: one friction coefficient per contact (:func:`effective_mu`; ``None``: ``mu``
+            at every contact).
         grasp_options: passed to :class:`quality.grasp.Grasp` (``contact``, ``gamma``).
     """
     import time
@@ -151,7 +164,8 @@ def qualify(
         raise InputError("tests", f"unknown {unknown}; expected some of {QUALIFICATION_TESTS}")
     t_q = as_positive("t_q", t_q)
     t0 = time.perf_counter()
-    grasp = Grasp.create(points, normals, mu=mu, center=center, **grasp_options)
+    grasp = Grasp.create(points, normals, mu=mu, center=center, contact_mu=contact_mu,
+                         **grasp_options)  # fmt: skip
     upper: float | None = None
     result: QualityResult | None = None
 

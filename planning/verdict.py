@@ -22,8 +22,9 @@ point contact (``pad_cone=None``) is the tip point itself (``r_i = 0``, ``c_i = 
 **Quality**: the exact Ferrari-Canny Q (QT.1, QT.2, QT.4 of :func:`planning.qualification.
 qualify`, as the planner runs them) of the touch points ``x_i`` with the true normals ``m_i``
 about the object's centroid, must reach ``t_Q``. An uncertain normal shrinks the friction cone:
-``mu_i = tan(max(0, atan(mu) - sigma_i))``; :class:`quality.grasp.Grasp` takes one ``mu``, so
-the smallest ``mu_i`` is used for every contact (conservative).
+``mu_i = tan(max(0, atan(mu) - sigma_i))``, and the smallest ``mu_i`` is used at every contact
+(conservative; why not each contact its own, :attr:`quality.grasp.Grasp.contact_mu`:
+:data:`planning.qualification.SHARED_CONE`).
 
 **The rest of the robot**: every collision geometry except the fingertip pads at a positive
 distance from the true surface (``link_contact``); the other geometries of a pad's own link
@@ -314,12 +315,13 @@ def _quality(obj: ObjectModel, surf: SurfaceQuery, sigma: FloatArray, mu: float,
              ) -> tuple[float, bool]:  # fmt: skip
     """The exact Q at the true contacts with ``mu_eff = min_i tan(max(0, atan(mu) - sigma_i))``
     and whether it reaches ``t_q`` (module docstring)."""
-    from planning.qualification import effective_mu, qualify
+    from planning.qualification import SHARED_CONE, effective_mu, qualify
 
-    mu_eff = effective_mu(mu, sigma)
-    if not mu_eff > 0.0:
+    mus = effective_mu(mu, sigma)
+    if not (mus > 0.0).all():
         return 0.0, False
-    qual = qualify(surf.points, surf.normals, obj.centroid, mu=mu_eff, t_q=t_q,
+    mu_eff, each = (float(mus.min()), None) if SHARED_CONE else (mu, mus)
+    qual = qualify(surf.points, surf.normals, obj.centroid, mu=mu_eff, contact_mu=each, t_q=t_q,
                    tests=("QT.1", "QT.2", "QT.4"))  # fmt: skip
     return qual.q_unscaled, qual.passed
 

@@ -159,7 +159,7 @@ def cbf_terms(
     """
     G = grasp_matrices(grasp)  # (N, 6, k)
     N, _, k = G.shape
-    R = grasp.frames
+    R = G[:, :3, :3]  # the contact frames (tangents scaled where mu differs per contact)
     SR = G[:, 3:, :3]
     gamma_n = grasp.gamma * grasp.normals if grasp.contact == "soft" else None
     # d1f (3.44) and d2t (3.48/3.49): distances to the boundaries of the Minkowski sums

@@ -4,6 +4,13 @@ One definition, reused by every quality method here and by planning (Chapter 5).
 on construction, so a ``Grasp`` is always valid: finite ``(N, 3)`` points and unit normals of the
 same count (``N >= 2``), ``mu > 0``, ``gamma >= 0``, a known contact model and a finite centre.
 
+Friction may differ per contact (``contact_mu``, e.g. a cone shrunk by each normal's own
+uncertainty): contact ``i``'s cone ``|f_t| <= mu_i f_n`` is the reference cone ``|f'_t| <= mu f'_n``
+of the forces ``f' = (f_t mu / mu_i, f_n)``, so its tangent columns in the grasp matrix are scaled
+by ``mu_i / mu`` (:attr:`Grasp.tangent_scales`, :func:`quality.grasp_matrix.grasp_matrices`) and
+every method that reads the grasp matrix and ``mu`` (the exact Q, force closure, Qhull-m, the
+thesis' CBF) sees each contact's own cone exactly; ``mu`` is then the largest ``mu_i``.
+
 Conventions (thesis erratum 7): metres; normals point INTO the object (the direction the finger
 pushes); torques are taken about ``center`` (default: the centroid of ``object_points`` when given,
 else of the contact points), with no torque scaling (lambda = 1 in 3.2). Q values therefore have
@@ -48,6 +55,8 @@ class Grasp:
         contact: ``"hard"`` (3.3, 3.5) or ``"soft"`` (3.4, 3.6).
         center: torque reference point ``c`` (object centre of mass); ``None`` means the centroid
             of the contact points.
+        contact_mu: ``(N,)`` per-contact friction coefficients ``mu_i > 0`` (``None``: ``mu`` at
+            every contact); when given, ``mu`` becomes ``max_i mu_i`` (module docstring).
         frames: ``(N, 3, 3)`` contact frames ``R_i`` (third column ``n_i``; computed).
     """
 
@@ -57,6 +66,7 @@ class Grasp:
     gamma: float = 0.2
     contact: ContactModel = "hard"
     center: FloatArray | None = None
+    contact_mu: FloatArray | None = None
     frames: FloatArray = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -71,6 +81,12 @@ class Grasp:
         object.__setattr__(self, "points", pts)
         object.__setattr__(self, "normals", nrm)
         object.__setattr__(self, "mu", as_positive("mu", self.mu))
+        if self.contact_mu is not None:
+            mus = as_vector("contact_mu", self.contact_mu, pts.shape[0])
+            if not (mus > 0.0).all():
+                raise InputError("contact_mu", f"expected every coefficient > 0, got {mus.min():g}")
+            object.__setattr__(self, "contact_mu", mus)
+            object.__setattr__(self, "mu", float(mus.max()))
         object.__setattr__(self, "gamma", as_nonnegative("gamma", self.gamma))
         object.__setattr__(self, "contact", check_contact_model("contact", self.contact))
         object.__setattr__(self, "center", np.array(c, dtype=float))
@@ -86,6 +102,7 @@ class Grasp:
         contact: str = "hard",
         center: ArrayLike | None = None,
         object_points: ArrayLike | None = None,
+        contact_mu: ArrayLike | None = None,
     ) -> Grasp:
         """Build a grasp; the centre defaults to the centroid of ``object_points`` when given.
 
@@ -97,6 +114,7 @@ class Grasp:
             contact: ``"hard"`` or ``"soft"``.
             center: explicit torque centre (wins over ``object_points``).
             object_points: the object's point cloud; its centroid is the default centre.
+            contact_mu: one friction coefficient per contact (then ``mu`` is their largest).
         """
         if center is None and object_points is not None:
             center = as_points("object_points", object_points).mean(axis=0)
@@ -107,20 +125,21 @@ class Grasp:
             gamma=gamma,
             contact=check_contact_model("contact", contact),
             center=center,  # type: ignore[arg-type]
+            contact_mu=contact_mu,  # type: ignore[arg-type]
         )
 
     @classmethod
     def from_dict(
         cls, data: dict[str, Any], defaults: dict[str, Any] | None = None, where: str = "grasp"
     ) -> Grasp:
-        """Build from ``{"points", "normals"[, "mu", "gamma", "contact", "center"]}``.
+        """Build from ``{"points", "normals"[, "mu", "gamma", "contact", "center", "contact_mu"]}``.
 
         Keys missing from ``data`` are taken from ``defaults`` (the file-level values of the CLI's
         grasp file). Field names in errors are prefixed with ``where``.
         """
         if not isinstance(data, dict):
             raise InputError(where, f"expected a JSON object, got {type(data).__name__}")
-        known = ("points", "normals", "mu", "gamma", "contact", "center")
+        known = ("points", "normals", "mu", "gamma", "contact", "center", "contact_mu")
         unknown = sorted(set(data) - set(known))
         if unknown:
             raise InputError(where, f"unknown keys {unknown}; expected some of {list(known)}")
@@ -137,6 +156,7 @@ class Grasp:
                 gamma=merged.get("gamma", 0.2),
                 contact=merged.get("contact", "hard"),
                 center=merged.get("center"),
+                contact_mu=merged.get("contact_mu"),
             )
         except InputError as exc:
             raise InputError(f"{where}.{exc.field}", exc.problem) from None
@@ -165,9 +185,17 @@ class Grasp:
     def contacts(self) -> list[Contact]:
         """The contacts as :class:`quality.contact.Contact` objects."""
         return [
-            Contact(p, n, self.mu, self.gamma, self.contact)
-            for p, n in zip(self.points, self.normals)
+            Contact(p, n, mu, self.gamma, self.contact)
+            for p, n, mu in zip(self.points, self.normals, self.mu * self.tangent_scales)
         ]
+
+    @property
+    def tangent_scales(self) -> FloatArray:
+        """``mu_i / mu`` per contact: the scale of contact ``i``'s tangent columns in the grasp
+        matrix (ones unless ``contact_mu`` is given; module docstring)."""
+        if self.contact_mu is None:
+            return np.ones(self.n_contacts)
+        return np.asarray(self.contact_mu / self.mu)
 
     def transformed(self, T: ArrayLike) -> Grasp:
         """The same grasp after the rigid motion ``T`` (4x4) of points, normals and centre."""
@@ -181,6 +209,7 @@ class Grasp:
             self.gamma,
             self.contact,
             c @ R.T + t,
+            self.contact_mu,
         )
 
     def with_(self, **changes: Any) -> Grasp:
@@ -192,6 +221,7 @@ class Grasp:
             "gamma": self.gamma,
             "contact": self.contact,
             "center": self.center,
+            "contact_mu": self.contact_mu,
         }
         kw.update(changes)
         return Grasp(**kw)
@@ -199,7 +229,7 @@ class Grasp:
     def to_dict(self) -> dict[str, Any]:
         """JSON-serialisable form (the CLI's grasp-file format)."""
         c = self.c
-        return {
+        out: dict[str, Any] = {
             "points": self.points.tolist(),
             "normals": self.normals.tolist(),
             "mu": self.mu,
@@ -207,3 +237,6 @@ class Grasp:
             "contact": self.contact,
             "center": list(map(float, c)),
         }
+        if self.contact_mu is not None:
+            out["contact_mu"] = self.contact_mu.tolist()
+        return out

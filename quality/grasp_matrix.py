@@ -6,7 +6,9 @@ For contact ``i`` with frame ``R_i`` and ``S_i = [p_i - c]x`` (torque about the 
     G_i = [[R_i, 0], [S_i R_i, n_i]]          (soft finger, 6x4)   (3.6)
 
 so that the wrench ``w_i = [force; torque] = G_i f_i`` for contact-frame forces ``f_i``. The grasp
-matrix is ``G = [G_1, ..., G_N]`` (6 x 3N or 6 x 4N); its rank is QT.1 of Chapter 5.
+matrix is ``G = [G_1, ..., G_N]`` (6 x 3N or 6 x 4N); its rank is QT.1 of Chapter 5. A grasp
+with per-contact friction (:attr:`quality.grasp.Grasp.contact_mu`) has ``R_i``'s tangent columns
+scaled by ``mu_i / mu``, so the cone ``|f_t| <= mu f_n`` of every contact's ``f_i`` is its own.
 """
 
 from __future__ import annotations
@@ -50,9 +52,13 @@ def contact_grasp_matrix(
 def grasp_matrices(grasp: Grasp) -> FloatArray:
     """All contact grasp matrices as an ``(N, 6, k)`` array (``k`` = 3 hard, 4 soft).
 
-    Vectorised form of (3.5)/(3.6): ``G[i] = G_i``.
+    Vectorised form of (3.5)/(3.6): ``G[i] = G_i`` (tangent columns scaled by ``mu_i / mu``
+    where the friction differs per contact, module docstring).
     """
     R = grasp.frames  # (N, 3, 3)
+    if grasp.contact_mu is not None:
+        R = R * np.concatenate([np.repeat(grasp.tangent_scales[:, None], 2, 1),
+                                np.ones((grasp.n_contacts, 1))], axis=1)[:, None, :]  # fmt: skip
     r = grasp.points - grasp.c  # (N, 3)
     SR = np.cross(r[:, None, :], np.swapaxes(R, 1, 2)).swapaxes(1, 2)  # (p - c) x R[:, :, j]
     N = grasp.n_contacts

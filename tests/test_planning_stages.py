@@ -178,14 +178,26 @@ def test_the_stages_are_timed_and_the_plan_reads_them(kb) -> None:  # type: igno
 
 # ------------------------------------------------------------------ issue 19: verdict, bench
 def test_effective_mu_is_the_shrunk_cone_closed_form() -> None:
-    """tan(atan(mu) - sigma): 0.5 with no uncertainty, 0 once sigma reaches the cone, the
-    smallest over the contacts."""
+    """tan(atan(mu) - sigma) per contact: 0.5 with no uncertainty, 0 once sigma reaches the
+    cone; and every direction within atan(mu_i) of an estimate whose true normal is sigma_i away
+    lies inside the true cone (sampled)."""
     from planning.qualification import effective_mu
 
-    assert effective_mu(0.5, [0.0, 0.0]) == pytest.approx(0.5)
-    assert effective_mu(0.5, [np.arctan(0.5)]) == pytest.approx(0.0, abs=1e-15)
-    assert effective_mu(0.5, [0.05, 0.1]) == pytest.approx(np.tan(np.arctan(0.5) - 0.1))
-    assert effective_mu(0.5, [1.0]) == 0.0
+    assert effective_mu(0.5, [0.0, 0.0]) == pytest.approx([0.5, 0.5])
+    assert effective_mu(0.5, [np.arctan(0.5)]) == pytest.approx([0.0], abs=1e-15)
+    assert effective_mu(0.5, [0.05, 0.1]) == pytest.approx(np.tan(np.arctan(0.5) - [0.05, 0.1]))
+    assert effective_mu(0.5, [1.0]).tolist() == [0.0]
+    rng = np.random.default_rng(3)
+    for sigma in (0.05, 0.2, 0.4):
+        (mu_i,) = effective_mu(0.5, [sigma])
+        # the estimate along z, the true normal sigma away, a push on the shrunk cone's rim
+        true = np.array([np.sin(sigma), 0.0, np.cos(sigma)])
+        phi = rng.uniform(0, 2 * np.pi, 500)
+        a = np.arctan(mu_i)
+        push = np.stack(
+            [np.sin(a) * np.cos(phi), np.sin(a) * np.sin(phi), np.full(500, np.cos(a))], 1
+        )
+        assert (np.arccos(np.clip(push @ true, -1, 1)) <= np.arctan(0.5) + 1e-12).all()
 
 
 def test_placements_reproduce_from_their_seed_in_any_order() -> None:
