@@ -32,8 +32,11 @@ from the thumb's, so the self test is the one the IK's success uses (every self 
 grasp) the pads are allowed to touch the object: they are left out against the objects (the
 Environment's default pairs), everything else must stay ``clearance`` away.
 
-**Path.** RRT-Connect (OMPL) in the joint space, bounded by the joint limits, from ``q_start`` to
-the pre-grasp; OMPL checks motions at a resolution of ``resolution_rad`` (its
+**Path.** First the straight joint segment from ``q_start`` to the pre-grasp, interpolated as
+below and every state checked as in the re-check (midpoints first, so a blocked segment is
+refused after a few checks: :func:`bisection_order`); where it is valid, it is the path (no
+search). Otherwise RRT-Connect (OMPL) in the joint space, bounded by the joint limits, from
+``q_start`` to the pre-grasp; OMPL checks motions at a resolution of ``resolution_rad`` (its
 ``StateValidityCheckingResolution`` is a fraction of the space's extent, set to
 ``resolution_rad / extent``: OMPL's checked states are at most ``resolution_rad`` apart in the
 Euclidean norm, hence in every joint). The solution is simplified (shortcuts, with the same
@@ -686,6 +689,11 @@ def _path_through(run: _Run, candidates: list[_Candidate]) -> ApproachResult:
 
     reasons: list[str] = []
     found: dict[str, Any] = {}
+    for q_pre, final, d_used, kind in candidates:  # the straight segments first
+        direct = _straight(run, q_pre, final, {"q_pregrasp": q_pre, "pregrasp_distance": d_used,
+                                               "pregrasp_kind": kind})  # fmt: skip
+        if direct is not None:
+            return direct
     for n_cand, (q_pre, final, d_used, kind) in enumerate(candidates):
         found = {"q_pregrasp": q_pre, "pregrasp_distance": d_used, "pregrasp_kind": kind}
         now = time.perf_counter()
@@ -713,6 +721,50 @@ def _path_through(run: _Run, candidates: list[_Candidate]) -> ApproachResult:
         f"RRT-Connect found no path within the budget ({run.budget:g} s): " + "; ".join(reasons),
         **found,
     )
+
+
+def bisection_order(n: int) -> list[int]:
+    """The indices ``0..n-1`` ends first, then by halving: ``0, n-1``, the middle, the quarter
+    points, ... (each once), so that a segment blocked anywhere meets a blocked state early."""
+    if n <= 0:
+        return []
+    order, seen = [0, n - 1] if n > 1 else [0], {0, n - 1}
+    spans = [(0, n - 1)]
+    while spans:
+        nxt = []
+        for a, b in spans:
+            if b - a < 2:
+                continue
+            m = (a + b) // 2
+            if m not in seen:
+                seen.add(m)
+                order.append(m)
+            nxt += [(a, m), (m, b)]
+        spans = nxt
+    return order
+
+
+def _straight(
+    run: _Run, q_pre: FloatArray, final: FloatArray, found: dict[str, Any]
+) -> ApproachResult | None:
+    """The straight joint segment from the start to ``q_pre`` and on into the grasp
+    (``final``), every interpolated state checked as :func:`_recheck` does, in
+    :func:`bisection_order`: the approach when all are valid, ``None`` at the first invalid one
+    or at the deadline (RRT-Connect then searches)."""
+    t0 = time.perf_counter()
+    approach = interpolate_path(np.stack([run.qs, q_pre]), run.res)
+    path = np.vstack([approach, final[1:]])
+    k_pre = approach.shape[0] - 1
+    mins: dict[str, float] = {}
+    for k in bisection_order(path.shape[0]):
+        c = run.check(path[k], pads=k <= k_pre, full=True)
+        if not c.valid or time.perf_counter() > run.deadline:
+            run.times["check"] += time.perf_counter() - t0
+            return None
+        for name, v in c.min_distances.items():
+            mins[name] = min(mins.get(name, math.inf), v)
+    run.times["check"] += time.perf_counter() - t0
+    return run.done(CONVERGED, "", path=path, pregrasp_index=k_pre, min_distances=mins, **found)
 
 
 def _recheck(

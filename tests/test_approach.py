@@ -18,7 +18,7 @@ from hypothesis import strategies as st
 
 import robots
 from armhand.core.errors import InputError
-from planning.approach import ApproachResult, interpolate_path, plan_approach
+from planning.approach import ApproachResult, bisection_order, interpolate_path, plan_approach
 from robots.configuration import Configuration
 from robots.environment import Environment, Obstacle, Table
 
@@ -110,6 +110,47 @@ def test_the_path_is_collision_free_on_a_finer_interpolation(scene, planned):
     print(f"finer interpolation: smallest distance {lowest_between * 1e3:.2f} mm")
     assert lowest_between > 0.0
     assert res.min_clearance >= CLEARANCE - 1e-9
+
+
+def test_the_wall_blocks_the_straight_segment_so_the_path_bends(scene, planned):
+    robot, env, q_start, *_ = scene
+    k = planned.pregrasp_index
+    straight = interpolate_path(np.stack([q_start, planned.q_pregrasp]), RES)
+    assert planned.path[: k + 1].shape != straight.shape or not np.array_equal(
+        planned.path[: k + 1], straight
+    )
+    blocked = [_direct_distances(robot, env, q, True) for q in straight]
+    assert min(min(d.values()) for d in blocked) < CLEARANCE
+
+
+def test_without_the_wall_the_path_is_the_straight_segment(scene):
+    """Where the straight joint segment to the pre-grasp is clear, it is the path (no search),
+    and it is clear on a finer interpolation too (independent coal distances)."""
+    robot, env, q_start, q_grasp, points, normals = scene
+    open_env = Environment(Table(), [o for o in env.obstacles if o.name == "ball"])
+    res = plan_approach(robot, open_env, q_start, q_grasp, points, normals, resolution_rad=RES,
+                        clearance=CLEARANCE, time_budget_s=10.0, seed=0)  # fmt: skip
+    assert res.success, res.reason
+    k = res.pregrasp_index
+    straight = interpolate_path(np.stack([q_start, res.q_pregrasp]), RES)
+    np.testing.assert_array_equal(res.path[: k + 1], straight)
+    assert res.phases["plan"] == 0.0
+    for a, b in zip(res.path[:k], res.path[1 : k + 1]):
+        mid = _direct_distances(robot, open_env, 0.5 * (a + b), True)
+        assert min(mid.values()) > 0.0
+
+
+@given(st.integers(0, 300))
+def test_bisection_order_visits_every_state_once_ends_and_middle_first(n):
+    order = bisection_order(n)
+    assert sorted(order) == list(range(n))
+    if n >= 3:
+        assert order[:3] == [0, n - 1, (n - 1) // 2]
+    # after the first 2 + 2^j - 1 checks no gap between checked states exceeds ~n / 2^j
+    for j in range(1, 6):
+        seen = sorted(order[: min(n, 2 + 2**j - 1)])
+        if n > 2 and len(seen) < n:
+            assert max(np.diff(seen)) <= (n - 1) / 2**j + 1
 
 
 def test_ends_steps_and_pregrasp(scene, planned):

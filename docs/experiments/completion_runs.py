@@ -6,7 +6,7 @@ farther from the mesh's than two of their uncertainties, and whether the complet
 seen normal lines (a surface of revolution) or was refused (a measurement script, not a test:
 ``python docs/experiments/completion_runs.py --help``; needs the shared data, ``ARMHAND_SHARED``).
 
-The README's figures on the inferred back were measured with it:
+The figures on the inferred back in docs/benchmark_notes.md were measured with it:
 ``python docs/experiments/completion_runs.py --k 0,1,2`` (``--no-lines``: the visibility term
 alone, as before the normal lines). So were ``SYMMETRY_SIGMA``'s shares beyond two uncertainties:
 ``--objects ycb:cracker_box,ycb:sugar_box,ycb:mustard_bottle,ycb:bleach_cleanser,
