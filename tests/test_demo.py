@@ -67,7 +67,8 @@ def _the_report_states_the_numbers(out, capsys):
 
 
 def _the_readme_shows_the_report(text):
-    """The README's copy of the report has the report's lines, numbers and paths aside."""
+    """The README's copy of the report is the report, its times and the scene's path aside
+    (every other number as the demo computes it)."""
     import re
     from pathlib import Path
 
@@ -76,6 +77,7 @@ def _the_readme_shows_the_report(text):
     shown = readme[start : readme.index("```", start)].rstrip("\n").splitlines()
 
     def shape(line: str) -> str:
-        return re.sub(r"[-+]?\d[\d.e+-]*", "#", re.sub(r"scene: \S+", "scene: PATH", line))
+        line = re.sub(r"scene: \S+", "scene: PATH", line)
+        return re.sub(r"\d+(\.\d+)? (s|ms)\b", "# s", line)  # durations vary run to run
 
     assert [shape(x) for x in shown] == [shape(x) for x in text.splitlines()]
