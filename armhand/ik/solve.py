@@ -25,6 +25,7 @@ from armhand.ik.settings import IKSettings
 from armhand.ik.targets import GraspTarget
 
 if TYPE_CHECKING:
+    from armhand.ik.contact import PadContact
     from robots.arm_hand import ArmHand
     from robots.configuration import Configuration
     from robots.environment import Environment
@@ -116,15 +117,25 @@ def solve_ik(
         InputError: a bad input, naming the field (the wrong number of fingers, NaN, a zero or
             non-unit normal, an unknown method, a ``q0`` of the wrong shape, ...).
     """
-    if settings is not None:
-        given = _changed_keywords(locals())
-        if given:
-            raise InputError("settings", "give the settings either as an IKSettings or as "
-                             f"keywords, not both (also given: {', '.join(given)})")  # fmt: skip
-        return solve_ik(robot, targets, q0=q0, environment=environment, callback=callback,
-                        **settings.keywords())  # fmt: skip
-    names = available_methods()
-    name = as_choice("method", method, names)
+    if settings is None:
+        settings = _keywords_as_settings(locals())
+    else:
+        _check_no_keywords(locals())
+    return _solve(robot, targets, q0, environment, callback, settings)
+
+
+def _solve(
+    robot: ArmHand,
+    targets: GraspTarget | dict[str, Any],
+    q0: ArrayLike | None,
+    environment: Environment | None,
+    callback: Callable[[Configuration, str], None] | None,
+    settings: IKSettings,
+) -> IKResult:
+    """:func:`solve_ik` with its settings in one :class:`IKSettings`: check every input (in the
+    order the errors are reported), build the :class:`IKProblem` and run the method on it."""
+    s = settings
+    name = as_choice("method", s.method, available_methods())
     if name in PREPARE:  # one-off loads (compiled kernels) are not charged to the budget
         PREPARE[name]()
     t0 = time.perf_counter()
@@ -135,41 +146,60 @@ def solve_ik(
     target.check_robot(robot)
     start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
     own_iterations, own_budget = CAPS.get(name, (200, 1.0))
-    max_iterations = own_iterations if max_iterations is None else max_iterations
-    time_budget_s = own_budget if time_budget_s is None else time_budget_s
+    max_iterations = own_iterations if s.max_iterations is None else s.max_iterations
+    time_budget_s = own_budget if s.time_budget_s is None else s.time_budget_s
     max_iterations = as_count("max_iterations", max_iterations)
-    max_restarts = as_int("max_restarts", max_restarts, 0)
-    seed = as_seed("seed", seed)
-    pad = None
-    if pad_cone is not None:
-        if name != "qp":
-            raise InputError(
-                "pad_cone", f"rolling pad contacts need method 'qp'; method '{name}' has "
-                "point contacts only (leave pad_cone None)",
-            )  # fmt: skip
-        from armhand.ik.contact import PadContact
-
-        pad = PadContact.of(robot, pad_cone)
+    max_restarts = as_int("max_restarts", s.max_restarts, 0)
+    seed = as_seed("seed", s.seed)
+    pad = _pad_contact(robot, name, s.pad_cone)
     problem = IKProblem(
         robot=robot,
         targets=target,
         q0=start,
         environment=environment,
-        tol_position=as_positive("tol_position", tol_position),
-        tol_normal=as_positive("tol_normal", tol_normal),
+        tol_position=as_positive("tol_position", s.tol_position),
+        tol_normal=as_positive("tol_normal", s.tol_normal),
         seed=int(seed),
         time_budget_s=as_positive("time_budget_s", time_budget_s),
         max_iterations=int(max_iterations),
         max_restarts=int(max_restarts),
-        d_min=as_nonnegative("d_min", d_min),
-        self_d_min=as_nonnegative("self_d_min", self_d_min),
-        trace=bool(trace),
-        options=options,
+        d_min=as_nonnegative("d_min", s.d_min),
+        self_d_min=as_nonnegative("self_d_min", s.self_d_min),
+        trace=bool(s.trace),
+        options=s.options,
         t0=t0,
         callback=callback,
         pad=pad,
     )
     return METHODS[name](problem)
+
+
+def _pad_contact(robot: ArmHand, name: str, pad_cone: float | None) -> PadContact | None:
+    """The rolling pad contact of ``pad_cone`` (``None``: the thesis' point contacts); method
+    ``qp``'s alone."""
+    if pad_cone is None:
+        return None
+    if name != "qp":
+        raise InputError(
+            "pad_cone", f"rolling pad contacts need method 'qp'; method '{name}' has "
+            "point contacts only (leave pad_cone None)",
+        )  # fmt: skip
+    from armhand.ik.contact import PadContact
+
+    return PadContact.of(robot, pad_cone)
+
+
+def _keywords_as_settings(arguments: dict[str, Any]) -> IKSettings:
+    """The :class:`IKSettings` of a call's keywords (``arguments``: its locals)."""
+    return IKSettings(**{f.name: arguments[f.name] for f in fields(IKSettings)})
+
+
+def _check_no_keywords(arguments: dict[str, Any]) -> None:
+    """Refuse a call that gives ``settings`` and changes a keyword of it too."""
+    given = _changed_keywords(arguments)
+    if given:
+        raise InputError("settings", "give the settings either as an IKSettings or as "
+                         f"keywords, not both (also given: {', '.join(given)})")  # fmt: skip
 
 
 def _changed_keywords(arguments: dict[str, Any]) -> list[str]:
