@@ -383,9 +383,21 @@ def _f(x: Any, fmt: str = ".4g") -> str:
 
 def render(result: dict[str, Any]) -> str:
     """The Markdown section ``## Hand-eye calibration (Chapter 2)``."""
-    s = result["speed"]
     L = ["## Hand-eye calibration (Chapter 2)", ""]
-    L += [
+    L += _speed_lines(result["speed"])
+    L += _table_2_2_lines(result)
+    L += _table_2_4_lines(result["table_2_4"])
+    L += _fig_2_9_lines(result["fig_2_9"])
+    L += _fig_2_10_lines(result["fig_2_10"])
+    if "recode" in result:
+        L += _recode_lines(result["recode"])
+    return "\n".join(L)
+
+
+def _speed_lines(s: dict[str, Any]) -> list[str]:
+    """The speed table: our solvers' times beside the targets and the thesis' (Tables 2.2,
+    2.4)."""
+    return [
         "### Speed (100 corresponding points, 1 mm noise)",
         "",
         "| solver | ours (median) | target | thesis (MATLAB, i5-6400) |",
@@ -407,8 +419,13 @@ def render(result: dict[str, Any]) -> str:
         "0.4724 s (Table 2.4) |",
         "",
     ]
+
+
+def _table_2_2_lines(result: dict[str, Any]) -> list[str]:
+    """The Table 2.2 analogue: every method on the synthetic eye-in-hand experiment, beside the
+    thesis' Table 2.2."""
     st = result["setup"]
-    L += [
+    L = [
         "### Table 2.2 analogue: synthetic eye-in-hand experiment",
         "",
         f"{st['n_views']} views ({st['train_views']} training / {st['val_views']} validation), "
@@ -433,8 +450,12 @@ def render(result: dict[str, Any]) -> str:
             f"{row['val_rae_mm']:.4g} | {row['rmce']:.2g} | {row['x_rot_err_deg']:.3g} | "
             f"{row['x_trans_err_mm']:.3g} | {ths} |"
         )
-    t4 = result["table_2_4"]
-    L += [
+    return L
+
+
+def _table_2_4_lines(t4: dict[str, Any]) -> list[str]:
+    """Table 2.4: HI-SO(3)R3 and ICP from the SVD initialisation."""
+    return [
         "",
         "### Table 2.4: SVD initialisation (tolerance 1e-5)",
         "",
@@ -448,8 +469,11 @@ def render(result: dict[str, Any]) -> str:
         "4.2517 | 4.2517 |",
         "",
     ]
-    f9 = result["fig_2_9"]
-    L += [
+
+
+def _fig_2_9_lines(f9: dict[str, Any]) -> list[str]:
+    """Fig. 2.9: HI-SO(3)R3's mean time over the grid of gain scales (s_R, s_p)."""
+    L = [
         "### Fig. 2.9: HI-SO(3)R3 mean time (ms) by gain scale",
         "",
         "alpha_R = s_R / (tr M - lambda_min), alpha_p = s_p / n (Table 2.1: s_R = 1.5, s_p = 0.9; "
@@ -469,8 +493,13 @@ def render(result: dict[str, Any]) -> str:
             else:
                 row.append(f"inf ({g['reached_optimum']}/{g['views']})")
         L.append(f"| {sR} | " + " | ".join(row) + " |")
-    f10 = result["fig_2_10"]
-    L += [
+    return L
+
+
+def _fig_2_10_lines(f10: dict[str, Any]) -> list[str]:
+    """Fig. 2.10: mean time and worst RMS excess by tolerance and initial guess (rotation angle,
+    translation distance)."""
+    L = [
         "",
         "### Fig. 2.10: tolerance and initial guess (mean time ms / worst RMS excess over the "
         "optimum, mm)",
@@ -502,17 +531,21 @@ def render(result: dict[str, Any]) -> str:
                     + " |"
                 )
         L.append("")
-    if "recode" in result:
-        L += [
-            "### Real data: ReCoDE dVRK eye-to-hand, 50 points (closed-form optimum 0.802 mm)",
-            "",
-            "| run | RMS (mm) | iterations | time | converged |",
-            "|---|---|---|---|---|",
-        ]
-        for k, r in result["recode"].items():
-            L.append(
-                f"| {k} | {r['rms_mm']:.4f} | {r['iterations']} | {r['time_s'] * 1e3:.3f} ms | "
-                f"{r['converged']} |"
-            )
-        L.append("")
-    return "\n".join(L)
+    return L
+
+
+def _recode_lines(recode: dict[str, Any]) -> list[str]:
+    """The real-data table: the ReCoDE dVRK eye-to-hand runs."""
+    L = [
+        "### Real data: ReCoDE dVRK eye-to-hand, 50 points (closed-form optimum 0.802 mm)",
+        "",
+        "| run | RMS (mm) | iterations | time | converged |",
+        "|---|---|---|---|---|",
+    ]
+    for k, r in recode.items():
+        L.append(
+            f"| {k} | {r['rms_mm']:.4f} | {r['iterations']} | {r['time_s'] * 1e3:.3f} ms | "
+            f"{r['converged']} |"
+        )
+    L.append("")
+    return L

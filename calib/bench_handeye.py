@@ -287,7 +287,20 @@ def _opencv_header(*first: str) -> list[str]:
 def render(result: dict[str, Any]) -> str:
     """The Markdown section ``## Hand-eye from board images``."""
     L = ["## Hand-eye from board images (issue 22)", ""]
-    L += [
+    L += _grid_lines(result["grid"])
+    L += _robot_error_lines(result)
+    L += _deviation_lines(result)
+    L += _images_lines(result["images"])
+    L += _diagnosis_lines(result["diagnosis"])
+    v = result.get("visp")
+    if v is not None:
+        L += _visp_lines(v)
+    return "\n".join(L) + "\n"
+
+
+def _grid_lines(grid: list[dict[str, Any]]) -> list[str]:
+    """The synthetic grid (views x corner noise): ours beside every OpenCV method."""
+    L = [
         "Synthetic corners (a new seeded view geometry per draw, 9x6 board of 23.6 mm, 640x480 "
         "camera at 0.28-0.42 m, tilts up to 45 deg): RMS rotation error (deg) / translation "
         "error (mm) of X over the draws. Ours: PnP, AX=XB start, joint refinement of X and the "
@@ -297,13 +310,19 @@ def render(result: dict[str, Any]) -> str:
         "",
         *_opencv_header("views", "noise px", "draws", "ours"),
     ]
-    for c in result["grid"]:
+    for c in grid:
         cv = " | ".join(_pair(c["opencv"][m]) for m in OPENCV_METHODS)
         ours = _pair(c["ours"])
         L.append(f"| {c['views']} | {c['noise_px']} | {c['draws']} | **{ours}** | {cv} |")
+    return L
+
+
+def _robot_error_lines(result: dict[str, Any]) -> list[str]:
+    """How often the pose-error model switched itself on without robot errors, and the table
+    with robot pose errors: ours, the plain refinement and OpenCV."""
     on = sum(round(c["modelled_share"] * c["draws"]) for c in result["grid"])
     total = sum(c["draws"] for c in result["grid"])
-    L += [
+    L = [
         "",
         f"Without robot errors the pose-error model switched itself on in {on} of these {total} "
         "draws (a false alarm costs time, not accuracy).",
@@ -322,7 +341,13 @@ def render(result: dict[str, Any]) -> str:
             f"{c['tau_mean'][1]:.2f} mm, {c['tau_mean'][0]:.3f} deg | {_pair(c['ours'])} | "
             f"{_pair(c['plain'])} | {cv} |"
         )
-    L += [
+    return L
+
+
+def _deviation_lines(result: dict[str, Any]) -> list[str]:
+    """The reported standard deviations (model, jackknife) against the spread over the draws, per
+    axis of X."""
+    L = [
         "",
         "Reported standard deviations against the actual spread (RMS over the draws, per axis of "
         "X: rotation x, y, z in deg, translation x, y, z in mm). `model`: the covariance of the "
@@ -338,8 +363,12 @@ def render(result: dict[str, Any]) -> str:
                            ("jackknife", "jackknife_std_axes")):  # fmt: skip
             vals = " | ".join(f"{x:.4f}" for x in c[key])
             L.append(f"| {c['views']} | {c['noise_px']} | {robot} | {label} | {vals} |")
-    im = result["images"]
-    L += [
+    return L
+
+
+def _images_lines(im: dict[str, Any]) -> list[str]:
+    """From images: our pipeline's time by phase and its error, beside OpenCV's pipeline."""
+    return [
         "",
         f"**From images** ({im['views']} rendered views, detection to X): "
         f"{im['median_s'] * 1e3:.0f} ms median (target < 1 s; phases "
@@ -352,55 +381,60 @@ def render(result: dict[str, Any]) -> str:
         f"(OpenCV Daniilidis {_pair(im['opencv_daniilidis_error'])}); "
         f"{im['corners_dropped']} mis-detected corner(s) left out; RMS {im['rms_px']:.3f} px.",
     ]
-    dg = result["diagnosis"]
+
+
+def _diagnosis_lines(dg: dict[str, Any]) -> list[str]:
+    """The diagnosis of a weakly determining pose set, before and after the suggested pose."""
     b, a = dg["before"], dg["after"]
-    L += [
+    return [
         "",
         f"**Diagnosis**: 8 poses rotating about one gripper axis (within 1 deg): spread s3 "
         f'{b["spread"][2]:.4f}, weak = {b["weak"]}: "{b["warning"]}". After adding the '
         f"suggested pose: s3 {a['spread'][2]:.3f}, weak = {a['weak']}.",
     ]
-    v = result.get("visp")
-    if v is not None:
-        ho, pe = v["holdout_rms_px"], v["pose_errors"]
-        worst = {m: max(x) for m, x in v["opencv_vs_ours_sigmas"].items()}
-        worst_plain = {m: max(x) for m, x in v["opencv_vs_plain_sigmas"].items()}
-        L += [
-            "",
-            f"**Real data** (ViSP Franka, {v['views']} images, from the raw files in "
-            f"{v['time_s'] * 1e3:.0f} ms): our corners match `poses.json`'s to "
-            f"{v['corner_max_diff_px']:.4f} px. Chain RMS {v['rms_px']:.2f} px with the robot's "
-            f"poses as given against each view's own PnP "
-            f"{min(v['pnp_rms_px']):.2f}-{max(v['pnp_rms_px']):.2f} px: the views show robot "
-            f"pose errors of about {pe['tau_translation_mm']:.2f} mm and "
-            f"{pe['tau_rotation_deg']:.3f} deg per axis (modelled: {pe['modelled']}; "
-            f"{v['corrected_rms_px']:.2f} px with the poses corrected). Deviations of X: rotation "
-            + ", ".join(f"{x:.3f}" for x in v["rotation_std_deg"])
-            + " deg, translation "
-            + ", ".join(f"{x:.2f}" for x in v["translation_std_mm"])
-            + " mm (jackknife over views: "
-            + ", ".join(f"{x:.3f}" for x in v["rotation_std_views_deg"])
-            + " deg, "
-            + ", ".join(f"{x:.2f}" for x in v["translation_std_views_mm"])
-            + " mm).",
-            "",
-            "X is unknown here. OpenCV's methods from ours, in our reported deviations (largest "
-            "axis), and from the plain refinement in its own (corner-noise) deviations:",
-            "",
-            *_opencv_header(""),
-            "| ours | " + " | ".join(f"{worst[m]:.1f}" for m in OPENCV_METHODS) + " |",
-            "| plain | " + " | ".join(f"{worst_plain[m]:.1f}" for m in OPENCV_METHODS) + " |",
-            "",
-            "Each view predicted by an X calibrated without it (RMS px of its 54 corners, the "
-            "board pose refitted for each method's X): every method is limited by the left-out "
-            "view's own robot pose error.",
-            "",
-            *_opencv_header("", "ours", "plain"),
-            f"| mean | {ho['ours']['mean']:.2f} | {ho['plain']['mean']:.2f} | "
-            + " | ".join(f"{ho[m]['mean']:.2f}" for m in OPENCV_METHODS)
-            + " |",
-            f"| worst view | {ho['ours']['max']:.2f} | {ho['plain']['max']:.2f} | "
-            + " | ".join(f"{ho[m]['max']:.2f}" for m in OPENCV_METHODS)
-            + " |",
-        ]
-    return "\n".join(L) + "\n"
+
+
+def _visp_lines(v: dict[str, Any]) -> list[str]:
+    """The real data (ViSP Franka): chain RMS, pose errors, deviations of X, OpenCV's methods in
+    our deviations and the held-out views."""
+    ho, pe = v["holdout_rms_px"], v["pose_errors"]
+    worst = {m: max(x) for m, x in v["opencv_vs_ours_sigmas"].items()}
+    worst_plain = {m: max(x) for m, x in v["opencv_vs_plain_sigmas"].items()}
+    return [
+        "",
+        f"**Real data** (ViSP Franka, {v['views']} images, from the raw files in "
+        f"{v['time_s'] * 1e3:.0f} ms): our corners match `poses.json`'s to "
+        f"{v['corner_max_diff_px']:.4f} px. Chain RMS {v['rms_px']:.2f} px with the robot's "
+        f"poses as given against each view's own PnP "
+        f"{min(v['pnp_rms_px']):.2f}-{max(v['pnp_rms_px']):.2f} px: the views show robot "
+        f"pose errors of about {pe['tau_translation_mm']:.2f} mm and "
+        f"{pe['tau_rotation_deg']:.3f} deg per axis (modelled: {pe['modelled']}; "
+        f"{v['corrected_rms_px']:.2f} px with the poses corrected). Deviations of X: rotation "
+        + ", ".join(f"{x:.3f}" for x in v["rotation_std_deg"])
+        + " deg, translation "
+        + ", ".join(f"{x:.2f}" for x in v["translation_std_mm"])
+        + " mm (jackknife over views: "
+        + ", ".join(f"{x:.3f}" for x in v["rotation_std_views_deg"])
+        + " deg, "
+        + ", ".join(f"{x:.2f}" for x in v["translation_std_views_mm"])
+        + " mm).",
+        "",
+        "X is unknown here. OpenCV's methods from ours, in our reported deviations (largest "
+        "axis), and from the plain refinement in its own (corner-noise) deviations:",
+        "",
+        *_opencv_header(""),
+        "| ours | " + " | ".join(f"{worst[m]:.1f}" for m in OPENCV_METHODS) + " |",
+        "| plain | " + " | ".join(f"{worst_plain[m]:.1f}" for m in OPENCV_METHODS) + " |",
+        "",
+        "Each view predicted by an X calibrated without it (RMS px of its 54 corners, the "
+        "board pose refitted for each method's X): every method is limited by the left-out "
+        "view's own robot pose error.",
+        "",
+        *_opencv_header("", "ours", "plain"),
+        f"| mean | {ho['ours']['mean']:.2f} | {ho['plain']['mean']:.2f} | "
+        + " | ".join(f"{ho[m]['mean']:.2f}" for m in OPENCV_METHODS)
+        + " |",
+        f"| worst view | {ho['ours']['max']:.2f} | {ho['plain']['max']:.2f} | "
+        + " | ".join(f"{ho[m]['max']:.2f}" for m in OPENCV_METHODS)
+        + " |",
+    ]
