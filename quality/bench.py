@@ -186,12 +186,7 @@ def _exact_both_engines(
 
 def run(quick: bool = False) -> dict[str, Any]:
     """Run the benchmark (``quick``: 4 grasps per object, 2 for Qhull-m, small budgets)."""
-    from tqdm import tqdm
-
-    from armhand.core.objects import load_object
-    from quality.cbf import cbf_quality
     from quality.kernel import warm_up
-    from quality.qhull import qhull_cost_s, qhull_quality
     from quality.shapes import random_force_closure_grasps
 
     n_grasps = 4 if quick else 100
@@ -204,63 +199,21 @@ def run(quick: bool = False) -> dict[str, Any]:
     ycb = ycb_dir()
     objects: list[dict[str, Any]] = []
     for name, fname, contact, nc in OBJECTS:
-        path = ycb / fname
-        if path.is_file():
-            shape: Any = load_object(path)
-            source = f"YCB {fname}"
-        else:
-            shape = _stand_in(name)
-            source = f"stand-in {type(shape).__name__}"
+        shape, source = _shape(name, ycb / fname, fname)
         t0 = time.perf_counter()
         grasps = random_force_closure_grasps(shape, nc, n_grasps, rng, 0.3, 0.2, contact)
         t_sample = time.perf_counter() - t0
         if not objects:  # load the compiled kernel (a one-time cost per process) untimed
             warm_up()
         exact_s, qhull_s, q_ex, t_ex = _exact_both_engines(grasps, "linf", name)
-        q_cb, t_cb = [], []
-        for g in tqdm(grasps, desc=f"{name}: cbf", leave=False):
-            c = cbf_quality(g)
-            q_cb.append(c.q)
-            t_cb.append(c.time_s)
         methods: dict[str, Any] = {
             "exact": exact_s,
             "exact-qhull": qhull_s,
-            "cbf": _stats(q_cb, t_cb, q_ex),
+            "cbf": _cbf_stats(grasps, name, q_ex),
         }
         l1_exact, l1_qhull, _, _ = _exact_both_engines(grasps, "l1", name)
-        not_run: list[int] = []
-        left = budget
-        for m in m_values:
-            est = qhull_cost_s(nc, m, contact, "linf", "both")  # one inner and one outer run
-            n_q = min(n_qhull, int(left // est))
-            if m == m_values[0] or (m == 8 and est <= _Q8_MIN_RUN_S and not quick):
-                n_q = max(n_q, 1)  # on one grasp at least
-            if n_q < 1:
-                not_run.append(m)
-                left = 0.0
-                continue
-            left -= n_q * est
-            qs, ts, qo = [], [], []
-            for g in tqdm(grasps[:n_q], desc=f"{name}: Qhull-{m}", leave=False):
-                r = qhull_quality(g, m)
-                qs.append(r.q)
-                ts.append(r.time_s)
-                qo.append(qhull_quality(g, m, variant="outer").q)
-            methods[f"qhull-{m}"] = _stats(qs, ts, q_ex)
-            outer = _stats(qo, ts, q_ex)
-            for key in ("t_mean_s", "t_sd_s", "t_median_s"):
-                del outer[key]
-            methods[f"qhull-{m}-outer"] = outer
-        speed: dict[str, Any] = {}
-        if "qhull-8" in methods:
-            k = methods["qhull-8"]["n"]
-            speed = {
-                "grasps": k,
-                "exact_median_s": float(np.median(t_ex[:k])),
-                "qhull8_median_s": methods["qhull-8"]["t_median_s"],
-                "ratio_qhull8_over_exact": methods["qhull-8"]["t_median_s"]
-                / float(np.median(t_ex[:k])),
-            }
+        qhull_m = (m_values, n_qhull, budget)
+        not_run = _qhull_runs(grasps, name, contact, nc, qhull_m, quick, q_ex, methods)
         objects.append(
             {
                 "object": name,
@@ -273,7 +226,7 @@ def run(quick: bool = False) -> dict[str, Any]:
                 "qhull_grasps": n_qhull,
                 "qhull_budget_s": budget,
                 "qhull_m_not_run": not_run,
-                "speed_vs_qhull8": speed,
+                "speed_vs_qhull8": _speed_vs_qhull8(methods, t_ex),
                 "l1": {"exact": l1_exact, "exact-qhull": l1_qhull},
             }
         )
@@ -283,6 +236,84 @@ def run(quick: bool = False) -> dict[str, Any]:
         "metric": "linf",
         "objects": objects,
         "q_units": "N per unit normal force (torque about the vertex centroid, metres)",
+    }
+
+
+def _shape(name: str, path: Any, fname: str) -> tuple[Any, str]:
+    """The object's YCB mesh at ``path`` (its built-in stand-in when the file is absent) and
+    where it came from."""
+    if path.is_file():
+        from armhand.core.objects import load_object
+
+        return load_object(path), f"YCB {fname}"
+    shape = _stand_in(name)
+    return shape, f"stand-in {type(shape).__name__}"
+
+
+def _cbf_stats(grasps: list[Any], name: str, q_ex: list[float]) -> dict[str, Any]:
+    """The thesis' method (Alg. 3.1) on every grasp: its statistics against the exact Q."""
+    from tqdm import tqdm
+
+    from quality.cbf import cbf_quality
+
+    q_cb, t_cb = [], []
+    for g in tqdm(grasps, desc=f"{name}: cbf", leave=False):
+        c = cbf_quality(g)
+        q_cb.append(c.q)
+        t_cb.append(c.time_s)
+    return _stats(q_cb, t_cb, q_ex)
+
+
+def _qhull_runs(
+    grasps: list[Any], name: str, contact: str, nc: int,
+    qhull_m: tuple[tuple[int, ...], int, float], quick: bool, q_ex: list[float],
+    methods: dict[str, Any],
+) -> list[int]:  # fmt: skip
+    """Qhull-m (inner and outer) on the first grasps, in increasing m, while the estimated cost
+    fits the object's budget; ``qhull_m`` is ``(m values, grasps, budget s)``. Adds the
+    ``qhull-m`` and ``qhull-m-outer`` statistics to ``methods``; returns the m not run."""
+    from tqdm import tqdm
+
+    from quality.qhull import qhull_cost_s, qhull_quality
+
+    m_values, n_qhull, budget = qhull_m
+    not_run: list[int] = []
+    left = budget
+    for m in m_values:
+        est = qhull_cost_s(nc, m, contact, "linf", "both")  # one inner and one outer run
+        n_q = min(n_qhull, int(left // est))
+        if m == m_values[0] or (m == 8 and est <= _Q8_MIN_RUN_S and not quick):
+            n_q = max(n_q, 1)  # on one grasp at least
+        if n_q < 1:
+            not_run.append(m)
+            left = 0.0
+            continue
+        left -= n_q * est
+        qs, ts, qo = [], [], []
+        for g in tqdm(grasps[:n_q], desc=f"{name}: Qhull-{m}", leave=False):
+            r = qhull_quality(g, m)
+            qs.append(r.q)
+            ts.append(r.time_s)
+            qo.append(qhull_quality(g, m, variant="outer").q)
+        methods[f"qhull-{m}"] = _stats(qs, ts, q_ex)
+        outer = _stats(qo, ts, q_ex)
+        for key in ("t_mean_s", "t_sd_s", "t_median_s"):
+            del outer[key]
+        methods[f"qhull-{m}-outer"] = outer
+    return not_run
+
+
+def _speed_vs_qhull8(methods: dict[str, Any], t_ex: list[float]) -> dict[str, Any]:
+    """Qhull-8's median time against the exact Q's on the grasps both ran (``{}``: no
+    Qhull-8)."""
+    if "qhull-8" not in methods:
+        return {}
+    k = methods["qhull-8"]["n"]
+    return {
+        "grasps": k,
+        "exact_median_s": float(np.median(t_ex[:k])),
+        "qhull8_median_s": methods["qhull-8"]["t_median_s"],
+        "ratio_qhull8_over_exact": methods["qhull-8"]["t_median_s"] / float(np.median(t_ex[:k])),
     }
 
 
@@ -307,81 +338,96 @@ def render(result: dict[str, Any]) -> str:
         "",
     ]
     for ob in result["objects"]:
-        name = ob["object"]
-        th = THESIS.get(name, {})
-        lines += [
-            f"### {name} ({ob['contact']} finger, {ob['n_contacts']} contacts; "
-            f"{ob['source']}; thesis Table {_TABLE_OF.get(name, '?')})",
-            "",
-            "| method | n | Q min | Q max | time mean (s) | time sd (s) | rel. error vs exact "
-            "| thesis Q min | thesis Q max | thesis time mean (s) | thesis sd (s) |",
-            "|---|---|---|---|---|---|---|---|---|---|---|",
-        ]
-        for key, s in ob["methods"].items():
-            label = {
-                "exact": "exact (ours; compiled kernel, Qhull fallback)",
-                "exact-qhull": "exact, Qhull engine (ours)",
-                "cbf": "cbf (thesis' method, ours)",
-            }.get(key, key)
-            tkey = (
-                "Proposed"
-                if key == "cbf"
-                else (
-                    f"Qhull-{key.split('-')[1]}"
-                    if key.startswith("qhull") and not key.endswith("outer")
-                    else ""
-                )
-            )
-            t = th.get(tkey)
-            err = (
-                f"{s['rel_err_mean']:+.3g} ({s['rel_err_min']:+.3g}..{s['rel_err_max']:+.3g})"
-                if "rel_err_mean" in s
-                else "-"
-            )
-            tm = f"{s['t_mean_s']:.4g}" if "t_mean_s" in s else "-"
-            tsd = f"{s['t_sd_s']:.3g}" if "t_sd_s" in s else "-"
-            tcols = (
-                f"{_fmt(t[0])} | {_fmt(t[1])} | {t[2]:.4g} | {t[3]:.4g}" if t else "- | - | - | -"
-            )
-            lines.append(
-                f"| {label} | {s['n']} | {_fmt(s['q_min'])} | {_fmt(s['q_max'])} | {tm} "
-                f"| {tsd} | {err} | {tcols} |"
-            )
-        ex = ob["methods"]["exact"]
-        notes = [
-            f"exact statuses: {ex.get('statuses')}; median exact time "
-            f"{1e3 * ex['t_median_s']:.1f} ms; grasp sampling {ob['sampling_s']:.1f} s"
-        ]
-        qh = ob["methods"].get("exact-qhull")
-        if qh:
-            notes.append(
-                f"engines {ex.get('engines')}; the Qhull engine on the same grasps: median "
-                f"{1e3 * qh['t_median_s']:.1f} ms (x{qh['t_median_s'] / ex['t_median_s']:.1f} "
-                f"the compiled kernel), brackets disjoint on {qh['disjoint_brackets']} grasps"
-            )
-        l1 = ob.get("l1")
-        if l1:
-            e1, q1 = l1["exact"], l1["exact-qhull"]
-            notes.append(
-                f"L1 metric (3.9, not in the thesis' tables), same grasps: exact median "
-                f"{1e3 * e1['t_median_s']:.1f} ms (statuses {e1['statuses']}, engines "
-                f"{e1['engines']}), the Qhull engine {1e3 * q1['t_median_s']:.1f} ms "
-                f"(x{q1['t_median_s'] / e1['t_median_s']:.1f}), brackets disjoint on "
-                f"{q1['disjoint_brackets']} grasps"
-            )
-        sp = ob.get("speed_vs_qhull8") or {}
-        if sp:
-            notes.append(
-                f"on the {sp['grasps']} grasps run by both, Qhull-8 median "
-                f"{sp['qhull8_median_s']:.3g} s vs exact "
-                f"{1e3 * sp['exact_median_s']:.1f} ms "
-                f"(x{sp['ratio_qhull8_over_exact']:.1f})"
-            )
-        if ob.get("qhull_m_not_run"):
-            notes.append(
-                f"Qhull-m not run for m = {ob['qhull_m_not_run']} (estimated cost over "
-                f"the {ob['qhull_budget_s']:.0f} s budget per object); Qhull-m on at most "
-                f"{ob['qhull_grasps']} grasps"
-            )
-        lines += ["", "; ".join(notes) + ".", ""]
+        lines += _object_lines(ob)
     return "\n".join(lines)
+
+
+def _object_lines(ob: dict[str, Any]) -> list[str]:
+    """One object's table (every method beside the thesis' Tables 3.2-3.4) and its notes."""
+    name = ob["object"]
+    th = THESIS.get(name, {})
+    lines = [
+        f"### {name} ({ob['contact']} finger, {ob['n_contacts']} contacts; "
+        f"{ob['source']}; thesis Table {_TABLE_OF.get(name, '?')})",
+        "",
+        "| method | n | Q min | Q max | time mean (s) | time sd (s) | rel. error vs exact "
+        "| thesis Q min | thesis Q max | thesis time mean (s) | thesis sd (s) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for key, s in ob["methods"].items():
+        lines.append(_method_row(key, s, th))
+    return [*lines, "", "; ".join(_notes(ob)) + ".", ""]
+
+
+def _method_row(key: str, s: dict[str, Any], th: dict[str, Any]) -> str:
+    """A method's row: n, Q range, times, the error against the exact Q, and the thesis' row of
+    the same method (``th``: the object's thesis table)."""
+    label = {
+        "exact": "exact (ours; compiled kernel, Qhull fallback)",
+        "exact-qhull": "exact, Qhull engine (ours)",
+        "cbf": "cbf (thesis' method, ours)",
+    }.get(key, key)
+    tkey = (
+        "Proposed"
+        if key == "cbf"
+        else (
+            f"Qhull-{key.split('-')[1]}"
+            if key.startswith("qhull") and not key.endswith("outer")
+            else ""
+        )
+    )
+    t = th.get(tkey)
+    err = (
+        f"{s['rel_err_mean']:+.3g} ({s['rel_err_min']:+.3g}..{s['rel_err_max']:+.3g})"
+        if "rel_err_mean" in s
+        else "-"
+    )
+    tm = f"{s['t_mean_s']:.4g}" if "t_mean_s" in s else "-"
+    tsd = f"{s['t_sd_s']:.3g}" if "t_sd_s" in s else "-"
+    tcols = f"{_fmt(t[0])} | {_fmt(t[1])} | {t[2]:.4g} | {t[3]:.4g}" if t else "- | - | - | -"
+    return (
+        f"| {label} | {s['n']} | {_fmt(s['q_min'])} | {_fmt(s['q_max'])} | {tm} "
+        f"| {tsd} | {err} | {tcols} |"
+    )
+
+
+def _notes(ob: dict[str, Any]) -> list[str]:
+    """The notes under an object's table: exact statuses and times, the Qhull engine, the L1
+    metric, Qhull-8's speed and the m not run."""
+    ex = ob["methods"]["exact"]
+    notes = [
+        f"exact statuses: {ex.get('statuses')}; median exact time "
+        f"{1e3 * ex['t_median_s']:.1f} ms; grasp sampling {ob['sampling_s']:.1f} s"
+    ]
+    qh = ob["methods"].get("exact-qhull")
+    if qh:
+        notes.append(
+            f"engines {ex.get('engines')}; the Qhull engine on the same grasps: median "
+            f"{1e3 * qh['t_median_s']:.1f} ms (x{qh['t_median_s'] / ex['t_median_s']:.1f} "
+            f"the compiled kernel), brackets disjoint on {qh['disjoint_brackets']} grasps"
+        )
+    l1 = ob.get("l1")
+    if l1:
+        e1, q1 = l1["exact"], l1["exact-qhull"]
+        notes.append(
+            f"L1 metric (3.9, not in the thesis' tables), same grasps: exact median "
+            f"{1e3 * e1['t_median_s']:.1f} ms (statuses {e1['statuses']}, engines "
+            f"{e1['engines']}), the Qhull engine {1e3 * q1['t_median_s']:.1f} ms "
+            f"(x{q1['t_median_s'] / e1['t_median_s']:.1f}), brackets disjoint on "
+            f"{q1['disjoint_brackets']} grasps"
+        )
+    sp = ob.get("speed_vs_qhull8") or {}
+    if sp:
+        notes.append(
+            f"on the {sp['grasps']} grasps run by both, Qhull-8 median "
+            f"{sp['qhull8_median_s']:.3g} s vs exact "
+            f"{1e3 * sp['exact_median_s']:.1f} ms "
+            f"(x{sp['ratio_qhull8_over_exact']:.1f})"
+        )
+    if ob.get("qhull_m_not_run"):
+        notes.append(
+            f"Qhull-m not run for m = {ob['qhull_m_not_run']} (estimated cost over "
+            f"the {ob['qhull_budget_s']:.0f} s budget per object); Qhull-m on at most "
+            f"{ob['qhull_grasps']} grasps"
+        )
+    return notes
