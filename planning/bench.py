@@ -525,6 +525,15 @@ def _row(label: str, f: dict[str, Any]) -> str:
 def render(result: dict[str, Any]) -> str:
     """Markdown section: our figures per planner and object group, per object beside Tables
     5.3-5.4, and the speed ratio."""
+    lines = _figures_lines(result)
+    lines += _per_object_lines(result)
+    lines += _speed_ratio_lines(result)
+    return "\n".join(lines) + "\n"
+
+
+def _figures_lines(result: dict[str, Any]) -> list[str]:
+    """The setup, and the figures of each planner (over all its problems and per object
+    group)."""
     ms = result["methods"]
     lines = [
         "## Grasp planning on a table (Chapter 5; Tables 5.3-5.4)",
@@ -563,7 +572,23 @@ def render(result: dict[str, Any]) -> str:
         lines.append(_row(label, m["figures"]))
         for g, f in m["groups"].items():
             lines.append(_row(f"{label}: {g}", f))
-    lines += [
+    return lines
+
+
+def _cell(ms: dict[str, Any], label: str, name: str) -> str:
+    """Planner ``label``'s successes / problems (the thesis' planners: its (5.3) acceptances too)
+    on object ``name``, and the successes' mean time (s)."""
+    o = ms.get(label, {}).get("per_object", {}).get(name)
+    if o is None:
+        return "-"
+    acc = f" ({o['accepted_53']})" if not label.startswith("ours") else ""
+    return f"{o['successes']}/{o['n']}{acc}, {_s(o['solved_time_mean_s'])}"
+
+
+def _per_object_lines(result: dict[str, Any]) -> list[str]:
+    """Per object: each planner beside the thesis' Tables 5.3-5.4."""
+    ms = result["methods"]
+    lines = [
         "",
         "Per object, beside Tables 5.3-5.4 (MATLAB r2019b, i5-5200U; 5 runs per object; "
         "thesis 148-840 s per object, brute force 5,757-86,201 s; success 4/5-5/5; no "
@@ -574,14 +599,6 @@ def render(result: dict[str, Any]) -> str:
         "brute: grasps examined | Table 5.4 |",
         "|---|---|---|---|---|---|---|---|",
     ]
-
-    def cell(label: str, name: str) -> str:
-        o = ms.get(label, {}).get("per_object", {}).get(name)
-        if o is None:
-            return "-"
-        acc = f" ({o['accepted_53']})" if not label.startswith("ours") else ""
-        return f"{o['successes']}/{o['n']}{acc}, {_s(o['solved_time_mean_s'])}"
-
     for name in result["objects"]:
         th = THESIS.get(name, {})
         b = ms.get("brute", {}).get("per_object", {}).get(name)
@@ -589,26 +606,32 @@ def render(result: dict[str, Any]) -> str:
         t53 = f"{th['thesis'][0]}/5, {th['thesis'][1]:.2f}" if th else "-"
         t54 = f"{th['brute'][0]}/5, {th['brute'][1]:.2f}" if th else "-"
         lines.append(
-            f"| {name} | {cell('ours', name)} | {cell('ours (point contacts)', name)} | "
-            f"{cell('thesis', name)} | {t53} | "
-            f"{cell('brute', name)} | {examined} | {t54} |"
+            f"| {name} | {_cell(ms, 'ours', name)} | "
+            f"{_cell(ms, 'ours (point contacts)', name)} | {_cell(ms, 'thesis', name)} | {t53} | "
+            f"{_cell(ms, 'brute', name)} | {examined} | {t54} |"
         )
+    return lines
+
+
+def _speed_ratio_lines(result: dict[str, Any]) -> list[str]:
+    """The speed ratio brute / ours on the problems both ran (none where none)."""
+    ms = result["methods"]
     sr = result["speed_ratio"]
-    if sr["ratios"]:
-        n_b = sum(sr["lower_bound"])
-        lines += [
-            "",
-            f"Speed ratio brute / ours on the {len(sr['ratios'])} problems both ran: median "
-            f"{sr['median']:.1f}x, smallest {sr['min']:.1f}x with our approach motion in our "
-            "time; to the grasp alone, like for like (the brute force plans no approach): "
-            f"median {sr.get('grasp_median', float('nan')):.1f}x, smallest "
-            f"{sr.get('grasp_min', float('nan')):.1f}x"
-            + (
-                f" ({n_b} of them lower bounds: the brute force hit its "
-                f"{ms['brute']['time_budget_s']:g} s cap without a grasp)"
-                if n_b
-                else ""
-            )
-            + ".",
-        ]
-    return "\n".join(lines) + "\n"
+    if not sr["ratios"]:
+        return []
+    n_b = sum(sr["lower_bound"])
+    return [
+        "",
+        f"Speed ratio brute / ours on the {len(sr['ratios'])} problems both ran: median "
+        f"{sr['median']:.1f}x, smallest {sr['min']:.1f}x with our approach motion in our "
+        "time; to the grasp alone, like for like (the brute force plans no approach): "
+        f"median {sr.get('grasp_median', float('nan')):.1f}x, smallest "
+        f"{sr.get('grasp_min', float('nan')):.1f}x"
+        + (
+            f" ({n_b} of them lower bounds: the brute force hit its "
+            f"{ms['brute']['time_budget_s']:g} s cap without a grasp)"
+            if n_b
+            else ""
+        )
+        + ".",
+    ]
