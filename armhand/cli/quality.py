@@ -197,14 +197,38 @@ def _progress(total_s: float, desc: str, enabled: bool) -> Iterator[Any]:
 
 
 def _handler(args: argparse.Namespace) -> int:
+    """Run ``armhand quality``: check the options, estimate Qhull-m's cost against the budget,
+    evaluate every grasp and print the results (``--json``: :data:`JSON_SHAPE`)."""
     from quality import kernel
-    from quality.exact import ENGINES, exact_quality
-    from quality.qhull import qhull_cost_s, qhull_points
-    from quality.result import Q_UNITS
-    from quality.wrench_set import check_metric
 
     loaded_before = kernel.loaded()
     grasps, file_metric = load_grasp_file(args.grasp)
+    metric, method, edges, budget, engine = _options(args, file_metric)
+    est, total = _estimates(grasps, method, edges, metric, budget)
+    show = method == "qhull" and total >= _PROGRESS_MIN_S and sys.stderr.isatty()
+    results = []
+    records = []
+    with _progress(total, f"Qhull-{edges}, estimated {total:.0f} s", show) as advance:
+        for g, e in zip(grasps, est):
+            r, extra = _evaluate(g, method, metric, engine, edges, e)
+            advance(e)
+            results.append(r)
+            records.append(_record(r, g, method, extra))
+    fresh = kernel.loaded() if loaded_before is None else None  # loaded during this call
+    if args.json:
+        print(dumps(_json(grasps, method, metric, fresh, records)))
+    else:
+        _print_text(results, method, metric, edges, total, fresh)
+    return 0
+
+
+def _options(args: argparse.Namespace, file_metric: str | None) -> tuple[str, str, int, float, str]:
+    """The checked ``metric``, ``method``, ``edges``, ``budget`` (s) and ``engine`` of the
+    call (the file's metric unless ``--metric``), each refused with its flag's message in this
+    order."""
+    from quality.exact import ENGINES
+    from quality.wrench_set import check_metric
+
     metric = check_metric(
         "--metric" if args.metric is not None else "metric",
         args.metric if args.metric is not None else (file_metric or "linf"),
@@ -229,6 +253,16 @@ def _handler(args: argparse.Namespace) -> int:
     engine = as_choice("--engine", args.engine, ENGINES)
     if method == "cbf" and metric != "linf":
         raise InputError("--metric", "the thesis' method (cbf) is defined for linf only")
+    return metric, method, edges, budget, engine
+
+
+def _estimates(
+    grasps: list[Any], method: str, edges: int, metric: str, budget: float
+) -> tuple[list[float], float]:
+    """Qhull-m's estimated seconds per grasp (0 for the other methods) and their total; a total
+    over ``budget`` is refused, naming the costliest grasp."""
+    from quality.qhull import qhull_cost_s, qhull_points
+
     est = [
         qhull_cost_s(g.n_contacts, edges, g.contact, metric, "both") if method == "qhull" else 0.0
         for g in grasps
@@ -244,55 +278,67 @@ def _handler(args: argparse.Namespace) -> int:
             f"{g.n_contacts} {g.contact} contacts, {pts} points per hull, {est[j]:.3g} s), over "
             f"the budget of {budget:g} s; raise --time-budget, lower --edges or use --method exact",
         )
-    show = method == "qhull" and total >= _PROGRESS_MIN_S and sys.stderr.isatty()
-    results = []
-    records = []
-    with _progress(total, f"Qhull-{edges}, estimated {total:.0f} s", show) as advance:
-        for g, e in zip(grasps, est):
-            extra: dict[str, Any] = {}
-            if method == "exact":
-                r = exact_quality(g, metric, engine=engine)
-            elif method == "cbf":
-                from quality.cbf import cbf_quality
+    return est, total
 
-                r = cbf_quality(g, metric)
-            else:
-                from quality.qhull import qhull_quality
 
-                r = qhull_quality(g, edges, metric, variant="both")
-                extra = {"edges": edges, "estimated_s": e}
-            advance(e)
-            results.append(r)
-            records.append(_record(r, g, method, extra))
-    fresh = kernel.loaded() if loaded_before is None else None  # loaded during this call
-    if args.json:
-        out = {
-            "method": method,
-            "metric": metric,
-            "contact": _shared(grasps, "contact"),
-            "mu": _shared(grasps, "mu"),
-            "gamma": _shared(grasps, "gamma"),
-            "q_units": Q_UNITS,
-            "load_s": 0.0 if fresh is None else fresh.seconds,
-            "kernel_compiled": False if fresh is None else fresh.compiled,
-            "results": records,
-        }
-        print(dumps(out))
-    else:
-        extra_head = f" (m = {edges}, estimated {total:.2g} s)" if method == "qhull" else ""
-        print(f"# method {method}{extra_head}, metric {metric}; Q in {Q_UNITS}")
-        for i, r in enumerate(results):
-            # the thesis' method gives an upper bound only: no bracket, and its verdict comes
-            # from the rank test and SOCP (QT.1, 5.5), not from its Q
-            value = (
-                f"Q <= {r.upper:.6g} (upper bound)"
-                if method == "cbf"
-                else f"Q = {r.q:.6g}  [{r.lower:.6g}, {r.upper:.6g}]"
-            )
-            print(
-                f"grasp {i}: {value}  force closure: {'yes' if r.force_closure else 'no'}  "
-                f"({r.status}, {1e3 * r.time_s:.1f} ms)"
-            )
-        if fresh is not None:
-            print(f"# exact-Q kernel loaded in {fresh.seconds:.2f} s (not in the times above)")
-    return 0
+def _evaluate(
+    g: Any, method: str, metric: str, engine: str, edges: int, estimated_s: float
+) -> tuple[Any, dict[str, Any]]:
+    """One grasp's result by ``method`` and the method's own record keys beside
+    :func:`_record`'s (Qhull-m: its ``edges`` and ``estimated_s``)."""
+    if method == "exact":
+        from quality.exact import exact_quality
+
+        return exact_quality(g, metric, engine=engine), {}
+    if method == "cbf":
+        from quality.cbf import cbf_quality
+
+        return cbf_quality(g, metric), {}
+    from quality.qhull import qhull_quality
+
+    r = qhull_quality(g, edges, metric, variant="both")
+    return r, {"edges": edges, "estimated_s": estimated_s}
+
+
+def _json(
+    grasps: list[Any], method: str, metric: str, fresh: Any, records: list[dict[str, Any]]
+) -> dict[str, Any]:
+    """The ``--json`` object (:data:`JSON_SHAPE`); ``fresh``: the kernel's load in this call
+    (``None``: none)."""
+    from quality.result import Q_UNITS
+
+    return {
+        "method": method,
+        "metric": metric,
+        "contact": _shared(grasps, "contact"),
+        "mu": _shared(grasps, "mu"),
+        "gamma": _shared(grasps, "gamma"),
+        "q_units": Q_UNITS,
+        "load_s": 0.0 if fresh is None else fresh.seconds,
+        "kernel_compiled": False if fresh is None else fresh.compiled,
+        "results": records,
+    }
+
+
+def _print_text(
+    results: list[Any], method: str, metric: str, edges: int, total: float, fresh: Any
+) -> None:
+    """Print the human-readable lines: a header, one line per grasp, the kernel's load."""
+    from quality.result import Q_UNITS
+
+    extra_head = f" (m = {edges}, estimated {total:.2g} s)" if method == "qhull" else ""
+    print(f"# method {method}{extra_head}, metric {metric}; Q in {Q_UNITS}")
+    for i, r in enumerate(results):
+        # the thesis' method gives an upper bound only: no bracket, and its verdict comes
+        # from the rank test and SOCP (QT.1, 5.5), not from its Q
+        value = (
+            f"Q <= {r.upper:.6g} (upper bound)"
+            if method == "cbf"
+            else f"Q = {r.q:.6g}  [{r.lower:.6g}, {r.upper:.6g}]"
+        )
+        print(
+            f"grasp {i}: {value}  force closure: {'yes' if r.force_closure else 'no'}  "
+            f"({r.status}, {1e3 * r.time_s:.1f} ms)"
+        )
+    if fresh is not None:
+        print(f"# exact-Q kernel loaded in {fresh.seconds:.2f} s (not in the times above)")
