@@ -87,60 +87,27 @@ def _sensor_json(obj: ObjectModel) -> dict[str, Any]:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    """Run ``armhand plan``: check the flags (in the order the errors are reported), place the
+    object, plan, then write the page and print the result (``--json``: :data:`JSON_SHAPE`)."""
     from armhand.cli.kit import load_robot
-    from armhand.core.errors import InputError
-    from armhand.core.objects import resolve_object
-    from armhand.core.objects.catalogue import resolve_in_base
-    from armhand.core.output import dumps, parse_floats
-    from armhand.core.validation import as_array, as_choice, as_count, as_opacity, as_positive
-    from armhand.ik.contact import pad_cone_degrees
-    from planning.planner import PLAN_METHODS, PlannerSettings, plan_grasp
+    from armhand.core.output import parse_floats
+    from armhand.core.validation import as_choice, as_opacity, as_positive
+    from planning.planner import PLAN_METHODS, plan_grasp
 
     method = as_choice("--method", args.method, PLAN_METHODS)
-    in_base = args.in_base or args.viewpoint is not None
-    if in_base and args.position is not None:
-        flag = "--in-base" if args.in_base else "--viewpoint"
-        raise InputError("--position", f"not with {flag}: the cloud is used where it is")
-    if args.no_complete and args.viewpoint is None:
-        raise InputError("--no-complete", "is a sensor cloud's: give --viewpoint")
-    if in_base and args.yaw != "0":
-        raise InputError("--yaw", "not with --in-base: the cloud is used where it is")
-    if not in_base and args.position is None:
-        raise InputError("--position", "required (or --in-base: the object where its file has it)")
-    if not in_base:
-        x, y = parse_floats("--position", args.position, 2)
-    yaw = float(np.radians(float(as_array("--yaw", args.yaw, ()))))
-    viewpoint = None if args.viewpoint is None else parse_floats("--viewpoint", args.viewpoint, 3)
+    xy, yaw, viewpoint = _placement(args)
     budget = None if args.time_budget is None else as_positive("--time-budget", args.time_budget)
     if args.html:
         from armhand.viewer import html_output_path
 
         html_output_path("--html", args.html)  # a missing folder fails now, not after planning
     opacity = as_opacity("--robot-opacity", args.robot_opacity)
-    settings = None
-    if args.point_contacts or args.pad_cone is not None:
-        if method != "ours":
-            flag = "--point-contacts" if args.point_contacts else "--pad-cone"
-            raise InputError(flag, f"is method ours's; method {method} has point contacts")
-        if args.point_contacts and args.pad_cone is not None:
-            raise InputError("--pad-cone", "expected either --pad-cone or --point-contacts")
-        cone = None if args.pad_cone is None else pad_cone_degrees(args.pad_cone, "--pad-cone")
-        settings = PlannerSettings(pad_cone=cone)
-    workers = 1
-    if args.workers is not None:
-        if method != "ours":
-            raise InputError("--workers", f"is method ours's; method {method} runs in one process")
-        workers = as_count("--workers", args.workers)
+    settings, workers = _planner_options(args, method)
     robot = load_robot(args.robot)
     q0 = None
     if args.q0 is not None:
         q0 = robot.check_q(np.array(parse_floats("--q0", args.q0)), "--q0")
-    if in_base:
-        obj = resolve_in_base(args.object_text, viewpoint, field="--object",
-                              viewpoint_field="--viewpoint",
-                              complete=not args.no_complete)  # fmt: skip
-    else:
-        obj = resolve_object(args.object_text, field="--object").placed(x, y, yaw)
+    obj = _placed_object(args, xy, yaw, viewpoint)
     if q0 is not None:  # within the limits, clear of the table, the object and itself
         from planning.start import check_start
 
@@ -161,6 +128,82 @@ def _cmd_plan(args: argparse.Namespace) -> int:
 
         page = plan_scene(robot, res, obj, q_start=q0, robot_opacity=opacity).to_html(args.html)
         print(f"armhand: wrote {page}", file=sys.stderr)
+    _print_plan(args, res, obj)
+    return 0
+
+
+def _placement(args: argparse.Namespace) -> tuple[tuple[float, float] | None, float, Any]:
+    """Where the object goes: its table position ``(x, y)`` (m; ``None``: used where its file,
+    or the sensor, has it), ``--yaw`` (rad) and the ``--viewpoint`` (or ``None``)."""
+    from armhand.core.errors import InputError
+    from armhand.core.output import parse_floats
+    from armhand.core.validation import as_array
+
+    in_base = args.in_base or args.viewpoint is not None
+    if in_base and args.position is not None:
+        flag = "--in-base" if args.in_base else "--viewpoint"
+        raise InputError("--position", f"not with {flag}: the cloud is used where it is")
+    if args.no_complete and args.viewpoint is None:
+        raise InputError("--no-complete", "is a sensor cloud's: give --viewpoint")
+    if in_base and args.yaw != "0":
+        raise InputError("--yaw", "not with --in-base: the cloud is used where it is")
+    if not in_base and args.position is None:
+        raise InputError("--position", "required (or --in-base: the object where its file has it)")
+    xy = None
+    if not in_base:
+        x, y = parse_floats("--position", args.position, 2)
+        xy = (x, y)
+    yaw = float(np.radians(float(as_array("--yaw", args.yaw, ()))))
+    viewpoint = None if args.viewpoint is None else parse_floats("--viewpoint", args.viewpoint, 3)
+    return xy, yaw, viewpoint
+
+
+def _planner_options(args: argparse.Namespace, method: str) -> tuple[Any, int]:
+    """The :class:`planning.planner.PlannerSettings` of ``--point-contacts``/``--pad-cone``
+    (``None``: the defaults) and the ``--workers`` (1 by default): method ours's flags."""
+    from armhand.core.errors import InputError
+    from armhand.core.validation import as_count
+    from armhand.ik.contact import pad_cone_degrees
+    from planning.planner import PlannerSettings
+
+    settings = None
+    if args.point_contacts or args.pad_cone is not None:
+        if method != "ours":
+            flag = "--point-contacts" if args.point_contacts else "--pad-cone"
+            raise InputError(flag, f"is method ours's; method {method} has point contacts")
+        if args.point_contacts and args.pad_cone is not None:
+            raise InputError("--pad-cone", "expected either --pad-cone or --point-contacts")
+        cone = None if args.pad_cone is None else pad_cone_degrees(args.pad_cone, "--pad-cone")
+        settings = PlannerSettings(pad_cone=cone)
+    workers = 1
+    if args.workers is not None:
+        if method != "ours":
+            raise InputError("--workers", f"is method ours's; method {method} runs in one process")
+        workers = as_count("--workers", args.workers)
+    return settings, workers
+
+
+def _placed_object(
+    args: argparse.Namespace, xy: tuple[float, float] | None, yaw: float, viewpoint: Any
+) -> ObjectModel:
+    """The ``--object`` in the base frame: placed at ``xy`` with ``yaw`` on the table, or
+    (``xy`` ``None``) where its file, or the sensor at ``viewpoint``, has it."""
+    from armhand.core.objects import resolve_object
+    from armhand.core.objects.catalogue import resolve_in_base
+
+    if xy is None:
+        return resolve_in_base(args.object_text, viewpoint, field="--object",
+                               viewpoint_field="--viewpoint",
+                               complete=not args.no_complete)  # fmt: skip
+    x, y = xy
+    return resolve_object(args.object_text, field="--object").placed(x, y, yaw)
+
+
+def _print_plan(args: argparse.Namespace, res: PlanResult, obj: ObjectModel) -> None:
+    """Print the plan: ``--json``'s object (with the sensor's part for a sensor cloud) or the
+    summary lines."""
+    from armhand.core.output import dumps
+
     if args.json:
         out = res.to_json()
         if obj.is_sensor:
@@ -170,7 +213,6 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         print(_summary(res))
         if obj.is_sensor:
             print(f"sensor cloud: {obj.completion_note or 'seen surface only (--no-complete)'}")
-    return 0
 
 
 def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
