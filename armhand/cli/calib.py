@@ -239,8 +239,6 @@ def _register_images(cs: argparse._SubParsersAction) -> None:  # type: ignore[ty
 
 def _register_images_command(cs: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``armhand calib images``."""
-    from armhand.core.output import POSITIVE
-
     pi = cs.add_parser(
         "images",
         help="hand-eye from images of a calibration board and the gripper poses",
@@ -280,6 +278,16 @@ def _register_images_command(cs: argparse._SubParsersAction) -> None:  # type: i
         "'DIR/pose_rPe_*.yaml' (translation m, theta-u rad), or a JSON "
         '{"poses": [{"image", "gripper_in_base": {"R", "t"}}]} like the ViSP data\'s poses.json',
     )  # fmt: skip
+    _images_board_arguments(pi)
+    _images_fit_arguments(pi)
+    pi.set_defaults(func=_images)
+
+
+def _images_board_arguments(pi: argparse.ArgumentParser) -> None:
+    """``calib images``'s board and camera: the board's geometry and kind, the intrinsics, and
+    where the camera sits (``--eye-to-hand``)."""
+    from armhand.core.output import POSITIVE
+
     pi.add_argument(
         "--board", required=True, metavar="COLSxROWS",
         help="chessboard: inner corners per row x per column, e.g. 9x6; ChArUco: squares",
@@ -306,6 +314,11 @@ def _register_images_command(cs: argparse._SubParsersAction) -> None:  # type: i
         metavar="NAME",
         help="ChArUco ArUco dictionary, an OpenCV name (default: DICT_4X4_50)",
     )
+
+
+def _images_fit_arguments(pi: argparse.ArgumentParser) -> None:
+    """``calib images``'s refinement (loss, pose errors, outliers) and output (``--json``,
+    ``--html``)."""
     pi.add_argument(
         "--loss", choices=["soft_l1", "huber", "cauchy", "arctan", "linear"], default="soft_l1",
         help="robust loss of the refinement, scale 1 px (default: soft_l1)",
@@ -325,7 +338,6 @@ def _register_images_command(cs: argparse._SubParsersAction) -> None:  # type: i
         help="also write a meshcat page of the calibration: the gripper and camera frames, the "
         "board as calibrated and as each view saw it (default: none)",
     )
-    pi.set_defaults(func=_images)
 
 
 def _register_diagnose(cs: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
