@@ -279,10 +279,7 @@ def _qhull_engine(
     for it in range(1, max_iterations + 1):
         jog = _JOGGLES[jog_level] * scale
         try:
-            if hull is None:
-                hull = ConvexHull(Y + rng.uniform(-jog, jog, size=Y.shape), incremental=incremental)
-            else:
-                hull.add_points(pending + rng.uniform(-jog, jog, size=pending.shape))
+            hull = _joggled_hull(hull, Y, pending, jog, rng, incremental)
         except QhullError:
             if hull is not None and incremental:
                 hull.close()
@@ -293,9 +290,7 @@ def _qhull_engine(
             status = NUMERICAL_ERROR
             break
         eq = hull.equations
-        xn = np.linalg.norm(eq[:, :6] * d, axis=1)  # facet nu . y = b is at b / |D nu|
-        off = -eq[:, 6] / xn
-        margin = jog * np.sqrt(6.0) / xn
+        xn, off, margin = _facet_offsets(eq, d, jog)
         n_facets = len(off)
         dmin = float((off - margin).min())
         lower = max(0.0, dmin, br.lower)
@@ -311,19 +306,11 @@ def _qhull_engine(
         if call.elapsed() > time_budget_s:
             status = MAX_TIME
             break
-        kk = min(batch, n_facets)
-        cand = np.argpartition(off, kk - 1)[:kk] if n_facets > kk else np.arange(n_facets)
-        U = eq[cand, :6] * d / xn[cand, None]
-        hc, Pc = ws.support(U)
-        jm = int(np.argmin(hc))
-        if hc[jm] < br.upper:
-            br.upper, br.best_u = float(hc[jm]), U[jm].copy()
-            if br.upper <= atol:  # a direction the grasp cannot resist: a certificate of Q = 0
-                if incremental:
-                    hull.close()
-                return call.done(0.0, 0.0, br.upper, False, it, NOT_FORCE_CLOSURE, br.best_u)
-        gain = hc - off[cand]
-        new = Pc[gain > 0.25 * max(rtol * br.upper, atol) + 2 * margin[cand]]
+        new = _support_points(ws, br, eq, d, xn, off, margin, batch, rtol, atol)
+        if new is None:  # a direction the grasp cannot resist: a certificate of Q = 0
+            if incremental:
+                hull.close()
+            return call.done(0.0, 0.0, br.upper, False, it, NOT_FORCE_CLOSURE, br.best_u)
         if len(new) == 0:  # (converged only where the stated gap holds, not merely dmin > 0)
             closed = lower > 0 and br.upper - lower <= rtol * br.upper + atol
             status = CONVERGED if closed else STALLED
@@ -344,6 +331,54 @@ def _qhull_engine(
     if fallback_reason:
         out.details["fallback_from"] = fallback_reason
     return out
+
+
+def _joggled_hull(
+    hull: ConvexHull | None, Y: FloatArray, pending: FloatArray, jog: float,
+    rng: np.random.Generator, incremental: bool,
+) -> ConvexHull:  # fmt: skip
+    """The hull of the points ``Y``, each moved by a uniform joggle in ``[-jog, jog]``: built
+    anew when ``hull`` is ``None``, else ``hull`` grown by the ``pending`` points (joggled).
+    Raises :class:`QhullError` where Qhull fails (``hull`` then unchanged or partly grown)."""
+    if hull is None:
+        return ConvexHull(Y + rng.uniform(-jog, jog, size=Y.shape), incremental=incremental)
+    hull.add_points(pending + rng.uniform(-jog, jog, size=pending.shape))
+    return hull
+
+
+def _facet_offsets(
+    eq: FloatArray, d: FloatArray, jog: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Per facet ``nu . y = b`` of the hull on ``y = D x``: ``|D nu|``, the facet's distance
+    ``b / |D nu|`` from the origin in ``x`` and the joggle's bound on its error,
+    ``jog sqrt(6) / |D nu|``."""
+    xn = np.linalg.norm(eq[:, :6] * d, axis=1)  # facet nu . y = b is at b / |D nu|
+    off = -eq[:, 6] / xn
+    margin = jog * np.sqrt(6.0) / xn
+    return xn, off, margin
+
+
+def _support_points(
+    ws: WrenchSet, br: _Bracket, eq: FloatArray, d: FloatArray, xn: FloatArray,
+    off: FloatArray, margin: FloatArray, batch: int, rtol: float, atol: float,
+) -> FloatArray | None:  # fmt: skip
+    """One expansion step: the support points of the wrench set along the normals of the
+    ``batch`` nearest facets (which lower ``br.upper`` where a support value is smaller), kept
+    where they gain more than a quarter of the stated gap beyond the joggle; ``None`` when the
+    new upper bound is ``<= atol`` (a direction the grasp cannot resist: Q = 0)."""
+    n_facets = len(off)
+    kk = min(batch, n_facets)
+    cand = np.argpartition(off, kk - 1)[:kk] if n_facets > kk else np.arange(n_facets)
+    U = eq[cand, :6] * d / xn[cand, None]
+    hc, Pc = ws.support(U)
+    jm = int(np.argmin(hc))
+    if hc[jm] < br.upper:
+        br.upper, br.best_u = float(hc[jm]), U[jm].copy()
+        if br.upper <= atol:
+            return None
+    gain = hc - off[cand]
+    new: FloatArray = Pc[gain > 0.25 * max(rtol * br.upper, atol) + 2 * margin[cand]]
+    return new
 
 
 def _torque_weights(grasp: Grasp) -> FloatArray:
