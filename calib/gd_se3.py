@@ -125,23 +125,14 @@ def gd_se3(
             loop.hist["cost"].append(float(np.einsum("ij,ij->", r, r)) / n)
         if loop.capped():
             break
-        A = (2.0 / n) * (r.T @ C)  # 3x3 block of U (line 17)
-        v = (2.0 / n) * r.sum(axis=0)  # top-right column of U
-        # P(U) (2.14): omega = vee(skew(A)), v as is
-        om = 0.5 * np.array([A[2, 1] - A[1, 2], A[0, 2] - A[2, 0], A[1, 0] - A[0, 1]])
-        g2 = 2.0 * float(om @ om) + float(v @ v)  # |P(U)|_F^2 = |grad f|_F^2 (T is rigid)
+        om, v, g2 = _projected_gradient(r, C, n)  # (2.14), (2.17)
         if not math.isfinite(g2):
             loop.status = DIVERGED
             break
         Eg2 = rho * Eg2 + (1.0 - rho) * g2  # line 20
         alpha = min(math.sqrt((Edx2 + tau) / (Eg2 + tau)), a_max)
         Edx2 = rho * Edx2 + (1.0 - rho) * alpha * alpha * g2  # line 21
-        step = se3_exp(np.concatenate([-alpha * om, -alpha * v]))  # line 22
-        R_new = R @ step[:3, :3]
-        p_new = R @ step[:3, 3] + p
-        th = float(np.linalg.norm(alpha * om))
-        dp = float(np.linalg.norm(p_new - p))
-        R, p = R_new, p_new
+        R, p, th, dp = _step(R, p, om, v, alpha)  # (2.18), line 22
         if loop.record:
             loop.hist["alpha"].append(alpha)
         if loop.stepped(loop.test.push(min(th, 2 * math.pi - th) / 2.0, dp)):
@@ -150,3 +141,30 @@ def gd_se3(
             break
     rms = math.sqrt(pairs.cost(R, p))
     return Registration.of_iterations("gd_se3", R, p, rms, loop.k, t0, loop.status, loop.history())
+
+
+def _projected_gradient(
+    r: FloatArray, C: FloatArray, n: int
+) -> tuple[FloatArray, FloatArray, float]:
+    """``P(U)`` (2.14) of ``U = 2/n sum_i (C_i - T^-1 B_i) C_i^T`` (2.17, Alg. 2.1 line 17) from
+    the residuals ``r`` (the top 3 entries of each ``C_i - T^-1 B_i``): ``omega = vee(skew(A))``
+    of its 3x3 block ``A``, its top-right column ``v``, and ``|P(U)|_F^2 = |grad f|_F^2``."""
+    A = (2.0 / n) * (r.T @ C)  # 3x3 block of U (line 17)
+    v = (2.0 / n) * r.sum(axis=0)  # top-right column of U
+    # P(U) (2.14): omega = vee(skew(A)), v as is
+    om = 0.5 * np.array([A[2, 1] - A[1, 2], A[0, 2] - A[2, 0], A[1, 0] - A[0, 1]])
+    g2 = 2.0 * float(om @ om) + float(v @ v)  # |P(U)|_F^2 = |grad f|_F^2 (T is rigid)
+    return om, v, g2
+
+
+def _step(
+    R: FloatArray, p: FloatArray, om: FloatArray, v: FloatArray, alpha: float
+) -> tuple[FloatArray, FloatArray, float, float]:
+    """The update (2.18) ``T_{k+1} = T_k exp(-alpha P(U))`` (Alg. 2.1 line 22): the new ``R``
+    and ``p``, the rotation step's angle ``|alpha omega|`` and the translation step's length."""
+    step = se3_exp(np.concatenate([-alpha * om, -alpha * v]))  # line 22
+    R_new = R @ step[:3, :3]
+    p_new = R @ step[:3, 3] + p
+    th = float(np.linalg.norm(alpha * om))
+    dp = float(np.linalg.norm(p_new - p))
+    return R_new, p_new, th, dp

@@ -151,9 +151,7 @@ def hi_so3r3(
     pairs = PointPairs.make(camera, base)
     C, B, n = pairs.camera, pairs.base, pairs.n
     R, p = initial_guess(pairs, init, R0, p0, rng)
-    aR_def, ap_def = hi_gains(B)
-    aR = aR_def if alpha_R is None else as_positive("alpha_R", alpha_R)
-    ap = ap_def if alpha_p is None else as_positive("alpha_p", alpha_p)
+    aR, ap = _gains(B, alpha_R, alpha_p)
     tol = as_positive("tol", tol)
     Bc = B.mean(axis=0)
     Bd = B - Bc
@@ -170,26 +168,45 @@ def hi_so3r3(
             loop.hist["cost"].append(float(np.einsum("ij,ij->", e, e)) / n)
         if loop.finished():
             break
-        dP = e.sum(axis=0)  # (2.22)
-        step = _rotation_step(e.T @ Bd, aR, sign)  # (2.21), (2.23)
-        if step is None or not np.all(np.isfinite(dP)):
+        update = _update(R, p, e, Bd, Bc, aR, ap, sign)  # (2.21)-(2.24)
+        if update is None:
             loop.status = DIVERGED  # gains far above (2.30)/(2.35): keep the last finite iterate
             break
-        Rd, th = step
-        R_new = Rd @ R  # (2.23)
-        p_new = Rd @ (p + ap * dP - Bc) + Bc  # (2.24)
-        step_p = p_new - p
-        R, p = R_new, p_new
-        # Quaternion angle of the step exp([w]x) is |w|/2 (= acos(q_k . q_{k+1})), |w| <= pi.
-        half = min(th, 2 * math.pi - th) / 2.0 if th > math.pi else th / 2.0
-        loop.stepped(
-            loop.test.push(half, float(np.linalg.norm(step_p)))
-            and _near_optimum(R, p, Kcb, B, C, tol)
-        )
+        R, p, half, step_p = update
+        loop.stepped(loop.test.push(half, step_p) and _near_optimum(R, p, Kcb, B, C, tol))
     rms = math.sqrt(pairs.cost(R, p))
     return Registration.of_iterations(
         "hi_so3r3", R, p, rms, loop.k, t0, loop.status, loop.history()
     )
+
+
+def _gains(B: FloatArray, alpha_R: float | None, alpha_p: float | None) -> tuple[float, float]:
+    """The gains ``alpha_R``, ``alpha_p``: as given (checked positive), else Table 2.1's
+    (:func:`hi_gains`)."""
+    aR_def, ap_def = hi_gains(B)
+    aR = aR_def if alpha_R is None else as_positive("alpha_R", alpha_R)
+    ap = ap_def if alpha_p is None else as_positive("alpha_p", alpha_p)
+    return aR, ap
+
+
+def _update(
+    R: FloatArray, p: FloatArray, e: FloatArray, Bd: FloatArray, Bc: FloatArray, aR: float,
+    ap: float, sign: float,
+) -> tuple[FloatArray, FloatArray, float, float] | None:  # fmt: skip
+    """One step (2.21)-(2.24) from the residuals ``e`` (2.20) (``Bd``: the base points less
+    their centre ``Bc``): the new ``R`` and ``p``, the step's quaternion angle and its
+    translation length; ``None`` when the step is not finite (diverged)."""
+    dP = e.sum(axis=0)  # (2.22)
+    step = _rotation_step(e.T @ Bd, aR, sign)  # (2.21), (2.23)
+    if step is None or not np.all(np.isfinite(dP)):
+        return None
+    Rd, th = step
+    R_new = Rd @ R  # (2.23)
+    p_new = Rd @ (p + ap * dP - Bc) + Bc  # (2.24)
+    step_p = p_new - p
+    # Quaternion angle of the step exp([w]x) is |w|/2 (= acos(q_k . q_{k+1})), |w| <= pi.
+    half = min(th, 2 * math.pi - th) / 2.0 if th > math.pi else th / 2.0
+    return R_new, p_new, half, float(np.linalg.norm(step_p))
 
 
 def _rotation_step(DR: FloatArray, aR: float, sign: float) -> tuple[FloatArray, float] | None:
