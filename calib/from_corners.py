@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from armhand.core.arrays import FloatArray
+from armhand.core.arrays import BoolArray, FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import chordal_mean, invert_transform
 from armhand.core.status import CONVERGED, MAX_ITERATIONS
@@ -444,12 +444,7 @@ def calibrate_from_corners(
     t_start = time.perf_counter()
     fit = fit_chain(d, X0, Y0, loss=loss)
     evals = fit.evaluations
-    rms_v = np.array([_rms(fit.residuals[d.view == i]) for i in range(len(views))])
-    med = float(np.median(rms_v))
-    outlier = (rms_v > OUTLIER_FACTOR * med) & (rms_v > OUTLIER_MIN_PX)
-    used = [i for i in range(len(views)) if not (drop_outliers and outlier[i])]
-    if len(used) < 3:
-        used = list(range(len(views)))
+    rms_v, med, outlier, used = _used_views(fit, d.view, len(views), drop_outliers)
     du = d.subset(used)
     sigma2 = _pnp_variance([pnp[i] for i in used], [len(points[i]) for i in used])
     T_used = [pnp[i].target_in_camera for i in used]
@@ -477,6 +472,22 @@ def calibrate_from_corners(
          "total": t1 - t0},
         board,
     )  # fmt: skip
+
+
+def _used_views(
+    fit: ChainFit, view: NDArray[np.int64], n_views: int, drop_outliers: bool
+) -> tuple[FloatArray, float, BoolArray, list[int]]:
+    """Each view's RMS residual (px) in the first fit and their median, the outlier views (over
+    :data:`OUTLIER_FACTOR` times the median and :data:`OUTLIER_MIN_PX`), and the views of the
+    final fit: all but the outliers with ``drop_outliers`` (all where fewer than 3 would be
+    left)."""
+    rms_v = np.array([_rms(fit.residuals[view == i]) for i in range(n_views)])
+    med = float(np.median(rms_v))
+    outlier = (rms_v > OUTLIER_FACTOR * med) & (rms_v > OUTLIER_MIN_PX)
+    used = [i for i in range(n_views) if not (drop_outliers and outlier[i])]
+    if len(used) < 3:
+        used = list(range(n_views))
+    return rms_v, med, outlier, used
 
 
 def _pnp_views(
