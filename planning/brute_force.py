@@ -37,6 +37,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike
 
+from armhand.core.arrays import FloatArray
 from armhand.core.status import CONVERGED, INFEASIBLE, LOCAL_MINIMUM, MAX_TIME
 from armhand.core.validation import as_positive
 from armhand.ik.solve import solve_ik
@@ -44,13 +45,14 @@ from armhand.ik.targets import GraspTarget
 from planning.candidates import contact_point_analysis
 from planning.clock import Clock
 from planning.kernels import prepare_kernels
-from planning.qualification import Rejections, qualify, scaled_quality
+from planning.qualification import Qualification, Rejections, qualify, scaled_quality
 from planning.result import PlanResult
 from planning.thesis import THESIS_SETTINGS, ThesisSettings, _Best, imprecise_acceptance
 from planning.thesis_phases import check_thesis_robot
 
 if TYPE_CHECKING:
     from armhand.core.objects import ObjectModel
+    from armhand.ik.result import IKResult
     from robots.arm_hand import ArmHand
 
 __all__ = ["BruteForceIK", "plan_brute_force"]
@@ -118,29 +120,11 @@ def plan_brute_force(
         counts["examined"] += 1
         idx = list(triple)
         P, N = P_all[idx], N_all[idx]
-        # Steps 3-4: force closure (5.5), then the Q-distance against t_Q
-        t = time.perf_counter()
-        qual = qualify(P, N, contacts.centroid, s.mu, s.t_q, ("QT.2", "QT.4"),
-                       time_budget_s=s.quality_time_s, contact=s.contact)  # fmt: skip
-        clock.add("quality", t)
-        if qual.failed == "QT.2":
-            rej.add("force_closure")
+        examined = _qualify_and_solve(robot, P, N, contacts.centroid, start, s, ik, clock,
+                                      counts, rej)  # fmt: skip
+        if examined is None:
             continue
-        counts["force_closure"] += 1
-        if qual.failed == "QT.4":
-            rej.add("q_threshold")
-            continue
-        counts["q_above_threshold"] += 1
-        # Step 5: IK-TFCC
-        t = time.perf_counter()
-        res = solve_ik(
-            robot, GraspTarget(P, N), method="tfcc", q0=start, tol_position=ik.tol_position,
-            tol_normal=ik.tol_normal, max_iterations=ik.max_iterations,
-            time_budget_s=clock.cap(30.0),
-            max_restarts=0, options=ik.options(),
-        )  # fmt: skip
-        counts["ik_solves"] += 1
-        clock.add("ik", t)
+        qual, res = examined
         # Step 6: (5.3)
         pos, ang = res.position_errors_m, res.normal_errors_rad
         q_s = scaled_quality(qual.q_unscaled, pos, ang)
@@ -154,3 +138,36 @@ def plan_brute_force(
             return result(False, LOCAL_MINIMUM, imprecise_acceptance(q_s, pos, ang))
         rej.add("scaled_quality")
     return result(False, INFEASIBLE, f"no grasp accepted among all {counts['triples']} grasps")
+
+
+def _qualify_and_solve(
+    robot: ArmHand, P: FloatArray, N: FloatArray, centroid: FloatArray, start: FloatArray,
+    s: ThesisSettings, ik: BruteForceIK, clock: Clock, counts: dict[str, int], rej: Rejections,
+) -> tuple[Qualification, IKResult] | None:  # fmt: skip
+    """Steps 3-5 of Alg. 5.6 on one grasp ``(P, N)``: force closure (5.5), then the Q-distance
+    against ``t_Q``, then IK-TFCC from ``start``; ``None`` (the rejection counted) where a test
+    fails. Counts the grasps that pass each step and times the steps on ``clock``."""
+    # Steps 3-4: force closure (5.5), then the Q-distance against t_Q
+    t = time.perf_counter()
+    qual = qualify(P, N, centroid, s.mu, s.t_q, ("QT.2", "QT.4"),
+                   time_budget_s=s.quality_time_s, contact=s.contact)  # fmt: skip
+    clock.add("quality", t)
+    if qual.failed == "QT.2":
+        rej.add("force_closure")
+        return None
+    counts["force_closure"] += 1
+    if qual.failed == "QT.4":
+        rej.add("q_threshold")
+        return None
+    counts["q_above_threshold"] += 1
+    # Step 5: IK-TFCC
+    t = time.perf_counter()
+    res = solve_ik(
+        robot, GraspTarget(P, N), method="tfcc", q0=start, tol_position=ik.tol_position,
+        tol_normal=ik.tol_normal, max_iterations=ik.max_iterations,
+        time_budget_s=clock.cap(30.0),
+        max_restarts=0, options=ik.options(),
+    )  # fmt: skip
+    counts["ik_solves"] += 1
+    clock.add("ik", t)
+    return qual, res
