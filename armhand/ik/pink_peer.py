@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import time
 import warnings
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -37,6 +37,7 @@ from armhand.ik.targets import GraspTarget
 
 if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
+    from robots.configuration import Configuration
 
 __all__ = ["available", "solve_pink", "ORIENTATION_COST", "DT", "QP_SOLVER"]
 
@@ -89,9 +90,8 @@ def solve_pink(
 
     Returns an :class:`IKResult` with method ``"pink"`` (``virtual_angle`` 0: no virtual joint).
     """
-    import pink
+    import pink  # noqa: F401  (the optional pin-pink: missing, fail before any work)
     import pinocchio as pin
-    from pink.tasks import FrameTask
 
     from robots.configuration import Configuration
 
@@ -111,11 +111,7 @@ def solve_pink(
         t0=t0,
     )
     model = robot.model
-    tasks = []
-    for f in robot.fingers:
-        axis = np.abs(np.asarray(f.normal_axis, dtype=float))
-        cost = ORIENTATION_COST * (1.0 - axis) if np.isclose(axis.max(), 1.0) else ORIENTATION_COST
-        tasks.append(FrameTask(f.tip_frame, 1.0, list(np.broadcast_to(cost, 3)), LM_DAMPING))
+    tasks = _frame_tasks(robot)
     rng = np.random.default_rng(seed)
     best: tuple[float, FloatArray] = (np.inf, start)
     total_iterations, attempt, status = 0, 0, MAX_ITERATIONS
@@ -135,17 +131,9 @@ def solve_pink(
             if problem.out_of_time():
                 status = MAX_TIME
                 break
-            for k, task in enumerate(tasks):
-                R = _swing(fk.normals[k], targets.normals[k]) @ fk.rotations[k]
-                task.set_target(pin.SE3(R, targets.points[k]))
             total_iterations += 1
-            cfg = pink.Configuration(model, data, q, copy_data=False)
-            try:
-                with warnings.catch_warnings():
-                    warnings.simplefilter("ignore")  # qpsolvers' dense-to-sparse notices
-                    v = pink.solve_ik(cfg, tasks, DT, solver=QP_SOLVER, damping=DAMPING,
-                                      safety_break=False)  # fmt: skip
-            except pink.exceptions.NoSolutionFound:
+            v = _velocity(model, data, q, tasks, fk, targets)
+            if v is None:
                 status = LOCAL_MINIMUM
                 break
             q = np.clip(pin.integrate(model, q, v * DT), robot.lower, robot.upper)
@@ -155,3 +143,41 @@ def solve_pink(
     if status != CONVERGED and problem.out_of_time():
         status = MAX_TIME
     return problem.result("pink", best[1], 0.0, status, total_iterations, attempt)
+
+
+def _frame_tasks(robot: ArmHand) -> list[Any]:
+    """One :class:`pink.tasks.FrameTask` per finger on its tip frame: position cost 1 per metre,
+    orientation cost ``ORIENTATION_COST`` per radian on the two axes orthogonal to the contact
+    normal (none about it, where the normal is a frame axis; module docstring)."""
+    from pink.tasks import FrameTask
+
+    tasks = []
+    for f in robot.fingers:
+        axis = np.abs(np.asarray(f.normal_axis, dtype=float))
+        cost = ORIENTATION_COST * (1.0 - axis) if np.isclose(axis.max(), 1.0) else ORIENTATION_COST
+        tasks.append(FrameTask(f.tip_frame, 1.0, list(np.broadcast_to(cost, 3)), LM_DAMPING))
+    return tasks
+
+
+def _velocity(
+    model: Any, data: Any, q: FloatArray, tasks: list[Any], fk: Configuration,
+    targets: GraspTarget,
+) -> FloatArray | None:  # fmt: skip
+    """One iteration's joint velocity: each task's target re-set (the target point; the current
+    tip rotation turned by the swing of its normal onto the target's, (4.17)), then pink's QP
+    at ``q``; ``None`` where pink finds no solution."""
+    import pink
+    import pinocchio as pin
+
+    for k, task in enumerate(tasks):
+        R = _swing(fk.normals[k], targets.normals[k]) @ fk.rotations[k]
+        task.set_target(pin.SE3(R, targets.points[k]))
+    cfg = pink.Configuration(model, data, q, copy_data=False)
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # qpsolvers' dense-to-sparse notices
+            v: FloatArray = pink.solve_ik(cfg, tasks, DT, solver=QP_SOLVER, damping=DAMPING,
+                                          safety_break=False)  # fmt: skip
+    except pink.exceptions.NoSolutionFound:
+        return None
+    return v
