@@ -283,39 +283,8 @@ def measure(
     Q = table42_configurations(robot, int(arms), hands, seed)
     targets = [GraspTarget.from_configuration(robot, q) for q in Q]
     batches = _batches(specs, targets, int(batch))
-    from tqdm import tqdm
-
-    bar = tqdm(total=len(targets) * len(specs), desc="bench ik", unit="solve", file=sys.stderr,
-               disable=None)  # fmt: skip
-    try:
-        raw = run_batches(solve_batch, batches, workers, scheduler, bar.update)
-    finally:
-        bar.close()
-    per: dict[str, list[dict[str, Any]]] = {s.label: [] for s in specs}
-    for (_, spec, _), records in zip(batches, raw):
-        per[spec.label] += records
-    figures: dict[str, Any] = {}
-    for spec in specs:
-        recs = sorted(per[spec.label], key=lambda r: r["index"])
-        figures[spec.label] = {
-            "method": spec.method,
-            "settings": spec.kwargs,
-            "note": spec.note,
-            **_figures(recs, hands, int(arms)),
-            "per_target": {
-                key: [r[key] for r in recs]
-                for key in (
-                    "success",
-                    "status",
-                    "time_s",
-                    "iterations",
-                    "restarts",
-                    "within_limits",
-                    "position_error_m",
-                    "normal_error_rad",
-                )
-            },  # fmt: skip
-        }
+    raw = _solve_batches(batches, len(targets) * len(specs), workers, scheduler)
+    figures = _method_figures(specs, batches, raw, hands, int(arms))
     return {
         "robot": ROBOT,
         "hands": int(hands),
@@ -332,6 +301,46 @@ def measure(
         "methods": figures,
         "throughput": throughput(targets, workers),
     }
+
+
+def _solve_batches(
+    batches: list[Batch], n_solves: int, workers: int | None, scheduler: Any
+) -> list[list[dict[str, Any]]]:
+    """Every batch's records (:func:`solve_batch`), on the pool or the cluster, with a progress
+    bar over the ``n_solves`` solves (on a terminal)."""
+    from tqdm import tqdm
+
+    bar = tqdm(total=n_solves, desc="bench ik", unit="solve", file=sys.stderr, disable=None)
+    try:
+        raw: list[list[dict[str, Any]]] = run_batches(
+            solve_batch, batches, workers, scheduler, bar.update
+        )
+    finally:
+        bar.close()
+    return raw
+
+
+def _method_figures(
+    specs: Sequence[MethodSpec], batches: list[Batch], raw: list[list[dict[str, Any]]],
+    hands: int, arms: int,
+) -> dict[str, Any]:  # fmt: skip
+    """Per method label: its method, settings and note, the figures of its records
+    (:data:`METHOD_KEYS`) and ``per_target``, the records in target order (:data:`TARGET_KEYS`,
+    one list each)."""
+    per: dict[str, list[dict[str, Any]]] = {s.label: [] for s in specs}
+    for (_, spec, _), records in zip(batches, raw):
+        per[spec.label] += records
+    figures: dict[str, Any] = {}
+    for spec in specs:
+        recs = sorted(per[spec.label], key=lambda r: r["index"])
+        figures[spec.label] = {
+            "method": spec.method,
+            "settings": spec.kwargs,
+            "note": spec.note,
+            **_figures(recs, hands, arms),
+            "per_target": {key: [r[key] for r in recs] for key in TARGET_KEYS},
+        }
+    return figures
 
 
 def throughput(targets: Sequence[Any], workers: int | None = None) -> dict[str, Any]:
