@@ -64,6 +64,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
     p = sub.add_parser(
         "aperture",
+        synopsis="[--robot ROBOT] [--pad-cone DEG] [options]",
+        example="armhand aperture --robot kuka_barrett --starts 5",
         help="the object widths each pair of fingers holds between facing pads",
         description="For each pair of the robot's fingers, the narrowest and the widest "
         "object they can hold between their fingertip pads facing each other (rolling pad "
@@ -78,7 +80,15 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--pad-cone", type=FINITE, default=30.0, metavar="DEG",
         help="the pad cone, degrees in [0, 90) (default: 30.0, the planner's)",
     )  # fmt: skip
-    p.add_argument("--starts", type=COUNT, default=20, help="SLSQP starts per extreme (default 20)")
-    p.add_argument("--seed", type=SEED, default=0, help="seed of the starts, >= 0 (default 0)")
+    p.add_argument(
+        "--starts",
+        type=COUNT,
+        default=20,
+        metavar="N",
+        help="SLSQP starts per extreme (default 20)",
+    )
+    p.add_argument(
+        "--seed", type=SEED, default=0, metavar="SEED", help="seed of the starts, >= 0 (default 0)"
+    )
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd)

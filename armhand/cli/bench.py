@@ -67,6 +67,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``armhand bench``."""
     p = sub.add_parser(
         "bench",
+        synopsis="NAME [--quick] [--out DIR] [options]",
+        example="armhand bench robots --quick --out bench-robots",
         help="run a benchmark; results go to --out DIR (docs/ only with --update-docs)",
         description="Run a benchmark (robots, quality, calib, handeye, ik, plan, anywhere, "
         "profile, or all) and "
@@ -112,12 +114,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--workers",
         type=COUNT,
         default=None,
+        metavar="N",
         help="ik, plan: processes of the local pool (default: one per core)",
     )
     p.add_argument(
         "--n",
         type=COUNT,
         default=None,
+        metavar="N",
         help="ik: arm configurations per hand configuration (default: 15, --quick 1; the "
         "thesis: 10,000); anywhere: random placements per object (default 10, --quick 1)",
     )
@@ -131,6 +135,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "--seed",
         type=int,
         default=None,
+        metavar="SEED",
         help="anywhere: the seed of the placements and the sensor clouds' noise (default 0, "
         "the docs' run; any other draws fresh placements the planner was not tuned on)",
     )

@@ -241,6 +241,9 @@ def _register_images_command(cs: argparse._SubParsersAction) -> None:  # type: i
     """Add ``armhand calib images``."""
     pi = cs.add_parser(
         "images",
+        synopsis="--poses GLOB|JSON --board COLSxROWS --square M --intrinsics PATH [options]",
+        example="armhand calib images --images 'views/image-*.png' --poses "
+        "'views/pose_rPe_*.yaml' --board 9x6 --square 0.0236 --intrinsics views/camera.xml",
         help="hand-eye from images of a calibration board and the gripper poses",
         description="Hand-eye calibration from images: the board's corners are detected "
         "(OpenCV, sub-pixel), each view's board pose found (PnP), X started by the best AX=XB "
@@ -344,6 +347,8 @@ def _register_diagnose(cs: argparse._SubParsersAction) -> None:  # type: ignore[
     """Add ``armhand calib diagnose``."""
     pd = cs.add_parser(
         "diagnose",
+        synopsis="--poses GLOB|JSON [--eye-to-hand] [--json]",
+        example="armhand calib diagnose --poses 'views/pose_rPe_*.yaml'",
         help="can these gripper poses determine X? (before taking images)",
         description="The spread of the relative motions of the gripper poses (their largest "
         "rotation, how far their axes are apart, the conditioning s1/s3 of the rotation and "
@@ -374,6 +379,8 @@ def _register_render(cs: argparse._SubParsersAction) -> None:  # type: ignore[ty
 
     pr = cs.add_parser(
         "render",
+        synopsis="--out DIR [--views N] [options]",
+        example="armhand calib render --out views",
         help="write synthetic board images with a known X (to try calib images on)",
         description="Write N synthetic views of a board seen by a camera on a gripper (or fixed, "
         "--eye-to-hand) with a known X: image-K.png, pose_rPe_K.yaml (ViSP's layout), camera.xml "
@@ -383,7 +390,8 @@ def _register_render(cs: argparse._SubParsersAction) -> None:  # type: ignore[ty
     pr.add_argument("--out", required=True, metavar="DIR", help="folder to write (created)")
     pr.add_argument("--views", type=COUNT, default=10, metavar="N",
                     help="number of views (default: 10)")  # fmt: skip
-    pr.add_argument("--seed", type=SEED, default=0, help="seed of the views (default: 0)")
+    pr.add_argument("--seed", type=SEED, default=0, metavar="SEED",
+                    help="seed of the views (default: 0)")  # fmt: skip
     pr.add_argument("--noise", type=float, default=2.0, metavar="GREY",
                     help="image noise, grey levels (standard deviation; default: 2.0)")  # fmt: skip
     pr.add_argument(
@@ -401,6 +409,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``armhand calib points``, ``axxb``, ``images`` and ``render``."""
     p = sub.add_parser(
         "calib",
+        synopsis="{points,axxb,images,diagnose,render} [options]",
+        example="armhand calib points --camera camera_points --base base_points --json",
         help="hand-eye calibration: point sets, AX=XB / AX=YB, board images (Chapter 2)",
         description="Hand-eye calibration (Chapter 2). 'points': the rigid transform mapping "
         "camera points to base points (2.5)-(2.6), eye-to-hand camera_in_base. 'axxb': "
@@ -422,6 +432,8 @@ def _register_points(cs: argparse._SubParsersAction) -> None:  # type: ignore[ty
 
     pp = cs.add_parser(
         "points",
+        synopsis="--camera PATH --base PATH [--method NAME] [options]",
+        example="armhand calib points --camera camera_points --base base_points --method hi --json",
         help="rigid transform mapping camera points to base points",
         description="Registration of corresponding points (files: N x 3, metres; text, CSV or "
         ".npy; row i of both files is the same physical point). Prints the transform that maps "
@@ -433,10 +445,14 @@ def _register_points(cs: argparse._SubParsersAction) -> None:  # type: ignore[ty
     pp.add_argument(
         "--camera",
         required=True,
+        metavar="PATH",
         help="camera-frame points file, or a packaged example (camera_points)",
     )
     pp.add_argument(
-        "--base", required=True, help="base-frame points file, or a packaged example (base_points)"
+        "--base",
+        required=True,
+        metavar="PATH",
+        help="base-frame points file, or a packaged example (base_points)",
     )
     pp.add_argument(
         "--method",
@@ -455,18 +471,21 @@ def _register_points(cs: argparse._SubParsersAction) -> None:  # type: ignore[ty
         "--seed",
         type=SEED,
         default=0,
+        metavar="SEED",
         help="seed of every random choice, >= 0 (default: 0, as the API)",
     )
     pp.add_argument(
         "--tol",
         type=POSITIVE,
         default=None,
+        metavar="SIGMA",
         help="convergence tolerance sigma (default: the method's own)",
     )
     pp.add_argument(
         "--max-iterations",
         type=COUNT,
         default=None,
+        metavar="N",
         help="iteration cap N (default: the method's own)",
     )
     pp.add_argument(
@@ -483,6 +502,8 @@ def _register_axxb(cs: argparse._SubParsersAction) -> None:  # type: ignore[type
     """Add ``armhand calib axxb``."""
     pa = cs.add_parser(
         "axxb",
+        synopsis="--poses PATH [--method NAME] [--json]",
+        example="armhand calib axxb --poses poses --method tsai --json",
         help="eye-in-hand camera_in_gripper from poses (AX=XB, AX=YB)",
         description="AX=XB (tsai, park, horaud, andreff, daniilidis) or AX=YB (shah, li) from a "
         "poses.json with gripper_in_base and target_in_camera {R, t} per pose.",
@@ -490,7 +511,10 @@ def _register_axxb(cs: argparse._SubParsersAction) -> None:  # type: ignore[type
         "target_in_base is null for the AX=XB methods).",
     )
     pa.add_argument(
-        "--poses", required=True, help="poses.json file, or the packaged example (poses)"
+        "--poses",
+        required=True,
+        metavar="PATH",
+        help="poses.json file, or the packaged example (poses)",
     )
     pa.add_argument(
         "--method",

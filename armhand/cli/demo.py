@@ -21,6 +21,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``armhand demo``."""
     p = sub.add_parser(
         "demo",
+        synopsis="[--html PATH] [--json]",
+        example="armhand demo --json",
         help="run the toolkit end to end on built-in examples",
         description="Run the toolkit end to end on built-in examples (no data files needed): "
         "both arm-hand systems (FK, Jacobians against finite differences, self-collision at "
@@ -38,6 +40,7 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument(
         "--html",
         default="armhand_demo.html",
+        metavar="PATH",
         help="scene page to write, '' for none (default: armhand_demo.html)",
     )
     p.add_argument("--json", action="store_true", help="print the summary as JSON")

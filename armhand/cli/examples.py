@@ -80,6 +80,7 @@ def _add_listing(
     """Add ``armhand NAME``, a listing run by ``func`` whose one option is ``--json``:
     ``help_text`` its line in ``armhand --help``, ``description`` and ``epilog`` its own
     ``--help``'s."""
-    p = sub.add_parser(name, help=help_text, description=description, epilog=epilog)
+    p = sub.add_parser(name, synopsis="[--json]", example=f"armhand {name} --json", help=help_text,
+                       description=description, epilog=epilog)  # fmt: skip
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=func)

@@ -154,6 +154,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
     p = sub.add_parser(
         "ik",
+        synopsis="--targets FILE [--object NAME|PATH --object-pose X,Y,Z,YAW] [options]",
+        example="armhand ik --targets kuka_barrett_targets --json",
         help="arm-hand IK: a configuration putting every fingertip on its target contact",
         description="Solve the arm-hand inverse kinematics for each target of FILE: one "
         "configuration putting every fingertip on its contact point with its contact normal "
@@ -183,11 +185,12 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     p.add_argument(
         "--html",
         default=None,
+        metavar="PATH",
         help="write a meshcat page replaying the solves here (default: none)",
     )
     p.add_argument(
-        "--mu", type=NONNEGATIVE, default=None, help="--html: friction cones of this coefficient "
-        "at the target contacts (default: none)",
+        "--mu", type=NONNEGATIVE, default=None, metavar="MU",
+        help="--html: friction cones of this coefficient at the target contacts (default: none)",
     )  # fmt: skip
     p.add_argument(
         "--workers", type=COUNT, default=1, metavar="N",
@@ -204,26 +207,40 @@ def _solver_arguments(p: argparse.ArgumentParser) -> None:
     from armhand.core.output import FINITE, NONNEGATIVE_INT, POSITIVE, SEED
 
     p.add_argument(
-        "--method", default="qp", help="qp (ours, default), tfcc, hik, dls or edlm (the thesis')"
+        "--method",
+        default="qp",
+        metavar="METHOD",
+        help="qp (ours, default), tfcc, hik, dls or edlm (the thesis')",
     )
     p.add_argument(
-        "--tol-position", type=POSITIVE, default=0.005, help="success tolerance per finger, m"
+        "--tol-position",
+        type=POSITIVE,
+        default=0.005,
+        metavar="M",
+        help="success tolerance per finger, m",
     )
     p.add_argument(
-        "--tol-normal-deg", type=POSITIVE, default=3.0, help="success tolerance per normal, degrees"
+        "--tol-normal-deg",
+        type=POSITIVE,
+        default=3.0,
+        metavar="DEG",
+        help="success tolerance per normal, degrees",
     )
     p.add_argument(
         "--q0",
         default=None,
+        metavar="RAD,...",
         help="start configuration, comma-separated radians; with --method qp refused when "
         "outside the joint limits or in collision with the table, the object's convex hull or "
         "itself (default: home)",
     )
-    p.add_argument("--seed", type=SEED, default=0, help="seed of the random restarts (>= 0)")
+    p.add_argument("--seed", type=SEED, default=0, metavar="SEED",
+                   help="seed of the random restarts (>= 0)")  # fmt: skip
     p.add_argument(
         "--time-budget",
         type=POSITIVE,
         default=None,
+        metavar="S",
         help="seconds per target, restarts included (default: the method's own: qp 1, the "
         "thesis' solvers 30)",
     )
@@ -231,6 +248,7 @@ def _solver_arguments(p: argparse.ArgumentParser) -> None:
         "--max-restarts",
         type=NONNEGATIVE_INT,
         default=50,
+        metavar="N",
         help="random restarts after the first attempt",
     )
     p.add_argument(
@@ -252,6 +270,7 @@ def _scene_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--object",
         default=None,
+        metavar="NAME|PATH",
         help="mesh (.ply/.stl/.obj) or point cloud file of an obstacle, a packaged example "
         "(mug), a built-in object (can, box, bottle, ...) or a YCB scan (ycb:NAME); its convex "
         "hull is kept --d-min away (default: none)",
@@ -259,6 +278,7 @@ def _scene_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--object-pose",
         default=None,
+        metavar="X,Y,Z,YAW",
         help="X,Y,Z,YAW: the object's own coordinates turned by YAW (rad) about z and moved "
         "to X,Y,Z (m, base frame); required with --object (default: none)",
     )
@@ -267,6 +287,7 @@ def _scene_arguments(p: argparse.ArgumentParser) -> None:
         "--table-height",
         type=FINITE,
         default=0.0,
+        metavar="M",
         help="z of the table top, a constraint for every robot geometry but the base, m",
     )
     group.add_argument("--no-table", action="store_true", help="no table constraint")
@@ -274,5 +295,6 @@ def _scene_arguments(p: argparse.ArgumentParser) -> None:
         "--d-min",
         type=NONNEGATIVE,
         default=0.005,
+        metavar="M",
         help="smallest allowed robot-obstacle distance, m",
     )

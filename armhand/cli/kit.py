@@ -18,7 +18,10 @@ Q_HELP = (
 
 def add_robot_argument(p: argparse.ArgumentParser) -> None:
     """Add ``--robot`` (a system name, :func:`robots.available`) to a sub-command."""
-    p.add_argument("--robot", default="kuka_barrett", help="system name (default kuka_barrett)")
+    p.add_argument(
+        "--robot", default="kuka_barrett", metavar="ROBOT",
+        help="system name, as armhand robots lists them (default kuka_barrett)",
+    )  # fmt: skip
 
 
 def load_robot(name: str) -> Any:

@@ -5,7 +5,10 @@ way without each command module repeating it: descriptions and epilogs are plain
 markup such as roles and double backquotes is removed, paragraphs and lists are re-wrapped), a
 sub-command without a description gets its one-line help, every option with a value shows its
 default, and a missing sub-command prints the help and exits with status 2. A bad option value
-is one line (:class:`BadOptionValue`).
+is one line (:class:`BadOptionValue`). A sub-command's help opens with one usage line (its
+``synopsis``: the required options, then ``[options]``) and one example
+(``add_parser(name, synopsis=..., example=...)``), ``tests/test_cli_help.py`` runs each example's
+parse.
 """
 
 from __future__ import annotations
@@ -107,12 +110,21 @@ class HelpFormatter(argparse.HelpFormatter):
 
 
 class _SubParsersAction(argparse._SubParsersAction):  # type: ignore[type-arg]
-    """Sub-commands whose parser description defaults to the sub-command's one-line help."""
+    """Sub-commands whose parser description defaults to the sub-command's one-line help, and
+    whose usage is one line and an example when they give them."""
 
-    def add_parser(self, name: str, **kwargs: Any) -> argparse.ArgumentParser:
+    def add_parser(
+        self, name: str, synopsis: str | None = None, example: str | None = None, **kwargs: Any
+    ) -> argparse.ArgumentParser:
+        """``synopsis``: the usage line after the command's name (e.g. ``"--object NAME|PATH
+        --position X,Y [options]"``); ``example``: one command line that runs it."""
         if kwargs.get("description") is None and kwargs.get("help"):
             kwargs["description"] = kwargs["help"][0].upper() + kwargs["help"][1:] + "."
-        return super().add_parser(name, **kwargs)  # type: ignore[no-any-return]
+        if synopsis is not None:
+            kwargs["usage"] = f"%(prog)s {synopsis}" + (f"\nexample: {example}" if example else "")
+        parser = super().add_parser(name, **kwargs)
+        parser.example = example  # type: ignore[attr-defined]  # read by tests/test_cli_help.py
+        return parser  # type: ignore[no-any-return]
 
 
 class BadOptionValue(SystemExit):
@@ -135,8 +147,10 @@ class ArmhandParser(argparse.ArgumentParser):
         self.register("action", "parsers", _SubParsersAction)
 
     def add_subparsers(self, **kwargs: Any) -> Any:
-        """Sub-commands are required (a missing one is a usage error, exit status 2)."""
+        """Sub-commands are required (a missing one is a usage error, exit status 2); their
+        ``prog`` is this parser's (not read off its usage, which may be a synopsis)."""
         kwargs.setdefault("required", True)
+        kwargs.setdefault("prog", self.prog)
         return super().add_subparsers(**kwargs)
 
     def error(self, message: str) -> NoReturn:

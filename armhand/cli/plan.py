@@ -221,6 +221,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
     p = sub.add_parser(
         "plan",
+        synopsis="--object NAME|PATH (--position X,Y | --in-base) [options]",
+        example="armhand plan --object can --position 0.6,0 --html plan.html",
         help="plan a fingertip grasp of an object on the table: contacts, configuration, approach",
         description="Place the object upright on the table (z = 0) at --position, turned by "
         "--yaw about the vertical, and plan a force-closure fingertip grasp of it with the "
@@ -244,7 +246,10 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     _object_arguments(p)
     _planner_arguments(p)
     p.add_argument(
-        "--html", default=None, help="write a meshcat page of the plan here (default: none)"
+        "--html",
+        default=None,
+        metavar="PATH",
+        help="write a meshcat page of the plan here (default: none)",
     )
     p.add_argument(
         "--robot-opacity",
@@ -304,16 +309,21 @@ def _planner_arguments(p: argparse.ArgumentParser) -> None:
     ``--no-approach``, ``--pad-cone``, ``--point-contacts``, ``--workers``."""
     from armhand.core.output import SEED
 
-    p.add_argument("--method", default="ours", help="ours, thesis or brute")
+    p.add_argument("--method", default="ours", metavar="METHOD", help="ours, thesis or brute")
     p.add_argument(
         "--q0",
+        metavar="RAD,...",
         default=None,
         help="start configuration, comma-separated radians; refused when outside the joint "
         "limits or in collision with the table, the object's convex hull or itself "
         "(default: home)",
     )
     p.add_argument(
-        "--seed", type=SEED, default=0, help="seeds the sampling and the IK restarts (>= 0)"
+        "--seed",
+        type=SEED,
+        default=0,
+        metavar="SEED",
+        help="seeds the sampling and the IK restarts (>= 0)",
     )
     p.add_argument(
         "--time-budget",

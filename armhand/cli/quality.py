@@ -92,6 +92,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add the ``quality`` sub-command."""
     p = sub.add_parser(
         "quality",
+        synopsis="--grasp FILE [--method exact|cbf|qhull] [--metric linf|l1] [options]",
+        example="armhand quality --grasp box_grasp --json",
         help="Ferrari-Canny Q-distance of grasps (exact, the thesis' method, or Qhull-m)",
         description="Ferrari-Canny Q-distance of each grasp in FILE, in input order. Q is in\n"
         "newtons per unit normal force (L-inf: every normal force <= 1; L1: their sum <= 1),\n"

@@ -65,6 +65,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     """Add ``robots``, ``fk`` and ``urdf`` (``view`` is :mod:`armhand.cli.view`)."""
     p = sub.add_parser(
         "robots",
+        synopsis="[--json]",
+        example="armhand robots --json",
         help="list the arm-hand systems",
         description="List the arm-hand systems (names for --robot) with their degrees of freedom.",
         epilog='--json prints {"robots": [{"name", "description", "nq", "joint_names", '
@@ -76,6 +78,8 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
     p = sub.add_parser(
         "fk",
+        synopsis="[--robot ROBOT] [--q RAD,...] [--json]",
+        example="armhand fk --robot kuka_barrett --q -0.5,0.3,0,0,0,0,0,0,0,0,0,0,0,0 --json",
         help="forward kinematics: palm pose, fingertip positions and contact normals",
         description="Forward kinematics in the robot base frame (metres; q in radians): the "
         "palm pose and each fingertip's contact point and inward contact normal.",
@@ -84,12 +88,14 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         "is 3x3, row-major).",
     )
     add_robot_argument(p)
-    p.add_argument("--q", help=Q_HELP)
+    p.add_argument("--q", metavar="RAD,...", help=Q_HELP)
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(func=_cmd_fk)
 
     p = sub.add_parser(
         "urdf",
+        synopsis="[--robot ROBOT] > FILE",
+        example="armhand urdf --robot kuka_barrett > kuka_barrett.urdf",
         help="print the URDF of a system",
         description="Print the URDF of a system to stdout (e.g. armhand urdf > kuka_barrett.urdf).",
     )

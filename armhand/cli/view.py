@@ -66,29 +66,36 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
 
     p = sub.add_parser(
         "view",
+        synopsis="[--q RAD,...] [--object NAME|PATH] (--html PATH | --live) [options]",
+        example="armhand view --robot kuka_barrett --object mug --mu 0.5 --html scene.html",
         help="meshcat view of a robot (and an object): static HTML or a live server",
         description="A meshcat scene of a robot at q with its fingertip contacts and frames, "
         "and optionally an object: written as a self-contained HTML page (--html) or served "
         "live (--live, until Ctrl-C or SIGTERM).",
     )
     add_robot_argument(p)
-    p.add_argument("--q", help=Q_HELP)
+    p.add_argument("--q", metavar="RAD,...", help=Q_HELP)
     p.add_argument(
         "--object",
+        metavar="NAME|PATH",
         help="mesh (.ply/.stl/.obj) or point cloud (.xyz/.txt/.npy) file, a packaged example "
         "(mug), a built-in object (can, box, bottle, ...) or a YCB scan (ycb:NAME); default: "
         "no object",
     )
     p.add_argument(
-        "--object-at", help="x,y,z of the object's centroid (default: on z=0 under the palm)"
+        "--object-at",
+        metavar="X,Y,Z",
+        help="x,y,z (m, base frame) of the object's centroid (default: on z=0 under the palm)",
     )
     p.add_argument(
         "--mu",
         type=NONNEGATIVE,
+        metavar="MU",
         help="draw friction cones of this coefficient, e.g. 0.5 (default: no cones)",
     )
     p.add_argument(
         "--html",
+        metavar="PATH",
         help="write a self-contained HTML page here (default: none; give --html or --live)",
     )
     p.add_argument(
