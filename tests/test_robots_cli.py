@@ -81,6 +81,7 @@ def test_view_writes_html(capsys, tmp_path):
     code, out, err = run(capsys, "view", "--robot", "kuka_barrett", "--html", str(out_html))
     assert code == 0, err
     assert out_html.stat().st_size > 100_000 and "MeshCat.Viewer" in out_html.read_text()
+    assert out == "" and err.strip() == f"armhand: wrote {out_html}"  # messages on stderr
     code, _, err = run(capsys, "view", "--object", str(tmp_path / "missing.ply"), "--html",
                        str(out_html))  # fmt: skip
     assert code == 2 and "object: " in err and "does not exist" in err

@@ -6,6 +6,7 @@ The scene is :mod:`armhand.viewer`'s; the robot arguments are :mod:`armhand.cli.
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any
 
 from armhand.cli.kit import Q_HELP, add_robot_argument, load_robot, q_from_text
@@ -46,7 +47,7 @@ def _cmd_view(args: argparse.Namespace) -> int:
     try:
         if args.html:
             path = scene.to_html(args.html)
-            print(f"wrote {path}", flush=True)
+            print(f"armhand: wrote {path}", file=sys.stderr, flush=True)  # a message, as ik's
         if args.live:
             import time
 
