@@ -11,8 +11,8 @@ fingertip on ``p_i - d n_i`` with its normal along ``n_i``, solved by the ``qp``
 (:func:`armhand.ik.solve.solve_ik`, started at the grasp ``q_grasp``, with the table and the
 objects as distance constraints; the normals within ``pregrasp_tol_normal``, 20 degrees by
 default, since they only matter at the grasp). It is accepted when every robot geometry, **the
-fingertip pads included**, clears the table and the objects by ``clearance``, every active
-self-collision pair is at least ``self_clearance`` apart, and the straight joint segment from
+fingertip pads included**, clears the table and the objects by ``d_min``, every active
+self-collision pair is at least ``self_d_min`` apart, and the straight joint segment from
 it into the grasp (below) is valid; otherwise ``d`` is halved (``d, d/2, d/4``). The fingertips
 back off along ``-n_i`` with its downward part removed (:func:`backoff_directions`: a fingertip
 under an object backs off sideways, not into the table). A second candidate is the
@@ -22,15 +22,15 @@ and, if it finds no path within an even share of the time left, to the next; the
 reported infeasible, with each try's reason, when no candidate is valid.
 
 **Validity.** A state ``q`` is valid for the free motion when it lies within the joint limits,
-every robot geometry (pads included) is at least ``clearance`` from the table and every object
+every robot geometry (pads included) is at least ``d_min`` from the table and every object
 (:meth:`robots.environment.Environment.distances` with ``include_pads=True``; the base is not
 checked against the table it stands on) and every active self pair (:mod:`robots.self_distance`)
-is at least ``self_clearance`` apart. Some palm-finger pairs are near-permanent: at ``q_home``
+is at least ``self_d_min`` apart. Some palm-finger pairs are near-permanent: at ``q_home``
 the Barrett palm is 6.1 mm from fingers 2 and 3's proximal links and the Allegro palm 6.1 mm
 from the thumb's, so the self test is the one the IK's success uses (every self pair
-``>= d_min``, 5 mm by default), not the obstacle clearance. On the last segment (pre-grasp to
-grasp) the pads are allowed to touch the object: they are left out against the objects (the
-Environment's default pairs), everything else must stay ``clearance`` away.
+``>= self_d_min``, the IK's ``d_min``, 5 mm by default), not the obstacles' ``d_min``. On the
+last segment (pre-grasp to grasp) the pads are allowed to touch the object: they are left out
+against the objects (the Environment's default pairs), everything else must stay ``d_min`` away.
 
 **Path.** First the straight joint segment from ``q_start`` to the pre-grasp, interpolated as
 below and every state checked as in the re-check (midpoints first, so a blocked segment is
@@ -98,7 +98,7 @@ __all__ = [
 STATUSES = (CONVERGED, INFEASIBLE, MAX_TIME)
 
 #: the IK's default distance bound (m), the self-collision test of its success
-SELF_CLEARANCE = 0.005
+SELF_D_MIN = 0.005
 
 #: the pre-grasp IK's normal tolerance (rad): moving every tip back by ``d`` along its own
 #: normal while keeping the normal exact asks more of a three-finger hand than it has (the
@@ -106,7 +106,7 @@ SELF_CLEARANCE = 0.005
 #: the grasp
 PREGRASP_TOL_NORMAL = float(np.deg2rad(20.0))
 
-#: the self pairs measured for the report are those within this of ``self_clearance`` (m)
+#: the self pairs measured for the report are those within this of ``self_d_min`` (m)
 SELF_REPORT_DISTANCE = 0.02
 
 #: the pre-grasp is rounded to this grid (rad) before planning: the ``qp`` IK with distance
@@ -144,13 +144,13 @@ class ApproachResult:
             ``q_grasp`` (robot joint order; ``(0, nq)`` on failure).
         pregrasp_index: the row of ``path`` that is ``q_pregrasp`` (``-1`` on failure).
         resolution_rad: the largest joint change between consecutive states of ``path``.
-        clearance: the robot-obstacle distance bound (m).
-        self_clearance: the self-collision distance bound (m).
+        d_min: the robot-obstacle distance bound (m).
+        self_d_min: the self-collision distance bound (m).
         n_states_checked: states checked (OMPL's validity calls and the re-checks).
         min_distances: along ``path``, obstacle name -> the smallest distance of any checked
             geometry (pads included before the pre-grasp, not against the objects after it),
             and ``"self"`` -> the smallest self-pair distance, where it is below
-            ``self_clearance + SELF_REPORT_DISTANCE`` (m; empty on failure).
+            ``self_d_min + SELF_REPORT_DISTANCE`` (m; empty on failure).
         phases: wall time per stage (``"pregrasp"``, ``"plan"``, ``"simplify"``, ``"check"``,
             ``"total"``); :attr:`time_s` is the total.
     """
@@ -163,8 +163,8 @@ class ApproachResult:
     path: FloatArray
     pregrasp_index: int
     resolution_rad: float
-    clearance: float
-    self_clearance: float
+    d_min: float
+    self_d_min: float
     n_states_checked: int
     min_distances: dict[str, float] = field(default_factory=dict)
     phases: dict[str, float] = field(default_factory=dict)
@@ -192,8 +192,8 @@ class ApproachResult:
             "path": np.asarray(self.path, dtype=float).tolist(),
             "pregrasp_index": int(self.pregrasp_index),
             "resolution_rad": float(self.resolution_rad),
-            "clearance": float(self.clearance),
-            "self_clearance": float(self.self_clearance),
+            "d_min": float(self.d_min),
+            "self_d_min": float(self.self_d_min),
             "n_states_checked": int(self.n_states_checked),
             "min_distances": {k: float(v) for k, v in self.min_distances.items()},
             "time_s": self.time_s,
@@ -201,7 +201,7 @@ class ApproachResult:
         }
 
     @property
-    def min_clearance(self) -> float:
+    def min_distance(self) -> float:
         """The smallest robot-obstacle distance along the path (``inf`` if none)."""
         return min((v for k, v in self.min_distances.items() if k != "self"), default=math.inf)
 
@@ -222,20 +222,20 @@ def check_state(
     environment: Environment,
     configuration: Any,
     q: FloatArray,
-    clearance: float,
-    self_clearance: float,
+    d_min: float,
+    self_d_min: float,
     pads_on_objects: bool,
     full: bool = False,
 ) -> StateCheck:
-    """Whether ``q`` is valid (module docstring: limits, obstacles at ``clearance`` with or
-    without the pads against the objects, self pairs at ``self_clearance``; without the pads,
+    """Whether ``q`` is valid (module docstring: limits, obstacles at ``d_min`` with or
+    without the pads against the objects, self pairs at ``self_d_min``; without the pads,
     the fingertip links' bodies against the objects at the grasp's own bound,
     :data:`armhand.ik.limits.CONTACT_D_MIN`).
 
     ``configuration`` is a physical :class:`robots.configuration.Configuration` of ``robot``
     that is moved to ``q``. Without ``full`` only the pairs the broad phases put within the
     bounds are measured (the verdict is the same either way); with it every robot-obstacle
-    pair is, and the self pairs within ``self_clearance + SELF_REPORT_DISTANCE`` (a hand has
+    pair is, and the self pairs within ``self_d_min + SELF_REPORT_DISTANCE`` (a hand has
     hundreds of self pairs, 13 ms a state for all of the Allegro's 369, measured), so
     ``min_distances`` holds every obstacle's exact minimum and ``"self"`` where it is below
     that bound.
@@ -246,8 +246,8 @@ def check_state(
         bad = robot.limit_violations(q)[0]
         return StateCheck(False, f"joint {bad}", {})
     configuration.update(q)
-    cut_env = math.inf if full else clearance
-    cut_self = self_clearance + (SELF_REPORT_DISTANCE if full else 0.0)
+    cut_env = math.inf if full else d_min
+    cut_self = self_d_min + (SELF_REPORT_DISTANCE if full else 0.0)
     mins: dict[str, float] = {}
     worst, worst_gap = "", math.inf
     for d in environment.distances(
@@ -258,7 +258,7 @@ def check_state(
         # touch the object as the grasp itself does (armhand.ik.limits.CONTACT_D_MIN, less the
         # QPs' slack on that bound: planning.final_check.QP_SLACK_M; seen: -1.0000x mm)
         contact = d.contact_link and not pads_on_objects
-        bound = CONTACT_D_MIN - QP_SLACK_M if contact else clearance
+        bound = CONTACT_D_MIN - QP_SLACK_M if contact else d_min
         gap = d.distance - bound
         if gap < worst_gap:
             worst, worst_gap = f"{d.geometry} - {d.obstacle} at {d.distance * 1e3:.1f} mm", gap
@@ -266,7 +266,7 @@ def check_state(
     if own:
         mins["self"] = min(e.distance for e in own)
     for e in own:
-        gap = e.distance - self_clearance
+        gap = e.distance - self_d_min
         if gap < worst_gap:
             worst = f"{e.geometry_a} - {e.geometry_b} (self) at {e.distance * 1e3:.1f} mm"
             worst_gap = gap
@@ -437,8 +437,8 @@ def plan_approach(
     pregrasp_distance: float = 0.03,
     pregrasp_tol_normal: float = PREGRASP_TOL_NORMAL,
     resolution_rad: float = 0.02,
-    clearance: float = 0.005,
-    self_clearance: float = SELF_CLEARANCE,
+    d_min: float = 0.005,
+    self_d_min: float = SELF_D_MIN,
     time_budget_s: float = 2.0,
     seed: int = 0,
     pad_cone: float | None = None,
@@ -458,8 +458,8 @@ def plan_approach(
         pregrasp_tol_normal: the pre-grasp IK's tolerance on the fingertip normals (rad; the
             position tolerance is the IK's 5 mm).
         resolution_rad: the largest joint change between consecutive checked states (rad).
-        clearance: the smallest allowed robot-obstacle distance (m).
-        self_clearance: the smallest allowed self-pair distance (m; the IK's ``d_min``).
+        d_min: the smallest allowed robot-obstacle distance (m).
+        self_d_min: the smallest allowed self-pair distance (m; the IK's ``d_min``).
         time_budget_s: wall-time cap of the whole plan (s).
         seed: OMPL's seed (same seed, same path when the plan ends inside its cap).
         pad_cone: the grasp's contact model (:func:`armhand.ik.solve.solve_ik`'s): ``None``
@@ -476,7 +476,7 @@ def plan_approach(
     t_begin = time.perf_counter()
     run = _Run.checked(
         robot, environment, q_start, q_grasp, points, normals, pregrasp_distance,
-        pregrasp_tol_normal, resolution_rad, clearance, self_clearance, time_budget_s, seed,
+        pregrasp_tol_normal, resolution_rad, d_min, self_d_min, time_budget_s, seed,
         pad_cone, t_begin,
     )  # fmt: skip
     start = run.check(run.qs, pads=True)
@@ -529,8 +529,8 @@ class _Run:
     def checked(
         cls, robot: ArmHand, environment: Environment, q_start: ArrayLike, q_grasp: ArrayLike,
         points: ArrayLike, normals: ArrayLike, pregrasp_distance: float,
-        pregrasp_tol_normal: float, resolution_rad: float, clearance: float,
-        self_clearance: float, time_budget_s: float, seed: int, pad_cone: float | None,
+        pregrasp_tol_normal: float, resolution_rad: float, d_min: float,
+        self_d_min: float, time_budget_s: float, seed: int, pad_cone: float | None,
         t_begin: float,
     ) -> _Run:  # fmt: skip
         """The inputs of :func:`plan_approach`, checked (one-line errors naming the field)."""
@@ -547,8 +547,8 @@ class _Run:
         d0 = as_positive("pregrasp_distance", pregrasp_distance)
         tol_n = as_positive("pregrasp_tol_normal", pregrasp_tol_normal)
         res = as_positive("resolution_rad", resolution_rad)
-        clr = as_nonnegative("clearance", clearance)
-        self_clr = as_nonnegative("self_clearance", self_clearance)
+        clr = as_nonnegative("d_min", d_min)
+        self_clr = as_nonnegative("self_d_min", self_d_min)
         pad = None if pad_cone is None else PadContact.of(robot, pad_cone)
         budget = as_positive("time_budget_s", time_budget_s)
         if not hasattr(environment, "distances"):
@@ -581,8 +581,8 @@ class _Run:
             status=status,
             reason=reason,
             resolution_rad=self.res,
-            clearance=self.clr,
-            self_clearance=self.self_clr,
+            d_min=self.clr,
+            self_d_min=self.self_clr,
             n_states_checked=self.n_checked,
             phases=dict(self.times),
             **base,

@@ -501,7 +501,7 @@ def _approach(
     with clock.stage("approach"):
         return plan_approach(
             robot, sc.environment(), start, found.ik.q, found.points, found.normals,
-            clearance=sc.settings.d_min, self_clearance=0.001,
+            d_min=sc.settings.d_min, self_d_min=0.001,
             time_budget_s=min(max(0.5, clock.remaining()), 10.0), seed=seed,
             pad_cone=sc.settings.pad_cone,
         )  # fmt: skip

@@ -5,9 +5,9 @@ A fingertip pad of radius ``r`` touching a point ``p`` with inward normal ``n`` 
 at ``p - r n`` (:class:`armhand.ik.contact.PadContact`). A candidate is kept when
 
 * **table** (:func:`screen_points`): a pad fits above the table, ``p_z >= h + 1.5 r``
-  (``clearance`` ``None``: room for the finger above a pad touching a side), or (``clearance``
-  given) a pad within ``reach`` of the touching one clears the table by ``clearance``:
-  ``p_z - r n_z + reach >= h + r + clearance``; and the push is not from below (the inward
+  (``d_min`` ``None``: room for the finger above a pad touching a side), or (``d_min``
+  given) a pad within ``reach`` of the touching one clears the table by ``d_min``:
+  ``p_z - r n_z + reach >= h + r + d_min``; and the push is not from below (the inward
   ``n_z <= 0.9``: the underside is unreachable);
 * **access** (:func:`accessible`): the line the fingertip comes in along, ``p - s n`` for
   ``s`` from a pad diameter to 6 cm, is free of the cloud by a pad radius (a cup's inner wall
@@ -71,16 +71,16 @@ def screen_points(
     normals: np.ndarray,
     pad_radius: float,
     table_height: float,
-    clearance: float | None = None,
+    d_min: float | None = None,
     reach: float = 0.0,
 ) -> np.ndarray:
     """The table screen of ``points`` (K, 3) with inward ``normals`` (module docstring): a
     boolean mask of the contacts kept."""
-    if clearance is None:
+    if d_min is None:
         above = points[:, 2] >= table_height + 1.5 * pad_radius
     else:
         centre_z = points[:, 2] - pad_radius * normals[:, 2]
-        above = centre_z + reach >= table_height + pad_radius + clearance
+        above = centre_z + reach >= table_height + pad_radius + d_min
     not_under = normals[:, 2] <= 0.9
     return np.asarray(above & not_under)
 
@@ -100,12 +100,12 @@ def screen_contacts(
     contacts: ContactSet,
     pad_radius: float,
     table_height: float,
-    clearance: float | None = None,
+    d_min: float | None = None,
     reach: float = 0.0,
 ) -> np.ndarray:
     """:func:`screen_points` and :func:`accessible` of every candidate."""
     return screen_points(
-        contacts.points, contacts.normals, pad_radius, table_height, clearance, reach
+        contacts.points, contacts.normals, pad_radius, table_height, d_min, reach
     ) & accessible(contacts, pad_radius)
 
 
@@ -145,13 +145,13 @@ class Touchable:
         pad_radius: float,
         table_height: float,
         within: np.ndarray,
-        clearance: float | None = None,
+        d_min: float | None = None,
         reach: float = 0.0,
     ) -> None:
         from scipy.spatial import cKDTree
 
         self.mask = within & screen_points(contacts.cloud, contacts.cloud_normals, pad_radius,
-                                           table_height, clearance, reach)  # fmt: skip
+                                           table_height, d_min, reach)  # fmt: skip
         self.index = np.flatnonzero(self.mask)
         self.tree = cKDTree(contacts.cloud[self.index]) if self.index.size else None
 

@@ -82,7 +82,7 @@ class Scene:
         env: the IK's environment (the table and the object).
         spacing: the initial grasp's finger spacing (m).
         pad: the largest pad radius (m); ``pads``: the pad model (``None``: point contacts).
-        clearance: the table screen's clearance (``None``: the height screen).
+        d_min: the pad table screen's bound, the IK's ``d_min`` (``None``: the height screen).
         env_parts: the IK's environment with a mesh's convex parts for the fingertip pads
             (``settings.object_model`` ``"parts"`` and a mesh; else ``None``): used where the
             hull lies more than ``|CONTACT_D_MIN|`` off a contact (:meth:`environment`).
@@ -105,7 +105,7 @@ class Scene:
     spacing: float
     pad: float
     pads: PadContact | None
-    clearance: float | None
+    d_min: float | None
     env_parts: Any = None
     row: HandRow | None = None
     edge: np.ndarray | None = None
@@ -126,8 +126,8 @@ class Scene:
         # it, so a point deeper in a concavity than that plus tol_position is out of reach
         depth = s.tol_position - CONTACT_D_MIN
         pad_screen = as_choice("settings.table_screen", s.table_screen, TABLE_SCREENS) == "pad"
-        clearance = s.d_min if pad_screen else None
-        screened = screen_contacts(contacts, pad, table_height, clearance, s.tol_position)
+        d_min = s.d_min if pad_screen else None
+        screened = screen_contacts(contacts, pad, table_height, d_min, s.tol_position)
         parts = as_choice("settings.object_model", s.object_model, OBJECT_MODELS) == "parts"
         crease = np.zeros(len(contacts.cloud), dtype=bool)
         edge = np.zeros(len(contacts.points), dtype=bool)
@@ -138,9 +138,9 @@ class Scene:
             robot, obj, contacts, s, int(seed), start, float(table_height),
             screened, screened & ~edge & (obj.model_depths(contacts.points, parts) <= depth),
             Touchable(contacts, pad, table_height,
-                      ~crease & (obj.model_depths(contacts.cloud, parts) <= depth), clearance,
+                      ~crease & (obj.model_depths(contacts.cloud, parts) <= depth), d_min,
                       s.tol_position),
-            Environment(Table(float(table_height)), [obj]), spacing, pad, pads, clearance,
+            Environment(Table(float(table_height)), [obj]), spacing, pad, pads, d_min,
             Environment(Table(float(table_height)), object_obstacles(obj))
             if parts and (obj.has_parts or obj.is_sensor) else None,
             hand_row(robot, start) if s.hand_row else None, edge,
@@ -505,7 +505,7 @@ def _retarget(
         s.tol_normal, radii, cone, sc.touchable.mask,
     )  # fmt: skip
     P2, N2 = np.vstack([P[:1], P23]), np.vstack([N[:1], N23])
-    kept = screen_points(P2, N2, sc.pad, sc.table_height, sc.clearance, s.tol_position).all()
+    kept = screen_points(P2, N2, sc.pad, sc.table_height, sc.d_min, s.tol_position).all()
     if not kept or len({tuple(p) for p in P2}) < len(sc.robot.fingers):
         j.rejections.add("retarget")
         return None

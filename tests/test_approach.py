@@ -56,7 +56,7 @@ def scene():
 def planned(scene):
     robot, env, q_start, q_grasp, points, normals = scene
     res = plan_approach(robot, env, q_start, q_grasp, points, normals, resolution_rad=RES,
-                        clearance=CLEARANCE, time_budget_s=10.0, seed=0)  # fmt: skip
+                        d_min=CLEARANCE, time_budget_s=10.0, seed=0)  # fmt: skip
     print(f"approach: {res.status}, {res.path.shape[0]} states, {res.n_states_checked} checked,"
           f" times {res.time_s}, min distances {res.min_distances}")  # fmt: skip
     return res
@@ -109,7 +109,7 @@ def test_the_path_is_collision_free_on_a_finer_interpolation(scene, planned):
             lowest_between = min(lowest_between, min(between.values()))
     print(f"finer interpolation: smallest distance {lowest_between * 1e3:.2f} mm")
     assert lowest_between > 0.0
-    assert res.min_clearance >= CLEARANCE - 1e-9
+    assert res.min_distance >= CLEARANCE - 1e-9
 
 
 def test_the_wall_blocks_the_straight_segment_so_the_path_bends(scene, planned):
@@ -129,7 +129,7 @@ def test_without_the_wall_the_path_is_the_straight_segment(scene):
     robot, env, q_start, q_grasp, points, normals = scene
     open_env = Environment(Table(), [o for o in env.obstacles if o.name == "ball"])
     res = plan_approach(robot, open_env, q_start, q_grasp, points, normals, resolution_rad=RES,
-                        clearance=CLEARANCE, time_budget_s=10.0, seed=0)  # fmt: skip
+                        d_min=CLEARANCE, time_budget_s=10.0, seed=0)  # fmt: skip
     assert res.success, res.reason
     k = res.pregrasp_index
     straight = interpolate_path(np.stack([q_start, res.q_pregrasp]), RES)
@@ -194,7 +194,7 @@ def test_the_same_seed_gives_the_same_path(scene, planned):
     robot, env, q_start, q_grasp, points, normals = scene
     for _ in range(2):
         again = plan_approach(robot, env, q_start, q_grasp, points, normals, resolution_rad=RES,
-                              clearance=CLEARANCE, time_budget_s=10.0, seed=0)  # fmt: skip
+                              d_min=CLEARANCE, time_budget_s=10.0, seed=0)  # fmt: skip
         assert again.success
         assert np.array_equal(again.q_pregrasp, planned.q_pregrasp)
         assert np.array_equal(again.path, planned.path)
@@ -272,8 +272,8 @@ def test_bad_input_names_the_field(scene):
     for name in ("resolution_rad", "time_budget_s", "pregrasp_distance"):
         with pytest.raises(InputError, match=name):
             plan_approach(**args, **{name: 0.0})
-    with pytest.raises(InputError, match="clearance"):
-        plan_approach(**args, clearance=np.nan)
+    with pytest.raises(InputError, match="d_min"):
+        plan_approach(**args, d_min=np.nan)
 
 
 @settings(max_examples=60, deadline=None)

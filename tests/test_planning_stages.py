@@ -46,7 +46,7 @@ def test_the_table_screen_is_its_closed_form(z: float, nz: float, r: float, reac
     n = np.array([[np.sqrt(max(0.0, 1.0 - nz * nz)), 0.0, nz]])
     p = np.array([[0.6, 0.0, z]])
     height = bool(screen_points(p, n, r, 0.0)[0])
-    pad = bool(screen_points(p, n, r, 0.0, clearance=0.002, reach=reach)[0])
+    pad = bool(screen_points(p, n, r, 0.0, d_min=0.002, reach=reach)[0])
     assert height == (z >= 1.5 * r and nz <= 0.9)
     assert pad == (z - r * nz + reach >= r + 0.002 and nz <= 0.9)
 
