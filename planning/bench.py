@@ -56,7 +56,7 @@ from typing import Any
 
 import numpy as np
 
-from armhand.core.batches import run_batches
+from armhand.core.batches import records_by_label, run_batches
 from armhand.core.errors import InputError
 from armhand.core.status import MAX_TIME
 
@@ -455,13 +455,11 @@ def measure(
         raw = run_batches(plan_batch, batches, workers, scheduler, bar.update)
     finally:
         bar.close()
-    per: dict[str, list[dict[str, Any]]] = {s.label: [] for s in specs}
-    for (_, spec, _, _), records in zip(batches, raw):
-        per[spec.label] += records
+    per = records_by_label(specs, batches, raw)
     groups = list(dict.fromkeys(p.group for p in probs))
     out_methods: dict[str, Any] = {}
     for spec in specs:
-        recs = sorted(per[spec.label], key=lambda r: r["index"])
+        recs = per[spec.label]
         out_methods[spec.label] = {
             "method": spec.method,
             "time_budget_s": spec.time_budget_s,

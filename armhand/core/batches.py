@@ -13,7 +13,7 @@ from typing import Any
 
 from armhand.core.errors import InputError
 
-__all__ = ["run_batches", "BatchesInterrupted"]
+__all__ = ["run_batches", "records_by_label", "BatchesInterrupted"]
 
 
 class BatchesInterrupted(KeyboardInterrupt):
@@ -101,3 +101,15 @@ def run_batches(
         if own:
             client.close()
     return [done[k] for k in range(len(batches))]
+
+
+def records_by_label(
+    specs: Sequence[Any], batches: Sequence[Sequence[Any]], raw: Sequence[Sequence[dict[str, Any]]]
+) -> dict[str, list[dict[str, Any]]]:
+    """The records of :func:`run_batches` gathered per method label: ``raw[k]``, the records of
+    ``batches[k]`` (whose second item is its spec, with a ``label``), joined per label in the
+    order of ``specs`` and sorted by their ``"index"`` (the targets' order)."""
+    per: dict[str, list[dict[str, Any]]] = {s.label: [] for s in specs}
+    for batch, records in zip(batches, raw):
+        per[batch[1].label] += records
+    return {label: sorted(recs, key=lambda r: r["index"]) for label, recs in per.items()}

@@ -51,7 +51,7 @@ from typing import Any
 
 import numpy as np
 
-from armhand.core.batches import run_batches
+from armhand.core.batches import records_by_label, run_batches
 from armhand.core.errors import InputError
 from armhand.ik.evaluate import statistics
 
@@ -327,12 +327,10 @@ def _method_figures(
     """Per method label: its method, settings and note, the figures of its records
     (:data:`METHOD_KEYS`) and ``per_target``, the records in target order (:data:`TARGET_KEYS`,
     one list each)."""
-    per: dict[str, list[dict[str, Any]]] = {s.label: [] for s in specs}
-    for (_, spec, _), records in zip(batches, raw):
-        per[spec.label] += records
+    per = records_by_label(specs, batches, raw)
     figures: dict[str, Any] = {}
     for spec in specs:
-        recs = sorted(per[spec.label], key=lambda r: r["index"])
+        recs = per[spec.label]
         figures[spec.label] = {
             "method": spec.method,
             "settings": spec.kwargs,
