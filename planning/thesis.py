@@ -288,6 +288,17 @@ class _Thesis:
     def out_of_time(self) -> PlanResult:
         return self.result(False, MAX_TIME, f"time cap of {self.budget:g} s reached")
 
+    def solved(self, phase: str, t: float, success: bool, counter: str) -> bool:
+        """Tally one solve of ``phase`` begun at ``t`` (its time on the clock): on success it
+        counts in ``counts[counter]``, else it is a rejection by ``phase``; ``success``."""
+        self.solves += 1
+        self.clock.add(phase, t)
+        if not success:
+            self.rej.add(phase)
+            return False
+        self.counts[counter] += 1
+        return True
+
     def cap(self, default: float) -> float:
         """A phase's time cap: ``default``, within what is left."""
         return max(1e-3, min(default, self.clock.remaining()))
@@ -302,12 +313,8 @@ def _try_contact(run: _Thesis, i: int) -> PlanResult | None:
     # Phase 2: Thumb Reaching
     t = time.perf_counter()
     tr = thumb_reaching_phase(robot, run.start, cp, cn, run.m, time_budget_s=run.cap(5.0))
-    run.solves += 1
-    clock.add("thumb_reaching", t)
-    if not tr.success:
-        rej.add("thumb_reaching")
+    if not run.solved("thumb_reaching", t, tr.success, "thumb_reached"):
         return None
-    run.counts["thumb_reached"] += 1
     # Phase 3: Initial Grasp Synthesis
     try:
         cp_v, cn_v = virtual_finger_contact(contacts, cp, cn)
@@ -316,12 +323,8 @@ def _try_contact(run: _Thesis, i: int) -> PlanResult | None:
         return None
     t = time.perf_counter()
     ig = initial_grasp_phase(robot, tr.q, cp, cn, cp_v, cn_v, time_budget_s=run.cap(10.0))
-    run.solves += 1
-    clock.add("initial_grasp", t)
-    if not ig.success:
-        rej.add("initial_grasp")
+    if not run.solved("initial_grasp", t, ig.success, "initial_grasps"):
         return None
-    run.counts["initial_grasps"] += 1
     # Phase 4, stage 1: Initial Grasp Evaluation
     t = time.perf_counter()
     P, N, pos, ang = _initial_grasp(robot, contacts, ig, cp, cn)
