@@ -59,6 +59,17 @@ def _vf_target(robot, q):
     return 0.5 * (fk.positions[1] + fk.positions[2]), n / np.linalg.norm(n)
 
 
+def _phases_2_3(robot, q_true):
+    """Phases 2 and 3 (Alg. 5.3, then 5.4 from its q) onto the forward-kinematics contacts at
+    ``q_true``: the forward kinematics there, the VF target and Phase 3's result."""
+    fk = robot.forward_kinematics(q_true)
+    m = fk.palm[:3, :3] @ np.array([1.0, 0.0, 0.0])
+    tr = thumb_reaching_phase(robot, robot.q_home, fk.positions[0], fk.normals[0], m)
+    p_v, n_v = _vf_target(robot, q_true)
+    ig = initial_grasp_phase(robot, tr.q, fk.positions[0], fk.normals[0], p_v, n_v)
+    return fk, p_v, n_v, ig
+
+
 # ------------------------------------------------------------------------------- (5.3)
 def test_scaled_quality_by_hand():
     """(5.3) on three contacts: weights 1, 1/2, -1/2 (position) and 1, 1/2, -1 (normal) sum to
@@ -175,11 +186,7 @@ def test_initial_grasp_reaches_fk_targets_with_identical_fingers(kuka):
     10 deg (independent forward kinematics), fingers 2 and 3 with equal joints and mirror
     images of each other through the palm's yz-plane (Fig. 5.5's virtual finger)."""
     for q_true in _vf_configurations(kuka, 4, seed=3):
-        fk = kuka.forward_kinematics(q_true)
-        m = fk.palm[:3, :3] @ np.array([1.0, 0.0, 0.0])
-        tr = thumb_reaching_phase(kuka, kuka.q_home, fk.positions[0], fk.normals[0], m)
-        p_v, n_v = _vf_target(kuka, q_true)
-        res = initial_grasp_phase(kuka, tr.q, fk.positions[0], fk.normals[0], p_v, n_v)
+        fk, p_v, n_v, res = _phases_2_3(kuka, q_true)
         assert res.success, (res.status, res.position_errors_m, res.normal_errors_rad)
         assert res.q[F2[0]] == res.q[F3[0]] and res.q[F2[1]] == res.q[F3[1]]
         got = kuka.forward_kinematics(res.q)
@@ -202,11 +209,7 @@ def test_reachability_keeps_the_thumb_contact(kuka):
     (independent forward kinematics); converged runs have every finger within tolerance."""
     converged = 0
     for q_true in _vf_configurations(kuka, 4, seed=4):
-        fk = kuka.forward_kinematics(q_true)
-        m = fk.palm[:3, :3] @ np.array([1.0, 0.0, 0.0])
-        tr = thumb_reaching_phase(kuka, kuka.q_home, fk.positions[0], fk.normals[0], m)
-        p_v, n_v = _vf_target(kuka, q_true)
-        ig = initial_grasp_phase(kuka, tr.q, fk.positions[0], fk.normals[0], p_v, n_v)
+        fk, p_v, n_v, ig = _phases_2_3(kuka, q_true)
         target = GraspTarget(fk.positions, fk.normals / np.linalg.norm(fk.normals, axis=1)[:, None])
         res = reachability_phase(kuka, ig.q, target)
         got = kuka.forward_kinematics(res.q)
