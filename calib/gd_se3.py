@@ -64,6 +64,13 @@ def gd_step_cap(camera: FloatArray) -> float:
     return 1.0 / L
 
 
+def _rate_cap(alpha_max: float) -> float:
+    """``alpha_max`` checked: a float > 0, or ``inf`` (no cap: the printed Alg. 2.1)."""
+    if isinstance(alpha_max, (int, float)) and alpha_max == math.inf:
+        return math.inf
+    return as_positive("alpha_max", alpha_max)
+
+
 def gd_se3(
     camera: Any,
     base: Any,
@@ -111,7 +118,7 @@ def gd_se3(
     tol = as_positive("tol", tol)
     rho = as_positive("rho", rho)
     tau = as_positive("tau", tau)
-    a_max = gd_step_cap(C) if alpha_max is None else as_positive("alpha_max", alpha_max)
+    a_max = gd_step_cap(C) if alpha_max is None else _rate_cap(alpha_max)
     loop = SolverLoop(tol, max_iterations, t0 + time_budget_s, record_history, ("alpha",))
     Eg2 = 0.0
     Edx2 = 0.0

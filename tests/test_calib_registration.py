@@ -191,6 +191,26 @@ def test_gd_noise_free_recovery() -> None:
     assert r.converged and er < 1e-9 and et < 1e-9
 
 
+def test_gd_alpha_max_inf_runs_the_printed_rate_uncapped() -> None:
+    """``alpha_max=inf`` (the printed Alg. 2.1) is no cap: the same iterates as a cap no rate
+    reaches, its AdaDelta rate passes 1/L where the default run's never does."""
+    import math
+
+    from calib.gd_se3 import gd_step_cap
+
+    C, B, _ = point_scene(0, noise_m=1e-3, depth_m=0.5)
+    kw = {"init": "random", "rng": 0, "max_iterations": 3000, "record_history": True}
+    printed = gd_se3(C, B, alpha_max=math.inf, **kw)
+    huge = gd_se3(C, B, alpha_max=1e300, **kw)
+    capped = gd_se3(C, B, **kw)
+    np.testing.assert_array_equal(printed.rotation, huge.rotation)
+    np.testing.assert_array_equal(printed.translation, huge.translation)
+    cap = gd_step_cap(C)
+    assert max(printed.history["alpha"]) > cap >= max(capped.history["alpha"])
+    with pytest.raises(InputError, match="alpha_max"):
+        gd_se3(C, B, alpha_max=-1.0)
+
+
 def test_gd_caps() -> None:
     C, B, _ = point_scene(0)
     r = gd_se3(C, B, init="random", rng=0, max_iterations=10)
