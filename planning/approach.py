@@ -748,34 +748,26 @@ def _straight(
     run: _Run, q_pre: FloatArray, final: FloatArray, found: dict[str, Any]
 ) -> ApproachResult | None:
     """The straight joint segment from the start to ``q_pre`` and on into the grasp
-    (``final``), every interpolated state checked as :func:`_recheck` does, in
-    :func:`bisection_order`: the approach when all are valid, ``None`` at the first invalid one
-    or at the deadline (RRT-Connect then searches)."""
-    t0 = time.perf_counter()
+    (``final``), checked by :func:`_recheck` in :func:`bisection_order`: the approach when
+    every state is valid, ``None`` at the first invalid one or at the deadline (RRT-Connect then
+    searches)."""
     approach = interpolate_path(np.stack([run.qs, q_pre]), run.res)
     path = np.vstack([approach, final[1:]])
-    k_pre = approach.shape[0] - 1
-    mins: dict[str, float] = {}
-    for k in bisection_order(path.shape[0]):
-        c = run.check(path[k], pads=k <= k_pre, full=True)
-        if not c.valid or time.perf_counter() > run.deadline:
-            run.times["check"] += time.perf_counter() - t0
-            return None
-        for name, v in c.min_distances.items():
-            mins[name] = min(mins.get(name, math.inf), v)
-    run.times["check"] += time.perf_counter() - t0
-    return run.done(CONVERGED, "", path=path, pregrasp_index=k_pre, min_distances=mins, **found)
+    out = _recheck(run, path, approach.shape[0] - 1, found, bisection_order(path.shape[0]))
+    return out if isinstance(out, ApproachResult) and out.success else None
 
 
 def _recheck(
-    run: _Run, path: FloatArray, k_pre: int, found: dict[str, Any]
-) -> ApproachResult | str:
+    run: _Run, path: FloatArray, k_pre: int, found: dict[str, Any],
+    order: list[int] | None = None,
+) -> ApproachResult | str:  # fmt: skip
     """Every state of ``path`` re-checked (coal, full distances; the pads only up to the
-    pre-grasp ``k_pre``): the result when the path passes or the deadline passes, else the
-    failing state's description."""
+    pre-grasp ``k_pre``), in ``order`` (default: along the path): the result when the path
+    passes or the deadline passes, else the failing state's description."""
     t0 = time.perf_counter()
     mins: dict[str, float] = {}
-    for k, q in enumerate(path):
+    for k in range(path.shape[0]) if order is None else order:
+        q = path[k]
         if time.perf_counter() > run.deadline:
             run.times["check"] += time.perf_counter() - t0
             return run.done(MAX_TIME, f"time budget spent re-checking the path (state {k})",

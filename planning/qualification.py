@@ -51,6 +51,7 @@ __all__ = [
     "EPS_P_Q",
     "EPS_O_Q",
     "effective_mu",
+    "cone_friction",
     "SHARED_CONE",
 ]
 
@@ -128,6 +129,17 @@ def effective_mu(mu: float, sigma: ArrayLike) -> FloatArray:
     """
     s = np.atleast_1d(np.asarray(sigma, dtype=float))
     return np.asarray(np.tan(np.maximum(0.0, np.arctan(mu) - s)))
+
+
+def cone_friction(mu: float, sigma: ArrayLike) -> tuple[float, FloatArray | None] | None:
+    """The ``(mu, contact_mu)`` that :func:`qualify` takes for contacts whose normals are
+    uncertain by ``sigma`` (rad): the smallest of the shrunk cones (:func:`effective_mu`) at
+    every contact, or each its own unless :data:`SHARED_CONE`; ``None`` when some normal is too
+    uncertain for any friction."""
+    mus = effective_mu(mu, sigma)
+    if not (mus > 0.0).all():
+        return None
+    return (float(mus.min()), None) if SHARED_CONE else (float(mu), mus)
 
 
 def qualify(

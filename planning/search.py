@@ -45,7 +45,7 @@ from planning.candidates import ContactSet, neighbour_grasps
 from planning.clock import Clock
 from planning.final_check import check_configuration
 from planning.initial_grasp import HandRow, finger_spacing, hand_row
-from planning.qualification import SHARED_CONE, Qualification, Rejections, effective_mu, qualify
+from planning.qualification import Qualification, Rejections, cone_friction, qualify
 from planning.retarget import retarget_contacts
 from planning.screens import Touchable, near_crease, pad_radius, screen_contacts, screen_points
 from planning.verdict import Verdict, judge_grasp
@@ -308,11 +308,11 @@ def sensor_pad_cone(cone: float, sigma: np.ndarray) -> float:
 def _qualify(sc: Scene, P: np.ndarray, N: np.ndarray, rej: Rejections) -> Qualification:
     """QT.1, QT.2 and the exact Q of ``(P, N)``, the cone shrunk by the normals' uncertainty."""
     s = sc.settings
-    mus = effective_mu(s.mu, _sigma(sc.obj, P))
-    if not (mus > 0.0).all():
+    friction = cone_friction(s.mu, _sigma(sc.obj, P))
+    if friction is None:
         rej.add("uncertain_normal")
         return Qualification(False, "uncertain_normal", None, None)
-    mu, each = (float(mus.min()), None) if SHARED_CONE else (s.mu, mus)
+    mu, each = friction
     return qualify(P, N, sc.contacts.centroid, mu=mu, contact_mu=each, t_q=s.t_q,
                    tests=QUALIFICATION_TESTS, rejections=rej)  # fmt: skip
 

@@ -315,12 +315,12 @@ def _quality(obj: ObjectModel, surf: SurfaceQuery, sigma: FloatArray, mu: float,
              ) -> tuple[float, bool]:  # fmt: skip
     """The exact Q at the true contacts with ``mu_eff = min_i tan(max(0, atan(mu) - sigma_i))``
     and whether it reaches ``t_q`` (module docstring)."""
-    from planning.qualification import SHARED_CONE, effective_mu, qualify
+    from planning.qualification import cone_friction, qualify
 
-    mus = effective_mu(mu, sigma)
-    if not (mus > 0.0).all():
+    friction = cone_friction(mu, sigma)
+    if friction is None:
         return 0.0, False
-    mu_eff, each = (float(mus.min()), None) if SHARED_CONE else (mu, mus)
+    mu_eff, each = friction
     qual = qualify(surf.points, surf.normals, obj.centroid, mu=mu_eff, contact_mu=each, t_q=t_q,
                    tests=("QT.1", "QT.2", "QT.4"))  # fmt: skip
     return qual.q_unscaled, qual.passed

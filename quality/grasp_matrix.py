@@ -57,8 +57,8 @@ def grasp_matrices(grasp: Grasp) -> FloatArray:
     """
     R = grasp.frames  # (N, 3, 3)
     if grasp.contact_mu is not None:
-        R = R * np.concatenate([np.repeat(grasp.tangent_scales[:, None], 2, 1),
-                                np.ones((grasp.n_contacts, 1))], axis=1)[:, None, :]  # fmt: skip
+        R = R.copy()
+        R[:, :, :2] *= grasp.tangent_scales[:, None, None]  # the tangent columns only
     r = grasp.points - grasp.c  # (N, 3)
     SR = np.cross(r[:, None, :], np.swapaxes(R, 1, 2)).swapaxes(1, 2)  # (p - c) x R[:, :, j]
     N = grasp.n_contacts
