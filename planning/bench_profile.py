@@ -9,6 +9,13 @@ solve's time holds its coal distances and QPs), with the number of calls and the
 as a share of the total planning time; then the :data:`TOP` functions of most *own* time
 (exclusive, any module, compiled ones by the profiler's name for them). Nothing here asserts a
 timing; the profiler slows pure-Python code more than compiled code, so shares are indicative.
+
+**The QP backends.** The level QPs of the plans' IK that need a QP solver (a row binds) are
+recorded (runs of :data:`QP_RUN` consecutive ones, one run in :data:`QP_STRIDE`), then solved
+again, in this process and without the profiler, by each backend of
+:class:`armhand.ik.hierarchy.Hierarchy` on its own persistent objects in the plans' order
+(ProxSuite warm-starts from the previous QP of the same level, as in the IK): time per QP,
+their ratio, and how far apart the answers are.
 """
 
 from __future__ import annotations
@@ -39,6 +46,10 @@ INNER_CALLS: dict[str, tuple[str, str]] = {
 _PACKAGES = ("armhand", "robots", "quality", "calib", "planning")
 #: How many functions of most own time are listed.
 TOP = 15
+#: The backends' comparison keeps runs of this many consecutive binding QPs ...
+QP_RUN = 100
+#: ... one run in this many.
+QP_STRIDE = 3
 
 
 def _inner(stats: pstats.Stats) -> dict[str, dict[str, float]]:
@@ -90,18 +101,19 @@ def run(quick: bool = False) -> dict[str, Any]:
         chosen = chosen[:2]
     prof = cProfile.Profile()
     plans, total = [], 0.0
-    for p in tqdm(chosen, desc="profiled plans", leave=False):
-        obj = resolve_object(p.object).placed(p.x, p.y, p.yaw)
-        t0 = time.perf_counter()
-        prof.enable()
-        res = plan_grasp(kb, obj, method="ours", seed=SEED, time_budget_s=OURS_BUDGET_S,
-                         approach=True)  # fmt: skip
-        prof.disable()
-        wall = time.perf_counter() - t0
-        total += wall
-        plans.append({"object": p.object, "success": bool(res.success), "wall_s": wall,
-                      "time_s": float(res.time_s),
-                      "phases": {k: float(v) for k, v in res.phases.items()}})  # fmt: skip
+    with _QPRecorder() as recorder:
+        for p in tqdm(chosen, desc="profiled plans", leave=False):
+            obj = resolve_object(p.object).placed(p.x, p.y, p.yaw)
+            t0 = time.perf_counter()
+            prof.enable()
+            res = plan_grasp(kb, obj, method="ours", seed=SEED, time_budget_s=OURS_BUDGET_S,
+                             approach=True)  # fmt: skip
+            prof.disable()
+            wall = time.perf_counter() - t0
+            total += wall
+            plans.append({"object": p.object, "success": bool(res.success), "wall_s": wall,
+                          "time_s": float(res.time_s),
+                          "phases": {k: float(v) for k, v in res.phases.items()}})  # fmt: skip
     stats = pstats.Stats(prof)
     return {
         "objects_note": note,
@@ -110,7 +122,80 @@ def run(quick: bool = False) -> dict[str, Any]:
         "total_s": total,
         "inner": _inner(stats),
         "top_own": _top(stats),
+        "qp_backends": _compare_backends(recorder.calls),
     }
+
+
+class _QPRecorder:
+    """Records the level QPs :meth:`Hierarchy._solve_qp` gets while active whose limits bind
+    (runs of :data:`QP_RUN`, one in :data:`QP_STRIDE`; a measurement hook of this benchmark:
+    the method is wrapped, then restored; the test costs one solve of ``H`` per QP)."""
+
+    def __enter__(self) -> _QPRecorder:
+        import numpy as np
+
+        from armhand.ik.hierarchy import Hierarchy, _violation
+
+        self.calls: list[tuple[Any, ...]] = []
+        self._orig = Hierarchy._solve_qp
+        orig, calls = self._orig, self.calls
+
+        def recording(h: Any, k: int, *args: Any) -> Any:
+            H, g, C, l, u, lb, ub = args  # noqa: E741
+            if _violation(C, l, u, lb, ub, np.linalg.solve(H, -g)) > 0:  # a row binds
+                if (self.seen // QP_RUN) % QP_STRIDE == 0:
+                    calls.append((k, *(None if a is None else a.copy() for a in args)))
+                self.seen += 1
+            return orig(h, k, *args)
+
+        self.seen = 0
+        Hierarchy._solve_qp = recording  # type: ignore[method-assign,assignment]
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        from armhand.ik.hierarchy import Hierarchy
+
+        Hierarchy._solve_qp = self._orig  # type: ignore[method-assign]
+
+
+def _compare_backends(qps: list[tuple[Any, ...]]) -> dict[str, Any]:
+    """Each backend on the recorded QPs, one persistent :class:`Hierarchy` each (its level
+    objects warm-start in the plans' order): seconds per QP, statuses, and the largest
+    difference of the two answers where both used their point."""
+    import numpy as np
+
+    from armhand.ik.hierarchy import USED, Hierarchy
+
+    out: dict[str, Any] = {"qps": len(qps)}
+    answers: dict[str, list[Any]] = {}
+    for backend in ("proxsuite", "active_set"):
+        h = Hierarchy(
+            int(qps[0][1].shape[0]) if qps else 1,
+            damping=1e-4,
+            eps_abs=1e-7,
+            max_qp_iterations=200,
+            max_qp_inner_iterations=100,
+            backend=backend,
+        )
+        times, res = [], []
+        for k, *args in tqdm(qps, desc=f"QPs by {backend}", leave=False):
+            t0 = time.perf_counter()
+            y, status, _ = h._solve_qp(k, *args)
+            times.append(time.perf_counter() - t0)
+            res.append((y, status))
+        answers[backend] = res
+        statuses: dict[str, int] = {}
+        for _, st in res:
+            statuses[st] = statuses.get(st, 0) + 1
+        out[backend] = {"total_s": float(sum(times)), "median_ms": 1e3 * float(np.median(times))
+                        if times else 0.0, "statuses": statuses}  # fmt: skip
+    both = [(a[0], b[0]) for a, b in zip(answers["active_set"], answers["proxsuite"])
+            if a[1] in USED and b[1] in USED]  # fmt: skip
+    out["both_used"] = len(both)
+    out["max_diff"] = max((float(np.max(np.abs(a - b))) for a, b in both), default=0.0)
+    diffs = sorted(float(np.max(np.abs(a - b))) for a, b in both)
+    out["median_diff"] = diffs[len(diffs) // 2] if diffs else 0.0
+    return out
 
 
 def render(result: dict[str, Any]) -> str:
@@ -151,4 +236,31 @@ def render(result: dict[str, Any]) -> str:
         "|---|---|---|",
     ]
     L += [f"| {p['object']} | {p['success']} | {p['wall_s']:.2f} |" for p in result["plans"]]
+    L += _backend_lines(result.get("qp_backends"))
     return "\n".join(L) + "\n"
+
+
+def _backend_lines(b: dict[str, Any] | None) -> list[str]:
+    """The QP backends' comparison (module docstring), as Markdown lines."""
+    if not b or not b.get("qps"):
+        return []
+    a, p = b["active_set"], b["proxsuite"]
+    ratio = p["total_s"] / a["total_s"] if a["total_s"] > 0 else float("nan")
+    return [
+        "",
+        f"The level QPs whose limits bind, recorded in these plans ({b['qps']}), solved again "
+        "by each backend of `armhand.ik.hierarchy.Hierarchy`, in this process, no profiler "
+        f"(`QPSettings.qp_backend`): the compiled dual active set is x{ratio:.1f} faster than "
+        "ProxSuite's path. Answers where both used their point "
+        f"({b['both_used']}): largest difference {b['max_diff']:.1e}, median "
+        f"{b['median_diff']:.1e} (ProxSuite at the IK's `qp_eps` 1e-7).",
+        "",
+        "| backend | total s | median ms per QP | statuses |",
+        "|---|---|---|---|",
+        *(
+            f"| {name} | {v['total_s']:.2f} | {v['median_ms']:.3f} | "
+            + ", ".join(f"{k} {n}" for k, n in sorted(v["statuses"].items()))
+            + " |"
+            for name, v in (("active_set (default)", a), ("proxsuite", p))
+        ),
+    ]

@@ -1,4 +1,4 @@
-"""A strict lexicographic hierarchy of least-squares levels, solved as a stack of ProxSuite QPs.
+"""A strict lexicographic hierarchy of least-squares levels, solved as a stack of QPs.
 
 Given levels ``(A_k, b_k)``, k = 1..K, in priority order, a box ``lower <= x <= upper`` and
 inequalities ``l <= C x <= u`` (the limits), the lexicographic problem is
@@ -29,14 +29,22 @@ active set per level (compiled, :mod:`armhand.ik._box_kernel`: pivoted Household
 out, no QP solver, no BLAS/LAPACK call, so bit-identical results for identical inputs, which
 ProxSuite's dense solver does not give, measured; :meth:`Hierarchy.box_stack_arrays` is its
 unvalidated entry for the IK's inner loop);
-:meth:`Hierarchy.solve` runs it first and calls ProxSuite only when a row ``l <= C x <= u``
+:meth:`Hierarchy.solve` runs it first and solves QPs only when a row ``l <= C x <= u``
 would be broken.
 
-**Reproducibility.** ProxSuite's point is replaced by the exact optimum on the face it found
-(:func:`_reproducible`), so that equal inputs give equal bits. Where ProxSuite stops short (its
-iteration cap, or an infeasibility flag next to a feasible point), which happens or not for the
-same inputs depending on the heap's alignment, the level's QP is solved by Clarabel instead
-(:func:`_clarabel_qp`, status :data:`CLARABEL`) and its point made canonical the same way.
+**The QPs.** A level whose limits bind is solved by the compiled dual active set of Goldfarb
+and Idnani (:mod:`armhand.ik._qp_kernel`, ``backend="active_set"``, the default): exact (it
+ends on the optimum's active face, to rounding), and written as plain loops, so equal inputs
+give equal bits; rows that contradict each other are reported ``"infeasible"`` at once (the
+level then leaves ``x`` where it was). ProxSuite's dense solver takes over only where the kernel
+fails numerically or reaches its cap, and is the whole path with ``backend="proxsuite"``.
+
+**Reproducibility on ProxSuite's path.** ProxSuite's point is replaced by the exact optimum on
+the face it found (:func:`_reproducible`), so that equal inputs give equal bits. Where ProxSuite
+stops short (its iteration cap, or an infeasibility flag next to a feasible point), which
+happens or not for the same inputs depending on the heap's alignment, the level's QP is solved
+by Clarabel instead (:func:`_clarabel_qp`, status :data:`CLARABEL`) and its point made
+canonical the same way.
 
 """
 
@@ -53,7 +61,7 @@ from numpy.typing import ArrayLike, NDArray
 from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.status import INFEASIBLE, MAX_ITERATIONS
-from armhand.core.validation import as_array, as_nonnegative, as_positive
+from armhand.core.validation import as_array, as_choice, as_nonnegative, as_positive
 
 __all__ = ["Level", "HierarchyStep", "Hierarchy", "level_problem"]
 
@@ -62,6 +70,8 @@ __all__ = ["Level", "HierarchyStep", "Hierarchy", "level_problem"]
 FEASIBILITY_TOL = 1e-7
 #: A level's status when ProxSuite stopped short and Clarabel solved its QP.
 CLARABEL = "clarabel"
+#: Who solves a level's QP (:class:`Hierarchy`'s ``backend``).
+BACKENDS = ("active_set", "proxsuite")
 #: The statuses whose point is used.
 USED = ("solved", CLARABEL, "inaccurate")
 #: Clarabel's iteration cap on a level's QP (an interior-point method: 10-20 are typical).
@@ -241,6 +251,36 @@ def _polish(
     return None
 
 
+#: Cap on the working-set changes of :func:`_active_set` (beyond it ProxSuite takes over).
+_ACTIVE_SET_STEPS = 200
+#: A row counts as broken by the active set's point beyond this (relative to ``1 + |side|``).
+_ACTIVE_SET_TOL = 1e-12
+
+
+def _active_set(
+    H: FloatArray, g: FloatArray, C: FloatArray, l: FloatArray,  # noqa: E741
+    u: FloatArray, lb: FloatArray | None, ub: FloatArray | None, tol: float,
+) -> tuple[int, FloatArray, FloatArray, int]:  # fmt: skip
+    """The QP by the compiled dual active set of :mod:`armhand.ik._qp_kernel` (rows broken by
+    at most ``tol (1 + |side|)`` count as met): ``(code, y, z, iterations)``, its status code
+    (``0`` solved, ``3`` infeasible rows; see ``QP_STATUS``) and ``z`` with ProxSuite's
+    multiplier signs (the box rows after ``C``'s)."""
+    from armhand.ik._qp_kernel import active_set_qp
+
+    n = H.shape[0]
+    if lb is not None and ub is not None:
+        Cf = np.vstack([C, np.eye(n)])
+        lf, uf = np.concatenate([l, lb]), np.concatenate([u, ub])
+    else:
+        Cf, lf, uf = np.ascontiguousarray(C, dtype=float), l, u
+    code, y, z, its = active_set_qp(
+        np.ascontiguousarray(H, dtype=float), np.ascontiguousarray(g, dtype=float), Cf,
+        np.ascontiguousarray(lf, dtype=float), np.ascontiguousarray(uf, dtype=float),
+        _ACTIVE_SET_STEPS, float(tol),
+    )  # fmt: skip
+    return int(code), np.asarray(y), np.asarray(z), int(its)
+
+
 def _clarabel_qp(
     H: FloatArray, g: FloatArray, C: FloatArray, l: FloatArray,  # noqa: E741
     u: FloatArray, lb: FloatArray | None, ub: FloatArray | None,
@@ -307,12 +347,13 @@ class HierarchyStep:
     Attributes:
         x: the solution (the last level's QP solution).
         residuals: ``||A_k x - b_k||`` of every level at ``x``.
-        statuses: each level's QP status: ``"solved"`` (by ProxSuite); ``"clarabel"``
-            (ProxSuite stopped short, Clarabel solved it: :data:`CLARABEL`); ``"inaccurate"``
-            (neither converged but ProxSuite's point satisfies every row to
+        statuses: each level's QP status: ``"solved"`` (by the active set, or ProxSuite);
+            ``"clarabel"`` (ProxSuite stopped short, Clarabel solved it: :data:`CLARABEL`);
+            ``"inaccurate"`` (no exact optimum, but a point that satisfies every row to
             ``FEASIBILITY_TOL``, and is used); ``"max_iterations"`` or ``"infeasible"`` (not
             used: ``x`` stays where the level above put it).
-        iterations: QP iterations per level (ProxSuite's, plus Clarabel's where it ran).
+        iterations: QP iterations per level (the active set's working-set changes, or
+            ProxSuite's plus Clarabel's where they ran).
         time_s: wall time of the whole stack.
     """
 
@@ -345,7 +386,7 @@ def _status(info: Any) -> str:
 
 
 class Hierarchy:
-    """Persistent ProxSuite QPs for a lexicographic stack (see the module docstring).
+    """The QPs of a lexicographic stack (see the module docstring).
 
     Args:
         n: number of variables.
@@ -359,8 +400,11 @@ class Hierarchy:
             bound the work: an infeasible level (a distance row that the higher levels' null
             space cannot meet) was measured at 7,541 inner iterations, 0.23 s, for one QP of
             one variable.
-        solver: ``None`` (default): ProxSuite, with Clarabel where it stops short, every answer
-            made canonical (bit-reproducible); or any solver name of ``qpsolvers`` (e.g.
+        backend: with ``solver=None``, who solves a level's QP: ``"active_set"`` (default), the
+            compiled dual active set (:mod:`armhand.ik._qp_kernel`; exact, bit-reproducible,
+            ProxSuite only where it fails); ``"proxsuite"``: ProxSuite's dense solver, with
+            Clarabel where it stops short, every answer made canonical (:func:`_reproducible`).
+        solver: ``None`` (default): ``backend``; or any solver name of ``qpsolvers`` (e.g.
             ``"clarabel"``, ``"daqp"``, ``"osqp"``): each level's QP
             (:func:`level_problem`) is handed to it as posed, and its answer used as it is:
             the stack is then as accurate as that solver (Clarabel at its default tolerances
@@ -385,6 +429,7 @@ class Hierarchy:
         solver: str | None = None,
         keep_problems: bool = False,
         solver_options: dict[str, Any] | None = None,
+        backend: str = "active_set",
     ) -> None:
         if int(n) < 1:
             raise InputError("n", f"expected at least one variable, got {n}")
@@ -408,6 +453,7 @@ class Hierarchy:
                     f"'{solver}' is not an installed qpsolvers solver; expected one of {names}",
                 )
         self.solver_options = dict(solver_options or {})
+        self.backend = as_choice("backend", backend, BACKENDS)
         self.keep_problems = bool(keep_problems)
         #: the QPs of the last stack that needed them (with ``keep_problems``)
         self.problems: list[Any] = []
@@ -435,6 +481,18 @@ class Hierarchy:
             and (lb is None or ub is None or (np.all(y_free >= lb) and np.all(y_free <= ub)))
         ):
             return y_free, "solved", 0
+        code, x_a, z_a, its_a = (
+            _active_set(H, g, C, l, u, lb, ub, _ACTIVE_SET_TOL)
+            if self.backend == "active_set"
+            else (-1, g, g, 0)
+        )
+        if code == 0:  # (plain loops: equal inputs give equal bits, no polish needed)
+            return x_a, "solved", its_a
+        if code == 3:  # the rows contradict each other: met to FEASIBILITY_TOL at best
+            code, x_a, z_a, its_b = _active_set(H, g, C, l, u, lb, ub, FEASIBILITY_TOL)
+            if code == 0:
+                return x_a, "inaccurate", its_a + its_b
+            return None, INFEASIBLE, its_a + its_b
         key = (H.shape[0], C.shape[0], lb is not None)
         Cq, lq, uq = (C, l, u) if C.shape[0] else (None, None, None)
         entry = self._qps.get(k)

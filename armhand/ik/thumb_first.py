@@ -57,7 +57,8 @@ from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import rotation_about
 from armhand.core.status import CONVERGED, INFEASIBLE, LOCAL_MINIMUM, MAX_ITERATIONS, MAX_TIME
-from armhand.ik.hierarchy import Hierarchy, Level
+from armhand.core.validation import as_choice
+from armhand.ik.hierarchy import BACKENDS, Hierarchy, Level
 from armhand.ik.limits import DistanceLimits
 from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult, PhaseTrace
@@ -102,6 +103,10 @@ class QPSettings:
         activation_distance: pairs farther apart do not constrain a step (m).
         damping: the hierarchy's Tikhonov weight on the step (each level's damped least
             squares: singular values well below ``sqrt(damping)`` are damped).
+        qp_backend: who solves the step's QPs where a row binds: ``"active_set"``, the
+            compiled dual active set (exact; ProxSuite where it fails), or ``"proxsuite"``
+            (ProxSuite polished onto its face, Clarabel where it stops short; the solver
+            before issue 23, 5-8x slower in the planner's IK: ``armhand bench profile``).
         qp_eps: ProxSuite's absolute tolerance where a step needs the QPs.
         qp_inner_iterations: ProxSuite's cap on its inner iterations per iteration
             (:class:`armhand.ik.hierarchy.Hierarchy`'s ``max_qp_inner_iterations``; its own
@@ -134,6 +139,7 @@ class QPSettings:
     damping: float = 1e-4
     qp_eps: float = 1e-7
     qp_inner_iterations: int = 100
+    qp_backend: str = "active_set"
     self_collision: bool | str = False
 
 
@@ -210,6 +216,7 @@ class _Stepper:
             eps_abs=settings.qp_eps,
             max_qp_iterations=200,
             max_qp_inner_iterations=settings.qp_inner_iterations,
+            backend=settings.qp_backend,
         )
         self.q_lo: FloatArray = np.asarray(model.lowerPositionLimit, dtype=np.float64)
         self.q_hi: FloatArray = np.asarray(model.upperPositionLimit, dtype=np.float64)
@@ -526,12 +533,14 @@ def _settings(problem: IKProblem) -> QPSettings:
     unknown = sorted(set(opts) - known)
     if unknown:
         raise InputError("options", f"unknown qp option(s) {unknown}; expected {sorted(known)}")
+    if "qp_backend" in opts:
+        opts["qp_backend"] = as_choice("options.qp_backend", opts["qp_backend"], BACKENDS)
     return QPSettings(**opts)
 
 
 def kernel_calls() -> list[tuple[Any, tuple[Any, ...]]]:
     """Every compiled kernel a solve uses, with arguments of the types it gets."""
-    from armhand.ik import _box_kernel
+    from armhand.ik import _box_kernel, _qp_kernel
     from armhand.ik.tasks import normal
     from robots import configuration
 
@@ -539,8 +548,8 @@ def kernel_calls() -> list[tuple[Any, tuple[Any, ...]]]:
     ro.setflags(write=False)  # a configuration's arrays; the targets' are writable
     merit = [(_score_merit, (P, ro, np.zeros((1, 3)), np.ones((1, 3)), 1.0, 1.0, 0.0))
              for P in (ro, np.zeros((1, 3)))]  # fmt: skip
-    return [*_box_kernel.kernel_calls(), *normal.kernel_calls(), *configuration.kernel_calls(),
-            *merit]  # fmt: skip
+    return [*_box_kernel.kernel_calls(), *_qp_kernel.kernel_calls(), *normal.kernel_calls(),
+            *configuration.kernel_calls(), *merit]  # fmt: skip
 
 
 def _prepare() -> None:
