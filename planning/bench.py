@@ -275,13 +275,13 @@ def _record(p: Problem, spec: PlanSpec, res: Any) -> dict[str, Any]:
 
 def plan_batch(batch: Batch) -> list[dict[str, Any]]:
     """Plan one batch ``(robot name, spec, problems, shared dir)`` in this process, after the
-    one-off loads (the exact Q's kernel, the robot); one record per problem."""
+    one-off loads (the compiled kernels, the robot); one record per problem."""
     from armhand.core.objects.catalogue import resolve_object
+    from planning.kernels import prepare_kernels
     from planning.planner import PlannerSettings, plan_grasp
-    from quality.kernel import warm_up
 
     robot_name, spec, items, shared = batch
-    warm_up(verbose=False)
+    prepare_kernels()
     robot = _robot(robot_name)
     out = []
     for p in items:

@@ -89,10 +89,12 @@ def run(quick: bool = False) -> dict[str, Any]:
     import robots
     from armhand.core.objects.catalogue import resolve_object
     from planning.bench import OURS_BUDGET_S, POSITIONS, SEED, problems
+    from planning.kernels import prepare_kernels
     from planning.planner import plan_grasp
     from quality.kernel import warm_up
 
     warm_up(verbose=False)
+    prepare_kernels()  # the IK's compiled kernels too: a compile is no plan's time
     kb = robots.load("kuka_barrett")
     probs, note = problems(quick=False)
     straight = (float(POSITIONS[1][0]), float(POSITIONS[1][1]))  # the one straight ahead
@@ -164,7 +166,7 @@ def _compare_backends(qps: list[tuple[Any, ...]]) -> dict[str, Any]:
     difference of the two answers where both used their point."""
     import numpy as np
 
-    from armhand.ik.hierarchy import USED, Hierarchy
+    from armhand.ik.hierarchy import Hierarchy
 
     out: dict[str, Any] = {"qps": len(qps)}
     answers: dict[str, list[Any]] = {}
@@ -189,13 +191,48 @@ def _compare_backends(qps: list[tuple[Any, ...]]) -> dict[str, Any]:
             statuses[st] = statuses.get(st, 0) + 1
         out[backend] = {"total_s": float(sum(times)), "median_ms": 1e3 * float(np.median(times))
                         if times else 0.0, "statuses": statuses}  # fmt: skip
-    both = [(a[0], b[0]) for a, b in zip(answers["active_set"], answers["proxsuite"])
-            if a[1] in USED and b[1] in USED]  # fmt: skip
-    out["both_used"] = len(both)
-    out["max_diff"] = max((float(np.max(np.abs(a - b))) for a, b in both), default=0.0)
-    diffs = sorted(float(np.max(np.abs(a - b))) for a, b in both)
-    out["median_diff"] = diffs[len(diffs) // 2] if diffs else 0.0
+    out.update(_agreement(qps, answers["active_set"], answers["proxsuite"]))
     return out
+
+
+#: Two answers of one QP differ when they are farther apart than this (max norm).
+DIFFER = 1e-6
+
+
+def _agreement(
+    qps: list[tuple[Any, ...]], act: list[Any], prox: list[Any]
+) -> dict[str, Any]:  # fmt: skip
+    """How far apart the two backends' answers are where both used their point; where they
+    differ (:data:`DIFFER`), which one is the better feasible point (the QPs are strictly
+    convex: the optimum is unique, so a feasible point of lower objective proves the other
+    one is not optimal)."""
+    import numpy as np
+
+    from armhand.ik.hierarchy import FEASIBILITY_TOL, USED, _violation
+
+    diffs, better = [], {"active_set": 0, "proxsuite": 0, "same": 0}
+    for (_, H, g, C, l, u, lb, ub), (ya, sa), (yp, sp) in zip(qps, act, prox):  # noqa: E741
+        if sa not in USED or sp not in USED:
+            continue
+        d = float(np.max(np.abs(ya - yp)))
+        diffs.append(d)
+        if d <= DIFFER:
+            continue
+        fa, fp = (float(0.5 * y @ H @ y + g @ y) for y in (ya, yp))
+        ok_a = _violation(C, l, u, lb, ub, ya) <= FEASIBILITY_TOL
+        ok_p = _violation(C, l, u, lb, ub, yp) <= FEASIBILITY_TOL
+        tie = 1e-9 * max(1.0, abs(fa), abs(fp))  # (a row met to 1e-9 moves f by ~1e-10)
+        key = ("active_set" if ok_a and (fa < fp - tie or not ok_p) else
+               "proxsuite" if ok_p and (fp < fa - tie or not ok_a) else "same")  # fmt: skip
+        better[key] += 1
+    diffs.sort()
+    return {
+        "both_used": len(diffs),
+        "max_diff": diffs[-1] if diffs else 0.0,
+        "median_diff": diffs[len(diffs) // 2] if diffs else 0.0,
+        "differ": sum(d > DIFFER for d in diffs),
+        "better": better,
+    }
 
 
 def render(result: dict[str, Any]) -> str:
@@ -253,12 +290,17 @@ def _backend_lines(b: dict[str, Any] | None) -> list[str]:
         f"(`QPSettings.qp_backend`): the compiled dual active set is x{ratio:.1f} faster than "
         "ProxSuite's path. Answers where both used their point "
         f"({b['both_used']}): largest difference {b['max_diff']:.1e}, median "
-        f"{b['median_diff']:.1e} (ProxSuite at the IK's `qp_eps` 1e-7).",
+        f"{b['median_diff']:.1e} (ProxSuite at the IK's `qp_eps` 1e-7); "
+        f"{b.get('differ', 0)} differ by more than {DIFFER:g}; there the feasible point (rows "
+        "met to 1e-7) of lower objective, which proves the other is not the optimum of the "
+        f"strictly convex QP, is the active set's {b.get('better', {}).get('active_set', 0)} "
+        f"times, ProxSuite's path's {b.get('better', {}).get('proxsuite', 0)} times; the "
+        f"objectives are equal to 1e-9 (relative) {b.get('better', {}).get('same', 0)} times.",
         "",
         "| backend | total s | median ms per QP | statuses |",
         "|---|---|---|---|",
         *(
-            f"| {name} | {v['total_s']:.2f} | {v['median_ms']:.3f} | "
+            f"| {name} | {v['total_s']:.3f} | {v['median_ms']:.3f} | "
             + ", ".join(f"{k} {n}" for k, n in sorted(v["statuses"].items()))
             + " |"
             for name, v in (("active_set (default)", a), ("proxsuite", p))

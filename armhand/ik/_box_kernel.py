@@ -421,15 +421,3 @@ def kernel_calls() -> list[tuple[Any, tuple[Any, ...]]]:
     gives it."""
     one = np.ones((1, 1))
     return [(box_stack, (one, np.ones(1), np.array([0, 1]), -one[0], one[0], 1e-4, 1e-9, 4))]
-
-
-_WARM = False
-
-
-def warm() -> None:
-    """Compile (or load from numba's cache) the kernel once, outside any solve's clock."""
-    global _WARM
-    if not _WARM:
-        for kernel, args in kernel_calls():
-            kernel(*args)
-        _WARM = True

@@ -36,7 +36,7 @@ from numba import njit
 
 from armhand.core.status import INFEASIBLE, MAX_ITERATIONS, NUMERICAL_ERROR
 
-__all__ = ["active_set_qp", "QP_STATUS", "kernel_calls", "warm"]
+__all__ = ["active_set_qp", "QP_STATUS", "kernel_calls"]
 
 #: ``n_p`` counts as dependent on the working rows when ``||v - V r||^2 <= DEPENDENT ||v||^2``.
 DEPENDENT = 1e-20
@@ -306,15 +306,3 @@ def kernel_calls() -> list[tuple[Any, tuple[Any, ...]]]:
     gives it."""
     one = np.ones((1, 1))
     return [(active_set_qp, (one, np.ones(1), one, -one[0], one[0], 10, 1e-12))]
-
-
-_WARM = False
-
-
-def warm() -> None:
-    """Compile (or load from numba's cache) the kernel once, outside any solve's clock."""
-    global _WARM
-    if not _WARM:
-        for kernel, args in kernel_calls():
-            kernel(*args)
-        _WARM = True

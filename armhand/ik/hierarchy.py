@@ -253,8 +253,29 @@ def _polish(
 
 #: Cap on the working-set changes of :func:`_active_set` (beyond it ProxSuite takes over).
 _ACTIVE_SET_STEPS = 200
-#: A row counts as broken by the active set's point beyond this (relative to ``1 + |side|``).
-_ACTIVE_SET_TOL = 1e-12
+
+
+def _by_active_set(
+    H: FloatArray, g: FloatArray, C: FloatArray, l: FloatArray,  # noqa: E741
+    u: FloatArray, lb: FloatArray | None, ub: FloatArray | None, eps: float,
+) -> tuple[FloatArray | None, str, int] | None:  # fmt: skip
+    """A level's QP by the compiled active set: ``(y, status, iterations)``, or ``None`` where
+    the kernel fails (ProxSuite then takes it). A row counts as met within ``eps (1 + |side|)``
+    (the hierarchy's ``eps_abs``, ProxSuite's tolerance on the other path): the null-space
+    levels carry rows of numerically zero coefficients (``Z``'s entries of a joint that barely
+    moves there, 1e-10 measured) whose exact enforcement would block a step over a violation of
+    1e-12. The point is the exact optimum of the rows it holds, and its bits are reproducible
+    (plain loops), so it is used as it is; rows that contradict each other leave the level
+    ``"infeasible"``, unless they are met to :data:`FEASIBILITY_TOL` (then ``"inaccurate"``)."""
+    code, y, _, its = _active_set(H, g, C, l, u, lb, ub, eps)
+    if code == 0:
+        return y, "solved", its
+    if code != 3:
+        return None
+    code, y, _, its_b = _active_set(H, g, C, l, u, lb, ub, FEASIBILITY_TOL)
+    if code == 0:
+        return y, "inaccurate", its + its_b
+    return None, INFEASIBLE, its + its_b
 
 
 def _active_set(
@@ -481,18 +502,10 @@ class Hierarchy:
             and (lb is None or ub is None or (np.all(y_free >= lb) and np.all(y_free <= ub)))
         ):
             return y_free, "solved", 0
-        code, x_a, z_a, its_a = (
-            _active_set(H, g, C, l, u, lb, ub, _ACTIVE_SET_TOL)
-            if self.backend == "active_set"
-            else (-1, g, g, 0)
-        )
-        if code == 0:  # (plain loops: equal inputs give equal bits, no polish needed)
-            return x_a, "solved", its_a
-        if code == 3:  # the rows contradict each other: met to FEASIBILITY_TOL at best
-            code, x_a, z_a, its_b = _active_set(H, g, C, l, u, lb, ub, FEASIBILITY_TOL)
-            if code == 0:
-                return x_a, "inaccurate", its_a + its_b
-            return None, INFEASIBLE, its_a + its_b
+        if self.backend == "active_set":
+            exact = _by_active_set(H, g, C, l, u, lb, ub, self.eps_abs)
+            if exact is not None:
+                return exact
         key = (H.shape[0], C.shape[0], lb is not None)
         Cq, lq, uq = (C, l, u) if C.shape[0] else (None, None, None)
         entry = self._qps.get(k)
@@ -590,7 +603,7 @@ class Hierarchy:
 
         # The box alone first (active set, no QP): when every level's point also meets the
         # rows, it is the lexicographic optimum with them too (each level's optimum over a
-        # larger set that lies in the smaller one), so ProxSuite runs only for binding rows.
+        # larger set that lies in the smaller one), so a QP is solved only for binding rows.
         xb, st_b, it_b, xs = self._box_stack(As, bs, lb, ub)
         finite = np.isfinite(lo) | np.isfinite(hi)
         if not np.any(finite) or all(
