@@ -24,6 +24,26 @@ def prepare_kernels() -> None:
     available_methods()
     for prepare in PREPARE.values():
         prepare()
+    _prepare_object_kernels()
     if background is not None:
         background.wait()
     ensure_loaded()
+
+
+_OBJECTS_PREPARED = False
+
+
+def _prepare_object_kernels() -> None:
+    """The object model's compiled kernels (:func:`armhand.core.objects.parts.union_depths`),
+    announced like the others when they compile."""
+    global _OBJECTS_PREPARED
+    if _OBJECTS_PREPARED:
+        return
+    from armhand.core.compiled import announced
+    from armhand.core.objects import parts
+
+    calls = parts.kernel_calls()
+    with announced("object kernels", calls):
+        for kernel, args in calls:
+            kernel(*args)
+    _OBJECTS_PREPARED = True

@@ -269,7 +269,7 @@ def active_set_qp(H, g, C, l, u, max_iter, tol):  # type: ignore[no-untyped-def]
             for j in range(w):
                 if r[j] > 0.0 and l[W[j]] != u[W[j]] and lam[j] / r[j] < t1:
                     t1, jd = lam[j] / r[j], j
-            if zn > DEPENDENT * vn:  # n_p has a part outside span(N_W): a primal step
+            if zn > DEPENDENT * vn and w < n:  # n_p outside span(N_W): a primal step
                 a = 0.0
                 for k in range(n):
                     a += C[i, k] * y[k]

@@ -18,18 +18,25 @@ needs a volume) without growing beyond the true surface.
 
 **Depth** of a point ``p`` in the union (:meth:`ConvexParts.depths`): ``max_k d_k(p)`` with
 ``d_k(p) = -max_f (a_f . p + b_f)`` the depth in part ``k``'s hull (0 on it, < 0 outside), a
-lower bound of the distance from ``p`` to the union's boundary where ``p`` is inside.
+lower bound of the distance from ``p`` to the union's boundary where ``p`` is inside. Compiled
+(:func:`union_depths`): per point, a part's facets stop as soon as its depth cannot beat the
+best part so far, which leaves the value unchanged and skips most of the work (a planner asks
+for the depths of thousands of candidate points in up to 48 parts).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
+from typing import Any
 
 import numpy as np
+from numba import njit
 
 from armhand.core.arrays import FloatArray, IntArray
 
-__all__ = ["ConvexParts", "convex_parts", "PATCH_SIZE_M", "K_MIN", "K_MAX", "THICKNESS_M"]
+__all__ = ["ConvexParts", "convex_parts", "union_depths", "kernel_calls", "PATCH_SIZE_M",
+           "K_MIN", "K_MAX", "THICKNESS_M"]  # fmt: skip
 
 
 #: a patch's side (m): its area is ``PATCH_SIZE_M ** 2``
@@ -61,11 +68,48 @@ class ConvexParts:
 
     def depths(self, points: FloatArray) -> FloatArray:
         """The depth of each point ``(K, 3)`` in the union of the parts (module docstring, m)."""
-        P = np.asarray(points, dtype=float).reshape(-1, 3)
-        out = np.full(len(P), -np.inf)
-        for eq in self.equations:
-            out = np.maximum(out, -(P @ eq[:, :3].T + eq[:, 3]).max(axis=1))
+        P = np.ascontiguousarray(np.asarray(points, dtype=float).reshape(-1, 3))
+        E, starts = self._stacked
+        out: FloatArray = union_depths(P, E, starts)
         return out
+
+    @cached_property
+    def _stacked(self) -> tuple[FloatArray, IntArray]:
+        """Every part's facet planes stacked ``(F, 4)``, and where each part's begin (``K + 1``)."""
+        sizes = [len(eq) for eq in self.equations]
+        starts = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        E = np.vstack(self.equations) if self.equations else np.zeros((0, 4))
+        return np.ascontiguousarray(E, dtype=float), starts
+
+
+@njit(cache=True)
+def union_depths(P, E, starts):  # type: ignore[no-untyped-def]
+    """``max_k min_{f in part k} -(a_f . p + b_f)`` for each row ``p`` of ``P`` (module
+    docstring); ``E`` the stacked planes ``(a_f, b_f)``, part ``k`` the rows
+    ``starts[k]:starts[k + 1]``; ``-inf`` without parts. A part's scan stops once its running
+    minimum is at most the best part's depth so far (it can only fall further)."""
+    n = P.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        p0, p1, p2 = P[i, 0], P[i, 1], P[i, 2]
+        best = -np.inf
+        for k in range(starts.shape[0] - 1):
+            m = np.inf
+            for f in range(starts[k], starts[k + 1]):
+                v = -(E[f, 0] * p0 + E[f, 1] * p1 + E[f, 2] * p2 + E[f, 3])
+                if v < m:
+                    m = v
+                    if m <= best:
+                        break
+            if m > best:
+                best = m
+        out[i] = best
+    return out
+
+
+def kernel_calls() -> list[tuple[Any, tuple[Any, ...]]]:
+    """The kernel with arguments of the types :meth:`ConvexParts.depths` gives it."""
+    return [(union_depths, (np.zeros((1, 3)), np.zeros((1, 4)), np.array([0, 1])))]
 
 
 def _kmeans(data: FloatArray, k: int, rng: np.random.Generator) -> IntArray:
