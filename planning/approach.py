@@ -226,6 +226,7 @@ def check_state(
     self_d_min: float,
     pads_on_objects: bool,
     full: bool = False,
+    report_below: float = math.inf,
 ) -> StateCheck:
     """Whether ``q`` is valid (module docstring: limits, obstacles at ``d_min`` with or
     without the pads against the objects, self pairs at ``self_d_min``; without the pads,
@@ -238,7 +239,9 @@ def check_state(
     pair is, and the self pairs within ``self_d_min + SELF_REPORT_DISTANCE`` (a hand has
     hundreds of self pairs, 13 ms a state for all of the Allegro's 369, measured), so
     ``min_distances`` holds every obstacle's exact minimum and ``"self"`` where it is below
-    that bound.
+    that bound. ``report_below`` (``>= d_min``; with ``full``) leaves out the obstacle pairs
+    farther apart than it: a caller whose running minimum of every obstacle is already at most
+    ``report_below`` (:func:`_recheck`) loses nothing, and the verdict is the same.
     """
     from robots.self_distance import self_distances
 
@@ -246,7 +249,7 @@ def check_state(
         bad = robot.limit_violations(q)[0]
         return StateCheck(False, f"joint {bad}", {})
     configuration.update(q)
-    cut_env = math.inf if full else d_min
+    cut_env = max(report_below, d_min) if full else d_min
     cut_self = self_d_min + (SELF_REPORT_DISTANCE if full else 0.0)
     mins: dict[str, float] = {}
     worst, worst_gap = "", math.inf
@@ -559,11 +562,13 @@ class _Run:
             budget, seed, t_begin, t_begin + budget, Configuration(robot, qs), times,
         )  # fmt: skip
 
-    def check(self, q: FloatArray, pads: bool, full: bool = False) -> StateCheck:
+    def check(
+        self, q: FloatArray, pads: bool, full: bool = False, report_below: float = math.inf
+    ) -> StateCheck:
         """:func:`check_state` of ``q``, counted."""
         self.n_checked += 1
         return check_state(self.robot, self.environment, self.config, q, self.clr,
-                           self.self_clr, pads, full)  # fmt: skip
+                           self.self_clr, pads, full, report_below)  # fmt: skip
 
     def done(self, status: str, reason: str, **kw: Any) -> ApproachResult:
         """The result, with the times and the number of states checked."""
@@ -763,16 +768,23 @@ def _recheck(
 ) -> ApproachResult | str:  # fmt: skip
     """Every state of ``path`` re-checked (coal, full distances; the pads only up to the
     pre-grasp ``k_pre``), in ``order`` (default: along the path): the result when the path
-    passes or the deadline passes, else the failing state's description."""
+    passes or the deadline passes, else the failing state's description.
+
+    The path's minimum per obstacle is exact without measuring every pair at every state: once
+    each obstacle has a running minimum, a pair farther apart than the largest of them can lower
+    none (``report_below`` of :func:`check_state`), nor break the clearance."""
     t0 = time.perf_counter()
     mins: dict[str, float] = {}
+    names = {ob.name for ob in run.environment.obstacles}
     for k in range(path.shape[0]) if order is None else order:
         q = path[k]
         if time.perf_counter() > run.deadline:
             run.times["check"] += time.perf_counter() - t0
             return run.done(MAX_TIME, f"time budget spent re-checking the path (state {k})",
                             **found)  # fmt: skip
-        c = run.check(q, pads=k <= k_pre, full=True)
+        seen = [mins[name] for name in names if name in mins]
+        cut = max(seen) if len(seen) == len(names) else math.inf
+        c = run.check(q, pads=k <= k_pre, full=True, report_below=cut)
         if not c.valid:
             run.times["check"] += time.perf_counter() - t0
             return f"state {k} of {path.shape[0]}: {c.worst}"

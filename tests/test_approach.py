@@ -325,3 +325,33 @@ def test_panda_allegro_plans_round_a_wall():
     for k in range(0, res.path.shape[0], 4):
         own = _direct_distances(robot, env, res.path[k], k <= res.pregrasp_index)
         assert min(own.values()) >= CLEARANCE - 1e-9
+
+
+def test_recheck_minimum_is_exact_with_the_running_cut(scene, planned):
+    """The approach's path minima come out the same when every pair is measured at every state
+    (the pruning by the running minima, ``report_below``, is exact), and so does the verdict."""
+    from planning.approach import check_state
+
+    robot, env, q_start, *_ = scene
+    c = Configuration(robot, q_start)
+    k_pre = planned.pregrasp_index
+    full: dict[str, float] = {}
+    cut_mins: dict[str, float] = {}
+    names = {ob.name for ob in env.obstacles}
+    for k in bisection_order(planned.path.shape[0]):
+        q = planned.path[k]
+        a = check_state(robot, env, c, q, CLEARANCE, 0.005, k <= k_pre, full=True)
+        seen = [cut_mins[n] for n in names if n in cut_mins]
+        cut = max(seen) if len(seen) == len(names) else np.inf
+        b = check_state(robot, env, c, q, CLEARANCE, 0.005, k <= k_pre, True, cut)
+        assert a.valid == b.valid
+        for mins, check in ((full, a), (cut_mins, b)):
+            for name, v in check.min_distances.items():
+                mins[name] = min(mins.get(name, np.inf), v)
+    assert full == cut_mins == planned.min_distances
+    # a state that breaks the clearance is reported the same way under any cut above d_min
+    q_bad = planned.path[-1].copy()
+    assert (
+        check_state(robot, env, c, q_bad, 0.5, 0.005, True, full=True).worst
+        == check_state(robot, env, c, q_bad, 0.5, 0.005, True, True, 0.6).worst
+    )
