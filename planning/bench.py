@@ -49,14 +49,13 @@ worker that ran it. Progress: a tqdm bar on stderr (on a terminal).
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
-from armhand.core.batches import records_by_label, run_batches
+from armhand.core.batches import records_by_label, run_with_progress
 from armhand.core.errors import InputError
 from armhand.core.status import MAX_TIME
 
@@ -447,14 +446,8 @@ def measure(
     default_probs, note = problems(quick, shared)
     probs = list(default_probs if probs is None else probs)
     batches = _batches(specs, probs, int(batch), shared)
-    from tqdm import tqdm
-
     total = sum(len(b[2]) for b in batches)
-    bar = tqdm(total=total, desc="bench plan", unit="plan", file=sys.stderr, disable=None)
-    try:
-        raw = run_batches(plan_batch, batches, workers, scheduler, bar.update)
-    finally:
-        bar.close()
+    raw = run_with_progress(plan_batch, batches, total, "bench plan", "plan", workers, scheduler)
     per = records_by_label(specs, batches, raw)
     groups = list(dict.fromkeys(p.group for p in probs))
     out_methods: dict[str, Any] = {}

@@ -47,7 +47,6 @@ worker loads the compiled kernels before its first timed plan
 
 from __future__ import annotations
 
-import sys
 import zlib
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -55,7 +54,7 @@ from typing import Any
 
 import numpy as np
 
-from armhand.core.batches import run_batches
+from armhand.core.batches import run_with_progress
 from armhand.core.errors import InputError
 from armhand.core.validation import as_count
 
@@ -254,8 +253,6 @@ def run(
     """``armhand bench anywhere``: every track's problems, planned and verified (module
     docstring); ``quick``: one placement of two objects per track (a smoke run); ``seed``:
     the placements' and clouds' seed (the planner's own seed stays 0)."""
-    from tqdm import tqdm
-
     chosen = tuple(TRACKS) if tracks is None else tuple(t.strip() for t in tracks.split(","))
     count = (1 if quick else N_PLACEMENTS) if n is None else as_count("--n", n)
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
@@ -268,11 +265,7 @@ def run(
     for t in chosen:
         mine = [p for p in probs if p.track == t]
         batches += [(TRACKS[t][0], mine[i : i + BATCH], shared) for i in range(0, len(mine), BATCH)]
-    bar = tqdm(total=len(probs), desc="bench anywhere", unit="plan", file=sys.stderr, disable=None)
-    try:
-        done = run_batches(_plan_batch, batches, workers=workers, tick=bar.update)
-    finally:
-        bar.close()
+    done = run_with_progress(_plan_batch, batches, len(probs), "bench anywhere", "plan", workers)
     records = [r for batch in done for r in batch]
     return summarise({
         "seed": int(seed), "n_placements": count, "budget_s": BUDGET_S, "tracks": list(chosen),

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 __all__ = ["prepare_kernels"]
 
 
@@ -30,20 +32,11 @@ def prepare_kernels() -> None:
     ensure_loaded()
 
 
-_OBJECTS_PREPARED = False
-
-
+@functools.cache
 def _prepare_object_kernels() -> None:
     """The object model's compiled kernels (:func:`armhand.core.objects.parts.union_depths`),
-    announced like the others when they compile."""
-    global _OBJECTS_PREPARED
-    if _OBJECTS_PREPARED:
-        return
-    from armhand.core.compiled import announced
+    announced like the others when they compile (once per process)."""
+    from armhand.core.compiled import load
     from armhand.core.objects import parts
 
-    calls = parts.kernel_calls()
-    with announced("object kernels", calls):
-        for kernel, args in calls:
-            kernel(*args)
-    _OBJECTS_PREPARED = True
+    load("object kernels", parts.kernel_calls())

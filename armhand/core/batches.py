@@ -13,7 +13,7 @@ from typing import Any
 
 from armhand.core.errors import InputError
 
-__all__ = ["run_batches", "records_by_label", "BatchesInterrupted"]
+__all__ = ["run_batches", "run_with_progress", "records_by_label", "BatchesInterrupted"]
 
 
 class BatchesInterrupted(KeyboardInterrupt):
@@ -101,6 +101,28 @@ def run_batches(
         if own:
             client.close()
     return [done[k] for k in range(len(batches))]
+
+
+def run_with_progress(
+    work: Callable[[Any], Sequence[Any]],
+    batches: Sequence[Any],
+    total: int,
+    desc: str,
+    unit: str,
+    workers: int | None = None,
+    scheduler: Any = None,
+) -> list[Any]:
+    """:func:`run_batches` with a tqdm bar on stderr (on a terminal) over the ``total`` items of
+    the batches, ``desc`` its label and ``unit`` what an item is; the bar is closed either way."""
+    import sys
+
+    from tqdm import tqdm
+
+    bar = tqdm(total=total, desc=desc, unit=unit, file=sys.stderr, disable=None)
+    try:
+        return run_batches(work, batches, workers, scheduler, bar.update)
+    finally:
+        bar.close()
 
 
 def records_by_label(

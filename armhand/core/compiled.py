@@ -19,7 +19,7 @@ from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from typing import Any
 
-__all__ = ["is_cached", "all_cached", "cache_dir", "announced", "Kernel"]
+__all__ = ["is_cached", "all_cached", "cache_dir", "announced", "load", "Kernel"]
 
 #: a kernel and the sample arguments of the one specialisation a package uses
 Kernel = tuple[Any, Sequence[Any]]
@@ -82,3 +82,11 @@ def announced(
     record["seconds"] = clock() - t0
     if announce:
         print(f" done in {record['seconds']:.1f} s", file=sys.stderr, flush=True)
+
+
+def load(what: str, kernels: Sequence[Kernel]) -> None:
+    """Compile or load each of ``kernels`` by calling it on its sample arguments, inside
+    :func:`announced` (``what`` names them in its line)."""
+    with announced(what, kernels):
+        for kernel, args in kernels:
+            kernel(*args)

@@ -44,14 +44,13 @@ same machines. Progress: a tqdm bar on stderr (on a terminal).
 
 from __future__ import annotations
 
-import sys
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from armhand.core.batches import records_by_label, run_batches
+from armhand.core.batches import records_by_label, run_with_progress
 from armhand.core.errors import InputError
 from armhand.ik.evaluate import statistics
 
@@ -308,15 +307,9 @@ def _solve_batches(
 ) -> list[list[dict[str, Any]]]:
     """Every batch's records (:func:`solve_batch`), on the pool or the cluster, with a progress
     bar over the ``n_solves`` solves (on a terminal)."""
-    from tqdm import tqdm
-
-    bar = tqdm(total=n_solves, desc="bench ik", unit="solve", file=sys.stderr, disable=None)
-    try:
-        raw: list[list[dict[str, Any]]] = run_batches(
-            solve_batch, batches, workers, scheduler, bar.update
-        )
-    finally:
-        bar.close()
+    raw: list[list[dict[str, Any]]] = run_with_progress(
+        solve_batch, batches, n_solves, "bench ik", "solve", workers, scheduler
+    )
     return raw
 
 

@@ -113,6 +113,17 @@ def _violation(
     return float(np.max(parts))
 
 
+def _box_as_rows(
+    C: FloatArray, l: FloatArray, u: FloatArray,  # noqa: E741
+    lb: FloatArray | None, ub: FloatArray | None,
+) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
+    """The rows ``l <= C y <= u`` with the box ``lb <= y <= ub`` appended as identity rows
+    (``C`` and its sides as they are without a box)."""
+    if lb is None or ub is None:
+        return C, l, u
+    return np.vstack([C, np.eye(C.shape[1])]), np.concatenate([l, lb]), np.concatenate([u, ub])
+
+
 def _reproducible(
     H: FloatArray, g: FloatArray, C: FloatArray, l: FloatArray,  # noqa: E741
     u: FloatArray, lb: FloatArray | None, ub: FloatArray | None, x: FloatArray, z: FloatArray,
@@ -140,9 +151,7 @@ def _reproducible(
     fx = float(0.5 * x @ H @ x + g @ x)
     mC = C.shape[0]
     box = lb is not None and ub is not None
-    Cf = np.vstack([C, np.eye(n)]) if box else C
-    lf = np.concatenate([l, lb]) if box else l  # type: ignore[list-item]
-    uf = np.concatenate([u, ub]) if box else u  # type: ignore[list-item]
+    Cf, lf, uf = _box_as_rows(C, l, u, lb, ub)
     rf = Cf @ x
     zf = np.zeros(Cf.shape[0])  # the multipliers z holds (none where it is short)
     if len(z) >= mC:
@@ -267,12 +276,12 @@ def _by_active_set(
     1e-12. The point is the exact optimum of the rows it holds, and its bits are reproducible
     (plain loops), so it is used as it is; rows that contradict each other leave the level
     ``"infeasible"``, unless they are met to :data:`FEASIBILITY_TOL` (then ``"inaccurate"``)."""
-    code, y, _, its = _active_set(H, g, C, l, u, lb, ub, eps)
+    code, y, its = _active_set(H, g, C, l, u, lb, ub, eps)
     if code == 0:
         return y, "solved", its
     if code != 3:
         return None
-    code, y, _, its_b = _active_set(H, g, C, l, u, lb, ub, FEASIBILITY_TOL)
+    code, y, its_b = _active_set(H, g, C, l, u, lb, ub, FEASIBILITY_TOL)
     if code == 0:
         return y, "inaccurate", its + its_b
     return None, INFEASIBLE, its + its_b
@@ -281,25 +290,16 @@ def _by_active_set(
 def _active_set(
     H: FloatArray, g: FloatArray, C: FloatArray, l: FloatArray,  # noqa: E741
     u: FloatArray, lb: FloatArray | None, ub: FloatArray | None, tol: float,
-) -> tuple[int, FloatArray, FloatArray, int]:  # fmt: skip
+) -> tuple[int, FloatArray, int]:  # fmt: skip
     """The QP by the compiled dual active set of :mod:`armhand.ik._qp_kernel` (rows broken by
-    at most ``tol (1 + |side|)`` count as met): ``(code, y, z, iterations)``, its status code
-    (``0`` solved, ``3`` infeasible rows; see ``QP_STATUS``) and ``z`` with ProxSuite's
-    multiplier signs (the box rows after ``C``'s)."""
+    at most ``tol (1 + |side|)`` count as met): ``(code, y, iterations)``, its status code
+    (``0`` solved, ``3`` infeasible rows; see ``QP_STATUS``)."""
     from armhand.ik._qp_kernel import active_set_qp
 
-    n = H.shape[0]
-    if lb is not None and ub is not None:
-        Cf = np.vstack([C, np.eye(n)])
-        lf, uf = np.concatenate([l, lb]), np.concatenate([u, ub])
-    else:
-        Cf, lf, uf = np.ascontiguousarray(C, dtype=float), l, u
-    code, y, z, its = active_set_qp(
-        np.ascontiguousarray(H, dtype=float), np.ascontiguousarray(g, dtype=float), Cf,
-        np.ascontiguousarray(lf, dtype=float), np.ascontiguousarray(uf, dtype=float),
-        _ACTIVE_SET_STEPS, float(tol),
-    )  # fmt: skip
-    return int(code), np.asarray(y), np.asarray(z), int(its)
+    H, g, Cf, lf, uf = (np.ascontiguousarray(a, dtype=float)
+                        for a in (H, g, *_box_as_rows(C, l, u, lb, ub)))  # fmt: skip
+    code, y, _, its = active_set_qp(H, g, Cf, lf, uf, _ACTIVE_SET_STEPS, float(tol))
+    return int(code), np.asarray(y), int(its)
 
 
 def _clarabel_qp(

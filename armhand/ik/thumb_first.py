@@ -558,12 +558,9 @@ def _prepare() -> None:
     global _PREPARED
     if _PREPARED:
         return
-    from armhand.core.compiled import announced
+    from armhand.core.compiled import load
 
-    calls = kernel_calls()
-    with announced("IK kernels", calls):
-        for kernel, args in calls:
-            kernel(*args)
+    load("IK kernels", kernel_calls())
     _PREPARED = True
 
 
