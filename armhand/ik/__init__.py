@@ -10,9 +10,12 @@
 * :mod:`armhand.ik.batch`: :func:`solve_ik_batch`, many targets at once on a process pool.
 * :mod:`armhand.ik.hierarchy`: a strict lexicographic stack of least-squares levels under box and
   inequality limits, solved as persistent ProxSuite QPs (:class:`Hierarchy`, :class:`Level`).
+* :func:`build_problem` (:mod:`armhand.ik.thumb_first`): every hierarchy level's QP of one IK
+  step for a robot, target and configuration, as ``qpsolvers.Problem`` objects
+  (:class:`LevelQP`), to hand to another solver (like mink's ``build_ik``).
 """
 
-from armhand.ik.hierarchy import Hierarchy, HierarchyStep, Level
+from armhand.ik.hierarchy import Hierarchy, HierarchyStep, Level, LevelQP
 from armhand.ik.problem import METHODS, IKProblem, register_method
 from armhand.ik.result import STATUSES, IKResult, PhaseTrace
 from armhand.ik.settings import IKSettings
@@ -37,6 +40,8 @@ __all__ = [
     "Hierarchy",
     "HierarchyStep",
     "Level",
+    "LevelQP",
+    "build_problem",
     "IKResult",
     "PhaseTrace",
     "STATUSES",
@@ -51,3 +56,4 @@ __all__ = [
 
 from armhand.ik.batch import solve_ik_batch  # noqa: E402
 from armhand.ik.solve import available_methods, solve_ik  # noqa: E402  (after the names it needs)
+from armhand.ik.thumb_first import build_problem  # noqa: E402

@@ -46,6 +46,10 @@ happens or not for the same inputs depending on the heap's alignment, the level'
 by Clarabel instead (:func:`_clarabel_qp`, status :data:`CLARABEL`) and its point made
 canonical the same way.
 
+**Handing the QPs to another solver.** :meth:`Hierarchy.level_qps` poses every level's QP of a
+stack as a ``qpsolvers.Problem`` (:class:`LevelQP`, with the map of its answer back to ``x``);
+:func:`armhand.ik.build_problem` does it for one IK step of a robot, target and configuration.
+
 """
 
 from __future__ import annotations
@@ -63,7 +67,7 @@ from armhand.core.errors import InputError
 from armhand.core.status import INFEASIBLE, MAX_ITERATIONS
 from armhand.core.validation import as_array, as_choice, as_nonnegative, as_positive
 
-__all__ = ["Level", "HierarchyStep", "Hierarchy", "level_problem"]
+__all__ = ["Level", "LevelQP", "HierarchyStep", "Hierarchy", "level_problem"]
 
 
 #: How far a QP result that ProxSuite did not mark solved may violate a row and still be used.
@@ -362,6 +366,29 @@ def _clarabel_qp(
 
 
 @dataclass(frozen=True)
+class LevelQP:
+    """One level's QP of a stack (:meth:`Hierarchy.level_qps`), to solve elsewhere.
+
+    Attributes:
+        level: the level's index (0: the highest priority).
+        problem: its QP as a ``qpsolvers.Problem`` (:func:`level_problem`) in the level's
+            null-space coordinates ``y``.
+        x0: the stack's ``x`` before this level (the higher levels' solution; zeros at level 0).
+        Z: the orthonormal basis of the higher levels' null space (the identity at level 0):
+            the level's solution is ``x0 + Z y`` (:meth:`x`).
+    """
+
+    level: int
+    problem: Any
+    x0: FloatArray
+    Z: FloatArray
+
+    def x(self, y: ArrayLike) -> FloatArray:
+        """The stack's ``x`` after this level for its QP's answer ``y``."""
+        return np.asarray(self.x0 + self.Z @ np.asarray(y, dtype=float))
+
+
+@dataclass(frozen=True)
 class HierarchyStep:
     """The lexicographic solution of one call.
 
@@ -588,18 +615,7 @@ class Hierarchy:
             u: their upper bounds (``None``: ``inf``).
         """
         t0 = time.perf_counter()
-        n = self.n
-        lb, ub = _box(lower, upper, n)
-        if C is None:
-            Cm, lo, hi = np.zeros((0, n)), np.zeros(0), np.zeros(0)
-        else:
-            Cm = as_array("C", C, (None, n))
-            m = Cm.shape[0]
-            lo = _bounds("l", -np.inf if l is None else l, m)
-            hi = _bounds("u", np.inf if u is None else u, m)
-        As = [as_array(f"levels[{k}].A", lv.A, (None, n)) for k, lv in enumerate(levels)]
-        bs = [as_array(f"levels[{k}].b", lv.b, (a.shape[0],)) for k, (lv, a) in
-              enumerate(zip(levels, As))]  # fmt: skip
+        As, bs, lb, ub, Cm, lo, hi = self._validated(levels, lower, upper, C, l, u)
 
         # The box alone first (active set, no QP): when every level's point also meets the
         # rows, it is the lexicographic optimum with them too (each level's optimum over a
@@ -613,8 +629,63 @@ class Hierarchy:
         ):
             residuals = tuple(float(np.linalg.norm(A @ xb - b)) for A, b in zip(As, bs))
             return HierarchyStep(xb, residuals, st_b, it_b, time.perf_counter() - t0)
-        x = np.zeros(n)
-        Z = np.eye(n)
+        x, statuses, iterations = self._qp_stack(As, bs, lb, ub, Cm, lo, hi)
+        residuals = tuple(float(np.linalg.norm(A @ x - b)) for A, b in zip(As, bs))
+        return HierarchyStep(x, residuals, statuses, iterations, time.perf_counter() - t0)
+
+    def level_qps(
+        self,
+        levels: Sequence[Level],
+        lower: ArrayLike,
+        upper: ArrayLike,
+        C: ArrayLike | None = None,
+        l: ArrayLike | None = None,  # noqa: E741
+        u: ArrayLike | None = None,
+    ) -> list[LevelQP]:
+        """Every level's QP of the stack, as :meth:`solve` poses them (its arguments), each
+        with what maps its answer ``y`` back to ``x`` (:class:`LevelQP`). The QP path is taken
+        even where :meth:`solve` would not need it (no row binding): each level ``k`` is posed
+        at this hierarchy's own ``x_{k-1}``; a level with no freedom left poses none."""
+        posed: list[LevelQP] = []
+        self._qp_stack(*self._validated(levels, lower, upper, C, l, u), posed=posed)
+        return posed
+
+    def _validated(
+        self,
+        levels: Sequence[Level],
+        lower: ArrayLike,
+        upper: ArrayLike,
+        C: ArrayLike | None,
+        l: ArrayLike | None,  # noqa: E741
+        u: ArrayLike | None,
+    ) -> tuple[list[FloatArray], list[FloatArray], FloatArray, FloatArray, FloatArray,
+               FloatArray, FloatArray]:  # fmt: skip
+        """:meth:`solve`'s arguments checked: the levels' ``A_k``, ``b_k``, the box and the rows
+        ``l <= C x <= u`` (none: zero rows)."""
+        n = self.n
+        lb, ub = _box(lower, upper, n)
+        if C is None:
+            Cm, lo, hi = np.zeros((0, n)), np.zeros(0), np.zeros(0)
+        else:
+            Cm = as_array("C", C, (None, n))
+            m = Cm.shape[0]
+            lo = _bounds("l", -np.inf if l is None else l, m)
+            hi = _bounds("u", np.inf if u is None else u, m)
+        As = [as_array(f"levels[{k}].A", lv.A, (None, n)) for k, lv in enumerate(levels)]
+        bs = [as_array(f"levels[{k}].b", lv.b, (a.shape[0],)) for k, (lv, a) in
+              enumerate(zip(levels, As))]  # fmt: skip
+        return As, bs, lb, ub, Cm, lo, hi
+
+    def _qp_stack(
+        self, As: Sequence[FloatArray], bs: Sequence[FloatArray], lb: FloatArray,
+        ub: FloatArray, Cm: FloatArray, lo: FloatArray, hi: FloatArray,
+        posed: list[LevelQP] | None = None,
+    ) -> tuple[FloatArray, tuple[str, ...], tuple[int, ...]]:  # fmt: skip
+        """The stack level by level as QPs in the null-space coordinates (module docstring),
+        on validated arrays: ``x``, the statuses and iterations; each level's QP appended to
+        ``posed`` (when given) before it is solved."""
+        x = np.zeros(self.n)
+        Z = np.eye(self.n)
         mu = self.damping
         self.problems = []
         statuses: list[str] = []
@@ -627,23 +698,25 @@ class Hierarchy:
             AZ = A @ Z
             H = AZ.T @ AZ + mu * np.eye(Z.shape[1])
             g = AZ.T @ (A @ x - b) + mu * (Z.T @ x)
+            qp: tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray,
+                      FloatArray | None, FloatArray | None]  # fmt: skip
             if k == 0:  # Z = I: the box stays a box
-                y, status, its = self._solve_qp(k, H, g, Cm, lo, hi, lb, ub)
+                qp = (H, g, Cm, lo, hi, lb, ub)
             else:
                 Ck = np.vstack([Z, Cm @ Z])
                 # y = 0 stays feasible even where x_k overshoots a limit by the solver's eps.
                 lk = np.minimum(np.concatenate([lb - x, lo - Cm @ x]), 0.0)
                 uk = np.maximum(np.concatenate([ub - x, hi - Cm @ x]), 0.0)
-                y, status, its = self._solve_qp(k, H, g, Ck, lk, uk, None, None)
+                qp = (H, g, Ck, lk, uk, None, None)
+            if posed is not None:
+                posed.append(LevelQP(k, level_problem(*qp), x, Z))
+            y, status, its = self._solve_qp(k, *qp)
             statuses.append(status)
             iterations.append(its)
             if y is not None:
                 x = x + Z @ y
             Z = _null_space_update(Z, AZ, self.rank_tolerance)
-        residuals = tuple(float(np.linalg.norm(A @ x - b)) for A, b in zip(As, bs))
-        return HierarchyStep(
-            x, residuals, tuple(statuses), tuple(iterations), time.perf_counter() - t0
-        )
+        return x, tuple(statuses), tuple(iterations)
 
     def solve_box(
         self,
@@ -674,11 +747,7 @@ class Hierarchy:
         With no bound active this is :meth:`solve_free` (the same formula per level).
         """
         t0 = time.perf_counter()
-        n = self.n
-        lb, ub = _box(lower, upper, n)
-        As = [as_array(f"levels[{k}].A", lv.A, (None, n)) for k, lv in enumerate(levels)]
-        bs = [as_array(f"levels[{k}].b", lv.b, (a.shape[0],)) for k, (lv, a) in
-              enumerate(zip(levels, As))]  # fmt: skip
+        As, bs, lb, ub = self._validated(levels, lower, upper, None, None, None)[:4]
         x, statuses, iterations, _ = self._box_stack(As, bs, lb, ub, max_active_set_iterations)
         residuals = tuple(float(np.linalg.norm(A @ x - b)) for A, b in zip(As, bs))
         return HierarchyStep(x, residuals, statuses, iterations, time.perf_counter() - t0)

@@ -22,7 +22,7 @@ from armhand.core.validation import (
 from armhand.ik.problem import CAPS, METHODS, PREPARE, IKProblem
 from armhand.ik.result import IKResult
 from armhand.ik.settings import IKSettings
-from armhand.ik.targets import GraspTarget
+from armhand.ik.targets import GraspTarget, as_target
 
 if TYPE_CHECKING:
     from armhand.ik.contact import PadContact
@@ -139,11 +139,7 @@ def _solve(
     if name in PREPARE:  # one-off loads (compiled kernels) are not charged to the budget
         PREPARE[name]()
     t0 = time.perf_counter()
-    if isinstance(targets, GraspTarget):
-        target = targets
-    else:
-        target = GraspTarget.from_dict(targets)
-    target.check_robot(robot)
+    target = as_target(robot, targets)
     start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
     own_iterations, own_budget = CAPS.get(name, (200, 1.0))
     max_iterations = own_iterations if s.max_iterations is None else s.max_iterations

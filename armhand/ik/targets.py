@@ -21,7 +21,7 @@ from armhand.core.validation import as_array
 if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
 
-__all__ = ["GraspTarget"]
+__all__ = ["GraspTarget", "as_target"]
 
 
 #: allowed deviation of a normal's length from 1
@@ -111,3 +111,10 @@ class GraspTarget:
     def to_dict(self) -> dict[str, Any]:
         """The JSON form ``{"points", "normals"}``."""
         return {"points": self.points.tolist(), "normals": self.normals.tolist()}
+
+
+def as_target(robot: ArmHand, targets: GraspTarget | Mapping[str, Any]) -> GraspTarget:
+    """``targets`` (a :class:`GraspTarget` or its dict form) as a :class:`GraspTarget` with
+    one contact per finger of ``robot`` (else an :class:`InputError`)."""
+    target = targets if isinstance(targets, GraspTarget) else GraspTarget.from_dict(targets)
+    return target.check_robot(robot)

@@ -51,17 +51,18 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numba import njit
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.frames import rotation_about
 from armhand.core.status import CONVERGED, INFEASIBLE, LOCAL_MINIMUM, MAX_ITERATIONS, MAX_TIME
 from armhand.core.validation import as_choice
-from armhand.ik.hierarchy import BACKENDS, Hierarchy, Level
+from armhand.ik.hierarchy import BACKENDS, Hierarchy, Level, LevelQP
 from armhand.ik.limits import DistanceLimits
 from armhand.ik.problem import IKProblem, register_method
 from armhand.ik.result import IKResult, PhaseTrace
+from armhand.ik.targets import GraspTarget, as_target
 from armhand.ik.tasks import (
     ClosedChainContactTask,
     ContactNormalTask,
@@ -79,8 +80,9 @@ from armhand.ik.tasks import (
 if TYPE_CHECKING:
     from robots.arm_hand import ArmHand
     from robots.configuration import Configuration
+    from robots.environment import Environment
 
-__all__ = ["QPSettings", "solve_qp", "Attempt"]
+__all__ = ["QPSettings", "solve_qp", "Attempt", "build_problem"]
 
 
 @dataclass(frozen=True)
@@ -238,13 +240,7 @@ class _Stepper:
         row binds); that step is taken whole (a row's bound need not hold at ``0`` once
         inside ``margin``, so a shortened step could break it).
         """
-        parts = [t.rows(c) for group in tasks for t in group]
-        A = np.concatenate([p[0] for p in parts])
-        b = np.concatenate([p[1] for p in parts])
-        starts = self._starts(tasks, parts)
-        q = c.q
-        lower = np.maximum(np.minimum(self.q_lo - q, 0.0), -radius)
-        upper = np.minimum(np.maximum(self.q_hi - q, 0.0), radius)
+        A, b, starts, lower, upper = self.stack(c, tasks, radius)
         rows = None if self.distances is None else self.distances.rows(c)
         if rows is None or not np.any(rows.active):
             return self.hierarchy.box_stack_arrays(A, b, starts, lower, upper), True
@@ -255,6 +251,20 @@ class _Stepper:
             levels, lower, upper, rows.C[act], rows.lower[act], rows.upper[act]
         )
         return step.x, False
+
+    def stack(
+        self, c: Configuration, tasks: list[list[Task]], radius: float
+    ) -> tuple[FloatArray, FloatArray, NDArray[np.int64], FloatArray, FloatArray]:
+        """The step's stacked task rows ``A``, ``b`` at ``c``, each group's first row (and the
+        total), and the box: the joint limits intersected with ``[-radius, radius]``."""
+        parts = [t.rows(c) for group in tasks for t in group]
+        A = np.concatenate([p[0] for p in parts])
+        b = np.concatenate([p[1] for p in parts])
+        starts = self._starts(tasks, parts)
+        q = c.q
+        lower = np.maximum(np.minimum(self.q_lo - q, 0.0), -radius)
+        upper = np.minimum(np.maximum(self.q_hi - q, 0.0), radius)
+        return A, b, starts, lower, upper
 
     @staticmethod
     def _starts(
@@ -475,6 +485,24 @@ def _configurations(robot: ArmHand) -> tuple[Configuration, Configuration]:
     return scratch(robot, False, "qp"), scratch(robot, True, "qp")
 
 
+def _thumb_first_tasks(
+    settings: QPSettings, q_start: FloatArray, shared: _Solve, c: Configuration
+) -> list[list[Task]]:
+    """Phase 1's levels from ``q_start`` (``c`` there): thumb position, thumb normal, the palm
+    (where the targets and ``c``'s fingertips span a plane), posture."""
+    palm: list[Task] = []
+    if shared.palm_rotation is not None:
+        try:
+            palm = [PalmOrientationTask.from_estimate(shared.palm_rotation, c)]
+        except InputError:  # the start's fingertips collinear: no reference palm plane
+            palm = []
+    phase1: list[list[Task]] = [[shared.positions[0]], [shared.normals[0]]]
+    if palm:
+        phase1.append(palm)
+    phase1.append([PostureTask(q_start, weight=settings.posture_weight)])
+    return phase1
+
+
 def run_attempt(
     problem: IKProblem,
     settings: QPSettings,
@@ -487,16 +515,7 @@ def run_attempt(
     F = len(robot.fingers)
     c = shared.physical
     c.update(q_start)
-    palm: list[Task] = []
-    if shared.palm_rotation is not None:
-        try:
-            palm = [PalmOrientationTask.from_estimate(shared.palm_rotation, c)]
-        except InputError:  # the start's fingertips collinear: no reference palm plane
-            palm = []
-    phase1: list[list[Task]] = [[shared.positions[0]], [shared.normals[0]]]
-    if palm:
-        phase1.append(palm)
-    phase1.append([PostureTask(q_start, weight=settings.posture_weight)])
+    phase1 = _thumb_first_tasks(settings, q_start, shared, c)
     traces: list[PhaseTrace] = []
     cap1 = min(settings.phase1_max_iterations, problem.max_iterations)
     st1, k1, tr1 = _run_phase(
@@ -567,14 +586,8 @@ def _prepare() -> None:
 _PREPARED = False
 
 
-@register_method("qp", prepare=_prepare)
-def solve_qp(problem: IKProblem) -> IKResult:
-    """The ``qp`` method (module docstring): attempts from ``q0``, then seeded random restarts."""
-    settings = _settings(problem)
-    robot = problem.robot
-    if problem.unreachable:
-        return problem.result("qp", problem.q0, 0.0, INFEASIBLE, 0, 0, (),
-                              problem.unreachable)  # fmt: skip
+def _steppers(problem: IKProblem, settings: QPSettings) -> tuple[_Stepper, _Stepper]:
+    """The physical and the virtual model's steppers, with the environment's distance rows."""
     distances = (
         None
         if problem.environment is None
@@ -588,13 +601,22 @@ def solve_qp(problem: IKProblem) -> IKResult:
             include_pads=problem.pad is not None,
         )
     )
-    shared = _Solve.build(
-        problem,
-        (
-            _Stepper(problem, settings, robot.model, distances),
-            _Stepper(problem, settings, robot.virtual_model, distances),
-        ),
+    robot = problem.robot
+    return (
+        _Stepper(problem, settings, robot.model, distances),
+        _Stepper(problem, settings, robot.virtual_model, distances),
     )
+
+
+@register_method("qp", prepare=_prepare)
+def solve_qp(problem: IKProblem) -> IKResult:
+    """The ``qp`` method (module docstring): attempts from ``q0``, then seeded random restarts."""
+    settings = _settings(problem)
+    robot = problem.robot
+    if problem.unreachable:
+        return problem.result("qp", problem.q0, 0.0, INFEASIBLE, 0, 0, (),
+                              problem.unreachable)  # fmt: skip
+    shared = _Solve.build(problem, _steppers(problem, settings))
     rng = np.random.default_rng(problem.seed)
     best: Attempt | None = None
     iterations = 0
@@ -622,3 +644,66 @@ def solve_qp(problem: IKProblem) -> IKResult:
         "qp", best.q, best.virtual_angle, status, iterations, restarts, tuple(traces),
         configuration=shared.physical,
     )  # fmt: skip
+
+
+def build_problem(
+    robot: ArmHand,
+    targets: GraspTarget | dict[str, Any],
+    q: ArrayLike | None = None,
+    environment: Environment | None = None,
+    options: dict[str, Any] | None = None,
+) -> list[LevelQP]:
+    """Every hierarchy level's QP of one IK step, to hand to another solver (like mink's
+    ``build_ik``).
+
+    The step is the ``qp`` method's first one from ``q`` (:func:`armhand.ik.solve_ik`'s
+    defaults): phase 1, Thumb-First, with its levels thumb position, thumb normal, palm
+    orientation (where the contacts span a plane) and posture, under the joint limits
+    intersected with the initial trust radius ``max_step`` and, with an environment, the
+    active distance rows. Level ``k``'s QP (a ``qpsolvers.Problem`` in the null-space
+    coordinates ``y`` of the levels above) is posed at the hierarchy's own solution of those
+    levels (:meth:`armhand.ik.hierarchy.Hierarchy.level_qps`); ``levels[k].x(y)`` is the step
+    after level ``k`` for an answer ``y``; the last level's is the step itself.
+
+    Args:
+        robot: the arm-hand system.
+        targets: a :class:`GraspTarget` or its dict form, as for :func:`armhand.ik.solve_ik`.
+        q: the configuration (physical model; default ``robot.q_home``).
+        environment: table and objects as distance rows (``None``: none).
+        options: ``qp`` settings (:class:`QPSettings`), as ``solve_ik``'s ``options``.
+
+    Returns:
+        One :class:`armhand.ik.hierarchy.LevelQP` per level that has freedom left.
+    """
+    stepper, c, tasks, radius = _first_step(robot, targets, q, environment, options)
+    A, b, starts, lower, upper = stepper.stack(c, tasks, radius)
+    levels = [Level(A[i:j], b[i:j]) for i, j in zip(starts[:-1], starts[1:])]
+    rows = None if stepper.distances is None else stepper.distances.rows(c)
+    if rows is None or not np.any(rows.active):
+        return stepper.hierarchy.level_qps(levels, lower, upper)
+    act = rows.active
+    return stepper.hierarchy.level_qps(
+        levels, lower, upper, rows.C[act], rows.lower[act], rows.upper[act]
+    )
+
+
+def _first_step(
+    robot: ArmHand,
+    targets: GraspTarget | dict[str, Any],
+    q: ArrayLike | None,
+    environment: Environment | None,
+    options: dict[str, Any] | None,
+) -> tuple[_Stepper, Configuration, list[list[Task]], float]:
+    """:func:`build_problem`'s step, validated: the physical model's stepper, the configuration
+    at ``q``, phase 1's levels and the trust radius (``stepper.direction(c, tasks, radius)`` is
+    the hierarchy's own step)."""
+    target = as_target(robot, targets)
+    start = robot.q_home.copy() if q is None else robot.check_q(q, "q").copy()
+    problem = IKProblem(robot=robot, targets=target, q0=start, environment=environment,
+                        options=options)  # fmt: skip
+    settings = _settings(problem)
+    stepper = _steppers(problem, settings)[0]
+    shared = _Solve.build(problem, (stepper, stepper))
+    c = shared.physical
+    c.update(start)
+    return stepper, c, _thumb_first_tasks(settings, start, shared, c), settings.max_step
