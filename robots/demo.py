@@ -6,6 +6,8 @@ from typing import Any
 
 import numpy as np
 
+from armhand.core.differences import central_jacobian
+
 __all__ = ["demo_step"]
 
 
@@ -18,11 +20,7 @@ def demo_step() -> dict[str, Any]:
         r = robots.load(name)
         fk = r.forward_kinematics(r.q_home)
         q = r.q_home
-        h = 1e-6
-        fd = np.stack(
-            [(r.fingertip_positions(q + h * e) - r.fingertip_positions(q - h * e)) / (2 * h)
-             for e in np.eye(r.nq)], axis=-1,
-        )  # fmt: skip
+        fd = central_jacobian(r.fingertip_positions, q)
         out[name] = {
             "dof": r.nq,
             "thumb_tip_m": np.round(fk.positions[0], 4).tolist(),

@@ -12,6 +12,7 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
+from armhand.core.differences import central_jacobian
 from armhand.core.errors import InputError
 from armhand.core.frames import (
     invert_transform,
@@ -157,12 +158,7 @@ def test_chain_jacobian_matches_finite_differences(seed: int):
     ]
     assume(np.min(depth) > 0.1)
     J = chain_jacobian(d, R0X, R0Y, x)
-    h = 1e-6
-    fd = np.column_stack([
-        (chain_residuals(d, R0X, R0Y, x + h * e) - chain_residuals(d, R0X, R0Y, x - h * e))
-        / (2 * h)
-        for e in np.eye(12)
-    ])  # fmt: skip
+    fd = central_jacobian(lambda y: chain_residuals(d, R0X, R0Y, y), x)
     np.testing.assert_allclose(J, fd, rtol=1e-5, atol=1e-3)
 
 

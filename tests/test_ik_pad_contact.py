@@ -14,6 +14,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import robots
+from armhand.core.differences import central_jacobian
 from armhand.core.errors import InputError
 from armhand.core.frames import random_rotation, rotation_about
 from armhand.ik.contact import PAD_CONE, PadContact
@@ -26,14 +27,7 @@ H = 1e-6
 
 
 def _fd(task, robot, q):  # type: ignore[no-untyped-def]
-    cols = []
-    for k in range(len(q)):
-        e = np.zeros(len(q))
-        e[k] = H
-        plus = task.error(Configuration(robot, q + e))
-        minus = task.error(Configuration(robot, q - e))
-        cols.append((plus - minus) / (2 * H))
-    return np.stack(cols, axis=-1)
+    return central_jacobian(lambda y: task.error(Configuration(robot, y)), q, H)
 
 
 def _pad_targets(robot, q, rng, max_deg):  # type: ignore[no-untyped-def]

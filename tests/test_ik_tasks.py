@@ -10,6 +10,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 import robots
+from armhand.core.differences import central_jacobian
 from armhand.core.errors import InputError
 from armhand.core.frames import random_rotation, rotation_about
 from armhand.ik.targets import GraspTarget
@@ -44,14 +45,7 @@ def _q(robot, u, virtual=False):
 
 def _fd_jacobian(task, robot, x, virtual):
     """Central differences of ``task.error`` in each coordinate (all joints are revolute)."""
-    cols = []
-    for k in range(len(x)):
-        e = np.zeros(len(x))
-        e[k] = H
-        plus = task.error(Configuration(robot, x + e, virtual))
-        minus = task.error(Configuration(robot, x - e, virtual))
-        cols.append((plus - minus) / (2 * H))
-    return np.stack(cols, axis=-1)
+    return central_jacobian(lambda y: task.error(Configuration(robot, y, virtual)), x, H)
 
 
 def _check(task, robot, x, virtual, atol=2e-6):

@@ -9,6 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import robots
+from armhand.core.differences import central_jacobian as _fd
 from armhand.core.errors import InputError
 
 NAMES = robots.available()
@@ -53,15 +54,6 @@ def _q_in_limits(robot, u):
 
 
 unit_q = st.lists(st.floats(0.02, 0.98), min_size=23, max_size=23)
-
-
-def _fd(f, q, h=1e-6):
-    cols = []
-    for k in range(len(q)):
-        dq = np.zeros_like(q)
-        dq[k] = h
-        cols.append((f(q + dq) - f(q - dq)) / (2 * h))
-    return np.stack(cols, axis=-1)
 
 
 @settings(max_examples=15)

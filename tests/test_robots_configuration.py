@@ -8,6 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import robots
+from armhand.core.differences import central_jacobian
 from armhand.core.errors import InputError
 from armhand.core.frames import so3_log
 from robots.configuration import Configuration
@@ -32,12 +33,7 @@ def _q(robot, u):
 
 def _fd(f, q, h=H):
     """Central differences of ``f`` (any array shape) in each coordinate of ``q``."""
-    cols = []
-    for k in range(len(q)):
-        e = np.zeros(len(q))
-        e[k] = h
-        cols.append((np.asarray(f(q + e)) - np.asarray(f(q - e))) / (2 * h))
-    return np.stack(cols, axis=-1)
+    return central_jacobian(f, q, h)
 
 
 def _rot_fd(R_of, q, h=H):
