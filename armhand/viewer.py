@@ -41,6 +41,7 @@ from armhand.core.validation import (
     as_nonnegative,
     as_points,
     as_positive,
+    as_unit_vector,
     as_unit_vectors,
 )
 
@@ -347,7 +348,7 @@ class Scene:
         import meshcat.geometry as mg
 
         a = as_array("apex", apex, (3,))
-        d = as_unit_vectors("axis", [axis], normalize=True)[0]
+        d = as_unit_vector("axis", axis, normalize=True)
         R = _rotation_y_to(-d)  # meshcat's cone: radiusTop at +Y; we want the tip at the apex
         base_r = height * np.tan(half_angle)
         self.vis[name].set_object(

@@ -45,7 +45,7 @@ from armhand.core.validation import (
     as_points,
     as_positive,
     as_seed,
-    as_unit_vectors,
+    as_unit_vector,
     as_vector,
 )
 
@@ -258,7 +258,7 @@ def virtual_finger_contact(
         InputError: no cloud point lies on the far side (a normal pointing out of the object).
     """
     p = as_vector("point", point, 3)
-    n = as_unit_vectors("normal", np.reshape(np.asarray(normal, dtype=float), (1, 3)))[0]
+    n = as_unit_vector("normal", normal)
     rel = contacts.cloud - p
     along = rel @ n
     facing = contacts.cloud_normals @ n < 0
@@ -351,7 +351,7 @@ def neighbour_grasps(
         fingers' order), best first by ``tq`` (ties kept in enumeration order).
     """
     pt = as_vector("thumb_point", thumb_point, 3)
-    nt = as_unit_vectors("thumb_normal", np.reshape(np.asarray(thumb_normal, float), (1, 3)))[0]
+    nt = as_unit_vector("thumb_normal", thumb_normal)
     tips = as_points("fingertips", fingertips, 1)
     if not isinstance(k, (int, np.integer)) or k < 1:
         raise InputError("k", f"expected a positive integer, got {k!r}")

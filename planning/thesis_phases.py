@@ -69,7 +69,7 @@ from numpy.typing import ArrayLike
 from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
 from armhand.core.status import CONVERGED, LOCAL_MINIMUM
-from armhand.core.validation import as_positive, as_unit_vectors, as_vector
+from armhand.core.validation import as_positive, as_unit_vector, as_vector
 from armhand.ik.dls_step import edlm_step
 from armhand.ik.problem import IKProblem
 from armhand.ik.result import IKResult
@@ -234,10 +234,9 @@ def thumb_reaching_phase(
     check_thesis_robot(robot)
     q = robot.check_q(q0, "q0")
     p = as_vector("point", point, 3)
-    n = as_unit_vectors("normal", np.reshape(np.asarray(normal, dtype=float), (-1, 3)))[0]
-    m = as_unit_vectors("major_axis", np.reshape(np.asarray(major_axis, float), (-1, 3)), 1e-6,
-                        normalize=True)[0]  # fmt: skip
-    axis = as_unit_vectors("palm_axis", np.reshape(np.asarray(palm_axis, float), (-1, 3)))[0]
+    n = as_unit_vector("normal", normal)
+    m = as_unit_vector("major_axis", major_axis, normalize=True)
+    axis = as_unit_vector("palm_axis", palm_axis)
     problem = _problem(robot, GraspTarget(p[None], n[None]), q, settings, time_budget_s)
     c = Configuration(robot, q)
     if float((c.palm_pose[:3, :3] @ axis) @ m) < 0:  # an axis: the nearer sign
@@ -384,10 +383,6 @@ def _vector(name: str, v: ArrayLike) -> FloatArray:
     return as_vector(name, v, 3)
 
 
-def _unit(name: str, v: ArrayLike) -> FloatArray:
-    return as_unit_vectors(name, np.reshape(np.asarray(v, dtype=float), (-1, 3)))[0]
-
-
 def initial_grasp_phase(
     robot: ArmHand,
     q_tr: ArrayLike,
@@ -411,7 +406,9 @@ def initial_grasp_phase(
     q = virtual_finger_joints(robot, robot.check_q(q_tr, "q_tr"))
     targets = GraspTarget(
         np.array([_vector("thumb_point", thumb_point), _vector("vf_point", vf_point)]),
-        np.array([_unit("thumb_normal", thumb_normal), _unit("vf_normal", vf_normal)]),
+        np.array(
+            [as_unit_vector("thumb_normal", thumb_normal), as_unit_vector("vf_normal", vf_normal)]
+        ),
     )
     problem = _problem(robot, targets, q, settings, time_budget_s)
     s = _settings(settings)

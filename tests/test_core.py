@@ -48,6 +48,19 @@ def test_unit_vectors_and_positive():
         validation.as_rotation("R", np.diag([1, 1, -1]))
 
 
+def test_one_unit_vector():
+    np.testing.assert_array_equal(validation.as_unit_vector("n", [0, 0, 1]), [0, 0, 1])
+    np.testing.assert_array_equal(validation.as_unit_vector("n", [[0, 0, 1]]), [0, 0, 1])
+    np.testing.assert_allclose(validation.as_unit_vector("n", [0, 3, 4], normalize=True),
+                               [0, 0.6, 0.8])  # fmt: skip
+    with pytest.raises(InputError, match=r"n\[0\]: is a zero vector"):
+        validation.as_unit_vector("n", [0, 0, 0])
+    with pytest.raises(
+        InputError, match=r"n: expected 3 numbers \(one vector\), got shape \(2, 3\)"
+    ):
+        validation.as_unit_vector("n", [[0, 0, 1], [0, 1, 0]])
+
+
 # ----------------------------------------------------------------------------------- frames
 @given(w=vec3)
 def test_so3_exp_log_round_trip(w):

@@ -20,6 +20,7 @@ __all__ = [
     "as_vector",
     "as_points",
     "as_unit_vectors",
+    "as_unit_vector",
     "as_rotation",
     "as_transform",
     "as_positive",
@@ -94,6 +95,15 @@ def as_unit_vectors(
             f"{name}[{off[0]}]", f"has norm {norms[off[0]]:.6g}; expected a unit vector"
         )
     return arr
+
+
+def as_unit_vector(name: str, value: Any, tol: float = 1e-6, normalize: bool = False) -> FloatArray:
+    """Return one unit 3-vector: ``value`` holds 3 numbers (shape ``(3,)`` or ``(1, 3)``),
+    checked as the one row of :func:`as_unit_vectors` (whose errors name ``name[0]``)."""
+    arr = as_array(name, value)
+    if arr.size != 3:
+        raise InputError(name, f"expected 3 numbers (one vector), got shape {tuple(arr.shape)}")
+    return as_unit_vectors(name, arr.reshape(1, 3), tol, normalize)[0]
 
 
 def as_rotation(name: str, value: Any, tol: float = 1e-6) -> FloatArray:

@@ -56,7 +56,7 @@ from numpy.typing import ArrayLike
 
 from armhand.core.arrays import FloatArray
 from armhand.core.frames import orthonormal_frame
-from armhand.core.validation import as_unit_vectors
+from armhand.core.validation import as_unit_vector
 from armhand.ik.tasks.task import FingerTask
 
 if TYPE_CHECKING:
@@ -217,7 +217,7 @@ class ContactNormalTask(FingerTask):
     label = "normal"
 
     def _set_target(self, target: ArrayLike) -> None:
-        self.target = as_unit_vectors("target", [target])[0].copy()
+        self.target = as_unit_vector("target", target).copy()
         self.basis: FloatArray = np.ascontiguousarray(orthonormal_frame(self.target)[:, :2])
 
     def angle(self, configuration: Configuration) -> float:

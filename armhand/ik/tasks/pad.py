@@ -27,7 +27,7 @@ from numpy.typing import ArrayLike
 
 from armhand.core.arrays import FloatArray
 from armhand.core.frames import orthonormal_frame
-from armhand.core.validation import as_array, as_unit_vectors
+from armhand.core.validation import as_array, as_unit_vector
 from armhand.ik.tasks.normal import _log_map, _log_map_jacobian
 from armhand.ik.tasks.task import FingerTask, Task
 
@@ -104,7 +104,7 @@ class PadConeTask(FingerTask):
         self.cone = float(cone)
 
     def _set_target(self, target: ArrayLike) -> None:
-        self.target = as_unit_vectors("target", [target])[0].copy()
+        self.target = as_unit_vector("target", target).copy()
         self.basis: FloatArray = np.ascontiguousarray(orthonormal_frame(self.target)[:, :2])
 
     def _error_jacobian(self, configuration: Configuration) -> tuple[FloatArray, FloatArray]:
