@@ -38,17 +38,14 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from armhand.core.arrays import FloatArray
-from armhand.core.status import CONVERGED, INFEASIBLE, LOCAL_MINIMUM, MAX_TIME
-from armhand.core.validation import as_positive
+from armhand.core.status import INFEASIBLE, MAX_TIME
 from armhand.ik.solve import solve_ik
 from armhand.ik.targets import GraspTarget
 from planning.candidates import contact_point_analysis
 from planning.clock import Clock
-from planning.kernels import prepare_kernels
 from planning.qualification import Qualification, Rejections, qualify, scaled_quality
 from planning.result import PlanResult
-from planning.thesis import THESIS_SETTINGS, ThesisSettings, _Best, imprecise_acceptance
-from planning.thesis_phases import check_thesis_robot
+from planning.thesis import THESIS_SETTINGS, ThesisSettings, _Best, acceptance, thesis_start
 
 if TYPE_CHECKING:
     from armhand.core.objects import ObjectModel
@@ -86,13 +83,9 @@ def plan_brute_force(
 ) -> PlanResult:
     """Alg. 5.6 on ``obj`` (base frame) from ``q0`` (default ``robot.q_home``) until a grasp is
     accepted, every triple is examined, or ``time_budget_s`` (module docstring)."""
-    check_thesis_robot(robot)
+    budget, start, clock = thesis_start(robot, q0, time_budget_s)
     ik = BruteForceIK() if ik is None else ik
-    budget = as_positive("time_budget_s", time_budget_s)
-    start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
     s = settings
-    prepare_kernels()
-    clock = Clock(budget)
 
     t = time.perf_counter()
     contacts = contact_point_analysis(obj, seed=seed)
@@ -132,10 +125,9 @@ def plan_brute_force(
         if q_s >= s.t_q:
             best.q_scaled, best.points, best.normals = q_s, P, N
             best.q, best.q_unscaled, best.pos, best.ang = res.q, qual.q_unscaled, pos, ang
-            ok = bool(np.all(pos <= ik.tol_position) and np.all(ang <= ik.tol_normal))
-            if ok or not s.require_tolerance:
-                return result(True, CONVERGED, "")
-            return result(False, LOCAL_MINIMUM, imprecise_acceptance(q_s, pos, ang))
+            return result(
+                *acceptance(q_s, pos, ang, ik.tol_position, ik.tol_normal, s.require_tolerance)
+            )
         rej.add("scaled_quality")
     return result(False, INFEASIBLE, f"no grasp accepted among all {counts['triples']} grasps")
 

@@ -126,6 +126,32 @@ def imprecise_acceptance(q_s: float, pos: FloatArray, ang: FloatArray) -> str:
     )
 
 
+def acceptance(
+    q_s: float, pos: FloatArray, ang: FloatArray, tol_position: float, tol_normal: float,
+    require_tolerance: bool,
+) -> tuple[bool, str, str]:  # fmt: skip
+    """A grasp accepted by (5.3) as a plan's ``(success, status, reason)``: converged when
+    every fingertip is within ``tol_position`` / ``tol_normal`` or ``require_tolerance`` is
+    off, else a local minimum with :func:`imprecise_acceptance`'s reason."""
+    precise = bool(np.all(pos <= tol_position) and np.all(ang <= tol_normal))
+    if precise or not require_tolerance:
+        return True, CONVERGED, ""
+    return False, LOCAL_MINIMUM, imprecise_acceptance(q_s, pos, ang)
+
+
+def thesis_start(
+    robot: ArmHand, q0: ArrayLike | None, time_budget_s: float
+) -> tuple[float, NDArray[np.float64], Clock]:
+    """Both thesis planners' start (:func:`plan_thesis`, :func:`planning.brute_force.
+    plan_brute_force`): the robot (KUKA-Barrett), the budget and the start (``q0``, default
+    ``robot.q_home``) checked, the compiled kernels loaded, then the clock started."""
+    check_thesis_robot(robot)
+    budget = as_positive("time_budget_s", time_budget_s)
+    start = robot.start_configuration(q0)
+    prepare_kernels()
+    return budget, start, Clock(budget)
+
+
 @dataclass
 class _Best:
     """The best attempt so far (for a failure's result)."""
@@ -227,11 +253,7 @@ def plan_thesis(
     Raises:
         InputError: not KUKA-Barrett; a bad ``q0``; an object too small for candidates.
     """
-    check_thesis_robot(robot)
-    budget = as_positive("time_budget_s", time_budget_s)
-    start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
-    prepare_kernels()
-    clock = Clock(budget)
+    budget, start, clock = thesis_start(robot, q0, time_budget_s)
     t = time.perf_counter()
     contacts = contact_point_analysis(obj, seed=seed)
     m = major_axis(contacts.cloud)
@@ -280,10 +302,9 @@ class _Thesis:
         best = self.best
         assert best.pos is not None and best.ang is not None
         tol_p, tol_o = REACHABILITY.tol_position, REACHABILITY.tol_normal
-        precise = np.all(best.pos <= tol_p) and np.all(best.ang <= tol_o)
-        if not self.s.require_tolerance or precise:
-            return self.result(True, CONVERGED, "")
-        return self.result(False, LOCAL_MINIMUM, imprecise_acceptance(q_s, best.pos, best.ang))
+        return self.result(
+            *acceptance(q_s, best.pos, best.ang, tol_p, tol_o, self.s.require_tolerance)
+        )
 
     def out_of_time(self) -> PlanResult:
         return self.result(False, MAX_TIME, f"time cap of {self.budget:g} s reached")

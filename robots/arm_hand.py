@@ -255,6 +255,11 @@ class ArmHand:
         ]
         return [n for _, n in sorted(named)]
 
+    def start_configuration(self, q0: ArrayLike | None, field_name: str = "q0") -> FloatArray:
+        """A solver's own copy of its start: ``q0`` checked (:meth:`check_q`, naming
+        ``field_name``), or :attr:`q_home` when ``q0`` is ``None``."""
+        return self.q_home.copy() if q0 is None else self.check_q(q0, field_name).copy()
+
     def check_q(self, q: ArrayLike, field_name: str = "q", virtual: bool = False) -> FloatArray:
         """``q`` as a finite vector of shape ``(nq,)`` (``virtual``: of ``virtual_model``, nq + 1).
 

@@ -97,7 +97,7 @@ def solve_pink(
 
     t0 = time.perf_counter()
     targets.check_robot(robot)
-    start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
+    start = robot.start_configuration(q0)
     problem = IKProblem(
         robot=robot,
         targets=targets,

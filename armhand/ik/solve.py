@@ -140,7 +140,7 @@ def _solve(
         PREPARE[name]()
     t0 = time.perf_counter()
     target = as_target(robot, targets)
-    start = robot.q_home.copy() if q0 is None else robot.check_q(q0, "q0").copy()
+    start = robot.start_configuration(q0)
     own_iterations, own_budget = CAPS.get(name, (200, 1.0))
     max_iterations = own_iterations if s.max_iterations is None else s.max_iterations
     time_budget_s = own_budget if s.time_budget_s is None else s.time_budget_s

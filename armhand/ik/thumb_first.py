@@ -698,7 +698,7 @@ def _first_step(
     at ``q``, phase 1's levels and the trust radius (``stepper.direction(c, tasks, radius)`` is
     the hierarchy's own step)."""
     target = as_target(robot, targets)
-    start = robot.q_home.copy() if q is None else robot.check_q(q, "q").copy()
+    start = robot.start_configuration(q, "q")
     problem = IKProblem(robot=robot, targets=target, q0=start, environment=environment,
                         options=options)  # fmt: skip
     settings = _settings(problem)
