@@ -10,7 +10,7 @@ import qpsolvers
 
 import robots
 from armhand.ik import GraspTarget, LevelQP, build_problem
-from armhand.ik.thumb_first import _first_step
+from armhand.ik.thumb_first import _first_step, _levels
 from robots.environment import Environment, Table
 
 TIGHT = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12}
@@ -51,29 +51,17 @@ def test_the_step_s_qps_solved_by_clarabel_give_the_hierarchy_s_step(kuka, seed)
 def test_with_a_table_the_distance_rows_are_in_the_qps(kuka):
     q = kuka.q_home
     env = Environment(Table(height=0.05))  # an arm link 3.5 cm above it at q_home
-    target = GraspTarget.from_configuration(
-        kuka, kuka.random_configuration(np.random.default_rng(5))
-    )
+    rng = np.random.default_rng(5)
+    target = GraspTarget.from_configuration(kuka, kuka.random_configuration(rng))
     stepper, c, tasks, radius = _first_step(kuka, target, q, env, None)
-    assert np.any(stepper.distances.rows(c).active)  # the table is within reach of a row
+    rows = stepper.active_rows(c)
+    assert rows is not None  # the table is within reach of a row
     levels = build_problem(kuka, target, q, environment=env)
     assert levels[0].problem.G is not None  # the distance rows, as G y <= h
     xs = _solved_elsewhere(levels)
-    own = stepper.hierarchy.solve(*_levels_and_box(stepper, c, tasks, radius), *_rows(stepper, c)).x
-    np.testing.assert_allclose(xs[-1], own, atol=1e-6)
-
-
-def _levels_and_box(stepper, c, tasks, radius):
-    from armhand.ik.hierarchy import Level
-
     A, b, starts, lower, upper = stepper.stack(c, tasks, radius)
-    return [Level(A[i:j], b[i:j]) for i, j in zip(starts[:-1], starts[1:])], lower, upper
-
-
-def _rows(stepper, c):
-    rows = stepper.distances.rows(c)
-    act = rows.active
-    return rows.C[act], rows.lower[act], rows.upper[act]
+    own = stepper.hierarchy.solve(_levels(A, b, starts), lower, upper, *rows).x
+    np.testing.assert_allclose(xs[-1], own, atol=1e-6)
 
 
 def test_a_bad_target_is_refused(kuka):

@@ -241,16 +241,21 @@ class _Stepper:
         inside ``margin``, so a shortened step could break it).
         """
         A, b, starts, lower, upper = self.stack(c, tasks, radius)
-        rows = None if self.distances is None else self.distances.rows(c)
-        if rows is None or not np.any(rows.active):
+        rows = self.active_rows(c)
+        if rows is None:
             return self.hierarchy.box_stack_arrays(A, b, starts, lower, upper), True
         self.qp_steps += 1
-        act = rows.active
-        levels = [Level(A[i:j], b[i:j]) for i, j in zip(starts[:-1], starts[1:])]
-        step = self.hierarchy.solve(
-            levels, lower, upper, rows.C[act], rows.lower[act], rows.upper[act]
-        )
+        step = self.hierarchy.solve(_levels(A, b, starts), lower, upper, *rows)
         return step.x, False
+
+    def active_rows(self, c: Configuration) -> tuple[FloatArray, FloatArray, FloatArray] | None:
+        """The active distance rows ``l <= C x <= u`` at ``c`` as ``(C, l, u)`` (``None``: no
+        environment, or no pair within ``activation_distance``)."""
+        rows = None if self.distances is None else self.distances.rows(c)
+        if rows is None or not np.any(rows.active):
+            return None
+        act = rows.active
+        return rows.C[act], rows.lower[act], rows.upper[act]
 
     def stack(
         self, c: Configuration, tasks: list[list[Task]], radius: float
@@ -289,6 +294,11 @@ class _Stepper:
         whether or not they are rows) at least ``d_min`` apart, by coal."""
         d = self.distances
         return d is None or (d.satisfied(c) and (d.self_collision or d.self_satisfied(c)))
+
+
+def _levels(A: FloatArray, b: FloatArray, starts: NDArray[np.int64]) -> list[Level]:
+    """The hierarchy's levels: rows ``starts[k]:starts[k+1]`` of the stacked ``A``, ``b``."""
+    return [Level(A[i:j], b[i:j]) for i, j in zip(starts[:-1], starts[1:])]
 
 
 def _run_phase(
@@ -677,14 +687,8 @@ def build_problem(
     """
     stepper, c, tasks, radius = _first_step(robot, targets, q, environment, options)
     A, b, starts, lower, upper = stepper.stack(c, tasks, radius)
-    levels = [Level(A[i:j], b[i:j]) for i, j in zip(starts[:-1], starts[1:])]
-    rows = None if stepper.distances is None else stepper.distances.rows(c)
-    if rows is None or not np.any(rows.active):
-        return stepper.hierarchy.level_qps(levels, lower, upper)
-    act = rows.active
-    return stepper.hierarchy.level_qps(
-        levels, lower, upper, rows.C[act], rows.lower[act], rows.upper[act]
-    )
+    rows = stepper.active_rows(c) or ()
+    return stepper.hierarchy.level_qps(_levels(A, b, starts), lower, upper, *rows)
 
 
 def _first_step(
