@@ -13,6 +13,9 @@ from armhand.ik import GraspTarget, LevelQP, build_problem
 from armhand.ik.thumb_first import _first_step, _levels
 from robots.environment import Environment, Table
 
+# qpsolvers hands Clarabel sparse copies of the dense matrices (a performance note, not an error)
+pytestmark = pytest.mark.filterwarnings("ignore::qpsolvers.warnings.SparseConversionWarning")
+
 TIGHT = {"tol_gap_abs": 1e-12, "tol_gap_rel": 1e-12, "tol_feas": 1e-12}
 
 
