@@ -141,8 +141,9 @@ class ArmHand:
             ``disabled_collision_pairs``).
         ik_self_rows: which of its own pairs a planner's IK keeps apart as distance rows by
             default (the ``qp`` method's ``self_collision`` option: ``False``, ``True``,
-            ``"arm"`` or ``"wrist"``; :class:`armhand.ik.limits.DistanceLimits`): a robot
-            whose joint limits let the arm fold onto the hand needs the wrist's.
+            ``"arm"``, ``"wrist"`` or ``"fingers"``; :class:`armhand.ik.limits.
+            DistanceLimits`): a robot whose joint limits let the arm fold onto the hand needs
+            the wrist's.
         model, collision_model, visual_model: the physical model (virtual joint locked at 0)
             and its geometry, built at construction.
         virtual_joint_id: the virtual joint's id in ``virtual_model``.

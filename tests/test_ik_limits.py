@@ -67,7 +67,8 @@ def test_distance_rows_are_first_order_distances(robot):
         [Obstacle.from_object(_box("box", palm + [0, 0, -0.12], 0.04)),
          Obstacle("ball", coal.Sphere(0.04), ball_pose)],
     )  # fmt: skip
-    limits = DistanceLimits(env, d_min=0.005, margin=0.0, activation_distance=0.2)
+    limits = DistanceLimits(env, d_min=0.005, margin=0.0, activation_distance=0.2,
+                            contact_margin=0.0004)  # fmt: skip
     rows = limits.rows(c)
     m = limits.n_rows(c)
     assert rows.C.shape == (m, c.nv) and m == len(env.distances(c))
@@ -77,13 +78,14 @@ def test_distance_rows_are_first_order_distances(robot):
     assert not np.any(rows.active & far)
     act = rows.active
     assert act.sum() > 3
-    # a fingertip link's body against an object is held to contact_d_min (-1 mm), the rest to
-    # d_min
+    # a fingertip link's body against an object is held to contact_d_min (-1 mm), its row
+    # contact_margin above it; the rest to d_min, their rows margin (here 0) above it
     bounds = np.full(m, 0.005)
     for d in env.distances(c):
         if d.contact_link:
-            bounds[limits.keys(c)[(d.geometry, d.obstacle)]] = -0.001
+            bounds[limits.keys(c)[(d.geometry, d.obstacle)]] = -0.001 + 0.0004
             assert d.obstacle != "table" and d.geometry not in robot.fingertip_geometries
+    assert np.sum(act & (bounds < 0)) > 0  # some contact rows are active
     np.testing.assert_allclose(rows.lower[act], bounds[act] - rows.distances[act])
     rng = np.random.default_rng(0)
     keys = limits.keys(c)
@@ -150,7 +152,7 @@ def test_arm_pairs_are_the_self_pairs_no_finger_joint_moves(robot):
 
 def test_arm_rows_are_rows_only_for_the_arm_pairs(robot):
     from armhand.core.errors import InputError
-    from armhand.ik.limits import SELF, arm_pairs
+    from armhand.ik.limits import SELF, arm_pairs, finger_pairs
 
     c = Configuration(robot, robot.q_home)
     env = Environment(Table(height=0.0))
@@ -163,5 +165,40 @@ def test_arm_rows_are_rows_only_for_the_arm_pairs(robot):
     assert sorted(k for k in wrist if k[1].startswith(SELF)) == sorted(
         (a, SELF + b) for a, b in arm_pairs(c, wrist=True)
     )
+    fingers = DistanceLimits(env, self_collision="fingers").keys(c)
+    assert sorted(k for k in fingers if k[1].startswith(SELF)) == sorted(
+        (a, SELF + b) for a, b in finger_pairs(c)
+    )
     with pytest.raises(InputError, match="self_collision"):
-        DistanceLimits(env, self_collision="fingers")
+        DistanceLimits(env, self_collision="hand")
+
+
+def test_finger_pairs_are_the_self_pairs_two_fingers_move_apart(robot):
+    """Independent of finger_pairs: a pair qualifies iff one finger's own joints (those no
+    other finger shares; the thumb's left out) alone move one of its bodies relative to the
+    palm, another finger's the other, and neither moves both."""
+    from armhand.ik.limits import finger_pairs
+    from robots.self_distance import self_pairs
+
+    c = Configuration(robot, robot.q_home)
+    names = [str(o.name) for o in robot.collision_model.geometryObjects]
+    palm = names.index(next(n for n in names if n.startswith("palm")))
+    T0 = c.geometry_transforms
+    moved: list[set[str]] = []
+    for f in robot.fingers[1:]:
+        q = robot.q_home.copy()
+        own = [j for j in f.joints if sum(j in g.joints for g in robot.fingers) == 1]
+        cols = [robot.joint_names.index(j) for j in own]
+        q[cols] = robot.lower[cols] + 0.37 * (robot.upper[cols] - robot.lower[cols])
+        T = Configuration(robot, q).geometry_transforms
+        rel = lambda T_, i: np.linalg.inv(T_[palm]) @ T_[i]  # noqa: E731
+        moved.append({n for i, n in enumerate(names)
+                      if not np.allclose(rel(T0, i), rel(T, i), atol=1e-9)})  # fmt: skip
+
+    def on_two(a: str, b: str) -> bool:
+        fa = [i for i, m in enumerate(moved) if a in m]
+        fb = [i for i, m in enumerate(moved) if b in m]
+        return len(fa) == 1 and len(fb) == 1 and fa != fb
+
+    expected = [p for p in self_pairs(c) if on_two(*p)]
+    assert finger_pairs(c) == expected and expected

@@ -9,7 +9,9 @@
   registry); ``qp`` is :mod:`armhand.ik.thumb_first` (Alg. 4.1 priorities, then the closed chain).
 * :mod:`armhand.ik.batch`: :func:`solve_ik_batch`, many targets at once on a process pool.
 * :mod:`armhand.ik.hierarchy`: a strict lexicographic stack of least-squares levels under box and
-  inequality limits, solved as persistent ProxSuite QPs (:class:`Hierarchy`, :class:`Level`).
+  inequality limits, each level's QP solved by the compiled dual active set
+  (:mod:`armhand.ik._qp_kernel`; ProxSuite its fallback and a one-option switch;
+  :class:`Hierarchy`, :class:`Level`).
 * :func:`build_problem` (:mod:`armhand.ik.thumb_first`): every hierarchy level's QP of one IK
   step for a robot, target and configuration, as ``qpsolvers.Problem`` objects
   (:class:`LevelQP`), to hand to another solver (like mink's ``build_ik``).

@@ -46,14 +46,24 @@ if TYPE_CHECKING:
     from robots.environment import Distance, Environment
     from robots.self_distance import SelfDistance
 
-__all__ = ["JointLimits", "DistanceLimits", "DistanceRows", "arm_pairs"]
+__all__ = ["JointLimits", "DistanceLimits", "DistanceRows", "arm_pairs", "finger_pairs"]
 
 
 #: prefix of a self pair's second name in :meth:`DistanceLimits.keys`
 SELF = "self:"
+#: the values of :class:`DistanceLimits`' ``self_collision``
+SELF_ROWS = (False, True, "arm", "wrist", "fingers")
+#: the activation distance of the fingers' rows (``self_collision="fingers"``, m): a hand's
+#: fingers lie within centimetres of each other in every grasp (the Allegro's at home: 89 of
+#: its 150 such pairs within 10 cm), where :class:`DistanceLimits`' default would make every
+#: pair a row of every step
+FINGER_ACTIVATION = 0.02
 
 #: the default bound of a fingertip's contact pairs (m): touching, entering by at most 1 mm
 CONTACT_D_MIN = -0.001
+#: the default margin of a fingertip's contact rows (m): their linearisation error, under a
+#: pad's touching distance (0) less ``CONTACT_D_MIN``, so a pad still reaches the surface
+CONTACT_MARGIN = 0.0002
 
 
 @dataclass(frozen=True)
@@ -124,6 +134,32 @@ def arm_pairs(configuration: Configuration, wrist: bool = False) -> list[tuple[s
     ]
 
 
+def finger_pairs(configuration: Configuration) -> list[tuple[str, str]]:
+    """The active self-collision pairs (:func:`robots.self_distance.self_pairs`, in their
+    order) of two bodies on two different fingers other than the thumb: each geometry on a
+    joint of one of :attr:`robots.arm_hand.ArmHand.fingers` ``[1:]`` that no other finger
+    shares (its links and its fingertip; not the Barrett's knuckles, on the spread joint two
+    fingers share), the two on different fingers (the Allegro's index against its middle
+    finger: neighbours side by side, which a spread lets cross). The thumb's pairs are left
+    to the check: it opposes the fingers, and in a pinch its distal link meets theirs."""
+    from robots.self_distance import self_pairs
+
+    model, gm = configuration.model, configuration.collision_model
+    fingers = configuration.robot.fingers
+    finger_of: dict[int, int] = {}
+    for i, f in enumerate(fingers[1:]):
+        for name in f.joints:
+            shared = sum(name in g.joints for g in fingers) > 1  # the Barrett's spread "ab"
+            if model.existJointName(name) and not shared:
+                finger_of[int(model.getJointId(name))] = i
+    owner = {str(o.name): finger_of.get(int(o.parentJoint)) for o in gm.geometryObjects}
+    return [
+        (a, b)
+        for a, b in self_pairs(configuration)
+        if owner[a] is not None and owner[b] is not None and owner[a] != owner[b]
+    ]
+
+
 class DistanceLimits:
     """Distance constraints ``d + J_d dq >= d_min + margin`` from an environment.
 
@@ -138,12 +174,21 @@ class DistanceLimits:
             ``"arm"``: only the pairs of two bodies the arm carries (its links and the palm;
             :func:`arm_pairs`) as rows, the fingers' pairs left to the caller's check
             (:meth:`self_satisfied`); ``"wrist"``: only those with one body on the palm's
-            joint (the wrist folding onto the hand).
+            joint (the wrist folding onto the hand); ``"fingers"``: only the pairs of two
+            bodies on two different fingers but the thumb (:func:`finger_pairs`), active
+            within :data:`FINGER_ACTIVATION`.
         contact_d_min: the bound of the pairs flagged ``contact_link`` (a fingertip link's
             body against an object, :class:`robots.environment.Environment`; no ``margin`` is
             added to their rows): the default -1 mm lets it touch the object it grasps, entering
             it by at most the planner's penetration tolerance, where ``d_min`` would keep the
             fingertip itself off the surface.
+        contact_margin: the margin of those pairs' rows (``contact_d_min + contact_margin``):
+            small, as a pad on the surface lies only ``-contact_d_min`` above its bound, but
+            not 0: a row binding exactly at the bound leaves the true distance a linearisation
+            error below it, where :meth:`satisfied` fails and the step cannot move the pair out
+            without moving the pad off its target (the Panda-Allegro's solves to the YCB mug:
+            44 solves within every tolerance ended ``local_minimum`` in one 20 s plan, a distal
+            link 0.01-0.1 mm under its -1 mm bound).
         self_d_min: the smallest distance allowed between the two objects of an active
             self-collision pair.
         include_pads: the fingertip pads against the objects are rows too, held to
@@ -165,6 +210,7 @@ class DistanceLimits:
         self_d_min: float = 0.001,
         contact_d_min: float = CONTACT_D_MIN,
         include_pads: bool = False,
+        contact_margin: float = CONTACT_MARGIN,
     ) -> None:
         self.environment = environment
         self.include_pads = bool(include_pads)
@@ -176,15 +222,17 @@ class DistanceLimits:
                 "contact_d_min", f"expected a value in [-0.01, d_min] (m), got {contact_d_min!r}"
             )
         self.margin = as_nonnegative("margin", margin)
+        self.contact_margin = as_nonnegative("contact_margin", contact_margin)
         self.activation_distance = as_positive("activation_distance", activation_distance)
-        if self_collision not in (False, True, "arm", "wrist"):
+        if self_collision not in SELF_ROWS:
             raise InputError(
                 "self_collision",
-                f"expected False, True, 'arm' or 'wrist', got {self_collision!r}",
+                f"expected False, True, 'arm', 'wrist' or 'fingers', got {self_collision!r}",
             )
         self.self_collision = self_collision is True
-        self.arm_rows = self_collision in ("arm", "wrist")
-        self.wrist_rows = self_collision == "wrist"
+        #: the subset of self pairs that are rows (``"arm"``, ``"wrist"``, ``"fingers"``)
+        self.subset_rows: str | None = self_collision if isinstance(self_collision, str) else None
+        self.arm_rows = self.subset_rows is not None
         self._keys: dict[bool, dict[tuple[str, str], int]] = {}
         self._arm: dict[bool, np.ndarray] = {}
 
@@ -198,7 +246,7 @@ class DistanceLimits:
             if self.self_collision:
                 keys += [(a, SELF + b) for a, b in self_pairs(configuration)]
             elif self.arm_rows:
-                keys += [(a, SELF + b) for a, b in arm_pairs(configuration, self.wrist_rows)]
+                keys += [(a, SELF + b) for a, b in self._row_pairs(configuration)]
             self._keys[v] = {key: k for k, key in enumerate(keys)}
         return self._keys[v]
 
@@ -221,11 +269,12 @@ class DistanceLimits:
         for d in env.distances(configuration, self.activation_distance, self.include_pads):
             k = keys[(d.geometry, d.obstacle)]
             C[k] = d.jacobian
-            lower[k] = self.bound(d) + (0.0 if d.contact_link else self.margin) - d.distance
+            lower[k] = self.bound(d) + self.row_margin(d) - d.distance
             dist[k] = d.distance
         if self.self_collision or self.arm_rows:
             subset = self._arm_subset(configuration) if self.arm_rows else None
-            for e in self._self(configuration, self.activation_distance, subset):
+            near = FINGER_ACTIVATION if self.subset_rows == "fingers" else self.activation_distance
+            for e in self._self(configuration, near, subset):
                 row = keys.get((e.geometry_a, SELF + e.geometry_b))
                 if row is None:
                     continue  # a finger's pair: checked, not a row (arm_rows)
@@ -233,6 +282,11 @@ class DistanceLimits:
                 lower[row] = self.self_d_min + self.margin - e.distance
                 dist[row] = e.distance
         return DistanceRows(C, lower, np.full(m, np.inf), dist, np.isfinite(lower))
+
+    def row_margin(self, distance: Distance) -> float:
+        """The margin of this pair's row: ``contact_margin`` for a fingertip link against an
+        object, else ``margin``."""
+        return self.contact_margin if distance.contact_link else self.margin
 
     def bound(self, distance: Distance) -> float:
         """The smallest distance allowed for this pair: ``contact_d_min`` for a fingertip
@@ -262,13 +316,20 @@ class DistanceLimits:
         return self_distances(configuration, max_distance, self.environment.tolerance,
                               subset=subset)  # fmt: skip
 
+    def _row_pairs(self, configuration: Configuration) -> list[tuple[str, str]]:
+        """The self pairs that are rows in the ``subset_rows`` mode."""
+        if self.subset_rows == "fingers":
+            return finger_pairs(configuration)
+        return arm_pairs(configuration, self.subset_rows == "wrist")
+
     def _arm_subset(self, configuration: Configuration) -> np.ndarray:
-        """Indices into :func:`robots.self_distance.self_pairs` of the :func:`arm_pairs`."""
+        """Indices into :func:`robots.self_distance.self_pairs` of the row pairs
+        (:meth:`_row_pairs`)."""
         v = configuration.virtual
         if v not in self._arm:
             from robots.self_distance import self_pairs
 
-            arm = set(arm_pairs(configuration, self.wrist_rows))
+            arm = set(self._row_pairs(configuration))
             self._arm[v] = np.array([k for k, p in enumerate(self_pairs(configuration))
                                      if p in arm], dtype=np.intp)  # fmt: skip
         return self._arm[v]

@@ -123,7 +123,8 @@ class QPSettings:
             restarts), and the result's success check requires them either way. ``"arm"``:
             only the pairs of two arm-carried bodies (:func:`armhand.ik.limits.arm_pairs`)
             are rows, the fingers' pairs a check; ``"wrist"``: only those with one body on
-            the palm's joint (the KUKA's link 5 against the palm).
+            the palm's joint (the KUKA's link 5 against the palm); ``"fingers"``: only those
+            of two fingers but the thumb (:func:`armhand.ik.limits.finger_pairs`).
     """
 
     max_step: float = 0.3
