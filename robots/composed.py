@@ -69,8 +69,6 @@ class CompositionSpec:
     joint_names: tuple[tuple[str, str], ...] = ()
     #: self-collision pairs never checked, ``(a, b, reason)`` (:attr:`ArmHand.collision_exclusions`)
     collision_exclusions: tuple[tuple[str, str, str], ...] = ()
-    #: the planner IK's self rows by default (:attr:`ArmHand.ik_self_rows`)
-    ik_self_rows: bool | str = False
 
 
 def _loader(name: str) -> Any:
@@ -165,7 +163,6 @@ def compose(spec: CompositionSpec) -> ArmHand:
         fingertip_geometries=tuple(f.pad_geometry for f in spec.fingers if f.pad_geometry),
         description=spec.description,
         collision_exclusions=spec.collision_exclusions,
-        ik_self_rows=spec.ik_self_rows,
     )
     return robot
 

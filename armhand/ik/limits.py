@@ -178,10 +178,10 @@ class DistanceLimits:
             bodies on two different fingers but the thumb (:func:`finger_pairs`), active
             within :data:`FINGER_ACTIVATION`.
         contact_d_min: the bound of the pairs flagged ``contact_link`` (a fingertip link's
-            body against an object, :class:`robots.environment.Environment`; no ``margin`` is
-            added to their rows): the default -1 mm lets it touch the object it grasps, entering
-            it by at most the planner's penetration tolerance, where ``d_min`` would keep the
-            fingertip itself off the surface.
+            body against an object, :class:`robots.environment.Environment`; their rows add
+            ``contact_margin``, not ``margin``): the default -1 mm lets it touch the object it
+            grasps, entering it by at most the planner's penetration tolerance, where
+            ``d_min`` would keep the fingertip itself off the surface.
         contact_margin: the margin of those pairs' rows (``contact_d_min + contact_margin``):
             small, as a pad on the surface lies only ``-contact_d_min`` above its bound, but
             not 0: a row binding exactly at the bound leaves the true distance a linearisation
@@ -246,7 +246,8 @@ class DistanceLimits:
             if self.self_collision:
                 keys += [(a, SELF + b) for a, b in self_pairs(configuration)]
             elif self.arm_rows:
-                keys += [(a, SELF + b) for a, b in self._row_pairs(configuration)]
+                pairs = self_pairs(configuration)
+                keys += [(pairs[k][0], SELF + pairs[k][1]) for k in self._arm_subset(configuration)]
             self._keys[v] = {key: k for k, key in enumerate(keys)}
         return self._keys[v]
 
