@@ -209,9 +209,10 @@ class PlannerSettings:
             13.9 s): rows slow its every solve and it has no such fold, so it keeps none.
             ``"fingers"``, the pairs of two fingers but the thumb (:func:`armhand.ik.limits.
             finger_pairs`): the Allegro's neighbours cross, and solves to a grasp stall with
-            two of them 1-7 mm into each other (the YCB mug); side by side on the
-            Panda-Allegro's 48 mesh problems of ``bench anywhere --n 3`` they verified 39
-            with the rows and 39 without (median 2.8 s both; the mug twice and the marker once
+            two of them in each other (the YCB mug); side by side on the
+            Panda-Allegro's 48 mesh problems of ``bench anywhere --n 3``
+            (``docs/experiments/contact_rows_runs.py --compare fingers``) 39 held with the
+            rows and 39 without (median 2.8 s both; the mug twice and the marker once
             more, the bowl, the hammer and the drill once less), so it keeps none. On
             the sensor tracks the wrist's rows held 20 and 20 of 48 (side and top camera)
             against 24 and 23 without, and the solves they steered to passed two grasps that

@@ -186,9 +186,8 @@ class DistanceLimits:
             small, as a pad on the surface lies only ``-contact_d_min`` above its bound, but
             not 0: a row binding exactly at the bound leaves the true distance a linearisation
             error below it, where :meth:`satisfied` fails and the step cannot move the pair out
-            without moving the pad off its target (the Panda-Allegro's solves to the YCB mug:
-            44 solves within every tolerance ended ``local_minimum`` in one 20 s plan, a distal
-            link 0.01-0.1 mm under its -1 mm bound).
+            without moving the pad off its target: the solve stalls within every tolerance
+            (``docs/benchmark_notes.md``, "The IK's contact rows and the fingers' rows").
         self_d_min: the smallest distance allowed between the two objects of an active
             self-collision pair.
         include_pads: the fingertip pads against the objects are rows too, held to
