@@ -81,6 +81,7 @@ from armhand.core.errors import InputError
 from armhand.core.status import CONVERGED, INFEASIBLE, MAX_TIME
 from armhand.core.validation import as_choice, as_count, as_positive
 from armhand.ik.contact import PAD_CONE, PadContact
+from armhand.ik.limits import GRASP_SELF_D_MIN
 from planning.candidates import antipodal_first, contact_point_analysis
 from planning.clock import Clock
 from planning.initial_grasp import initial_targets
@@ -508,7 +509,7 @@ def _approach(
     with clock.stage("approach"):
         return plan_approach(
             robot, sc.environment(), start, found.ik.q, found.points, found.normals,
-            d_min=sc.settings.d_min, self_d_min=0.001,
+            d_min=sc.settings.d_min, self_d_min=GRASP_SELF_D_MIN,
             time_budget_s=min(max(0.5, clock.remaining()), 10.0), seed=seed,
             pad_cone=sc.settings.pad_cone,
         )  # fmt: skip

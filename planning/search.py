@@ -40,7 +40,7 @@ import numpy as np
 
 from armhand.core.validation import as_choice
 from armhand.ik.contact import PadContact
-from armhand.ik.limits import CONTACT_D_MIN
+from armhand.ik.limits import CONTACT_D_MIN, GRASP_SELF_D_MIN
 from planning.candidates import ContactSet, neighbour_grasps
 from planning.clock import Clock
 from planning.final_check import check_configuration
@@ -390,16 +390,35 @@ def verdict_stage(
 
 def _closed_grasp(sc: Scene, ik: IKResult) -> tuple[IKResult, dict[str, float], Verdict] | None:
     """The solve with its fingers closed on the object (:func:`close_on_model`), its coal
-    re-check and its verdict, when it passes both; else ``None``."""
+    re-check, the approach's test of its end (:func:`approachable`) and its verdict, when it
+    passes all three; else ``None``."""
     q_closed = close_on_model(sc, ik.q)
     if q_closed is None:
         return None
     md, free = check_configuration(sc.robot, q_closed, sc.obj, sc.table_height,
                                    parts=sc.env_parts is not None)  # fmt: skip
-    if not free:
+    if not free or not approachable(sc.robot, sc.environment(), q_closed, sc.settings.d_min):
         return None
     v = true_verdict(sc, q_closed)
     return (replace(ik, q=q_closed), md, v) if v.success else None
+
+
+def approachable(robot: ArmHand, environment: Any, q: np.ndarray, d_min: float) -> bool:
+    """Whether the approach motion can end at ``q`` (:func:`planning.approach.check_state`
+    without the pads, as :func:`planning.approach.plan_approach` tests its ``q_grasp``): every
+    link but a fingertip's ``d_min`` from ``environment``'s obstacles, the fingertip links' bodies
+    at the contacts' own bound, the self pairs :data:`GRASP_SELF_D_MIN` apart. A solve keeps
+    this through its distance rows; fingers closed past the solve (:func:`close_on_model`)
+    need not: on a Panda-Allegro plan of the shampoo bottle (``armhand bench anywhere``,
+    placement 2, the fingers' self rows on), a closed grasp with a finger's link 1.8 mm from
+    the bottle passed the coal re-check (which asks only ``> 0``) and the approach then
+    refused it."""
+    from planning.approach import check_state
+    from robots.configuration import Configuration
+
+    config = Configuration(robot, q)
+    check = check_state(robot, environment, config, q, d_min, GRASP_SELF_D_MIN, False)
+    return check.valid
 
 
 #: The gap and penetration a pad may show against a sensor cloud's nearest point (m): twice the

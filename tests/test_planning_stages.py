@@ -261,3 +261,25 @@ def test_bench_figures_count_a_wrong_answer_on_its_own() -> None:
                    "records": recs, "targets": {"mesh": 0.95}})  # fmt: skip
     assert "| KUKA-Barrett, mesh | 4 | 75 % | 25 % (95 %) | 50 % | 1 | 1 |" in text
     assert "| o | 1/2 of 4 (1), 1.00 |" in text
+
+
+@pytest.mark.parametrize("lift", [0.0, 0.001, 0.003])
+def test_a_closed_grasp_must_clear_the_table_as_the_approach_demands(kb, box_grasp, lift) -> None:  # type: ignore[no-untyped-def]
+    """planning.search.approachable on the box grasp with the table raised by ``lift``: the
+    table is a plane, so every link's distance to it drops by exactly ``lift``; the grasp is
+    approachable iff the nearest link still clears ``d_min`` (2 mm), while the coal re-check,
+    which asks only ``>= 0`` of the table, passes at every lift here."""
+    from planning.final_check import check_configuration
+    from planning.search import approachable
+    from robots.configuration import Configuration
+    from robots.environment import Environment, Table
+
+    box, q = box_grasp
+    ground = Environment(Table(0.0), [box]).distances(
+        Configuration(kb, q), 0.05, include_pads=False, jacobians=False
+    )
+    lowest = min(d.distance for d in ground if d.obstacle == "table")
+    assert 0.002 < lowest < 0.002 + 0.003  # the grid below straddles d_min
+    env = Environment(Table(lift), [box])
+    assert approachable(kb, env, q, 0.002) == (lowest - lift >= 0.002)
+    assert check_configuration(kb, q, box, lift)[1]

@@ -64,6 +64,9 @@ CONTACT_D_MIN = -0.001
 #: the default margin of a fingertip's contact rows (m): their linearisation error, under a
 #: pad's touching distance (0) less ``CONTACT_D_MIN``, so a pad still reaches the surface
 CONTACT_MARGIN = 0.0002
+#: the default smallest distance of two self-collision objects at a grasp (m): the IK's rows'
+#: bound, and the self clearance the planner's approach motion starts from
+GRASP_SELF_D_MIN = 0.001
 
 
 @dataclass(frozen=True)
@@ -206,7 +209,7 @@ class DistanceLimits:
         margin: float = 0.002,
         activation_distance: float = 0.10,
         self_collision: bool | str = False,
-        self_d_min: float = 0.001,
+        self_d_min: float = GRASP_SELF_D_MIN,
         contact_d_min: float = CONTACT_D_MIN,
         include_pads: bool = False,
         contact_margin: float = CONTACT_MARGIN,
