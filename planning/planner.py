@@ -41,10 +41,10 @@ the verdict. The search repeats on finer grids (the passes, :meth:`PlannerSettin
   a 10 mm grid with the budget left. The coarse grid suits the thesis' objects; on a flat one
   it leaves too few candidates where a pad can touch the sides (a 30 mm high box; the YCB
   claw hammer lying on the table).
-* **The relaxed pass** (``relaxed_pad_cone``) last: a 5 mm grid, a 45 deg pad cone and the
-  ``"pad"`` table screen, for objects lying lower than about two pad diameters (the YCB
-  banana and large marker). ``PlanResult.pad_cone_rad`` is the cone of the pass that found
-  the grasp.
+* **The relaxed pass** (``relaxed_pad_cone``) last: a 5 mm grid, a 45 deg pad cone (or the
+  robot's own, :meth:`PlannerSettings.for_robot`) and the ``"pad"`` table screen, for objects
+  lying lower than about two pad diameters (the YCB banana and large marker).
+  ``PlanResult.pad_cone_rad`` is the cone of the pass that found the grasp.
 
 **Batches of candidates on a process pool** (``workers > 1``, :mod:`planning.pool`): the
 thumb contacts of stage 3 (each with its stages 4-7) are judged ``workers`` at a time, one per
@@ -155,7 +155,8 @@ class PlannerSettings:
             4 restarts took 2.1-3.2x the median time and found 1-3 successes fewer (55-57 of
             60, against 58 without; one run of 1 restart: 1.5-1.9x, 57).
         pad_cone: the fingertips' contact model: an angle ``alpha`` (rad; default 30 deg,
-            :data:`armhand.ik.contact.PAD_CONE`): rolling contacts on the fingertip pads
+            :data:`armhand.ik.contact.PAD_CONE`, or the robot's own with :meth:`for_robot`,
+            which a plan without settings uses): rolling contacts on the fingertip pads
             (:class:`armhand.ik.contact.PadContact`: each pad sphere touches its point with the
             surface normal as its own, the finger's axis within ``alpha`` of it);
             ``None``: the thesis' point contacts (the tip point on the contact, its normal
@@ -166,8 +167,8 @@ class PlannerSettings:
             side); ``"pad"``, those where a pad within
             ``tol_position`` of the one that touches them clears the table by ``d_min``.
         relaxed_pad_cone: **the relaxed pass**: when neither grid gives a grasp, the search
-            runs once more with this pad cone (rad; ``None``: no relaxed pass; point contacts,
-            and a ``pad_cone`` at least as wide, have none), on a ``relaxed_fingertip_size``
+            runs once more with this pad cone (rad; ``pad_cone`` where that is wider;
+            ``None``: no relaxed pass; point contacts have none), on a ``relaxed_fingertip_size``
             grid and with the ``"pad"`` table screen, with the budget left. An object lying
             on the table lower than about two pad diameters (the YCB banana, 37 mm; the large
             marker, 19 mm) leaves too few contacts 1.5 pad radii up, and its width is under the
@@ -254,6 +255,23 @@ class PlannerSettings:
     hand_row: bool = True
     self_collision_rows: bool | str | None = None
 
+    @classmethod
+    def for_robot(cls, robot: ArmHand, **changes: Any) -> PlannerSettings:
+        """The default settings for ``robot`` (``changes`` on top): its own pad cone where it
+        has one (:attr:`robots.arm_hand.ArmHand.pad_cone`: the Panda-Allegro's, the cone its
+        distal links leave free about its tilted pad axes), in the relaxed pass too (a wider
+        cone reaches directions its links keep from the surface), else :data:`PAD_CONE` and
+        the relaxed pass's 45 deg. A plan without settings uses these.
+
+        On ``armhand bench anywhere``'s 48 Panda-Allegro problems (seed 0), planned side by
+        side: 41 held on the true mesh with the tilted pads and this cone, 39 with palmar pads
+        and the default cones, medians to the grasp 1.02 s and 3.27 s
+        (``docs/experiments/pad_axis_runs.py``; docs/benchmark_notes.md)."""
+        if robot.pad_cone is None:
+            return replace(cls(), **changes)
+        cone = float(robot.pad_cone)
+        return replace(cls(pad_cone=cone, relaxed_pad_cone=cone), **changes)
+
     def passes(self) -> list[PlannerSettings]:
         """The settings of each pass of the search, in order: the ``fingertip_size`` grid, the
         ``fine_fingertip_size`` grid (coarse to fine) and the relaxed pass (class docstring)."""
@@ -261,12 +279,12 @@ class PlannerSettings:
         if self.fine_fingertip_size is not None and self.fine_fingertip_size < self.fingertip_size:
             out.append(replace(self, fingertip_size=self.fine_fingertip_size))
         relaxed = self.relaxed_pad_cone
-        if relaxed is not None and self.pad_cone is not None and relaxed > self.pad_cone:
+        if relaxed is not None and self.pad_cone is not None:
             out.append(
                 replace(
                     self,
                     fingertip_size=self.relaxed_fingertip_size,
-                    pad_cone=relaxed,
+                    pad_cone=max(relaxed, self.pad_cone),
                     table_screen="pad",
                 )
             )
@@ -470,7 +488,7 @@ def plan_ours(
         InputError: ``workers`` not a positive integer, or ``> 1`` for a robot that does not
             load by its name.
     """
-    s = settings or PlannerSettings()
+    s = settings or PlannerSettings.for_robot(robot)
     budget = as_positive("time_budget_s", time_budget_s)
     _check_settings(robot, s)
     workers = min(as_count("workers", workers), os.cpu_count() or 1)

@@ -144,6 +144,10 @@ class ArmHand:
             ``"arm"``, ``"wrist"`` or ``"fingers"``; :class:`armhand.ik.limits.
             DistanceLimits`): a robot whose joint limits let the arm fold onto the hand needs
             the wrist's.
+        pad_cone: the pad cone (rad) its planner uses by default
+            (:meth:`planning.planner.PlannerSettings.for_robot`), where the pads' own links
+            leave less free than the planner's default (:func:`robots.pad_cone.free_pad_cone`);
+            ``None``: the planner's default, :data:`armhand.ik.contact.PAD_CONE`.
         model, collision_model, visual_model: the physical model (virtual joint locked at 0)
             and its geometry, built at construction.
         virtual_joint_id: the virtual joint's id in ``virtual_model``.
@@ -165,6 +169,7 @@ class ArmHand:
     disabled_collision_pairs: tuple[tuple[str, str, str], ...] | None = None
     collision_exclusions: tuple[tuple[str, str, str], ...] = ()
     ik_self_rows: bool | str = False
+    pad_cone: float | None = None
     model: Any = field(init=False, repr=False)
     collision_model: Any = field(init=False, repr=False)
     visual_model: Any = field(init=False, repr=False)

@@ -69,6 +69,8 @@ class CompositionSpec:
     joint_names: tuple[tuple[str, str], ...] = ()
     #: self-collision pairs never checked, ``(a, b, reason)`` (:attr:`ArmHand.collision_exclusions`)
     collision_exclusions: tuple[tuple[str, str, str], ...] = ()
+    #: the pad cone its planner uses by default (rad; :attr:`ArmHand.pad_cone`)
+    pad_cone: float | None = None
 
 
 def _loader(name: str) -> Any:
@@ -163,6 +165,7 @@ def compose(spec: CompositionSpec) -> ArmHand:
         fingertip_geometries=tuple(f.pad_geometry for f in spec.fingers if f.pad_geometry),
         description=spec.description,
         collision_exclusions=spec.collision_exclusions,
+        pad_cone=spec.pad_cone,
     )
     return robot
 

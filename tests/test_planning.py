@@ -156,16 +156,29 @@ def test_bad_input_names_the_field(kb) -> None:  # type: ignore[no-untyped-def]
 
 
 def test_the_passes_of_the_search() -> None:
-    """Coarse to fine, then the relaxed pass with its wider cone, its grid and the pad screen;
-    none for point contacts or a cone already as wide."""
+    """Coarse to fine, then the relaxed pass with its wider cone, its grid and the pad screen
+    (a cone already wider kept there); none for point contacts."""
     s = PlannerSettings()
     p = s.passes()
     assert [x.fingertip_size for x in p] == [0.020, 0.010, 0.005]
     assert [x.pad_cone for x in p] == [s.pad_cone, s.pad_cone, s.relaxed_pad_cone]
     assert [x.table_screen for x in p] == ["height", "height", "pad"]
     assert len(PlannerSettings(pad_cone=None).passes()) == 2
-    assert len(PlannerSettings(pad_cone=np.deg2rad(50.0)).passes()) == 2
+    wide = PlannerSettings(pad_cone=np.deg2rad(50.0)).passes()
+    assert [x.pad_cone for x in wide] == [np.deg2rad(50.0)] * 3 and wide[2].table_screen == "pad"
     assert len(PlannerSettings(fine_fingertip_size=None, relaxed_pad_cone=None).passes()) == 1
+
+
+def test_a_robot_with_its_own_pad_cone_plans_with_it_in_every_pass(kb) -> None:  # type: ignore[no-untyped-def]
+    import robots
+    from armhand.ik.contact import PAD_CONE
+
+    pa = robots.load("panda_allegro")
+    own = PlannerSettings.for_robot(pa).passes()
+    assert [x.pad_cone for x in own] == [pa.pad_cone] * 3
+    assert PlannerSettings.for_robot(kb) == PlannerSettings() and kb.pad_cone is None
+    assert PlannerSettings().pad_cone == PAD_CONE
+    assert PlannerSettings.for_robot(pa, seats=0).seats == 0
 
 
 def test_a_plan_with_its_approach_serialises_and_ends_in_the_grasp(kb) -> None:  # type: ignore[no-untyped-def]

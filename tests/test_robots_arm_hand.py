@@ -239,7 +239,9 @@ def test_contact_points_lie_on_the_fingertip_pads(robot, seed):
         assert name == robot.fingertip_geometries[i]  # the pad the object checks exclude
         np.testing.assert_allclose(n, (p - c) / r, atol=1e-9)  # along the radius, outward
         d, normal = _visual_distance_and_normal(robot, q, i, p)
-        assert d < 1e-6, (robot.fingers[i].name, d)  # on the drawn fingertip too
+        # on the drawn fingertip too (the Allegro's is a triangulated sphere: its tilted
+        # contact lies between vertices, 15 um inside the true sphere's chord error)
+        assert d < 5e-5, (robot.fingers[i].name, d)
         assert np.dot(normal, n) > 0.99
 
 

@@ -25,6 +25,11 @@ def test_robots_lists_both(capsys):
     data = json.loads(out)
     kb = next(r for r in data["robots"] if r["name"] == "kuka_barrett")
     assert kb["nq"] == 14 and kb["thumb"] == "thumb" and len(kb["joint_names"]) == 14
+    from armhand.ik.contact import PAD_CONE
+    from robots.panda_allegro import PAD_CONE as ALLEGRO_CONE
+
+    pa = next(r for r in data["robots"] if r["name"] == "panda_allegro")
+    assert kb["pad_cone_rad"] == PAD_CONE and pa["pad_cone_rad"] == ALLEGRO_CONE < PAD_CONE
 
 
 def test_fk_json_schema_and_values(capsys):

@@ -13,6 +13,7 @@ __all__ = ["register"]
 def _cmd_robots(args: argparse.Namespace) -> int:
     import robots
     from armhand.core.output import dumps
+    from armhand.ik.contact import PAD_CONE
 
     if not args.json:
         for name, summary in robots.describe().items():
@@ -33,6 +34,7 @@ def _cmd_robots(args: argparse.Namespace) -> int:
                 "lower": r.lower.tolist(),
                 "upper": r.upper.tolist(),
                 "q_home": r.q_home.tolist(),
+                "pad_cone_rad": PAD_CONE if r.pad_cone is None else float(r.pad_cone),
             }
         )
     print(dumps({"robots": out}))
@@ -70,8 +72,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
         help="list the arm-hand systems",
         description="List the arm-hand systems (names for --robot) with their degrees of freedom.",
         epilog='--json prints {"robots": [{"name", "description", "nq", "joint_names", '
-        '"fingers", "thumb", "palm_frame", "lower", "upper", "q_home"}, ...]} (joint limits '
-        "and the home configuration in radians, in joint_names order).",
+        '"fingers", "thumb", "palm_frame", "lower", "upper", "q_home", "pad_cone_rad"}, ...]} '
+        "(joint limits and the home configuration in radians, in joint_names order; "
+        "pad_cone_rad: the pad cone its planner uses by default).",
     )
     p.add_argument("--json", action="store_true", help="JSON with joints, fingers and limits")
     p.set_defaults(func=_cmd_robots)

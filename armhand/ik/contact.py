@@ -48,8 +48,12 @@ if TYPE_CHECKING:
 __all__ = ["PadContact", "PAD_CONE", "pad_cone_degrees"]
 
 
-#: The default pad cone ``alpha`` of our planner (rad): 30 degrees, the front of a 10 mm pad
-#: sphere that the KUKA-Barrett's distal capsules (3 mm behind the contact plane) leave free.
+#: The default pad cone ``alpha`` of our planner (rad): 30 degrees of a pad sphere. On the
+#: KUKA-Barrett its distal capsule lies 3 mm behind the plane touching the pad at the axis but
+#: reaches past it once that plane tilts 3.5 deg toward the finger's base
+#: (:func:`robots.pad_cone.free_pad_cone`): the IK's distance rows keep it out, so part of the
+#: cone is not reachable on a flat face. The Panda-Allegro has its own cone about tilted pad
+#: axes (:attr:`robots.arm_hand.ArmHand.pad_cone`).
 PAD_CONE = float(np.deg2rad(30.0))
 
 
