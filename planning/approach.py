@@ -122,6 +122,11 @@ OPEN_FROM = 0.01
 
 #: rounds of OMPL's ``reduceVertices`` shortcutting (each bounded by the path's state count)
 SIMPLIFY_ROUNDS = 4
+#: The part of each pre-grasp's share of the time that RRT-Connect leaves for re-checking the
+#: path it returns (:func:`_path_through`): a search that found its path at the very end of
+#: its share left no time for the re-check (``armhand bench anywhere``, the YCB tomato soup can
+#: at placement 2: "time budget spent re-checking the path (state 0)" after 10 s).
+RECHECK_RESERVE = 0.25
 
 
 @dataclass(frozen=True)
@@ -706,8 +711,11 @@ def _path_through(run: _Run, candidates: list[_Candidate]) -> ApproachResult:
         ompl_resolution = run.res
         failed = ""
         while True:
+            # RRT-Connect's cap leaves part of the share for re-checking the path it returns
+            t = time.perf_counter()
+            cap = t + (1.0 - RECHECK_RESERVE) * max(0.0, share - t)
             waypoints = _rrt_connect(run.robot.lower, run.robot.upper, free, run.qs, q_pre,
-                                     ompl_resolution, run.seed, share, run.times)  # fmt: skip
+                                     ompl_resolution, run.seed, cap, run.times)  # fmt: skip
             if waypoints is None:
                 why = f"; the last path failed the re-check at {failed}" if failed else ""
                 reasons.append(f"to the {kind} pre-grasp: none within its share{why}")

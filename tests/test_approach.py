@@ -355,3 +355,32 @@ def test_recheck_minimum_is_exact_with_the_running_cut(scene, planned):
         check_state(robot, env, c, q_bad, 0.5, 0.005, True, full=True).worst
         == check_state(robot, env, c, q_bad, 0.5, 0.005, True, True, 0.6).worst
     )
+
+
+def test_rrt_connect_leaves_part_of_each_share_for_the_recheck(scene, monkeypatch):
+    """Each RRT-Connect search is capped at (1 - RECHECK_RESERVE) of the time its pre-grasp has
+    left, so a path found at the very end of its cap still has time to be re-checked: a fake
+    search that finds nothing records each cap; every cap ends the reserve before its share,
+    and the shares (an even split of the time left) end at the plan's deadline."""
+    import time
+
+    import planning.approach as approach
+
+    robot, env, q_start, q_grasp, points, normals = scene
+    calls: list[tuple[float, float]] = []
+
+    def fake(lower, upper, free, qs, q_pre, res, seed, deadline, times):  # type: ignore[no-untyped-def]
+        calls.append((time.perf_counter(), deadline))
+        return None
+
+    monkeypatch.setattr(approach, "_rrt_connect", fake)
+    budget = 4.0
+    t0 = time.perf_counter()
+    res = plan_approach(robot, env, q_start, q_grasp, points, normals, resolution_rad=RES,
+                        d_min=CLEARANCE, time_budget_s=budget, seed=0)  # fmt: skip
+    assert not res.success and calls
+    end = t0 + budget
+    for k, (now, cap) in enumerate(calls):
+        share = now + (end - now) / (len(calls) - k)  # fake searches return at once
+        assert cap == pytest.approx(now + (1 - approach.RECHECK_RESERVE) * (share - now), abs=0.05)
+        assert cap < share
