@@ -5,6 +5,7 @@ the far edge of its base face, ``L`` behind the pad centre)."""
 
 from __future__ import annotations
 
+import functools
 import itertools
 from typing import Any
 
@@ -20,9 +21,14 @@ from robots.pad_cone import free_pad_cone, pad_body, pad_protrusion
 
 @pytest.fixture(scope="module")
 def pa() -> Any:
+    return _load("panda_allegro")
+
+
+@functools.cache
+def _load(name: str) -> Any:
     import robots
 
-    return robots.load("panda_allegro")
+    return robots.load(name)
 
 
 def _tip_from_joint(robot: Any, finger: int) -> Any:
@@ -61,24 +67,19 @@ def _closed_form(robot: Any, finger: int, u: np.ndarray) -> float:
     return worst - offset
 
 
-@settings(max_examples=40, deadline=None)
+@settings(max_examples=60, deadline=None)
 @given(
-    finger=st.integers(0, 3),
+    which=st.sampled_from(
+        [("panda_allegro", f) for f in range(4)] + [("kuka_barrett", f) for f in range(3)]
+    ),
     v=st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda t: np.linalg.norm(t) > 0.1),
 )
-def test_the_allegro_protrusion_is_the_farthest_box_corner(pa: Any, finger: int, v: Any) -> None:
+def test_the_protrusion_is_the_farthest_corner_or_capsule_end(which: Any, v: Any) -> None:
+    """The Allegro's distal boxes (corners) and the Barrett's distal capsules (ends + radius)."""
+    robot = _load(which[0])
     u = np.asarray(v) / np.linalg.norm(v)
-    assert pad_protrusion(pa, finger, u) == pytest.approx(_closed_form(pa, finger, u), abs=1e-7)
-
-
-@settings(max_examples=30, deadline=None)
-@given(
-    finger=st.integers(0, 2),
-    v=st.tuples(*[st.floats(-1, 1)] * 3).filter(lambda t: np.linalg.norm(t) > 0.1),
-)
-def test_the_barrett_protrusion_is_the_capsules_farther_end(kb: Any, finger: int, v: Any) -> None:
-    u = np.asarray(v) / np.linalg.norm(v)
-    assert pad_protrusion(kb, finger, u) == pytest.approx(_closed_form(kb, finger, u), abs=1e-7)
+    got = pad_protrusion(robot, which[1], u)
+    assert got == pytest.approx(_closed_form(robot, which[1], u), abs=1e-7)
 
 
 def test_the_free_cone_solves_the_thumbs_corner_equation(pa: Any) -> None:
