@@ -265,8 +265,9 @@ class PlannerSettings:
 
         On ``armhand bench anywhere``'s 48 Panda-Allegro problems (seed 0), planned side by
         side: 41 held on the true mesh with the tilted pads and this cone, 39 with palmar pads
-        and the default cones, medians to the grasp 1.02 s and 3.27 s
-        (``docs/experiments/pad_axis_runs.py``; docs/benchmark_notes.md)."""
+        and the default cones, medians to the grasp 1.02 s and 3.27 s; on 32 fresh placements
+        (seed 7) 28 and 26, 0.93 s and 4.89 s (``docs/experiments/pad_axis_runs.py``;
+        docs/benchmark_notes.md)."""
         if robot.pad_cone is None:
             return replace(cls(), **changes)
         cone = float(robot.pad_cone)
