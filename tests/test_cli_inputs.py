@@ -89,7 +89,12 @@ def test_failed_ik_and_aperture_json_are_strict(capsys, tmp_path):
     rec = _strict(capsys.readouterr().out)
     assert rec["results"][0]["success"] is False
     assert main(["aperture", "--starts", "1", "--json"]) == 0
-    _strict(capsys.readouterr().out)
+    assert _strict(capsys.readouterr().out)["pad_cone_rad"] == pytest.approx(np.radians(30.0))
+    # without --pad-cone, the robot's own cone, the one its planner uses
+    from robots.panda_allegro import PAD_CONE
+
+    assert main(["aperture", "--robot", "panda_allegro", "--starts", "1", "--json"]) == 0
+    assert _strict(capsys.readouterr().out)["pad_cone_rad"] == PAD_CONE
 
 
 # ------------------------------------------------------------------------ numeric options

@@ -24,12 +24,15 @@ def _cmd(args: argparse.Namespace) -> int:
     from armhand.core.errors import InputError
     from armhand.core.output import dumps
     from armhand.ik.aperture import opposition_widths
-    from armhand.ik.contact import pad_cone_degrees
+    from armhand.ik.contact import PAD_CONE, pad_cone_degrees
 
-    cone = pad_cone_degrees(args.pad_cone, "--pad-cone")
     if args.starts < 1:
         raise InputError("--starts", f"expected at least 1, got {args.starts}")
     robot = load_robot(args.robot)
+    if args.pad_cone is None:  # the robot's own, as its planner uses it
+        cone = PAD_CONE if robot.pad_cone is None else float(robot.pad_cone)
+    else:
+        cone = pad_cone_degrees(args.pad_cone, "--pad-cone")
     if len(robot.fingers) < 2:
         raise InputError("--robot", f"{robot.name} has fewer than two fingers")
     try:
@@ -77,8 +80,9 @@ def register(sub: argparse._SubParsersAction) -> None:  # type: ignore[type-arg]
     )
     add_robot_argument(p)
     p.add_argument(
-        "--pad-cone", type=FINITE, default=30.0, metavar="DEG",
-        help="the pad cone, degrees in [0, 90) (default: 30.0, the planner's)",
+        "--pad-cone", type=FINITE, default=None, metavar="DEG",
+        help="the pad cone, degrees in [0, 90) (default: the robot's, as its planner uses it: "
+        "30 on the KUKA-Barrett, 27 on the Panda-Allegro)",
     )  # fmt: skip
     p.add_argument(
         "--starts",
