@@ -44,8 +44,12 @@ def main() -> None:
     link.buildConvexHull(True, "Qt")
     box, far = coal.Box(0.02, 0.02, 0.02), coal.Transform3s(np.eye(3), np.array([0.15, 0, 0]))
     for name, geometry in (("BVH", link), ("Convex", link.convex)):
-        us = _per_call_us(lambda g=geometry: coal.distance(
-            g, coal.Transform3s(), box, far, coal.DistanceRequest(), coal.DistanceResult()), 5000)
+        us = _per_call_us(
+            lambda g=geometry: coal.distance(
+                g, coal.Transform3s(), box, far, coal.DistanceRequest(), coal.DistanceResult()
+            ),
+            5000,
+        )
         print(f"panda_link4 to a box, {name}: {us:.1f} us")  # fmt: skip
     pa, pa_meshes = robots.load("panda_allegro"), robots.load("panda_allegro")
     raw = erd.load("panda").collision_model
