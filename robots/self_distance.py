@@ -6,7 +6,10 @@ virtual model carries the same pairs), :func:`self_distances` returns a
 :class:`SelfDistance`:
 
 * the signed distance ``d`` (negative: penetration depth), from coal, with the GJK/EPA
-  tolerance that :class:`robots.environment.Environment` uses (``1e-10`` by default);
+  tolerance that :class:`robots.environment.Environment` uses (``1e-10`` by default), by
+  Pinocchio's ``computeDistance`` on the placements it holds (no Python transform per pair;
+  every call starts from a fresh request's guesses, so the distances are bit for bit those of
+  ``coal.distance`` with a new request);
 * the witness points ``a`` on ``A`` and ``b`` on ``B`` and the unit normal ``n`` from ``A``
   towards ``B``, so that ``d = n^T (b - a)``;
 * the distance's Jacobian row ``J_d = dd/dq = n^T (J_p(b) - J_p(a))``, with ``J_p(x)`` the
@@ -148,6 +151,25 @@ def self_pairs(configuration: Configuration) -> list[tuple[str, str]]:
     return [(str(objs[a].name), str(objs[b].name)) for a, b in _cached(gm).pairs]
 
 
+#: a fresh ``coal.DistanceRequest``'s GJK starting direction and support-function hints
+_FRESH_GUESS = np.array([1.0, 0.0, 0.0])
+_FRESH_SUPPORT = np.array([0, 0], dtype=np.int32)
+
+
+def _tune(request: Any, tol: float) -> None:
+    """A pair's ``coal.DistanceRequest`` with the GJK/EPA tolerance ``tol`` and 1000
+    iterations each, and a fresh request's starting guesses: Pinocchio keeps the last call's
+    (``updateGuess``), which would make a distance depend on the calls before it (in its last
+    bits, through GJK's path), so every call starts as a new request does."""
+    if request.gjk_tolerance != tol or request.epa_tolerance != tol:
+        request.gjk_tolerance = tol
+        request.epa_tolerance = tol
+        request.gjk_max_iterations = 1000
+        request.epa_max_iterations = 1000
+    request.cached_gjk_guess = _FRESH_GUESS
+    request.cached_support_func_guess = _FRESH_SUPPORT
+
+
 def self_distances(
     configuration: Configuration,
     max_distance: float = np.inf,
@@ -166,12 +188,11 @@ def self_distances(
             an empty array; a validity check needs no more).
         subset: indices into :func:`self_pairs`' list: only these pairs (``None``: all).
     """
-    import coal
+    import pinocchio as pin
 
     tol = as_positive("tolerance", tolerance)
     gm = configuration.collision_model
     cache = _cached(gm)
-    placements = configuration.geometry_data.oMg
     objs = gm.geometryObjects
     chosen = np.arange(len(cache.pairs)) if subset is None else np.asarray(subset, dtype=np.intp)
     if np.isfinite(max_distance):
@@ -179,25 +200,20 @@ def self_distances(
         fa, fb = cache.first[chosen], cache.second[chosen]
         bound = np.linalg.norm(c[fa] - c[fb], axis=1) - cache.radii[fa] - cache.radii[fb]
         # the broad phase: pairs whose bound already exceeds max_distance are not measured
-        pairs = [cache.pairs[k] for k in chosen[bound <= max_distance]]
-    else:
-        pairs = [cache.pairs[k] for k in chosen]
-    request = coal.DistanceRequest()
-    request.gjk_tolerance = tol
-    request.epa_tolerance = tol
-    request.gjk_max_iterations = 1000
-    request.epa_max_iterations = 1000
+        chosen = chosen[bound <= max_distance]
+    gd = configuration.geometry_data
+    requests = gd.distanceRequests
     out = []
-    for ia, ib in pairs:
-        Ma, Mb = placements[ia], placements[ib]
-        found = witnessed_distance(
-            objs[ia].geometry, coal.Transform3s(Ma.rotation, Ma.translation),
-            objs[ib].geometry, coal.Transform3s(Mb.rotation, Mb.translation),
-            request, max_distance,
-        )  # fmt: skip
-        if found is None:
+    for k in chosen.tolist():
+        ia, ib = cache.pairs[k]
+        # Pinocchio's own call: coal on the placements it holds (no Python transforms)
+        _tune(requests[k], tol)
+        res = pin.computeDistance(gm, gd, k)
+        d = float(res.min_distance)
+        if d > max_distance:
             continue
-        d, a, b, n = found
+        a, b = np.array(res.getNearestPoint1()), np.array(res.getNearestPoint2())
+        n = np.array(res.normal)
         row = _NO_JACOBIAN
         if jacobians:
             Ja = configuration.point_jacobian(int(objs[ia].parentJoint), a)
