@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from armhand.core.arrays import FloatArray
 from armhand.core.errors import InputError
@@ -132,23 +132,11 @@ def _coal_to_meshcat(geometry: Any) -> tuple[Any, FloatArray]:
     if isinstance(geometry, coal.Capsule):
         return _capsule_mesh(geometry.radius, 2.0 * geometry.halfLength), np.eye(4)
     if isinstance(geometry, (coal.BVHModelBase, coal.Convex)) or hasattr(geometry, "num_vertices"):
-        verts, faces = _coal_mesh_arrays(geometry)
+        from armhand.core.objects.meshing import coal_mesh_arrays
+
+        verts, faces = coal_mesh_arrays(geometry)
         return mg.TriangularMeshGeometry(verts, faces), np.eye(4)
     raise TypeError(f"cannot draw coal geometry of type {type(geometry).__name__}")
-
-
-def _coal_mesh_arrays(geometry: Any) -> tuple[FloatArray, NDArray[np.int64]]:
-    if hasattr(geometry, "vertices") and callable(geometry.vertices):
-        verts = np.asarray(geometry.vertices(), dtype=float)
-    else:
-        verts = np.array([geometry.vertices(i) for i in range(geometry.num_vertices)], dtype=float)
-    if hasattr(geometry, "num_tris"):
-        tris = [geometry.tri_indices(i) for i in range(geometry.num_tris)]
-        faces = np.array([[t[0], t[1], t[2]] for t in tris], dtype=np.int64)
-    else:
-        polys = [geometry.polygons(i) for i in range(geometry.num_polygons)]
-        faces = np.array([[p[0], p[1], p[2]] for p in polys], dtype=np.int64)
-    return verts, faces
 
 
 def _capsule_mesh(radius: float, length: float, n_around: int = 20, n_cap: int = 6) -> Any:

@@ -176,37 +176,31 @@ def compose(spec: CompositionSpec) -> ArmHand:
 CONVEX_VOLUME_TOL = 1e-3
 
 
-def _mesh_arrays(geometry: Any) -> tuple[np.ndarray, np.ndarray]:
-    """A coal BVH mesh's vertices ``(V, 3)`` and triangles ``(T, 3)``."""
-    V = np.asarray(geometry.vertices(), dtype=float)
-    T = np.array(
-        [[geometry.tri_indices(i)[k] for k in range(3)] for i in range(geometry.num_tris)],
-        dtype=int,
-    )
-    return V, T
-
-
 def convex_collision_meshes(geom_model: Any) -> list[str]:
     """Replace, in place, every collision mesh (a coal BVH model) of ``geom_model`` that is
-    convex, its volume ``|sum_t det(v0, v1, v2)| / 6`` within :data:`CONVEX_VOLUME_TOL` of its
-    hull's (scipy's Qhull), by the ``coal.Convex`` of its vertices; the names replaced.
+    convex, its enclosed volume (:attr:`armhand.core.objects.model.ObjectModel.volume`) within
+    :data:`CONVEX_VOLUME_TOL` of its hull's (scipy's Qhull), by the ``coal.Convex`` of its
+    vertices; the names replaced.
 
     The same solid, so the same distances where the two are apart (to coal's tolerance), but a
-    convex pair's distance is GJK's (1.8 us against a box, the BVH's 14.5 us, for a Panda link)
-    and a penetrating pair's is EPA's signed depth: a BVH model's distance is between its
-    triangles' surfaces, 0 for overlapping shells and positive for one solid inside another."""
+    convex pair's distance is GJK's (a Panda link to a box: 6.1 us a call against the BVH's
+    22.5 us, ``docs/experiments/convex_meshes.py``) and a penetrating pair's is EPA's signed
+    depth: a BVH model's distance is between its triangles' surfaces, 0 for overlapping shells
+    and positive for one solid inside another."""
     import coal
     from scipy.spatial import ConvexHull
+
+    from armhand.core.objects.meshing import coal_mesh_arrays
+    from armhand.core.objects.model import ObjectModel
 
     replaced = []
     for g in geom_model.geometryObjects:
         if not isinstance(g.geometry, coal.BVHModelBase):
             continue
-        V, T = _mesh_arrays(g.geometry)
+        V, T = coal_mesh_arrays(g.geometry)
         if len(V) < 4 or len(T) < 4:
             continue
-        signed = np.einsum("ij,ij->i", V[T[:, 0]], np.cross(V[T[:, 1]], V[T[:, 2]]))
-        volume = abs(float(signed.sum())) / 6.0
+        volume = ObjectModel(str(g.name), V, faces=T).volume
         hull = ConvexHull(V)
         if not hull.volume > 0.0 or abs(hull.volume - volume) > CONVEX_VOLUME_TOL * hull.volume:
             continue

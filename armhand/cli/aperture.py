@@ -24,13 +24,16 @@ def _cmd(args: argparse.Namespace) -> int:
     from armhand.core.errors import InputError
     from armhand.core.output import dumps
     from armhand.ik.aperture import opposition_widths
-    from armhand.ik.contact import PAD_CONE, pad_cone_degrees
+    from armhand.ik.contact import pad_cone_degrees
+    from planning.planner import PlannerSettings
 
     if args.starts < 1:
         raise InputError("--starts", f"expected at least 1, got {args.starts}")
     robot = load_robot(args.robot)
     if args.pad_cone is None:  # the robot's own, as its planner uses it
-        cone = PAD_CONE if robot.pad_cone is None else float(robot.pad_cone)
+        default = PlannerSettings.for_robot(robot).pad_cone
+        assert default is not None  # the planner's default contacts are pads
+        cone = float(default)
     else:
         cone = pad_cone_degrees(args.pad_cone, "--pad-cone")
     if len(robot.fingers) < 2:

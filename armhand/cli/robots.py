@@ -13,7 +13,7 @@ __all__ = ["register"]
 def _cmd_robots(args: argparse.Namespace) -> int:
     import robots
     from armhand.core.output import dumps
-    from armhand.ik.contact import PAD_CONE
+    from planning.planner import PlannerSettings
 
     if not args.json:
         for name, summary in robots.describe().items():
@@ -34,7 +34,7 @@ def _cmd_robots(args: argparse.Namespace) -> int:
                 "lower": r.lower.tolist(),
                 "upper": r.upper.tolist(),
                 "q_home": r.q_home.tolist(),
-                "pad_cone_rad": PAD_CONE if r.pad_cone is None else float(r.pad_cone),
+                "pad_cone_rad": PlannerSettings.for_robot(r).pad_cone,
             }
         )
     print(dumps({"robots": out}))

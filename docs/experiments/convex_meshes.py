@@ -17,7 +17,8 @@ import numpy as np
 from scipy.spatial import ConvexHull
 
 import robots
-from robots.composed import _mesh_arrays
+from armhand.core.objects.meshing import coal_mesh_arrays
+from armhand.core.objects.model import ObjectModel
 from robots.configuration import Configuration
 from robots.self_distance import self_distances
 
@@ -35,10 +36,9 @@ def main() -> None:
     raw = erd.load("panda").collision_model
     for g in raw.geometryObjects:
         if isinstance(g.geometry, coal.BVHModelBase):
-            V, T = _mesh_arrays(g.geometry)
-            signed = np.einsum("ij,ij->i", V[T[:, 0]], np.cross(V[T[:, 1]], V[T[:, 2]]))
-            hull = ConvexHull(V).volume
-            print(f"{g.name}: {len(V)} vertices, volume {abs(signed.sum()) / 6 / hull:.5f} of "
+            V, T = coal_mesh_arrays(g.geometry)
+            volume = ObjectModel(str(g.name), V, faces=T).volume
+            print(f"{g.name}: {len(V)} vertices, volume {volume / ConvexHull(V).volume:.5f} of "
                   f"its hull's")  # fmt: skip
     link = raw.geometryObjects[raw.getGeometryId("panda_link4_0")].geometry
     link.buildConvexHull(True, "Qt")

@@ -3,16 +3,19 @@
 * :func:`box_mesh`: the 8 corners and 12 triangles of an axis-aligned box;
 * :func:`revolve`: a closed surface of revolution about z from an ``(r, z)`` profile (spheres,
   cylinders, the mug's body); a regular ``segments``-gon in every section;
-* :func:`tube`: a closed tube along a circular arc (the mug's handle).
+* :func:`tube`: a closed tube along a circular arc (the mug's handle);
+* :func:`coal_mesh_arrays`: the vertices and triangles of a coal mesh or convex polytope.
 """
 
 from __future__ import annotations
+
+from typing import Any
 
 import numpy as np
 
 from armhand.core.arrays import FloatArray, IntArray
 
-__all__ = ["box_mesh", "revolve", "tube", "sphere_profile"]
+__all__ = ["box_mesh", "revolve", "tube", "sphere_profile", "coal_mesh_arrays"]
 
 
 def box_mesh(half: FloatArray) -> tuple[FloatArray, IntArray]:
@@ -97,3 +100,19 @@ def tube(
         faces.append([n, j1, j])
         faces.append([n + 1, last + j, last + j1])
     return np.array(verts), np.array(faces, dtype=np.int64)
+
+
+def coal_mesh_arrays(geometry: Any) -> tuple[FloatArray, IntArray]:
+    """The vertices ``(V, 3)`` and triangles ``(T, 3)`` of a coal BVH mesh, or of a
+    ``coal.Convex`` (its polygons, triangles when built by Qhull's ``Qt``)."""
+    if hasattr(geometry, "vertices") and callable(geometry.vertices):
+        verts = np.asarray(geometry.vertices(), dtype=float)
+    else:
+        verts = np.array([geometry.vertices(i) for i in range(geometry.num_vertices)], dtype=float)
+    if hasattr(geometry, "num_tris"):
+        tris = [geometry.tri_indices(i) for i in range(geometry.num_tris)]
+        faces = np.array([[t[0], t[1], t[2]] for t in tris], dtype=np.int64)
+    else:
+        polys = [geometry.polygons(i) for i in range(geometry.num_polygons)]
+        faces = np.array([[p[0], p[1], p[2]] for p in polys], dtype=np.int64)
+    return verts, faces
