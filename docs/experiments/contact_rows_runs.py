@@ -24,11 +24,11 @@ import copy
 from typing import Any
 
 import numpy as np
+from anywhere_problems import add_problem_options, track_problems
 
 import robots
 from armhand.ik.limits import DistanceLimits
-from planning.bench_anywhere import plan_problem, problems
-from planning.kernels import prepare_kernels
+from planning.bench_anywhere import plan_problem
 
 _WITH_MARGIN = DistanceLimits.row_margin
 
@@ -53,15 +53,10 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--track", default="panda", choices=("mesh", "panda"))
     ap.add_argument("--compare", default="margin", choices=("margin", "fingers"))
-    ap.add_argument("--n", type=int, default=3, help="placements per object")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--objects", default=None, help="comma-separated (default: every YCB scan)")
-    ap.add_argument("--shared", default=None, help="the shared data (default: ARMHAND_SHARED)")
+    add_problem_options(ap)
     a = ap.parse_args()
-    prepare_kernels()
+    ps = track_problems(a, a.track)
     robot = robots.load("panda_allegro" if a.track == "panda" else "kuka_barrett")
-    names = None if a.objects is None else a.objects.split(",")
-    ps, _ = problems(n=a.n, tracks=(a.track,), shared=a.shared, objects=names, seed=a.seed)
     label = {"A": "default", "B": "no contact margin" if a.compare == "margin" else "fingers"}
     held: dict[str, list[bool]] = {"A": [], "B": []}
     times: dict[str, list[float]] = {"A": [], "B": []}

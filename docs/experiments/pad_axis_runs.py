@@ -23,10 +23,10 @@ import functools
 from typing import Any
 
 import numpy as np
+from anywhere_problems import add_problem_options, track_problems
 
 import planning.planner as planner
-from planning.bench_anywhere import plan_problem, problems
-from planning.kernels import prepare_kernels
+from planning.bench_anywhere import plan_problem
 from planning.planner import PlannerSettings
 from robots import panda_allegro
 from robots.composed import compose
@@ -48,16 +48,11 @@ _ORIGINAL = planner.plan_ours
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--variants", default="palmar,50:27")
-    ap.add_argument("--n", type=int, default=3, help="placements per object")
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--objects", default=None, help="comma-separated (default: every YCB scan)")
-    ap.add_argument("--shared", default=None, help="the shared data (default: ARMHAND_SHARED)")
+    add_problem_options(ap)
     a = ap.parse_args()
-    prepare_kernels()
+    ps = track_problems(a, "panda")
     names = a.variants.split(",")
     variants = {v: _variant(v) for v in names}
-    objects = None if a.objects is None else a.objects.split(",")
-    ps, _ = problems(n=a.n, tracks=("panda",), shared=a.shared, objects=objects, seed=a.seed)
     held: dict[str, list[bool]] = {v: [] for v in names}
     times: dict[str, list[float]] = {v: [] for v in names}
     for i, p in enumerate(ps):
