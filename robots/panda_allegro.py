@@ -17,8 +17,9 @@ joint: the pad's centre is the frame's origin.) Joint limits are the URDFs' own.
 toward the finger's base (5 deg on the fingers, 3.5 deg on the thumb, within the IK's 0.8 mm;
 :mod:`robots.pad_cone`): about the palmar axis no cone of pad directions is free of the box,
 and the planner's 30 deg cone had the IK drive pads the box then kept off the surface (on
-``armhand bench anywhere``'s cracker box, 9 grasps of one plan ended 1-5 mm off it, their
-seating stalled against the box). About ``a`` the cone :data:`PAD_CONE` is free of it
+``armhand bench anywhere``'s cracker box, grasps ended millimetres off it and their seating
+stalled against the box; the figures are in the issue's note, from ad hoc instrumentation).
+About ``a`` the cone :data:`PAD_CONE` is free of it
 (``free_pad_cone``), and the planner uses it (:attr:`robots.arm_hand.ArmHand.pad_cone`).
 
 Joints: the Panda's ``panda_joint1`` ... ``panda_joint7``, then the hand's, renamed after the
